@@ -1,0 +1,1 @@
+"""Classical baselines. Controllers see :mod:`multilift.envs.models` and numpy only."""

@@ -1,0 +1,312 @@
+"""Typed, validated configuration of a cable system (one config builds sim and model).
+
+A system config is a YAML file under ``configs/`` (shipped as package data). It says how
+many quadrotors there are, what each one is, what the load is, which cable hangs from
+which quadrotor and where it is attached on the load, and a ``home`` configuration the
+team starts from. The MuJoCo scene (:mod:`multilift.envs.sim.builder`) and the nominal
+analytic model (:mod:`multilift.envs.models.cable_system`) are both built from it, so no
+parameter is written twice.
+
+Units are SI; angles are in degrees only where a field name says ``_deg``.
+Unknown keys raise ``ValueError`` naming the key (pydantic ``extra="forbid"``).
+"""
+
+from __future__ import annotations
+
+import copy
+from collections.abc import Mapping
+from importlib import resources
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+
+Vec3 = tuple[float, float, float]
+
+
+class StrictModel(BaseModel):
+    """Base for configs: unknown keys are errors, models are immutable."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+
+class PhysicsConfig(StrictModel):
+    """Physics settings shared by every system.
+
+    Attributes:
+        rate_hz: Physics rate (1/timestep); the onboard attitude loops run at it.
+            600 Hz divides the seeds' control rates 200, 150, 100, 50 and 30 Hz.
+        gravity: Magnitude of gravity (m/s^2), acting along -z.
+        cable_timeconst: Time constant (s) of the cable-limit constraint (MuJoCo solref).
+            Smaller is stiffer; it must stay above two physics timesteps.
+        cable_dampratio: Damping ratio of the cable-limit constraint.
+    """
+
+    rate_hz: float = Field(600.0, gt=0, le=10_000)
+    gravity: float = Field(9.81, gt=0)
+    cable_timeconst: float = Field(0.005, gt=0)
+    cable_dampratio: float = Field(1.0, gt=0)
+
+    @model_validator(mode="after")
+    def _stiffness_resolvable(self) -> PhysicsConfig:
+        if self.cable_timeconst < 2.0 / self.rate_hz:
+            raise ValueError(
+                f"physics.cable_timeconst={self.cable_timeconst} must be >= 2 timesteps "
+                f"(2/rate_hz = {2.0 / self.rate_hz:.5f} s)"
+            )
+        return self
+
+
+class QuadrotorConfig(StrictModel):
+    """One quadrotor: rigid body, four rotors in X layout, onboard attitude loop.
+
+    Attributes:
+        mass: Mass (kg).
+        inertia: Principal moments of inertia (kg m^2) about body x, y, z.
+        arm_length: Distance from the centre of mass to each rotor (m).
+        max_thrust: Maximum total thrust f_bar (N); each rotor gives at most a quarter.
+        min_thrust: Minimum total thrust (N), >= 0.
+        drag_coefficient: Rotor drag torque per unit thrust (m).
+        motor_time_constant: First-order rotor lag (s); 0 for none.
+        attitude_frequency: Natural frequency of the onboard attitude loop (rad/s).
+        attitude_damping: Damping ratio of the onboard attitude loop.
+        max_tilt_deg: Largest tilt of the thrust vector the onboard loop accepts (deg).
+        radius: Collision radius of the airframe (m).
+        velocity_gain: k_R of the ``velocity`` action level, u = k_R (v* - v) (1/s).
+        max_acceleration: Bound of the ``acceleration`` and scale of normalised
+            acceleration actions (m/s^2).
+        max_velocity: Scale of normalised ``velocity`` actions (m/s).
+        observer_gain: Gain (1/s) of the onboard momentum observer that estimates the
+            external force (cable pull, wind) for the ``acceleration`` and ``velocity``
+            levels; 0 disables it.
+    """
+
+    mass: float = Field(1.05, gt=0)
+    inertia: Vec3 = (0.010, 0.010, 0.018)
+    arm_length: float = Field(0.2, gt=0)
+    max_thrust: float = Field(18.0, gt=0)
+    min_thrust: float = Field(0.0, ge=0)
+    drag_coefficient: float = Field(0.0135, ge=0)
+    motor_time_constant: float = Field(0.0, ge=0)
+    attitude_frequency: float = Field(30.0, gt=0)
+    attitude_damping: float = Field(0.9, gt=0)
+    max_tilt_deg: float = Field(60.0, gt=0, lt=90)
+    radius: float = Field(0.25, gt=0)
+    velocity_gain: float = Field(15.0, gt=0)
+    max_acceleration: float = Field(10.0, gt=0)
+    max_velocity: float = Field(2.0, gt=0)
+    observer_gain: float = Field(10.0, ge=0)
+
+    @model_validator(mode="after")
+    def _thrust_range(self) -> QuadrotorConfig:
+        if self.min_thrust >= self.max_thrust:
+            raise ValueError(
+                f"quadrotor.min_thrust={self.min_thrust} must be < max_thrust={self.max_thrust}"
+            )
+        if any(i <= 0 for i in self.inertia):
+            raise ValueError(f"quadrotor.inertia={self.inertia} must be positive")
+        return self
+
+
+class LoadConfig(StrictModel):
+    """The carried load.
+
+    Attributes:
+        type: ``point_mass`` (translation only matters, cables meet at the centre) or
+            ``rigid_body`` (6-DoF, cables on anchors).
+        mass: Mass (kg).
+        inertia: Principal moments (kg m^2), used for ``rigid_body``.
+        radius: Visual and collision radius of the load (m): a sphere for point masses,
+            the half-extent of a flat box for rigid bodies.
+        thickness: Half-thickness (m) of a rigid load's box.
+    """
+
+    type: Literal["point_mass", "rigid_body"] = "point_mass"
+    mass: float = Field(0.65, gt=0)
+    inertia: Vec3 = (0.01, 0.01, 0.02)
+    radius: float = Field(0.05, gt=0)
+    thickness: float = Field(0.01, gt=0)
+
+
+class CableConfig(StrictModel):
+    """One massless cable from a quadrotor's centre of mass to an anchor on the load.
+
+    Attributes:
+        quadrotor: Index of the quadrotor it hangs from.
+        anchor: Attachment point in the load frame (m); (0, 0, 0) for point masses.
+        length: Rest (maximum) length (m); the cable pulls when stretched, never pushes.
+    """
+
+    quadrotor: int = Field(ge=0)
+    anchor: Vec3 = (0.0, 0.0, 0.0)
+    length: float = Field(gt=0)
+
+
+class ACTSHome(StrictModel):
+    """Home of an ACTS: load position and cable angles (phi_i azimuth, theta_i from vertical)."""
+
+    kind: Literal["acts"] = "acts"
+    load_position: Vec3 = (0.0, 0.0, 1.0)
+    cable_angles_deg: tuple[tuple[float, float], ...]
+
+
+class FlyCraneHome(StrictModel):
+    """Home of a Fly-Crane: load position, ZYX Euler angles and cable-pair angles alpha."""
+
+    kind: Literal["flycrane"] = "flycrane"
+    load_position: Vec3 = (0.0, 0.0, 1.0)
+    load_euler_deg: Vec3 = (0.0, 0.0, 0.0)
+    alpha_deg: Vec3
+
+
+class PositionsHome(StrictModel):
+    """Home given directly as positions (any team)."""
+
+    kind: Literal["positions"] = "positions"
+    load_position: Vec3 = (0.0, 0.0, 1.0)
+    load_euler_deg: Vec3 = (0.0, 0.0, 0.0)
+    quad_positions: tuple[Vec3, ...]
+
+
+HomeConfig = Annotated[ACTSHome | FlyCraneHome | PositionsHome, Field(discriminator="kind")]
+
+
+class SystemConfig(StrictModel):
+    """A whole system: n quadrotors, m cables (n <= m <= 2n), one load.
+
+    Attributes:
+        name: Short system name (``acts``, ``flycrane``).
+        n_quadrotors: Team size n.
+        quadrotor: The quadrotor description, shared by every member of the team.
+        load: The load.
+        cables: The m cables.
+        home: The configuration episodes start from and hover targets default to.
+        physics: Physics settings.
+    """
+
+    name: str
+    n_quadrotors: int = Field(ge=1, le=64)
+    quadrotor: QuadrotorConfig = QuadrotorConfig()
+    load: LoadConfig = LoadConfig()
+    cables: tuple[CableConfig, ...]
+    home: HomeConfig
+    physics: PhysicsConfig = PhysicsConfig()
+
+    @model_validator(mode="after")
+    def _topology(self) -> SystemConfig:
+        n, m = self.n_quadrotors, len(self.cables)
+        if not n <= m <= 2 * n:
+            raise ValueError(f"cables: count {m} must lie in n..2n = {n}..{2 * n}")
+        per_quad = [0] * n
+        for j, cable in enumerate(self.cables):
+            if cable.quadrotor >= n:
+                raise ValueError(
+                    f"cables[{j}].quadrotor={cable.quadrotor} must be in 0..{n - 1}"
+                )
+            per_quad[cable.quadrotor] += 1
+        if min(per_quad) < 1 or max(per_quad) > 2:
+            raise ValueError(
+                f"cables: each quadrotor must hold 1 or 2 cables, got {per_quad}"
+            )
+        if self.load.type == "point_mass" and any(any(c.anchor) for c in self.cables):
+            raise ValueError("cables[].anchor must be (0, 0, 0) for a point-mass load")
+        home = self.home
+        if isinstance(home, ACTSHome) and len(home.cable_angles_deg) != m:
+            raise ValueError(f"home.cable_angles_deg needs {m} (phi, theta) pairs")
+        if isinstance(home, PositionsHome) and len(home.quad_positions) != n:
+            raise ValueError(f"home.quad_positions needs {n} positions")
+        return self
+
+    @property
+    def m_cables(self) -> int:
+        """Number of cables m."""
+        return len(self.cables)
+
+    @property
+    def load_dof(self) -> int:
+        """Wrench dimension d: 3 for a point mass, 6 for a rigid body."""
+        return 3 if self.load.type == "point_mass" else 6
+
+
+def _deep_merge(base: dict[str, Any], update: Mapping[str, Any]) -> dict[str, Any]:
+    out = copy.deepcopy(base)
+    for key, value in update.items():
+        if isinstance(value, Mapping) and isinstance(out.get(key), dict):
+            out[key] = _deep_merge(out[key], value)
+        else:
+            out[key] = copy.deepcopy(value)
+    return out
+
+
+def read_yaml(path: str | Path) -> dict[str, Any]:
+    """Read a YAML mapping from a file path."""
+    with open(path, encoding="utf-8") as fh:
+        data = yaml.safe_load(fh)
+    if not isinstance(data, dict):
+        raise ValueError(f"config file {path} must hold a mapping")
+    return data
+
+
+def packaged_config(name: str) -> dict[str, Any]:
+    """Read a config shipped with the package (``configs/<name>.yaml``) as a dict."""
+    ref = resources.files("multilift.configs").joinpath(f"{name}.yaml")
+    if not ref.is_file():
+        raise ValueError(f"no shipped config named {name!r}")
+    data = yaml.safe_load(ref.read_text(encoding="utf-8"))
+    assert isinstance(data, dict)
+    return data
+
+
+def validation_error_to_value_error(err: ValidationError, what: str) -> ValueError:
+    """Turn a pydantic error into a ``ValueError`` naming each offending field."""
+    parts = []
+    for e in err.errors():
+        loc = ".".join(str(p) for p in e["loc"])
+        parts.append(f"{loc}: {e['msg']}" if loc else e["msg"])
+    return ValueError(f"invalid {what}: " + "; ".join(parts))
+
+
+def load_system_config(
+    default: str,
+    config: str | Path | Mapping[str, Any] | SystemConfig | None = None,
+    **overrides: Any,
+) -> SystemConfig:
+    """Build a validated :class:`SystemConfig`.
+
+    Args:
+        default: Name of the shipped config the others start from (``acts``).
+        config: A path to a YAML file, a dict merged over the default, or a ready
+            :class:`SystemConfig`; ``None`` for the default alone.
+        **overrides: Nested dict fragments merged last (e.g. ``load={"mass": 1.2}``).
+
+    Raises:
+        ValueError: on unknown keys or out-of-range values, naming the field.
+    """
+    if isinstance(config, SystemConfig):
+        data = config.model_dump()
+    else:
+        data = packaged_config(default)
+        if isinstance(config, (str, Path)):
+            data = read_yaml(config)
+        elif isinstance(config, Mapping):
+            data = _deep_merge(data, config)
+        elif config is not None:
+            raise TypeError(f"config must be a path, a dict or a SystemConfig, got {config!r}")
+    for key, value in overrides.items():
+        data = _deep_merge(data, {key: value})
+    try:
+        return SystemConfig.model_validate(data)
+    except ValidationError as err:
+        raise validation_error_to_value_error(err, "system config") from None
+
+
+def with_cable_length(cfg: SystemConfig, length: float) -> SystemConfig:
+    """Return ``cfg`` with every cable set to ``length`` (m), validated."""
+    data = cfg.model_dump()
+    for cable in data["cables"]:
+        cable["length"] = length
+    try:
+        return SystemConfig.model_validate(data)
+    except ValidationError as err:
+        raise validation_error_to_value_error(err, "cable_length") from None

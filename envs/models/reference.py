@@ -1,0 +1,28 @@
+"""A reference sample: desired coordinates and their first two time derivatives."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+
+@dataclass(frozen=True)
+class Reference:
+    """Desired value of a system's controlled coordinates at one instant.
+
+    The coordinates are the ones the system's controller uses (ACTS: X = [x_p, C] with
+    cable angles in radians; Fly-Crane: q = [p_L, eta_L, alpha]).
+
+    Attributes:
+        time: Time of the sample (s).
+        pos: Desired coordinates (k,).
+        vel: Their first derivative (k,).
+        acc: Their second derivative (k,).
+    """
+
+    time: float
+    pos: NDArray[np.float64]
+    vel: NDArray[np.float64]
+    acc: NDArray[np.float64]

@@ -1,0 +1,33 @@
+"""Gymnasium registration of the multilift ids, with lazy string entry points."""
+
+from __future__ import annotations
+
+import gymnasium
+
+#: Gymnasium id -> (entry point, vector entry point).
+ENV_IDS: dict[str, tuple[str, str | None]] = {
+    "multilift/ACTS-v0": (
+        "multilift.envs.acts_env:ACTSEnv",
+        "multilift.envs.vector_env:make_acts_vector_env",
+    ),
+    "multilift/FlyCrane-v0": (
+        "multilift.envs.flycrane_env:FlyCraneEnv",
+        "multilift.envs.vector_env:make_flycrane_vector_env",
+    ),
+}
+
+
+def register_envs() -> None:
+    """Register every multilift id with Gymnasium (idempotent)."""
+    for env_id, (entry_point, vector_entry_point) in ENV_IDS.items():
+        if env_id in gymnasium.registry:
+            continue
+        gymnasium.register(
+            id=env_id,
+            entry_point=entry_point,
+            vector_entry_point=vector_entry_point,
+            # Episodes end on simulated time (the task's duration_s), not on a step
+            # count, because the control rate is a constructor argument.
+            max_episode_steps=None,
+            disable_env_checker=False,
+        )
