@@ -12,7 +12,7 @@ quadrotor:
   min_thrust: 0.0
   drag_coefficient: 0.0135
   motor_time_constant: 0.0
-  attitude_frequency: 30.0
+  attitude_frequency: 20.0
   attitude_damping: 0.9
   max_tilt_deg: 60.0
   radius: 0.25

@@ -89,7 +89,7 @@ class QuadrotorConfig(StrictModel):
     min_thrust: float = Field(0.0, ge=0)
     drag_coefficient: float = Field(0.0135, ge=0)
     motor_time_constant: float = Field(0.0, ge=0)
-    attitude_frequency: float = Field(30.0, gt=0)
+    attitude_frequency: float = Field(20.0, gt=0)
     attitude_damping: float = Field(0.9, gt=0)
     max_tilt_deg: float = Field(60.0, gt=0, lt=90)
     radius: float = Field(0.25, gt=0)

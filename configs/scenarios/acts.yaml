@@ -1,0 +1,69 @@
+# ACTS scenarios (names acts/<key>). Task coordinates: X = [x_p (m, 3), phi_1, theta_1,
+# phi_2, theta_2, phi_3, theta_3 (deg)]; "center" defaults to the system's home.
+hover:
+  description: Hold the home configuration (RL default task)
+  control_rate_hz: 100
+  task: {kind: hover, duration_s: 10.0}
+
+# The seed's simulation study: trigonometric load and cable-angle trajectories at
+# outer-loop rates 200, 50 and 30 Hz, without and with noise (+-1 mm, +-1 deg).
+trig-200hz: &trig
+  description: Trigonometric tracking, outer loop 200 Hz, no noise
+  control_rate_hz: 200
+  task: &trigtask
+    kind: trigonometric
+    duration_s: 20.0
+    amplitude: [0.3, 0.3, 0.1, 0.0, 5.0, 0.0, 5.0, 0.0, 5.0]
+    frequency_hz: [0.1, 0.1, 0.2, 0.0, 0.1, 0.0, 0.1, 0.0, 0.1]
+    phase_deg: [0.0, 90.0, 0.0, 0.0, 0.0, 0.0, 120.0, 0.0, 240.0]
+    initial_noise: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+trig-50hz:
+  <<: *trig
+  description: Trigonometric tracking, outer loop 50 Hz, no noise
+  control_rate_hz: 50
+trig-50hz-noise: &trignoise
+  <<: *trig
+  description: Trigonometric tracking, 50 Hz, mocap 150 Hz / 5 ms, noise +-1 mm, +-1 deg
+  control_rate_hz: 50
+  measurement:
+    rate_hz: 150
+    latency_s: 0.005
+    position_noise_m: 0.001
+    angle_noise_deg: 1.0
+    velocity_noise_m_s: 0.01
+trig-30hz-noise:
+  <<: *trignoise
+  description: Trigonometric tracking, 30 Hz, mocap 150 Hz / 5 ms, noise +-1 mm, +-1 deg
+  control_rate_hz: 30
+
+quintic:
+  description: Rest-to-rest quintic move of the load by (0.5, -0.3, 0.3) m in 4 s
+  control_rate_hz: 100
+  task:
+    kind: quintic
+    duration_s: 8.0
+    goal: [0.5, -0.3, 1.3, 0.0, 40.0, 120.0, 40.0, 240.0, 40.0]
+    move_time_s: 4.0
+    start_time_s: 1.0
+
+mass-error:
+  <<: *trignoise
+  description: Trigonometric, 50 Hz with noise, and the nominal load mass 1% low (seed's bias)
+  model_error: {payload_mass_scale: 0.99}
+
+# The seed's dynamic-trajectory test: 0.65 kg load, the desired acceleration raised step
+# by step until the team fails. The runner scales this base trajectory (see
+# multilift.evaluation.experiments.dynamic_limit).
+dynamic-limit:
+  description: Lateral sinusoid of the load with growing acceleration until failure
+  control_rate_hz: 100
+  payload_mass: 0.65
+  measurement:
+    rate_hz: 150
+    latency_s: 0.005
+  task:
+    kind: trigonometric
+    duration_s: 12.0
+    amplitude: [0.5, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+    frequency_hz: [0.2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+    initial_noise: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]

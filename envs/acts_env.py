@@ -1,0 +1,106 @@
+"""``multilift/ACTS-v0``: three quadrotors tow a point-mass load on three cables."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from functools import cached_property
+
+import numpy as np
+from numpy.typing import NDArray
+
+from multilift.envs.base_env import CableTeamEnv
+from multilift.envs.config import ACTSHome, SystemConfig
+from multilift.envs.models.acts import ACTSModel
+
+FloatArray = NDArray[np.float64]
+
+
+class ACTSEnv(CableTeamEnv):
+    """Aerial cable-towed system (Erskine, Chriette and Caro, 2018).
+
+    ## Description
+    Three quadrotors (1.05 kg, f_bar = 18 N) hold a point-mass load (0.65 kg by default)
+    on three 1 m cables from their centres of mass. The task is to make the load and the
+    cable configuration follow a reference X_d(t) = [x_p, phi_1, theta_1, ..., theta_3]
+    (hover, trigonometric, quintic or waypoints, from the scenario). Cables are MuJoCo
+    tendons that pull and never push; each quadrotor has rotors and an onboard SO(3)
+    attitude loop at the 600 Hz physics rate (``fidelity="rigid_body"``), or the thrust
+    vector is applied at its centre (``fidelity="ideal_thrust"``).
+
+    ## Action Space
+    ``Box(-1, 1, (3 n,))`` (``(4 n,)`` at ``rotor``), per quadrotor, mapped by
+    :class:`~multilift.envs.action_map.ActionMap` to the chosen ``action_level``:
+    ``thrust_vector`` (default, N), ``acceleration`` (m/s^2), ``velocity`` (m/s),
+    ``rotor`` (four rotor thrusts, N).
+
+    ## Observation Space
+    ``Box(-inf, inf, (57,), float32)`` for rigid bodies (48 for ideal thrust), from the
+    measured state (scenario's mocap rate, latency and noise):
+    e_X = X_d - X (9: load position m, cable angles rad, wrapped), e_Xdot (9),
+    Xddot_d (9), quadrotor positions relative to the load (9, m), quadrotor velocities
+    (9, m/s), load velocity (3, m/s), and for rigid bodies each quadrotor's thrust axis
+    (9, unit vectors).
+
+    ## Rewards
+    Per step, returned by term in ``info`` (they sum to the reward):
+    ``reward_alive`` = 1 unless crashed, ``reward_position`` = -2 |e_p| (m),
+    ``reward_angle`` = -0.5 |e_C| (rad), ``reward_effort`` = -0.02 |a|^2 / n
+    (weights: ``reward_weights``).
+
+    ## Starting State
+    At rest in the air at the reference's start, perturbed uniformly by +-2 cm on the
+    load position and +-2 deg on each cable angle (``task.initial_noise``), cables taut,
+    each quadrotor in the trim attitude of the static thrust. (The seed's take-off from
+    the ground through a "virtual ACTS" is not simulated: episodes start airborne.)
+
+    ## Episode End
+    ``terminated`` on a crash: quadrotor-quadrotor or quadrotor-ground contact, the load
+    on the ground, numerical divergence, or the load more than 2 m from its reference.
+    ``truncated`` when the task's ``duration_s`` of simulated time is reached.
+
+    ## Info
+    ``cable_tension`` (3,) N, ``thrust`` (3, 3) N, ``saturated`` (any clipping of the
+    action or of the onboard thrust/rotor limits), ``capacity_margin`` (N, for the true
+    configuration at the reference acceleration), ``position_error_m``,
+    ``angle_error_rad``, the reward terms.
+
+    ## Arguments
+    ``config`` (path, dict merged over ``configs/acts.yaml``, or SystemConfig),
+    ``scenario`` (``acts/<name>``, dict, or ScenarioConfig; default ``acts/hover``),
+    ``action_level``, ``fidelity``, ``control_rate_hz`` (must divide 600),
+    ``payload_mass`` (kg), ``cable_length`` (m), ``reward_weights``,
+    ``compute_capacity_margin``, ``render_mode`` (``rgb_array`` or ``human``).
+
+    ## Version History
+    - v0: first release.
+    """
+
+    system = "acts"
+    angle_mask = np.array([False] * 3 + [True] * 6)
+    default_action_level = "thrust_vector"
+
+    @cached_property
+    def nominal_model(self) -> ACTSModel:
+        """The ACTS model of the nominal config (what the controller believes)."""
+        return ACTSModel.from_config(self.nominal_config())
+
+    def _home_coordinates(self, cfg: SystemConfig) -> FloatArray:
+        home = cfg.home
+        if not isinstance(home, ACTSHome):
+            raise ValueError("home.kind must be 'acts' for the ACTS env")
+        return np.concatenate(
+            [np.asarray(home.load_position), np.deg2rad(np.asarray(home.cable_angles_deg)).ravel()]
+        )
+
+    def _positions_from_coordinates(
+        self, q: FloatArray, cfg: SystemConfig
+    ) -> tuple[FloatArray, FloatArray, FloatArray]:
+        model = ACTSModel.from_config(cfg)
+        return model.quad_positions(q), np.asarray(q[:3]), np.array([1.0, 0.0, 0.0, 0.0])
+
+    def coordinates(self, measurement: Mapping[str, FloatArray]) -> tuple[FloatArray, FloatArray]:
+        """X = [x_p, C] and Xdot of a measured state, through the nominal model."""
+        return self.nominal_model.state_from_positions(
+            measurement["quad_pos"], measurement["quad_vel"], measurement["load_pos"],
+            measurement["load_vel"],
+        )

@@ -1,0 +1,202 @@
+"""Scenarios: what the seeds test, declared in config.
+
+A scenario is the task (reference to follow), the control rate, the sensing (mocap
+rate, latency, noise), the model error the controller's nominal model carries, and
+disturbances. Scenarios are shipped in ``configs/scenarios/<system>.yaml`` and named
+``system/name`` (``acts/trig-50hz-noise``). Coordinates in task configs follow the
+system's controller coordinates, in metres and degrees (ACTS: x_p then phi_i, theta_i;
+Fly-Crane: p_L, eta_L, alpha).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from functools import cache
+from importlib import resources
+from typing import Any, Literal
+
+import yaml
+from pydantic import Field, ValidationError, model_validator
+
+from multilift.envs.config import StrictModel, _deep_merge, validation_error_to_value_error
+
+Vector = tuple[float, ...]
+
+
+class TaskConfig(StrictModel):
+    """The reference to follow, in the system's coordinates (m and deg).
+
+    Attributes:
+        kind: ``hover`` (hold ``center``), ``trigonometric``
+            (center + amplitude sin(2 pi f t + phase)), ``quintic`` (rest-to-rest
+            5th-order spline from ``center`` to ``goal`` over ``move_time_s`` starting at
+            ``start_time_s``) or ``waypoints`` (quintic legs through ``waypoints``).
+        duration_s: Episode length (s); the env truncates when it is reached.
+        center: Reference centre or start; ``None`` for the system's home.
+        amplitude: Trigonometric amplitudes (same length as the coordinates).
+        frequency_hz: Trigonometric frequencies (Hz).
+        phase_deg: Trigonometric phases (deg).
+        goal: Quintic goal.
+        waypoints: Successive goals of the ``waypoints`` task.
+        move_time_s: Duration of each quintic leg (s).
+        start_time_s: Hold time before the first leg (s).
+        initial_noise: Half-width of the uniform perturbation of the initial
+            configuration around the reference start, per coordinate (m and deg);
+            ``None`` for the system's default.
+    """
+
+    kind: Literal["hover", "trigonometric", "quintic", "waypoints"] = "hover"
+    duration_s: float = Field(10.0, gt=0)
+    center: Vector | None = None
+    amplitude: Vector | None = None
+    frequency_hz: Vector | None = None
+    phase_deg: Vector | None = None
+    goal: Vector | None = None
+    waypoints: tuple[Vector, ...] | None = None
+    move_time_s: float = Field(5.0, gt=0)
+    start_time_s: float = Field(0.0, ge=0)
+    initial_noise: Vector | None = None
+
+    @model_validator(mode="after")
+    def _fields_for_kind(self) -> TaskConfig:
+        if self.kind == "trigonometric" and (self.amplitude is None or self.frequency_hz is None):
+            raise ValueError("task.amplitude and task.frequency_hz are needed for trigonometric")
+        if self.kind == "quintic" and self.goal is None:
+            raise ValueError("task.goal is needed for quintic")
+        if self.kind == "waypoints" and not self.waypoints:
+            raise ValueError("task.waypoints is needed for waypoints")
+        return self
+
+
+class MeasurementConfig(StrictModel):
+    """What the controller and the policy measure (motion capture and onboard filter).
+
+    Attributes:
+        rate_hz: Mocap sampling rate (Hz); ``None`` samples every physics step.
+        latency_s: Mocap latency (s).
+        position_noise_m: Half-width of uniform noise on measured positions (m).
+        angle_noise_deg: Half-width of uniform noise on measured attitudes (deg), a
+            rotation about a random axis.
+        velocity_noise_m_s: Half-width of uniform noise on measured velocities (m/s).
+    """
+
+    rate_hz: float | None = Field(None, gt=0)
+    latency_s: float = Field(0.0, ge=0, le=0.5)
+    position_noise_m: float = Field(0.0, ge=0)
+    angle_noise_deg: float = Field(0.0, ge=0)
+    velocity_noise_m_s: float = Field(0.0, ge=0)
+
+
+class ModelErrorConfig(StrictModel):
+    """How the controller's nominal model differs from the simulated truth.
+
+    Attributes:
+        cable_length_scale: Nominal cable length / true length.
+        payload_mass_scale: Nominal load mass / true mass.
+        quad_mass_scale: Nominal quadrotor mass / true mass.
+    """
+
+    cable_length_scale: float = Field(1.0, gt=0)
+    payload_mass_scale: float = Field(1.0, gt=0)
+    quad_mass_scale: float = Field(1.0, gt=0)
+
+
+class DisturbanceConfig(StrictModel):
+    """External disturbances (world frame, N), active from ``start_time_s``.
+
+    Attributes:
+        low_level_force_n: Force added by every vehicle's low-level loop (Fly-Crane
+            seed, eq. (32)): a bias of the commanded force.
+        quad_force_n: External force on every quadrotor (wind), N.
+        load_force_n: External force on the load, N.
+        start_time_s: Time the disturbances start (s).
+    """
+
+    low_level_force_n: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    quad_force_n: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    load_force_n: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    start_time_s: float = Field(0.0, ge=0)
+
+
+class ScenarioConfig(StrictModel):
+    """One scenario of one system.
+
+    Attributes:
+        name: ``system/name``.
+        description: One line for ``multilift list`` and the results table.
+        control_rate_hz: Outer-loop rate (Hz); must divide the physics rate.
+        payload_mass: True load mass (kg); ``None`` keeps the system config's.
+        task: The reference.
+        measurement: Sensing.
+        model_error: Nominal-model error.
+        disturbance: Disturbances.
+        controller_gains: Per-controller gain overrides for this scenario.
+    """
+
+    name: str
+    description: str = ""
+    control_rate_hz: float = Field(100.0, gt=0)
+    payload_mass: float | None = Field(None, gt=0)
+    task: TaskConfig = TaskConfig()
+    measurement: MeasurementConfig = MeasurementConfig()
+    model_error: ModelErrorConfig = ModelErrorConfig()
+    disturbance: DisturbanceConfig = DisturbanceConfig()
+    controller_gains: dict[str, dict[str, Any]] = Field(default_factory=dict)
+
+    @property
+    def system(self) -> str:
+        """The system part of the name."""
+        return self.name.split("/", 1)[0]
+
+
+@cache
+def _scenario_table(system: str) -> dict[str, dict[str, Any]]:
+    ref = resources.files("multilift.configs").joinpath(f"scenarios/{system}.yaml")
+    if not ref.is_file():
+        return {}
+    data = yaml.safe_load(ref.read_text(encoding="utf-8")) or {}
+    return data
+
+
+def scenario_names(system: str) -> list[str]:
+    """Names (``system/name``) of the scenarios shipped for ``system``."""
+    return [f"{system}/{k}" for k in _scenario_table(system)]
+
+
+def load_scenario(
+    scenario: str | Mapping[str, Any] | ScenarioConfig | None, system: str
+) -> ScenarioConfig:
+    """Resolve a scenario name, dict or config for ``system``.
+
+    A dict may carry ``base: name`` to start from a shipped scenario.
+
+    Raises:
+        ValueError: for unknown names or invalid fields, naming them.
+    """
+    if isinstance(scenario, ScenarioConfig):
+        return scenario
+    table = _scenario_table(system)
+    if scenario is None:
+        scenario = f"{system}/hover"
+    if isinstance(scenario, str):
+        sys_name, _, short = scenario.partition("/")
+        if sys_name != system or short not in table:
+            raise ValueError(
+                f"scenario={scenario!r} is unknown; known for {system}: {scenario_names(system)}"
+            )
+        data = {"name": scenario, **table[short]}
+    elif isinstance(scenario, Mapping):
+        data = dict(scenario)
+        base = data.pop("base", None)
+        if base is not None:
+            base_short = str(base).partition("/")[2] or str(base)
+            if base_short not in table:
+                raise ValueError(f"scenario.base={base!r} is unknown for {system}")
+            data = _deep_merge(table[base_short], data)
+        data.setdefault("name", f"{system}/custom")
+    else:
+        raise TypeError(f"scenario must be a name, a dict or a ScenarioConfig, got {scenario!r}")
+    try:
+        return ScenarioConfig.model_validate(data)
+    except ValidationError as err:
+        raise validation_error_to_value_error(err, "scenario") from None

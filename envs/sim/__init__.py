@@ -1,0 +1,1 @@
+"""MuJoCo layer: scene building (MjSpec), compiled onboard loops, the simulation object."""

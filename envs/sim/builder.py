@@ -1,0 +1,268 @@
+"""Build the MuJoCo scene of a cable system from its :class:`SystemConfig` (MjSpec).
+
+One quadrotor description (:func:`add_quadrotor`) is instantiated n times; the load and
+the m cables follow the config. Everything is named, and :class:`SceneNames` is the one
+place those names are made:
+
+- bodies ``quad{i}``, ``load``; sites ``quad{i}/com``, ``quad{i}/rotor{k}``,
+  ``load/anchor{j}``;
+- ``rigid_body`` fidelity: free joint ``quad{i}/root``, four thrust motors
+  ``quad{i}/rotor{k}`` on the rotor sites with gear ``(0, 0, 1, 0, 0, -/+k_m)`` (thrust
+  along the rotor axis plus its drag torque), optionally with first-order lag
+  (``dyntype filter``);
+- ``ideal_thrust`` fidelity: three slide joints ``quad{i}/x|y|z`` (attitude neglected)
+  and three world-frame force actuators ``quad{i}/fx|fy|fz``;
+- cables: spatial tendons ``cable{j}`` from ``quad{i}/com`` to ``load/anchor{j}`` with
+  an upper length limit: the limit constraint pulls when the cable is stretched and
+  never pushes, so a cable is taut or slack. Its tension is read from the sensor
+  ``cable{j}/tension`` (``tendonlimitfrc``: the constraint force, N);
+- measurement sensors ``meas/{body}/pos|quat|linvel|angvel`` that sample at the
+  scenario's mocap rate with its latency, natively (MuJoCo sensor ``interval`` and
+  ``delay``).
+
+Solver: ``implicitfast`` integrator, Newton solver. The cable limit uses
+``solref = (physics.cable_timeconst, physics.cable_dampratio)`` and a stiff ``solimp``
+so a taut cable stretches by well under a millimetre; the constraint force at rest
+equals the statics' tension whatever the softness (the tests compare them).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+
+from multilift.envs.config import QuadrotorConfig, SystemConfig
+
+FIDELITIES = ("rigid_body", "ideal_thrust")
+_MEAS_KINDS = {
+    "pos": mujoco.mjtSensor.mjSENS_FRAMEPOS,
+    "quat": mujoco.mjtSensor.mjSENS_FRAMEQUAT,
+    "linvel": mujoco.mjtSensor.mjSENS_FRAMELINVEL,
+    "angvel": mujoco.mjtSensor.mjSENS_FRAMEANGVEL,
+}
+# Collision bits: quadrotors collide with each other, the floor and the load; the
+# load with the floor and the quadrotors.
+_QUAD_BITS = (1, 1 | 2)
+_LOAD_BITS = (2, 1)
+
+
+@dataclass(frozen=True)
+class SceneNames:
+    """Names of every element the simulation reads or writes."""
+
+    n: int
+    m: int
+
+    def quad(self, i: int) -> str:
+        """Body name of quadrotor i."""
+        return f"quad{i}"
+
+    def rotor(self, i: int, k: int) -> str:
+        """Site and actuator name of rotor k of quadrotor i."""
+        return f"quad{i}/rotor{k}"
+
+    def cable(self, j: int) -> str:
+        """Tendon name of cable j."""
+        return f"cable{j}"
+
+    def tension(self, j: int) -> str:
+        """Tension sensor of cable j."""
+        return f"cable{j}/tension"
+
+    def meas(self, body: str, kind: str) -> str:
+        """Measurement sensor of ``kind`` (pos, quat, linvel, angvel) on ``body``."""
+        return f"meas/{body}/{kind}"
+
+    def bodies(self) -> list[str]:
+        """Measured bodies: the quadrotors, then the load."""
+        return [self.quad(i) for i in range(self.n)] + ["load"]
+
+
+def rotor_layout(q: QuadrotorConfig) -> tuple[np.ndarray, np.ndarray]:
+    """Rotor positions in the body frame (4, 3) and drag-torque signs (4,) of an X quad.
+
+    Rotors 0 and 2 spin counter-clockwise seen from above, so their drag reacts on the
+    body as a torque about -z; rotors 1 and 3 spin clockwise (torque about +z).
+    """
+    angles = np.deg2rad(45.0 + 90.0 * np.arange(4))
+    pos = q.arm_length * np.stack([np.cos(angles), np.sin(angles), np.zeros(4)], axis=1)
+    signs = np.array([-1.0, 1.0, -1.0, 1.0])
+    return pos, signs
+
+
+def mixer_matrix(q: QuadrotorConfig) -> np.ndarray:
+    """Matrix A with [f, tau_x, tau_y, tau_z] = A @ rotor_thrusts (4, 4).
+
+    Built from the same layout and gear as the MuJoCo actuators, so the onboard
+    controller's allocation is exact by construction.
+    """
+    pos, signs = rotor_layout(q)
+    return np.stack([np.ones(4), pos[:, 1], -pos[:, 0], signs * q.drag_coefficient])
+
+
+def _add_meas_sensors(
+    spec: mujoco.MjSpec, names: SceneNames, body: str, rate_hz: float | None, latency_s: float
+) -> None:
+    for kind, stype in _MEAS_KINDS.items():
+        sensor = spec.add_sensor(
+            name=names.meas(body, kind), type=stype, objtype=mujoco.mjtObj.mjOBJ_BODY,
+            objname=body,
+        )
+        if rate_hz is not None:
+            sensor.interval = [1.0 / rate_hz, 0.0]
+        if latency_s > 0 or rate_hz is not None:
+            sensor.delay = latency_s
+            sensor.nsample = 2 + int(np.ceil(latency_s * spec.option.timestep ** -1)) + 2
+
+
+def _set_inertial(body: mujoco.MjsBody, mass: float, inertia: tuple[float, ...]) -> None:
+    """Give ``body`` an explicit inertial at its origin (geoms carry no mass)."""
+    body.mass = mass
+    body.inertia = list(inertia)
+    body.ipos = [0.0, 0.0, 0.0]
+    body.iquat = [1.0, 0.0, 0.0, 0.0]
+    body.explicitinertial = True
+
+
+def add_quadrotor(
+    spec: mujoco.MjSpec,
+    names: SceneNames,
+    index: int,
+    q: QuadrotorConfig,
+    position: np.ndarray,
+    fidelity: str,
+) -> None:
+    """Add quadrotor ``index`` at ``position`` (m) with its joints and actuators."""
+    name = names.quad(index)
+    body = spec.worldbody.add_body(name=name, pos=list(position))
+    _set_inertial(body, q.mass, q.inertia)
+    body.add_site(name=f"{name}/com", size=[0.01, 0, 0])
+    # Collision sphere (massless: the inertial above is explicit) and visuals.
+    body.add_geom(
+        name=f"{name}/hull", type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[q.radius, 0, 0],
+        contype=_QUAD_BITS[0], conaffinity=_QUAD_BITS[1], rgba=[0, 0, 0, 0], mass=0,
+    )
+    body.add_geom(
+        type=mujoco.mjtGeom.mjGEOM_BOX, size=[0.06, 0.06, 0.025], contype=0, conaffinity=0,
+        rgba=[0.2, 0.2, 0.25, 1], mass=0,
+    )
+    pos, signs = rotor_layout(q)
+    for k in range(4):
+        body.add_geom(
+            type=mujoco.mjtGeom.mjGEOM_CAPSULE, fromto=[0, 0, 0, *pos[k]], size=[0.008, 0, 0],
+            contype=0, conaffinity=0, rgba=[0.3, 0.3, 0.3, 1], mass=0,
+        )
+        body.add_geom(
+            type=mujoco.mjtGeom.mjGEOM_CYLINDER, pos=list(pos[k] + [0, 0, 0.02]),
+            size=[0.07, 0.004, 0], contype=0, conaffinity=0,
+            rgba=[0.9, 0.4, 0.1, 0.6] if signs[k] < 0 else [0.1, 0.5, 0.9, 0.6], mass=0,
+        )
+    if fidelity == "rigid_body":
+        body.add_freejoint(name=f"{name}/root")
+        for k in range(4):
+            site = names.rotor(index, k)
+            body.add_site(name=site, pos=list(pos[k]), size=[0.005, 0, 0])
+            act = spec.add_actuator(name=site, target=site, trntype=mujoco.mjtTrn.mjTRN_SITE)
+            act.gear = [0, 0, 1, 0, 0, signs[k] * q.drag_coefficient]
+            act.ctrllimited = True
+            act.ctrlrange = [q.min_thrust / 4.0, q.max_thrust / 4.0]
+            if q.motor_time_constant > 0:
+                act.dyntype = mujoco.mjtDyn.mjDYN_FILTEREXACT
+                act.dynprm[0] = q.motor_time_constant
+    else:
+        for axis, vec in zip("xyz", np.eye(3), strict=True):
+            joint = body.add_joint(
+                name=f"{name}/{axis}", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=list(vec)
+            )
+            act = spec.add_actuator(
+                name=f"{name}/f{axis}", target=joint.name, trntype=mujoco.mjtTrn.mjTRN_JOINT
+            )
+            act.ctrllimited = True
+            act.ctrlrange = [-q.max_thrust, q.max_thrust] if axis != "z" else [0, q.max_thrust]
+
+
+def _add_load(spec: mujoco.MjSpec, cfg: SystemConfig, position: np.ndarray,
+              quat: np.ndarray) -> None:
+    load = cfg.load
+    body = spec.worldbody.add_body(name="load", pos=list(position), quat=list(quat))
+    _set_inertial(body, load.mass, load.inertia)
+    body.add_freejoint(name="load/root")
+    if load.type == "point_mass":
+        body.add_geom(
+            name="load/hull", type=mujoco.mjtGeom.mjGEOM_SPHERE, size=[load.radius, 0, 0],
+            contype=_LOAD_BITS[0], conaffinity=_LOAD_BITS[1], rgba=[0.8, 0.7, 0.1, 1], mass=0,
+        )
+    else:
+        body.add_geom(
+            name="load/hull", type=mujoco.mjtGeom.mjGEOM_BOX,
+            size=[load.radius, load.radius, load.thickness],
+            contype=_LOAD_BITS[0], conaffinity=_LOAD_BITS[1], rgba=[0.8, 0.7, 0.1, 1], mass=0,
+        )
+    for j, cable in enumerate(cfg.cables):
+        body.add_site(name=f"load/anchor{j}", pos=list(cable.anchor), size=[0.01, 0, 0])
+
+
+def build_spec(
+    cfg: SystemConfig,
+    quad_positions: np.ndarray,
+    load_position: np.ndarray,
+    load_quat: np.ndarray,
+    fidelity: str = "rigid_body",
+    meas_rate_hz: float | None = None,
+    meas_latency_s: float = 0.0,
+) -> tuple[mujoco.MjSpec, SceneNames]:
+    """Build the scene of ``cfg`` with the team at the given initial configuration.
+
+    Args:
+        cfg: The system config.
+        quad_positions: Initial quadrotor positions (n, 3), m.
+        load_position: Initial load position (3,), m.
+        load_quat: Initial load orientation (4,), w x y z.
+        fidelity: ``rigid_body`` or ``ideal_thrust``.
+        meas_rate_hz: Sampling rate of the measurement sensors (mocap), Hz; ``None``
+            samples every physics step.
+        meas_latency_s: Latency of the measurement sensors, s.
+    """
+    if fidelity not in FIDELITIES:
+        raise ValueError(f"fidelity={fidelity!r} must be one of {FIDELITIES}")
+    names = SceneNames(cfg.n_quadrotors, cfg.m_cables)
+    spec = mujoco.MjSpec()
+    spec.modelname = cfg.name
+    spec.option.timestep = 1.0 / cfg.physics.rate_hz
+    spec.option.gravity = [0.0, 0.0, -cfg.physics.gravity]
+    spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    spec.visual.global_.offwidth = 640
+    spec.visual.global_.offheight = 480
+    spec.stat.extent = 3.0
+    spec.stat.center = list(load_position)
+    world = spec.worldbody
+    world.add_geom(
+        name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[20, 20, 0.1],
+        rgba=[0.55, 0.6, 0.65, 1], contype=1 | 2, conaffinity=1 | 2,
+    )
+    world.add_light(pos=[0, 0, 6], dir=[0, 0, -1], diffuse=[0.8, 0.8, 0.8])
+    world.add_camera(
+        name="track", pos=[4.0, -4.0, 3.5], xyaxes=[0.707, 0.707, 0, -0.35, 0.35, 0.87],
+    )
+    for i in range(cfg.n_quadrotors):
+        add_quadrotor(spec, names, i, cfg.quadrotor, quad_positions[i], fidelity)
+    _add_load(spec, cfg, load_position, load_quat)
+    for j, cable in enumerate(cfg.cables):
+        tendon = spec.add_tendon(name=names.cable(j))
+        tendon.limited = True
+        tendon.range = [0.0, cable.length]
+        tendon.solref_limit = [cfg.physics.cable_timeconst, cfg.physics.cable_dampratio]
+        tendon.solimp_limit = [0.99, 0.999, 0.001, 0.5, 2.0]
+        tendon.width = 0.004
+        tendon.rgba = [0.1, 0.1, 0.1, 1]
+        tendon.wrap_site(f"quad{cable.quadrotor}/com")
+        tendon.wrap_site(f"load/anchor{j}")
+        spec.add_sensor(
+            name=names.tension(j), type=mujoco.mjtSensor.mjSENS_TENDONLIMITFRC,
+            objtype=mujoco.mjtObj.mjOBJ_TENDON, objname=names.cable(j),
+        )
+    for body in names.bodies():
+        _add_meas_sensors(spec, names, body, meas_rate_hz, meas_latency_s)
+    return spec, names

@@ -1,0 +1,340 @@
+"""The simulation object: one MuJoCo scene of a cable system and its onboard loops.
+
+:class:`CableSimulation` owns ``MjModel``/``MjData``, steps one control period at a time
+through the compiled :func:`~multilift.envs.sim.inner_loop.run_substeps`, and gives named
+accessors over the physics (``physical_state()``, ``cable_tensions()``, ``measured_state()``,
+``contact_events()``). The Gymnasium and PettingZoo adapters are thin layers over it.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import mujoco
+import numpy as np
+from numpy.typing import NDArray
+
+from multilift.envs.config import SystemConfig
+from multilift.envs.sim import inner_loop
+from multilift.envs.sim.builder import SceneNames, build_spec, mixer_matrix
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True)
+class ContactEvents:
+    """Contacts that end an episode, found at the end of a control period."""
+
+    quad_quad: bool
+    quad_ground: bool
+    load_ground: bool
+
+    @property
+    def any(self) -> bool:
+        """True if any crash contact is present."""
+        return self.quad_quad or self.quad_ground or self.load_ground
+
+
+def quat_to_rot(quat: FloatArray) -> FloatArray:
+    """Rotation matrix of a unit quaternion (w, x, y, z) (3, 3)."""
+    out = np.empty(9)
+    mujoco.mju_quat2Mat(out, np.asarray(quat, dtype=float))
+    return out.reshape(3, 3)
+
+
+class CableSimulation:
+    """MuJoCo simulation of n quadrotors, m cables and a load, built from a config.
+
+    Args:
+        cfg: The system config (the truth; the controller's nominal model may differ).
+        quad_positions: Initial quadrotor positions (n, 3), m.
+        load_position: Initial load position (3,), m.
+        load_quat: Initial load orientation (4,), w x y z.
+        fidelity: ``rigid_body`` (rotors and onboard attitude loop) or ``ideal_thrust``.
+        action_level: ``thrust_vector``, ``acceleration``, ``velocity`` or ``rotor``.
+        control_rate_hz: Rate of :meth:`step` calls; must divide the physics rate.
+        meas_rate_hz: Mocap sampling rate of :meth:`measured_state`, Hz (``None``: every
+            physics step).
+        meas_latency_s: Mocap latency, s.
+    """
+
+    def __init__(
+        self,
+        cfg: SystemConfig,
+        quad_positions: FloatArray,
+        load_position: FloatArray,
+        load_quat: FloatArray,
+        fidelity: str = "rigid_body",
+        action_level: str = "thrust_vector",
+        control_rate_hz: float = 100.0,
+        meas_rate_hz: float | None = None,
+        meas_latency_s: float = 0.0,
+    ) -> None:
+        if action_level not in inner_loop.LEVEL_CODE:
+            raise ValueError(f"action_level={action_level!r} must be one of {inner_loop.LEVELS}")
+        if action_level == "rotor" and fidelity != "rigid_body":
+            raise ValueError("action_level='rotor' needs fidelity='rigid_body'")
+        ratio = cfg.physics.rate_hz / control_rate_hz
+        if control_rate_hz <= 0 or abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
+            raise ValueError(
+                f"control_rate_hz={control_rate_hz} must divide physics.rate_hz="
+                f"{cfg.physics.rate_hz} (allowed: {cfg.physics.rate_hz}/k for integer k >= 1)"
+            )
+        self.cfg = cfg
+        self.fidelity = fidelity
+        self.action_level = action_level
+        self.n_substeps = int(round(ratio))
+        self.n, self.m = cfg.n_quadrotors, cfg.m_cables
+        spec, self.names = build_spec(
+            cfg, np.asarray(quad_positions), np.asarray(load_position),
+            np.asarray(load_quat), fidelity, meas_rate_hz, meas_latency_s,
+        )
+        self.model = spec.compile()
+        self.data = mujoco.MjData(self.model)
+        self._level_code = inner_loop.LEVEL_CODE[action_level]
+        self._params = self._param_table()
+        self._mixer_inv = np.linalg.inv(mixer_matrix(cfg.quadrotor))
+        self._index_model()
+        self._observer = np.zeros((self.n, 9))
+        self._command = np.zeros((self.n, 4 if action_level == "rotor" else 3))
+        self.bias_force = np.zeros((self.n, 3))
+        self.saturated = np.zeros(self.n, dtype=np.bool_)
+        self.reset()
+
+    # ------------------------------------------------------------------ set-up
+    def _param_table(self) -> FloatArray:
+        q = self.cfg.quadrotor
+        p = np.zeros((self.n, inner_loop.N_PARAMS))
+        inertia = np.array(q.inertia)
+        w, zeta = q.attitude_frequency, q.attitude_damping
+        p[:, inner_loop.P_MASS] = q.mass
+        p[:, inner_loop.P_FMIN] = q.min_thrust
+        p[:, inner_loop.P_FMAX] = q.max_thrust
+        p[:, inner_loop.P_TILT_COS] = np.cos(np.deg2rad(q.max_tilt_deg))
+        p[:, inner_loop.P_KVEL] = q.velocity_gain
+        p[:, inner_loop.P_KOBS] = q.observer_gain
+        # k_R = J w^2 and k_w = 2 zeta w J: a second-order attitude error response.
+        p[:, inner_loop.P_KR0: inner_loop.P_KR0 + 3] = inertia * w**2
+        p[:, inner_loop.P_KW0: inner_loop.P_KW0 + 3] = 2.0 * zeta * w * inertia
+        p[:, inner_loop.P_J0: inner_loop.P_J0 + 3] = inertia
+        return p
+
+    def _index_model(self) -> None:
+        m, names = self.model, self.names
+        rigid = self.fidelity == "rigid_body"
+        self._adr = np.zeros((self.n, 3), dtype=np.int64)
+        for i in range(self.n):
+            jname = f"quad{i}/root" if rigid else f"quad{i}/x"
+            jid = m.joint(jname).id
+            act = names.rotor(i, 0) if rigid else f"quad{i}/fx"
+            self._adr[i] = (m.jnt_qposadr[jid], m.jnt_dofadr[jid], m.actuator(act).id)
+        self._load_qadr = m.jnt_qposadr[m.joint("load/root").id]
+        self._load_vadr = m.jnt_dofadr[m.joint("load/root").id]
+        self._tension_adr = np.array(
+            [m.sensor_adr[m.sensor(names.tension(j)).id] for j in range(self.m)]
+        )
+        self._meas_adr = {
+            kind: np.array(
+                [m.sensor_adr[m.sensor(names.meas(b, kind)).id] for b in names.bodies()]
+            )
+            for kind in ("pos", "quat", "linvel", "angvel")
+        }
+        self._quad_geoms = np.array([m.geom(f"quad{i}/hull").id for i in range(self.n)])
+        self._load_geom = m.geom("load/hull").id
+        self._floor_geom = m.geom("floor").id
+        self._is_quad_geom = np.zeros(m.ngeom, dtype=bool)
+        self._is_quad_geom[self._quad_geoms] = True
+        self._quad_body = np.array([m.body(f"quad{i}").id for i in range(self.n)])
+        self._load_body = m.body("load").id
+
+    # ------------------------------------------------------------------ state
+    @property
+    def timestep(self) -> float:
+        """Physics timestep (s)."""
+        return float(self.model.opt.timestep)
+
+    @property
+    def dt(self) -> float:
+        """Control period (s)."""
+        return self.timestep * self.n_substeps
+
+    def reset(
+        self,
+        quad_positions: FloatArray | None = None,
+        load_position: FloatArray | None = None,
+        load_quat: FloatArray | None = None,
+        quad_quats: FloatArray | None = None,
+        quad_velocities: FloatArray | None = None,
+        load_velocity: FloatArray | None = None,
+    ) -> None:
+        """Reset to the built configuration, or to the given one, at rest unless told.
+
+        ``quad_quats`` (n, 4, w x y z) applies to ``rigid_body`` quadrotors only.
+        """
+        mujoco.mj_resetData(self.model, self.data)
+        d = self.data
+        for i in range(self.n):
+            qa, va = self._adr[i, 0], self._adr[i, 1]
+            if quad_positions is not None:
+                if self.fidelity == "rigid_body":
+                    d.qpos[qa: qa + 3] = quad_positions[i]
+                else:
+                    d.qpos[qa: qa + 3] = np.asarray(quad_positions[i]) - self.model.body_pos[
+                        self._quad_body[i]
+                    ]
+            if quad_quats is not None and self.fidelity == "rigid_body":
+                d.qpos[qa + 3: qa + 7] = quad_quats[i]
+            if quad_velocities is not None:
+                d.qvel[va: va + 3] = quad_velocities[i]
+        if load_position is not None:
+            d.qpos[self._load_qadr: self._load_qadr + 3] = load_position
+        if load_quat is not None:
+            d.qpos[self._load_qadr + 3: self._load_qadr + 7] = load_quat
+        if load_velocity is not None:
+            d.qvel[self._load_vadr: self._load_vadr + 3] = load_velocity
+        self.bias_force[:] = 0.0
+        self.saturated[:] = False
+        mujoco.mj_forward(self.model, d)
+        self._observer[:] = 0.0
+        self._observer[:, 0:3] = self.cfg.quadrotor.mass * self.physical_state()["quad_vel"]
+        self._fill_sensor_history()
+        mujoco.mj_forward(self.model, d)
+
+    def _fill_sensor_history(self) -> None:
+        """Fill delayed sensors' histories with the present state (no zeros at t=0)."""
+        m, d = self.model, self.data
+        bodies = list(self._quad_body) + [self._load_body]
+        vel6 = np.zeros(6)
+        for k, body in enumerate(bodies):
+            mujoco.mj_objectVelocity(m, d, mujoco.mjtObj.mjOBJ_BODY, body, vel6, 0)
+            values = {
+                "pos": d.xpos[body], "quat": d.xquat[body], "linvel": vel6[3:],
+                "angvel": vel6[:3],
+            }
+            for kind, value in values.items():
+                sid = m.sensor(self.names.meas(self.names.bodies()[k], kind)).id
+                nsample = int(m.sensor_history[sid, 0])
+                if nsample > 0:
+                    rows = np.tile(np.asarray(value, dtype=float), (nsample, 1))
+                    mujoco.mj_initSensorHistory(m, d, sid, None, rows, 0.0)
+
+    def step(self, command: FloatArray) -> None:
+        """Advance one control period holding a physical command.
+
+        Args:
+            command: (n, 3) at the ``thrust_vector`` (N), ``acceleration`` (m/s^2) or
+                ``velocity`` (m/s) levels, (n, 4) rotor thrusts (N) at ``rotor``.
+        """
+        self._command[:] = command
+        self.saturated[:] = False
+        if self._level_code == inner_loop.LEVEL_CODE["acceleration"]:
+            # Bound the commanded acceleration per axis (the level's documented range).
+            np.clip(self._command, -self.cfg.quadrotor.max_acceleration,
+                    self.cfg.quadrotor.max_acceleration, out=self._command)
+        d = self.data
+        inner_loop.run_substeps(
+            self.model._address, d._address, self.n_substeps, self._level_code,
+            self.fidelity == "rigid_body", self._command, self.bias_force, self._params,
+            self._mixer_inv, self._adr, d.qpos, d.qvel, d.ctrl, self._observer,
+            self.timestep, self.cfg.physics.gravity, self.saturated,
+        )
+
+    def set_external_forces(
+        self, quad_forces: FloatArray | None = None, load_force: FloatArray | None = None
+    ) -> None:
+        """Apply constant world-frame forces (N) at the quadrotors' and load's centres."""
+        xfrc = self.data.xfrc_applied
+        if quad_forces is not None:
+            xfrc[self._quad_body, :3] = quad_forces
+        if load_force is not None:
+            xfrc[self._load_body, :3] = load_force
+
+    # ------------------------------------------------------------------ accessors
+    def thrust_vectors(self) -> FloatArray:
+        """World-frame thrust force of each quadrotor (n, 3), N, at the last substep."""
+        d = self.data
+        if self.fidelity == "ideal_thrust":
+            force = d.actuator_force.reshape(self.n, 3)
+            return force.copy()
+        total = d.actuator_force.reshape(self.n, 4).sum(axis=1)
+        return d.xmat[self._quad_body].reshape(self.n, 3, 3)[:, :, 2] * total[:, None]
+
+    def cable_tensions(self) -> FloatArray:
+        """Cable tensions (m,), N: the cable-limit constraint force, zero when slack."""
+        return np.abs(self.data.sensordata[self._tension_adr])
+
+    def physical_state(self) -> dict[str, FloatArray]:
+        """The true state (the contract of DESIGN.md), SI units, world frame.
+
+        Keys: ``time``, ``quad_pos`` (n, 3), ``quad_vel`` (n, 3), ``quad_quat`` (n, 4,
+        w x y z), ``quad_omega`` (n, 3, body frame), ``thrust`` (n, 3, world frame),
+        ``load_pos``, ``load_vel``, ``load_quat``, ``load_omega`` (body frame),
+        ``cable_tension`` (m,).
+        """
+        d = self.data
+        bodies = self._quad_body
+        state = {
+            "time": np.array(d.time),
+            "quad_pos": d.xpos[bodies].copy(),
+            "quad_quat": d.xquat[bodies].copy(),
+            "thrust": self.thrust_vectors(),
+            "load_pos": d.qpos[self._load_qadr: self._load_qadr + 3].copy(),
+            "load_vel": d.qvel[self._load_vadr: self._load_vadr + 3].copy(),
+            "load_quat": d.qpos[self._load_qadr + 3: self._load_qadr + 7].copy(),
+            "load_omega": d.qvel[self._load_vadr + 3: self._load_vadr + 6].copy(),
+            "cable_tension": self.cable_tensions(),
+        }
+        va = self._adr[:, 1]
+        state["quad_vel"] = d.qvel[va[:, None] + np.arange(3)].copy()
+        if self.fidelity == "rigid_body":
+            state["quad_omega"] = d.qvel[va[:, None] + np.arange(3, 6)].copy()
+        else:
+            state["quad_omega"] = np.zeros((self.n, 3))
+        return state
+
+    def measured_state(self) -> dict[str, FloatArray]:
+        """What the mocap sensors report (sampled, delayed; no noise), same keys.
+
+        Angular velocities are rotated into the body frame like ``physical_state``.
+        """
+        sd = self.data.sensordata
+        pos = sd[self._meas_adr["pos"][:, None] + np.arange(3)]
+        quat = sd[self._meas_adr["quat"][:, None] + np.arange(4)]
+        linvel = sd[self._meas_adr["linvel"][:, None] + np.arange(3)]
+        angvel_world = sd[self._meas_adr["angvel"][:, None] + np.arange(3)]
+        rot = np.stack([quat_to_rot(q) for q in quat])
+        omega_body = np.einsum("kji,kj->ki", rot, angvel_world)
+        n = self.n
+        return {
+            "time": np.array(self.data.time),
+            "quad_pos": pos[:n],
+            "quad_vel": linvel[:n],
+            "quad_quat": quat[:n],
+            "quad_omega": omega_body[:n],
+            "load_pos": pos[n],
+            "load_vel": linvel[n],
+            "load_quat": quat[n],
+            "load_omega": omega_body[n],
+        }
+
+    def contact_events(self) -> ContactEvents:
+        """Classify the present contacts: quad-quad, quad-ground, load-ground."""
+        d = self.data
+        if d.ncon == 0:
+            return ContactEvents(False, False, False)
+        geoms = d.contact.geom[: d.ncon]
+        g1, g2 = geoms[:, 0], geoms[:, 1]
+        q1, q2 = self._is_quad_geom[g1], self._is_quad_geom[g2]
+        floor1, floor2 = g1 == self._floor_geom, g2 == self._floor_geom
+        load1, load2 = g1 == self._load_geom, g2 == self._load_geom
+        return ContactEvents(
+            quad_quad=bool(np.any(q1 & q2)),
+            quad_ground=bool(np.any((q1 & floor2) | (q2 & floor1))),
+            load_ground=bool(np.any((load1 & floor2) | (load2 & floor1))),
+        )
+
+    def diverged(self) -> bool:
+        """True if MuJoCo flagged instability (bad qacc, NaN) or the state is non-finite."""
+        warn = self.data.warning
+        bad = int(mujoco.mjtWarning.mjWARN_BADQACC)
+        return bool(warn[bad].number > 0 or not np.all(np.isfinite(self.data.qpos)))

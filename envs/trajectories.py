@@ -1,0 +1,131 @@
+"""Reference trajectories over a coordinate vector: hover, trigonometric, quintic, waypoints.
+
+Each returns a :class:`~multilift.envs.models.reference.Reference` (position, velocity,
+acceleration) at time t. Built from a :class:`~multilift.envs.scenario.TaskConfig`
+whose angles are in degrees; ``angle_mask`` says which coordinates are angles, and
+they are converted to radians here, at the edge.
+"""
+
+from __future__ import annotations
+
+from typing import Protocol
+
+import numpy as np
+from numpy.typing import NDArray
+
+from multilift.envs.models.reference import Reference
+from multilift.envs.scenario import TaskConfig
+
+FloatArray = NDArray[np.float64]
+
+
+class Trajectory(Protocol):
+    """Anything that samples a reference at a time."""
+
+    def __call__(self, t: float) -> Reference:
+        """The reference at time ``t`` (s)."""
+        ...
+
+
+def quintic_blend(s: float) -> tuple[float, float, float]:
+    """Rest-to-rest quintic 10 s^3 - 15 s^4 + 6 s^5 and its two derivatives, s in [0, 1]."""
+    s = min(max(s, 0.0), 1.0)
+    return (
+        10 * s**3 - 15 * s**4 + 6 * s**5,
+        30 * s**2 - 60 * s**3 + 30 * s**4,
+        60 * s - 180 * s**2 + 120 * s**3,
+    )
+
+
+class Hover:
+    """Hold a constant configuration."""
+
+    def __init__(self, center: FloatArray) -> None:
+        self.center = np.asarray(center, dtype=float)
+        self._zero = np.zeros_like(self.center)
+
+    def __call__(self, t: float) -> Reference:
+        """The reference at time ``t`` (s)."""
+        return Reference(t, self.center.copy(), self._zero.copy(), self._zero.copy())
+
+
+class Trigonometric:
+    """x(t) = c + a sin(2 pi f t + phase), per coordinate."""
+
+    def __init__(
+        self, center: FloatArray, amplitude: FloatArray, frequency_hz: FloatArray,
+        phase: FloatArray,
+    ) -> None:
+        self.center = np.asarray(center, dtype=float)
+        self.amplitude = np.asarray(amplitude, dtype=float)
+        self.omega = 2 * np.pi * np.asarray(frequency_hz, dtype=float)
+        self.phase = np.asarray(phase, dtype=float)
+
+    def __call__(self, t: float) -> Reference:
+        """The reference at time ``t`` (s)."""
+        arg = self.omega * t + self.phase
+        s, c = np.sin(arg), np.cos(arg)
+        return Reference(
+            t,
+            self.center + self.amplitude * s,
+            self.amplitude * self.omega * c,
+            -self.amplitude * self.omega**2 * s,
+        )
+
+
+class Waypoints:
+    """Rest-to-rest quintic legs through successive goals, each of ``move_time`` s."""
+
+    def __init__(
+        self, start: FloatArray, goals: list[FloatArray], move_time: float, start_time: float
+    ) -> None:
+        self.points = [np.asarray(start, dtype=float)] + [np.asarray(g, float) for g in goals]
+        self.move_time = move_time
+        self.start_time = start_time
+
+    def __call__(self, t: float) -> Reference:
+        """The reference at time ``t`` (s)."""
+        tau = t - self.start_time
+        leg = int(np.clip(np.floor(tau / self.move_time), 0, len(self.points) - 2))
+        a, b = self.points[leg], self.points[leg + 1]
+        s = (tau - leg * self.move_time) / self.move_time
+        if tau < 0 or s > 1:
+            s_pos, s_vel, s_acc = (0.0 if tau < 0 else 1.0), 0.0, 0.0
+        else:
+            s_pos, s_vel, s_acc = quintic_blend(s)
+        delta = b - a
+        return Reference(
+            t, a + delta * s_pos, delta * s_vel / self.move_time,
+            delta * s_acc / self.move_time**2,
+        )
+
+
+def _vector(values: tuple[float, ...] | None, default: FloatArray, angle_mask: FloatArray,
+            name: str) -> FloatArray:
+    if values is None:
+        return default.copy()
+    arr = np.asarray(values, dtype=float)
+    if arr.shape != default.shape:
+        raise ValueError(f"task.{name} needs {default.size} values, got {arr.size}")
+    return np.where(angle_mask, np.deg2rad(arr), arr)
+
+
+def make_trajectory(task: TaskConfig, home: FloatArray, angle_mask: FloatArray) -> Trajectory:
+    """Build the trajectory of ``task`` around the system's ``home`` coordinates (SI)."""
+    mask = np.asarray(angle_mask, dtype=bool)
+    center = _vector(task.center, home, mask, "center")
+    if task.kind == "hover":
+        return Hover(center)
+    if task.kind == "trigonometric":
+        zeros = np.zeros_like(home)
+        return Trigonometric(
+            center,
+            _vector(task.amplitude, zeros, mask, "amplitude"),
+            np.asarray(_vector(task.frequency_hz, zeros, np.zeros_like(mask), "frequency_hz")),
+            np.deg2rad(np.asarray(task.phase_deg)) if task.phase_deg is not None else zeros,
+        )
+    goals = [task.goal] if task.kind == "quintic" else list(task.waypoints or [])
+    return Waypoints(
+        center, [_vector(g, home, mask, "goal") for g in goals], task.move_time_s,
+        task.start_time_s,
+    )
