@@ -1,0 +1,168 @@
+"""Backstepping outer loop of the ACTS on its inverse dynamic model (Erskine et al. 2018).
+
+Seed, "Backstepping Controller": the outer loop chooses the thrust vectors
+
+    f^d = D (Xdd_d + k_D e_dot + k_P e) + G_total,    e = X_d - X,
+
+with D and G_total from :meth:`multilift.envs.models.acts.ACTSModel.dynamics_terms`
+evaluated at the measured state; the onboard attitude loop of each quadrotor (inner
+loop, yaw held at 0) turns f_i^d into an orientation and a collective thrust. On the
+nominal model each coordinate's error obeys e'' + k_D e' + k_P e = 0.
+
+The gains' defaults live only in ``configs/controllers/acts_backstepping.yaml``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from importlib import resources
+from typing import Annotated, Any
+
+import numpy as np
+import yaml
+from numpy.typing import NDArray
+from pydantic import AfterValidator, BeforeValidator, PositiveFloat, ValidationError
+
+from multilift.controllers.base import Controller, Measurement
+from multilift.envs.config import StrictModel, validation_error_to_value_error
+from multilift.envs.models.acts import ACTSModel, state_error
+from multilift.envs.models.reference import Reference
+
+#: Gain blocks and their sizes: the load position x_p and the cable angles C.
+GAIN_BLOCKS = {"position": 3, "angles": 6}
+_N_STATE = sum(GAIN_BLOCKS.values())
+_GAINS_FILE = "controllers/acts_backstepping.yaml"
+
+
+def _expand_block(value: Any, block: str) -> Any:
+    """A scalar gain for ``block`` repeated over its coordinates, or the given sequence."""
+    size = GAIN_BLOCKS[block]
+    if isinstance(value, (int, float)):
+        return (value,) * size
+    if isinstance(value, Sequence) and len(value) != size:
+        raise ValueError(f"block {block!r} needs 1 or {size} gains, got {len(value)}")
+    return tuple(value)
+
+
+def _expand_gains(value: Any) -> Any:
+    """Normalise a gain spec (scalar, 9 values, or per-block mapping) to 9 values."""
+    if isinstance(value, (int, float)):
+        return (value,) * _N_STATE
+    if isinstance(value, Mapping):
+        if set(value) != set(GAIN_BLOCKS):
+            raise ValueError(
+                f"gain blocks must be exactly {sorted(GAIN_BLOCKS)}, got {sorted(value)}"
+            )
+        return sum((_expand_block(value[b], b) for b in GAIN_BLOCKS), ())
+    return value
+
+
+def _nine_gains(value: tuple[float, ...]) -> tuple[float, ...]:
+    if len(value) != _N_STATE:
+        raise ValueError(f"needs {_N_STATE} gains (3 position, 6 cable angles), got {len(value)}")
+    return value
+
+
+GainVector = Annotated[
+    tuple[PositiveFloat, ...], BeforeValidator(_expand_gains), AfterValidator(_nine_gains)
+]
+
+
+class BacksteppingGains(StrictModel):
+    """Outer-loop gains, one per coordinate of X = [x_p, phi_1, theta_1, ..., theta_3].
+
+    Each field accepts a scalar, 9 values, or ``{"position": ..., "angles": ...}`` with a
+    scalar or 3 (position) / 6 (angles) values per block.
+
+    Attributes:
+        k_p: Proportional gains k_P (9,), 1/s^2.
+        k_d: Derivative gains k_D (9,), 1/s.
+    """
+
+    k_p: GainVector
+    k_d: GainVector
+
+
+def _merge(base: Mapping[str, Any], update: Mapping[str, Any]) -> dict[str, Any]:
+    """Merge ``update`` over ``base``; per-block gain mappings merge key by key."""
+    out = dict(base)
+    for key, value in update.items():
+        if isinstance(value, Mapping) and isinstance(out.get(key), Mapping):
+            out[key] = {**out[key], **value}
+        else:
+            out[key] = value
+    return out
+
+
+def default_gains() -> dict[str, Any]:
+    """The shipped gains, read from ``configs/controllers/acts_backstepping.yaml``."""
+    ref = resources.files("multilift.configs").joinpath(_GAINS_FILE)
+    return yaml.safe_load(ref.read_text(encoding="utf-8"))
+
+
+class ACTSBackstepping(Controller):
+    """Backstepping on the ACTS inverse dynamic model; outputs thrust vectors (3, 3), N.
+
+    Args:
+        model: The nominal model the controller believes (may differ from the simulator).
+        gains: The outer-loop gains.
+    """
+
+    action_level = "thrust_vector"
+
+    def __init__(self, model: ACTSModel, gains: BacksteppingGains) -> None:
+        self.model = model
+        self.gains = gains
+        self._k_p = np.array(gains.k_p)
+        self._k_d = np.array(gains.k_d)
+
+    @classmethod
+    def from_config(
+        cls, model: ACTSModel, gains: Mapping[str, Any] | None = None
+    ) -> ACTSBackstepping:
+        """Build with the shipped gains, with ``gains`` merged over them.
+
+        Args:
+            model: The nominal model.
+            gains: Overrides, e.g. ``{"k_p": 20.0}`` or ``{"k_d": {"angles": 12.0}}``.
+
+        Raises:
+            ValueError: naming each unknown or invalid field.
+        """
+        try:
+            parsed = BacksteppingGains.model_validate(_merge(default_gains(), gains or {}))
+        except ValidationError as err:
+            raise validation_error_to_value_error(err, "backstepping gains") from None
+        return cls(model, parsed)
+
+    def compute(self, measurement: Measurement, reference: Reference) -> NDArray[np.float64]:
+        """Thrust vectors f_i^d (3, 3), N, world frame, from the measured state.
+
+        Args:
+            measurement: ``quad_pos`` (3, 3) m, ``quad_vel`` (3, 3) m/s, ``load_pos`` (3,)
+                m, ``load_vel`` (3,) m/s, world frame.
+            reference: Desired X (9,), m and rad, with its rates (m/s, rad/s) and
+                accelerations (m/s^2, rad/s^2).
+
+        Raises:
+            ValueError: on a missing measurement, wrong shapes, or a singular configuration.
+        """
+        missing = {"quad_pos", "quad_vel", "load_pos", "load_vel"} - set(measurement)
+        if missing:
+            raise ValueError(f"measurement lacks {sorted(missing)}")
+        X, X_dot = self.model.state_from_positions(
+            measurement["quad_pos"],
+            measurement["quad_vel"],
+            measurement["load_pos"],
+            measurement["load_vel"],
+        )
+        vel_d, acc_d = (np.asarray(v, dtype=float) for v in (reference.vel, reference.acc))
+        if vel_d.shape != (_N_STATE,) or acc_d.shape != (_N_STATE,):
+            raise ValueError(
+                f"reference vel and acc must have shape ({_N_STATE},), "
+                f"got {vel_d.shape} and {acc_d.shape}"
+            )
+        e = state_error(reference.pos, X)
+        # Seed, Backstepping Controller: f^d = D (Xdd_d + k_D e_dot + k_P e) + G.
+        X_ddot = acc_d + self._k_d * (vel_d - X_dot) + self._k_p * e
+        return self.model.inverse_dynamics(X, X_dot, X_ddot)

@@ -1,0 +1,482 @@
+"""ACTS: three quadrotors towing a point-mass load on three cables (Erskine et al. 2018).
+
+Pure numpy. Equations from the ACTS seed (``shared/seeds/acts-wrench-analysis-and-
+backstepping.txt``), sections "Geometric Modelling", "Kinematic Modelling", "Dynamic
+Modelling" and the appendix "Matrices". Conventions:
+
+- Cable i hangs from quadrotor i; its unit vector points from the load to quadrotor i,
+  ``u_i = [cos(phi_i) sin(theta_i), sin(phi_i) sin(theta_i), cos(theta_i)]``
+  (``phi_i`` azimuth, ``theta_i`` angle from the vertical, rad).
+- Controlled coordinates ``X = [x_p (3, m), C (6, rad)]`` with
+  ``C = [phi_1, theta_1, phi_2, theta_2, phi_3, theta_3]``.
+- Quadrotor coordinates ``x_Q = [x_1; x_2; x_3]`` (9, m); gravity ``g = [0, 0, -g]``.
+- Kinematics ``Xdot = J xdot_Q`` and ``Xddot = J xddot_Q + b``; the seed's appendix
+  matrix is ``J^{-1}`` (:meth:`ACTSModel.jacobian_inverse`).
+- Inverse dynamics ``f = D Xddot + G_total`` with ``f = [f_1 v_1; f_2 v_2; f_3 v_3]``
+  (9, N), see :meth:`ACTSModel.dynamics_terms` for the sign convention.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from multilift.envs.config import SystemConfig
+from multilift.envs.models.cable_system import CableSystemModel
+
+FloatArray = NDArray[np.float64]
+
+#: Below this, sin(theta_i) (a vertical cable) or |det W| (coplanar cables) is singular.
+SINGULAR_TOL = 1e-9
+
+
+def _array(value: ArrayLike, shape: tuple[int, ...], name: str) -> FloatArray:
+    """Return ``value`` as a float array of ``shape``, or raise ``ValueError`` naming it."""
+    arr = np.asarray(value, dtype=float)
+    if arr.shape != shape:
+        raise ValueError(f"{name} must have shape {shape}, got {arr.shape}")
+    return arr
+
+
+def _split_angles(C: ArrayLike) -> tuple[FloatArray, FloatArray]:
+    """Split C = [phi_1, theta_1, ...] (6,) into phi (3,) and theta (3,), rad."""
+    angles = _array(C, (6,), "C")
+    return angles[0::2], angles[1::2]
+
+
+def wrap_angle(angle: ArrayLike) -> FloatArray:
+    """Wrap angles (rad) to (-pi, pi]."""
+    return np.pi - np.mod(np.pi - np.asarray(angle, dtype=float), 2.0 * np.pi)
+
+
+def state_error(X_d: ArrayLike, X: ArrayLike) -> FloatArray:
+    """Tracking error e = X_d - X (9,), with the azimuth errors wrapped to (-pi, pi].
+
+    Args:
+        X_d: Desired coordinates [x_p (m), C (rad)] (9,).
+        X: Actual coordinates (9,).
+
+    Returns:
+        The error (9,): m for the load position, rad for the cable angles.
+    """
+    e = _array(X_d, (9,), "X_d") - _array(X, (9,), "X")
+    e[3::2] = wrap_angle(e[3::2])
+    return e
+
+
+def _tangents(C: ArrayLike) -> tuple[FloatArray, FloatArray]:
+    """Partial derivatives du_i/dphi_i and du_i/dtheta_i (rows, each (3, 3))."""
+    phi, theta = _split_angles(C)
+    cp, sp, ct, st = np.cos(phi), np.sin(phi), np.cos(theta), np.sin(theta)
+    u_phi = np.stack([-sp * st, cp * st, np.zeros(3)], axis=1)
+    u_theta = np.stack([cp * ct, sp * ct, -st], axis=1)
+    return u_phi, u_theta
+
+
+def _curvatures(C: ArrayLike) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Second partial derivatives of u_i: d2u/dphi2, d2u/dtheta2, d2u/dphi dtheta (3, 3)."""
+    phi, theta = _split_angles(C)
+    cp, sp, ct, st = np.cos(phi), np.sin(phi), np.cos(theta), np.sin(theta)
+    u_pp = np.stack([-cp * st, -sp * st, np.zeros(3)], axis=1)
+    u_tt = np.stack([-cp * st, -sp * st, -ct], axis=1)
+    u_pt = np.stack([-sp * ct, cp * ct, np.zeros(3)], axis=1)
+    return u_pp, u_tt, u_pt
+
+
+def unit_vectors(C: ArrayLike) -> FloatArray:
+    """Cable unit vectors u_i from the load to quadrotor i, one per row (3, 3).
+
+    Args:
+        C: Cable angles [phi_1, theta_1, phi_2, theta_2, phi_3, theta_3] (6,), rad.
+    """
+    phi, theta = _split_angles(C)
+    st = np.sin(theta)
+    return np.stack([np.cos(phi) * st, np.sin(phi) * st, np.cos(theta)], axis=1)
+
+
+def cable_angles(quad_pos: ArrayLike, load_pos: ArrayLike) -> FloatArray:
+    """Cable angles C (6,), rad, from measured positions (seed, Geometric Modelling).
+
+    theta_i = atan2(||r_i,xy||, r_iz) and phi_i = atan2(r_iy, r_ix) with
+    r_i = x_i - x_p. For a taut cable (||r_i|| = l_i) theta_i equals the seed's
+    acos((x_iz - x_pz) / l_i); measuring the length keeps it defined under noise, slack
+    or a wrong nominal length, and accurate near the vertical.
+
+    Args:
+        quad_pos: Quadrotor positions x_i (3, 3), m.
+        load_pos: Load position x_p (3,), m.
+    """
+    r = _array(quad_pos, (3, 3), "quad_pos") - _array(load_pos, (3,), "load_pos")
+    phi = np.arctan2(r[:, 1], r[:, 0])
+    theta = np.arctan2(np.hypot(r[:, 0], r[:, 1]), r[:, 2])
+    return np.stack([phi, theta], axis=1).ravel()
+
+
+def wrench_matrix(C: ArrayLike) -> FloatArray:
+    """Wrench matrix W = [u_1 u_2 u_3] (3, 3) of the point-mass load (seed, load dynamics)."""
+    return unit_vectors(C).T
+
+
+def _check_cables_not_vertical(C: ArrayLike) -> None:
+    """Raise ``ValueError`` where a cable is vertical: phi_i is undefined and J singular."""
+    _, theta = _split_angles(C)
+    vertical = np.flatnonzero(np.abs(np.sin(theta)) < SINGULAR_TOL)
+    if vertical.size:
+        raise ValueError(
+            f"cable(s) {(vertical + 1).tolist()} vertical (sin(theta) = 0): phi is "
+            "undefined and the kinematic Jacobian J is singular"
+        )
+
+
+def _check_cables_not_coplanar(C: ArrayLike) -> None:
+    """Raise ``ValueError`` when the cables are coplanar: W (and so J) is singular."""
+    if abs(np.linalg.det(wrench_matrix(C))) < SINGULAR_TOL:
+        raise ValueError(
+            "cables are coplanar: the wrench matrix W is singular, so the tensions "
+            "and the kinematic Jacobian J are undefined"
+        )
+
+
+def _wrench_matrix_inverse(C: ArrayLike) -> FloatArray:
+    """W^{-1} (3, 3); ``ValueError`` when the cables are coplanar."""
+    _check_cables_not_coplanar(C)
+    return np.linalg.inv(wrench_matrix(C))
+
+
+@dataclass(frozen=True, eq=False)
+class ACTSModel:
+    """Nominal kinematic and dynamic model of a 3-quadrotor, 3-cable ACTS.
+
+    Cable i hangs from quadrotor i. Build it with :meth:`from_config` or
+    :meth:`from_cable_model`; a controller's nominal model may differ from the simulator.
+
+    Attributes:
+        quad_mass: Quadrotor masses m_i (3,), kg.
+        lengths: Cable lengths l_i (3,), m.
+        load_mass: Load mass m_p, kg.
+        gravity: Gravity magnitude g, m/s^2 (acting along -z).
+    """
+
+    quad_mass: FloatArray
+    lengths: FloatArray
+    load_mass: float
+    gravity: float
+
+    def __post_init__(self) -> None:
+        for name in ("quad_mass", "lengths"):
+            arr = _array(getattr(self, name), (3,), name).copy()
+            if np.any(arr <= 0):
+                raise ValueError(f"{name} must be positive, got {arr.tolist()}")
+            arr.flags.writeable = False
+            object.__setattr__(self, name, arr)
+        for name in ("load_mass", "gravity"):
+            if not getattr(self, name) > 0:
+                raise ValueError(f"{name} must be positive, got {getattr(self, name)}")
+
+    @classmethod
+    def from_cable_model(cls, model: CableSystemModel) -> ACTSModel:
+        """Build from the general cable model; it must be 3 quadrotors, 3 cables, a point mass.
+
+        Raises:
+            ValueError: if the cable system is not an ACTS.
+        """
+        if (model.n, model.m, model.d) != (3, 3, 3):
+            raise ValueError(
+                "ACTSModel needs 3 quadrotors, 3 cables and a point-mass load, got "
+                f"n={model.n}, m={model.m}, load dof d={model.d}"
+            )
+        # n = m = 3 with 1-2 cables per quadrotor makes cable_quad a permutation.
+        return cls(
+            quad_mass=model.quad_mass,
+            lengths=model.lengths[np.argsort(model.cable_quad)],
+            load_mass=model.load_mass,
+            gravity=model.gravity,
+        )
+
+    @classmethod
+    def from_config(cls, cfg: SystemConfig) -> ACTSModel:
+        """Build from the system config that also builds the simulator."""
+        return cls.from_cable_model(CableSystemModel.from_config(cfg))
+
+    @property
+    def g_vec(self) -> FloatArray:
+        """Gravity vector g = [0, 0, -g] (3,), m/s^2."""
+        return np.array([0.0, 0.0, -self.gravity])
+
+    @property
+    def quad_mass_matrix(self) -> FloatArray:
+        """M_Q = blockdiag(m_1 I_3, m_2 I_3, m_3 I_3) (9, 9), kg (seed, appendix)."""
+        return np.diag(np.repeat(self.quad_mass, 3))
+
+    # --- geometry -------------------------------------------------------------------
+
+    def quad_positions(self, X: ArrayLike) -> FloatArray:
+        """Quadrotor positions x_i (3, 3), m, from X = [x_p (m), C (rad)] (9,).
+
+        Seed, Geometric Modelling: loop closure x_i = x_p + l_i u_i.
+        """
+        X = _array(X, (9,), "X")
+        return X[:3] + self.lengths[:, None] * unit_vectors(X[3:])
+
+    def direct_geometric_model(self, quad_pos: ArrayLike) -> FloatArray:
+        """Load position x_p (3,), m, from the quadrotor positions (3, 3), m.
+
+        Seed, Geometric Modelling: x_p = DGM(x_1, x_2, x_3), the intersection of the
+        spheres of radius l_i centred on the quadrotors lying below their plane.
+
+        Raises:
+            ValueError: if the quadrotors are collinear, their plane is vertical, or the
+                spheres do not meet (quadrotors too far apart for the cables).
+        """
+        p = _array(quad_pos, (3, 3), "quad_pos")
+        r2 = self.lengths**2
+        if np.linalg.norm(np.cross(p[1] - p[0], p[2] - p[0])) < SINGULAR_TOL:
+            raise ValueError("DGM undefined: the quadrotor positions are collinear")
+        # Trilateration frame: ex along 1->2, ey in the quadrotors' plane, ez normal.
+        d = np.linalg.norm(p[1] - p[0])
+        ex = (p[1] - p[0]) / d
+        a = p[2] - p[0]
+        i = ex @ a
+        j = np.linalg.norm(a - i * ex)
+        ey = (a - i * ex) / j
+        ez = np.cross(ex, ey)
+        if abs(ez[2]) < SINGULAR_TOL:
+            raise ValueError("DGM undefined: the quadrotors' plane is vertical")
+        x = (r2[0] - r2[1] + d**2) / (2.0 * d)
+        y = (r2[0] - r2[2] + i**2 + j**2) / (2.0 * j) - i * x / j
+        z2 = r2[0] - x**2 - y**2
+        if z2 < 0.0:
+            raise ValueError(
+                "DGM has no solution: the spheres of radius l_i around the quadrotors do "
+                "not meet (the quadrotors are too far apart for the cables)"
+            )
+        down = -np.sign(ez[2]) * ez
+        return p[0] + x * ex + y * ey + np.sqrt(z2) * down
+
+    def state_from_positions(
+        self,
+        quad_pos: ArrayLike,
+        quad_vel: ArrayLike,
+        load_pos: ArrayLike,
+        load_vel: ArrayLike,
+    ) -> tuple[FloatArray, FloatArray]:
+        """Controlled state X (9,) and its rate X_dot (9,) from measured positions.
+
+        X = [x_p, C(x_p, x_i)]. X_dot = [xdot_p, Cdot]: each cable's angle rates solve
+        the seed's DKM1 row xdot_i - xdot_p = l_i udot_i, with l_i the measured
+        distance. When the measurement satisfies the loop closure this equals
+        J(X) xdot_Q (seed, Kinematic Modelling).
+
+        Args:
+            quad_pos: Quadrotor positions (3, 3), m.
+            quad_vel: Quadrotor velocities (3, 3), m/s.
+            load_pos: Load position (3,), m.
+            load_vel: Load velocity (3,), m/s.
+
+        Returns:
+            X (m, rad) and X_dot (m/s, rad/s).
+
+        Raises:
+            ValueError: on a vertical cable (phi_i and its rate undefined).
+        """
+        quad_pos = _array(quad_pos, (3, 3), "quad_pos")
+        load_pos = _array(load_pos, (3,), "load_pos")
+        load_vel = _array(load_vel, (3,), "load_vel")
+        C = cable_angles(quad_pos, load_pos)
+        _check_cables_not_vertical(C)
+        dist = np.linalg.norm(quad_pos - load_pos, axis=1)
+        rel_vel = _array(quad_vel, (3, 3), "quad_vel") - load_vel
+        u_phi, u_theta = _tangents(C)
+        # u_phi and u_theta are orthogonal with norms sin(theta) and 1.
+        phi_dot = np.sum(u_phi * rel_vel, axis=1) / (dist * np.sin(C[1::2]) ** 2)
+        theta_dot = np.sum(u_theta * rel_vel, axis=1) / dist
+        C_dot = np.stack([phi_dot, theta_dot], axis=1).ravel()
+        return np.concatenate([load_pos, C]), np.concatenate([load_vel, C_dot])
+
+    # --- kinematics -----------------------------------------------------------------
+
+    def jacobian_inverse(self, X: ArrayLike) -> FloatArray:
+        """The seed's appendix matrix J^{-1} = d x_Q / d X (9, 9), with xdot_Q = J^{-1} Xdot.
+
+        Seed, Kinematic Modelling (DKM1): xdot_i = xdot_p + l_i udot_i.
+        """
+        X = _array(X, (9,), "X")
+        u_phi, u_theta = _tangents(X[3:])
+        J_inv = np.zeros((9, 9))
+        for i, l_i in enumerate(self.lengths):
+            rows = slice(3 * i, 3 * i + 3)
+            J_inv[rows, :3] = np.eye(3)
+            J_inv[rows, 3 + 2 * i] = l_i * u_phi[i]
+            J_inv[rows, 4 + 2 * i] = l_i * u_theta[i]
+        return J_inv
+
+    def jacobian(self, X: ArrayLike) -> FloatArray:
+        """Kinematic Jacobian J (9, 9), Xdot = J xdot_Q, m/s and rad/s from m/s.
+
+        Seed, Kinematic Modelling (DKM1), computed by solving J^{-1} J = I.
+
+        Raises:
+            ValueError: on a vertical cable or coplanar cables (J singular).
+        """
+        X = _array(X, (9,), "X")
+        _check_cables_not_vertical(X[3:])
+        _check_cables_not_coplanar(X[3:])
+        return np.linalg.solve(self.jacobian_inverse(X), np.eye(9))
+
+    def c(self, X: ArrayLike, X_dot: ArrayLike) -> FloatArray:
+        """Velocity term c (9,), m/s^2, of xddot_Q = J^{-1} Xddot + c.
+
+        Seed, Kinematic Modelling (DKM2): xddot_i = xddot_p + l_i uddot_i, whose
+        velocity part is l_i (u_phiphi phidot^2 + u_thetatheta thetadot^2
+        + 2 u_phitheta phidot thetadot).
+        """
+        X = _array(X, (9,), "X")
+        C_dot = _array(X_dot, (9,), "X_dot")[3:]
+        phi_dot, theta_dot = C_dot[0::2, None], C_dot[1::2, None]
+        u_pp, u_tt, u_pt = _curvatures(X[3:])
+        acc = u_pp * phi_dot**2 + u_tt * theta_dot**2 + 2.0 * u_pt * phi_dot * theta_dot
+        return (self.lengths[:, None] * acc).ravel()
+
+    def b(self, X: ArrayLike, X_dot: ArrayLike) -> FloatArray:
+        """Velocity term b (9,) of Xddot = J xddot_Q + b (seed, DKM2), m/s^2 and rad/s^2.
+
+        The seed's appendix b is garbled: its per-quadrotor blocks
+        -l_i [...] [phidot^2, thetadot^2, phidot thetadot] are the quadrotor-space
+        term c of :meth:`c`, not a term of Xddot, and the (2, 3) entry of each 3x3
+        matrix reads 0 where d2u/dphi dtheta gives -2 cos(phi) cos(theta). Derived
+        here from the loop closure: xddot_Q = J^{-1} Xddot + c, hence b = -J c.
+
+        Raises:
+            ValueError: where J is singular.
+        """
+        return -self.jacobian(X) @ self.c(X, X_dot)
+
+    # --- dynamics -------------------------------------------------------------------
+
+    def _external_force(self, external_force: ArrayLike | None) -> FloatArray:
+        if external_force is None:
+            return np.zeros(3)
+        return _array(external_force, (3,), "external_force")
+
+    def tensions(
+        self, X: ArrayLike, X_ddot: ArrayLike, external_force: ArrayLike | None = None
+    ) -> FloatArray:
+        """Cable tensions t (3,), N, that give the load its acceleration.
+
+        Seed, Dynamic Modelling (payload): m_p g + W t + w_e = m_p xddot_p, so
+        t = W^{-1}(m_p xddot_p - m_p g - w_e); the seed's "cable link" line
+        t = -W^{-1}(m_p g + w_e) is its static case.
+
+        Args:
+            X: State (9,), m and rad.
+            X_ddot: Its acceleration (9,); only xddot_p (m/s^2) matters.
+            external_force: External force w_e on the load (3,), N.
+
+        Raises:
+            ValueError: when the cables are coplanar (W singular).
+        """
+        X = _array(X, (9,), "X")
+        xdd_p = _array(X_ddot, (9,), "X_ddot")[:3]
+        w = self.load_mass * (xdd_p - self.g_vec) - self._external_force(external_force)
+        return _wrench_matrix_inverse(X[3:]) @ w
+
+    def tension_acceleration_matrix(self, X: ArrayLike) -> FloatArray:
+        """T_xddp (9, 9), kg: rows m_p u_i e_i^T W^{-1} on x_p, zero on C (seed, appendix).
+
+        Raises:
+            ValueError: when the cables are coplanar (W singular).
+        """
+        X = _array(X, (9,), "X")
+        u = unit_vectors(X[3:])
+        T = np.zeros((9, 9))
+        blocks = np.einsum("ia,ib->iab", u, _wrench_matrix_inverse(X[3:]))
+        T[:, :3] = self.load_mass * blocks.reshape(9, 3)
+        return T
+
+    def tension_gravity_term(
+        self, X: ArrayLike, external_force: ArrayLike | None = None
+    ) -> FloatArray:
+        """T_g (9,), N: blocks u_i e_i^T W^{-1}(m_p g + w_e) (seed, appendix).
+
+        Raises:
+            ValueError: when the cables are coplanar (W singular).
+        """
+        X = _array(X, (9,), "X")
+        load = self.load_mass * self.g_vec + self._external_force(external_force)
+        t_static = _wrench_matrix_inverse(X[3:]) @ load
+        return (unit_vectors(X[3:]) * t_static[:, None]).ravel()
+
+    def dynamics_terms(
+        self, X: ArrayLike, X_dot: ArrayLike, external_force: ArrayLike | None = None
+    ) -> tuple[FloatArray, FloatArray]:
+        """Matrices of the inverse dynamic model f = D Xddot + G_total (seed, IDM).
+
+        Quadrotor i: f_i v_i + m_i g - t_i u_i = m_i xddot_i; with
+        xddot_Q = J^{-1} Xddot + c and the tensions of :meth:`tensions`:
+        D = M_Q J^{-1} + T_xddp and G_total = M_Q (c - [g; g; g]) - T_g.
+
+        Sign convention: the seed writes f = D Xddot - G - T_g with
+        G = M_Q([g; g; g] + J^{-1} b) in its IDM, but f^d = D(...) + G in its
+        controller. Here G_total = -G - T_g absorbs both signs, so f = D Xddot + G_total
+        everywhere (with b = -J c, J^{-1} b = -c).
+
+        Args:
+            X: State (9,), m and rad.
+            X_dot: State rate (9,), m/s and rad/s.
+            external_force: External force w_e on the load (3,), N.
+
+        Returns:
+            D (9, 9) in kg (N per m/s^2; kg m per rad/s^2 on the angles) and
+            G_total (9,) in N.
+
+        Raises:
+            ValueError: when the cables are coplanar (W singular).
+        """
+        X = _array(X, (9,), "X")
+        M_Q = self.quad_mass_matrix
+        D = M_Q @ self.jacobian_inverse(X) + self.tension_acceleration_matrix(X)
+        g_stack = np.tile(self.g_vec, 3)
+        G_total = M_Q @ (self.c(X, X_dot) - g_stack) - self.tension_gravity_term(X, external_force)
+        return D, G_total
+
+    def inverse_dynamics(
+        self,
+        X: ArrayLike,
+        X_dot: ArrayLike,
+        X_ddot: ArrayLike,
+        external_force: ArrayLike | None = None,
+    ) -> FloatArray:
+        """Thrust vectors f_i v_i (3, 3), N, that produce X_ddot (seed, Dynamic Modelling).
+
+        Args:
+            X: State (9,), m and rad.
+            X_dot: State rate (9,), m/s and rad/s.
+            X_ddot: Desired state acceleration (9,), m/s^2 and rad/s^2.
+            external_force: External force w_e on the load (3,), N.
+
+        Raises:
+            ValueError: when the cables are coplanar (W singular).
+        """
+        D, G_total = self.dynamics_terms(X, X_dot, external_force)
+        return (D @ _array(X_ddot, (9,), "X_ddot") + G_total).reshape(3, 3)
+
+    def forward_dynamics(
+        self,
+        X: ArrayLike,
+        X_dot: ArrayLike,
+        thrust: ArrayLike,
+        external_force: ArrayLike | None = None,
+    ) -> FloatArray:
+        """State acceleration X_ddot (9,) under thrust vectors (3, 3), N: D^{-1}(f - G_total).
+
+        The inverse of :meth:`inverse_dynamics` (rigid, taut cables).
+
+        Raises:
+            ValueError: on a vertical cable or coplanar cables (D singular).
+        """
+        X = _array(X, (9,), "X")
+        _check_cables_not_vertical(X[3:])
+        D, G_total = self.dynamics_terms(X, X_dot, external_force)
+        return np.linalg.solve(D, _array(thrust, (3, 3), "thrust").ravel() - G_total)
