@@ -77,6 +77,8 @@ class ACTSEnv(CableTeamEnv):
 
     system = "acts"
     angle_mask = np.array([False] * 3 + [True] * 6)
+    coordinate_names = ("x_p", "y_p", "z_p", "phi_1", "theta_1", "phi_2", "theta_2", "phi_3",
+                        "theta_3")
     default_action_level = "thrust_vector"
 
     @cached_property

@@ -69,6 +69,8 @@ class CableTeamEnv(gym.Env):
     system: str = ""
     #: Which controller coordinates are angles (rad inside, deg in configs).
     angle_mask: FloatArray = np.zeros(0, dtype=bool)
+    #: Names of the controller coordinates, for plots.
+    coordinate_names: tuple[str, ...] = ()
     #: Default action level.
     default_action_level: str = "thrust_vector"
 

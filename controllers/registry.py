@@ -1,0 +1,69 @@
+"""Registry of baselines: name -> system, action level and a builder from the nominal config.
+
+Builders import their controller lazily, so listing the registry is cheap.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+from typing import Any
+
+from multilift.controllers.base import Controller
+from multilift.envs.config import SystemConfig
+
+
+@dataclass(frozen=True)
+class ControllerSpec:
+    """A registered baseline.
+
+    Attributes:
+        name: Registry name (``backstepping``).
+        system: The system it flies (``acts``).
+        action_level: The env action level it outputs.
+        description: One line for ``multilift list``.
+        build: ``build(nominal_config, gain_overrides) -> Controller``.
+    """
+
+    name: str
+    system: str
+    action_level: str
+    description: str
+    build: Callable[[SystemConfig, Mapping[str, Any] | None], Controller]
+
+
+def _acts_backstepping(cfg: SystemConfig, gains: Mapping[str, Any] | None) -> Controller:
+    from multilift.controllers.acts_backstepping import ACTSBackstepping
+    from multilift.envs.models.acts import ACTSModel
+
+    return ACTSBackstepping.from_config(ACTSModel.from_config(cfg), gains)
+
+
+def _flycrane_robust(cfg: SystemConfig, gains: Mapping[str, Any] | None) -> Controller:
+    from multilift.controllers.flycrane_robust import FlyCraneRobustController
+    from multilift.envs.models.flycrane import FlyCraneModel
+
+    return FlyCraneRobustController.from_config(FlyCraneModel.from_config(cfg), gains)
+
+
+CONTROLLERS: dict[str, ControllerSpec] = {
+    spec.name: spec
+    for spec in (
+        ControllerSpec(
+            "backstepping", "acts", "thrust_vector",
+            "ACTS backstepping on the inverse dynamic model (Erskine et al.)", _acts_backstepping,
+        ),
+        ControllerSpec(
+            "robust-kinematic", "flycrane", "velocity",
+            "Fly-Crane robust kinematic controller, H-inf tuned (Sanalitra et al.)",
+            _flycrane_robust,
+        ),
+    )
+}
+
+
+def get_controller_spec(name: str) -> ControllerSpec:
+    """Look up a baseline by name, with a clear error listing the known ones."""
+    if name not in CONTROLLERS:
+        raise ValueError(f"controller {name!r} is unknown; known: {sorted(CONTROLLERS)}")
+    return CONTROLLERS[name]

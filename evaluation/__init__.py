@@ -1,0 +1,1 @@
+"""Evaluation: metrics, scenarios x controllers x seeds benchmark runner, plots, CLI."""

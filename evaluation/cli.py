@@ -1,0 +1,129 @@
+"""The ``multilift`` command line: list, bench, wrench, tune, train."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Sequence
+
+
+def _cmd_list(args: argparse.Namespace) -> int:
+    from multilift.controllers.registry import CONTROLLERS
+    from multilift.envs.registration import ENV_IDS
+    from multilift.envs.scenario import load_scenario, scenario_names
+
+    print("Systems (Gymnasium ids):")
+    for env_id in ENV_IDS:
+        print(f"  {env_id}")
+    print("Controllers:")
+    for spec in CONTROLLERS.values():
+        print(f"  {spec.name:18s} {spec.system:9s} {spec.action_level:14s} {spec.description}")
+    print("Scenarios:")
+    for system in ("acts", "flycrane"):
+        for name in scenario_names(system):
+            print(f"  {name:26s} {load_scenario(name, system).description}")
+    return 0
+
+
+def _cmd_bench(args: argparse.Namespace) -> int:
+    from multilift.evaluation.runner import run_benchmark
+
+    doc = run_benchmark(
+        out_dir=args.out, systems=args.systems, controllers=args.controllers,
+        scenarios=args.scenarios, seeds=args.seeds, policy_path=args.policy,
+        video=args.video, experiments=False if args.no_experiments else None,
+    )
+    from pathlib import Path
+
+    print((Path(args.out) / "summary.md").read_text())
+    print(f"{len(doc['runs'])} runs written to {args.out}/ (results.json, results.csv, "
+          "summary.md, plots/)")
+    return 0
+
+
+def _cmd_wrench(args: argparse.Namespace) -> int:
+    from multilift.evaluation.wrench_report import format_wrench_report, plot_wrench, wrench_report
+
+    report = wrench_report(args.system, mass=args.mass)
+    if args.plot:
+        report["plots"] = [str(p) for p in plot_wrench(report, args.out)]
+    if args.json:
+        print(json.dumps(report, indent=2))
+    else:
+        print(format_wrench_report(report))
+    return 0
+
+
+def _cmd_tune(args: argparse.Namespace) -> int:
+    from multilift.evaluation.tune_report import format_tune_report, tune_report
+
+    report = tune_report(delta2=args.delta2, iota2=args.iota2, rho2=args.rho2, k_r=args.k_r)
+    print(json.dumps(report, indent=2) if args.json else format_tune_report(report))
+    return 0
+
+
+def _cmd_train(args: argparse.Namespace) -> int:
+    from multilift.training.sb3 import train_from_config
+
+    path = train_from_config(args.config, resume=args.resume)
+    print(f"model saved to {path}")
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The argument parser of ``multilift``."""
+    parser = argparse.ArgumentParser(
+        prog="multilift", description="Quadrotor teams carrying one load: envs and baselines."
+    )
+    sub = parser.add_subparsers(dest="command", required=True)
+    p = sub.add_parser("list", help="systems, controllers and scenarios")
+    p.set_defaults(func=_cmd_list)
+
+    p = sub.add_parser("bench", help="run controllers x scenarios x seeds (the main job)")
+    p.add_argument("--systems", nargs="+", help="systems to run (default: all in the suite)")
+    p.add_argument("--controllers", nargs="+", help="controllers to run")
+    p.add_argument("--scenarios", nargs="+", help="scenarios (system/name) to run")
+    p.add_argument("--seeds", type=int, help="seeds per (controller, scenario)")
+    p.add_argument("--out", default="results", help="output folder (default: results)")
+    p.add_argument("--policy", help="a stable-baselines3 model to evaluate instead")
+    p.add_argument("--video", action="store_true", help="also write videos of seed 0")
+    p.add_argument("--no-experiments", action="store_true",
+                   help="skip the limit experiments (dynamic limit, wrench limit)")
+    p.set_defaults(func=_cmd_bench)
+
+    p = sub.add_parser("wrench", help="capacity margin over a configuration sweep")
+    p.add_argument("system", choices=["acts"], help="the system")
+    p.add_argument("--mass", type=float, required=True, help="load mass (kg)")
+    p.add_argument("--json", action="store_true", help="machine-readable output")
+    p.add_argument("--plot", action="store_true", help="draw tension space, wrench set, gamma")
+    p.add_argument("--out", default="results/wrench", help="folder for --plot")
+    p.set_defaults(func=_cmd_wrench)
+
+    p = sub.add_parser("tune", help="Fly-Crane H-infinity gain (Theorem 1)")
+    p.add_argument("--delta2", type=float, default=0.055, help="bound (12) on ||dJ^T dJ||")
+    p.add_argument("--iota2", type=float, default=0.078, help="bound (13) on lambda_min(J^T J)")
+    p.add_argument("--rho2", type=float, default=0.01, help="bound (14) on ||Jdot^T Jdot||")
+    p.add_argument("--k-r", dest="k_r", type=float, default=15.0, help="velocity gain k_R")
+    p.add_argument("--json", action="store_true", help="machine-readable output")
+    p.set_defaults(func=_cmd_tune)
+
+    p = sub.add_parser("train", help="train a stable-baselines3 policy from a YAML config")
+    p.add_argument("config", help="training config (YAML)")
+    p.add_argument("--resume", action="store_true", help="continue from the saved model")
+    p.set_defaults(func=_cmd_train)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of the ``multilift`` command."""
+    args = build_parser().parse_args(argv)
+    try:
+        return int(args.func(args))
+    except ValueError as err:
+        print(f"multilift: error: {err}", file=sys.stderr)
+        return 2
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,148 @@
+"""The seeds' limit experiments, reproduced in simulation.
+
+- ``acts/dynamic-limit`` (ACTS seed, "Dynamic Trajectory"): 0.65 kg load, a lateral
+  sinusoid whose peak acceleration is raised step by step until the team fails (crash
+  or more than :data:`FAIL_POSITION_ERROR_M` from the reference), for several cable
+  configurations. The seed saw failures between 0.8 and 1.1 m/s^2.
+- ``acts/wrench-limit`` (ACTS seed, "Wrench Analysis - Results"): for loads 1.15 to
+  2.15 kg, theta of the symmetric configuration is raised slowly (a quintic ramp over
+  :data:`RAMP_TIME_S`) until the team loses control; theta_crash is reported beside
+  theta(gamma = 0) from the wrench library and beside the seed's table.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+from tqdm import tqdm
+
+from multilift.evaluation.runner import run_episode
+
+#: Distance (m) from the reference that counts as loss of control.
+FAIL_POSITION_ERROR_M = 0.3
+DYNAMIC_THETAS_DEG = (35.0, 45.0, 55.0)
+DYNAMIC_ACCELERATIONS = (0.5, 1.0, 1.5, 2.0, 3.0, 4.0, 5.0, 6.0, 8.0)
+DYNAMIC_AMPLITUDE_M = 0.5
+WRENCH_LOADS_KG = (1.15, 1.35, 1.65, 1.85, 2.05, 2.15)
+SEED_THETA_CRASH_DEG = dict(zip(WRENCH_LOADS_KG, (70, 65, 60, 55, 50, 35), strict=True))
+SEED_THETA_ZERO_DEG = dict(zip(WRENCH_LOADS_KG, (71, 67, 58, 51, 40, 34), strict=True))
+RAMP_START_DEG, RAMP_END_DEG, RAMP_TIME_S = 25.0, 85.0, 40.0
+
+
+def _symmetric(theta_deg: float, z: float = 1.0) -> list[float]:
+    return [0.0, 0.0, z, 0.0, theta_deg, 120.0, theta_deg, 240.0, theta_deg]
+
+
+def _failure_index(result: Any) -> int | None:
+    err = np.asarray(result.recorder.position_error)
+    over = np.nonzero(err > FAIL_POSITION_ERROR_M)[0]
+    if over.size:
+        return int(over[0])
+    return len(err) - 1 if result.metrics["crashed"] else None
+
+
+def dynamic_limit(seed: int = 0, progress: bool = False) -> list[dict[str, Any]]:
+    """Peak load acceleration at which backstepping first fails, per configuration."""
+    rows = []
+    for theta in tqdm(DYNAMIC_THETAS_DEG, desc="dynamic-limit", disable=not progress):
+        fail_acc, last_ok = None, None
+        for acc in DYNAMIC_ACCELERATIONS:
+            freq = np.sqrt(acc / DYNAMIC_AMPLITUDE_M) / (2 * np.pi)
+            scenario = {
+                "base": "dynamic-limit",
+                "name": f"acts/dynamic-limit-{theta:g}deg-{acc:g}",
+                "task": {
+                    "center": _symmetric(theta),
+                    "amplitude": [DYNAMIC_AMPLITUDE_M] + [0.0] * 8,
+                    "frequency_hz": [float(freq)] + [0.0] * 8,
+                },
+            }
+            res = run_episode("acts", "backstepping", scenario, seed,
+                              env_kwargs={"compute_capacity_margin": False})
+            if _failure_index(res) is not None:
+                fail_acc = acc
+                break
+            last_ok = acc
+        rows.append({
+            "theta_deg": theta, "max_ok_acceleration_m_s2": last_ok,
+            "fail_acceleration_m_s2": fail_acc, "seed_fail_range_m_s2": [0.8, 1.1],
+        })
+    return rows
+
+
+def wrench_limit(seed: int = 0, progress: bool = False) -> list[dict[str, Any]]:
+    """theta_crash in flight beside theta(gamma = 0) and the seed's table, per load."""
+    from multilift.envs.config import load_system_config
+    from multilift.envs.models.wrench import symmetric_theta_at_zero_margin
+
+    rows = []
+    for mass in tqdm(WRENCH_LOADS_KG, desc="wrench-limit", disable=not progress):
+        scenario = {
+            "base": "hover",
+            "name": f"acts/wrench-limit-{mass:g}kg",
+            "control_rate_hz": 100,
+            "payload_mass": mass,
+            "task": {
+                "kind": "quintic", "duration_s": RAMP_TIME_S + 2.0,
+                "center": _symmetric(RAMP_START_DEG), "goal": _symmetric(RAMP_END_DEG),
+                "move_time_s": RAMP_TIME_S, "start_time_s": 1.0,
+                "initial_noise": [0.0] * 9,
+            },
+        }
+        res = run_episode("acts", "backstepping", scenario, seed)
+        idx = _failure_index(res)
+        theta_ref = np.rad2deg(np.asarray(res.recorder.reference)[:, 4])
+        theta_crash = float(theta_ref[idx]) if idx is not None else None
+        cfg = load_system_config("acts", load={"mass": mass})
+        theta_zero = symmetric_theta_at_zero_margin(cfg)
+        rows.append({
+            "mass_kg": mass,
+            "theta_crash_deg": theta_crash,
+            "theta_gamma_zero_deg": theta_zero,
+            "error_deg": None if theta_crash is None or theta_zero is None
+            else theta_zero - theta_crash,
+            "seed_theta_crash_deg": SEED_THETA_CRASH_DEG[mass],
+            "seed_theta_gamma_zero_deg": SEED_THETA_ZERO_DEG[mass],
+        })
+    return rows
+
+
+EXPERIMENTS = {"acts/dynamic-limit": dynamic_limit, "acts/wrench-limit": wrench_limit}
+
+
+def run_experiments(
+    names: Sequence[str], systems: Sequence[str] | None, progress: bool
+) -> dict[str, Any]:
+    """Run the named experiments (filtered by system)."""
+    out = {}
+    for name in names:
+        if systems and name.partition("/")[0] not in systems:
+            continue
+        if name not in EXPERIMENTS:
+            raise ValueError(f"experiment {name!r} unknown; known: {sorted(EXPERIMENTS)}")
+        out[name] = EXPERIMENTS[name](progress=progress)
+    return out
+
+
+def _cell(v: Any) -> str:
+    if v is None:
+        return "-"
+    if isinstance(v, float):
+        return f"{v:.3g}"
+    return str(v)
+
+
+def experiments_markdown(results: dict[str, Any]) -> list[str]:
+    """Markdown tables of the experiments' rows."""
+    lines: list[str] = []
+    for name, rows in results.items():
+        if not rows:
+            continue
+        lines += [f"## {name}", ""]
+        keys = list(rows[0])
+        lines += ["| " + " | ".join(keys) + " |", "|" + "---|" * len(keys)]
+        lines += ["| " + " | ".join(_cell(r[k]) for k in keys) + " |" for r in rows]
+        lines.append("")
+    return lines

@@ -1,0 +1,114 @@
+"""Per-run metrics, named with their units (DESIGN.md "Evaluation").
+
+A :class:`RunRecorder` collects what each step reports; :meth:`RunRecorder.metrics`
+reduces it. Metrics that do not apply to a system are ``None`` (JSON ``null``).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+#: A run succeeds if it does not crash and its RMS load position error stays below this (m).
+SUCCESS_RMS_POSITION_M = 0.1
+#: A cable below this tension (N) counts as slack.
+SLACK_TENSION_N = 1e-3
+
+
+@dataclass
+class RunRecorder:
+    """Time series of one episode."""
+
+    angle_mask: np.ndarray
+    rigid_load: bool
+    coordinate_names: tuple[str, ...] = ()
+    time: list[float] = field(default_factory=list)
+    position_error: list[float] = field(default_factory=list)
+    coordinate_error: list[np.ndarray] = field(default_factory=list)
+    reference: list[np.ndarray] = field(default_factory=list)
+    actual: list[np.ndarray] = field(default_factory=list)
+    capacity_margin: list[float] = field(default_factory=list)
+    tension: list[np.ndarray] = field(default_factory=list)
+    thrust_norm: list[np.ndarray] = field(default_factory=list)
+    saturated: list[bool] = field(default_factory=list)
+    hinf_ratio: list[float] = field(default_factory=list)
+    crashed: bool = False
+    crash_time: float | None = None
+
+    def record(self, env: Any, info: dict[str, Any]) -> None:
+        """Append the state after one step (true state, not the measurement)."""
+        u = env.unwrapped
+        q, _ = u.coordinates(u.physical_state())
+        ref = u.reference()
+        err = ref.pos - q
+        err[self.angle_mask] = np.angle(np.exp(1j * err[self.angle_mask]))
+        self.time.append(info["time"])
+        self.position_error.append(info["position_error_m"])
+        self.coordinate_error.append(err)
+        self.reference.append(ref.pos.copy())
+        self.actual.append(ref.pos - err)  # angles unwrapped next to the reference
+        self.capacity_margin.append(info.get("capacity_margin", np.nan))
+        self.tension.append(np.asarray(info["cable_tension"]))
+        self.thrust_norm.append(np.linalg.norm(info["thrust"], axis=1))
+        self.saturated.append(bool(info["saturated"]))
+        if "hinf_ratio" in info:
+            self.hinf_ratio.append(float(info["hinf_ratio"]))
+
+    def mark_crash(self, time: float) -> None:
+        """The episode terminated on a crash at ``time`` (s)."""
+        self.crashed, self.crash_time = True, time
+
+    def metrics(self) -> dict[str, Any]:
+        """Reduce the series to the named metrics."""
+        t = np.asarray(self.time)
+        dt = float(np.median(np.diff(t))) if t.size > 1 else 0.0
+        pos = np.asarray(self.position_error)
+        err = np.asarray(self.coordinate_error)
+        tension = np.asarray(self.tension)
+        gamma = np.asarray(self.capacity_margin, dtype=float)
+        angles = np.rad2deg(err[:, self.angle_mask]) if err.size else np.zeros((0, 0))
+        if self.rigid_load:
+            attitude = angles[:, :3]
+            cable_angles = angles[:, 3:]
+        else:
+            attitude, cable_angles = None, angles
+        slack = tension < SLACK_TENSION_N
+        slack_events = int(np.sum(slack[1:] & ~slack[:-1])) if tension.shape[0] > 1 else 0
+        rms_pos = _rms(pos)
+        return {
+            "rms_position_error_m": rms_pos,
+            "max_position_error_m": float(np.max(pos)) if pos.size else None,
+            "rms_attitude_error_deg": None if attitude is None else _rms_vec(attitude),
+            "rms_angle_error_deg": _rms_vec(cable_angles),
+            "min_capacity_margin": _finite_min(gamma),
+            "time_below_zero_margin_s": float(np.sum(gamma < 0) * dt) if gamma.size else None,
+            "thrust_saturation_fraction": float(np.mean(self.saturated)) if self.saturated else None,
+            "min_tension_n": float(np.min(tension)) if tension.size else None,
+            "slack_events": slack_events,
+            "effort": float(np.mean(np.sum(self.thrust_norm, axis=1))) if self.thrust_norm else None,
+            "success": bool(not self.crashed and rms_pos is not None
+                            and rms_pos < SUCCESS_RMS_POSITION_M),
+            "crashed": self.crashed,
+            "crash_time_s": self.crash_time,
+            "hinf_ratio_max": float(np.max(self.hinf_ratio)) if self.hinf_ratio else None,
+            "wrench_estimation_error": None,
+            "duration_s": float(t[-1]) if t.size else 0.0,
+        }
+
+
+def _rms(x: np.ndarray) -> float | None:
+    return float(np.sqrt(np.mean(np.square(x)))) if x.size else None
+
+
+def _rms_vec(x: np.ndarray | None) -> float | None:
+    """RMS over time of the Euclidean norm of each row."""
+    if x is None or x.size == 0:
+        return None
+    return float(np.sqrt(np.mean(np.sum(np.square(x), axis=1))))
+
+
+def _finite_min(x: np.ndarray) -> float | None:
+    finite = x[np.isfinite(x)]
+    return float(np.min(finite)) if finite.size else None
