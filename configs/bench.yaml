@@ -11,6 +11,13 @@ runs:
       - acts/trig-30hz-noise
       - acts/quintic
       - acts/mass-error
+  - system: flycrane
+    controllers: [robust-kinematic]
+    scenarios:
+      - flycrane/nominal
+      - flycrane/cable-error
+      - flycrane/disturbance
+      - flycrane/fast
 experiments:
   - acts/dynamic-limit
   - acts/wrench-limit

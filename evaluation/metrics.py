@@ -33,7 +33,8 @@ class RunRecorder:
     tension: list[np.ndarray] = field(default_factory=list)
     thrust_norm: list[np.ndarray] = field(default_factory=list)
     saturated: list[bool] = field(default_factory=list)
-    hinf_ratio: list[float] = field(default_factory=list)
+    eq_norm: list[float] = field(default_factory=list)
+    w_norm: list[float] = field(default_factory=list)
     crashed: bool = False
     crash_time: float | None = None
 
@@ -53,8 +54,9 @@ class RunRecorder:
         self.tension.append(np.asarray(info["cable_tension"]))
         self.thrust_norm.append(np.linalg.norm(info["thrust"], axis=1))
         self.saturated.append(bool(info["saturated"]))
-        if "hinf_ratio" in info:
-            self.hinf_ratio.append(float(info["hinf_ratio"]))
+        if "eq_norm" in info:
+            self.eq_norm.append(float(info["eq_norm"]))
+            self.w_norm.append(float(info["w_norm"]))
 
     def mark_crash(self, time: float) -> None:
         """The episode terminated on a crash at ``time`` (s)."""
@@ -92,10 +94,26 @@ class RunRecorder:
                             and rms_pos < SUCCESS_RMS_POSITION_M),
             "crashed": self.crashed,
             "crash_time_s": self.crash_time,
-            "hinf_ratio_max": float(np.max(self.hinf_ratio)) if self.hinf_ratio else None,
+            "hinf_ratio_max": self.l2_gain_max(),
             "wrench_estimation_error": None,
             "duration_s": float(t[-1]) if t.size else 0.0,
         }
+
+
+    def l2_gain_max(self, skip_s: float = 1.0) -> float | None:
+        """max_t sqrt(int_0^t |e_q|^2 / int_0^t |w|^2): the finite-horizon L2 gain.
+
+        Theorem 1 of the Fly-Crane seed bounds this by gamma (eq. (15) read in the
+        L2 sense of its proof, eq. (30)); the first ``skip_s`` seconds are left out of
+        the maximum (not of the integrals), where both integrals are near zero.
+        """
+        if not self.eq_norm:
+            return None
+        t = np.asarray(self.time)
+        e2 = np.cumsum(np.square(self.eq_norm))
+        w2 = np.cumsum(np.square(self.w_norm))
+        ok = (t >= t[0] + skip_s) & (w2 > 0)
+        return float(np.max(np.sqrt(e2[ok] / w2[ok]))) if np.any(ok) else None
 
 
 def _rms(x: np.ndarray) -> float | None:

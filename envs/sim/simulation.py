@@ -74,8 +74,13 @@ class CableSimulation:
             raise ValueError(f"action_level={action_level!r} must be one of {inner_loop.LEVELS}")
         if action_level == "rotor" and fidelity != "rigid_body":
             raise ValueError("action_level='rotor' needs fidelity='rigid_body'")
+        if not (np.isfinite(control_rate_hz) and control_rate_hz > 0):
+            raise ValueError(
+                f"control_rate_hz={control_rate_hz} must be a positive rate (Hz) dividing "
+                f"physics.rate_hz={cfg.physics.rate_hz}"
+            )
         ratio = cfg.physics.rate_hz / control_rate_hz
-        if control_rate_hz <= 0 or abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
+        if abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
             raise ValueError(
                 f"control_rate_hz={control_rate_hz} must divide physics.rate_hz="
                 f"{cfg.physics.rate_hz} (allowed: {cfg.physics.rate_hz}/k for integer k >= 1)"
@@ -157,6 +162,16 @@ class CableSimulation:
     def dt(self) -> float:
         """Control period (s)."""
         return self.timestep * self.n_substeps
+
+    @property
+    def quad_dof_addresses(self) -> NDArray[np.int64]:
+        """First dof (qvel) address of each quadrotor's translation (n,)."""
+        return self._adr[:, 1].copy()
+
+    @property
+    def last_command(self) -> FloatArray:
+        """The physical command held during the last :meth:`step` (n, 3 or 4)."""
+        return self._command.copy()
 
     def reset(
         self,

@@ -1,0 +1,46 @@
+# Fly-Crane scenarios (names flycrane/<key>): the seed's four experiments, and hover.
+# Task coordinates: q = [p_L (m, 3), eta_L = (phi, theta, psi) (deg, ZYX), alpha (deg, 3)].
+# The seed's target: p_L = (0.28, -0.06, 0.7) m, eta_L = (8, 13, 53) deg,
+# alpha = (32, 20, 62) deg reached in T = 20 s. Our start is the shipped home (load 1 m up,
+# level, alpha = 60 deg): the seed's start configuration is not given; from home the
+# quintic keeps every cable taut (positive static tensions all along; see the tests).
+hover:
+  description: Hold the home configuration (RL default task)
+  control_rate_hz: 100
+  task: {kind: hover, duration_s: 10.0}
+
+nominal: &nominal
+  description: "Experiment 1: nominal model, quintic to the seed's target in 20 s"
+  control_rate_hz: 100
+  measurement: {rate_hz: 120, latency_s: 0.005}
+  task: &reach
+    kind: quintic
+    duration_s: 26.0
+    start_time_s: 1.0
+    move_time_s: 20.0
+    goal: [0.28, -0.06, 0.7, 8.0, 13.0, 53.0, 32.0, 20.0, 62.0]
+    initial_noise: [0, 0, 0, 0, 0, 0, 0, 0, 0]
+
+cable-error:
+  <<: *nominal
+  description: "Experiment 2: nominal cable lengths +10 %"
+  model_error: {cable_length_scale: 1.1}
+
+disturbance:
+  <<: *nominal
+  description: "Experiment 3: +[1.7, 1.7, 1.7] N added at each vehicle's low level from 10 s"
+  disturbance: {low_level_force_n: [1.7, 1.7, 1.7], start_time_s: 10.0}
+
+fast:
+  <<: *nominal
+  description: "Experiment 4: fast legs, up to ~3 m/s^2 and ~1.5 m/s, then the target"
+  task:
+    kind: waypoints
+    duration_s: 12.0
+    start_time_s: 1.0
+    move_time_s: 1.6
+    waypoints:
+      - [-0.5, -0.4, 1.0, 0.0, 0.0, 0.0, 60.0, 60.0, 60.0]
+      - [0.5, 0.4, 1.0, 0.0, 0.0, 30.0, 60.0, 60.0, 60.0]
+      - [0.28, -0.06, 0.7, 8.0, 13.0, 53.0, 32.0, 20.0, 62.0]
+    initial_noise: [0, 0, 0, 0, 0, 0, 0, 0, 0]

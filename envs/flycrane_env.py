@@ -1,0 +1,138 @@
+"""``multilift/FlyCrane-v0``: three quadrotors, six cables in pairs, a rigid platform."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from functools import cached_property
+from typing import Any
+
+import mujoco
+import numpy as np
+from numpy.typing import NDArray
+
+from multilift.envs.base_env import CableTeamEnv, wrap_angles
+from multilift.envs.config import SystemConfig
+from multilift.envs.models.flycrane import (
+    FlyCraneModel,
+    rotation_from_euler,
+    rotation_from_quaternion,
+)
+
+FloatArray = NDArray[np.float64]
+
+
+class FlyCraneEnv(CableTeamEnv):
+    """Fly-Crane (Sanalitra, Savino, Tognon, Cortes, Franchi).
+
+    ## Description
+    Three quadrotors (1.03 kg) carry a rigid triangular platform (0.338 kg) on six
+    1.2 m cables, two per quadrotor meeting at its centre of mass: a statically rigid
+    (force-closed) system whose configuration is q = [p_L, eta_L, alpha] (load position,
+    ZYX Euler angles, the three cable-pair angles). The task is to make q follow a
+    reference (reach a pose, a quintic move, a fast trajectory).
+
+    ## Action Space
+    ``Box(-1, 1, (9,))``: per quadrotor a reference velocity v* (m/s, scaled by
+    ``quadrotor.max_velocity``) tracked onboard by u = k_R (v* - v) at the physics rate
+    (``action_level="velocity"``, the seed's inner loop, eq. (6)); ``acceleration``,
+    ``thrust_vector`` and ``rotor`` are available too.
+
+    ## Observation Space
+    ``Box(-inf, inf, (57,), float32)`` (rigid-body quadrotors): e_q = q_d - q (9, m and
+    rad), e_qdot (9), qddot_d (9), quadrotor positions relative to the load (9),
+    quadrotor velocities (9), load velocity (3), thrust axes (9).
+
+    ## Rewards
+    As ACTS-v0: ``reward_alive``, ``reward_position`` (-2 |e_p|), ``reward_angle``
+    (-0.5 |[e_eta, e_alpha]|), ``reward_effort``; they sum to the reward.
+
+    ## Starting State
+    At rest at the reference's start (+-2 cm, +-2 deg), cables taut, quadrotors trimmed.
+    The seed's take-off and lift phase (vehicles under independent position control) is
+    not simulated.
+
+    ## Episode End
+    ``terminated`` on a crash (contacts between quadrotors or with the ground, the
+    platform on the ground, divergence, 2 m from the reference); ``truncated`` at the
+    task's ``duration_s``.
+
+    ## Info
+    As ACTS-v0, plus ``eq_norm`` (||e_q||), ``w_norm`` (||w|| of eq. (11) with the true
+    J, the nominal J_hat and d = vdot_R - u measured), and ``hinf_ratio`` = ||e_q||/||w||.
+
+    ## Arguments
+    As ACTS-v0, with ``config`` merged over ``configs/flycrane.yaml`` and scenarios
+    ``flycrane/<name>`` (default ``flycrane/hover``).
+
+    ## Version History
+    - v0: first release.
+    """
+
+    system = "flycrane"
+    angle_mask = np.array([False] * 3 + [True] * 6)
+    coordinate_names = ("x_L", "y_L", "z_L", "phi", "theta", "psi", "alpha_1", "alpha_2",
+                        "alpha_3")
+    default_action_level = "velocity"
+
+    @cached_property
+    def nominal_model(self) -> FlyCraneModel:
+        """The kinematic model of the nominal config (what the controller believes)."""
+        return FlyCraneModel.from_config(self.nominal_config())
+
+    @cached_property
+    def true_model(self) -> FlyCraneModel:
+        """The kinematic model of the simulated system."""
+        return FlyCraneModel.from_config(self.config)
+
+    def _home_coordinates(self, cfg: SystemConfig) -> FloatArray:
+        return FlyCraneModel.from_config(cfg).q_home
+
+    def _positions_from_coordinates(
+        self, q: FloatArray, cfg: SystemConfig
+    ) -> tuple[FloatArray, FloatArray, FloatArray]:
+        model = FlyCraneModel.from_config(cfg)
+        quat = np.empty(4)
+        mujoco.mju_mat2Quat(quat, rotation_from_euler(q[3:6]).reshape(-1))
+        return model.forward_kinematics(q), np.asarray(q[:3]), quat
+
+    def coordinates(self, measurement: Mapping[str, FloatArray]) -> tuple[FloatArray, FloatArray]:
+        """q and q_dot of a measured state, through the nominal model (q_dot = J^-1 v_R)."""
+        model = self.nominal_model
+        rot = rotation_from_quaternion(measurement["load_quat"])
+        q = model.configuration_from_poses(measurement["quad_pos"], measurement["load_pos"], rot)
+        q_dot = np.linalg.solve(model.jacobian(q), np.asarray(measurement["quad_vel"]).ravel())
+        return q, q_dot
+
+    def _info(self, action: FloatArray, crashed: bool) -> dict[str, Any]:
+        info = super()._info(action, crashed)
+        info.update(self._hinf_terms())
+        return info
+
+    def _hinf_terms(self) -> dict[str, float]:
+        """||e_q||, ||w|| of eq. (11) and their ratio, from the true state."""
+        state = self.sim.physical_state()
+        true = self.true_model
+        rot = rotation_from_quaternion(state["load_quat"])
+        q = true.configuration_from_poses(state["quad_pos"], state["load_pos"], rot)
+        J = true.jacobian(q)
+        v_r = state["quad_vel"].ravel()
+        q_dot = np.linalg.solve(J, v_r)
+        ref = self._reference
+        e_q = wrap_angles(ref.pos - q, self.angle_mask)
+        delta_j = self.nominal_model.jacobian(q) - J
+        # d = vdot_R - u: what the low level does not deliver (eq. (7)), measured.
+        qacc = self.sim.data.qacc
+        vdot = np.concatenate([qacc[va: va + 3] for va in self.sim.quad_dof_addresses])
+        command = self.sim.last_command.ravel()
+        u = self.config.quadrotor.velocity_gain * (command - v_r) if (
+            self.action_level == "velocity") else vdot
+        d = vdot - u
+        # Eq. (11): w = qdd_d + J^-1 ((Jdot - k_R dJ) qdot_d - d).
+        k_r = self.config.quadrotor.velocity_gain
+        rhs = (true.jacobian_dot(q, q_dot) - k_r * delta_j) @ ref.vel - d
+        w = ref.acc + np.linalg.solve(J, rhs)
+        eq_norm, w_norm = float(np.linalg.norm(e_q)), float(np.linalg.norm(w))
+        return {
+            "eq_norm": eq_norm, "w_norm": w_norm,
+            "hinf_ratio": eq_norm / w_norm if w_norm > 1e-9 else float("nan"),
+        }
