@@ -1,0 +1,129 @@
+"""Robust kinematic controller of the Fly-Crane (Sanalitra et al., eq. (5)).
+
+The outer loop maps the configuration error to reference velocities of the three
+quadrotors,
+
+    v_R* = J_hat(q) (K_q e_q + q_dot_d),    K_q = k_q I_9,    e_q = q_d - q,
+
+with q = [p_L, eta_L, alpha] obtained from the measured poses through the nominal
+model's inverse kinematics and J_hat its Jacobian. Each quadrotor tracks v_R* onboard
+with u = k_R (v_R* - v_R) (6) (the simulator's ``velocity`` action level). The gain k_q
+can be tuned by :func:`multilift.controllers.hinf_tuning.tune_hinf_gain` (Theorem 1).
+
+The gain's default lives only in ``configs/controllers/flycrane_robust.yaml``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from importlib import resources
+from typing import Any
+
+import numpy as np
+import yaml
+from numpy.typing import ArrayLike, NDArray
+from pydantic import PositiveFloat, ValidationError
+
+from multilift.controllers.base import Controller, Measurement
+from multilift.envs.config import StrictModel, validation_error_to_value_error
+from multilift.envs.models.flycrane import (
+    ANGLE_INDICES,
+    N_QUADS,
+    Q_DIM,
+    FlyCraneModel,
+    rotation_from_quaternion,
+    wrap_angle,
+)
+from multilift.envs.models.reference import Reference
+
+_GAINS_FILE = "controllers/flycrane_robust.yaml"
+#: Measurement keys the controller reads.
+REQUIRED_KEYS = ("quad_pos", "load_pos", "load_quat")
+
+
+class FlyCraneRobustGains(StrictModel):
+    """Gain of eq. (5).
+
+    Attributes:
+        k_q: Configuration gain, K_q = k_q I_9 (1/s).
+    """
+
+    k_q: PositiveFloat
+
+
+def default_gains() -> dict[str, Any]:
+    """The shipped gains, read from ``configs/controllers/flycrane_robust.yaml``."""
+    ref = resources.files("multilift.configs").joinpath(_GAINS_FILE)
+    return yaml.safe_load(ref.read_text(encoding="utf-8"))
+
+
+def configuration_error(q_desired: ArrayLike, q: ArrayLike) -> NDArray[np.float64]:
+    """e_q = q_d - q (9,), with the Euler and cable-pair angle errors wrapped to [-pi, pi).
+
+    Raises:
+        ValueError: unless both are 9-vectors.
+    """
+    q_desired, q = np.asarray(q_desired, dtype=float), np.asarray(q, dtype=float)
+    if q_desired.shape != (Q_DIM,) or q.shape != (Q_DIM,):
+        raise ValueError(f"q_d and q must be (9,), got {q_desired.shape} and {q.shape}")
+    err = q_desired - q
+    err[ANGLE_INDICES] = wrap_angle(err[ANGLE_INDICES])
+    return err
+
+
+class FlyCraneRobustController(Controller):
+    """Robust kinematic outer loop (5); outputs reference velocities v_R* (3, 3), m/s.
+
+    Args:
+        model: The nominal model the controller believes (J_hat and the inverse map).
+        gains: The configuration gain k_q.
+    """
+
+    action_level = "velocity"
+
+    def __init__(self, model: FlyCraneModel, gains: FlyCraneRobustGains) -> None:
+        self.model = model
+        self.gains = gains
+
+    @classmethod
+    def from_config(
+        cls, model: FlyCraneModel, gains: Mapping[str, Any] | None = None
+    ) -> FlyCraneRobustController:
+        """Build with the shipped gain, with ``gains`` merged over it.
+
+        Args:
+            model: The nominal model.
+            gains: Overrides, e.g. ``{"k_q": 0.5}``.
+
+        Raises:
+            ValueError: naming each unknown or invalid field.
+        """
+        try:
+            parsed = FlyCraneRobustGains.model_validate({**default_gains(), **(gains or {})})
+        except ValidationError as err:
+            raise validation_error_to_value_error(err, "flycrane_robust gains") from None
+        return cls(model, parsed)
+
+    def configuration(self, measurement: Measurement) -> NDArray[np.float64]:
+        """Measured configuration q (9,) through the nominal inverse kinematics.
+
+        Raises:
+            ValueError: if a required key is missing or the poses are infeasible.
+        """
+        missing = [k for k in REQUIRED_KEYS if k not in measurement]
+        if missing:
+            raise ValueError(f"measurement lacks {missing} (needs {list(REQUIRED_KEYS)})")
+        rot = rotation_from_quaternion(measurement["load_quat"])
+        return self.model.configuration_from_poses(
+            measurement["quad_pos"], measurement["load_pos"], rot
+        )
+
+    def compute(self, measurement: Measurement, reference: Reference) -> NDArray[np.float64]:
+        """Reference velocities v_R* (3, 3), m/s, world frame; row k is quadrotor k."""
+        q = self.configuration(measurement)
+        q_dot_d = np.asarray(reference.vel, dtype=float)
+        if q_dot_d.shape != (Q_DIM,):
+            raise ValueError(f"reference.vel must be (9,) for the Fly-Crane, got {q_dot_d.shape}")
+        e_q = configuration_error(reference.pos, q)
+        v_ref = self.model.jacobian(q) @ (self.gains.k_q * e_q + q_dot_d)  # eq. (5)
+        return v_ref.reshape(N_QUADS, 3)

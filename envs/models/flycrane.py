@@ -1,0 +1,391 @@
+"""Fly-Crane kinematics: three quadrotors, six cables in pairs, one rigid platform.
+
+Pure numpy. Seed: Sanalitra et al., "Full-pose manipulation control of a
+cable-suspended load with multiple UAVs under uncertainties", eqs. (1)-(3).
+
+Conventions:
+
+- Configuration ``q = [p_L, eta_L, alpha]`` in R^9: load position p_L (m, world frame),
+  ZYX Euler angles ``eta_L = [phi, theta, psi]`` (rad) with
+  ``R_L = Rz(psi) Ry(theta) Rx(phi)`` (load frame to world), and the three cable-pair
+  angles ``alpha`` (rad). ``q_dot = [v_L, eta_L_dot, alpha_dot]`` (Euler rates, not the
+  angular velocity).
+- Quadrotor k holds cables ``i = 2k`` and ``j = 2k + 1``, anchored at B_i and B_j in the
+  load plane z_L = 0; ``e_k`` is the unit vector of B_i B_j and ``n_k = z_L x e_k``.
+- ``beta_k`` is the angle at B_i between B_i B_j and B_i O_Rk, from the triangle
+  (B_i, B_j, O_Rk) with sides (|B_i B_j|, l_j, l_i) by the law of cosines.
+- ``alpha_k`` is the dihedral angle of the cable plane (B_i, B_j, O_Rk), turned
+  right-handedly about e_k from the half-plane of the load plane on the ``n_k`` side:
+  0 puts the quadrotor in the load plane on the n_k side, pi/2 straight above the line
+  B_i B_j (in the load frame). With each pair ordered clockwise seen from +z_L, as in
+  ``configs/flycrane.yaml``, the n_k side is the outside of the platform.
+- The cable unit vectors follow :class:`~multilift.envs.models.cable_system.CableSystemModel`:
+  from the anchor to the quadrotor, in the world frame.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+from typing import NamedTuple
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from multilift.envs.config import FlyCraneHome, PositionsHome, SystemConfig
+
+FloatArray = NDArray[np.float64]
+
+N_QUADS = 3
+N_CABLES = 6
+Q_DIM = 9
+#: Slices of q: load position, Euler angles, cable-pair angles.
+POS, EULER, ALPHA = slice(0, 3), slice(3, 6), slice(6, 9)
+#: Indices of q that are angles (wrapped when differenced).
+ANGLE_INDICES = np.arange(3, 9)
+
+_Z_AXIS = np.array([0.0, 0.0, 1.0])
+_AXES = np.eye(3)
+_UNIT = np.eye(3, dtype=int)
+#: Factors of R = Rz(psi) Ry(theta) Rx(phi), left to right, as indices into eta.
+_EULER_FACTOR_ORDER = (2, 1, 0)
+
+
+# --------------------------------------------------------------------------- rotations
+
+
+def _skew(v: FloatArray) -> FloatArray:
+    """Cross-product matrix [v]x, so that [v]x w = v x w."""
+    return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
+
+
+def _axis_rotation(axis: int, angle: float) -> FloatArray:
+    """Rotation Rx, Ry or Rz (axis 0, 1, 2) by ``angle`` (rad)."""
+    c, s = np.cos(angle), np.sin(angle)
+    if axis == 0:
+        return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
+    if axis == 1:
+        return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
+    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+
+
+def rotation_from_euler(eta: ArrayLike) -> FloatArray:
+    """ZYX Euler angles [phi, theta, psi] (rad) to R = Rz(psi) Ry(theta) Rx(phi)."""
+    phi, theta, psi = np.asarray(eta, dtype=float)
+    return _axis_rotation(2, psi) @ _axis_rotation(1, theta) @ _axis_rotation(0, phi)
+
+
+def euler_from_rotation(rot: ArrayLike) -> FloatArray:
+    """Inverse of :func:`rotation_from_euler` on phi, psi in (-pi, pi], |theta| < pi/2.
+
+    Raises:
+        ValueError: at the ZYX Euler singularity |theta| = pi/2 (gimbal lock).
+    """
+    r = np.asarray(rot, dtype=float)
+    cos_theta = np.hypot(r[0, 0], r[1, 0])
+    if cos_theta < 1e-9:
+        raise ValueError("load orientation is at the ZYX Euler singularity theta = +-90 deg")
+    phi = np.arctan2(r[2, 1], r[2, 2])
+    psi = np.arctan2(r[1, 0], r[0, 0])
+    return np.array([phi, np.arctan2(-r[2, 0], cos_theta), psi])
+
+
+def rotation_from_quaternion(quat: ArrayLike) -> FloatArray:
+    """Unit quaternion (w, x, y, z) to a rotation matrix; it is normalised first.
+
+    Raises:
+        ValueError: if the quaternion is not 4 finite numbers of non-zero norm.
+    """
+    qv = np.asarray(quat, dtype=float)
+    norm = np.linalg.norm(qv) if qv.shape == (4,) else 0.0
+    if not np.isfinite(norm) or norm < 1e-12:
+        raise ValueError(f"load_quat must be 4 finite numbers (w, x, y, z), got {quat!r}")
+    w, x, y, z = qv / norm
+    return np.array(
+        [
+            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
+            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
+            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
+        ]
+    )
+
+
+def wrap_angle(angle: ArrayLike) -> FloatArray:
+    """Wrap angles (rad) to [-pi, pi)."""
+    return (np.asarray(angle, dtype=float) + np.pi) % (2.0 * np.pi) - np.pi
+
+
+def _euler_partial(eta: FloatArray, orders: tuple[int, int, int]) -> FloatArray:
+    """Partial derivative of R(eta) of the given order in (phi, theta, psi).
+
+    Each factor is R_a(x) = exp(x [e_a]x), so d^k R_a / dx^k = [e_a]x^k R_a.
+    """
+    out = np.eye(3)
+    for idx in _EULER_FACTOR_ORDER:
+        factor = _axis_rotation(idx, eta[idx])
+        skew = _skew(_AXES[idx])
+        out = out @ np.linalg.matrix_power(skew, orders[idx]) @ factor
+    return out
+
+
+def _euler_first_derivatives(eta: FloatArray) -> FloatArray:
+    """dR[m] = dR / d eta_m (3, 3, 3)."""
+    return np.stack([_euler_partial(eta, tuple(_UNIT[m])) for m in range(3)])
+
+
+def _euler_second_derivatives(eta: FloatArray) -> FloatArray:
+    """ddR[m, n] = d^2 R / d eta_m d eta_n (3, 3, 3, 3)."""
+    return np.stack(
+        [
+            np.stack([_euler_partial(eta, tuple(_UNIT[m] + _UNIT[n])) for n in range(3)])
+            for m in range(3)
+        ]
+    )
+
+
+# ------------------------------------------------------------------------------ model
+
+
+class Singularity(NamedTuple):
+    """Distance of a configuration from the singular set of J(q).
+
+    Attributes:
+        sigma_min: Smallest singular value of J(q) (iota of eq. (13) is its lower bound).
+        sigma_max: Largest singular value of J(q).
+        singular: True when sigma_min < threshold.
+    """
+
+    sigma_min: float
+    sigma_max: float
+    singular: bool
+
+
+def _as_vector(x: ArrayLike, size: int, name: str) -> FloatArray:
+    arr = np.asarray(x, dtype=float)
+    if arr.shape != (size,) or not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name} must be {size} finite numbers, got shape {arr.shape}")
+    return arr
+
+
+def _pair_beta(base: float, l_i: float, l_j: float, k: int) -> float:
+    """Angle beta_k at B_i of the triangle (B_i, B_j, O_Rk), law of cosines (rad)."""
+    if not abs(l_i - l_j) < base < l_i + l_j:
+        raise ValueError(
+            f"cable pair {k}: anchors {base:.4g} m apart and cables {l_i:.4g} m, {l_j:.4g} m "
+            "do not form a triangle (need |l_i - l_j| < |B_i B_j| < l_i + l_j)"
+        )
+    return float(np.arccos((l_i**2 + base**2 - l_j**2) / (2.0 * l_i * base)))
+
+
+@dataclass(frozen=True, eq=False)
+class FlyCraneModel:
+    """Kinematic model p_R = f(q) of the Fly-Crane, eqs. (1)-(3) of the seed.
+
+    Attributes:
+        anchors: Cable anchors B_1..B_6 in the load frame (6, 3), m, all with z = 0;
+            cables 2k and 2k + 1 hang from quadrotor k.
+        lengths: Cable lengths l_1..l_6 (6,), m.
+        q_home: Home configuration (9,) from the config; built without one, the load
+            level at the origin with vertical cable planes (alpha = pi/2).
+    """
+
+    anchors: FloatArray
+    lengths: FloatArray
+    q_home: FloatArray = field(default_factory=lambda: np.r_[np.zeros(6), np.full(3, np.pi / 2)])
+    _base: FloatArray = field(init=False, repr=False, compare=False)
+    _n: FloatArray = field(init=False, repr=False, compare=False)
+    _foot: FloatArray = field(init=False, repr=False, compare=False)
+    _height: FloatArray = field(init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        anchors = np.array(self.anchors, dtype=float)
+        lengths = np.array(self.lengths, dtype=float)
+        if anchors.shape != (N_CABLES, 3) or not np.all(np.isfinite(anchors)):
+            raise ValueError(f"anchors must be (6, 3) finite, got shape {anchors.shape}")
+        if np.any(np.abs(anchors[:, 2]) > 1e-9):
+            raise ValueError("anchors must lie in the load plane z_L = 0 (Fly-Crane model)")
+        if lengths.shape != (N_CABLES,) or not np.all(np.isfinite(lengths) & (lengths > 0)):
+            raise ValueError(f"lengths must be 6 positive cable lengths, got {lengths!r}")
+        base_i, base_j = anchors[0::2], anchors[1::2]
+        chord = base_j - base_i
+        dist = np.linalg.norm(chord, axis=1)
+        betas = np.array(
+            [_pair_beta(dist[k], lengths[2 * k], lengths[2 * k + 1], k) for k in range(N_QUADS)]
+        )
+        e = chord / dist[:, None]
+        l_i = lengths[0::2]
+        object.__setattr__(self, "anchors", anchors)
+        object.__setattr__(self, "lengths", lengths)
+        object.__setattr__(self, "q_home", _as_vector(self.q_home, Q_DIM, "q_home"))
+        object.__setattr__(self, "_base", base_i)
+        object.__setattr__(self, "_n", np.cross(_Z_AXIS, e))
+        # Foot of the altitude from O_Rk onto B_i B_j, and the altitude h_k (m).
+        object.__setattr__(self, "_foot", base_i + (l_i * np.cos(betas))[:, None] * e)
+        object.__setattr__(self, "_height", l_i * np.sin(betas))
+
+    # ------------------------------------------------------------------ construction
+
+    @classmethod
+    def from_config(cls, cfg: SystemConfig) -> FlyCraneModel:
+        """Build the nominal model from the config that also builds the simulator.
+
+        Raises:
+            ValueError: if the config is not a Fly-Crane (3 quadrotors, 6 cables in pairs
+                2k, 2k + 1 on quadrotor k, rigid load, planar anchors, feasible pairs).
+        """
+        quads = [c.quadrotor for c in cfg.cables]
+        if cfg.n_quadrotors != N_QUADS or quads != [0, 0, 1, 1, 2, 2]:
+            raise ValueError(
+                "a Fly-Crane needs n_quadrotors = 3 and cables[2k], cables[2k+1] on "
+                f"quadrotor k; got n_quadrotors={cfg.n_quadrotors}, cable quadrotors={quads}"
+            )
+        if cfg.load.type != "rigid_body":
+            raise ValueError(f"a Fly-Crane needs load.type = rigid_body, got {cfg.load.type}")
+        model = cls(
+            anchors=np.array([c.anchor for c in cfg.cables], dtype=float),
+            lengths=np.array([c.length for c in cfg.cables], dtype=float),
+        )
+        return replace(model, q_home=model.home_configuration(cfg))
+
+    def home_configuration(self, cfg: SystemConfig) -> FloatArray:
+        """Configuration q (9,) of ``cfg.home`` (``flycrane`` or ``positions`` kind).
+
+        Raises:
+            ValueError: for a home kind that does not describe a Fly-Crane.
+        """
+        home = cfg.home
+        if isinstance(home, FlyCraneHome):
+            angles = np.deg2rad(np.concatenate([home.load_euler_deg, home.alpha_deg]))
+            return np.concatenate([home.load_position, angles])
+        if isinstance(home, PositionsHome):
+            rot = rotation_from_euler(np.deg2rad(home.load_euler_deg))
+            return self.configuration_from_poses(home.quad_positions, home.load_position, rot)
+        raise ValueError(f"home.kind={home.kind!r} does not describe a Fly-Crane")
+
+    def with_cable_length_scale(self, scale: float | ArrayLike) -> FlyCraneModel:
+        """Copy with every cable length multiplied by ``scale`` (scalar or (6,))."""
+        return replace(self, lengths=self.lengths * np.asarray(scale, dtype=float))
+
+    def with_parameters(
+        self, anchors: ArrayLike | None = None, lengths: ArrayLike | None = None
+    ) -> FlyCraneModel:
+        """Copy with other anchors (6, 3) in m and/or cable lengths (6,) in m."""
+        return replace(
+            self,
+            anchors=self.anchors if anchors is None else np.asarray(anchors, dtype=float),
+            lengths=self.lengths if lengths is None else np.asarray(lengths, dtype=float),
+        )
+
+    # -------------------------------------------------------------------- kinematics
+
+    def _pair_points(self, alpha: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """Quadrotor points ^P p_Rk in the load frame and their alpha derivatives (3, 3).
+
+        Eq. (1): ^P p_Rk = b_i + l_i R_e(alpha) R_z(beta) e = foot + h (cos a n + sin a z).
+        """
+        ca, sa = np.cos(alpha)[:, None], np.sin(alpha)[:, None]
+        h = self._height[:, None]
+        radial = ca * self._n + sa * _Z_AXIS
+        points = self._foot + h * radial
+        d_points = h * (-sa * self._n + ca * _Z_AXIS)
+        return points, d_points, -h * radial
+
+    def forward_kinematics(self, q: ArrayLike) -> FloatArray:
+        """Quadrotor positions p_R = f(q) (3, 3), m, world frame; eqs. (1)-(2).
+
+        Row k is quadrotor k (the seed's O_R1, O_R3, O_R5).
+        """
+        q = _as_vector(q, Q_DIM, "q")
+        points, _, _ = self._pair_points(q[ALPHA])
+        return q[POS] + points @ rotation_from_euler(q[EULER]).T
+
+    def jacobian(self, q: ArrayLike) -> FloatArray:
+        """Analytic Jacobian J(q) = df/dq (9, 9) of eq. (3); rows grouped by quadrotor."""
+        q = _as_vector(q, Q_DIM, "q")
+        rot = rotation_from_euler(q[EULER])
+        d_rot = _euler_first_derivatives(q[EULER])
+        points, d_points, _ = self._pair_points(q[ALPHA])
+        jac = np.zeros((Q_DIM, Q_DIM))
+        for k in range(N_QUADS):
+            rows = slice(3 * k, 3 * k + 3)
+            jac[rows, POS] = np.eye(3)
+            jac[rows, EULER] = (d_rot @ points[k]).T
+            jac[rows, 6 + k] = rot @ d_points[k]
+        return jac
+
+    def jacobian_dot(self, q: ArrayLike, q_dot: ArrayLike) -> FloatArray:
+        """Time derivative J_dot(q, q_dot) = sum_n dJ/dq_n q_dot_n (9, 9)."""
+        q = _as_vector(q, Q_DIM, "q")
+        q_dot = _as_vector(q_dot, Q_DIM, "q_dot")
+        eta_dot, alpha_dot = q_dot[EULER], q_dot[ALPHA]
+        rot = rotation_from_euler(q[EULER])
+        d_rot = _euler_first_derivatives(q[EULER])
+        dd_rot = _euler_second_derivatives(q[EULER])
+        points, d_points, dd_points = self._pair_points(q[ALPHA])
+        rot_dot = np.einsum("nab,n->ab", d_rot, eta_dot)
+        d_rot_dot = np.einsum("mnab,n->mab", dd_rot, eta_dot)
+        jac_dot = np.zeros((Q_DIM, Q_DIM))
+        for k in range(N_QUADS):
+            rows = slice(3 * k, 3 * k + 3)
+            jac_dot[rows, EULER] = (d_rot_dot @ points[k] + alpha_dot[k] * d_rot @ d_points[k]).T
+            jac_dot[rows, 6 + k] = rot_dot @ d_points[k] + alpha_dot[k] * rot @ dd_points[k]
+        return jac_dot
+
+    def configuration_from_poses(
+        self, quad_pos: ArrayLike, load_pos: ArrayLike, load_rot: ArrayLike
+    ) -> FloatArray:
+        """Invert (2): the configuration q (9,) of measured poses.
+
+        eta_L comes from R_L (ZYX); alpha_k is the dihedral angle between the load plane
+        and the plane through B_i, B_j and the quadrotor, in (-pi, pi]. It is the exact
+        inverse of :meth:`forward_kinematics` for |theta| < pi/2, phi, psi, alpha in
+        (-pi, pi]. Measured quadrotors need not be at the model's cable lengths (a
+        perturbed or slack system): only the plane through B_i B_j is used.
+
+        Args:
+            quad_pos: Quadrotor positions (3, 3), m, world frame.
+            load_pos: Load position (3,), m, world frame.
+            load_rot: Load rotation matrix (3, 3), load frame to world.
+
+        Raises:
+            ValueError: on bad shapes, a non-rotation matrix, the Euler singularity, or
+                a quadrotor on the line of its two anchors (alpha undefined).
+        """
+        quads = np.asarray(quad_pos, dtype=float)
+        if quads.shape != (N_QUADS, 3) or not np.all(np.isfinite(quads)):
+            raise ValueError(f"quad_pos must be (3, 3) finite, got shape {quads.shape}")
+        p_load = _as_vector(load_pos, 3, "load_pos")
+        rot = np.asarray(load_rot, dtype=float)
+        if rot.shape != (3, 3) or not np.allclose(rot.T @ rot, np.eye(3), atol=1e-6):
+            raise ValueError("load_rot must be a 3x3 rotation matrix")
+        if np.linalg.det(rot) <= 0:
+            raise ValueError("load_rot must be a proper rotation (det = +1)")
+        rel = (quads - p_load) @ rot - self._base  # R^T (p_R - p_L) - b_i, load frame
+        across, up = np.sum(rel * self._n, axis=1), rel[:, 2]
+        off_line = np.hypot(across, up)
+        if np.any(off_line < 1e-9 * self._height):
+            k = int(np.argmin(off_line / self._height))
+            raise ValueError(f"quadrotor {k} lies on the line of its anchors: alpha undefined")
+        alpha = np.arctan2(up, across)
+        return np.concatenate([p_load, euler_from_rotation(rot), alpha])
+
+    def singularity_measure(self, q: ArrayLike, threshold: float = 1e-3) -> Singularity:
+        """Smallest and largest singular values of J(q), and whether it is singular.
+
+        Args:
+            q: Configuration (9,).
+            threshold: sigma_min below which J(q) counts as singular (J mixes m/m and
+                m/rad columns; at the shipped home sigma_min is about 0.53).
+        """
+        sv = np.linalg.svd(self.jacobian(q), compute_uv=False)
+        return Singularity(float(sv[-1]), float(sv[0]), bool(sv[-1] < threshold))
+
+    def cable_directions(self, q: ArrayLike) -> FloatArray:
+        """Unit vectors u_j from each anchor to its quadrotor (6, 3), world frame.
+
+        The same convention as :meth:`CableSystemModel.cable_directions`.
+        """
+        q = _as_vector(q, Q_DIM, "q")
+        rot = rotation_from_euler(q[EULER])
+        quads = self.forward_kinematics(q)[np.repeat(np.arange(N_QUADS), 2)]
+        vec = quads - (q[POS] + self.anchors @ rot.T)
+        return vec / np.linalg.norm(vec, axis=1, keepdims=True)

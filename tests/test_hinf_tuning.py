@@ -1,0 +1,149 @@
+"""H-infinity tuning of k_q by the LMIs (16)-(20) and the bounds (21) of Theorem 1."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from multilift.controllers.hinf_tuning import (
+    InfeasibleBoundsError,
+    certify_gain,
+    lmi_matrices,
+    trajectory_bounds,
+    tune_hinf_gain,
+    uncertainty_bounds,
+)
+from multilift.envs.config import load_system_config
+from multilift.envs.models.flycrane import FlyCraneModel
+from multilift.envs.trajectories import quintic_blend
+from multilift.evaluation.tune_report import format_tune_report, tune_report
+
+pytestmark = pytest.mark.unit
+
+SEED = (0.055, 0.078, 0.01, 15.0)  # delta^2, iota^2, rho^2, k_R of the seed's Sec. IV
+MODEL = FlyCraneModel.from_config(load_system_config("flycrane"))
+#: The seed's final configuration q_d(T) of Sec. IV (m, rad).
+SEED_GOAL = np.r_[0.28, -0.06, 0.7, np.deg2rad([8, 13, 53, 32, 20, 62])]
+
+
+def quintic(q0: np.ndarray, q1: np.ndarray, duration: float, n: int = 41):
+    """Rest-to-rest quintic samples (q, q_dot) from q0 to q1."""
+    blends = np.array([quintic_blend(s) for s in np.linspace(0, 1, n)])
+    return q0 + np.outer(blends[:, 0], q1 - q0), np.outer(blends[:, 1], q1 - q0) / duration
+
+
+@pytest.fixture(scope="module")
+def seed_result():
+    return tune_hinf_gain(*SEED)
+
+
+def test_seed_bounds_are_feasible_and_reproduce_the_seed_gain(seed_result) -> None:
+    assert seed_result.status == "optimal"
+    assert seed_result.k_q == pytest.approx(0.38, abs=0.005)  # the seed's k_q = 0.38
+    assert seed_result.gamma > 1.0  # the seed's gamma = 1 is not certified by (16)-(17)
+    assert seed_result.gamma == pytest.approx(4.75, abs=0.01)
+    assert seed_result.gamma_proof == pytest.approx(seed_result.gamma / 2)
+    assert seed_result.q > 0 and seed_result.q_k > 0
+
+
+def test_lmis_hold_numerically_at_the_solution(seed_result) -> None:
+    m16, m17 = lmi_matrices(seed_result)
+    assert m16.shape == (18, 18) and m17.shape == (63, 63)
+    np.testing.assert_allclose(m17, m17.T)
+    assert np.linalg.eigvalsh(m16)[0] > 0  # (16) positive definite
+    assert np.linalg.eigvalsh(m17)[-1] < 0  # (17) negative definite
+    assert seed_result.margin > 0 and seed_result.verified
+
+
+def test_scalar_blocks_are_a_kronecker_product(seed_result) -> None:
+    # Each 9x9 block is c I_9: the 63 eigenvalues are the 7 of the reduced LMI, 9 times.
+    m17 = seed_result.lmi17()
+    reduced = m17[::9, ::9]
+    eig = np.sort(np.repeat(np.linalg.eigvalsh(reduced), 9))
+    np.testing.assert_allclose(np.linalg.eigvalsh(m17), eig, atol=1e-9)
+
+
+@pytest.mark.filterwarnings("ignore:Solution may be inaccurate")
+def test_full_matrices_give_the_scalar_optimum(seed_result) -> None:
+    full = tune_hinf_gain(*SEED, structure="full")
+    assert full.gamma == pytest.approx(seed_result.gamma, rel=1e-4)
+    assert full.k_q == pytest.approx(seed_result.k_q, rel=1e-3)
+    assert full.verified and np.linalg.eigvalsh(full.lmi17())[-1] < 0
+
+
+def test_gamma_is_minimal_over_fixed_gains(seed_result) -> None:
+    for k_q in (0.2, 0.38, 0.5):
+        fixed = certify_gain(k_q, *SEED)
+        assert fixed.k_q == pytest.approx(k_q)
+        assert fixed.gamma >= seed_result.gamma - 1e-4
+        assert np.linalg.eigvalsh(fixed.lmi17())[-1] < 0
+    with pytest.raises(InfeasibleBoundsError) as info:
+        certify_gain(0.9, *SEED)
+    assert info.value.cause == "k_q"
+
+
+@pytest.mark.parametrize(
+    ("bounds", "cause"),
+    [
+        ((5.0, 0.078, 0.01, 15.0), "delta"),
+        ((0.01, 0.078, 30.0, 15.0), "rho"),
+        ((0.055, 0.078, 0.01, 2.0), "delta_and_rho"),
+        ((0.055, 0.078, 0.01, 0.5), "k_r"),
+    ],
+)
+def test_infeasible_bounds_name_the_failing_condition(bounds, cause) -> None:
+    with pytest.raises(InfeasibleBoundsError, match=r"LMI \(17\)") as info:
+        tune_hinf_gain(*bounds)
+    assert info.value.condition == "(17)" and info.value.cause == cause
+    assert isinstance(info.value, ValueError)
+
+
+def test_bad_inputs_are_value_errors_naming_the_argument() -> None:
+    with pytest.raises(ValueError, match="iota2"):
+        tune_hinf_gain(0.055, 0.0, 0.01, 15.0)
+    with pytest.raises(ValueError, match="delta2"):
+        tune_hinf_gain(float("nan"), 0.078, 0.01, 15.0)
+    with pytest.raises(ValueError, match="k_r"):
+        tune_hinf_gain(0.055, 0.078, 0.01, -1.0)
+
+
+def test_trajectory_bounds_follow_eq_21() -> None:
+    q_traj, q_dot_traj = quintic(MODEL.q_home, SEED_GOAL, 40.0)
+    exact = trajectory_bounds(MODEL, MODEL, q_traj, q_dot_traj)
+    assert exact.delta2 == 0.0
+    sv = [np.linalg.svd(MODEL.jacobian(q), compute_uv=False)[-1] for q in q_traj]
+    assert exact.iota2 == pytest.approx(min(sv) ** 2)
+    assert exact.rho2 > 0
+    at_rest = trajectory_bounds(MODEL, MODEL, q_traj[:1], np.zeros((1, 9)))
+    assert at_rest.rho2 == 0.0
+    longer = MODEL.with_cable_length_scale(1.1)
+    d_jac = MODEL.jacobian(q_traj[0]) - longer.jacobian(q_traj[0])
+    single = trajectory_bounds(longer, MODEL, q_traj[:1], q_dot_traj[:1])
+    assert single.delta2 == pytest.approx(np.linalg.norm(d_jac.T @ d_jac, 2))
+    with pytest.raises(ValueError, match=r"\(T, 9\)"):
+        trajectory_bounds(MODEL, MODEL, q_traj, q_dot_traj[:-1])
+
+
+def test_uncertainty_bounds_cover_the_seeds_cable_error_and_certify_its_gain() -> None:
+    q_traj, q_dot_traj = quintic(MODEL.q_home, SEED_GOAL, 40.0)
+    cables = uncertainty_bounds(MODEL, q_traj, q_dot_traj, 0.10, samples=0)
+    plus10 = trajectory_bounds(MODEL.with_cable_length_scale(1.1), MODEL, q_traj, q_dot_traj)
+    assert cables.delta2 >= plus10.delta2 and cables.iota2 <= plus10.iota2
+    assert cables.delta2 == pytest.approx(0.052, abs=0.002)  # the seed's delta^2 = 0.055
+    assert certify_gain(0.38, *cables, 15.0).gamma > 0  # the shipped k_q is certified
+    sampled = uncertainty_bounds(MODEL, q_traj, q_dot_traj, 0.10, samples=8, seed=1)
+    assert sampled.delta2 >= cables.delta2 and sampled.iota2 <= cables.iota2
+    assert sampled == uncertainty_bounds(MODEL, q_traj, q_dot_traj, 0.10, samples=8, seed=1)
+    assert uncertainty_bounds(MODEL, q_traj, q_dot_traj, 0.0, samples=2).delta2 == 0.0
+    with pytest.raises(ValueError, match="rel_uncertainty"):
+        uncertainty_bounds(MODEL, q_traj, q_dot_traj, 1.5)
+
+
+def test_tune_report_has_the_cli_keys() -> None:
+    report = tune_report()
+    for key in ("k_q", "gamma", "delta2", "iota2", "rho2", "k_r", "status"):
+        assert key in report
+    assert report["k_q"] == pytest.approx(0.38, abs=0.005)
+    text = format_tune_report(report)
+    assert "k_q" in text and "seed reports k_q = 0.38" in text
+    assert "seed reports" not in format_tune_report(tune_report(0.04, 0.078, 0.01, 15.0))
