@@ -46,6 +46,8 @@ _MEAS_KINDS = {
 # load with the floor and the quadrotors.
 _QUAD_BITS = (1, 1 | 2)
 _LOAD_BITS = (2, 1)
+#: Lower length limit of a cable tendon (m); see :func:`build_spec`.
+_CABLE_MIN_LENGTH = 1e-6
 
 
 @dataclass(frozen=True)
@@ -252,7 +254,10 @@ def build_spec(
     for j, cable in enumerate(cfg.cables):
         tendon = spec.add_tendon(name=names.cable(j))
         tendon.limited = True
-        tendon.range = [0.0, cable.length]
+        # A lower bound of 1 um (never reached: the hulls collide first) keeps MuJoCo
+        # from drawing near-taut cables as catenaries, whose solver returns NaN there
+        # (mujoco 4.0.1: taut cables vanished from rendered frames). Physics unchanged.
+        tendon.range = [_CABLE_MIN_LENGTH, cable.length]
         tendon.solref_limit = [cfg.physics.cable_timeconst, cfg.physics.cable_dampratio]
         tendon.solimp_limit = [0.99, 0.999, 0.001, 0.5, 2.0]
         tendon.width = 0.004

@@ -15,8 +15,9 @@ costs one Python call however many substeps it holds. Per substep and quadrotor:
 3. ``rigid_body``: a geometric SO(3) attitude controller (Lee, Leok, McClamroch 2010)
    with yaw held at 0: R_d from b3 = f_d/|f_d|, e_R = vee(R_d^T R - R^T R_d)/2,
    tau = -k_R e_R - k_w w + w x J w, f = f_d . R e3, then the rotor thrusts
-   A^{-1} [f, tau] clipped to [f_min/4, f_bar/4]. ``ideal_thrust``: f_d goes straight
-   to the world-frame force actuators.
+   A^{-1} [f, tau] clipped to [f_min/4, f_bar/4], the yaw torque scaled down first
+   where it alone would exceed the rotor limits (yaw has the lowest priority, as in
+   PX4's mixer). ``ideal_thrust``: f_d goes straight to the world-frame force actuators.
 4. ``mj_step``.
 """
 
@@ -108,7 +109,8 @@ def attitude_rotor_thrusts(
         out: Rotor thrusts written here (4,), N.
 
     Returns:
-        The total thrust f along the body z axis (N) and whether a rotor saturated.
+        The total thrust f along the body z axis that the rotors apply (N, after the
+        rotor limits) and whether a rotor saturated (yaw torque cut included).
     """
     R = np.empty((3, 3))
     _quat_to_rot(quat[0], quat[1], quat[2], quat[3], R)
@@ -143,10 +145,27 @@ def attitude_rotor_thrusts(
     sat = False
     lo = p[P_FMIN] / 4.0
     hi = p[P_FMAX] / 4.0
+    # Yaw has the lowest priority (as PX4's mixer): thrust and roll/pitch torques first,
+    # then as much of the yaw torque as the rotor limits leave room for.
+    base = np.empty(4)
+    yaw = np.empty(4)
+    yaw_scale = 1.0
     for k in range(4):
         v = 0.0
-        for c in range(4):
+        for c in range(3):
             v += mixer_inv[k, c] * wrench[c]
+        base[k] = v
+        yaw[k] = mixer_inv[k, 3] * wrench[3]
+        if lo <= v <= hi:
+            if v + yaw[k] > hi:
+                yaw_scale = min(yaw_scale, (hi - v) / yaw[k])
+            elif v + yaw[k] < lo:
+                yaw_scale = min(yaw_scale, (lo - v) / yaw[k])
+    if yaw_scale < 1.0:
+        sat = True
+    total = 0.0
+    for k in range(4):
+        v = base[k] + yaw_scale * yaw[k]
         if v < lo:
             v = lo
             sat = True
@@ -154,7 +173,8 @@ def attitude_rotor_thrusts(
             v = hi
             sat = True
         out[k] = v
-    return wrench[0], sat
+        total += v
+    return total, sat
 
 
 @nb.njit(cache=True)
