@@ -30,6 +30,8 @@ import mujoco
 import numba as nb
 import numpy as np
 from numba import types
+from numba.core import cgutils
+from numba.extending import intrinsic
 
 LEVELS = ("thrust_vector", "acceleration", "velocity", "rotor")
 LEVEL_CODE = {name: code for code, name in enumerate(LEVELS)}
@@ -81,100 +83,134 @@ def _clip_thrust(fd: np.ndarray, fmin: float, fmax: float, tilt_cos: float) -> b
 
 
 @nb.njit(cache=True, inline="always")
-def _quat_to_rot(q0: float, q1: float, q2: float, q3: float, R: np.ndarray) -> None:
-    R[0, 0] = 1 - 2 * (q2 * q2 + q3 * q3)
-    R[0, 1] = 2 * (q1 * q2 - q0 * q3)
-    R[0, 2] = 2 * (q1 * q3 + q0 * q2)
-    R[1, 0] = 2 * (q1 * q2 + q0 * q3)
-    R[1, 1] = 1 - 2 * (q1 * q1 + q3 * q3)
-    R[1, 2] = 2 * (q2 * q3 - q0 * q1)
-    R[2, 0] = 2 * (q1 * q3 - q0 * q2)
-    R[2, 1] = 2 * (q2 * q3 + q0 * q1)
-    R[2, 2] = 1 - 2 * (q1 * q1 + q2 * q2)
-
-
-@nb.njit(cache=True)
 def attitude_rotor_thrusts(
-    fd: np.ndarray, quat: np.ndarray, omega: np.ndarray, p: np.ndarray,
-    mixer_inv: np.ndarray, out: np.ndarray,
+    fd: np.ndarray, qpos: np.ndarray, qa: int, qvel: np.ndarray, va: int, p: np.ndarray,
+    mixer_inv: np.ndarray, ctrl: np.ndarray, ca: int,
 ) -> tuple[float, bool]:
-    """Geometric attitude control and allocation for one quadrotor.
+    """Geometric attitude control and allocation for one quadrotor (no allocation).
 
     Args:
         fd: Desired thrust vector, world frame (3,), N (already in the thrust cone).
-        quat: Body orientation (4,), w x y z.
-        omega: Body angular velocity, body frame (3,), rad/s.
+        qpos: ``MjData.qpos``; the body quaternion (w x y z) is at ``qa + 3``.
+        qa: qpos address of the quadrotor's free joint.
+        qvel: ``MjData.qvel``; the body-frame angular velocity is at ``va + 3``.
+        va: qvel address of the free joint.
         p: Parameter row (N_PARAMS,).
         mixer_inv: Inverse allocation matrix (4, 4).
-        out: Rotor thrusts written here (4,), N.
+        ctrl: ``MjData.ctrl``; the four rotor thrusts (N) are written at ``ca``.
+        ca: ctrl address of rotor 0.
 
     Returns:
-        The total thrust f along the body z axis that the rotors apply (N, after the
-        rotor limits) and whether a rotor saturated (yaw torque cut included).
+        The total thrust the rotors apply (N, after the rotor limits) and whether a
+        rotor saturated (yaw torque cut included).
     """
-    R = np.empty((3, 3))
-    _quat_to_rot(quat[0], quat[1], quat[2], quat[3], R)
+    q0, q1, q2, q3 = qpos[qa + 3], qpos[qa + 4], qpos[qa + 5], qpos[qa + 6]
+    # Columns r1, r2, r3 of the body rotation R.
+    r1x, r1y, r1z = 1 - 2 * (q2 * q2 + q3 * q3), 2 * (q1 * q2 + q0 * q3), 2 * (q1 * q3 - q0 * q2)
+    r2x, r2y, r2z = 2 * (q1 * q2 - q0 * q3), 1 - 2 * (q1 * q1 + q3 * q3), 2 * (q2 * q3 + q0 * q1)
+    r3x, r3y, r3z = 2 * (q1 * q3 + q0 * q2), 2 * (q2 * q3 - q0 * q1), 1 - 2 * (q1 * q1 + q2 * q2)
     norm = np.sqrt(fd[0] ** 2 + fd[1] ** 2 + fd[2] ** 2)
-    b3 = fd / norm if norm > 1e-9 else np.array([0.0, 0.0, 1.0])
-    # b2 = b3 x b1c with b1c = e_x (yaw 0); singular only for a horizontal thrust,
-    # which the tilt limit excludes.
-    b2 = np.array([0.0, b3[2], -b3[1]])
-    b2 /= np.sqrt(b2[1] ** 2 + b2[2] ** 2)
-    b1 = np.array(
-        [b2[1] * b3[2] - b2[2] * b3[1], b2[2] * b3[0] - b2[0] * b3[2],
-         b2[0] * b3[1] - b2[1] * b3[0]]
-    )
-    Rd = np.empty((3, 3))
-    for a in range(3):
-        Rd[a, 0] = b1[a]
-        Rd[a, 1] = b2[a]
-        Rd[a, 2] = b3[a]
-    E = Rd.T @ R - R.T @ Rd
-    e_r = 0.5 * np.array([E[2, 1], E[0, 2], E[1, 0]])
-    wrench = np.empty(4)
-    wrench[0] = fd[0] * R[0, 2] + fd[1] * R[1, 2] + fd[2] * R[2, 2]
-    jw = np.array([p[P_J0] * omega[0], p[P_J1] * omega[1], p[P_J2] * omega[2]])
-    gyro = np.array(
-        [omega[1] * jw[2] - omega[2] * jw[1], omega[2] * jw[0] - omega[0] * jw[2],
-         omega[0] * jw[1] - omega[1] * jw[0]]
-    )
-    for a in range(3):
-        wrench[1 + a] = -p[P_KR0 + a] * e_r[a] - p[P_KW0 + a] * omega[a] + gyro[a]
-    if wrench[0] < 0.0:
-        wrench[0] = 0.0
-    sat = False
+    if norm > 1e-9:
+        b3x, b3y, b3z = fd[0] / norm, fd[1] / norm, fd[2] / norm
+    else:
+        b3x, b3y, b3z = 0.0, 0.0, 1.0
+    # b2 = b3 x e_x / |.| (yaw 0): singular only for a horizontal thrust, which the tilt
+    # limit excludes; b1 = b2 x b3.
+    inv = 1.0 / np.sqrt(b3z * b3z + b3y * b3y)
+    b2x, b2y, b2z = 0.0, b3z * inv, -b3y * inv
+    b1x, b1y, b1z = b2y * b3z - b2z * b3y, b2z * b3x - b2x * b3z, b2x * b3y - b2y * b3x
+    # e_R = vee(R_d^T R - R^T R_d) / 2 with (R_d^T R)_ab = b_a . r_b.
+    e0 = 0.5 * ((b3x * r2x + b3y * r2y + b3z * r2z) - (b2x * r3x + b2y * r3y + b2z * r3z))
+    e1 = 0.5 * ((b1x * r3x + b1y * r3y + b1z * r3z) - (b3x * r1x + b3y * r1y + b3z * r1z))
+    e2 = 0.5 * ((b2x * r1x + b2y * r1y + b2z * r1z) - (b1x * r2x + b1y * r2y + b1z * r2z))
+    w0, w1, w2 = qvel[va + 3], qvel[va + 4], qvel[va + 5]
+    jw0, jw1, jw2 = p[P_J0] * w0, p[P_J1] * w1, p[P_J2] * w2
+    thrust = max(fd[0] * r3x + fd[1] * r3y + fd[2] * r3z, 0.0)
+    tau0 = -p[P_KR0] * e0 - p[P_KW0] * w0 + (w1 * jw2 - w2 * jw1)
+    tau1 = -p[P_KR1] * e1 - p[P_KW1] * w1 + (w2 * jw0 - w0 * jw2)
+    tau2 = -p[P_KR2] * e2 - p[P_KW2] * w2 + (w0 * jw1 - w1 * jw0)
     lo = p[P_FMIN] / 4.0
     hi = p[P_FMAX] / 4.0
     # Yaw has the lowest priority (as PX4's mixer): thrust and roll/pitch torques first,
     # then as much of the yaw torque as the rotor limits leave room for.
-    base = np.empty(4)
-    yaw = np.empty(4)
     yaw_scale = 1.0
     for k in range(4):
-        v = 0.0
-        for c in range(3):
-            v += mixer_inv[k, c] * wrench[c]
-        base[k] = v
-        yaw[k] = mixer_inv[k, 3] * wrench[3]
-        if lo <= v <= hi:
-            if v + yaw[k] > hi:
-                yaw_scale = min(yaw_scale, (hi - v) / yaw[k])
-            elif v + yaw[k] < lo:
-                yaw_scale = min(yaw_scale, (lo - v) / yaw[k])
-    if yaw_scale < 1.0:
-        sat = True
+        base = mixer_inv[k, 0] * thrust + mixer_inv[k, 1] * tau0 + mixer_inv[k, 2] * tau1
+        yaw = mixer_inv[k, 3] * tau2
+        if lo <= base <= hi:
+            if base + yaw > hi:
+                yaw_scale = min(yaw_scale, (hi - base) / yaw)
+            elif base + yaw < lo:
+                yaw_scale = min(yaw_scale, (lo - base) / yaw)
+    sat = yaw_scale < 1.0
     total = 0.0
     for k in range(4):
-        v = base[k] + yaw_scale * yaw[k]
+        v = (mixer_inv[k, 0] * thrust + mixer_inv[k, 1] * tau0 + mixer_inv[k, 2] * tau1
+             + yaw_scale * mixer_inv[k, 3] * tau2)
         if v < lo:
             v = lo
             sat = True
         elif v > hi:
             v = hi
             sat = True
-        out[k] = v
+        ctrl[ca + k] = v
         total += v
+    # The applied force along r3, for the observer.
+    fd[0], fd[1], fd[2] = total * r3x, total * r3y, total * r3z
     return total, sat
+
+
+@nb.njit(cache=True, inline="always")
+def onboard_step(
+    i: int, level: int, rigid: bool, command: np.ndarray, bias: np.ndarray,
+    params: np.ndarray, mixer_inv: np.ndarray, adr: np.ndarray, qpos: np.ndarray,
+    qvel: np.ndarray, ctrl: np.ndarray, observer: np.ndarray, dt: float, gravity: float,
+    saturated: np.ndarray, fd: np.ndarray,
+) -> None:
+    """One physics step of quadrotor i's onboard loops: writes its ``ctrl`` entries.
+
+    ``fd`` is a (3,) scratch array. Arguments are those of :func:`run_substeps`.
+    """
+    p = params[i]
+    qa, va, ca = adr[i, 0], adr[i, 1], adr[i, 2]
+    mass = p[P_MASS]
+    if level == 3:  # rotor thrusts, straight to the actuators
+        lo, hi = p[P_FMIN] / 4.0, p[P_FMAX] / 4.0
+        for k in range(4):
+            v = command[i, k]
+            if v < lo or v > hi:
+                saturated[i] = True
+                v = min(max(v, lo), hi)
+            ctrl[ca + k] = v
+        return
+    for a in range(3):
+        if level == 0:
+            fd[a] = command[i, a]
+        else:
+            u = command[i, a]
+            if level == 2:
+                u = p[P_KVEL] * (command[i, a] - qvel[va + a])  # Fly-Crane seed, eq. (6)
+            fd[a] = mass * u - observer[i, 6 + a] + bias[i, a]
+    if level != 0:
+        fd[2] += mass * gravity
+    if _clip_thrust(fd, p[P_FMIN], p[P_FMAX], p[P_TILT_COS]):
+        saturated[i] = True
+    if rigid:
+        _, sat = attitude_rotor_thrusts(fd, qpos, qa, qvel, va, p, mixer_inv, ctrl, ca)
+        if sat:
+            saturated[i] = True
+    else:
+        for a in range(3):
+            ctrl[ca + a] = fd[a]
+    kobs = p[P_KOBS]
+    if kobs > 0.0:
+        # Momentum observer: r = K_o (m v - m v_0 - int(f + m g + r) dt).
+        observer[i, 5] -= mass * gravity * dt
+        for a in range(3):
+            observer[i, 3 + a] += (fd[a] + observer[i, 6 + a]) * dt
+            observer[i, 6 + a] = kobs * (
+                mass * qvel[va + a] - observer[i, a] - observer[i, 3 + a]
+            )
 
 
 @nb.njit(cache=True)
@@ -205,58 +241,54 @@ def run_substeps(
         gravity: Gravity magnitude, m/s^2.
         saturated: Per-quadrotor flags (n,), set when any limit clipped a command.
     """
-    n = command.shape[0]
     fd = np.empty(3)
-    rotors = np.empty(4)
     for _ in range(n_substeps):
-        for i in range(n):
-            p = params[i]
-            qa, va, ca = adr[i, 0], adr[i, 1], adr[i, 2]
-            mass = p[P_MASS]
-            if level == 3:  # rotor thrusts, straight to the actuators
-                for k in range(4):
-                    v = command[i, k]
-                    lo, hi = p[P_FMIN] / 4.0, p[P_FMAX] / 4.0
-                    if v < lo or v > hi:
-                        saturated[i] = True
-                        v = min(max(v, lo), hi)
-                    ctrl[ca + k] = v
-                continue
-            if level == 0:
-                for a in range(3):
-                    fd[a] = command[i, a]
-            else:
-                for a in range(3):
-                    u = command[i, a]
-                    if level == 2:
-                        u = p[P_KVEL] * (command[i, a] - qvel[va + a])
-                    fd[a] = mass * u - observer[i, 6 + a] + bias[i, a]
-                fd[2] += mass * gravity
-            if _clip_thrust(fd, p[P_FMIN], p[P_FMAX], p[P_TILT_COS]):
-                saturated[i] = True
-            if rigid:
-                f, sat = attitude_rotor_thrusts(
-                    fd, qpos[qa + 3: qa + 7], qvel[va + 3: va + 6], p, mixer_inv, rotors
-                )
-                if sat:
-                    saturated[i] = True
-                for k in range(4):
-                    ctrl[ca + k] = rotors[k]
-                # Applied force along the body z axis, for the observer.
-                q0, q1, q2, q3 = qpos[qa + 3], qpos[qa + 4], qpos[qa + 5], qpos[qa + 6]
-                fd[0] = f * 2 * (q1 * q3 + q0 * q2)
-                fd[1] = f * 2 * (q2 * q3 - q0 * q1)
-                fd[2] = f * (1 - 2 * (q1 * q1 + q2 * q2))
-            else:
-                for a in range(3):
-                    ctrl[ca + a] = fd[a]
-            kobs = p[P_KOBS]
-            if kobs > 0.0:
-                # Momentum observer: r = K_o (m v - m v_0 - int(f + m g + r) dt).
-                observer[i, 5] -= mass * gravity * dt
-                for a in range(3):
-                    observer[i, 3 + a] += (fd[a] + observer[i, 6 + a]) * dt
-                    observer[i, 6 + a] = kobs * (
-                        mass * qvel[va + a] - observer[i, a] - observer[i, 3 + a]
-                    )
+        for i in range(command.shape[0]):
+            onboard_step(i, level, rigid, command, bias, params, mixer_inv, adr, qpos, qvel,
+                         ctrl, observer, dt, gravity, saturated, fd)
         _mj_step(model_ptr, data_ptr)
+
+
+@intrinsic
+def _as_void_pointer(typingctx, address):  # type: ignore[no-untyped-def]
+    """Reinterpret an integer address as ``void*`` (for :func:`numba.carray`)."""
+
+    def codegen(context, builder, signature, args):  # type: ignore[no-untyped-def]
+        return builder.inttoptr(args[0], cgutils.voidptr_t)
+
+    return types.voidptr(address), codegen
+
+
+@nb.njit(cache=True, parallel=True)
+def run_substeps_batch(
+    model_ptr: int, data_ptrs: np.ndarray, field_ptrs: np.ndarray, sizes: np.ndarray,
+    n_substeps: int, level: int, rigid: bool, command: np.ndarray, bias: np.ndarray,
+    params: np.ndarray, mixer_inv: np.ndarray, adr: np.ndarray, observer: np.ndarray,
+    dt: float, gravity: float, saturated: np.ndarray,
+) -> None:
+    """:func:`run_substeps` for a batch of MjData of one model, in parallel threads.
+
+    Each copy runs its whole control period in one thread, so copies never wait for
+    each other between substeps; the result is bit-identical to stepping each copy
+    with :func:`run_substeps`.
+
+    Args:
+        model_ptr: ``MjModel._address`` (shared, read-only).
+        data_ptrs: ``MjData._address`` of each copy (N,).
+        field_ptrs: Addresses of each copy's qpos, qvel and ctrl arrays (N, 3).
+        sizes: nq, nv, nu.
+        n_substeps, level, rigid, params, mixer_inv, adr, dt, gravity: as in
+            :func:`run_substeps`.
+        command: (N, n, 3 or 4). bias: (N, n, 3). observer: (N, n, 9).
+        saturated: (N, n).
+    """
+    for e in nb.prange(data_ptrs.shape[0]):
+        qpos = nb.carray(_as_void_pointer(field_ptrs[e, 0]), (sizes[0],), np.float64)
+        qvel = nb.carray(_as_void_pointer(field_ptrs[e, 1]), (sizes[1],), np.float64)
+        ctrl = nb.carray(_as_void_pointer(field_ptrs[e, 2]), (sizes[2],), np.float64)
+        fd = np.empty(3)
+        for _ in range(n_substeps):
+            for i in range(command.shape[1]):
+                onboard_step(i, level, rigid, command[e], bias[e], params, mixer_inv, adr,
+                             qpos, qvel, ctrl, observer[e], dt, gravity, saturated[e], fd)
+            _mj_step(model_ptr, data_ptrs[e])
