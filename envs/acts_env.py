@@ -61,7 +61,8 @@ class ACTSEnv(CableTeamEnv):
     ## Info
     ``cable_tension`` (3,) N, ``thrust`` (3, 3) N, ``saturated`` (any clipping of the
     action or of the onboard thrust/rotor limits), ``capacity_margin`` (N, for the true
-    configuration at the reference acceleration), ``position_error_m``,
+    configuration at the reference acceleration; only with
+    ``compute_capacity_margin=True``, as the benchmark runner sets it), ``position_error_m``,
     ``angle_error_rad``, the reward terms.
 
     ## Arguments

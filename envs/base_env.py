@@ -24,7 +24,7 @@ from multilift.envs.measurement import add_noise
 from multilift.envs.models.cable_system import CableSystemModel
 from multilift.envs.models.reference import Reference
 from multilift.envs.scenario import ScenarioConfig, load_scenario
-from multilift.envs.sim.simulation import CableSimulation, quat_to_rot
+from multilift.envs.sim.simulation import CableSimulation, quat_to_rot, thrust_axes
 from multilift.envs.trajectories import make_trajectory
 
 FloatArray = NDArray[np.float64]
@@ -52,7 +52,7 @@ def trim_quaternion(direction: FloatArray) -> FloatArray:
 def wrap_angles(err: FloatArray, mask: FloatArray) -> FloatArray:
     """Wrap the angle entries of an error vector into (-pi, pi]."""
     out = np.array(err, dtype=float)
-    out[mask] = np.angle(np.exp(1j * out[mask]))
+    out[mask] = np.pi - np.mod(np.pi - out[mask], 2.0 * np.pi)
     return out
 
 
@@ -84,7 +84,7 @@ class CableTeamEnv(gym.Env):
         payload_mass: float | None = None,
         cable_length: float | None = None,
         reward_weights: Mapping[str, float] | None = None,
-        compute_capacity_margin: bool = True,
+        compute_capacity_margin: bool = False,
         render_mode: str | None = None,
         render_size: tuple[int, int] = (480, 640),
     ) -> None:
@@ -206,12 +206,33 @@ class CableTeamEnv(gym.Env):
         quats = self._trim_quaternions(quad_pos, load_pos, load_quat)
         self.sim.reset(quad_pos, load_pos, load_quat, quad_quats=quats)
         self._reference = ref0
-        self._measurement = add_noise(
-            self.sim.measured_state(), self.scenario.measurement, self.np_random
-        )
         self._disturbance_on = False
+        self._sense()
         obs = self._observation()
         return obs, self._info(np.zeros(self.action_map.size), crashed=False)
+
+    @property
+    def ideal_sensing(self) -> bool:
+        """True when the scenario measures the true state (no rate, latency or noise)."""
+        m = self.scenario.measurement
+        return (m.rate_hz is None and m.latency_s == 0 and m.position_noise_m == 0
+                and m.angle_noise_deg == 0 and m.velocity_noise_m_s == 0)
+
+    def _sense(self) -> None:
+        """Read the true state and the measurement once per step, with their coordinates."""
+        self._state = self.sim.physical_state()
+        if self.ideal_sensing:
+            self._measurement = {
+                k: v for k, v in self._state.items() if k not in ("cable_tension", "thrust")
+            }
+            self._q_meas, self._qd_meas = self.coordinates(self._measurement)
+            self._q_true = self._q_meas
+        else:
+            self._measurement = add_noise(
+                self.sim.measured_state(), self.scenario.measurement, self.np_random
+            )
+            self._q_meas, self._qd_meas = self.coordinates(self._measurement)
+            self._q_true = self.coordinates(self._state)[0]
 
     def _initial_noise(self) -> FloatArray:
         task = self.scenario.task
@@ -251,9 +272,7 @@ class CableTeamEnv(gym.Env):
         self._apply_disturbances()
         self.sim.step(self.action_map.to_physical(clipped))
         self._reference = self.trajectory(float(self.sim.data.time))
-        self._measurement = add_noise(
-            self.sim.measured_state(), self.scenario.measurement, self.np_random
-        )
+        self._sense()
         events = self.sim.contact_events()
         crashed = events.any or self.sim.diverged() or self._too_far()
         obs = self._observation()
@@ -279,35 +298,31 @@ class CableTeamEnv(gym.Env):
         self._disturbance_on = True
 
     def _too_far(self) -> bool:
-        load = self.sim.data.xpos[self.sim.model.body("load").id]
+        load = self._state["load_pos"]
         return bool(np.linalg.norm(load - self._reference.pos[:3]) > MAX_TRACKING_ERROR_M)
 
     # ------------------------------------------------------------------ obs, reward, info
     def _observation(self) -> np.ndarray:
         meas, ref = self._measurement, self._reference
-        q, qd = self.coordinates(meas)
         rel = meas["quad_pos"] - meas["load_pos"]
         parts = [
-            wrap_angles(ref.pos - q, self.angle_mask), ref.vel - qd, ref.acc,
-            rel.reshape(-1), meas["quad_vel"].reshape(-1), meas["load_vel"],
+            wrap_angles(ref.pos - self._q_meas, self.angle_mask), ref.vel - self._qd_meas,
+            ref.acc, rel.ravel(), meas["quad_vel"].ravel(), meas["load_vel"],
         ]
         if self.fidelity == "rigid_body":
-            z_axes = np.stack([quat_to_rot(qq)[:, 2] for qq in meas["quad_quat"]])
-            parts.append(z_axes.reshape(-1))
+            parts.append(thrust_axes(meas["quad_quat"]).ravel())
         return np.concatenate(parts).astype(np.float32)
 
     def tracking_errors(self) -> dict[str, float]:
         """True tracking errors now: load position (m) and coordinate angles (rad)."""
-        state = self.sim.physical_state()
-        q, _ = self.coordinates(state)
-        err = wrap_angles(self._reference.pos - q, self.angle_mask)
+        err = wrap_angles(self._reference.pos - self._q_true, self.angle_mask)
         return {
-            "position_error_m": float(np.linalg.norm(err[:3])),
+            "position_error_m": float(np.sqrt(err[0] ** 2 + err[1] ** 2 + err[2] ** 2)),
             "angle_error_rad": float(np.linalg.norm(err[self.angle_mask])),
         }
 
     def _info(self, action: FloatArray, crashed: bool) -> dict[str, Any]:
-        state = self.sim.physical_state()
+        state = self._state
         errors = self.tracking_errors()
         w = self.reward_weights
         info: dict[str, Any] = {
@@ -330,7 +345,7 @@ class CableTeamEnv(gym.Env):
         """Capacity margin gamma (N) of the true configuration, at the reference acceleration."""
         from multilift.envs.models.wrench import system_capacity_margin
 
-        state = self.sim.physical_state() if state is None else state
+        state = self._state if state is None else state
         rot = quat_to_rot(state["load_quat"]) if self.truth.d == 6 else None
         return float(
             system_capacity_margin(

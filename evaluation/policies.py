@@ -63,7 +63,9 @@ def load_sb3_policy(path: str) -> Policy:
     try:
         from stable_baselines3 import PPO, SAC, TD3
     except ImportError as err:  # pragma: no cover - depends on the install
-        raise RuntimeError("--policy needs stable-baselines3: pip install multilift[train]") from err
+        raise RuntimeError(
+            "--policy needs stable-baselines3: pip install multilift[train]"
+        ) from err
     errors = []
     for algo in (PPO, SAC, TD3):
         try:

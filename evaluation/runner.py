@@ -97,7 +97,7 @@ def run_episode(
         frames: If given, rendered frames (rgb) are appended at about 30 fps.
     """
     spec = get_controller_spec(controller)
-    kwargs = dict(env_kwargs or {})
+    kwargs = {"compute_capacity_margin": True, **(env_kwargs or {})}
     if frames is not None:
         kwargs["render_mode"] = "rgb_array"
     env = make_env(system, scenario, spec.action_level, **kwargs)
@@ -198,8 +198,10 @@ def run_benchmark(
 
     Args:
         out_dir: Output folder (created).
-        systems, controllers, scenarios: Filters over the default suite; a scenario not
-            in the suite is run with its system's first controller.
+        systems: Systems to run (default: all in the suite).
+        controllers: Controllers to run (default: all in the suite).
+        scenarios: Scenarios to run; one not in the suite is run with its system's
+            first controller.
         seeds: Seeds per (controller, scenario); ``None`` for the suite's.
         policy_path: A stable-baselines3 model to evaluate instead of the baselines, on
             the same scenarios (its action level must match the controller named).

@@ -284,15 +284,27 @@ class ACTSModel:
         quad_pos = _array(quad_pos, (3, 3), "quad_pos")
         load_pos = _array(load_pos, (3,), "load_pos")
         load_vel = _array(load_vel, (3,), "load_vel")
-        C = cable_angles(quad_pos, load_pos)
-        _check_cables_not_vertical(C)
-        dist = np.linalg.norm(quad_pos - load_pos, axis=1)
-        rel_vel = _array(quad_vel, (3, 3), "quad_vel") - load_vel
-        u_phi, u_theta = _tangents(C)
-        # u_phi and u_theta are orthogonal with norms sin(theta) and 1.
-        phi_dot = np.sum(u_phi * rel_vel, axis=1) / (dist * np.sin(C[1::2]) ** 2)
-        theta_dot = np.sum(u_theta * rel_vel, axis=1) / dist
-        C_dot = np.stack([phi_dot, theta_dot], axis=1).ravel()
+        r = quad_pos - load_pos
+        v = _array(quad_vel, (3, 3), "quad_vel") - load_vel
+        horiz2 = r[:, 0] ** 2 + r[:, 1] ** 2
+        dist2 = horiz2 + r[:, 2] ** 2
+        horiz = np.sqrt(horiz2)
+        vertical = np.flatnonzero(horiz < SINGULAR_TOL * np.sqrt(dist2))
+        if vertical.size:
+            raise ValueError(
+                f"cable(s) {(vertical + 1).tolist()} vertical (sin(theta) = 0): phi is "
+                "undefined and the kinematic Jacobian J is singular"
+            )
+        C = np.empty(6)
+        C[0::2] = np.arctan2(r[:, 1], r[:, 0])
+        C[1::2] = np.arctan2(horiz, r[:, 2])
+        # Closed forms of u_phi . v / (l sin^2 theta) and u_theta . v / l with the
+        # measured l = |r|: phi_dot = (r_x v_y - r_y v_x) / h^2 and
+        # theta_dot = (r_z (r_x v_x + r_y v_y) / h - h v_z) / l^2, h = |r_xy|.
+        C_dot = np.empty(6)
+        C_dot[0::2] = (r[:, 0] * v[:, 1] - r[:, 1] * v[:, 0]) / horiz2
+        C_dot[1::2] = (r[:, 2] * (r[:, 0] * v[:, 0] + r[:, 1] * v[:, 1]) / horiz
+                       - horiz * v[:, 2]) / dist2
         return np.concatenate([load_pos, C]), np.concatenate([load_vel, C_dot])
 
     # --- kinematics -----------------------------------------------------------------

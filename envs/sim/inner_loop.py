@@ -277,10 +277,18 @@ def run_substeps_batch(
         data_ptrs: ``MjData._address`` of each copy (N,).
         field_ptrs: Addresses of each copy's qpos, qvel and ctrl arrays (N, 3).
         sizes: nq, nv, nu.
-        n_substeps, level, rigid, params, mixer_inv, adr, dt, gravity: as in
-            :func:`run_substeps`.
-        command: (N, n, 3 or 4). bias: (N, n, 3). observer: (N, n, 9).
-        saturated: (N, n).
+        n_substeps: As in :func:`run_substeps`.
+        level: As in :func:`run_substeps`.
+        rigid: As in :func:`run_substeps`.
+        command: Physical commands (N, n, 3 or 4).
+        bias: Low-level disturbance forces (N, n, 3), N.
+        params: As in :func:`run_substeps` (shared by the copies).
+        mixer_inv: As in :func:`run_substeps`.
+        adr: As in :func:`run_substeps` (the same in every copy).
+        observer: Momentum-observer states (N, n, 9).
+        dt: Physics timestep, s.
+        gravity: Gravity magnitude, m/s^2.
+        saturated: Per-copy, per-quadrotor flags (N, n).
     """
     for e in nb.prange(data_ptrs.shape[0]):
         qpos = nb.carray(_as_void_pointer(field_ptrs[e, 0]), (sizes[0],), np.float64)

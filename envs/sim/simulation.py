@@ -16,7 +16,7 @@ from numpy.typing import NDArray
 
 from multilift.envs.config import SystemConfig
 from multilift.envs.sim import inner_loop
-from multilift.envs.sim.builder import SceneNames, build_spec, mixer_matrix
+from multilift.envs.sim.builder import build_spec, mixer_matrix
 
 FloatArray = NDArray[np.float64]
 
@@ -33,6 +33,30 @@ class ContactEvents:
     def any(self) -> bool:
         """True if any crash contact is present."""
         return self.quad_quad or self.quad_ground or self.load_ground
+
+
+def quats_to_rots(quat: FloatArray) -> FloatArray:
+    """Rotation matrices (..., 3, 3) of unit quaternions (..., 4), w x y z."""
+    q = np.asarray(quat, dtype=float)
+    w, x, y, z = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
+    out = np.empty(q.shape[:-1] + (3, 3))
+    out[..., 0, 0] = 1 - 2 * (y * y + z * z)
+    out[..., 0, 1] = 2 * (x * y - w * z)
+    out[..., 0, 2] = 2 * (x * z + w * y)
+    out[..., 1, 0] = 2 * (x * y + w * z)
+    out[..., 1, 1] = 1 - 2 * (x * x + z * z)
+    out[..., 1, 2] = 2 * (y * z - w * x)
+    out[..., 2, 0] = 2 * (x * z - w * y)
+    out[..., 2, 1] = 2 * (y * z + w * x)
+    out[..., 2, 2] = 1 - 2 * (x * x + y * y)
+    return out
+
+
+def thrust_axes(quat: FloatArray) -> FloatArray:
+    """Body z axes (..., 3) of unit quaternions (..., 4): the third column of R."""
+    q = np.asarray(quat, dtype=float)
+    w, x, y, z = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
+    return np.stack([2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)], -1)
 
 
 def quat_to_rot(quat: FloatArray) -> FloatArray:
@@ -138,12 +162,14 @@ class CableSimulation:
         self._tension_adr = np.array(
             [m.sensor_adr[m.sensor(names.tension(j)).id] for j in range(self.m)]
         )
-        self._meas_adr = {
+        self._meas_idx = {
             kind: np.array(
                 [m.sensor_adr[m.sensor(names.meas(b, kind)).id] for b in names.bodies()]
-            )
-            for kind in ("pos", "quat", "linvel", "angvel")
+            )[:, None] + np.arange(width)
+            for kind, width in (("pos", 3), ("quat", 4), ("linvel", 3), ("angvel", 3))
         }
+        self._quad_lin_idx = self._adr[:, 1:2] + np.arange(3)
+        self._quad_ang_idx = self._adr[:, 1:2] + np.arange(3, 6)
         self._quad_geoms = np.array([m.geom(f"quad{i}/hull").id for i in range(self.n)])
         self._load_geom = m.geom("load/hull").id
         self._floor_geom = m.geom("floor").id
@@ -284,28 +310,26 @@ class CableSimulation:
         Keys: ``time``, ``quad_pos`` (n, 3), ``quad_vel`` (n, 3), ``quad_quat`` (n, 4,
         w x y z), ``quad_omega`` (n, 3, body frame), ``thrust`` (n, 3, world frame),
         ``load_pos``, ``load_vel``, ``load_quat``, ``load_omega`` (body frame),
-        ``cable_tension`` (m,).
+        ``cable_tension`` (m,). Every array is a fresh copy.
         """
         d = self.data
-        bodies = self._quad_body
-        state = {
+        qvel = d.qvel
+        load_q = d.qpos[self._load_qadr: self._load_qadr + 7]
+        load_v = qvel[self._load_vadr: self._load_vadr + 6]
+        return {
             "time": np.array(d.time),
-            "quad_pos": d.xpos[bodies].copy(),
-            "quad_quat": d.xquat[bodies].copy(),
+            "quad_pos": d.xpos[self._quad_body],
+            "quad_vel": qvel[self._quad_lin_idx],
+            "quad_quat": d.xquat[self._quad_body],
+            "quad_omega": (qvel[self._quad_ang_idx] if self.fidelity == "rigid_body"
+                           else np.zeros((self.n, 3))),
             "thrust": self.thrust_vectors(),
-            "load_pos": d.qpos[self._load_qadr: self._load_qadr + 3].copy(),
-            "load_vel": d.qvel[self._load_vadr: self._load_vadr + 3].copy(),
-            "load_quat": d.qpos[self._load_qadr + 3: self._load_qadr + 7].copy(),
-            "load_omega": d.qvel[self._load_vadr + 3: self._load_vadr + 6].copy(),
+            "load_pos": load_q[:3].copy(),
+            "load_vel": load_v[:3].copy(),
+            "load_quat": load_q[3:].copy(),
+            "load_omega": load_v[3:].copy(),
             "cable_tension": self.cable_tensions(),
         }
-        va = self._adr[:, 1]
-        state["quad_vel"] = d.qvel[va[:, None] + np.arange(3)].copy()
-        if self.fidelity == "rigid_body":
-            state["quad_omega"] = d.qvel[va[:, None] + np.arange(3, 6)].copy()
-        else:
-            state["quad_omega"] = np.zeros((self.n, 3))
-        return state
 
     def measured_state(self) -> dict[str, FloatArray]:
         """What the mocap sensors report (sampled, delayed; no noise), same keys.
@@ -313,12 +337,11 @@ class CableSimulation:
         Angular velocities are rotated into the body frame like ``physical_state``.
         """
         sd = self.data.sensordata
-        pos = sd[self._meas_adr["pos"][:, None] + np.arange(3)]
-        quat = sd[self._meas_adr["quat"][:, None] + np.arange(4)]
-        linvel = sd[self._meas_adr["linvel"][:, None] + np.arange(3)]
-        angvel_world = sd[self._meas_adr["angvel"][:, None] + np.arange(3)]
-        rot = np.stack([quat_to_rot(q) for q in quat])
-        omega_body = np.einsum("kji,kj->ki", rot, angvel_world)
+        pos = sd[self._meas_idx["pos"]]
+        quat = sd[self._meas_idx["quat"]]
+        linvel = sd[self._meas_idx["linvel"]]
+        rot = quats_to_rots(quat)
+        omega_body = np.einsum("kji,kj->ki", rot, sd[self._meas_idx["angvel"]])
         n = self.n
         return {
             "time": np.array(self.data.time),
