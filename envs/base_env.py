@@ -50,10 +50,41 @@ def trim_quaternion(direction: FloatArray) -> FloatArray:
 
 
 def wrap_angles(err: FloatArray, mask: FloatArray) -> FloatArray:
-    """Wrap the angle entries of an error vector into (-pi, pi]."""
+    """Wrap the angle entries (last axis) of error vectors into (-pi, pi]."""
     out = np.array(err, dtype=float)
-    out[mask] = np.pi - np.mod(np.pi - out[mask], 2.0 * np.pi)
+    out[..., mask] = np.pi - np.mod(np.pi - out[..., mask], 2.0 * np.pi)
     return out
+
+
+def observation_vector(
+    q_err: FloatArray, qd_err: FloatArray, ref_acc: FloatArray, meas: Mapping[str, FloatArray],
+    rigid: bool,
+) -> np.ndarray:
+    """The observation (float32) from measured errors and state; batch dims allowed.
+
+    Layout: e_q, e_qdot, qddot_d, quadrotor positions relative to the load, quadrotor
+    velocities, load velocity, and for rigid bodies the quadrotors' thrust axes.
+    """
+    lead = q_err.shape[:-1]
+    rel = meas["quad_pos"] - meas["load_pos"][..., None, :]
+    parts = [q_err, qd_err, ref_acc, rel.reshape(lead + (-1,)),
+             meas["quad_vel"].reshape(lead + (-1,)), meas["load_vel"]]
+    if rigid:
+        parts.append(thrust_axes(meas["quad_quat"]).reshape(lead + (-1,)))
+    return np.concatenate(parts, axis=-1).astype(np.float32)
+
+
+def reward_terms(
+    weights: Mapping[str, float], position_error: Any, angle_error: Any, action: FloatArray,
+    crashed: Any, n_quadrotors: int,
+) -> dict[str, Any]:
+    """Named reward terms (they sum to the reward); scalars or (N,) arrays."""
+    return {
+        "reward_alive": np.where(crashed, 0.0, weights["alive"]),
+        "reward_position": -weights["position"] * position_error,
+        "reward_angle": -weights["angle"] * angle_error,
+        "reward_effort": -weights["effort"] * np.sum(np.square(action), axis=-1) / n_quadrotors,
+    }
 
 
 class CableTeamEnv(gym.Env):
@@ -303,15 +334,11 @@ class CableTeamEnv(gym.Env):
 
     # ------------------------------------------------------------------ obs, reward, info
     def _observation(self) -> np.ndarray:
-        meas, ref = self._measurement, self._reference
-        rel = meas["quad_pos"] - meas["load_pos"]
-        parts = [
+        ref = self._reference
+        return observation_vector(
             wrap_angles(ref.pos - self._q_meas, self.angle_mask), ref.vel - self._qd_meas,
-            ref.acc, rel.ravel(), meas["quad_vel"].ravel(), meas["load_vel"],
-        ]
-        if self.fidelity == "rigid_body":
-            parts.append(thrust_axes(meas["quad_quat"]).ravel())
-        return np.concatenate(parts).astype(np.float32)
+            ref.acc, self._measurement, self.fidelity == "rigid_body",
+        )
 
     def tracking_errors(self) -> dict[str, float]:
         """True tracking errors now: load position (m) and coordinate angles (rad)."""
@@ -332,11 +359,10 @@ class CableTeamEnv(gym.Env):
             "saturated": bool(self.sim.saturated.any()),
             "saturated_per_quad": self.sim.saturated.copy(),
             **errors,
-            "reward_alive": 0.0 if crashed else w["alive"],
-            "reward_position": -w["position"] * errors["position_error_m"],
-            "reward_angle": -w["angle"] * errors["angle_error_rad"],
-            "reward_effort": -w["effort"] * float(np.sum(np.square(action))) / self.truth.n,
         }
+        terms = reward_terms(w, errors["position_error_m"], errors["angle_error_rad"], action,
+                             crashed, self.truth.n)
+        info.update({k: float(v) for k, v in terms.items()})
         if self.compute_capacity_margin:
             info["capacity_margin"] = self.capacity_margin(state)
         return info

@@ -58,7 +58,13 @@ class FlyCraneEnv(CableTeamEnv):
 
     ## Info
     As ACTS-v0, plus ``eq_norm`` (||e_q||), ``w_norm`` (||w|| of eq. (11) with the true
-    J, the nominal J_hat and d = vdot_R - u measured), and ``hinf_ratio`` = ||e_q||/||w||.
+    J, the nominal J_hat and d = vdot_R - u measured), and ``hinf_ratio`` = ||e_q||/||w||
+    (0 where both vanish, inf where only w does: hover below the ``velocity`` level);
+    the quantities that conditions (12)-(14) of Theorem 1 bound, at the true q and
+    q_dot: ``delta2_now`` = ||dJ^T dJ|| (dJ = J_hat - J), ``iota2_now`` =
+    lambda_min(J^T J) and ``rho2_now`` = ||J_dot^T J_dot|| (1/s^2); ``v_r`` (3, 3), the
+    vehicles' velocities (m/s), and at the ``velocity`` level ``v_ref`` (3, 3), the
+    reference velocities v_R* held during the last step.
 
     ## Arguments
     As ACTS-v0, with ``config`` merged over ``configs/flycrane.yaml`` and scenarios
@@ -96,7 +102,7 @@ class FlyCraneEnv(CableTeamEnv):
         return model.forward_kinematics(q), np.asarray(q[:3]), quat
 
     def coordinates(self, measurement: Mapping[str, FloatArray]) -> tuple[FloatArray, FloatArray]:
-        """q and q_dot of a measured state, through the nominal model (q_dot = J^-1 v_R)."""
+        """Coordinates q and q_dot of a measured state, nominal model (q_dot = J^-1 v_R)."""
         model = self.nominal_model
         rot = rotation_from_quaternion(measurement["load_quat"])
         q = model.configuration_from_poses(measurement["quad_pos"], measurement["load_pos"], rot)
@@ -108,8 +114,8 @@ class FlyCraneEnv(CableTeamEnv):
         info.update(self._hinf_terms())
         return info
 
-    def _hinf_terms(self) -> dict[str, float]:
-        """||e_q||, ||w|| of eq. (11) and their ratio, from the true state."""
+    def _hinf_terms(self) -> dict[str, Any]:
+        """||e_q||, ||w|| of eq. (11), their ratio and the terms of (12)-(14), true state."""
         state = self.sim.physical_state()
         true = self.true_model
         rot = rotation_from_quaternion(state["load_quat"])
@@ -120,19 +126,37 @@ class FlyCraneEnv(CableTeamEnv):
         ref = self._reference
         e_q = wrap_angles(ref.pos - q, self.angle_mask)
         delta_j = self.nominal_model.jacobian(q) - J
+        jac_dot = true.jacobian_dot(q, q_dot)
         # d = vdot_R - u: what the low level does not deliver (eq. (7)), measured.
         qacc = self.sim.data.qacc
         vdot = np.concatenate([qacc[va: va + 3] for va in self.sim.quad_dof_addresses])
-        command = self.sim.last_command.ravel()
-        u = self.config.quadrotor.velocity_gain * (command - v_r) if (
-            self.action_level == "velocity") else vdot
+        command = self.sim.last_command
+        velocity_level = self.action_level == "velocity"
+        u = self.config.quadrotor.velocity_gain * (command.ravel() - v_r) if (
+            velocity_level) else vdot
         d = vdot - u
         # Eq. (11): w = qdd_d + J^-1 ((Jdot - k_R dJ) qdot_d - d).
         k_r = self.config.quadrotor.velocity_gain
-        rhs = (true.jacobian_dot(q, q_dot) - k_r * delta_j) @ ref.vel - d
+        rhs = (jac_dot - k_r * delta_j) @ ref.vel - d
         w = ref.acc + np.linalg.solve(J, rhs)
         eq_norm, w_norm = float(np.linalg.norm(e_q)), float(np.linalg.norm(w))
-        return {
+        # ||M^T M|| = sigma_max(M)^2, lambda_min(J^T J) = sigma_min(J)^2.
+        sv_j = np.linalg.svd(J, compute_uv=False)
+        out: dict[str, Any] = {
             "eq_norm": eq_norm, "w_norm": w_norm,
-            "hinf_ratio": eq_norm / w_norm if w_norm > 1e-9 else float("nan"),
+            "hinf_ratio": _ratio(eq_norm, w_norm),
+            "delta2_now": float(np.linalg.norm(delta_j, 2) ** 2),
+            "iota2_now": float(sv_j[-1] ** 2),
+            "rho2_now": float(np.linalg.norm(jac_dot, 2) ** 2),
+            "v_r": state["quad_vel"],
         }
+        if velocity_level:
+            out["v_ref"] = command
+        return out
+
+
+def _ratio(num: float, den: float) -> float:
+    """Ratio num / den; 0 if both vanish, inf if only den does (never NaN: infos compare)."""
+    if den > 1e-9:
+        return num / den
+    return 0.0 if num <= 1e-12 else float("inf")

@@ -8,7 +8,7 @@ they are converted to radians here, at the edge.
 
 from __future__ import annotations
 
-from typing import Protocol
+from typing import Any, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
@@ -27,9 +27,12 @@ class Trajectory(Protocol):
         ...
 
 
-def quintic_blend(s: float) -> tuple[float, float, float]:
-    """Rest-to-rest quintic 10 s^3 - 15 s^4 + 6 s^5 and its two derivatives, s in [0, 1]."""
-    s = min(max(s, 0.0), 1.0)
+def quintic_blend(s: float | FloatArray) -> tuple[Any, Any, Any]:
+    """Rest-to-rest quintic 10 s^3 - 15 s^4 + 6 s^5 and its two derivatives, s in [0, 1].
+
+    ``s`` is clipped to [0, 1]; scalar or array.
+    """
+    s = np.clip(s, 0.0, 1.0)
     return (
         10 * s**3 - 15 * s**4 + 6 * s**5,
         30 * s**2 - 60 * s**3 + 30 * s**4,
@@ -44,9 +47,11 @@ class Hover:
         self.center = np.asarray(center, dtype=float)
         self._zero = np.zeros_like(self.center)
 
-    def __call__(self, t: float) -> Reference:
-        """The reference at time ``t`` (s)."""
-        return Reference(t, self.center.copy(), self._zero.copy(), self._zero.copy())
+    def __call__(self, t: float | FloatArray) -> Reference:
+        """The reference at time ``t`` (s), scalar or (N,) for N copies."""
+        shape = np.shape(t) + self.center.shape
+        pos = np.broadcast_to(self.center, shape).copy()
+        return Reference(t, pos, np.zeros(shape), np.zeros(shape))
 
 
 class Trigonometric:
@@ -61,9 +66,9 @@ class Trigonometric:
         self.omega = 2 * np.pi * np.asarray(frequency_hz, dtype=float)
         self.phase = np.asarray(phase, dtype=float)
 
-    def __call__(self, t: float) -> Reference:
-        """The reference at time ``t`` (s)."""
-        arg = self.omega * t + self.phase
+    def __call__(self, t: float | FloatArray) -> Reference:
+        """The reference at time ``t`` (s), scalar or (N,) for N copies."""
+        arg = np.multiply.outer(t, self.omega) + self.phase
         s, c = np.sin(arg), np.cos(arg)
         return Reference(
             t,
@@ -83,20 +88,20 @@ class Waypoints:
         self.move_time = move_time
         self.start_time = start_time
 
-    def __call__(self, t: float) -> Reference:
-        """The reference at time ``t`` (s)."""
-        tau = t - self.start_time
-        leg = int(np.clip(np.floor(tau / self.move_time), 0, len(self.points) - 2))
-        a, b = self.points[leg], self.points[leg + 1]
-        s = (tau - leg * self.move_time) / self.move_time
-        if tau < 0 or s > 1:
-            s_pos, s_vel, s_acc = (0.0 if tau < 0 else 1.0), 0.0, 0.0
-        else:
-            s_pos, s_vel, s_acc = quintic_blend(s)
-        delta = b - a
+    def __call__(self, t: float | FloatArray) -> Reference:
+        """The reference at time ``t`` (s), scalar or (N,) for N copies."""
+        points = np.stack(self.points)
+        tau = np.asarray(t, dtype=float) - self.start_time
+        leg = np.clip(np.floor(tau / self.move_time), 0, len(self.points) - 2).astype(int)
+        blend_pos, blend_vel, blend_acc = quintic_blend((tau - leg * self.move_time) / self.move_time)
+        moving = (tau >= 0) & (tau - leg * self.move_time <= self.move_time)
+        s_pos = np.where(tau < 0, 0.0, blend_pos)
+        s_vel = np.where(moving, blend_vel, 0.0)
+        s_acc = np.where(moving, blend_acc, 0.0)
+        a, delta = points[leg], points[leg + 1] - points[leg]
         return Reference(
-            t, a + delta * s_pos, delta * s_vel / self.move_time,
-            delta * s_acc / self.move_time**2,
+            t, a + delta * s_pos[..., None], delta * s_vel[..., None] / self.move_time,
+            delta * s_acc[..., None] / self.move_time**2,
         )
 
 

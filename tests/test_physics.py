@@ -118,7 +118,7 @@ def test_cable_never_pushes_under_random_actions() -> None:
     for _ in range(300):
         action = np.clip(hover + rng.uniform(-0.4, 0.4, 9), -1, 1)
         _, _, terminated, truncated, _ = env.step(action)
-        raw = data.sensordata[sim._tension_adr]
+        raw = data.sensordata[sim.layout.tension_adr]
         assert np.all(raw >= 0.0)
         state = u.physical_state()
         lengths = np.array([data.tendon(f"cable{j}").length[0] for j in range(MODEL.m)])

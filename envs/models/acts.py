@@ -40,6 +40,15 @@ def _array(value: ArrayLike, shape: tuple[int, ...], name: str) -> FloatArray:
     return arr
 
 
+def _trailing(value: ArrayLike, shape: tuple[int, ...], name: str) -> FloatArray:
+    """Like :func:`_array` but allowing leading batch dimensions: (..., *shape)."""
+    arr = np.asarray(value, dtype=float)
+    if arr.shape[arr.ndim - len(shape):] != shape:
+        raise ValueError(f"{name} must have shape (..., {', '.join(map(str, shape))}), "
+                         f"got {arr.shape}")
+    return arr
+
+
 def _split_angles(C: ArrayLike) -> tuple[FloatArray, FloatArray]:
     """Split C = [phi_1, theta_1, ...] (6,) into phi (3,) and theta (3,), rad."""
     angles = _array(C, (6,), "C")
@@ -281,31 +290,36 @@ class ACTSModel:
         Raises:
             ValueError: on a vertical cable (phi_i and its rate undefined).
         """
-        quad_pos = _array(quad_pos, (3, 3), "quad_pos")
-        load_pos = _array(load_pos, (3,), "load_pos")
-        load_vel = _array(load_vel, (3,), "load_vel")
-        r = quad_pos - load_pos
-        v = _array(quad_vel, (3, 3), "quad_vel") - load_vel
-        horiz2 = r[:, 0] ** 2 + r[:, 1] ** 2
-        dist2 = horiz2 + r[:, 2] ** 2
+        quad_pos = _trailing(quad_pos, (3, 3), "quad_pos")
+        load_pos = _trailing(load_pos, (3,), "load_pos")
+        load_vel = _trailing(load_vel, (3,), "load_vel")
+        r = quad_pos - load_pos[..., None, :]
+        v = _trailing(quad_vel, (3, 3), "quad_vel") - load_vel[..., None, :]
+        rx, ry, rz = r[..., 0], r[..., 1], r[..., 2]
+        horiz2 = rx**2 + ry**2
+        dist2 = horiz2 + rz**2
         horiz = np.sqrt(horiz2)
-        vertical = np.flatnonzero(horiz < SINGULAR_TOL * np.sqrt(dist2))
+        vertical = np.flatnonzero(
+            (horiz < SINGULAR_TOL * np.sqrt(dist2)).reshape(-1, 3).any(axis=0)
+        )
         if vertical.size:
             raise ValueError(
                 f"cable(s) {(vertical + 1).tolist()} vertical (sin(theta) = 0): phi is "
                 "undefined and the kinematic Jacobian J is singular"
             )
-        C = np.empty(6)
-        C[0::2] = np.arctan2(r[:, 1], r[:, 0])
-        C[1::2] = np.arctan2(horiz, r[:, 2])
+        batch = r.shape[:-2]
+        C = np.empty(batch + (6,))
+        C[..., 0::2] = np.arctan2(ry, rx)
+        C[..., 1::2] = np.arctan2(horiz, rz)
         # Closed forms of u_phi . v / (l sin^2 theta) and u_theta . v / l with the
         # measured l = |r|: phi_dot = (r_x v_y - r_y v_x) / h^2 and
         # theta_dot = (r_z (r_x v_x + r_y v_y) / h - h v_z) / l^2, h = |r_xy|.
-        C_dot = np.empty(6)
-        C_dot[0::2] = (r[:, 0] * v[:, 1] - r[:, 1] * v[:, 0]) / horiz2
-        C_dot[1::2] = (r[:, 2] * (r[:, 0] * v[:, 0] + r[:, 1] * v[:, 1]) / horiz
-                       - horiz * v[:, 2]) / dist2
-        return np.concatenate([load_pos, C]), np.concatenate([load_vel, C_dot])
+        vx, vy, vz = v[..., 0], v[..., 1], v[..., 2]
+        C_dot = np.empty(batch + (6,))
+        C_dot[..., 0::2] = (rx * vy - ry * vx) / horiz2
+        C_dot[..., 1::2] = (rz * (rx * vx + ry * vy) / horiz - horiz * vz) / dist2
+        return (np.concatenate([load_pos, C], axis=-1),
+                np.concatenate([load_vel, C_dot], axis=-1))
 
     # --- kinematics -----------------------------------------------------------------
 

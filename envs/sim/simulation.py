@@ -9,6 +9,7 @@ accessors over the physics (``physical_state()``, ``cable_tensions()``, ``measur
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import mujoco
 import numpy as np
@@ -64,6 +65,82 @@ def quat_to_rot(quat: FloatArray) -> FloatArray:
     out = np.empty(9)
     mujoco.mju_quat2Mat(out, np.asarray(quat, dtype=float))
     return out.reshape(3, 3)
+
+
+@dataclass(frozen=True)
+class StateLayout:
+    """Where each quantity of :meth:`CableSimulation.physical_state` lives in MjData.
+
+    Its methods map raw MjData arrays to the named state and work unchanged on arrays
+    with leading batch dimensions (N copies of one model), so the single env and the
+    batched env read the state with one implementation.
+    """
+
+    n: int
+    rigid: bool
+    quad_origin: FloatArray  # (n, 3) body positions of slide-joint quads, 0 for free joints
+    quad_pos_idx: NDArray[np.int64]  # (n, 3) into qpos
+    quad_quat_idx: NDArray[np.int64]  # (n, 4) into qpos (rigid only)
+    quad_lin_idx: NDArray[np.int64]  # (n, 3) into qvel
+    quad_ang_idx: NDArray[np.int64]  # (n, 3) into qvel (rigid only)
+    load_qadr: int
+    load_vadr: int
+    tension_adr: NDArray[np.int64]  # (m,) into sensordata
+    meas_idx: dict[str, NDArray[np.int64]]  # kind -> (n + 1, width) into sensordata
+
+    def state(
+        self, time: Any, qpos: FloatArray, qvel: FloatArray, sensordata: FloatArray,
+        actuator_force: FloatArray, quad_xmat: FloatArray,
+    ) -> dict[str, FloatArray]:
+        """The named true state from raw arrays ((..., nq), (..., nv), ...)."""
+        lead = qpos.shape[:-1]
+        if self.rigid:
+            quat = qpos[..., self.quad_quat_idx]
+            omega = qvel[..., self.quad_ang_idx]
+            total = actuator_force.reshape(lead + (self.n, 4)).sum(axis=-1)
+            axes = quad_xmat.reshape(lead + (self.n, 9))[..., [2, 5, 8]]
+            thrust = axes * total[..., None]
+        else:
+            quat = np.broadcast_to([1.0, 0.0, 0.0, 0.0], lead + (self.n, 4)).copy()
+            omega = np.zeros(lead + (self.n, 3))
+            thrust = actuator_force.reshape(lead + (self.n, 3)).copy()
+        lq, lv = self.load_qadr, self.load_vadr
+        return {
+            "time": np.asarray(time, dtype=float).copy(),
+            "quad_pos": self.quad_origin + qpos[..., self.quad_pos_idx],
+            "quad_vel": qvel[..., self.quad_lin_idx],
+            "quad_quat": quat,
+            "quad_omega": omega,
+            "thrust": thrust,
+            "load_pos": qpos[..., lq: lq + 3].copy(),
+            "load_vel": qvel[..., lv: lv + 3].copy(),
+            "load_quat": qpos[..., lq + 3: lq + 7].copy(),
+            "load_omega": qvel[..., lv + 3: lv + 6].copy(),
+            "cable_tension": np.abs(sensordata[..., self.tension_adr]),
+        }
+
+    def measurement(self, time: Any, sensordata: FloatArray) -> dict[str, FloatArray]:
+        """What the mocap sensors report (sampled, delayed; no noise), same keys.
+
+        Angular velocities are rotated into the body frame like the true state.
+        """
+        pos = sensordata[..., self.meas_idx["pos"]]
+        quat = sensordata[..., self.meas_idx["quat"]]
+        linvel = sensordata[..., self.meas_idx["linvel"]]
+        rot = quats_to_rots(quat)
+        omega = np.einsum("...kji,...kj->...ki", rot, sensordata[..., self.meas_idx["angvel"]])
+        n = self.n
+        return {
+            "time": np.asarray(time, dtype=float).copy(),
+            "quad_pos": pos[..., :n, :],
+            "quad_vel": linvel[..., :n, :],
+            "quad_quat": quat[..., :n, :],
+            "quad_omega": omega[..., :n, :],
+            "load_pos": pos[..., n, :],
+            "load_vel": linvel[..., n, :],
+            "load_quat": quat[..., n, :],
+            "load_omega": omega[..., n, :],
+        }
 
 
 class CableSimulation:
@@ -159,23 +236,33 @@ class CableSimulation:
             self._adr[i] = (m.jnt_qposadr[jid], m.jnt_dofadr[jid], m.actuator(act).id)
         self._load_qadr = m.jnt_qposadr[m.joint("load/root").id]
         self._load_vadr = m.jnt_dofadr[m.joint("load/root").id]
-        self._tension_adr = np.array(
-            [m.sensor_adr[m.sensor(names.tension(j)).id] for j in range(self.m)]
+        self._quad_body = np.array([m.body(f"quad{i}").id for i in range(self.n)])
+        qa, va = self._adr[:, 0:1], self._adr[:, 1:2]
+        self.layout = StateLayout(
+            n=self.n,
+            rigid=rigid,
+            quad_origin=np.zeros((self.n, 3)) if rigid else m.body_pos[self._quad_body].copy(),
+            quad_pos_idx=qa + np.arange(3),
+            quad_quat_idx=qa + np.arange(3, 7),
+            quad_lin_idx=va + np.arange(3),
+            quad_ang_idx=va + np.arange(3, 6),
+            load_qadr=int(self._load_qadr),
+            load_vadr=int(self._load_vadr),
+            tension_adr=np.array(
+                [m.sensor_adr[m.sensor(names.tension(j)).id] for j in range(self.m)]
+            ),
+            meas_idx={
+                kind: np.array(
+                    [m.sensor_adr[m.sensor(names.meas(b, kind)).id] for b in names.bodies()]
+                )[:, None] + np.arange(width)
+                for kind, width in (("pos", 3), ("quat", 4), ("linvel", 3), ("angvel", 3))
+            },
         )
-        self._meas_idx = {
-            kind: np.array(
-                [m.sensor_adr[m.sensor(names.meas(b, kind)).id] for b in names.bodies()]
-            )[:, None] + np.arange(width)
-            for kind, width in (("pos", 3), ("quat", 4), ("linvel", 3), ("angvel", 3))
-        }
-        self._quad_lin_idx = self._adr[:, 1:2] + np.arange(3)
-        self._quad_ang_idx = self._adr[:, 1:2] + np.arange(3, 6)
         self._quad_geoms = np.array([m.geom(f"quad{i}/hull").id for i in range(self.n)])
         self._load_geom = m.geom("load/hull").id
         self._floor_geom = m.geom("floor").id
         self._is_quad_geom = np.zeros(m.ngeom, dtype=bool)
         self._is_quad_geom[self._quad_geoms] = True
-        self._quad_body = np.array([m.body(f"quad{i}").id for i in range(self.n)])
         self._load_body = m.body("load").id
 
     # ------------------------------------------------------------------ state
@@ -292,17 +379,12 @@ class CableSimulation:
 
     # ------------------------------------------------------------------ accessors
     def thrust_vectors(self) -> FloatArray:
-        """World-frame thrust force of each quadrotor (n, 3), N, at the last substep."""
-        d = self.data
-        if self.fidelity == "ideal_thrust":
-            force = d.actuator_force.reshape(self.n, 3)
-            return force.copy()
-        total = d.actuator_force.reshape(self.n, 4).sum(axis=1)
-        return d.xmat[self._quad_body].reshape(self.n, 3, 3)[:, :, 2] * total[:, None]
+        """World-frame thrust force of each quadrotor (n, 3), N, during the last substep."""
+        return self.physical_state()["thrust"]
 
     def cable_tensions(self) -> FloatArray:
         """Cable tensions (m,), N: the cable-limit constraint force, zero when slack."""
-        return np.abs(self.data.sensordata[self._tension_adr])
+        return np.abs(self.data.sensordata[self.layout.tension_adr])
 
     def physical_state(self) -> dict[str, FloatArray]:
         """The true state (the contract of DESIGN.md), SI units, world frame.
@@ -313,47 +395,13 @@ class CableSimulation:
         ``cable_tension`` (m,). Every array is a fresh copy.
         """
         d = self.data
-        qvel = d.qvel
-        load_q = d.qpos[self._load_qadr: self._load_qadr + 7]
-        load_v = qvel[self._load_vadr: self._load_vadr + 6]
-        return {
-            "time": np.array(d.time),
-            "quad_pos": d.xpos[self._quad_body],
-            "quad_vel": qvel[self._quad_lin_idx],
-            "quad_quat": d.xquat[self._quad_body],
-            "quad_omega": (qvel[self._quad_ang_idx] if self.fidelity == "rigid_body"
-                           else np.zeros((self.n, 3))),
-            "thrust": self.thrust_vectors(),
-            "load_pos": load_q[:3].copy(),
-            "load_vel": load_v[:3].copy(),
-            "load_quat": load_q[3:].copy(),
-            "load_omega": load_v[3:].copy(),
-            "cable_tension": self.cable_tensions(),
-        }
+        return self.layout.state(
+            d.time, d.qpos, d.qvel, d.sensordata, d.actuator_force, d.xmat[self._quad_body]
+        )
 
     def measured_state(self) -> dict[str, FloatArray]:
-        """What the mocap sensors report (sampled, delayed; no noise), same keys.
-
-        Angular velocities are rotated into the body frame like ``physical_state``.
-        """
-        sd = self.data.sensordata
-        pos = sd[self._meas_idx["pos"]]
-        quat = sd[self._meas_idx["quat"]]
-        linvel = sd[self._meas_idx["linvel"]]
-        rot = quats_to_rots(quat)
-        omega_body = np.einsum("kji,kj->ki", rot, sd[self._meas_idx["angvel"]])
-        n = self.n
-        return {
-            "time": np.array(self.data.time),
-            "quad_pos": pos[:n],
-            "quad_vel": linvel[:n],
-            "quad_quat": quat[:n],
-            "quad_omega": omega_body[:n],
-            "load_pos": pos[n],
-            "load_vel": linvel[n],
-            "load_quat": quat[n],
-            "load_omega": omega_body[n],
-        }
+        """What the mocap sensors report (sampled, delayed; no noise), same keys."""
+        return self.layout.measurement(self.data.time, self.data.sensordata)
 
     def contact_events(self) -> ContactEvents:
         """Classify the present contacts: quad-quad, quad-ground, load-ground."""
