@@ -104,6 +104,8 @@ class CableTeamEnv(gym.Env):
     coordinate_names: tuple[str, ...] = ()
     #: Default action level.
     default_action_level: str = "thrust_vector"
+    #: Whether :meth:`coordinates` accepts leading batch dimensions (batched fast path).
+    coordinates_broadcast: bool = False
 
     def __init__(
         self,

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+from functools import cache
 from pathlib import Path
 from typing import Any
 
@@ -65,8 +66,166 @@ def plot_error_histograms(results: list[Any], path: Path) -> Path:
     return path
 
 
+def _save(fig: Any, path: Path) -> Path:
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+    return path
+
+
+@cache
+def seed_hinf_gamma() -> tuple[float, float]:
+    """(gamma, gamma / 2) of Theorem 1 for the Fly-Crane seed's bounds (tuner, (20))."""
+    from multilift.controllers.hinf_tuning import tune_hinf_gain
+    from multilift.evaluation.tune_report import SEED_BOUNDS
+
+    res = tune_hinf_gain(**SEED_BOUNDS)
+    return res.gamma, res.gamma_proof
+
+
+def _title(result: Any, what: str) -> str:
+    return f"{what}: {result.controller} on {result.scenario}, seed {result.seed}"
+
+
+def plot_hinf(result: Any, path: Path, gamma: tuple[float, float] | None = None) -> Path:
+    """Tracking errors of a Fly-Crane run against gamma ||w|| (the seed's Figs. 6, 8).
+
+    Top: ||e_q|| beside gamma ||w|| over time, and the running L2 gain
+    sqrt(int |e_q|^2 / int |w|^2) beside gamma and gamma / 2 (Theorem 1, eq. (15)).
+    Below: the components of e_q = q_d - q (position, attitude, cable-pair angles).
+
+    Args:
+        result: An ``EpisodeResult`` whose recorder has ``eq_norm`` and ``w_norm``.
+        path: PNG to write.
+        gamma: (gamma, gamma_proof); ``None`` for the tuner's at the seed's bounds.
+    """
+    rec = result.recorder
+    g, g_proof = gamma if gamma is not None else seed_hinf_gamma()
+    t = np.asarray(rec.time)
+    e, w = np.asarray(rec.eq_norm), np.asarray(rec.w_norm)
+    err = np.asarray(rec.coordinate_error)
+    fig, axes = plt.subplots(2, 3, figsize=(14, 6.5), sharex=True)
+    ax = axes[0, 0]
+    ax.semilogy(t, np.maximum(g * w, 1e-6), color="C1", lw=1, label=r"$\gamma\,\|w\|$")
+    ax.semilogy(t, np.maximum(e, 1e-6), color="C0", lw=1.2, label=r"$\|e_q\|$")
+    ax.set_ylabel("norm")
+    ax.set_title(rf"$\|e_q\|$ vs $\gamma\|w\|$, $\gamma$ = {g:.2f}", fontsize=10)
+    ax.legend(fontsize=8)
+    ax = axes[0, 1]
+    e2, w2 = np.cumsum(e**2), np.cumsum(w**2)
+    ok = w2 > 0
+    ratio = np.full_like(t, np.nan)
+    ratio[ok] = np.sqrt(e2[ok] / w2[ok])
+    ax.semilogy(t, ratio, color="C0", lw=1.2, label=r"$\sqrt{\int|e_q|^2 / \int|w|^2}$")
+    ax.axhline(g, color="C1", ls="--", lw=1, label=rf"$\gamma$ = {g:.2f}")
+    ax.axhline(g_proof, color="C3", ls=":", lw=1, label=rf"$\gamma/2$ = {g_proof:.2f}")
+    gain = result.metrics.get("hinf_ratio_max")
+    ax.set_title(f"running L2 gain (max after 1 s: {gain:.3g})" if gain is not None
+                 else "running L2 gain", fontsize=10)
+    ax.legend(fontsize=8, loc="lower right")
+    names = rec.coordinate_names or tuple(f"q[{j}]" for j in range(err.shape[1]))
+    groups = [
+        (axes[0, 2], slice(0, 3), 100.0, "position error (cm)"),
+        (axes[1, 0], slice(3, 6), np.rad2deg(1.0), "attitude error (deg)"),
+        (axes[1, 1], slice(6, 9), np.rad2deg(1.0), "cable-pair angle error (deg)"),
+    ]
+    for ax, idx, scale, label in groups:
+        for j in range(idx.start, idx.stop):
+            ax.plot(t, err[:, j] * scale, lw=1, label=names[j])
+        ax.set_ylabel(label)
+        ax.axhline(0.0, color="k", lw=0.5)
+        ax.legend(fontsize=8, ncol=3)
+    ax = axes[1, 2]
+    ax.plot(t, np.asarray(rec.position_error) * 100.0, lw=1.2, color="k")
+    ax.set_ylabel("load position error |e_p| (cm)")
+    for ax in axes[1]:
+        ax.set_xlabel("time (s)")
+    for ax in axes.ravel():
+        ax.grid(alpha=0.3)
+    fig.suptitle(_title(result, "tracking errors"))
+    return _save(fig, path)
+
+
+def plot_conditions(result: Any, path: Path) -> Path:
+    """Terms of conditions (12)-(14) of Theorem 1 along a Fly-Crane run (seed's Fig. 5).
+
+    ||dJ^T dJ||, lambda_min(J^T J) and ||J_dot^T J_dot|| at the true state, beside the
+    bounds along the planned trajectory (with the verdicts' margin) and the seed's.
+    """
+    from multilift.evaluation.metrics import BOUND_MARGIN
+    from multilift.evaluation.tune_report import SEED_BOUNDS
+
+    rec = result.recorder
+    m = result.metrics
+    t = np.asarray(rec.time)
+    loose = 1.0 + BOUND_MARGIN
+    panels = [
+        ("(12)", r"$\|\Delta J^T \Delta J\|$", rec.delta2, "planned_delta2", loose,
+         "delta2", r"\delta^2", "condition_12_ok"),
+        ("(13)", r"$\lambda_{min}(J^T J)$", rec.iota2, "planned_iota2", 1.0 / loose,
+         "iota2", r"\iota^2", "condition_13_ok"),
+        ("(14)", r"$\|\dot J^T \dot J\|$ (1/s$^2$)", rec.rho2, "planned_rho2", loose,
+         "rho2", r"\rho^2", "condition_14_ok"),
+    ]
+    fig, axes = plt.subplots(1, 3, figsize=(14, 3.8), sharex=True)
+    for ax, (eq, label, series, key, factor, seed_key, sym, ok_key) in zip(
+        axes, panels, strict=True
+    ):
+        ax.plot(t, series, lw=1.2, color="C0", label="along the run")
+        planned = m.get(key)
+        if planned is not None:
+            ax.axhline(planned, color="C2", ls="--", lw=1,
+                       label=rf"planned ${sym}$ = {planned:.3g}")
+            ax.axhline(planned * factor, color="C2", ls=":", lw=1,
+                       label=f"planned, {BOUND_MARGIN:.0%} margin")
+        ax.axhline(SEED_BOUNDS[seed_key], color="C3", ls="-.", lw=1,
+                   label=rf"seed ${sym}$ = {SEED_BOUNDS[seed_key]:g}")
+        levels = [SEED_BOUNDS[seed_key], float(np.max(series)) if len(series) else 0.0]
+        if planned is not None:
+            levels.append(planned * max(factor, 1.0))
+        ax.set_ylim(0.0, 1.15 * max(levels))
+        verdict = {True: "holds", False: "fails", None: "-"}[m.get(ok_key)]
+        ax.set_title(f"condition {eq}: {verdict}", fontsize=10)
+        ax.set_ylabel(label)
+        ax.set_xlabel("time (s)")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7, framealpha=0.85)
+    fig.suptitle(_title(result, "conditions (12)-(14)"))
+    return _save(fig, path)
+
+
+def plot_velocity_tracking(result: Any, path: Path) -> Path:
+    """Reference v_R* against actual v_R of each vehicle, per axis (seed's Figs. 9-12 c)."""
+    rec = result.recorder
+    t = np.asarray(rec.time)
+    v_ref, v_r = np.asarray(rec.v_ref), np.asarray(rec.v_r)
+    n = v_r.shape[1]
+    fig, axes = plt.subplots(n, 3, figsize=(13, 2.3 * n + 0.6), sharex=True)
+    axes = np.atleast_2d(axes)
+    for i in range(n):
+        for k, axis in enumerate("xyz"):
+            ax = axes[i, k]
+            ax.plot(t, v_ref[:, i, k], "k--", lw=1, label=r"$v_R^*$")
+            ax.plot(t, v_r[:, i, k], lw=1.1, color="C0", label=r"$v_R$")
+            ax.set_ylabel(f"vehicle {i + 1} $v_{axis}$ (m/s)")
+            ax.grid(alpha=0.3)
+            if i == 0 and k == 0:
+                ax.legend(fontsize=8)
+    for ax in axes[-1]:
+        ax.set_xlabel("time (s)")
+    fig.suptitle(_title(result, "vehicle velocity tracking"))
+    return _save(fig, path)
+
+
 def plot_runs(results: list[Any], out_dir: Path) -> list[Path]:
-    """Tracking plot of the first seed of each (controller, scenario), and histograms."""
+    """Plots of the first seed of each (controller, scenario), and histograms.
+
+    Every run gets its tracking plot; Fly-Crane runs also get the seed's figures:
+    errors against gamma ||w|| (:func:`plot_hinf`), conditions (12)-(14)
+    (:func:`plot_conditions`) and the vehicles' velocity tracking
+    (:func:`plot_velocity_tracking`, at the ``velocity`` level).
+    """
     paths = []
     seen = set()
     for r in results:
@@ -74,7 +233,15 @@ def plot_runs(results: list[Any], out_dir: Path) -> list[Path]:
         if key in seen:
             continue
         seen.add(key)
-        paths.append(plot_tracking(r, out_dir / f"tracking_{_slug(r.controller)}_{_slug(r.scenario)}.png"))
+        stem = f"{_slug(r.controller)}_{_slug(r.scenario)}"
+        paths.append(plot_tracking(r, out_dir / f"tracking_{stem}.png"))
+        rec = r.recorder
+        if getattr(rec, "eq_norm", None):
+            paths.append(plot_hinf(r, out_dir / f"hinf_{stem}.png"))
+        if getattr(rec, "delta2", None):
+            paths.append(plot_conditions(r, out_dir / f"conditions_{stem}.png"))
+        if getattr(rec, "v_ref", None) and len(rec.v_ref) == len(rec.time):
+            paths.append(plot_velocity_tracking(r, out_dir / f"velocity_{stem}.png"))
     if results:
         paths.append(plot_error_histograms(results, out_dir / "position_error_histogram.png"))
     return paths

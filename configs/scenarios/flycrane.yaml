@@ -12,7 +12,9 @@ hover:
 nominal: &nominal
   description: "Experiment 1: nominal model, quintic to the seed's target in 20 s"
   control_rate_hz: 100
-  measurement: {rate_hz: 120, latency_s: 0.005}
+  # Mocap at 120 Hz (the seed's), 5 ms latency, and some noise ("measurement errors and
+  # noise are still present"): +-1 mm on positions, +-0.25 deg on attitudes.
+  measurement: {rate_hz: 120, latency_s: 0.005, position_noise_m: 0.001, angle_noise_deg: 0.25}
   task: &reach
     kind: quintic
     duration_s: 26.0
@@ -31,6 +33,9 @@ disturbance:
   description: "Experiment 3: +[1.7, 1.7, 1.7] N added at each vehicle's low level from 10 s"
   disturbance: {low_level_force_n: [1.7, 1.7, 1.7], start_time_s: 10.0}
 
+# Fast: the quasi-static assumption is violated on purpose; cable 5 goes slack for about
+# 0.17 s at t = 3 s (braking out of the first leg) and the platform lags by up to 11 cm,
+# but nothing crashes (tests/test_flycrane_closed_loop.py).
 fast:
   <<: *nominal
   description: "Experiment 4: fast legs, up to ~3 m/s^2 and ~1.5 m/s, then the target"

@@ -233,6 +233,7 @@ def build_spec(
     spec = mujoco.MjSpec()
     spec.modelname = cfg.name
     spec.option.timestep = 1.0 / cfg.physics.rate_hz
+    spec.memory = 1 << 20  # 1 MiB arena: plenty for these scenes, and cache-friendly in batches
     spec.option.gravity = [0.0, 0.0, -cfg.physics.gravity]
     spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
     spec.visual.global_.offwidth = 640
