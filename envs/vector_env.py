@@ -14,7 +14,9 @@ the observations equal those of N single envs (tested).
 Autoreset follows Gymnasium's ``NEXT_STEP`` mode: the step after a copy ended resets it
 (its action is ignored) and returns its first observation. ``info`` holds arrays
 (``time``, ``position_error_m``, ``angle_error_rad``, ``cable_tension``, the reward terms,
-``saturated``); the capacity margin is not computed on this path.
+``saturated``); the capacity margin is not computed on this path, and the copies'
+``measurement()`` and ``reference()`` (what a classical controller reads) are not
+maintained: fly baselines through single envs.
 """
 
 from __future__ import annotations
@@ -61,6 +63,10 @@ class CableTeamVectorEnv(VectorEnv):
         self.observation_space = batch_space(first.observation_space, num_envs)
         self._bind_batch_arrays()
         self._done = np.zeros(num_envs, dtype=bool)
+        dist = first.scenario.disturbance
+        self._has_disturbance = any(
+            any(v) for v in (dist.low_level_force_n, dist.quad_force_n, dist.load_force_n)
+        )
 
     def _bind_batch_arrays(self) -> None:
         """Make each copy's kernel arrays views into batch arrays (no gather per step)."""
@@ -82,6 +88,15 @@ class CableTeamVectorEnv(VectorEnv):
              for sim in sims], dtype=np.int64,
         )
         self._sizes = np.array([self._model.nq, self._model.nv, self._model.nu], dtype=np.int64)
+        # What the post-step reads, gathered in one compiled call per step.
+        fields = ("qpos", "qvel", "sensordata", "actuator_force", "xmat")
+        self._gather_ptrs = np.array(
+            [[getattr(sim.data, f).ctypes.data for f in fields] for sim in sims], dtype=np.int64
+        )
+        sizes = [getattr(s0.data, f).size for f in fields]
+        self._gather_offsets = np.concatenate([[0], np.cumsum(sizes)]).astype(np.int64)
+        self._gathered = np.empty((self.num_envs, int(self._gather_offsets[-1])))
+        self._last_time = np.zeros(self.num_envs)
 
     # ------------------------------------------------------------------ API
     def reset(
@@ -93,6 +108,7 @@ class CableTeamVectorEnv(VectorEnv):
         obs = np.stack([env.reset(seed=s, options=options)[0]
                         for env, s in zip(self.envs, seeds, strict=True)])
         self._done[:] = False
+        self._last_time[:] = 0.0
         return obs, {}
 
     def step(
@@ -114,8 +130,9 @@ class CableTeamVectorEnv(VectorEnv):
         if sim0.action_level == "acceleration":
             lim = first.config.quadrotor.max_acceleration
             np.clip(self._command, -lim, lim, out=self._command)
-        for env in envs:
-            env._apply_disturbances()
+        if self._has_disturbance:
+            for env in envs:
+                env._apply_disturbances()
         self._saturated[:] = False
         inner_loop.run_substeps_batch(
             self._model._address, self._data_ptrs, self._field_ptrs, self._sizes,
@@ -134,11 +151,12 @@ class CableTeamVectorEnv(VectorEnv):
         envs, first = self.envs, self.envs[0]
         datas = [env.sim.data for env in envs]
         time = np.array([d.time for d in datas])
-        qpos = np.stack([d.qpos for d in datas])
-        qvel = np.stack([d.qvel for d in datas])
-        sensordata = np.stack([d.sensordata for d in datas])
-        force = np.stack([d.actuator_force for d in datas])
-        xmat = np.stack([d.xmat[first.sim._quad_body] for d in datas])
+        inner_loop.gather_fields(self._gather_ptrs, self._gather_offsets, self._gathered)
+        qpos, qvel, sensordata, force, xmat_all = (
+            self._gathered[:, a:b]
+            for a, b in zip(self._gather_offsets[:-1], self._gather_offsets[1:], strict=True)
+        )
+        xmat = xmat_all.reshape(self.num_envs, -1, 9)[:, first.sim._quad_body]
         layout = first.sim.layout
         state = layout.state(time, qpos, qvel, sensordata, force, xmat)
         ref = first.trajectory(time)
@@ -159,15 +177,16 @@ class CableTeamVectorEnv(VectorEnv):
         pos_err = np.linalg.norm(err[:, :3], axis=1)
         angle_err = np.linalg.norm(err[:, first.angle_mask], axis=1)
         far = np.linalg.norm(state["load_pos"] - ref.pos[:, :3], axis=1) > MAX_TRACKING_ERROR_M
-        crashed = far | np.array(
-            [env.sim.contact_events().any or env.sim.diverged() for env in envs]
-        )
+        # MuJoCo resets a copy whose accelerations blew up (time goes back to 0).
+        diverged = (time < self._last_time) | ~np.isfinite(qpos).all(axis=1)
+        contact = np.array([d.ncon > 0 and env.sim.contact_events().any
+                            for d, env in zip(datas, envs, strict=True)])
+        crashed = far | diverged | contact
+        self._last_time = time
         terms = reward_terms(first.reward_weights, pos_err, angle_err, action, crashed,
                              first.truth.n)
         rewards = sum(terms.values())
         truncated = ~crashed & (time >= first.scenario.task.duration_s - 1e-9)
-        for e, env in enumerate(envs):  # keep each copy's reference in step with it
-            env._reference = type(ref)(time[e], ref.pos[e], ref.vel[e], ref.acc[e])
         info = {
             "time": time, "position_error_m": pos_err, "angle_error_rad": angle_err,
             "cable_tension": state["cable_tension"], "saturated": self._saturated.any(axis=1),
@@ -190,6 +209,7 @@ class CableTeamVectorEnv(VectorEnv):
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
         for e in np.flatnonzero(self._done):
             obs[e] = self.envs[e].reset()[0]
+            self._last_time[e] = 0.0
             rewards[e], terminated[e], truncated[e] = 0.0, False, False
         self._done = terminated | truncated
         return obs, rewards, terminated, truncated

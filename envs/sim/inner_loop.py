@@ -300,3 +300,20 @@ def run_substeps_batch(
                 onboard_step(i, level, rigid, command[e], bias[e], params, mixer_inv, adr,
                              qpos, qvel, ctrl, observer[e], dt, gravity, saturated[e], fd)
             _mj_step(model_ptr, data_ptrs[e])
+
+
+@nb.njit(cache=True, parallel=True)
+def gather_fields(field_ptrs: np.ndarray, offsets: np.ndarray, out: np.ndarray) -> None:
+    """Copy F MjData arrays of N copies side by side into ``out`` (N, offsets[-1]).
+
+    Args:
+        field_ptrs: Address of field f of copy e (N, F).
+        offsets: Start of field f in a row of ``out`` (F + 1,), in float64 elements.
+        out: The gathered rows, written here.
+    """
+    for e in nb.prange(field_ptrs.shape[0]):
+        for f in range(field_ptrs.shape[1]):
+            size = offsets[f + 1] - offsets[f]
+            src = nb.carray(_as_void_pointer(field_ptrs[e, f]), (size,), np.float64)
+            for k in range(size):
+                out[e, offsets[f] + k] = src[k]
