@@ -83,10 +83,9 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=7)
     args = parser.parse_args()
     nthread = numba.config.NUMBA_NUM_THREADS
-    print(f"numba threads: {nthread} (layer {numba.threading_layer() if False else 'auto'}); "
-          f"raw MuJoCo batch threads: {nthread}")
-    header = "| system | fidelity | N | env steps/s | raw mj_step batch (env-equiv.)/s | ratio | drone-steps/s |"
-    print(header)
+    print(f"numba threads: {nthread}; raw MuJoCo batch threads: {nthread}")
+    print("| system | fidelity | N | env steps/s | raw mj_step batch (env-equiv.)/s | ratio "
+          "| drone-steps/s |")
     print("|---|---|---|---|---|---|---|")
     for fid in args.fidelities:
         for n in args.sizes:

@@ -93,7 +93,8 @@ class Waypoints:
         points = np.stack(self.points)
         tau = np.asarray(t, dtype=float) - self.start_time
         leg = np.clip(np.floor(tau / self.move_time), 0, len(self.points) - 2).astype(int)
-        blend_pos, blend_vel, blend_acc = quintic_blend((tau - leg * self.move_time) / self.move_time)
+        phase = (tau - leg * self.move_time) / self.move_time
+        blend_pos, blend_vel, blend_acc = quintic_blend(phase)
         moving = (tau >= 0) & (tau - leg * self.move_time <= self.move_time)
         s_pos = np.where(tau < 0, 0.0, blend_pos)
         s_vel = np.where(moving, blend_vel, 0.0)

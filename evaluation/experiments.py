@@ -28,16 +28,27 @@ DYNAMIC_AMPLITUDE_M = 0.5
 WRENCH_LOADS_KG = (1.15, 1.35, 1.65, 1.85, 2.05, 2.15)
 SEED_THETA_CRASH_DEG = dict(zip(WRENCH_LOADS_KG, (70, 65, 60, 55, 50, 35), strict=True))
 SEED_THETA_ZERO_DEG = dict(zip(WRENCH_LOADS_KG, (71, 67, 58, 51, 40, 34), strict=True))
-RAMP_START_DEG, RAMP_END_DEG, RAMP_TIME_S = 25.0, 85.0, 40.0
+RAMP_START_DEG, RAMP_END_DEG, RAMP_TIME_S = 25.0, 85.0, 90.0
+#: Loss of control in the wrench-limit ramp: load 5 cm or a cable 3 deg off its reference.
+LOSS_POSITION_M, LOSS_ANGLE_DEG = 0.05, 3.0
 
 
 def _symmetric(theta_deg: float, z: float = 1.0) -> list[float]:
     return [0.0, 0.0, z, 0.0, theta_deg, 120.0, theta_deg, 240.0, theta_deg]
 
 
-def _failure_index(result: Any) -> int | None:
-    err = np.asarray(result.recorder.position_error)
-    over = np.nonzero(err > FAIL_POSITION_ERROR_M)[0]
+def _failure_index(
+    result: Any, position_m: float = FAIL_POSITION_ERROR_M, angle_deg: float = np.inf
+) -> int | None:
+    """First step of lost control; ``None`` if control was never lost.
+
+    Lost control: the load ``position_m`` from its reference, a cable angle ``angle_deg``
+    from its own, or (at the last step) a crash.
+    """
+    rec = result.recorder
+    err = np.asarray(rec.position_error)
+    angles = np.abs(np.rad2deg(np.asarray(rec.coordinate_error)[:, rec.angle_mask]))
+    over = np.nonzero((err > position_m) | (angles.max(axis=1) > angle_deg))[0]
     if over.size:
         return int(over[0])
     return len(err) - 1 if result.metrics["crashed"] else None
@@ -47,7 +58,7 @@ def dynamic_limit(seed: int = 0, progress: bool = False) -> list[dict[str, Any]]
     """Peak load acceleration at which backstepping first fails, per configuration."""
     rows = []
     for theta in tqdm(DYNAMIC_THETAS_DEG, desc="dynamic-limit", disable=not progress):
-        fail_acc, last_ok = None, None
+        fail_acc, last_ok, ok_gamma, fail_gamma = None, None, None, None
         for acc in DYNAMIC_ACCELERATIONS:
             freq = np.sqrt(acc / DYNAMIC_AMPLITUDE_M) / (2 * np.pi)
             scenario = {
@@ -57,17 +68,25 @@ def dynamic_limit(seed: int = 0, progress: bool = False) -> list[dict[str, Any]]
                     "center": _symmetric(theta),
                     "amplitude": [DYNAMIC_AMPLITUDE_M] + [0.0] * 8,
                     "frequency_hz": [float(freq)] + [0.0] * 8,
+                    # Start at an extreme, at rest: only the acceleration steps at t = 0.
+                    "phase_deg": [90.0] + [0.0] * 8,
                 },
             }
-            res = run_episode("acts", "backstepping", scenario, seed,
-                              env_kwargs={"compute_capacity_margin": False})
-            if _failure_index(res) is not None:
+            res = run_episode("acts", "backstepping", scenario, seed)
+            idx = _failure_index(res)
+            if idx is not None:
                 fail_acc = acc
+                # Was the reference still inside the wrench set where control was lost?
+                gamma = np.asarray(res.recorder.capacity_margin[: idx + 1])
+                fail_gamma = float(np.nanmin(gamma))
                 break
-            last_ok = acc
+            last_ok, ok_gamma = acc, res.metrics["min_capacity_margin"]
         rows.append({
             "theta_deg": theta, "max_ok_acceleration_m_s2": last_ok,
-            "fail_acceleration_m_s2": fail_acc, "seed_fail_range_m_s2": [0.8, 1.1],
+            "min_gamma_ok_run_n": ok_gamma if last_ok is not None else None,
+            "fail_acceleration_m_s2": fail_acc,
+            "min_gamma_before_failure_n": fail_gamma if fail_acc is not None else None,
+            "seed_fail_range_m_s2": "0.8-1.1",
         })
     return rows
 
@@ -92,7 +111,7 @@ def wrench_limit(seed: int = 0, progress: bool = False) -> list[dict[str, Any]]:
             },
         }
         res = run_episode("acts", "backstepping", scenario, seed)
-        idx = _failure_index(res)
+        idx = _failure_index(res, LOSS_POSITION_M, LOSS_ANGLE_DEG)
         theta_ref = np.rad2deg(np.asarray(res.recorder.reference)[:, 4])
         theta_crash = float(theta_ref[idx]) if idx is not None else None
         cfg = load_system_config("acts", load={"mass": mass})
