@@ -14,8 +14,9 @@ trig-200hz: &trig
     kind: trigonometric
     duration_s: 20.0
     amplitude: [0.3, 0.3, 0.1, 0.0, 5.0, 0.0, 5.0, 0.0, 5.0]
-    frequency_hz: [0.1, 0.1, 0.2, 0.0, 0.1, 0.0, 0.1, 0.0, 0.1]
-    phase_deg: [0.0, 90.0, 0.0, 0.0, 0.0, 0.0, 120.0, 0.0, 240.0]
+    frequency_hz: [0.1, 0.2, 0.2, 0.0, 0.1, 0.0, 0.15, 0.0, 0.2]
+    # Cosine phases: every coordinate starts at rest (only the acceleration steps).
+    phase_deg: [90.0, 90.0, 90.0, 90.0, 90.0, 90.0, 90.0, 90.0, 90.0]
     initial_noise: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
 trig-50hz:
   <<: *trig
