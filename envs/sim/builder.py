@@ -246,9 +246,12 @@ def build_spec(
         rgba=[0.55, 0.6, 0.65, 1], contype=1 | 2, conaffinity=1 | 2,
     )
     world.add_light(pos=[0, 0, 6], dir=[0, 0, -1], diffuse=[0.8, 0.8, 0.8])
-    world.add_camera(
+    camera = world.add_camera(
         name="track", pos=[4.0, -4.0, 3.5], xyaxes=[0.707, 0.707, 0, -0.35, 0.35, 0.87],
     )
+    # Look at the load from a fixed position, wherever the team flies.
+    camera.mode = mujoco.mjtCamLight.mjCAMLIGHT_TARGETBODYCOM
+    camera.targetbody = "load"
     for i in range(cfg.n_quadrotors):
         add_quadrotor(spec, names, i, cfg.quadrotor, quad_positions[i], fidelity)
     _add_load(spec, cfg, load_position, load_quat)
