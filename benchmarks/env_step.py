@@ -1,56 +1,91 @@
-"""Env steps per second of ACTS-v0 beside the raw cost of the same MuJoCo steps.
+"""Env steps per second of ACTS-v0 and FlyCrane-v0 beside raw MuJoCo on the same model.
 
-For each fidelity (``rigid_body``, ``ideal_thrust``) at the ``thrust_vector`` level,
-100 Hz control (6 physics substeps at 600 Hz) and a fixed hover action (the static
-thrusts of the home configuration), this times
+For each system, fidelity (``rigid_body``, ``ideal_thrust``) and capacity-margin setting,
+at 100 Hz control (6 physics substeps at 600 Hz) with a fixed hover action, this times
 
-- ``env``: ``env.step(action)`` of ``gymnasium.make("multilift/ACTS-v0", ...)``, wrappers
-  included, as users get it;
+- ``env``: ``env.step(action)`` of ``gymnasium.make("multilift/<System>-v0", ...)``,
+  wrappers included, as users get it;
 - ``raw``: ``mujoco.mj_step(model, data, nstep=6)`` on a separate ``MjData`` of the same
-  model holding the same state and a constant ``ctrl`` (the actuator values the env's
-  onboard loop produced): the floor the env's per-step cost is measured against.
+  ``MjModel`` holding the same state and a constant ``ctrl`` (the actuator values the
+  env's onboard loop produced): the floor the env's per-step cost is measured against.
+
+Hover actions: ACTS-v0 at ``thrust_vector`` holds the static thrusts of the home
+configuration (normalised); FlyCrane-v0 at its default ``velocity`` level holds a zero
+reference velocity (the onboard loop u = k_R (0 - v) plus the momentum observer then
+hold the team still).
 
 The two are interleaved in chunks: before each chunk the raw copy takes the env's
 present state (``mj_copyData``, not timed), then the env runs ``--chunk`` steps, then the
-raw copy runs the same number. So both step the same states on the same machine at the
-same moment. Each repeat runs ``--steps`` steps of each; the table gives medians over
-``--repeats``. Episodes are made long enough never to end during a repeat.
+raw copy runs the same number. So both step the same states of the same model with the
+same number of substeps on the same machine at the same moment. Each repeat runs
+``--steps`` steps of each; the table gives medians over ``--repeats`` (ratios are the
+median of the per-repeat ratios). Episodes are made long enough never to end during a
+repeat; an episode that crashes anyway aborts the run.
+
+A second table does the same for batches of N copies: ``gymnasium.make_vec(...,
+vectorization_mode="vector_entry_point")`` (the compiled multi-threaded fast path)
+against ``mujoco.batch.Batch(model, N, nthread, persistent=True).step(nstep=6)`` (C
+threads, same thread count), the batch taking every copy's ``qpos``, ``qvel``, ``ctrl``,
+``qacc_warmstart`` and ``time`` before each chunk (untimed), copy-steps/s = N x calls/s.
 
 Usage::
 
-    python benchmarks/env_step.py [--steps 2000] [--repeats 5] [--chunk 50]
+    python benchmarks/env_step.py [--systems acts flycrane] [--steps 2000] [--repeats 5]
+        [--chunk 50] [--margin off on] [--batch-sizes 8 64]
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import platform
 import statistics
+import sys
 import time
 
 import gymnasium as gym
 import mujoco
+import numba
 import numpy as np
+from mujoco.batch import Batch
 
 import multilift
 
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from _machine import describe  # noqa: E402
+
 CONTROL_RATE_HZ = 100.0
 LONG_HOVER = {"base": "hover", "task": {"kind": "hover", "duration_s": 1.0e6}}
+SYSTEMS = {
+    "acts": ("multilift/ACTS-v0", "thrust_vector"),
+    "flycrane": ("multilift/FlyCrane-v0", "velocity"),
+}
 
 
 def hover_action(env: gym.Env) -> np.ndarray:
-    """Normalised thrust_vector action of the static thrusts at the home configuration."""
+    """Normalised action that holds the home configuration.
+
+    ``thrust_vector``: the static thrusts of the home configuration; ``velocity`` and
+    ``acceleration``: zeros (the onboard loop and observer hold the hover).
+    """
     u = env.unwrapped
-    quad_pos, load_pos, _ = u._positions_from_coordinates(u.home, u.config)
-    dirs = u.truth.cable_directions(quad_pos, load_pos)
-    thrust = u.truth.thrust_vectors(u.truth.static_tensions(dirs), dirs)
+    if u.action_level in ("velocity", "acceleration"):
+        return np.zeros(u.action_map.size, dtype=np.float32)
+    if u.action_level != "thrust_vector":
+        raise ValueError(f"no hover action for action_level={u.action_level!r}")
+    from multilift.envs.sim.simulation import quat_to_rot
+
+    quad_pos, load_pos, load_quat = u._positions_from_coordinates(u.home, u.config)
+    rot = quat_to_rot(load_quat) if u.truth.d == 6 else None
+    dirs = u.truth.cable_directions(quad_pos, load_pos, rot)
+    thrust = u.truth.thrust_vectors(u.truth.static_tensions(dirs, rot), dirs)
     return u.action_map.to_normalized(thrust).astype(np.float32)
 
 
 def time_repeat(
     env: gym.Env, raw: mujoco.MjData, action: np.ndarray, steps: int, chunk: int
 ) -> tuple[float, float]:
-    """Seconds spent in ``steps`` env steps and in ``steps`` raw 6-substep calls."""
+    """Seconds spent in ``steps`` env steps and in ``steps`` raw n-substep calls."""
     u = env.unwrapped
     model, nsub = u.model, u.sim.n_substeps
     env.reset(seed=0)
@@ -62,11 +97,13 @@ def time_repeat(
         mujoco.mj_copyData(raw, model, u.data)
         t0 = time.perf_counter()
         for _ in range(k):
-            env.step(action)
+            _, _, terminated, truncated, _ = env.step(action)
         t1 = time.perf_counter()
         for _ in range(k):
             mujoco.mj_step(model, raw, nstep=nsub)
         t2 = time.perf_counter()
+        if terminated or truncated:
+            raise RuntimeError(f"episode ended during the benchmark at t={u.data.time:.2f} s")
         env_s += t1 - t0
         raw_s += t2 - t1
         done += k
@@ -74,12 +111,13 @@ def time_repeat(
 
 
 def bench(
-    fidelity: str, capacity_margin: bool, steps: int, repeats: int, chunk: int
+    system: str, fidelity: str, capacity_margin: bool, steps: int, repeats: int, chunk: int
 ) -> dict[str, float]:
+    env_id, level = SYSTEMS[system]
     env = gym.make(
-        "multilift/ACTS-v0",
+        env_id,
         fidelity=fidelity,
-        action_level="thrust_vector",
+        action_level=level,
         control_rate_hz=CONTROL_RATE_HZ,
         scenario=LONG_HOVER,
         compute_capacity_margin=capacity_margin,
@@ -98,53 +136,142 @@ def bench(
     env.close()
     env_rate = statistics.median(env_rates)
     return {
+        "level": level,
         "env": env_rate,
         "raw": statistics.median(raw_rates),
         "ratio": statistics.median(ratios),
         "drones": env_rate * u.truth.n,
+        "us": 1e6 / env_rate,
         "spread": (max(env_rates) - min(env_rates)) / env_rate,
     }
 
 
+SYNC_FIELDS = ("qpos", "qvel", "ctrl", "qacc_warmstart", "time")
+
+
+def bench_batch(system: str, fidelity: str, nbatch: int, steps: int, repeats: int,
+                chunk: int, nthread: int) -> dict[str, float]:
+    """make_vec vector_entry_point vs mujoco.batch.Batch, state-synced per chunk."""
+    env_id, level = SYSTEMS[system]
+    venv = gym.make_vec(env_id, num_envs=nbatch, vectorization_mode="vector_entry_point",
+                        fidelity=fidelity, action_level=level,
+                        control_rate_hz=CONTROL_RATE_HZ, scenario=LONG_HOVER)
+    copies = [e.unwrapped for e in venv.unwrapped.envs]
+    first = copies[0]
+    nsub = first.sim.n_substeps
+    actions = np.tile(hover_action(first), (nbatch, 1))
+    batch = Batch(first.model, nsim=nbatch, nthread=nthread, persistent=True)
+    bound = {f: batch.bind(f) for f in SYNC_FIELDS}
+    env_rates, raw_rates, ratios = [], [], []
+    for rep in range(repeats + 1):  # the first pass is a warm-up
+        venv.reset(seed=0)
+        venv.step(actions)
+        env_s = raw_s = 0.0
+        done = 0
+        while done < steps:
+            k = min(chunk, steps - done)
+            for f, arr in bound.items():
+                arr[:] = np.stack([np.atleast_1d(getattr(c.data, f)) for c in copies]
+                                  ).reshape(arr.shape)
+            t0 = time.perf_counter()
+            for _ in range(k):
+                _, _, terminated, truncated, _ = venv.step(actions)
+            t1 = time.perf_counter()
+            for _ in range(k):
+                batch.step(nstep=nsub)
+            t2 = time.perf_counter()
+            if np.any(terminated) or np.any(truncated):
+                raise RuntimeError(f"a copy's episode ended during the benchmark ({system})")
+            env_s += t1 - t0
+            raw_s += t2 - t1
+            done += k
+        if rep:
+            env_rates.append(nbatch * steps / env_s)
+            raw_rates.append(nbatch * steps / raw_s)
+            ratios.append(raw_s / env_s)
+    venv.close()
+    env_rate = statistics.median(env_rates)
+    return {"level": level, "env": env_rate, "raw": statistics.median(raw_rates),
+            "ratio": statistics.median(ratios), "drones": env_rate * first.truth.n,
+            "us": 1e6 / env_rate}
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n", 1)[0])
+    parser.add_argument("--systems", nargs="+", choices=sorted(SYSTEMS),
+                        default=["acts", "flycrane"])
+    parser.add_argument("--fidelities", nargs="+", choices=["rigid_body", "ideal_thrust"],
+                        default=["rigid_body", "ideal_thrust"])
+    parser.add_argument("--margin", nargs="+", choices=["off", "on"], default=["off", "on"],
+                        help="compute_capacity_margin settings to time")
     parser.add_argument("--steps", type=int, default=2000, help="env steps per repeat")
     parser.add_argument("--repeats", type=int, default=5, help="repeats (median reported)")
     parser.add_argument(
         "--chunk", type=int, default=50, help="env steps between re-syncs of the raw copy's state"
     )
+    parser.add_argument("--batch-sizes", type=int, nargs="*", default=[8, 64],
+                        help="batch sizes of the second table (none: skip it)")
+    parser.add_argument("--batch-steps", type=int, default=400,
+                        help="vector-env steps per repeat for N = 8 (scaled down as 8/N)")
     args = parser.parse_args()
     if args.steps < 1 or args.repeats < 1 or args.chunk < 1:
         parser.error("--steps, --repeats and --chunk must be positive")
 
+    print(describe())
     print(
         f"multilift {multilift.__version__}, mujoco {mujoco.__version__}, "
         f"python {platform.python_version()}, {platform.machine()}"
     )
     print(
-        f"ACTS-v0, thrust_vector, {CONTROL_RATE_HZ:g} Hz (6 substeps), fixed hover action; "
-        f"medians of {args.repeats} x {args.steps} steps\n"
+        f"{CONTROL_RATE_HZ:g} Hz control (6 substeps at 600 Hz), fixed hover action; "
+        f"medians of {args.repeats} x {args.steps} steps, interleaved in chunks of "
+        f"{args.chunk}\n"
     )
     header = (
-        f"| {'fidelity':<12} | {'capacity margin':<15} | {'env steps/s':>11} | "
-        f"{'raw mj_step(nstep=6)/s':>22} | {'env/raw':>7} | {'drone-steps/s':>13} | "
-        f"{'spread':>6} |"
+        "| system | level | fidelity | capacity margin | env steps/s | µs/step | "
+        "raw mj_step(nstep=6)/s | env/raw | drone-steps/s | spread |"
     )
     print(header)
-    print("|" + "|".join("-" * (len(c)) for c in header.split("|")[1:-1]) + "|")
-    for fidelity in ("rigid_body", "ideal_thrust"):
-        for margin in (False, True):
-            r = bench(fidelity, margin, args.steps, args.repeats, args.chunk)
-            print(
-                f"| {fidelity:<12} | {'on' if margin else 'off':<15} | {r['env']:>11.0f} | "
-                f"{r['raw']:>22.0f} | {r['ratio']:>7.3f} | {r['drones']:>13.0f} | "
-                f"{r['spread']:>6.1%} |",
-                flush=True,
-            )
+    print("|---|---|---|---|--:|--:|--:|--:|--:|--:|")
+    for system in args.systems:
+        for fidelity in args.fidelities:
+            for margin in args.margin:
+                # The margin of the coupled, rigid-load Fly-Crane costs ~2 ms: fewer steps.
+                steps = args.steps
+                if system == "flycrane" and margin == "on":
+                    steps = max(1, steps // 5)
+                r = bench(system, fidelity, margin == "on", steps, args.repeats, args.chunk)
+                print(
+                    f"| {system} | {r['level']} | {fidelity} | {margin} | {r['env']:.0f} | "
+                    f"{r['us']:.0f} | {r['raw']:.0f} | {r['ratio']:.3f} | {r['drones']:.0f} | "
+                    f"{r['spread']:.1%} |",
+                    flush=True,
+                )
     print(
         "\nenv/raw: time of the raw MuJoCo steps over time of the env steps (1 = no "
-        "overhead).\nspread: (max - min) / median of the env rate over the repeats."
+        "overhead).\nspread: (max - min) / median of the env rate over the repeats.\n"
+        "drone-steps/s: env steps/s x 3 quadrotors."
     )
+    if not args.batch_sizes:
+        return
+    nthread = numba.config.NUMBA_NUM_THREADS
+    print(f"\nBatched: make_vec(vector_entry_point) vs mujoco.batch.Batch, {nthread} threads "
+          f"each (numba layer {numba.config.THREADING_LAYER}, OMP_WAIT_POLICY="
+          f"{os.environ.get('OMP_WAIT_POLICY', 'unset')}); medians of {args.repeats}\n")
+    print("| system | level | fidelity | N | env copy-steps/s | µs/copy-step | "
+          "raw Batch copy-steps/s | env/raw | drone-steps/s |")
+    print("|---|---|---|--:|--:|--:|--:|--:|--:|")
+    for system in args.systems:
+        for fidelity in args.fidelities:
+            for nbatch in args.batch_sizes:
+                steps = max(args.batch_steps * 8 // max(nbatch, 8), 20)
+                if system == "flycrane":
+                    steps = max(steps // 4, 10)
+                r = bench_batch(system, fidelity, nbatch, steps, args.repeats,
+                                min(args.chunk, steps), nthread)
+                print(f"| {system} | {r['level']} | {fidelity} | {nbatch} | {r['env']:.0f} | "
+                      f"{r['us']:.1f} | {r['raw']:.0f} | {r['ratio']:.3f} | "
+                      f"{r['drones']:.0f} |", flush=True)
 
 
 if __name__ == "__main__":

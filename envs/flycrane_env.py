@@ -17,6 +17,7 @@ from multilift.envs.models.flycrane import (
     rotation_from_euler,
     rotation_from_quaternion,
 )
+from multilift.envs.sim.simulation import quats_to_rots
 
 FloatArray = NDArray[np.float64]
 
@@ -79,6 +80,7 @@ class FlyCraneEnv(CableTeamEnv):
     coordinate_names = ("x_L", "y_L", "z_L", "phi", "theta", "psi", "alpha_1", "alpha_2",
                         "alpha_3")
     default_action_level = "velocity"
+    coordinates_broadcast = True
 
     @cached_property
     def nominal_model(self) -> FlyCraneModel:
@@ -102,16 +104,22 @@ class FlyCraneEnv(CableTeamEnv):
         return model.forward_kinematics(q), np.asarray(q[:3]), quat
 
     def coordinates(self, measurement: Mapping[str, FloatArray]) -> tuple[FloatArray, FloatArray]:
-        """Coordinates q and q_dot of a measured state, nominal model (q_dot = J^-1 v_R)."""
-        model = self.nominal_model
-        rot = rotation_from_quaternion(measurement["load_quat"])
-        q = model.configuration_from_poses(measurement["quad_pos"], measurement["load_pos"], rot)
-        q_dot = np.linalg.solve(model.jacobian(q), np.asarray(measurement["quad_vel"]).ravel())
-        return q, q_dot
+        """Q and q_dot of a measured state through the nominal model (batch dims allowed)."""
+        return self.nominal_model.configuration_and_rates(
+            measurement["quad_pos"], measurement["quad_vel"], measurement["load_pos"],
+            measurement["load_vel"], quats_to_rots(measurement["load_quat"]),
+            measurement["load_omega"],
+        )
+
+    def __init__(self, *, compute_hinf: bool = False, **kwargs: Any) -> None:
+        """See the class docstring; ``compute_hinf`` adds the eq. (11) terms to ``info``."""
+        self.compute_hinf = compute_hinf
+        super().__init__(**kwargs)
 
     def _info(self, action: FloatArray, crashed: bool) -> dict[str, Any]:
         info = super()._info(action, crashed)
-        info.update(self._hinf_terms())
+        if self.compute_hinf:
+            info.update(self._hinf_terms())
         return info
 
     def _hinf_terms(self) -> dict[str, Any]:

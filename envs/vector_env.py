@@ -82,6 +82,7 @@ class CableTeamVectorEnv(VectorEnv):
             sim._command, sim.bias_force = self._command[e], self._bias[e]
             sim._observer, sim.saturated = self._observer[e], self._saturated[e]
         self._model = s0.model  # every copy compiled the same spec: identical models
+        self._datas = [sim.data for sim in sims]
         self._data_ptrs = np.array([sim.data._address for sim in sims], dtype=np.int64)
         self._field_ptrs = np.array(
             [[sim.data.qpos.ctypes.data, sim.data.qvel.ctypes.data, sim.data.ctrl.ctypes.data]
@@ -89,7 +90,7 @@ class CableTeamVectorEnv(VectorEnv):
         )
         self._sizes = np.array([self._model.nq, self._model.nv, self._model.nu], dtype=np.int64)
         # What the post-step reads, gathered in one compiled call per step.
-        fields = ("qpos", "qvel", "sensordata", "actuator_force", "xmat")
+        fields = ("qpos", "qvel", "sensordata")
         self._gather_ptrs = np.array(
             [[getattr(sim.data, f).ctypes.data for f in fields] for sim in sims], dtype=np.int64
         )
@@ -138,7 +139,8 @@ class CableTeamVectorEnv(VectorEnv):
             self._model._address, self._data_ptrs, self._field_ptrs, self._sizes,
             sim0.n_substeps, sim0._level_code, sim0.fidelity == "rigid_body", self._command,
             self._bias, sim0._params, sim0._mixer_inv, sim0._adr, self._observer,
-            sim0.timestep, first.config.physics.gravity, self._saturated,
+            sim0.timestep, first.config.physics.gravity, self._saturated, self._gather_ptrs,
+            self._gather_offsets, self._gathered,
         )
         obs, rewards, terminated, truncated, info = self._post_step(clipped)
         obs, rewards, terminated, truncated = self._autoreset(obs, rewards, terminated,
@@ -149,16 +151,14 @@ class CableTeamVectorEnv(VectorEnv):
         self, action: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
         envs, first = self.envs, self.envs[0]
-        datas = [env.sim.data for env in envs]
+        datas = self._datas
         time = np.array([d.time for d in datas])
-        inner_loop.gather_fields(self._gather_ptrs, self._gather_offsets, self._gathered)
-        qpos, qvel, sensordata, force, xmat_all = (
+        qpos, qvel, sensordata = (
             self._gathered[:, a:b]
             for a, b in zip(self._gather_offsets[:-1], self._gather_offsets[1:], strict=True)
         )
-        xmat = xmat_all.reshape(self.num_envs, -1, 9)[:, first.sim._quad_body]
         layout = first.sim.layout
-        state = layout.state(time, qpos, qvel, sensordata, force, xmat)
+        state = layout.state(time, qpos, qvel, sensordata, None, None)
         ref = first.trajectory(time)
         if first.ideal_sensing:
             meas = state

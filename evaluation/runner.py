@@ -34,6 +34,11 @@ from multilift.evaluation.metrics import RunRecorder
 from multilift.evaluation.policies import ControllerPolicy, Policy
 
 SYSTEM_IDS = {"acts": "multilift/ACTS-v0", "flycrane": "multilift/FlyCrane-v0"}
+#: Analyses the runner asks each system's env for (they cost time, so envs skip them).
+DIAGNOSTICS = {
+    "acts": {"compute_capacity_margin": True},
+    "flycrane": {"compute_capacity_margin": True, "compute_hinf": True},
+}
 #: Metrics shown in summary.md (all are in results.json).
 SUMMARY_METRICS = (
     "rms_position_error_m", "max_position_error_m", "rms_attitude_error_deg",
@@ -97,7 +102,7 @@ def run_episode(
         frames: If given, rendered frames (rgb) are appended at about 30 fps.
     """
     spec = get_controller_spec(controller)
-    kwargs = {"compute_capacity_margin": True, **(env_kwargs or {})}
+    kwargs = {**DIAGNOSTICS.get(system, {}), **(env_kwargs or {})}
     if frames is not None:
         kwargs["render_mode"] = "rgb_array"
     env = make_env(system, scenario, spec.action_level, **kwargs)

@@ -33,6 +33,7 @@ LEVELS = ["velocity", "acceleration", "thrust_vector"]
 
 def make(**kwargs):
     kwargs.setdefault("compute_capacity_margin", False)
+    kwargs.setdefault("compute_hinf", True)
     return gym.make(ENV_ID, **kwargs)
 
 

@@ -258,3 +258,34 @@ def test_controller_rejects_incomplete_measurements() -> None:
     del meas["load_quat"]
     with pytest.raises(ValueError, match="load_quat"):
         ctrl.compute(meas, Reference(0.0, HOME, np.zeros(9), np.zeros(9)))
+
+
+def test_configuration_and_rates_match_inverse_map_and_jacobian():
+    """The closed-form q_dot equals J(q)^-1 v_R, batched and not, on consistent motions."""
+    from multilift.envs.config import load_system_config
+    from multilift.envs.models.flycrane import FlyCraneModel, rotation_from_euler
+
+    model = FlyCraneModel.from_config(load_system_config("flycrane"))
+    rng = np.random.default_rng(7)
+    qs, qds, args = [], [], []
+    for _ in range(5):
+        q = model.q_home + rng.uniform(-0.2, 0.2, 9)
+        q_dot = rng.uniform(-0.5, 0.5, 9)
+        rot = rotation_from_euler(q[3:6])
+        # Body angular velocity of the Euler rates: R^T dR/dt, by central differences.
+        h = 1e-6
+        r_plus = rotation_from_euler(q[3:6] + h * q_dot[3:6])
+        r_minus = rotation_from_euler(q[3:6] - h * q_dot[3:6])
+        skew = rot.T @ (r_plus - r_minus) / (2 * h)
+        omega = np.array([skew[2, 1], skew[0, 2], skew[1, 0]])
+        v_r = (model.jacobian(q) @ q_dot).reshape(3, 3)
+        args.append((model.forward_kinematics(q), v_r, q[:3], q_dot[:3], rot, omega))
+        qs.append(q)
+        qds.append(q_dot)
+        q_out, qd_out = model.configuration_and_rates(*args[-1])
+        np.testing.assert_allclose(q_out, q, atol=1e-9)
+        np.testing.assert_allclose(qd_out, q_dot, atol=1e-6)
+    batched = [np.stack([a[k] for a in args]) for k in range(6)]
+    q_b, qd_b = model.configuration_and_rates(*batched)
+    np.testing.assert_allclose(q_b, np.stack(qs), atol=1e-9)
+    np.testing.assert_allclose(qd_b, np.stack(qds), atol=1e-6)

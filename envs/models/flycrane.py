@@ -368,6 +368,59 @@ class FlyCraneModel:
         alpha = np.arctan2(up, across)
         return np.concatenate([p_load, euler_from_rotation(rot), alpha])
 
+    def configuration_and_rates(
+        self,
+        quad_pos: ArrayLike,
+        quad_vel: ArrayLike,
+        load_pos: ArrayLike,
+        load_vel: ArrayLike,
+        load_rot: ArrayLike,
+        load_omega: ArrayLike,
+    ) -> tuple[FloatArray, FloatArray]:
+        """Q and q_dot (..., 9) of measured poses and velocities; batch dims allowed.
+
+        q is that of :meth:`configuration_from_poses` (without its input checks: ``load_rot``
+        must be a rotation). q_dot = [v_L, eta_dot, alpha_dot] in closed form: eta_dot from
+        the body angular velocity through the ZYX rate map, alpha_dot from the derivative
+        of alpha = atan2(up, across) with d/dt R^T r = R^T r_dot - w x R^T r. It equals
+        J(q)^-1 v_R whenever the measurement satisfies the kinematics (tested), without a
+        9x9 solve.
+
+        Args:
+            quad_pos: Quadrotor positions (..., 3, 3), m, world frame.
+            quad_vel: Quadrotor velocities (..., 3, 3), m/s.
+            load_pos: Load position (..., 3), m.
+            load_vel: Load velocity (..., 3), m/s.
+            load_rot: Load rotation matrices (..., 3, 3), load frame to world.
+            load_omega: Load angular velocity in the load frame (..., 3), rad/s.
+        """
+        rot = np.asarray(load_rot, dtype=float)
+        p_load = np.asarray(load_pos, dtype=float)
+        omega = np.asarray(load_omega, dtype=float)
+        rel_world = np.asarray(quad_pos, dtype=float) - p_load[..., None, :]
+        vel_world = np.asarray(quad_vel, dtype=float) - np.asarray(load_vel, float)[..., None, :]
+        rel_body = np.einsum("...ji,...kj->...ki", rot, rel_world)  # R^T (p_R - p_L)
+        rel_dot = np.einsum("...ji,...kj->...ki", rot, vel_world) - np.cross(
+            omega[..., None, :], rel_body
+        )
+        rel = rel_body - self._base
+        across, up = np.sum(rel * self._n, axis=-1), rel[..., 2]
+        across_dot, up_dot = np.sum(rel_dot * self._n, axis=-1), rel_dot[..., 2]
+        alpha = np.arctan2(up, across)
+        alpha_dot = (across * up_dot - up * across_dot) / (across**2 + up**2)
+        # ZYX Euler angles of R and their rates from the body angular velocity.
+        phi = np.arctan2(rot[..., 2, 1], rot[..., 2, 2])
+        theta = np.arctan2(-rot[..., 2, 0], np.hypot(rot[..., 0, 0], rot[..., 1, 0]))
+        psi = np.arctan2(rot[..., 1, 0], rot[..., 0, 0])
+        sp, cp = np.sin(phi), np.cos(phi)
+        wx, wy, wz = omega[..., 0], omega[..., 1], omega[..., 2]
+        yz = wy * sp + wz * cp
+        eta = np.stack([phi, theta, psi], axis=-1)
+        eta_dot = np.stack([wx + yz * np.tan(theta), wy * cp - wz * sp, yz / np.cos(theta)], -1)
+        q = np.concatenate([p_load, eta, alpha], axis=-1)
+        q_dot = np.concatenate([np.asarray(load_vel, dtype=float), eta_dot, alpha_dot], axis=-1)
+        return q, q_dot
+
     def singularity_measure(self, q: ArrayLike, threshold: float = 1e-3) -> Singularity:
         """Smallest and largest singular values of J(q), and whether it is singular.
 

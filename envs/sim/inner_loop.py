@@ -264,7 +264,8 @@ def run_substeps_batch(
     model_ptr: int, data_ptrs: np.ndarray, field_ptrs: np.ndarray, sizes: np.ndarray,
     n_substeps: int, level: int, rigid: bool, command: np.ndarray, bias: np.ndarray,
     params: np.ndarray, mixer_inv: np.ndarray, adr: np.ndarray, observer: np.ndarray,
-    dt: float, gravity: float, saturated: np.ndarray,
+    dt: float, gravity: float, saturated: np.ndarray, gather_ptrs: np.ndarray,
+    gather_offsets: np.ndarray, gathered: np.ndarray,
 ) -> None:
     """:func:`run_substeps` for a batch of MjData of one model, in parallel threads.
 
@@ -289,6 +290,10 @@ def run_substeps_batch(
         dt: Physics timestep, s.
         gravity: Gravity magnitude, m/s^2.
         saturated: Per-copy, per-quadrotor flags (N, n).
+        gather_ptrs: Addresses of F MjData arrays of each copy (N, F), copied side by
+            side into ``gathered`` after its steps (what the post-step reads).
+        gather_offsets: Their offsets in a row of ``gathered`` (F + 1,).
+        gathered: The gathered rows (N, gather_offsets[-1]), written here.
     """
     for e in nb.prange(data_ptrs.shape[0]):
         qpos = nb.carray(_as_void_pointer(field_ptrs[e, 0]), (sizes[0],), np.float64)
@@ -300,20 +305,14 @@ def run_substeps_batch(
                 onboard_step(i, level, rigid, command[e], bias[e], params, mixer_inv, adr,
                              qpos, qvel, ctrl, observer[e], dt, gravity, saturated[e], fd)
             _mj_step(model_ptr, data_ptrs[e])
+        _copy_fields(e, gather_ptrs, gather_offsets, gathered)
 
 
-@nb.njit(cache=True, parallel=True)
-def gather_fields(field_ptrs: np.ndarray, offsets: np.ndarray, out: np.ndarray) -> None:
-    """Copy F MjData arrays of N copies side by side into ``out`` (N, offsets[-1]).
-
-    Args:
-        field_ptrs: Address of field f of copy e (N, F).
-        offsets: Start of field f in a row of ``out`` (F + 1,), in float64 elements.
-        out: The gathered rows, written here.
-    """
-    for e in nb.prange(field_ptrs.shape[0]):
-        for f in range(field_ptrs.shape[1]):
-            size = offsets[f + 1] - offsets[f]
-            src = nb.carray(_as_void_pointer(field_ptrs[e, f]), (size,), np.float64)
-            for k in range(size):
-                out[e, offsets[f] + k] = src[k]
+@nb.njit(cache=True, inline="always")
+def _copy_fields(e: int, field_ptrs: np.ndarray, offsets: np.ndarray, out: np.ndarray) -> None:
+    """Copy the F MjData arrays of copy e side by side into row e of ``out``."""
+    for f in range(field_ptrs.shape[1]):
+        size = offsets[f + 1] - offsets[f]
+        src = nb.carray(_as_void_pointer(field_ptrs[e, f]), (size,), np.float64)
+        for k in range(size):
+            out[e, offsets[f] + k] = src[k]

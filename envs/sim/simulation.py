@@ -90,34 +90,43 @@ class StateLayout:
 
     def state(
         self, time: Any, qpos: FloatArray, qvel: FloatArray, sensordata: FloatArray,
-        actuator_force: FloatArray, quad_xmat: FloatArray,
+        actuator_force: FloatArray | None, quad_xmat: FloatArray | None,
     ) -> dict[str, FloatArray]:
-        """The named true state from raw arrays ((..., nq), (..., nv), ...)."""
+        """The named true state from raw arrays ((..., nq), (..., nv), ...).
+
+        Without ``actuator_force`` (and, for rigid bodies, ``quad_xmat``) the ``thrust``
+        key is left out.
+        """
         lead = qpos.shape[:-1]
+        thrust = None
         if self.rigid:
             quat = qpos[..., self.quad_quat_idx]
             omega = qvel[..., self.quad_ang_idx]
-            total = actuator_force.reshape(lead + (self.n, 4)).sum(axis=-1)
-            axes = quad_xmat.reshape(lead + (self.n, 9))[..., [2, 5, 8]]
-            thrust = axes * total[..., None]
+            if actuator_force is not None and quad_xmat is not None:
+                total = actuator_force.reshape(lead + (self.n, 4)).sum(axis=-1)
+                axes = quad_xmat.reshape(lead + (self.n, 9))[..., [2, 5, 8]]
+                thrust = axes * total[..., None]
         else:
             quat = np.broadcast_to([1.0, 0.0, 0.0, 0.0], lead + (self.n, 4)).copy()
             omega = np.zeros(lead + (self.n, 3))
-            thrust = actuator_force.reshape(lead + (self.n, 3)).copy()
+            if actuator_force is not None:
+                thrust = actuator_force.reshape(lead + (self.n, 3)).copy()
         lq, lv = self.load_qadr, self.load_vadr
-        return {
+        state = {
             "time": np.asarray(time, dtype=float).copy(),
             "quad_pos": self.quad_origin + qpos[..., self.quad_pos_idx],
             "quad_vel": qvel[..., self.quad_lin_idx],
             "quad_quat": quat,
             "quad_omega": omega,
-            "thrust": thrust,
             "load_pos": qpos[..., lq: lq + 3].copy(),
             "load_vel": qvel[..., lv: lv + 3].copy(),
             "load_quat": qpos[..., lq + 3: lq + 7].copy(),
             "load_omega": qvel[..., lv + 3: lv + 6].copy(),
             "cable_tension": np.abs(sensordata[..., self.tension_adr]),
         }
+        if thrust is not None:
+            state["thrust"] = thrust
+        return state
 
     def measurement(self, time: Any, sensordata: FloatArray) -> dict[str, FloatArray]:
         """What the mocap sensors report (sampled, delayed; no noise), same keys.
