@@ -3,7 +3,8 @@
 For each fidelity (``rigid_body``, ``ideal_thrust``) and number of copies ``n_envs``
 (1, 2, 8), builds ``gym.make("multilift/ACTS-v0", scenario="acts/hover",
 action_level="thrust_vector", fidelity=...)`` copies in SB3's ``DummyVecEnv`` and, for
-n_envs > 1, ``SubprocVecEnv`` (fork; ``--vec dummy`` skips it), a CPU
+n_envs > 1, ``SubprocVecEnv`` (fork; ``--vec dummy`` skips it) and multilift's
+``BatchedVecEnv`` (the compiled batch, ``--vec batched``), a CPU
 ``PPO("MlpPolicy")`` with a rollout of ``--rollout`` transitions in all
 (``n_steps = rollout // n_envs``), ``batch_size`` ``--batch-size`` and SB3's other
 defaults (10 epochs, 64-64 MLP), then
@@ -41,6 +42,7 @@ from stable_baselines3.common.env_util import make_vec_env
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
 
 import multilift  # noqa: F401  (registers the ids)
+from multilift.training.vec_env import BatchedVecEnv
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from _machine import describe  # noqa: E402
@@ -82,10 +84,14 @@ class Setup:
     def __init__(self, fidelity: str, n_envs: int, vec: str, rollout: int, batch_size: int
                  ) -> None:
         self.fidelity, self.n_envs, self.vec = fidelity, n_envs, vec
-        cls = SubprocVecEnv if vec == "subproc" else DummyVecEnv
-        kwargs = {"start_method": "fork"} if vec == "subproc" else None
-        self.venv = make_vec_env(env_factory(fidelity), n_envs=n_envs, seed=0,
-                                 vec_env_cls=cls, vec_env_kwargs=kwargs)
+        if vec == "batched":
+            self.venv = BatchedVecEnv(ENV_ID, n_envs, seed=0, scenario="acts/hover",
+                                      action_level="thrust_vector", fidelity=fidelity)
+        else:
+            cls = SubprocVecEnv if vec == "subproc" else DummyVecEnv
+            kwargs = {"start_method": "fork"} if vec == "subproc" else None
+            self.venv = make_vec_env(env_factory(fidelity), n_envs=n_envs, seed=0,
+                                     vec_env_cls=cls, vec_env_kwargs=kwargs)
         n_steps = max(rollout // n_envs, 1)
         self.model = PPO("MlpPolicy", self.venv, n_steps=n_steps,
                          batch_size=min(batch_size, n_steps * n_envs), seed=0, device="cpu",
@@ -127,8 +133,8 @@ def main() -> None:
     parser.add_argument("--n-envs", type=int, nargs="+", default=[1, 2, 8])
     parser.add_argument("--fidelities", nargs="+", choices=["rigid_body", "ideal_thrust"],
                         default=["rigid_body", "ideal_thrust"])
-    parser.add_argument("--vec", nargs="+", choices=["dummy", "subproc"],
-                        default=["dummy", "subproc"])
+    parser.add_argument("--vec", nargs="+", choices=["dummy", "subproc", "batched"],
+                        default=["dummy", "subproc", "batched"])
     parser.add_argument("--rollout", type=int, default=1024,
                         help="transitions per PPO rollout, all copies together")
     parser.add_argument("--batch-size", type=int, default=256)

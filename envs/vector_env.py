@@ -11,8 +11,11 @@ by the same functions the single env uses (:class:`StateLayout`, the system's
 ``coordinates``, :func:`observation_vector`, :func:`reward_terms`), so the physics and
 the observations equal those of N single envs (tested).
 
-Autoreset follows Gymnasium's ``NEXT_STEP`` mode: the step after a copy ended resets it
-(its action is ignored) and returns its first observation. ``info`` holds arrays
+Autoreset follows Gymnasium's ``NEXT_STEP`` mode by default: the step after a copy ended
+resets it (its action is ignored) and returns its first observation. With
+``autoreset_mode=AutoresetMode.SAME_STEP`` a copy that ends is reset in the same step; its
+last observation is in ``info["final_obs"]`` (rows where ``info["_final_obs"]``) and the
+returned row is the new episode's first (what stable-baselines3 expects). ``info`` holds arrays
 (``time``, ``position_error_m``, ``angle_error_rad``, ``cable_tension``, the reward terms,
 ``saturated``); the capacity margin is not computed on this path, and the copies'
 ``measurement()`` and ``reference()`` (what a classical controller reads) are not
@@ -49,9 +52,19 @@ class CableTeamVectorEnv(VectorEnv):
 
     metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP}
 
-    def __init__(self, env_cls: type[CableTeamEnv], num_envs: int, **env_kwargs: Any) -> None:
+    def __init__(
+        self,
+        env_cls: type[CableTeamEnv],
+        num_envs: int,
+        autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
+        **env_kwargs: Any,
+    ) -> None:
         if num_envs < 1:
             raise ValueError(f"num_envs={num_envs} must be >= 1")
+        mode = AutoresetMode(autoreset_mode)
+        if mode == AutoresetMode.DISABLED:
+            raise ValueError("autoreset_mode must be NEXT_STEP or SAME_STEP")
+        self.metadata = {**self.metadata, "autoreset_mode": mode}
         env_kwargs.pop("render_mode", None)
         env_kwargs.setdefault("compute_capacity_margin", False)
         self.envs = [env_cls(**env_kwargs) for _ in range(num_envs)]
@@ -143,6 +156,14 @@ class CableTeamVectorEnv(VectorEnv):
             self._gather_offsets, self._gathered,
         )
         obs, rewards, terminated, truncated, info = self._post_step(clipped)
+        if self.metadata["autoreset_mode"] == AutoresetMode.SAME_STEP:
+            ended = terminated | truncated
+            if ended.any():
+                info["final_obs"], info["_final_obs"] = obs.copy(), ended
+                for e in np.flatnonzero(ended):
+                    obs[e] = self.envs[e].reset()[0]
+                    self._last_time[e] = 0.0
+            return obs, rewards, terminated, truncated, info
         obs, rewards, terminated, truncated = self._autoreset(obs, rewards, terminated,
                                                               truncated)
         return obs, rewards, terminated, truncated, info

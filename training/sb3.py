@@ -5,6 +5,9 @@ Config keys (``configs/train_acts_hover.yaml`` is an example):
 - ``env_id`` (``multilift/ACTS-v0``) and ``env_kwargs`` (env arguments);
 - ``algorithm`` (``PPO``, ``SAC`` or ``TD3``), ``algorithm_kwargs``;
 - ``total_timesteps``, ``n_envs`` (copies get seeds ``seed + index``), ``seed``;
+- ``vec_env``: ``batched`` (default: all copies stepped by the compiled batch,
+  :class:`~multilift.training.vec_env.BatchedVecEnv`), ``dummy`` or ``subproc``
+  (stable-baselines3's own);
 - ``out_dir``: where ``model.zip``, the resolved config, package versions and the git
   revision are saved.
 """
@@ -13,7 +16,7 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import gymnasium as gym
 import yaml
@@ -33,6 +36,7 @@ class TrainConfig(StrictModel):
     algorithm_kwargs: dict[str, Any] = Field(default_factory=dict)
     total_timesteps: int = Field(100_000, gt=0)
     n_envs: int = Field(1, ge=1, le=256)
+    vec_env: Literal["batched", "dummy", "subproc"] = "batched"
     seed: int = 0
     out_dir: str = "runs/acts-hover-ppo"
 
@@ -59,9 +63,17 @@ def train_from_config(path: str | Path, resume: bool = False) -> Path:
     cfg = load_train_config(path)
     out = Path(cfg.out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    vec = make_vec_env(
-        lambda: gym.make(cfg.env_id, **cfg.env_kwargs), n_envs=cfg.n_envs, seed=cfg.seed
-    )
+    if cfg.vec_env == "batched":
+        from multilift.training.vec_env import BatchedVecEnv
+
+        vec = BatchedVecEnv(cfg.env_id, cfg.n_envs, seed=cfg.seed, **cfg.env_kwargs)
+    else:
+        from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv
+
+        vec = make_vec_env(
+            lambda: gym.make(cfg.env_id, **cfg.env_kwargs), n_envs=cfg.n_envs, seed=cfg.seed,
+            vec_env_cls=DummyVecEnv if cfg.vec_env == "dummy" else SubprocVecEnv,
+        )
     algo = getattr(sb3, cfg.algorithm)
     model_path = out / "model.zip"
     if resume:
