@@ -24,134 +24,29 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from multilift.envs.config import SystemConfig
+from multilift.envs.models.acts_geometry import (  # the geometry, re-exported here
+    SINGULAR_TOL,
+    _array,
+    _check_cables_not_coplanar,
+    _check_cables_not_vertical,
+    _curvatures,
+    _tangents,
+    _trailing,
+    _wrench_matrix_inverse,
+    cable_angles,
+    state_error,
+    unit_vectors,
+    wrap_angle,
+    wrench_matrix,
+)
 from multilift.envs.models.cable_system import CableSystemModel
 
 FloatArray = NDArray[np.float64]
 
-#: Below this, sin(theta_i) (a vertical cable) or |det W| (coplanar cables) is singular.
-SINGULAR_TOL = 1e-9
-
-
-def _array(value: ArrayLike, shape: tuple[int, ...], name: str) -> FloatArray:
-    """Return ``value`` as a float array of ``shape``, or raise ``ValueError`` naming it."""
-    arr = np.asarray(value, dtype=float)
-    if arr.shape != shape:
-        raise ValueError(f"{name} must have shape {shape}, got {arr.shape}")
-    return arr
-
-
-def _trailing(value: ArrayLike, shape: tuple[int, ...], name: str) -> FloatArray:
-    """Like :func:`_array` but allowing leading batch dimensions: (..., *shape)."""
-    arr = np.asarray(value, dtype=float)
-    if arr.shape[arr.ndim - len(shape):] != shape:
-        raise ValueError(f"{name} must have shape (..., {', '.join(map(str, shape))}), "
-                         f"got {arr.shape}")
-    return arr
-
-
-def _split_angles(C: ArrayLike) -> tuple[FloatArray, FloatArray]:
-    """Split C = [phi_1, theta_1, ...] (6,) into phi (3,) and theta (3,), rad."""
-    angles = _array(C, (6,), "C")
-    return angles[0::2], angles[1::2]
-
-
-def wrap_angle(angle: ArrayLike) -> FloatArray:
-    """Wrap angles (rad) to (-pi, pi]."""
-    return np.pi - np.mod(np.pi - np.asarray(angle, dtype=float), 2.0 * np.pi)
-
-
-def state_error(X_d: ArrayLike, X: ArrayLike) -> FloatArray:
-    """Tracking error e = X_d - X (9,), with the azimuth errors wrapped to (-pi, pi].
-
-    Args:
-        X_d: Desired coordinates [x_p (m), C (rad)] (9,).
-        X: Actual coordinates (9,).
-
-    Returns:
-        The error (9,): m for the load position, rad for the cable angles.
-    """
-    e = _array(X_d, (9,), "X_d") - _array(X, (9,), "X")
-    e[3::2] = wrap_angle(e[3::2])
-    return e
-
-
-def _tangents(C: ArrayLike) -> tuple[FloatArray, FloatArray]:
-    """Partial derivatives du_i/dphi_i and du_i/dtheta_i (rows, each (3, 3))."""
-    phi, theta = _split_angles(C)
-    cp, sp, ct, st = np.cos(phi), np.sin(phi), np.cos(theta), np.sin(theta)
-    u_phi = np.stack([-sp * st, cp * st, np.zeros(3)], axis=1)
-    u_theta = np.stack([cp * ct, sp * ct, -st], axis=1)
-    return u_phi, u_theta
-
-
-def _curvatures(C: ArrayLike) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """Second partial derivatives of u_i: d2u/dphi2, d2u/dtheta2, d2u/dphi dtheta (3, 3)."""
-    phi, theta = _split_angles(C)
-    cp, sp, ct, st = np.cos(phi), np.sin(phi), np.cos(theta), np.sin(theta)
-    u_pp = np.stack([-cp * st, -sp * st, np.zeros(3)], axis=1)
-    u_tt = np.stack([-cp * st, -sp * st, -ct], axis=1)
-    u_pt = np.stack([-sp * ct, cp * ct, np.zeros(3)], axis=1)
-    return u_pp, u_tt, u_pt
-
-
-def unit_vectors(C: ArrayLike) -> FloatArray:
-    """Cable unit vectors u_i from the load to quadrotor i, one per row (3, 3).
-
-    Args:
-        C: Cable angles [phi_1, theta_1, phi_2, theta_2, phi_3, theta_3] (6,), rad.
-    """
-    phi, theta = _split_angles(C)
-    st = np.sin(theta)
-    return np.stack([np.cos(phi) * st, np.sin(phi) * st, np.cos(theta)], axis=1)
-
-
-def cable_angles(quad_pos: ArrayLike, load_pos: ArrayLike) -> FloatArray:
-    """Cable angles C (6,), rad, from measured positions (seed, Geometric Modelling).
-
-    theta_i = atan2(||r_i,xy||, r_iz) and phi_i = atan2(r_iy, r_ix) with
-    r_i = x_i - x_p. For a taut cable (||r_i|| = l_i) theta_i equals the seed's
-    acos((x_iz - x_pz) / l_i); measuring the length keeps it defined under noise, slack
-    or a wrong nominal length, and accurate near the vertical.
-
-    Args:
-        quad_pos: Quadrotor positions x_i (3, 3), m.
-        load_pos: Load position x_p (3,), m.
-    """
-    r = _array(quad_pos, (3, 3), "quad_pos") - _array(load_pos, (3,), "load_pos")
-    phi = np.arctan2(r[:, 1], r[:, 0])
-    theta = np.arctan2(np.hypot(r[:, 0], r[:, 1]), r[:, 2])
-    return np.stack([phi, theta], axis=1).ravel()
-
-
-def wrench_matrix(C: ArrayLike) -> FloatArray:
-    """Wrench matrix W = [u_1 u_2 u_3] (3, 3) of the point-mass load (seed, load dynamics)."""
-    return unit_vectors(C).T
-
-
-def _check_cables_not_vertical(C: ArrayLike) -> None:
-    """Raise ``ValueError`` where a cable is vertical: phi_i is undefined and J singular."""
-    _, theta = _split_angles(C)
-    vertical = np.flatnonzero(np.abs(np.sin(theta)) < SINGULAR_TOL)
-    if vertical.size:
-        raise ValueError(
-            f"cable(s) {(vertical + 1).tolist()} vertical (sin(theta) = 0): phi is "
-            "undefined and the kinematic Jacobian J is singular"
-        )
-
-
-def _check_cables_not_coplanar(C: ArrayLike) -> None:
-    """Raise ``ValueError`` when the cables are coplanar: W (and so J) is singular."""
-    if abs(np.linalg.det(wrench_matrix(C))) < SINGULAR_TOL:
-        raise ValueError(
-            "cables are coplanar: the wrench matrix W is singular, so the tensions "
-            "and the kinematic Jacobian J are undefined"
-        )
-
-
-def _wrench_matrix_inverse(C: ArrayLike) -> FloatArray:
-    """W^{-1} (3, 3); ``ValueError`` when the cables are coplanar."""
-    _check_cables_not_coplanar(C)
-    return np.linalg.inv(wrench_matrix(C))
+__all__ = [
+    "SINGULAR_TOL", "ACTSModel", "cable_angles", "state_error", "unit_vectors", "wrap_angle",
+    "wrench_matrix",
+]
 
 
 @dataclass(frozen=True, eq=False)
