@@ -31,6 +31,7 @@ def random_case(rng, d: int, m: int):
     tmin = rng.uniform(0.0, 1.0, m)
     tmax = tmin + rng.uniform(0.5, 4.0, m)
     w = W @ (tmin + rng.uniform(-0.4, 1.4, m) * (tmax - tmin))
+    assert np.all(tmax > tmin)  # a non-degenerate box, so the zonotope has facets
     return W, tmin, tmax, w
 
 
