@@ -73,10 +73,10 @@ def hover_action(env: gym.Env) -> np.ndarray:
         return np.zeros(u.action_map.size, dtype=np.float32)
     if u.action_level != "thrust_vector":
         raise ValueError(f"no hover action for action_level={u.action_level!r}")
-    from multilift.envs.sim.simulation import quat_to_rot
+    from multilift.envs.sim.simulation import quats_to_rots
 
     quad_pos, load_pos, load_quat = u._positions_from_coordinates(u.home, u.config)
-    rot = quat_to_rot(load_quat) if u.truth.d == 6 else None
+    rot = quats_to_rots(load_quat) if u.truth.d == 6 else None
     dirs = u.truth.cable_directions(quad_pos, load_pos, rot)
     thrust = u.truth.thrust_vectors(u.truth.static_tensions(dirs, rot), dirs)
     return u.action_map.to_normalized(thrust).astype(np.float32)

@@ -24,7 +24,7 @@ from multilift.envs.measurement import add_noise
 from multilift.envs.models.cable_system import CableSystemModel
 from multilift.envs.models.reference import Reference
 from multilift.envs.scenario import ScenarioConfig, load_scenario
-from multilift.envs.sim.simulation import CableSimulation, quat_to_rot, thrust_axes
+from multilift.envs.sim.simulation import CableSimulation, quats_to_rots, thrust_axes
 from multilift.envs.trajectories import make_trajectory
 
 FloatArray = NDArray[np.float64]
@@ -282,7 +282,7 @@ class CableTeamEnv(gym.Env):
         """Attitudes whose thrust axes point along the static thrusts (rigid bodies)."""
         if self.fidelity != "rigid_body":
             return None
-        rot = quat_to_rot(load_quat)
+        rot = quats_to_rots(load_quat)
         u = self.truth.cable_directions(quad_pos, load_pos, rot)
         try:
             tensions = self.truth.static_tensions(u, rot)
@@ -374,7 +374,7 @@ class CableTeamEnv(gym.Env):
         from multilift.envs.models.wrench import system_capacity_margin
 
         state = self._state if state is None else state
-        rot = quat_to_rot(state["load_quat"]) if self.truth.d == 6 else None
+        rot = quats_to_rots(state["load_quat"]) if self.truth.d == 6 else None
         return float(
             system_capacity_margin(
                 self.truth, state["quad_pos"], state["load_pos"], load_rot=rot,

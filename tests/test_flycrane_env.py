@@ -22,7 +22,7 @@ from stable_baselines3.common.env_checker import check_env as sb3_check_env
 import multilift  # noqa: F401  (registers the ids)
 from multilift.controllers.registry import get_controller_spec
 from multilift.envs.models.flycrane import FlyCraneModel, rotation_from_euler
-from multilift.envs.sim.simulation import quat_to_rot
+from multilift.envs.sim.simulation import quats_to_rots
 from multilift.evaluation.policies import ControllerPolicy
 
 pytestmark = pytest.mark.integration
@@ -43,7 +43,7 @@ def hover_action(env) -> np.ndarray:
     if u.action_level in ("acceleration", "velocity"):
         return np.zeros(u.action_space.shape)  # the onboard loop holds the vehicles
     state = u.physical_state()
-    rot = quat_to_rot(state["load_quat"])
+    rot = quats_to_rots(state["load_quat"])
     dirs = u.truth.cable_directions(state["quad_pos"], state["load_pos"], rot)
     thrust = u.truth.thrust_vectors(u.truth.static_tensions(dirs, rot), dirs)
     return u.action_map.to_normalized(thrust)
@@ -172,7 +172,7 @@ def test_hover_tensions_match_static_tensions(fidelity: str) -> None:
         assert not (terminated or truncated)
         if k >= 250:  # the last 0.5 s
             state = u.physical_state()
-            rot = quat_to_rot(state["load_quat"])
+            rot = quats_to_rots(state["load_quat"])
             dirs = u.truth.cable_directions(state["quad_pos"], state["load_pos"], rot)
             static = u.truth.static_tensions(dirs, rot)
             assert np.all(static > 0.5)  # about 0.67 N each near home

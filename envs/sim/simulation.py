@@ -2,7 +2,7 @@
 
 :class:`CableSimulation` owns ``MjModel``/``MjData``, steps one control period at a time
 through the compiled :func:`~multilift.envs.sim.inner_loop.run_substeps`, and gives named
-accessors over the physics (``physical_state()``, ``cable_tensions()``, ``measured_state()``,
+accessors over the physics (``physical_state()``, ``measured_state()``,
 ``contact_events()``). The Gymnasium and PettingZoo adapters are thin layers over it.
 """
 
@@ -58,13 +58,6 @@ def thrust_axes(quat: FloatArray) -> FloatArray:
     q = np.asarray(quat, dtype=float)
     w, x, y, z = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
     return np.stack([2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)], -1)
-
-
-def quat_to_rot(quat: FloatArray) -> FloatArray:
-    """Rotation matrix of a unit quaternion (w, x, y, z) (3, 3)."""
-    out = np.empty(9)
-    mujoco.mju_quat2Mat(out, np.asarray(quat, dtype=float))
-    return out.reshape(3, 3)
 
 
 @dataclass(frozen=True)
@@ -387,14 +380,6 @@ class CableSimulation:
             xfrc[self._load_body, :3] = load_force
 
     # ------------------------------------------------------------------ accessors
-    def thrust_vectors(self) -> FloatArray:
-        """World-frame thrust force of each quadrotor (n, 3), N, during the last substep."""
-        return self.physical_state()["thrust"]
-
-    def cable_tensions(self) -> FloatArray:
-        """Cable tensions (m,), N: the cable-limit constraint force, zero when slack."""
-        return np.abs(self.data.sensordata[self.layout.tension_adr])
-
     def physical_state(self) -> dict[str, FloatArray]:
         """The true state (the contract of DESIGN.md), SI units, world frame.
 
