@@ -236,8 +236,11 @@ class CableTeamEnv(gym.Env):
         noise = self._initial_noise()
         q0 = ref0.pos + self.np_random.uniform(-noise, noise)
         quad_pos, load_pos, load_quat = self._positions_from_coordinates(q0, self.config)
-        quats = self._trim_quaternions(quad_pos, load_pos, load_quat)
-        self.sim.reset(quad_pos, load_pos, load_quat, quad_quats=quats)
+        thrust = self._static_thrusts(quad_pos, load_pos, load_quat)
+        quats = (np.stack([trim_quaternion(f) for f in thrust])
+                 if self.fidelity == "rigid_body" else None)
+        self.sim.reset(quad_pos, load_pos, load_quat, quad_quats=quats,
+                       rotor_thrusts=np.linalg.norm(thrust, axis=1) / 4.0)
         self._reference = ref0
         self._disturbance_on = False
         self._sense()
@@ -276,20 +279,17 @@ class CableTeamEnv(gym.Env):
             return np.where(self.angle_mask, np.deg2rad(values), values)
         return np.where(self.angle_mask, np.deg2rad(2.0), 0.02)
 
-    def _trim_quaternions(
+    def _static_thrusts(
         self, quad_pos: FloatArray, load_pos: FloatArray, load_quat: FloatArray
-    ) -> FloatArray | None:
-        """Attitudes whose thrust axes point along the static thrusts (rigid bodies)."""
-        if self.fidelity != "rigid_body":
-            return None
+    ) -> FloatArray:
+        """Thrust vectors (n, 3), N, that hold the configuration at rest (trim)."""
         rot = quats_to_rots(load_quat)
         u = self.truth.cable_directions(quad_pos, load_pos, rot)
         try:
             tensions = self.truth.static_tensions(u, rot)
         except ValueError:
             tensions = np.zeros(self.truth.m)
-        thrust = self.truth.thrust_vectors(tensions, u)
-        return np.stack([trim_quaternion(f) for f in thrust])
+        return self.truth.thrust_vectors(tensions, u)
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         """Apply one normalised action for one control period."""

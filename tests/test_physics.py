@@ -371,3 +371,30 @@ def test_no_mujoco_warnings_under_noisy_controls(fidelity: str, level: str) -> N
     }
     assert not warnings
     assert np.all(np.isfinite(u.data.qpos)) and np.all(np.isfinite(u.data.qvel))
+
+
+@pytest.mark.integration
+def test_motor_lag_is_first_order() -> None:
+    """With quadrotor.motor_time_constant = tau, rotor thrust follows its command as 1 - e^(-t/tau)."""
+    import gymnasium as gym
+
+    tau = 0.02
+    env = gym.make("multilift/ACTS-v0", config={"quadrotor": {"motor_time_constant": tau}},
+                   action_level="rotor").unwrapped
+    env.reset(seed=0)
+    sim = env.sim
+    # Episodes start with the rotors at their trim thrust: the team does not drop.
+    weight = 9.81 * (3 * env.config.quadrotor.mass + env.config.load.mass)
+    assert sim.data.act.sum() == pytest.approx(weight, rel=0.05)
+    sim.reset()  # now at rest
+    start = sim.data.actuator_force[:4].copy()
+    target = np.full((3, 4), 3.5)
+    sim.step(target)  # one control period: 6 substeps of 1/600 s at 100 Hz
+    t = sim.n_substeps * sim.timestep
+    expected = 3.5 * (1.0 - np.exp(-t / tau))
+    force = sim.data.actuator_force[:4]
+    assert np.allclose(start, 0.0)
+    # actuator_force is the filter state at the start of the last substep.
+    t_prev = t - sim.timestep
+    assert np.allclose(force, 3.5 * (1.0 - np.exp(-t_prev / tau)), rtol=0.02)
+    assert np.all(force < expected)

@@ -296,10 +296,13 @@ class CableSimulation:
         quad_quats: FloatArray | None = None,
         quad_velocities: FloatArray | None = None,
         load_velocity: FloatArray | None = None,
+        rotor_thrusts: FloatArray | None = None,
     ) -> None:
         """Reset to the built configuration, or to the given one, at rest unless told.
 
-        ``quad_quats`` (n, 4, w x y z) applies to ``rigid_body`` quadrotors only.
+        ``quad_quats`` (n, 4, w x y z) applies to ``rigid_body`` quadrotors only;
+        ``rotor_thrusts`` (n,), N per rotor, starts lagged rotors (motor_time_constant > 0)
+        spinning at that thrust instead of at rest.
         """
         mujoco.mj_resetData(self.model, self.data)
         d = self.data
@@ -322,6 +325,9 @@ class CableSimulation:
             d.qpos[self._load_qadr + 3: self._load_qadr + 7] = load_quat
         if load_velocity is not None:
             d.qvel[self._load_vadr: self._load_vadr + 3] = load_velocity
+        if rotor_thrusts is not None and self.model.na > 0:
+            lo, hi = self.cfg.quadrotor.min_thrust / 4, self.cfg.quadrotor.max_thrust / 4
+            d.act[:] = np.repeat(np.clip(rotor_thrusts, lo, hi), 4)
         self.bias_force[:] = 0.0
         self.saturated[:] = False
         mujoco.mj_forward(self.model, d)
