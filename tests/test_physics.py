@@ -375,7 +375,7 @@ def test_no_mujoco_warnings_under_noisy_controls(fidelity: str, level: str) -> N
 
 @pytest.mark.integration
 def test_motor_lag_is_first_order() -> None:
-    """With quadrotor.motor_time_constant = tau, rotor thrust follows its command as 1 - e^(-t/tau)."""
+    """With motor_time_constant = tau, rotor thrust follows its command as 1 - e^(-t/tau)."""
     import gymnasium as gym
 
     tau = 0.02
