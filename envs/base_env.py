@@ -227,6 +227,10 @@ class CableTeamEnv(gym.Env):
         """The reference at the present time."""
         return self._reference
 
+    def true_coordinates(self) -> FloatArray:
+        """Controller coordinates of the true state now (computed once per step)."""
+        return self._q_true.copy()
+
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:

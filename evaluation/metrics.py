@@ -54,7 +54,7 @@ class RunRecorder:
     def record(self, env: Any, info: dict[str, Any]) -> None:
         """Append the state after one step (true state, not the measurement)."""
         u = env.unwrapped
-        q, _ = u.coordinates(u.physical_state())
+        q = u.true_coordinates()
         ref = u.reference()
         err = ref.pos - q
         err[self.angle_mask] = np.angle(np.exp(1j * err[self.angle_mask]))
