@@ -65,3 +65,24 @@ def test_single_env_passes_sb3_checker():
     import gymnasium as gym
 
     check_env(gym.make("multilift/ACTS-v0").unwrapped, warn=False)
+
+
+def test_bench_evaluates_a_trained_policy_on_the_baseline_path(tmp_path):
+    from multilift.evaluation.runner import run_benchmark
+
+    cfg = {
+        "env_id": "multilift/ACTS-v0",
+        "env_kwargs": {"scenario": "acts/hover", "action_level": "thrust_vector"},
+        "algorithm_kwargs": {"n_steps": 64, "batch_size": 64, "n_epochs": 1},
+        "total_timesteps": 64, "n_envs": 1, "out_dir": str(tmp_path / "run"),
+    }
+    path = tmp_path / "train.yaml"
+    path.write_text(yaml.safe_dump(cfg))
+    model_path = train_from_config(path)
+    doc = run_benchmark(out_dir=tmp_path / "bench", scenarios=["acts/hover"], seeds=1,
+                        policy_path=str(model_path), progress=False)
+    assert doc["config"]["policy"] == str(model_path)
+    (run,) = doc["runs"]
+    assert run["scenario"] == "acts/hover"
+    # An untrained policy does not hold the load: the metrics show it, they do not crash.
+    assert run["metrics"]["crashed"] or run["metrics"]["rms_position_error_m"] > 0.01
