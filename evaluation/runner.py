@@ -88,6 +88,7 @@ def run_episode(
     policy: Policy | None = None,
     env_kwargs: dict[str, Any] | None = None,
     frames: list[np.ndarray] | None = None,
+    label: str | None = None,
 ) -> EpisodeResult:
     """Fly one episode of ``controller`` (or of a learned ``policy``) and measure it.
 
@@ -100,6 +101,7 @@ def run_episode(
         policy: A learned policy with ``predict``; ``None`` flies the baseline.
         env_kwargs: Extra env arguments.
         frames: If given, rendered frames (rgb) are appended at about 30 fps.
+        label: Name of the run's controller in the results (default ``controller``).
     """
     spec = get_controller_spec(controller)
     kwargs = {**DIAGNOSTICS.get(system, {}), **(env_kwargs or {})}
@@ -130,7 +132,7 @@ def run_episode(
             break
     env.close()
     name = u.scenario.name
-    return EpisodeResult(system, controller, name, seed, rec.metrics(), rec)
+    return EpisodeResult(system, label or controller, name, seed, rec.metrics(), rec)
 
 
 def _versions() -> dict[str, str]:
@@ -235,7 +237,8 @@ def run_benchmark(
     jobs = [(s, c, sc, seed) for (s, c, sc) in plan for seed in range(n_seeds)]
     for system, ctrl, scen, seed in tqdm(jobs, desc="bench", disable=not progress):
         frames: list[np.ndarray] | None = [] if video and seed == 0 else None
-        res = run_episode(system, ctrl, scen, seed, policy=policy, frames=frames)
+        label = None if policy_path is None else f"policy:{Path(policy_path).name}"
+        res = run_episode(system, ctrl, scen, seed, policy=policy, frames=frames, label=label)
         results.append(res)
         if frames:
             videos.append(plots.write_video(frames, out / "videos", res))

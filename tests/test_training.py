@@ -83,6 +83,6 @@ def test_bench_evaluates_a_trained_policy_on_the_baseline_path(tmp_path):
                         policy_path=str(model_path), progress=False)
     assert doc["config"]["policy"] == str(model_path)
     (run,) = doc["runs"]
-    assert run["scenario"] == "acts/hover"
+    assert run["scenario"] == "acts/hover" and run["controller"] == "policy:model.zip"
     # An untrained policy does not hold the load: the metrics show it, they do not crash.
     assert run["metrics"]["crashed"] or run["metrics"]["rms_position_error_m"] > 0.01
