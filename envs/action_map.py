@@ -47,11 +47,11 @@ class ActionMap:
         return self.n * self.width
 
     def to_physical(self, action: FloatArray) -> FloatArray:
-        """Flat normalised action (n * width,) to physical commands (n, width)."""
-        return self.offset + self.scale * np.asarray(action, dtype=float).reshape(
-            self.n, self.width
-        )
+        """Flat normalised actions (..., n * width) to physical commands (..., n, width)."""
+        a = np.asarray(action, dtype=float)
+        return self.offset + self.scale * a.reshape(a.shape[:-1] + (self.n, self.width))
 
     def to_normalized(self, command: FloatArray) -> FloatArray:
-        """Physical commands (n, width) to the flat normalised action, unclipped."""
-        return ((np.asarray(command, dtype=float) - self.offset) / self.scale).reshape(-1)
+        """Physical commands (..., n, width) to flat normalised actions, unclipped."""
+        c = np.asarray(command, dtype=float)
+        return ((c - self.offset) / self.scale).reshape(c.shape[:-2] + (-1,))

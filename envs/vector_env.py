@@ -138,12 +138,8 @@ class CableTeamVectorEnv(VectorEnv):
         if not np.all(np.isfinite(a)):
             raise ValueError("actions contain NaN or inf; allowed range is [-1, 1]")
         clipped = np.clip(a, -1.0, 1.0)
-        amap = first.action_map
-        self._command[:] = amap.offset + amap.scale * clipped.reshape(self._command.shape)
+        self._command[:] = first.action_map.to_physical(clipped)
         sim0 = first.sim
-        if sim0.action_level == "acceleration":
-            lim = first.config.quadrotor.max_acceleration
-            np.clip(self._command, -lim, lim, out=self._command)
         if self._has_disturbance:
             for env in envs:
                 env._apply_disturbances()

@@ -11,6 +11,8 @@ from typing import Any
 
 import numpy as np
 
+from multilift.envs.base_env import wrap_angles
+
 #: A run succeeds if it does not crash and its RMS load position error stays below this (m).
 SUCCESS_RMS_POSITION_M = 0.1
 #: A cable below this tension (N) counts as slack.
@@ -56,8 +58,7 @@ class RunRecorder:
         u = env.unwrapped
         q = u.true_coordinates()
         ref = u.reference()
-        err = ref.pos - q
-        err[self.angle_mask] = np.angle(np.exp(1j * err[self.angle_mask]))
+        err = wrap_angles(ref.pos - q, self.angle_mask)
         self.time.append(info["time"])
         self.position_error.append(info["position_error_m"])
         self.coordinate_error.append(err)

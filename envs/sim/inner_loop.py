@@ -38,8 +38,8 @@ LEVEL_CODE = {name: code for code, name in enumerate(LEVELS)}
 
 # Rows of the per-quadrotor parameter table passed to the kernel.
 P_MASS, P_FMIN, P_FMAX, P_TILT_COS, P_KVEL, P_KOBS, P_KR0, P_KR1, P_KR2 = range(9)
-P_KW0, P_KW1, P_KW2, P_J0, P_J1, P_J2 = range(9, 15)
-N_PARAMS = 15
+P_KW0, P_KW1, P_KW2, P_J0, P_J1, P_J2, P_AMAX = range(9, 16)
+N_PARAMS = 16
 
 # MuJoCo's C mj_step, resolved by symbol name so that numba can cache the kernels.
 llvm.load_library_permanently(
@@ -190,6 +190,9 @@ def onboard_step(
             u = command[i, a]
             if level == 2:
                 u = p[P_KVEL] * (command[i, a] - qvel[va + a])  # Fly-Crane seed, eq. (6)
+            elif abs(u) > p[P_AMAX]:  # the acceleration level's documented range
+                u = p[P_AMAX] if u > 0 else -p[P_AMAX]
+                saturated[i] = True
             fd[a] = mass * u - observer[i, 6 + a] + bias[i, a]
     if level != 0:
         fd[2] += mass * gravity

@@ -221,6 +221,7 @@ class CableSimulation:
         p[:, inner_loop.P_TILT_COS] = np.cos(np.deg2rad(q.max_tilt_deg))
         p[:, inner_loop.P_KVEL] = q.velocity_gain
         p[:, inner_loop.P_KOBS] = q.observer_gain
+        p[:, inner_loop.P_AMAX] = q.max_acceleration
         # k_R = J w^2 and k_w = 2 zeta w J: a second-order attitude error response.
         p[:, inner_loop.P_KR0: inner_loop.P_KR0 + 3] = inertia * w**2
         p[:, inner_loop.P_KW0: inner_loop.P_KW0 + 3] = 2.0 * zeta * w * inertia
@@ -363,10 +364,6 @@ class CableSimulation:
         """
         self._command[:] = command
         self.saturated[:] = False
-        if self._level_code == inner_loop.LEVEL_CODE["acceleration"]:
-            # Bound the commanded acceleration per axis (the level's documented range).
-            np.clip(self._command, -self.cfg.quadrotor.max_acceleration,
-                    self.cfg.quadrotor.max_acceleration, out=self._command)
         d = self.data
         inner_loop.run_substeps(
             self.model._address, d._address, self.n_substeps, self._level_code,
