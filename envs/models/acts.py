@@ -1,8 +1,10 @@
 """ACTS: three quadrotors towing a point-mass load on three cables (Erskine et al. 2018).
 
-Pure numpy. Equations from the ACTS seed (``shared/seeds/acts-wrench-analysis-and-
-backstepping.txt``), sections "Geometric Modelling", "Kinematic Modelling", "Dynamic
-Modelling" and the appendix "Matrices". Conventions:
+Numpy (the coordinates X through the compiled closed form of
+:mod:`~multilift.envs.models.compiled_coordinates`). Equations from the ACTS seed
+(``shared/seeds/acts-wrench-analysis-and-backstepping.txt``), sections "Geometric
+Modelling", "Kinematic Modelling", "Dynamic Modelling" and the appendix "Matrices".
+Conventions:
 
 - Cable i hangs from quadrotor i; its unit vector points from the load to quadrotor i,
   ``u_i = [cos(phi_i) sin(theta_i), sin(phi_i) sin(theta_i), cos(theta_i)]``
@@ -40,6 +42,7 @@ from multilift.envs.models.acts_geometry import (  # the geometry, re-exported h
     wrench_matrix,
 )
 from multilift.envs.models.cable_system import CableSystemModel
+from multilift.envs.models.compiled_coordinates import acts_coordinates_rows
 
 FloatArray = NDArray[np.float64]
 
@@ -186,35 +189,30 @@ class ACTSModel:
             ValueError: on a vertical cable (phi_i and its rate undefined).
         """
         quad_pos = _trailing(quad_pos, (3, 3), "quad_pos")
+        quad_vel = _trailing(quad_vel, (3, 3), "quad_vel")
         load_pos = _trailing(load_pos, (3,), "load_pos")
         load_vel = _trailing(load_vel, (3,), "load_vel")
-        r = quad_pos - load_pos[..., None, :]
-        v = _trailing(quad_vel, (3, 3), "quad_vel") - load_vel[..., None, :]
-        rx, ry, rz = r[..., 0], r[..., 1], r[..., 2]
-        horiz2 = rx**2 + ry**2
-        dist2 = horiz2 + rz**2
-        horiz = np.sqrt(horiz2)
-        vertical = np.flatnonzero(
-            (horiz < SINGULAR_TOL * np.sqrt(dist2)).reshape(-1, 3).any(axis=0)
+        batch = np.broadcast_shapes(quad_pos.shape[:-2], quad_vel.shape[:-2],
+                                    load_pos.shape[:-1], load_vel.shape[:-1])
+
+        def rows(x: FloatArray, tail: tuple[int, ...]) -> FloatArray:
+            return np.ascontiguousarray(np.broadcast_to(x, batch + tail)).reshape((-1,) + tail)
+
+        X = np.empty(batch + (9,))
+        X_dot = np.empty(batch + (9,))
+        bad = acts_coordinates_rows(
+            rows(quad_pos, (3, 3)), rows(quad_vel, (3, 3)), rows(load_pos, (3,)),
+            rows(load_vel, (3,)), X.reshape(-1, 9), X_dot.reshape(-1, 9),
         )
-        if vertical.size:
+        if bad >= 0:
+            r = rows(quad_pos, (3, 3))[bad] - rows(load_pos, (3,))[bad]
+            vertical = np.flatnonzero(np.hypot(r[:, 0], r[:, 1])
+                                      < SINGULAR_TOL * np.linalg.norm(r, axis=1))
             raise ValueError(
                 f"cable(s) {(vertical + 1).tolist()} vertical (sin(theta) = 0): phi is "
                 "undefined and the kinematic Jacobian J is singular"
             )
-        batch = r.shape[:-2]
-        C = np.empty(batch + (6,))
-        C[..., 0::2] = np.arctan2(ry, rx)
-        C[..., 1::2] = np.arctan2(horiz, rz)
-        # Closed forms of u_phi . v / (l sin^2 theta) and u_theta . v / l with the
-        # measured l = |r|: phi_dot = (r_x v_y - r_y v_x) / h^2 and
-        # theta_dot = (r_z (r_x v_x + r_y v_y) / h - h v_z) / l^2, h = |r_xy|.
-        vx, vy, vz = v[..., 0], v[..., 1], v[..., 2]
-        C_dot = np.empty(batch + (6,))
-        C_dot[..., 0::2] = (rx * vy - ry * vx) / horiz2
-        C_dot[..., 1::2] = (rz * (rx * vx + ry * vy) / horiz - horiz * vz) / dist2
-        return (np.concatenate([load_pos, C], axis=-1),
-                np.concatenate([load_vel, C_dot], axis=-1))
+        return X, X_dot
 
     # --- kinematics -----------------------------------------------------------------
 

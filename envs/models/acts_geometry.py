@@ -10,10 +10,10 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-FloatArray = NDArray[np.float64]
+# Below SINGULAR_TOL, sin(theta_i) (a vertical cable) or |det W| (coplanar cables) is singular.
+from multilift.envs.models.compiled_coordinates import SINGULAR_TOL
 
-#: Below this, sin(theta_i) (a vertical cable) or |det W| (coplanar cables) is singular.
-SINGULAR_TOL = 1e-9
+FloatArray = NDArray[np.float64]
 
 
 def _array(value: ArrayLike, shape: tuple[int, ...], name: str) -> FloatArray:

@@ -1,7 +1,9 @@
 """Fly-Crane kinematics: three quadrotors, six cables in pairs, one rigid platform.
 
-Pure numpy. Seed: Sanalitra et al., "Full-pose manipulation control of a
-cable-suspended load with multiple UAVs under uncertainties", eqs. (1)-(3).
+Numpy (q and q_dot of measured poses through the compiled closed form of
+:mod:`~multilift.envs.models.compiled_coordinates`). Seed: Sanalitra et al., "Full-pose
+manipulation control of a cable-suspended load with multiple UAVs under uncertainties",
+eqs. (1)-(3).
 
 Conventions:
 
@@ -32,6 +34,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from multilift.envs.config import FlyCraneHome, PositionsHome, SystemConfig
+from multilift.envs.models.compiled_coordinates import flycrane_coordinates_rows
 
 FloatArray = NDArray[np.float64]
 
@@ -394,31 +397,24 @@ class FlyCraneModel:
             load_rot: Load rotation matrices (..., 3, 3), load frame to world.
             load_omega: Load angular velocity in the load frame (..., 3), rad/s.
         """
-        rot = np.asarray(load_rot, dtype=float)
-        p_load = np.asarray(load_pos, dtype=float)
-        omega = np.asarray(load_omega, dtype=float)
-        rel_world = np.asarray(quad_pos, dtype=float) - p_load[..., None, :]
-        vel_world = np.asarray(quad_vel, dtype=float) - np.asarray(load_vel, float)[..., None, :]
-        rel_body = np.einsum("...ji,...kj->...ki", rot, rel_world)  # R^T (p_R - p_L)
-        rel_dot = np.einsum("...ji,...kj->...ki", rot, vel_world) - np.cross(
-            omega[..., None, :], rel_body
-        )
-        rel = rel_body - self._base
-        across, up = np.sum(rel * self._n, axis=-1), rel[..., 2]
-        across_dot, up_dot = np.sum(rel_dot * self._n, axis=-1), rel_dot[..., 2]
-        alpha = np.arctan2(up, across)
-        alpha_dot = (across * up_dot - up * across_dot) / (across**2 + up**2)
-        # ZYX Euler angles of R and their rates from the body angular velocity.
-        phi = np.arctan2(rot[..., 2, 1], rot[..., 2, 2])
-        theta = np.arctan2(-rot[..., 2, 0], np.hypot(rot[..., 0, 0], rot[..., 1, 0]))
-        psi = np.arctan2(rot[..., 1, 0], rot[..., 0, 0])
-        sp, cp = np.sin(phi), np.cos(phi)
-        wx, wy, wz = omega[..., 0], omega[..., 1], omega[..., 2]
-        yz = wy * sp + wz * cp
-        eta = np.stack([phi, theta, psi], axis=-1)
-        eta_dot = np.stack([wx + yz * np.tan(theta), wy * cp - wz * sp, yz / np.cos(theta)], -1)
-        q = np.concatenate([p_load, eta, alpha], axis=-1)
-        q_dot = np.concatenate([np.asarray(load_vel, dtype=float), eta_dot, alpha_dot], axis=-1)
+        parts = {
+            "quad_pos": (quad_pos, (3, 3)), "quad_vel": (quad_vel, (3, 3)),
+            "load_pos": (load_pos, (3,)), "load_vel": (load_vel, (3,)),
+            "load_rot": (load_rot, (3, 3)), "load_omega": (load_omega, (3,)),
+        }
+        arrays = {k: np.asarray(v, dtype=float) for k, (v, _) in parts.items()}
+        for key, (_, tail) in parts.items():
+            if arrays[key].shape[arrays[key].ndim - len(tail):] != tail:
+                raise ValueError(f"{key} must have shape (..., {', '.join(map(str, tail))}), "
+                                 f"got {arrays[key].shape}")
+        batch = np.broadcast_shapes(*(arrays[k].shape[:arrays[k].ndim - len(t)]
+                                      for k, (_, t) in parts.items()))
+        rows = [np.ascontiguousarray(np.broadcast_to(arrays[k], batch + t)).reshape((-1,) + t)
+                for k, (_, t) in parts.items()]
+        q = np.empty(batch + (Q_DIM,))
+        q_dot = np.empty(batch + (Q_DIM,))
+        flycrane_coordinates_rows(*rows, self._base, self._n, q.reshape(-1, Q_DIM),
+                                  q_dot.reshape(-1, Q_DIM))
         return q, q_dot
 
     def singularity_measure(self, q: ArrayLike, threshold: float = 1e-3) -> Singularity:

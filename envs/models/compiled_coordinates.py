@@ -1,0 +1,163 @@
+"""Compiled closed forms of the systems' controller coordinates, one copy at a time.
+
+The models' numpy API (:meth:`ACTSModel.state_from_positions`,
+:meth:`FlyCraneModel.configuration_and_rates`) and the env's compiled step kernel both
+call these functions, so the coordinates a controller computes and the ones in an
+observation come from one implementation. They work on one copy, write into the
+given output arrays and allocate nothing; the ``*_rows`` wrappers loop over a batch.
+No MuJoCo here: numba compiles plain arithmetic on arrays.
+"""
+
+from __future__ import annotations
+
+import numba as nb
+import numpy as np
+
+#: Below this, sin(theta_i) of an ACTS cable is singular (phi_i undefined).
+SINGULAR_TOL = 1e-9
+
+_JIT = {"cache": True, "error_model": "numpy"}
+
+
+@nb.njit(inline="always", **_JIT)
+def acts_coordinates(
+    quad_pos: np.ndarray, quad_vel: np.ndarray, load_pos: np.ndarray, load_vel: np.ndarray,
+    q: np.ndarray, q_dot: np.ndarray,
+) -> bool:
+    """ACTS X = [x_p, C] (9,) and X_dot from positions (ACTS seed, Geometric Modelling).
+
+    phi_i = atan2(r_y, r_x), theta_i = atan2(|r_xy|, r_z) with r_i = x_i - x_p; the rates
+    solve the DKM1 row xdot_i - xdot_p = l_i udot_i with the measured l_i = |r_i|:
+    phi_dot = (r_x v_y - r_y v_x) / h^2, theta_dot = (r_z (r_x v_x + r_y v_y) / h - h v_z)
+    / l^2, h = |r_xy|, v_i = xdot_i - xdot_p.
+
+    Args:
+        quad_pos: Quadrotor positions (3, 3), m.
+        quad_vel: Quadrotor velocities (3, 3), m/s.
+        load_pos: Load position (3,), m.
+        load_vel: Load velocity (3,), m/s.
+        q: Output X (9,), m and rad.
+        q_dot: Output X_dot (9,), m/s and rad/s.
+
+    Returns:
+        False if a cable is vertical (sin(theta_i) = 0: phi_i and J undefined).
+    """
+    ok = True
+    for a in range(3):
+        q[a] = load_pos[a]
+        q_dot[a] = load_vel[a]
+    for i in range(quad_pos.shape[0]):
+        rx, ry, rz = (quad_pos[i, 0] - load_pos[0], quad_pos[i, 1] - load_pos[1],
+                      quad_pos[i, 2] - load_pos[2])
+        vx, vy, vz = (quad_vel[i, 0] - load_vel[0], quad_vel[i, 1] - load_vel[1],
+                      quad_vel[i, 2] - load_vel[2])
+        horiz2 = rx * rx + ry * ry
+        dist2 = horiz2 + rz * rz
+        horiz = np.sqrt(horiz2)
+        if horiz < SINGULAR_TOL * np.sqrt(dist2):
+            ok = False
+        q[3 + 2 * i] = np.arctan2(ry, rx)
+        q[4 + 2 * i] = np.arctan2(horiz, rz)
+        q_dot[3 + 2 * i] = (rx * vy - ry * vx) / horiz2
+        q_dot[4 + 2 * i] = (rz * (rx * vx + ry * vy) / horiz - horiz * vz) / dist2
+    return ok
+
+
+@nb.njit(inline="always", **_JIT)
+def flycrane_coordinates(
+    quad_pos: np.ndarray, quad_vel: np.ndarray, load_pos: np.ndarray, load_vel: np.ndarray,
+    rot: np.ndarray, omega: np.ndarray, base: np.ndarray, normals: np.ndarray,
+    q: np.ndarray, q_dot: np.ndarray,
+) -> bool:
+    """Fly-Crane q = [p_L, eta_L, alpha] (9,) and q_dot, the inverse of eq. (2).
+
+    eta_L are the ZYX Euler angles of R_L; alpha_k = atan2(up, across) of the quadrotor
+    in the load frame relative to its anchor B_i (``across`` along n_k, ``up`` along
+    z_L); alpha_dot from d/dt R^T r = R^T r_dot - w x R^T r; eta_dot from the body
+    angular velocity through the ZYX rate map.
+
+    Args:
+        quad_pos: Quadrotor positions (3, 3), m, world frame.
+        quad_vel: Quadrotor velocities (3, 3), m/s.
+        load_pos: Load position (3,), m.
+        load_vel: Load velocity (3,), m/s.
+        rot: Load rotation (3, 3), load frame to world.
+        omega: Load angular velocity (3,), rad/s, load frame.
+        base: Anchor B_i of each pair (3, 3), m, load frame.
+        normals: The pairs' n_k (3, 3), load frame.
+        q: Output q (9,), m and rad.
+        q_dot: Output q_dot (9,), m/s and rad/s.
+
+    Returns:
+        False if a quadrotor lies on the line of its anchors (alpha undefined).
+    """
+    ok = True
+    wx, wy, wz = omega[0], omega[1], omega[2]
+    for k in range(3):
+        rw0 = quad_pos[k, 0] - load_pos[0]
+        rw1 = quad_pos[k, 1] - load_pos[1]
+        rw2 = quad_pos[k, 2] - load_pos[2]
+        vw0 = quad_vel[k, 0] - load_vel[0]
+        vw1 = quad_vel[k, 1] - load_vel[1]
+        vw2 = quad_vel[k, 2] - load_vel[2]
+        # R^T r and R^T v.
+        b0 = rot[0, 0] * rw0 + rot[1, 0] * rw1 + rot[2, 0] * rw2
+        b1 = rot[0, 1] * rw0 + rot[1, 1] * rw1 + rot[2, 1] * rw2
+        b2 = rot[0, 2] * rw0 + rot[1, 2] * rw1 + rot[2, 2] * rw2
+        d0 = rot[0, 0] * vw0 + rot[1, 0] * vw1 + rot[2, 0] * vw2 - (wy * b2 - wz * b1)
+        d1 = rot[0, 1] * vw0 + rot[1, 1] * vw1 + rot[2, 1] * vw2 - (wz * b0 - wx * b2)
+        d2 = rot[0, 2] * vw0 + rot[1, 2] * vw1 + rot[2, 2] * vw2 - (wx * b1 - wy * b0)
+        across = ((b0 - base[k, 0]) * normals[k, 0] + (b1 - base[k, 1]) * normals[k, 1]
+                  + (b2 - base[k, 2]) * normals[k, 2])
+        up = b2 - base[k, 2]
+        across_dot = d0 * normals[k, 0] + d1 * normals[k, 1] + d2 * normals[k, 2]
+        radius2 = across * across + up * up
+        if radius2 <= 0.0:
+            ok = False
+        q[6 + k] = np.arctan2(up, across)
+        q_dot[6 + k] = (across * d2 - up * across_dot) / radius2
+    phi = np.arctan2(rot[2, 1], rot[2, 2])
+    theta = np.arctan2(-rot[2, 0], np.hypot(rot[0, 0], rot[1, 0]))
+    psi = np.arctan2(rot[1, 0], rot[0, 0])
+    sp, cp = np.sin(phi), np.cos(phi)
+    yz = wy * sp + wz * cp
+    for a in range(3):
+        q[a] = load_pos[a]
+        q_dot[a] = load_vel[a]
+    q[3], q[4], q[5] = phi, theta, psi
+    q_dot[3] = wx + yz * np.tan(theta)
+    q_dot[4] = wy * cp - wz * sp
+    q_dot[5] = yz / np.cos(theta)
+    return ok
+
+
+@nb.njit(**_JIT)
+def acts_coordinates_rows(
+    quad_pos: np.ndarray, quad_vel: np.ndarray, load_pos: np.ndarray, load_vel: np.ndarray,
+    q: np.ndarray, q_dot: np.ndarray,
+) -> int:
+    """:func:`acts_coordinates` over B rows ((B, 3, 3), (B, 3) in; (B, 9) out).
+
+    Returns the first row with a vertical cable, or -1.
+    """
+    bad = -1
+    for b in range(quad_pos.shape[0]):
+        if not acts_coordinates(quad_pos[b], quad_vel[b], load_pos[b], load_vel[b], q[b],
+                                q_dot[b]) and bad < 0:
+            bad = b
+    return bad
+
+
+@nb.njit(**_JIT)
+def flycrane_coordinates_rows(
+    quad_pos: np.ndarray, quad_vel: np.ndarray, load_pos: np.ndarray, load_vel: np.ndarray,
+    rot: np.ndarray, omega: np.ndarray, base: np.ndarray, normals: np.ndarray,
+    q: np.ndarray, q_dot: np.ndarray,
+) -> int:
+    """:func:`flycrane_coordinates` over B rows; returns the first singular row or -1."""
+    bad = -1
+    for b in range(quad_pos.shape[0]):
+        if not flycrane_coordinates(quad_pos[b], quad_vel[b], load_pos[b], load_vel[b],
+                                    rot[b], omega[b], base, normals, q[b], q_dot[b]) and bad < 0:
+            bad = b
+    return bad
