@@ -81,7 +81,6 @@ class ACTSEnv(CableTeamEnv):
     coordinate_names = ("x_p", "y_p", "z_p", "phi_1", "theta_1", "phi_2", "theta_2", "phi_3",
                         "theta_3")
     default_action_level = "thrust_vector"
-    coordinates_broadcast = True
 
     @cached_property
     def nominal_model(self) -> ACTSModel:

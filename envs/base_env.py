@@ -18,13 +18,14 @@ import gymnasium as gym
 import numpy as np
 from numpy.typing import NDArray
 
+from multilift.envs import step_kernel as sk
 from multilift.envs.action_map import ActionMap
 from multilift.envs.config import SystemConfig, load_system_config, with_cable_length
-from multilift.envs.measurement import add_noise
 from multilift.envs.models.cable_system import CableSystemModel
 from multilift.envs.models.reference import Reference
 from multilift.envs.scenario import ScenarioConfig, load_scenario
-from multilift.envs.sim.simulation import CableSimulation, quats_to_rots, thrust_axes
+from multilift.envs.sim import readout
+from multilift.envs.sim.simulation import CableSimulation, ContactEvents, quats_to_rots
 from multilift.envs.trajectories import make_trajectory
 
 FloatArray = NDArray[np.float64]
@@ -56,35 +57,7 @@ def wrap_angles(err: FloatArray, mask: FloatArray) -> FloatArray:
     return out
 
 
-def observation_vector(
-    q_err: FloatArray, qd_err: FloatArray, ref_acc: FloatArray, meas: Mapping[str, FloatArray],
-    rigid: bool,
-) -> np.ndarray:
-    """The observation (float32) from measured errors and state; batch dims allowed.
-
-    Layout: e_q, e_qdot, qddot_d, quadrotor positions relative to the load, quadrotor
-    velocities, load velocity, and for rigid bodies the quadrotors' thrust axes.
-    """
-    lead = q_err.shape[:-1]
-    rel = meas["quad_pos"] - meas["load_pos"][..., None, :]
-    parts = [q_err, qd_err, ref_acc, rel.reshape(lead + (-1,)),
-             meas["quad_vel"].reshape(lead + (-1,)), meas["load_vel"]]
-    if rigid:
-        parts.append(thrust_axes(meas["quad_quat"]).reshape(lead + (-1,)))
-    return np.concatenate(parts, axis=-1).astype(np.float32)
-
-
-def reward_terms(
-    weights: Mapping[str, float], position_error: Any, angle_error: Any, action: FloatArray,
-    crashed: Any, n_quadrotors: int,
-) -> dict[str, Any]:
-    """Named reward terms (they sum to the reward); scalars or (N,) arrays."""
-    return {
-        "reward_alive": np.where(crashed, 0.0, weights["alive"]),
-        "reward_position": -weights["position"] * position_error,
-        "reward_angle": -weights["angle"] * angle_error,
-        "reward_effort": -weights["effort"] * np.sum(np.square(action), axis=-1) / n_quadrotors,
-    }
+_NO_CONTACTS = ContactEvents(False, False, False)
 
 
 class CableTeamEnv(gym.Env):
@@ -104,8 +77,8 @@ class CableTeamEnv(gym.Env):
     coordinate_names: tuple[str, ...] = ()
     #: Default action level.
     default_action_level: str = "thrust_vector"
-    #: Whether :meth:`coordinates` accepts leading batch dimensions (batched fast path).
-    coordinates_broadcast: bool = False
+    #: Load distance (m) from the reference beyond which the episode ends as diverged.
+    max_tracking_error: float = MAX_TRACKING_ERROR_M
 
     def __init__(
         self,
@@ -170,8 +143,11 @@ class CableTeamEnv(gym.Env):
         self._render_size = render_size
         self._renderer: Any = None
         self._viewer: Any = None
-        self._measurement: dict[str, FloatArray] = {}
-        self._reference = self.trajectory(0.0)
+        self._disturbance_on = False
+        self._constant_reference = bool(getattr(self.trajectory, "constant", False))
+        self._timestep = self.sim.timestep
+        self._duration = self.scenario.task.duration_s
+        self.attach_kernel(sk.StepKernel([self]), 0)
 
     # ------------------------------------------------------------------ hooks
     @abstractmethod
@@ -186,7 +162,17 @@ class CableTeamEnv(gym.Env):
 
     @abstractmethod
     def coordinates(self, measurement: Mapping[str, FloatArray]) -> tuple[FloatArray, FloatArray]:
-        """Controller coordinates and their rates of a measured state."""
+        """Controller coordinates and their rates of a measured state (batch dims allowed)."""
+
+    def kernel_model_params(self) -> FloatArray:
+        """The nominal model's constants the step kernel's coordinates need (6, 3)."""
+        return np.zeros((6, 3))
+
+    def attach_kernel(self, kernel: sk.StepKernel, row: int) -> None:
+        """Step through ``kernel`` as its copy ``row`` (the batched env attaches its own)."""
+        self._kernel, self._k = kernel, row
+        self._rows = np.array([row], dtype=np.int64)
+        self._offsets = readout.row_offsets(self.truth.n, self.truth.m)
 
     # ------------------------------------------------------------------ Gymnasium API
     @property
@@ -220,16 +206,22 @@ class CableTeamEnv(gym.Env):
         return self.sim.physical_state()
 
     def measurement(self) -> dict[str, FloatArray]:
-        """What a controller measures now (mocap rate, latency and noise applied)."""
-        return self._measurement
+        """What a controller measures now (mocap rate, latency and noise applied).
+
+        The pose and velocity keys of :meth:`physical_state`, fresh copies.
+        """
+        return readout.split_row(self._kernel.meas[self._k], self.truth.n, self.truth.m,
+                                 readout.MEASURED_KEYS)
 
     def reference(self) -> Reference:
         """The reference at the present time."""
-        return self._reference
+        kern, e = self._kernel, self._k
+        ref = kern.ref[e]
+        return Reference(float(kern.time[e]), ref[0].copy(), ref[1].copy(), ref[2].copy())
 
     def true_coordinates(self) -> FloatArray:
         """Controller coordinates of the true state now (computed once per step)."""
-        return self._q_true.copy()
+        return self._kernel.coords[self._k, 2].copy()
 
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
@@ -245,11 +237,13 @@ class CableTeamEnv(gym.Env):
                  if self.fidelity == "rigid_body" else None)
         self.sim.reset(quad_pos, load_pos, load_quat, quad_quats=quats,
                        rotor_thrusts=np.linalg.norm(thrust, axis=1) / 4.0)
-        self._reference = ref0
         self._disturbance_on = False
-        self._sense()
-        obs = self._observation()
-        return obs, self._info(np.zeros(self.action_map.size), crashed=False)
+        kern, e = self._kernel, self._k
+        kern.actions[e] = 0.0
+        self._sense(float(self.sim.data.time), ref0, n_substeps=0)
+        obs = kern.obs[e].copy()
+        return obs, self._info(kern.scalars[e].tolist(), float(kern.time[e]), _NO_CONTACTS,
+                               crashed=False)
 
     @property
     def ideal_sensing(self) -> bool:
@@ -258,21 +252,34 @@ class CableTeamEnv(gym.Env):
         return (m.rate_hz is None and m.latency_s == 0 and m.position_noise_m == 0
                 and m.angle_noise_deg == 0 and m.velocity_noise_m_s == 0)
 
-    def _sense(self) -> None:
-        """Read the true state and the measurement once per step, with their coordinates."""
-        self._state = self.sim.physical_state()
-        if self.ideal_sensing:
-            self._measurement = {
-                k: v for k, v in self._state.items() if k not in ("cable_tension", "thrust")
-            }
-            self._q_meas, self._qd_meas = self.coordinates(self._measurement)
-            self._q_true = self._q_meas
-        else:
-            self._measurement = add_noise(
-                self.sim.measured_state(), self.scenario.measurement, self.np_random
+    def _sense(self, time: float, ref: Reference | None = None,
+               n_substeps: int | None = None) -> int:
+        """Run the kernel for this copy: step (or only read, ``n_substeps=0``) and sense.
+
+        ``time`` is the time at the end of the period, ``ref`` the reference then (by
+        default the trajectory's, skipped when it is constant). Returns the status.
+        """
+        kern, e = self._kernel, self._k
+        if ref is None and not self._constant_reference:
+            ref = self.trajectory(time)
+        if ref is not None:
+            rows = kern.ref[e]
+            rows[0], rows[1], rows[2] = ref.pos, ref.vel, ref.acc
+        kern.time[e] = time
+        if not kern.ideal:
+            self.draw_noise(kern.noise[e])
+        status = kern.run(self._rows, n_substeps)
+        if status == sk.STATUS_SINGULAR:
+            raise ValueError(
+                "the measured state has no coordinates (a vertical ACTS cable or a Fly-Crane "
+                "quadrotor on the line of its anchors): the kinematic Jacobian is singular"
             )
-            self._q_meas, self._qd_meas = self.coordinates(self._measurement)
-            self._q_true = self.coordinates(self._state)[0]
+        return status
+
+    def draw_noise(self, out: FloatArray) -> None:
+        """Draw one measurement's noise (n + 1, NOISE_WIDTH) from the env's generator."""
+        self.np_random.random(out=out)
+        out[:, 6:9] = self.np_random.standard_normal((out.shape[0], 3))
 
     def _initial_noise(self) -> FloatArray:
         task = self.scenario.task
@@ -297,31 +304,33 @@ class CableTeamEnv(gym.Env):
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         """Apply one normalised action for one control period."""
-        a = np.asarray(action, dtype=float)
-        if a.shape != (self.action_map.size,):
+        kern, e = self._kernel, self._k
+        if np.shape(action) != kern.actions.shape[1:]:
             raise ValueError(
-                f"action shape {a.shape} must be ({self.action_map.size},) for "
+                f"action shape {np.shape(action)} must be ({self.action_map.size},) for "
                 f"{self.truth.n} quadrotors at action_level={self.action_level!r}"
             )
-        if not np.all(np.isfinite(a)):
+        kern.actions[e] = action
+        if not self._disturbance_on:
+            self._apply_disturbances()
+        data = self.sim.data
+        time = data.time
+        for _ in range(kern.n_substeps):  # the clock as MuJoCo advances it
+            time += self._timestep
+        if self._sense(time) == sk.STATUS_BAD_ACTION:
             raise ValueError("action contains NaN or inf; allowed range is [-1, 1]")
-        clipped = np.clip(a, -1.0, 1.0)
-        self._apply_disturbances()
-        self.sim.step(self.action_map.to_physical(clipped))
-        self._reference = self.trajectory(float(self.sim.data.time))
-        self._sense()
-        events = self.sim.contact_events()
-        crashed = events.any or self.sim.diverged() or self._too_far()
-        obs = self._observation()
-        info = self._info(clipped, crashed=crashed)
-        info["action_clipped"] = bool(np.any(clipped != a))
-        info["saturated"] = info["action_clipped"] or info["saturated"]
-        info["contacts"] = events
-        reward = float(sum(v for k, v in info.items() if k.startswith("reward_")))
-        truncated = (not crashed) and self.sim.data.time >= self.scenario.task.duration_s - 1e-9
+        scalars = kern.scalars[e].tolist()
+        events = self.sim.contact_events() if data.ncon else _NO_CONTACTS
+        # MuJoCo resets a copy whose accelerations blew up: its clock then restarts.
+        diverged = scalars[sk.S_NONFINITE] > 0 or data.time != time
+        crashed = events.any or diverged or scalars[sk.S_TOO_FAR] > 0
+        info = self._info(scalars, time, events, crashed)
+        reward = (info["reward_alive"] + info["reward_position"] + info["reward_angle"]
+                  + info["reward_effort"])
+        truncated = (not crashed) and time >= self._duration - 1e-9
         if self.render_mode == "human":
             self.render()
-        return obs, reward, bool(crashed), bool(truncated), info
+        return kern.obs[e].copy(), reward, crashed, truncated, info
 
     def _apply_disturbances(self) -> None:
         dist = self.scenario.disturbance
@@ -334,55 +343,49 @@ class CableTeamEnv(gym.Env):
         )
         self._disturbance_on = True
 
-    def _too_far(self) -> bool:
-        load = self._state["load_pos"]
-        return bool(np.linalg.norm(load - self._reference.pos[:3]) > MAX_TRACKING_ERROR_M)
-
-    # ------------------------------------------------------------------ obs, reward, info
-    def _observation(self) -> np.ndarray:
-        ref = self._reference
-        return observation_vector(
-            wrap_angles(ref.pos - self._q_meas, self.angle_mask), ref.vel - self._qd_meas,
-            ref.acc, self._measurement, self.fidelity == "rigid_body",
-        )
-
+    # ------------------------------------------------------------------ info
     def tracking_errors(self) -> dict[str, float]:
         """True tracking errors now: load position (m) and coordinate angles (rad)."""
-        err = wrap_angles(self._reference.pos - self._q_true, self.angle_mask)
-        return {
-            "position_error_m": float(np.sqrt(err[0] ** 2 + err[1] ** 2 + err[2] ** 2)),
-            "angle_error_rad": float(np.linalg.norm(err[self.angle_mask])),
-        }
+        scalars = self._kernel.scalars[self._k]
+        return {"position_error_m": float(scalars[sk.S_POSITION_ERROR]),
+                "angle_error_rad": float(scalars[sk.S_ANGLE_ERROR])}
 
-    def _info(self, action: FloatArray, crashed: bool) -> dict[str, Any]:
-        state = self._state
-        errors = self.tracking_errors()
-        w = self.reward_weights
+    def _info(self, scalars: list[float], time: float, events: ContactEvents,
+              crashed: bool) -> dict[str, Any]:
+        kern, e = self._kernel, self._k
+        state = kern.state[e]
+        o_ten, o_thr = self._offsets[9], self._offsets[10]
+        clipped = scalars[sk.S_ACTION_CLIPPED] > 0
         info: dict[str, Any] = {
-            "time": float(state["time"]),
-            "cable_tension": state["cable_tension"],
-            "thrust": state["thrust"],
-            "saturated": bool(self.sim.saturated.any()),
-            "saturated_per_quad": self.sim.saturated.copy(),
-            **errors,
+            "time": time,
+            "cable_tension": state[o_ten:o_thr].copy(),
+            "thrust": state[o_thr:].reshape(self.truth.n, 3).copy(),
+            "saturated": clipped or scalars[sk.S_SATURATED] > 0,
+            "saturated_per_quad": kern.saturated[e].copy(),
+            "action_clipped": clipped,
+            "contacts": events,
+            "position_error_m": scalars[sk.S_POSITION_ERROR],
+            "angle_error_rad": scalars[sk.S_ANGLE_ERROR],
+            "reward_alive": 0.0 if crashed else self.reward_weights["alive"],
+            "reward_position": scalars[sk.S_REWARD_POSITION],
+            "reward_angle": scalars[sk.S_REWARD_ANGLE],
+            "reward_effort": scalars[sk.S_REWARD_EFFORT],
         }
-        terms = reward_terms(w, errors["position_error_m"], errors["angle_error_rad"], action,
-                             crashed, self.truth.n)
-        info.update({k: float(v) for k, v in terms.items()})
         if self.compute_capacity_margin:
-            info["capacity_margin"] = self.capacity_margin(state)
+            info["capacity_margin"] = self.capacity_margin()
         return info
 
     def capacity_margin(self, state: Mapping[str, FloatArray] | None = None) -> float:
         """Capacity margin gamma (N) of the true configuration, at the reference acceleration."""
         from multilift.envs.models.wrench import system_capacity_margin
 
-        state = self._state if state is None else state
+        if state is None:
+            state = readout.split_row(self._kernel.state[self._k], self.truth.n, self.truth.m)
         rot = quats_to_rots(state["load_quat"]) if self.truth.d == 6 else None
         return float(
             system_capacity_margin(
                 self.truth, state["quad_pos"], state["load_pos"], load_rot=rot,
-                load_acc=self._reference.acc[:3],
+                load_acc=self._kernel.ref[self._k, 2, :3],
             )
         )
 

@@ -17,7 +17,7 @@ from multilift.envs.models.flycrane import (
     rotation_from_euler,
     rotation_from_quaternion,
 )
-from multilift.envs.sim.simulation import quats_to_rots
+from multilift.envs.sim.simulation import ContactEvents, quats_to_rots
 
 FloatArray = NDArray[np.float64]
 
@@ -80,7 +80,6 @@ class FlyCraneEnv(CableTeamEnv):
     coordinate_names = ("x_L", "y_L", "z_L", "phi", "theta", "psi", "alpha_1", "alpha_2",
                         "alpha_3")
     default_action_level = "velocity"
-    coordinates_broadcast = True
 
     @cached_property
     def nominal_model(self) -> FlyCraneModel:
@@ -116,8 +115,13 @@ class FlyCraneEnv(CableTeamEnv):
         self.compute_hinf = compute_hinf
         super().__init__(**kwargs)
 
-    def _info(self, action: FloatArray, crashed: bool) -> dict[str, Any]:
-        info = super()._info(action, crashed)
+    def kernel_model_params(self) -> FloatArray:
+        """The nominal anchors B_i of each pair and the pairs' normals n_k (6, 3)."""
+        return np.concatenate([self.nominal_model._base, self.nominal_model._n])
+
+    def _info(self, scalars: list[float], time: float, events: ContactEvents,
+              crashed: bool) -> dict[str, Any]:
+        info = super()._info(scalars, time, events, crashed)
         if self.compute_hinf:
             info.update(self._hinf_terms())
         return info
@@ -131,7 +135,7 @@ class FlyCraneEnv(CableTeamEnv):
         J = true.jacobian(q)
         v_r = state["quad_vel"].ravel()
         q_dot = np.linalg.solve(J, v_r)
-        ref = self._reference
+        ref = self.reference()
         e_q = wrap_angles(ref.pos - q, self.angle_mask)
         delta_j = self.nominal_model.jacobian(q) - J
         jac_dot = true.jacobian_dot(q, q_dot)

@@ -20,7 +20,11 @@ FloatArray = NDArray[np.float64]
 
 
 class Trajectory(Protocol):
-    """Anything that samples a reference at a time."""
+    """Anything that samples a reference at a time.
+
+    A trajectory may set ``constant = True`` (as :class:`Hover` does) when it never
+    changes: an env then samples it once per episode.
+    """
 
     def __call__(self, t: float) -> Reference:
         """The reference at time ``t`` (s)."""
@@ -42,6 +46,8 @@ def quintic_blend(s: float | FloatArray) -> tuple[Any, Any, Any]:
 
 class Hover:
     """Hold a constant configuration."""
+
+    constant = True
 
     def __init__(self, center: FloatArray) -> None:
         self.center = np.asarray(center, dtype=float)

@@ -267,14 +267,14 @@ def run_substeps_batch(
     model_ptr: int, data_ptrs: np.ndarray, field_ptrs: np.ndarray, sizes: np.ndarray,
     n_substeps: int, level: int, rigid: bool, command: np.ndarray, bias: np.ndarray,
     params: np.ndarray, mixer_inv: np.ndarray, adr: np.ndarray, observer: np.ndarray,
-    dt: float, gravity: float, saturated: np.ndarray, gather_ptrs: np.ndarray,
-    gather_offsets: np.ndarray, gathered: np.ndarray,
+    dt: float, gravity: float, saturated: np.ndarray,
 ) -> None:
     """:func:`run_substeps` for a batch of MjData of one model, in parallel threads.
 
-    Each copy runs its whole control period in one thread, so copies never wait for
-    each other between substeps; the result is bit-identical to stepping each copy
-    with :func:`run_substeps`.
+    Each copy runs its whole control period in one thread; the result is bit-identical
+    to stepping each copy with :func:`run_substeps`. (The envs' batched path steps
+    through :mod:`multilift.envs.step_kernel`, which also computes the post-step; this is
+    the simulation alone, for systems without an env.)
 
     Args:
         model_ptr: ``MjModel._address`` (shared, read-only).
@@ -293,29 +293,11 @@ def run_substeps_batch(
         dt: Physics timestep, s.
         gravity: Gravity magnitude, m/s^2.
         saturated: Per-copy, per-quadrotor flags (N, n).
-        gather_ptrs: Addresses of F MjData arrays of each copy (N, F), copied side by
-            side into ``gathered`` after its steps (what the post-step reads).
-        gather_offsets: Their offsets in a row of ``gathered`` (F + 1,).
-        gathered: The gathered rows (N, gather_offsets[-1]), written here.
     """
     for e in nb.prange(data_ptrs.shape[0]):
         qpos = nb.carray(_as_void_pointer(field_ptrs[e, 0]), (sizes[0],), np.float64)
         qvel = nb.carray(_as_void_pointer(field_ptrs[e, 1]), (sizes[1],), np.float64)
         ctrl = nb.carray(_as_void_pointer(field_ptrs[e, 2]), (sizes[2],), np.float64)
-        fd = np.empty(3)
-        for _ in range(n_substeps):
-            for i in range(command.shape[1]):
-                onboard_step(i, level, rigid, command[e], bias[e], params, mixer_inv, adr,
-                             qpos, qvel, ctrl, observer[e], dt, gravity, saturated[e], fd)
-            _mj_step(model_ptr, data_ptrs[e])
-        _copy_fields(e, gather_ptrs, gather_offsets, gathered)
-
-
-@nb.njit(cache=True, inline="always")
-def _copy_fields(e: int, field_ptrs: np.ndarray, offsets: np.ndarray, out: np.ndarray) -> None:
-    """Copy the F MjData arrays of copy e side by side into row e of ``out``."""
-    for f in range(field_ptrs.shape[1]):
-        size = offsets[f + 1] - offsets[f]
-        src = nb.carray(_as_void_pointer(field_ptrs[e, f]), (size,), np.float64)
-        for k in range(size):
-            out[e, offsets[f] + k] = src[k]
+        run_substeps(model_ptr, data_ptrs[e], n_substeps, level, rigid, command[e], bias[e],
+                     params, mixer_inv, adr, qpos, qvel, ctrl, observer[e], dt, gravity,
+                     saturated[e])

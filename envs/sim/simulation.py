@@ -9,14 +9,13 @@ accessors over the physics (``physical_state()``, ``measured_state()``,
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
 
 import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
 from multilift.envs.config import SystemConfig
-from multilift.envs.sim import inner_loop
+from multilift.envs.sim import inner_loop, readout
 from multilift.envs.sim.builder import build_spec, mixer_matrix
 
 FloatArray = NDArray[np.float64]
@@ -53,96 +52,28 @@ def quats_to_rots(quat: FloatArray) -> FloatArray:
     return out
 
 
-def thrust_axes(quat: FloatArray) -> FloatArray:
-    """Body z axes (..., 3) of unit quaternions (..., 4): the third column of R."""
-    q = np.asarray(quat, dtype=float)
-    w, x, y, z = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
-    return np.stack([2 * (x * z + w * y), 2 * (y * z - w * x), 1 - 2 * (x * x + y * y)], -1)
-
-
 @dataclass(frozen=True)
 class StateLayout:
     """Where each quantity of :meth:`CableSimulation.physical_state` lives in MjData.
 
-    Its methods map raw MjData arrays to the named state and work unchanged on arrays
-    with leading batch dimensions (N copies of one model), so the single env and the
-    batched env read the state with one implementation.
+    The compiled readers of :mod:`~multilift.envs.sim.readout` take these tables; the
+    env's step kernel reads every copy of a batch with the same ones (one model).
     """
 
     n: int
+    m: int
     rigid: bool
+    adr: NDArray[np.int64]  # (n, 3): each quadrotor's qpos, qvel and ctrl start
+    quad_body: NDArray[np.int64]  # (n,) body ids
     quad_origin: FloatArray  # (n, 3) body positions of slide-joint quads, 0 for free joints
-    quad_pos_idx: NDArray[np.int64]  # (n, 3) into qpos
-    quad_quat_idx: NDArray[np.int64]  # (n, 4) into qpos (rigid only)
-    quad_lin_idx: NDArray[np.int64]  # (n, 3) into qvel
-    quad_ang_idx: NDArray[np.int64]  # (n, 3) into qvel (rigid only)
-    load_qadr: int
-    load_vadr: int
+    load_adr: NDArray[np.int64]  # (2,) the load's free joint qpos and qvel addresses
     tension_adr: NDArray[np.int64]  # (m,) into sensordata
-    meas_idx: dict[str, NDArray[np.int64]]  # kind -> (n + 1, width) into sensordata
+    meas_idx: NDArray[np.int64]  # (n + 1, 13) into sensordata: pos, quat, linvel, angvel
 
-    def state(
-        self, time: Any, qpos: FloatArray, qvel: FloatArray, sensordata: FloatArray,
-        actuator_force: FloatArray | None, quad_xmat: FloatArray | None,
-    ) -> dict[str, FloatArray]:
-        """The named true state from raw arrays ((..., nq), (..., nv), ...).
-
-        Without ``actuator_force`` (and, for rigid bodies, ``quad_xmat``) the ``thrust``
-        key is left out.
-        """
-        lead = qpos.shape[:-1]
-        thrust = None
-        if self.rigid:
-            quat = qpos[..., self.quad_quat_idx]
-            omega = qvel[..., self.quad_ang_idx]
-            if actuator_force is not None and quad_xmat is not None:
-                total = actuator_force.reshape(lead + (self.n, 4)).sum(axis=-1)
-                axes = quad_xmat.reshape(lead + (self.n, 9))[..., [2, 5, 8]]
-                thrust = axes * total[..., None]
-        else:
-            quat = np.broadcast_to([1.0, 0.0, 0.0, 0.0], lead + (self.n, 4)).copy()
-            omega = np.zeros(lead + (self.n, 3))
-            if actuator_force is not None:
-                thrust = actuator_force.reshape(lead + (self.n, 3)).copy()
-        lq, lv = self.load_qadr, self.load_vadr
-        state = {
-            "time": np.asarray(time, dtype=float).copy(),
-            "quad_pos": self.quad_origin + qpos[..., self.quad_pos_idx],
-            "quad_vel": qvel[..., self.quad_lin_idx],
-            "quad_quat": quat,
-            "quad_omega": omega,
-            "load_pos": qpos[..., lq: lq + 3].copy(),
-            "load_vel": qvel[..., lv: lv + 3].copy(),
-            "load_quat": qpos[..., lq + 3: lq + 7].copy(),
-            "load_omega": qvel[..., lv + 3: lv + 6].copy(),
-            "cable_tension": np.abs(sensordata[..., self.tension_adr]),
-        }
-        if thrust is not None:
-            state["thrust"] = thrust
-        return state
-
-    def measurement(self, time: Any, sensordata: FloatArray) -> dict[str, FloatArray]:
-        """What the mocap sensors report (sampled, delayed; no noise), same keys.
-
-        Angular velocities are rotated into the body frame like the true state.
-        """
-        pos = sensordata[..., self.meas_idx["pos"]]
-        quat = sensordata[..., self.meas_idx["quat"]]
-        linvel = sensordata[..., self.meas_idx["linvel"]]
-        rot = quats_to_rots(quat)
-        omega = np.einsum("...kji,...kj->...ki", rot, sensordata[..., self.meas_idx["angvel"]])
-        n = self.n
-        return {
-            "time": np.asarray(time, dtype=float).copy(),
-            "quad_pos": pos[..., :n, :],
-            "quad_vel": linvel[..., :n, :],
-            "quad_quat": quat[..., :n, :],
-            "quad_omega": omega[..., :n, :],
-            "load_pos": pos[..., n, :],
-            "load_vel": linvel[..., n, :],
-            "load_quat": quat[..., n, :],
-            "load_omega": omega[..., n, :],
-        }
+    @property
+    def row_size(self) -> int:
+        """Length of a state row."""
+        return int(readout.row_offsets(self.n, self.m)[-1])
 
 
 class CableSimulation:
@@ -239,28 +170,27 @@ class CableSimulation:
             self._adr[i] = (m.jnt_qposadr[jid], m.jnt_dofadr[jid], m.actuator(act).id)
         self._load_qadr = m.jnt_qposadr[m.joint("load/root").id]
         self._load_vadr = m.jnt_dofadr[m.joint("load/root").id]
-        self._quad_body = np.array([m.body(f"quad{i}").id for i in range(self.n)])
-        qa, va = self._adr[:, 0:1], self._adr[:, 1:2]
+        self._quad_body = np.array([m.body(f"quad{i}").id for i in range(self.n)], dtype=np.int64)
         self.layout = StateLayout(
             n=self.n,
+            m=self.m,
             rigid=rigid,
+            adr=self._adr,
+            quad_body=self._quad_body,
             quad_origin=np.zeros((self.n, 3)) if rigid else m.body_pos[self._quad_body].copy(),
-            quad_pos_idx=qa + np.arange(3),
-            quad_quat_idx=qa + np.arange(3, 7),
-            quad_lin_idx=va + np.arange(3),
-            quad_ang_idx=va + np.arange(3, 6),
-            load_qadr=int(self._load_qadr),
-            load_vadr=int(self._load_vadr),
+            load_adr=np.array([self._load_qadr, self._load_vadr], dtype=np.int64),
             tension_adr=np.array(
-                [m.sensor_adr[m.sensor(names.tension(j)).id] for j in range(self.m)]
+                [m.sensor_adr[m.sensor(names.tension(j)).id] for j in range(self.m)],
+                dtype=np.int64,
             ),
-            meas_idx={
-                kind: np.array(
+            meas_idx=np.concatenate([
+                np.array(
                     [m.sensor_adr[m.sensor(names.meas(b, kind)).id] for b in names.bodies()]
                 )[:, None] + np.arange(width)
                 for kind, width in (("pos", 3), ("quat", 4), ("linvel", 3), ("angvel", 3))
-            },
+            ], axis=1).astype(np.int64),
         )
+        self._row = np.zeros(self.layout.row_size)
         self._quad_geoms = np.array([m.geom(f"quad{i}/hull").id for i in range(self.n)])
         self._load_geom = m.geom("load/hull").id
         self._floor_geom = m.geom("floor").id
@@ -391,14 +321,23 @@ class CableSimulation:
         ``load_pos``, ``load_vel``, ``load_quat``, ``load_omega`` (body frame),
         ``cable_tension`` (m,). Every array is a fresh copy.
         """
-        d = self.data
-        return self.layout.state(
-            d.time, d.qpos, d.qvel, d.sensordata, d.actuator_force, d.xmat[self._quad_body]
+        d, lay = self.data, self.layout
+        readout.true_state_row(
+            d.time, d.qpos, d.qvel, d.sensordata, d.actuator_force, d.xmat.reshape(-1),
+            lay.rigid, lay.adr, lay.quad_body, lay.quad_origin, lay.load_adr,
+            lay.tension_adr, self._row,
         )
+        return readout.split_row(self._row, self.n, self.m)
 
     def measured_state(self) -> dict[str, FloatArray]:
-        """What the mocap sensors report (sampled, delayed; no noise), same keys."""
-        return self.layout.measurement(self.data.time, self.data.sensordata)
+        """What the mocap sensors report (sampled, delayed; no noise).
+
+        The pose and velocity keys of :meth:`physical_state`.
+        """
+        readout.measured_state_row(
+            self.data.time, self.data.sensordata, self.layout.meas_idx, self.m, self._row
+        )
+        return readout.split_row(self._row, self.n, self.m, readout.MEASURED_KEYS)
 
     def contact_events(self) -> ContactEvents:
         """Classify the present contacts: quad-quad, quad-ground, load-ground."""
@@ -415,9 +354,3 @@ class CableSimulation:
             quad_ground=bool(np.any((q1 & floor2) | (q2 & floor1))),
             load_ground=bool(np.any((load1 & floor2) | (load2 & floor1))),
         )
-
-    def diverged(self) -> bool:
-        """True if MuJoCo flagged instability (bad qacc, NaN) or the state is non-finite."""
-        warn = self.data.warning
-        bad = int(mujoco.mjtWarning.mjWARN_BADQACC)
-        return bool(warn[bad].number > 0 or not np.all(np.isfinite(self.data.qpos)))

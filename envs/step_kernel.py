@@ -1,0 +1,420 @@
+"""One compiled call per env step: action map, onboard loops, physics, and the post-step.
+
+For each copy of a system (one for a single env, N for the batched fast path) the
+kernel clips and maps the normalised action to a physical command
+(:class:`~multilift.envs.action_map.ActionMap`'s affine map), runs the control period
+through :func:`~multilift.envs.sim.inner_loop.run_substeps` (onboard loops and
+``mj_step``), reads the true state and the measurement into rows
+(:mod:`~multilift.envs.sim.readout`), adds the measurement noise drawn by the env,
+computes the controller coordinates of both (:mod:`~multilift.envs.models.
+compiled_coordinates`), and writes the observation, the tracking errors and the reward
+terms. A single env and the batch call the same per-copy code (:func:`_step_copy`), so
+they are bit-identical; the batch runs its copies in a numba ``prange``.
+
+What needs Python stays in the env: the reference (trajectories are numpy), drawing the
+noise from the env's seeded generator, contacts (MuJoCo's contact array) and ``info``.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numba as nb
+import numpy as np
+from numpy.typing import NDArray
+
+from multilift.envs.models.compiled_coordinates import acts_coordinates, flycrane_coordinates
+from multilift.envs.sim import inner_loop, readout
+from multilift.envs.sim.inner_loop import _as_void_pointer
+
+FloatArray = NDArray[np.float64]
+
+#: Systems whose coordinates the kernel computes.
+SYSTEM_CODE = {"acts": 0, "flycrane": 1}
+
+#: Columns of the per-copy ``scalars`` output.
+(S_POSITION_ERROR, S_ANGLE_ERROR, S_REWARD_POSITION, S_REWARD_ANGLE, S_REWARD_EFFORT,
+ S_TOO_FAR, S_NONFINITE, S_ACTION_CLIPPED, S_SATURATED) = range(9)
+N_SCALARS = 9
+#: Per-copy status: stepped; not stepped (non-finite action); singular coordinates.
+STATUS_OK, STATUS_BAD_ACTION, STATUS_SINGULAR = 0, 1, 2
+#: Columns of ``field_ptrs``: MjData pointer and the arrays the kernel reads or writes.
+FIELDS = ("qpos", "qvel", "ctrl", "sensordata", "actuator_force", "xmat")
+#: Columns of ``noise`` (per body: n quadrotors, then the load): position and velocity
+#: noise (uniform [0, 1) draws), rotation axis (normal draws), rotation angle ([0, 1)).
+NOISE_WIDTH = 10
+
+_JIT = {"cache": True, "error_model": "numpy"}
+
+
+@nb.njit(inline="always", **_JIT)
+def _wrap(angle: float) -> float:
+    """Wrap an angle (rad) into (-pi, pi]."""
+    return np.pi - (np.pi - angle) % (2.0 * np.pi)
+
+
+@nb.njit(inline="always", **_JIT)
+def _add_noise(row: np.ndarray, noise: np.ndarray, amplitude: np.ndarray, n: int,
+               m: int) -> None:
+    """Uniform noise on positions and velocities, a uniform-angle rotation on attitudes."""
+    (_, o_qp, o_qv, o_qq, _, o_lp, o_lv, o_lq, _, _, _, _) = readout.row_offsets(n, m)
+    for b in range(n + 1):
+        o_p, o_v, o_q = (o_qp + 3 * b, o_qv + 3 * b, o_qq + 4 * b) if b < n else (
+            o_lp, o_lv, o_lq)
+        for a in range(3):
+            row[o_p + a] += amplitude[0] * (2.0 * noise[b, a] - 1.0)
+            row[o_v + a] += amplitude[1] * (2.0 * noise[b, 3 + a] - 1.0)
+        if amplitude[2] > 0.0:
+            ax, ay, az = noise[b, 6], noise[b, 7], noise[b, 8]
+            norm = np.sqrt(ax * ax + ay * ay + az * az)
+            half = 0.5 * amplitude[2] * (2.0 * noise[b, 9] - 1.0)
+            s = np.sin(half) / norm
+            w1, x1, y1, z1 = np.cos(half), s * ax, s * ay, s * az
+            w2, x2, y2, z2 = row[o_q], row[o_q + 1], row[o_q + 2], row[o_q + 3]
+            w = w1 * w2 - x1 * x2 - y1 * y2 - z1 * z2
+            x = w1 * x2 + w2 * x1 + y1 * z2 - z1 * y2
+            y = w1 * y2 + w2 * y1 + z1 * x2 - x1 * z2
+            z = w1 * z2 + w2 * z1 + x1 * y2 - y1 * x2
+            inv = 1.0 / np.sqrt(w * w + x * x + y * y + z * z)
+            row[o_q], row[o_q + 1], row[o_q + 2], row[o_q + 3] = (w * inv, x * inv, y * inv,
+                                                                  z * inv)
+
+
+@nb.njit(inline="always", **_JIT)
+def _coordinates(system: int, row: np.ndarray, n: int, m: int, model_params: np.ndarray,
+                 q: np.ndarray, q_dot: np.ndarray) -> bool:
+    """The system's controller coordinates of a state or measurement row."""
+    (_, o_qp, o_qv, o_qq, _, o_lp, o_lv, o_lq, o_lw, _, _, _) = readout.row_offsets(n, m)
+    quad_pos = row[o_qp: o_qp + 3 * n].reshape((n, 3))
+    quad_vel = row[o_qv: o_qv + 3 * n].reshape((n, 3))
+    if system == 0:
+        return acts_coordinates(quad_pos, quad_vel, row[o_lp: o_lp + 3], row[o_lv: o_lv + 3],
+                                q, q_dot)
+    w, x, y, z = row[o_lq], row[o_lq + 1], row[o_lq + 2], row[o_lq + 3]
+    rot = np.empty((3, 3))
+    rot[0, 0], rot[0, 1], rot[0, 2] = 1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (
+        x * z + w * y)
+    rot[1, 0], rot[1, 1], rot[1, 2] = 2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (
+        y * z - w * x)
+    rot[2, 0], rot[2, 1], rot[2, 2] = 2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (
+        x * x + y * y)
+    return flycrane_coordinates(quad_pos, quad_vel, row[o_lp: o_lp + 3], row[o_lv: o_lv + 3],
+                                rot, row[o_lw: o_lw + 3], model_params[0:3],
+                                model_params[3:6], q, q_dot)
+
+
+# Slots of the descriptor: the addresses of the kernel's arrays, then its constants.
+_ARRAYS = ("field_ptrs", "sizes", "actions", "act_scale", "act_offset", "command", "bias",
+           "params", "mixer_inv", "observer", "saturated", "adr", "quad_body", "quad_origin",
+           "load_adr", "tension_adr", "meas_idx", "noise", "noise_amplitude", "model_params",
+           "angle_mask", "ref", "time", "weights", "state", "meas", "coords", "obs",
+           "scalars", "status", "consts")
+(D_FIELD_PTRS, D_SIZES, D_ACTIONS, D_ACT_SCALE, D_ACT_OFFSET, D_COMMAND, D_BIAS, D_PARAMS,
+ D_MIXER_INV, D_OBSERVER, D_SATURATED, D_ADR, D_QUAD_BODY, D_QUAD_ORIGIN, D_LOAD_ADR,
+ D_TENSION_ADR, D_MEAS_IDX, D_NOISE, D_NOISE_AMPLITUDE, D_MODEL_PARAMS, D_ANGLE_MASK, D_REF,
+ D_TIME, D_WEIGHTS, D_STATE, D_MEAS, D_COORDS, D_OBS, D_SCALARS, D_STATUS,
+ D_CONSTS) = range(len(_ARRAYS))
+_INTS = ("model_ptr", "num", "n", "m", "k", "width", "n_substeps", "level", "rigid", "ideal",
+         "system", "row_size", "obs_size")
+(D_MODEL_PTR, D_NUM, D_N, D_M, D_K, D_WIDTH, D_N_SUBSTEPS, D_LEVEL, D_RIGID, D_IDEAL,
+ D_SYSTEM, D_ROW_SIZE, D_OBS_SIZE) = range(len(_ARRAYS), len(_ARRAYS) + len(_INTS))
+#: Arrays that are not float64.
+_DTYPES = {name: np.dtype(np.int64) for name in (
+    "field_ptrs", "sizes", "adr", "quad_body", "load_adr", "tension_adr", "meas_idx", "status")}
+_DTYPES.update(saturated=np.dtype(np.bool_), angle_mask=np.dtype(np.bool_),
+               obs=np.dtype(np.float32))
+#: Entries of ``consts``.
+C_TIMESTEP, C_GRAVITY, C_MAX_ERROR = range(3)
+
+
+@nb.njit(inline="always", **_JIT)
+def _f64(desc: np.ndarray, slot: int, shape: tuple) -> np.ndarray:  # type: ignore[type-arg]
+    return nb.carray(_as_void_pointer(desc[slot]), shape, np.float64)
+
+
+@nb.njit(inline="always", **_JIT)
+def _i64(desc: np.ndarray, slot: int, shape: tuple) -> np.ndarray:  # type: ignore[type-arg]
+    return nb.carray(_as_void_pointer(desc[slot]), shape, np.int64)
+
+
+@nb.njit(inline="always", **_JIT)
+def _bool(desc: np.ndarray, slot: int, shape: tuple) -> np.ndarray:  # type: ignore[type-arg]
+    return nb.carray(_as_void_pointer(desc[slot]), shape, np.bool_)
+
+
+@nb.njit(inline="always", **_JIT)
+def _action_effort(a: np.ndarray) -> tuple[bool, bool, float]:
+    """Whether the action is finite, whether clipping to [-1, 1] changes it, and |a_c|^2."""
+    finite, clipped, effort = True, False, 0.0
+    for j in range(a.shape[0]):
+        if not np.isfinite(a[j]):
+            finite = False
+        c = min(max(a[j], -1.0), 1.0)
+        clipped = clipped or c != a[j]
+        effort += c * c
+    return finite, clipped, effort
+
+
+@nb.njit(**_JIT)
+def _observe(ob: np.ndarray, ref: np.ndarray, q: np.ndarray, q_dot: np.ndarray,
+             me: np.ndarray, angle_mask: np.ndarray, n: int, m: int, rigid: bool) -> None:
+    """Write the observation (float32) of copy's measured coordinates and state.
+
+    Layout: e_q (angles wrapped), e_qdot, qddot_d, quadrotor positions relative to the
+    load, quadrotor velocities, load velocity, and for rigid bodies the thrust axes.
+    """
+    (_, o_qp, o_qv, o_qq, _, o_lp, o_lv, _, _, _, _, _) = readout.row_offsets(n, m)
+    k = angle_mask.shape[0]
+    for j in range(k):
+        err = ref[0, j] - q[j]
+        ob[j] = _wrap(err) if angle_mask[j] else err
+        ob[k + j] = ref[1, j] - q_dot[j]
+        ob[2 * k + j] = ref[2, j]
+    o = 3 * k
+    for i in range(n):
+        for c in range(3):
+            ob[o + 3 * i + c] = me[o_qp + 3 * i + c] - me[o_lp + c]
+            ob[o + 3 * n + 3 * i + c] = me[o_qv + 3 * i + c]
+    o += 6 * n
+    for c in range(3):
+        ob[o + c] = me[o_lv + c]
+    if rigid:
+        o += 3
+        for i in range(n):
+            w, x, y, z = (me[o_qq + 4 * i], me[o_qq + 4 * i + 1], me[o_qq + 4 * i + 2],
+                          me[o_qq + 4 * i + 3])
+            ob[o + 3 * i] = 2 * (x * z + w * y)
+            ob[o + 3 * i + 1] = 2 * (y * z - w * x)
+            ob[o + 3 * i + 2] = 1 - 2 * (x * x + y * y)
+
+
+@nb.njit(**_JIT)
+def _score(sc: np.ndarray, ref: np.ndarray, q_true: np.ndarray, st: np.ndarray,
+           angle_mask: np.ndarray, weights: np.ndarray, effort: float, n: int, m: int,
+           max_error: float) -> None:
+    """Write the true tracking errors, the reward terms and the too-far flag.
+
+    The alive term needs the contacts: the env adds it.
+    """
+    o_lp = readout.row_offsets(n, m)[5]
+    pos2, ang2 = 0.0, 0.0
+    for j in range(angle_mask.shape[0]):
+        err = ref[0, j] - q_true[j]
+        if angle_mask[j]:
+            ang2 += _wrap(err) ** 2
+        elif j < 3:
+            pos2 += err * err
+    pos_err, ang_err = np.sqrt(pos2), np.sqrt(ang2)
+    sc[S_POSITION_ERROR] = pos_err
+    sc[S_ANGLE_ERROR] = ang_err
+    sc[S_REWARD_POSITION] = -weights[1] * pos_err
+    sc[S_REWARD_ANGLE] = -weights[2] * ang_err
+    sc[S_REWARD_EFFORT] = -weights[3] * effort / n
+    far2 = 0.0
+    for c in range(3):
+        far2 += (st[o_lp + c] - ref[0, c]) ** 2
+    sc[S_TOO_FAR] = 1.0 if far2 > max_error * max_error else 0.0
+
+
+@nb.njit(**_JIT)
+def _step_copy(e: int, desc: np.ndarray, n_substeps: int) -> int:
+    """One control period (``n_substeps`` physics steps) and post-step of copy e.
+
+    The arrays and constants are those :class:`StepKernel` documents, found through the
+    descriptor ``desc`` (their addresses). Returns the copy's status.
+    """
+    num, n, m, k = desc[D_NUM], desc[D_N], desc[D_M], desc[D_K]
+    width, size, obs_size = desc[D_WIDTH], desc[D_ROW_SIZE], desc[D_OBS_SIZE]
+    rigid, ideal, system = desc[D_RIGID] != 0, desc[D_IDEAL] != 0, desc[D_SYSTEM]
+    ptr = _i64(desc, D_FIELD_PTRS, (num, 7))[e]
+    sizes = _i64(desc, D_SIZES, (6,))
+    qpos = nb.carray(_as_void_pointer(ptr[1]), (sizes[0],), np.float64)
+    qvel = nb.carray(_as_void_pointer(ptr[2]), (sizes[1],), np.float64)
+    ctrl = nb.carray(_as_void_pointer(ptr[3]), (sizes[2],), np.float64)
+    sensordata = nb.carray(_as_void_pointer(ptr[4]), (sizes[3],), np.float64)
+    actuator_force = nb.carray(_as_void_pointer(ptr[5]), (sizes[4],), np.float64)
+    xmat = nb.carray(_as_void_pointer(ptr[6]), (sizes[5],), np.float64)
+    adr = _i64(desc, D_ADR, (n, 3))
+    consts = _f64(desc, D_CONSTS, (3,))
+    saturated = _bool(desc, D_SATURATED, (num, n))[e]
+    status = _i64(desc, D_STATUS, (num,))
+    a = _f64(desc, D_ACTIONS, (num, n * width))[e]
+    finite, clipped, effort = _action_effort(a)
+    if not finite:
+        status[e] = STATUS_BAD_ACTION
+        return STATUS_BAD_ACTION
+    if n_substeps > 0:
+        command = _f64(desc, D_COMMAND, (num, n, width))[e]
+        scale, offset = _f64(desc, D_ACT_SCALE, (width,)), _f64(desc, D_ACT_OFFSET, (width,))
+        for i in range(n):
+            for w in range(width):
+                c = min(max(a[i * width + w], -1.0), 1.0)
+                command[i, w] = offset[w] + scale[w] * c
+            saturated[i] = False
+        inner_loop.run_substeps(
+            desc[D_MODEL_PTR], ptr[0], n_substeps, desc[D_LEVEL], rigid, command,
+            _f64(desc, D_BIAS, (num, n, 3))[e], _f64(desc, D_PARAMS, (n, inner_loop.N_PARAMS)),
+            _f64(desc, D_MIXER_INV, (4, 4)), adr, qpos, qvel, ctrl,
+            _f64(desc, D_OBSERVER, (num, n, 9))[e], consts[C_TIMESTEP], consts[C_GRAVITY],
+            saturated,
+        )
+    time = _f64(desc, D_TIME, (num,))[e]
+    st = _f64(desc, D_STATE, (num, size))[e]
+    me = _f64(desc, D_MEAS, (num, size))[e]
+    readout.read_true_state(
+        time, qpos, qvel, sensordata, actuator_force, xmat, rigid, adr,
+        _i64(desc, D_QUAD_BODY, (n,)), _f64(desc, D_QUAD_ORIGIN, (n, 3)),
+        _i64(desc, D_LOAD_ADR, (2,)), _i64(desc, D_TENSION_ADR, (m,)), st,
+    )
+    if ideal:
+        measured = readout.row_offsets(n, m)[9]
+        for j in range(measured):
+            me[j] = st[j]
+        for j in range(measured, size):
+            me[j] = 0.0
+    else:
+        readout.read_measured_state(time, sensordata, _i64(desc, D_MEAS_IDX, (n + 1, 13)), m,
+                                    me)
+        _add_noise(me, _f64(desc, D_NOISE, (num, n + 1, NOISE_WIDTH))[e],
+                   _f64(desc, D_NOISE_AMPLITUDE, (3,)), n, m)
+    coords = _f64(desc, D_COORDS, (num, 4, k))[e]
+    model_params = _f64(desc, D_MODEL_PARAMS, (6, 3))
+    q_meas, qd_meas, q_true = coords[0], coords[1], coords[2]
+    ok = _coordinates(system, me, n, m, model_params, q_meas, qd_meas)
+    if ideal:
+        for j in range(k):
+            q_true[j] = q_meas[j]
+            coords[3, j] = qd_meas[j]
+    else:
+        ok = _coordinates(system, st, n, m, model_params, q_true, coords[3]) and ok
+    ob = nb.carray(_as_void_pointer(desc[D_OBS]), (num, obs_size), np.float32)[e]
+    r = _f64(desc, D_REF, (num, 3, k))[e]
+    angle_mask = _bool(desc, D_ANGLE_MASK, (k,))
+    _observe(ob, r, q_meas, qd_meas, me, angle_mask, n, m, rigid)
+    sc = _f64(desc, D_SCALARS, (num, N_SCALARS))[e]
+    _score(sc, r, q_true, st, angle_mask, _f64(desc, D_WEIGHTS, (4,)), effort, n, m,
+           consts[C_MAX_ERROR])
+    finite = True
+    for j in range(qpos.shape[0]):
+        finite = finite and np.isfinite(qpos[j])
+    sc[S_NONFINITE] = 0.0 if finite else 1.0
+    sc[S_ACTION_CLIPPED] = 1.0 if clipped else 0.0
+    any_sat = False
+    for i in range(n):
+        any_sat = any_sat or saturated[i]
+    sc[S_SATURATED] = 1.0 if any_sat else 0.0
+    status[e] = STATUS_OK if ok else STATUS_SINGULAR
+    return status[e]
+
+
+@nb.njit(**_JIT)
+def step_copies(rows: np.ndarray, desc: np.ndarray, n_substeps: int) -> int:
+    """Step the copies ``rows`` one after the other; returns the largest status."""
+    worst = 0
+    for r in range(rows.shape[0]):
+        worst = max(worst, _step_copy(rows[r], desc, n_substeps))
+    return worst
+
+
+@nb.njit(parallel=True, **_JIT)
+def step_copies_parallel(rows: np.ndarray, desc: np.ndarray, n_substeps: int) -> int:
+    """:func:`step_copies` with the copies in parallel threads (each copy in one thread)."""
+    for r in nb.prange(rows.shape[0]):
+        _step_copy(rows[r], desc, n_substeps)
+    status = _i64(desc, D_STATUS, (desc[D_NUM],))
+    worst = 0
+    for r in range(rows.shape[0]):
+        worst = max(worst, status[rows[r]])
+    return worst
+
+
+class StepKernel:
+    """The arrays of N copies of one system env and the compiled call that steps them.
+
+    A single env owns one with N = 1; the batched env builds one over its N copies and
+    points each copy's simulation arrays and rows at it, so every copy's
+    ``measurement()``, ``reference()`` and coordinates stay current. Copy e's inputs are
+    row e of :attr:`actions`, :attr:`ref` (the reference at the end of the period: position,
+    velocity, acceleration, (3, k)), :attr:`time` (the time then, s) and :attr:`noise`;
+    its outputs row e of :attr:`state` and :attr:`meas` (rows of
+    :mod:`~multilift.envs.sim.readout`), :attr:`coords` (q_meas, qd_meas, q_true,
+    qd_true), :attr:`obs`, :attr:`scalars` (the ``S_*`` columns) and :attr:`status`.
+
+    Args:
+        envs: The copies (:class:`~multilift.envs.base_env.CableTeamEnv`, one system and
+            one set of constructor arguments).
+    """
+
+    def __init__(self, envs: list[Any]) -> None:
+        first = envs[0]
+        sims = [env.sim for env in envs]
+        s0, lay = sims[0], sims[0].layout
+        self.num = num = len(envs)
+        self.n, self.m, k = s0.n, s0.m, first.angle_mask.size
+        self.field_ptrs = np.array(
+            [[sim.data._address] + [getattr(sim.data, f).ctypes.data for f in FIELDS]
+             for sim in sims], dtype=np.int64)
+        self.sizes = np.array([getattr(s0.data, f).size for f in FIELDS], dtype=np.int64)
+        self.command = np.zeros((num,) + s0._command.shape)
+        self.bias = np.zeros((num, self.n, 3))
+        self.observer = np.zeros((num, self.n, 9))
+        self.saturated = np.zeros((num, self.n), dtype=np.bool_)
+        for e, sim in enumerate(sims):  # the simulations now write into these rows
+            self.observer[e] = sim._observer
+            self.bias[e] = sim.bias_force
+            sim._command, sim.bias_force = self.command[e], self.bias[e]
+            sim._observer, sim.saturated = self.observer[e], self.saturated[e]
+        amap = first.action_map
+        self.act_scale, self.act_offset = amap.scale.copy(), amap.offset.copy()
+        self.params, self.mixer_inv = s0._params, s0._mixer_inv
+        self.adr, self.quad_body, self.quad_origin = lay.adr, lay.quad_body, lay.quad_origin
+        self.load_adr, self.tension_adr, self.meas_idx = (lay.load_adr, lay.tension_adr,
+                                                          lay.meas_idx)
+        meas_cfg = first.scenario.measurement
+        self.ideal = first.ideal_sensing
+        self.noise = np.zeros((num, self.n + 1, NOISE_WIDTH))
+        self.noise_amplitude = np.array(
+            [meas_cfg.position_noise_m, meas_cfg.velocity_noise_m_s,
+             np.deg2rad(meas_cfg.angle_noise_deg)])
+        self.model_params = np.ascontiguousarray(first.kernel_model_params(), dtype=float)
+        self.angle_mask = np.asarray(first.angle_mask, dtype=np.bool_).copy()
+        w = first.reward_weights
+        self.weights = np.array([w["alive"], w["position"], w["angle"], w["effort"]])
+        self.ref = np.zeros((num, 3, k))
+        self.time = np.zeros(num)
+        self.actions = np.zeros((num, amap.size))
+        self.state = np.zeros((num, lay.row_size))
+        self.meas = np.zeros((num, lay.row_size))
+        self.coords = np.zeros((num, 4, k))
+        self.obs = np.zeros((num,) + first.observation_space.shape, dtype=np.float32)
+        self.scalars = np.zeros((num, N_SCALARS))
+        self.status = np.zeros(num, dtype=np.int64)
+        self.consts = np.array([s0.timestep, first.config.physics.gravity,
+                                first.max_tracking_error])
+        self.n_substeps = s0.n_substeps
+        self.all_rows = np.arange(num, dtype=np.int64)
+        arrays = [getattr(self, name) for name in _ARRAYS]
+        for name, arr in zip(_ARRAYS, arrays, strict=True):
+            dtype = _DTYPES.get(name, np.float64)
+            if arr.dtype != dtype or not arr.flags.c_contiguous:
+                raise TypeError(f"step kernel array {name} must be C-contiguous {dtype}, got "
+                                f"{arr.dtype}")
+        ints = {"model_ptr": s0.model._address, "num": num, "n": self.n, "m": self.m, "k": k,
+                "width": self.command.shape[2], "n_substeps": s0.n_substeps,
+                "level": s0._level_code, "rigid": int(lay.rigid), "ideal": int(self.ideal),
+                "system": SYSTEM_CODE[first.system], "row_size": lay.row_size,
+                "obs_size": self.obs.shape[1]}
+        self._arrays = arrays  # the descriptor holds their addresses: keep them alive
+        self.desc = np.array([arr.ctypes.data for arr in arrays] + [ints[k] for k in _INTS],
+                             dtype=np.int64)
+
+    def run(self, rows: np.ndarray, n_substeps: int | None = None) -> int:
+        """Step copies ``rows`` one control period and return the largest status.
+
+        ``n_substeps`` overrides the period's physics steps; 0 only reads the state and
+        computes the outputs (at reset).
+        """
+        steps = self.n_substeps if n_substeps is None else n_substeps
+        if rows.shape[0] > 1:
+            return int(step_copies_parallel(rows, self.desc, steps))
+        return int(step_copies(rows, self.desc, steps))

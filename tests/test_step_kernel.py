@@ -1,0 +1,91 @@
+"""The compiled step's outputs against an independent numpy reading of the same state."""
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import multilift  # noqa: F401
+from multilift.envs.base_env import wrap_angles
+from multilift.envs.sim.simulation import quats_to_rots
+
+NOISY = {"base": "hover", "measurement": {"position_noise_m": 0.01, "angle_noise_deg": 2.0,
+                                          "velocity_noise_m_s": 0.05}}
+CASES = [
+    ("multilift/ACTS-v0", "rigid_body", "acts/trig-200hz"),
+    ("multilift/ACTS-v0", "ideal_thrust", NOISY),
+    ("multilift/FlyCrane-v0", "rigid_body", NOISY),
+    ("multilift/FlyCrane-v0", "ideal_thrust", "flycrane/hover"),
+]
+
+
+def expected_observation(u) -> np.ndarray:
+    """The documented observation layout, from the public accessors, in numpy."""
+    meas, ref = u.measurement(), u.reference()
+    q, q_dot = u.coordinates(meas)
+    parts = [wrap_angles(ref.pos - q, u.angle_mask), ref.vel - q_dot, ref.acc,
+             (meas["quad_pos"] - meas["load_pos"]).ravel(), meas["quad_vel"].ravel(),
+             meas["load_vel"]]
+    if u.fidelity == "rigid_body":
+        parts.append(quats_to_rots(meas["quad_quat"])[:, :, 2].ravel())
+    return np.concatenate(parts).astype(np.float32)
+
+
+@pytest.mark.parametrize(("env_id", "fidelity", "scenario"), CASES)
+def test_step_outputs_match_numpy(env_id, fidelity, scenario):
+    env = gym.make(env_id, fidelity=fidelity, scenario=scenario)
+    u = env.unwrapped
+    obs, info = env.reset(seed=3)
+    np.testing.assert_allclose(obs, expected_observation(u), rtol=1e-5, atol=1e-6)
+    rng = np.random.default_rng(0)
+    hover = u.action_map.to_normalized(
+        u._static_thrusts(*u._positions_from_coordinates(u.home, u.config))
+    ) if u.action_level == "thrust_vector" else np.zeros(u.action_space.shape)
+    for _ in range(20):
+        action = np.clip(hover + 0.05 * rng.standard_normal(hover.shape), -1, 1).astype(
+            np.float32)
+        obs, reward, terminated, truncated, info = env.step(action)
+        assert not terminated
+        np.testing.assert_allclose(obs, expected_observation(u), rtol=1e-5, atol=1e-6)
+        state, ref = u.physical_state(), u.reference()
+        np.testing.assert_allclose(info["cable_tension"], state["cable_tension"])
+        np.testing.assert_allclose(info["thrust"], state["thrust"])
+        q_true, _ = u.coordinates(state)
+        np.testing.assert_allclose(u.true_coordinates(), q_true, atol=1e-12)
+        err = wrap_angles(ref.pos - q_true, u.angle_mask)
+        assert info["position_error_m"] == pytest.approx(np.linalg.norm(err[:3]), abs=1e-12)
+        assert info["angle_error_rad"] == pytest.approx(np.linalg.norm(err[u.angle_mask]),
+                                                        abs=1e-12)
+        effort = -u.reward_weights["effort"] * np.sum(action.astype(float)**2) / u.truth.n
+        assert info["reward_effort"] == pytest.approx(effort, rel=1e-9)
+        assert reward == pytest.approx(sum(v for k, v in info.items() if k.startswith("reward_")))
+        assert ref.time == pytest.approx(info["time"]) and info["time"] == u.data.time
+
+
+def test_measurement_noise_stays_within_its_bounds():
+    env = gym.make("multilift/ACTS-v0", scenario=NOISY)
+    u = env.unwrapped
+    env.reset(seed=5)
+    pos_dev, vel_dev, angle_dev = [], [], []
+    for _ in range(50):
+        env.step(np.zeros(9, dtype=np.float32) + np.float32(0.1))
+        meas, state = u.measurement(), u.sim.measured_state()  # noisy, noise-free
+        pos_dev.append(np.abs(meas["quad_pos"] - state["quad_pos"]).max())
+        vel_dev.append(np.abs(meas["load_vel"] - state["load_vel"]).max())
+        rel = quats_to_rots(state["quad_quat"]).transpose(0, 2, 1) @ quats_to_rots(
+            meas["quad_quat"])
+        angle_dev.append(np.arccos(np.clip((np.trace(rel, axis1=1, axis2=2) - 1) / 2, -1, 1))
+                         .max())
+    # Bounded by the half-widths, and not degenerate (the noise is there).
+    assert 0.005 < max(pos_dev) <= 0.01 + 1e-12
+    assert 0.025 < max(vel_dev) <= 0.05 + 1e-12
+    assert np.deg2rad(1.0) < max(angle_dev) <= np.deg2rad(2.0) + 1e-9
+
+
+def test_same_seed_same_noisy_episode():
+    runs = []
+    for _ in range(2):
+        env = gym.make("multilift/ACTS-v0", scenario=NOISY)
+        obs = [env.reset(seed=9)[0]]
+        obs += [env.step(np.full(9, 0.1, dtype=np.float32))[0] for _ in range(10)]
+        runs.append(np.stack(obs))
+    np.testing.assert_array_equal(runs[0], runs[1])
