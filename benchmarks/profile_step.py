@@ -5,12 +5,16 @@ at a fixed hover action, 100 Hz control (6 substeps):
 
 - ``env.step`` of ``gymnasium.make(...)`` (wrappers included);
 - ``env.unwrapped.step`` (no Gymnasium wrappers);
-- ``sim.step(command)``: the compiled substep kernel (onboard loops + 6 ``mj_step``)
-  and its Python call, nothing else;
+- the step kernel's one compiled call (``StepKernel.run``: action map, onboard loops,
+  6 ``mj_step``, state and measurement rows, coordinates, observation, errors, reward
+  terms), and the same call with 0 substeps (the compiled post-step alone);
+- ``sim.step(command)``: the physics alone (onboard loops + 6 ``mj_step``) through
+  ``CableSimulation``;
 - ``mj_step(nstep=6)`` on a copy of the same model and state (the floor);
-- the env's Python stages called one by one on the present state (the same calls
-  ``step`` makes): ``_sense`` (state read, measurement, coordinates), ``_observation``,
-  ``_info``, the reference ``trajectory(t)``, ``contact_events``, ``diverged``.
+- the Python the env adds around the kernel, called one by one on the present state:
+  the ``info`` dict, the reference ``trajectory(t)`` (sampled once per episode when it
+  is constant, as hover is), ``contact_events``; and what a controller reads on top
+  (``measurement()``, ``reference()``) or a user asks for (``physical_state()``).
 
 Part 2 runs ``--steps`` env steps under cProfile and prints the functions with the
 largest own time (µs per env step; cProfile inflates small Python functions, so read
@@ -72,18 +76,23 @@ def split(env: gym.Env, action: np.ndarray, steps: int, repeats: int, chunk: int
     stages: dict[str, Callable[[], object]] = {
         "env.step (wrapped)": lambda: env.step(action),
         "env.unwrapped.step": lambda: u.step(action),
-        "sim.step (kernel: onboard loops + 6 mj_step)": lambda: u.sim.step(command),
+        "sim.step (physics alone: onboard loops + 6 mj_step)": lambda: u.sim.step(command),
         "raw mj_step(nstep=6)": lambda: mujoco.mj_step(model, raw, nstep=nsub),
     }
+    kern, rows = u._kernel, u._rows
+    kern.actions[0] = clipped
     optional = {
-        "  _sense (state, measurement, coordinates)": lambda: u._sense(),
-        "  _observation": lambda: u._observation(),
-        "  _info": lambda: u._info(clipped, crashed=False),
+        "StepKernel.run (one compiled call: action map .. reward terms)":
+            lambda: kern.run(rows),
+        "  StepKernel.run(n_substeps=0) (compiled post-step alone)":
+            lambda: kern.run(rows, 0),
+        "  _info (dict of the kernel's rows)":
+            lambda: u._info(kern.scalars[0].tolist(), 0.0, u.sim.contact_events(), False),
         "  trajectory(t)": lambda: u.trajectory(float(u.data.time)),
         "  sim.contact_events": lambda: u.sim.contact_events(),
-        "  sim.diverged": lambda: u.sim.diverged(),
-        "  sim.physical_state": lambda: u.sim.physical_state(),
-        "  coordinates(measurement)": lambda: u.coordinates(u.measurement()),
+        "controller reads: measurement() + reference()":
+            lambda: (u.measurement(), u.reference()),
+        "physical_state()": lambda: u.physical_state(),
     }
     for name, fn in optional.items():
         try:
@@ -217,13 +226,14 @@ def main() -> None:
     for name, us in rows:
         print(f"| {name} | {us:.1f} | {us / ref:.0%} |")
     d = dict(rows)
-    parts = [k for k in d if k.startswith("  _") or k.strip() in (
-        "trajectory(t)", "sim.contact_events", "sim.diverged")]
-    rest = d["env.unwrapped.step"] - d["sim.step (kernel: onboard loops + 6 mj_step)"] - sum(
-        d[k] for k in parts)
-    print(f"| rest of unwrapped.step (by difference: checks, clip, action map, reward sum, "
-          f"_too_far, dict building) | {rest:.1f} | {rest / ref:.0%} |")
-    print("\n(sim.physical_state and coordinates(measurement) are parts of _sense.)")
+    kernel = "StepKernel.run (one compiled call: action map .. reward terms)"
+    if kernel in d:
+        python = d["env.unwrapped.step"] - d[kernel]
+        print(f"| Python in unwrapped.step around the kernel (by difference) | {python:.1f} | "
+              f"{python / ref:.0%} |")
+        print("\n(Indented stages are parts of the line above them. The env samples a "
+              "constant reference once per episode, so hover's step does not call "
+              "trajectory(t).)")
     if not args.no_cprofile:
         profile(env, action, args.steps, args.top)
     env.close()

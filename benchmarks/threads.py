@@ -1,8 +1,8 @@
 """The batched fast path under a competing process: numba threading settings compared.
 
 On a shared 2-core machine another busy process often holds one core. This script
-measures the ACTS-v0 ``vector_entry_point`` env (``run_substeps_batch`` and
-the gather of fields are numba ``prange`` kernels) and, for reference, raw
+measures the ACTS-v0 ``vector_entry_point`` env (one numba ``prange`` kernel per step,
+:func:`multilift.envs.step_kernel.step_copies_parallel`) and, for reference, raw
 ``mujoco.batch.Batch.step(nstep=6)`` on the same model, each in a fresh subprocess per
 threading setting (the settings are read when the threading library loads):
 

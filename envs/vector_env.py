@@ -106,8 +106,9 @@ class CableTeamVectorEnv(VectorEnv):
             for env in envs:
                 env._apply_disturbances()
         time = np.array([d.time for d in self._datas])
+        timestep = first.sim.timestep
         for _ in range(kern.n_substeps):  # the clocks as MuJoCo advances them
-            time = time + first.sim.timestep
+            time = time + timestep
         kern.time[:] = time
         if not first._constant_reference:
             ref = first.trajectory(time)
