@@ -28,23 +28,24 @@ from numpy.typing import ArrayLike, NDArray
 from multilift.envs.config import SystemConfig
 from multilift.envs.models.acts_geometry import (  # the geometry, re-exported here
     SINGULAR_TOL,
+    CableFrames,
     _array,
     _check_cables_not_coplanar,
     _check_cables_not_vertical,
-    _curvatures,
-    _tangents,
     _trailing,
-    _wrench_matrix_inverse,
     cable_angles,
+    cable_frames,
     state_error,
     unit_vectors,
     wrap_angle,
     wrench_matrix,
+    wrench_matrix_inverse,
 )
 from multilift.envs.models.cable_system import CableSystemModel
 from multilift.envs.models.compiled_coordinates import acts_coordinates_rows
 
 FloatArray = NDArray[np.float64]
+_STACKED_EYE = np.tile(np.eye(3), (3, 1))  # d x_i / d x_p for each quadrotor
 
 __all__ = [
     "SINGULAR_TOL", "ACTSModel", "cable_angles", "state_error", "unit_vectors", "wrap_angle",
@@ -221,14 +222,14 @@ class ACTSModel:
 
         Seed, Kinematic Modelling (DKM1): xdot_i = xdot_p + l_i udot_i.
         """
-        X = _array(X, (9,), "X")
-        u_phi, u_theta = _tangents(X[3:])
+        return self._jacobian_inverse(cable_frames(_array(X, (9,), "X")[3:]))
+
+    def _jacobian_inverse(self, frames: CableFrames) -> FloatArray:
         J_inv = np.zeros((9, 9))
+        J_inv[:, :3] = _STACKED_EYE
         for i, l_i in enumerate(self.lengths):
-            rows = slice(3 * i, 3 * i + 3)
-            J_inv[rows, :3] = np.eye(3)
-            J_inv[rows, 3 + 2 * i] = l_i * u_phi[i]
-            J_inv[rows, 4 + 2 * i] = l_i * u_theta[i]
+            J_inv[3 * i: 3 * i + 3, 3 + 2 * i] = l_i * frames.u_phi[i]
+            J_inv[3 * i: 3 * i + 3, 4 + 2 * i] = l_i * frames.u_theta[i]
         return J_inv
 
     def jacobian(self, X: ArrayLike) -> FloatArray:
@@ -251,11 +252,13 @@ class ACTSModel:
         velocity part is l_i (u_phiphi phidot^2 + u_thetatheta thetadot^2
         + 2 u_phitheta phidot thetadot).
         """
-        X = _array(X, (9,), "X")
-        C_dot = _array(X_dot, (9,), "X_dot")[3:]
-        phi_dot, theta_dot = C_dot[0::2, None], C_dot[1::2, None]
-        u_pp, u_tt, u_pt = _curvatures(X[3:])
-        acc = u_pp * phi_dot**2 + u_tt * theta_dot**2 + 2.0 * u_pt * phi_dot * theta_dot
+        frames = cable_frames(_array(X, (9,), "X")[3:])
+        return self._c(frames, _array(X_dot, (9,), "X_dot"))
+
+    def _c(self, frames: CableFrames, X_dot: FloatArray) -> FloatArray:
+        phi_dot, theta_dot = X_dot[3::2, None], X_dot[4::2, None]
+        acc = (frames.u_pp * phi_dot**2 + frames.u_tt * theta_dot**2
+               + 2.0 * frames.u_pt * phi_dot * theta_dot)
         return (self.lengths[:, None] * acc).ravel()
 
     def b(self, X: ArrayLike, X_dot: ArrayLike) -> FloatArray:
@@ -299,7 +302,7 @@ class ACTSModel:
         X = _array(X, (9,), "X")
         xdd_p = _array(X_ddot, (9,), "X_ddot")[:3]
         w = self.load_mass * (xdd_p - self.g_vec) - self._external_force(external_force)
-        return _wrench_matrix_inverse(X[3:]) @ w
+        return wrench_matrix_inverse(unit_vectors(X[3:])) @ w
 
     def tension_acceleration_matrix(self, X: ArrayLike) -> FloatArray:
         """T_xddp (9, 9), kg: rows m_p u_i e_i^T W^{-1} on x_p, zero on C (seed, appendix).
@@ -307,11 +310,12 @@ class ACTSModel:
         Raises:
             ValueError: when the cables are coplanar (W singular).
         """
-        X = _array(X, (9,), "X")
-        u = unit_vectors(X[3:])
+        u = unit_vectors(_array(X, (9,), "X")[3:])
+        return self._tension_acceleration_matrix(u, wrench_matrix_inverse(u))
+
+    def _tension_acceleration_matrix(self, u: FloatArray, W_inv: FloatArray) -> FloatArray:
         T = np.zeros((9, 9))
-        blocks = np.einsum("ia,ib->iab", u, _wrench_matrix_inverse(X[3:]))
-        T[:, :3] = self.load_mass * blocks.reshape(9, 3)
+        T[:, :3] = self.load_mass * (u[:, :, None] * W_inv[:, None, :]).reshape(9, 3)
         return T
 
     def tension_gravity_term(
@@ -322,10 +326,13 @@ class ACTSModel:
         Raises:
             ValueError: when the cables are coplanar (W singular).
         """
-        X = _array(X, (9,), "X")
+        u = unit_vectors(_array(X, (9,), "X")[3:])
+        return self._tension_gravity_term(u, wrench_matrix_inverse(u), external_force)
+
+    def _tension_gravity_term(self, u: FloatArray, W_inv: FloatArray,
+                              external_force: ArrayLike | None) -> FloatArray:
         load = self.load_mass * self.g_vec + self._external_force(external_force)
-        t_static = _wrench_matrix_inverse(X[3:]) @ load
-        return (unit_vectors(X[3:]) * t_static[:, None]).ravel()
+        return (u * (W_inv @ load)[:, None]).ravel()
 
     def dynamics_terms(
         self, X: ArrayLike, X_dot: ArrayLike, external_force: ArrayLike | None = None
@@ -354,10 +361,14 @@ class ACTSModel:
             ValueError: when the cables are coplanar (W singular).
         """
         X = _array(X, (9,), "X")
-        M_Q = self.quad_mass_matrix
-        D = M_Q @ self.jacobian_inverse(X) + self.tension_acceleration_matrix(X)
+        frames = cable_frames(X[3:])
+        W_inv = wrench_matrix_inverse(frames.u)
+        m_q = np.repeat(self.quad_mass, 3)  # the diagonal of M_Q
+        D = m_q[:, None] * self._jacobian_inverse(frames) + self._tension_acceleration_matrix(
+            frames.u, W_inv)
         g_stack = np.tile(self.g_vec, 3)
-        G_total = M_Q @ (self.c(X, X_dot) - g_stack) - self.tension_gravity_term(X, external_force)
+        G_total = m_q * (self._c(frames, _array(X_dot, (9,), "X_dot")) - g_stack) - (
+            self._tension_gravity_term(frames.u, W_inv, external_force))
         return D, G_total
 
     def inverse_dynamics(

@@ -7,6 +7,8 @@ from the load to quadrotor i, ``C = [phi_1, theta_1, phi_2, theta_2, phi_3, thet
 
 from __future__ import annotations
 
+from typing import NamedTuple
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -59,23 +61,35 @@ def state_error(X_d: ArrayLike, X: ArrayLike) -> FloatArray:
     return e
 
 
-def _tangents(C: ArrayLike) -> tuple[FloatArray, FloatArray]:
-    """Partial derivatives du_i/dphi_i and du_i/dtheta_i (rows, each (3, 3))."""
-    phi, theta = _split_angles(C)
-    cp, sp, ct, st = np.cos(phi), np.sin(phi), np.cos(theta), np.sin(theta)
-    u_phi = np.stack([-sp * st, cp * st, np.zeros(3)], axis=1)
-    u_theta = np.stack([cp * ct, sp * ct, -st], axis=1)
-    return u_phi, u_theta
+class CableFrames(NamedTuple):
+    """Each cable's unit vector u_i and its first and second angle derivatives.
+
+    Every field is (3, 3), one row per cable: u, du/dphi, du/dtheta, d2u/dphi2,
+    d2u/dtheta2, d2u/dphi dtheta.
+    """
+
+    u: FloatArray
+    u_phi: FloatArray
+    u_theta: FloatArray
+    u_pp: FloatArray
+    u_tt: FloatArray
+    u_pt: FloatArray
 
 
-def _curvatures(C: ArrayLike) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """Second partial derivatives of u_i: d2u/dphi2, d2u/dtheta2, d2u/dphi dtheta (3, 3)."""
+def cable_frames(C: ArrayLike) -> CableFrames:
+    """:class:`CableFrames` of the cable angles C (6,), from one set of sines and cosines."""
     phi, theta = _split_angles(C)
     cp, sp, ct, st = np.cos(phi), np.sin(phi), np.cos(theta), np.sin(theta)
-    u_pp = np.stack([-cp * st, -sp * st, np.zeros(3)], axis=1)
-    u_tt = np.stack([-cp * st, -sp * st, -ct], axis=1)
-    u_pt = np.stack([-sp * ct, cp * ct, np.zeros(3)], axis=1)
-    return u_pp, u_tt, u_pt
+    zero = np.zeros(3)
+    rows = np.array([
+        [cp * st, sp * st, ct],  # u
+        [-sp * st, cp * st, zero],  # du/dphi
+        [cp * ct, sp * ct, -st],  # du/dtheta
+        [-cp * st, -sp * st, zero],  # d2u/dphi2
+        [-cp * st, -sp * st, -ct],  # d2u/dtheta2
+        [-sp * ct, cp * ct, zero],  # d2u/dphi dtheta
+    ]).transpose(0, 2, 1)
+    return CableFrames(*rows)
 
 
 def unit_vectors(C: ArrayLike) -> FloatArray:
@@ -125,14 +139,19 @@ def _check_cables_not_vertical(C: ArrayLike) -> None:
 
 def _check_cables_not_coplanar(C: ArrayLike) -> None:
     """Raise ``ValueError`` when the cables are coplanar: W (and so J) is singular."""
-    if abs(np.linalg.det(wrench_matrix(C))) < SINGULAR_TOL:
+    wrench_matrix_inverse(unit_vectors(C))
+
+
+def wrench_matrix_inverse(u: FloatArray) -> FloatArray:
+    """W^{-1} (3, 3) of the cable unit vectors u (rows, (3, 3)).
+
+    Raises:
+        ValueError: when the cables are coplanar (W singular).
+    """
+    W = u.T
+    if abs(np.linalg.det(W)) < SINGULAR_TOL:
         raise ValueError(
             "cables are coplanar: the wrench matrix W is singular, so the tensions "
             "and the kinematic Jacobian J are undefined"
         )
-
-
-def _wrench_matrix_inverse(C: ArrayLike) -> FloatArray:
-    """W^{-1} (3, 3); ``ValueError`` when the cables are coplanar."""
-    _check_cables_not_coplanar(C)
-    return np.linalg.inv(wrench_matrix(C))
+    return np.linalg.inv(W)

@@ -47,6 +47,7 @@ POS, EULER, ALPHA = slice(0, 3), slice(3, 6), slice(6, 9)
 ANGLE_INDICES = np.arange(3, 9)
 
 _Z_AXIS = np.array([0.0, 0.0, 1.0])
+_STACKED_EYE = np.tile(np.eye(3), (N_QUADS, 1))  # d p_Rk / d p_L for each quadrotor
 _AXES = np.eye(3)
 _UNIT = np.eye(3, dtype=int)
 #: Factors of R = Rz(psi) Ry(theta) Rx(phi), left to right, as indices into eta.
@@ -117,32 +118,42 @@ def wrap_angle(angle: ArrayLike) -> FloatArray:
     return (np.asarray(angle, dtype=float) + np.pi) % (2.0 * np.pi) - np.pi
 
 
-def _euler_partial(eta: FloatArray, orders: tuple[int, int, int]) -> FloatArray:
-    """Partial derivative of R(eta) of the given order in (phi, theta, psi).
+#: [e_a]x^k for each axis a and order k = 0, 1, 2: (axis, order, 3, 3).
+_SKEW_POWERS = np.array(
+    [[np.linalg.matrix_power(_skew(_AXES[a]), k) for k in range(3)] for a in range(3)]
+)
 
-    Each factor is R_a(x) = exp(x [e_a]x), so d^k R_a / dx^k = [e_a]x^k R_a.
+
+def _factor_derivatives(eta: FloatArray) -> FloatArray:
+    """d^k R_a / dx^k = [e_a]x^k R_a(x) of each factor R_a (R_a = exp(x [e_a]x)).
+
+    Returns (axis, order, 3, 3) for axes x, y, z (angles phi, theta, psi) and k = 0..2.
     """
+    rots = np.stack([_axis_rotation(a, eta[a]) for a in range(3)])
+    return _SKEW_POWERS @ rots[:, None]
+
+
+def _euler_partial(factors: FloatArray, orders: FloatArray) -> FloatArray:
+    """Partial derivative of R = Rz Ry Rx of the given orders in (phi, theta, psi)."""
     out = np.eye(3)
     for idx in _EULER_FACTOR_ORDER:
-        factor = _axis_rotation(idx, eta[idx])
-        skew = _skew(_AXES[idx])
-        out = out @ np.linalg.matrix_power(skew, orders[idx]) @ factor
+        out = out @ factors[idx, orders[idx]]
     return out
 
 
 def _euler_first_derivatives(eta: FloatArray) -> FloatArray:
     """dR[m] = dR / d eta_m (3, 3, 3)."""
-    return np.stack([_euler_partial(eta, tuple(_UNIT[m])) for m in range(3)])
+    factors = _factor_derivatives(eta)
+    return np.stack([_euler_partial(factors, _UNIT[m]) for m in range(3)])
 
 
 def _euler_second_derivatives(eta: FloatArray) -> FloatArray:
     """ddR[m, n] = d^2 R / d eta_m d eta_n (3, 3, 3, 3)."""
-    return np.stack(
-        [
-            np.stack([_euler_partial(eta, tuple(_UNIT[m] + _UNIT[n])) for n in range(3)])
-            for m in range(3)
-        ]
-    )
+    factors = _factor_derivatives(eta)
+    return np.stack([
+        np.stack([_euler_partial(factors, _UNIT[m] + _UNIT[n]) for n in range(3)])
+        for m in range(3)
+    ])
 
 
 # ------------------------------------------------------------------------------ model
@@ -308,11 +319,12 @@ class FlyCraneModel:
         d_rot = _euler_first_derivatives(q[EULER])
         points, d_points, _ = self._pair_points(q[ALPHA])
         jac = np.zeros((Q_DIM, Q_DIM))
+        jac[:, POS] = _STACKED_EYE
+        # Rows of quadrotor k: dR/d eta_m p_k on the Euler columns, R dp_k/d alpha_k.
+        jac[:, EULER] = np.einsum("mab,kb->kam", d_rot, points).reshape(Q_DIM, 3)
+        moving = d_points @ rot.T
         for k in range(N_QUADS):
-            rows = slice(3 * k, 3 * k + 3)
-            jac[rows, POS] = np.eye(3)
-            jac[rows, EULER] = (d_rot @ points[k]).T
-            jac[rows, 6 + k] = rot @ d_points[k]
+            jac[3 * k: 3 * k + 3, 6 + k] = moving[k]
         return jac
 
     def jacobian_dot(self, q: ArrayLike, q_dot: ArrayLike) -> FloatArray:
@@ -358,9 +370,9 @@ class FlyCraneModel:
             raise ValueError(f"quad_pos must be (3, 3) finite, got shape {quads.shape}")
         p_load = _as_vector(load_pos, 3, "load_pos")
         rot = np.asarray(load_rot, dtype=float)
-        if rot.shape != (3, 3) or not np.allclose(rot.T @ rot, np.eye(3), atol=1e-6):
+        if rot.shape != (3, 3) or not np.abs(rot.T @ rot - _AXES).max() <= 1e-6:
             raise ValueError("load_rot must be a 3x3 rotation matrix")
-        if np.linalg.det(rot) <= 0:
+        if np.dot(np.cross(rot[:, 0], rot[:, 1]), rot[:, 2]) <= 0:
             raise ValueError("load_rot must be a proper rotation (det = +1)")
         rel = (quads - p_load) @ rot - self._base  # R^T (p_R - p_L) - b_i, load frame
         across, up = np.sum(rel * self._n, axis=1), rel[:, 2]
