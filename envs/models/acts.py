@@ -197,7 +197,9 @@ class ACTSModel:
                                     load_pos.shape[:-1], load_vel.shape[:-1])
 
         def rows(x: FloatArray, tail: tuple[int, ...]) -> FloatArray:
-            return np.ascontiguousarray(np.broadcast_to(x, batch + tail)).reshape((-1,) + tail)
+            if x.shape != batch + tail:
+                x = np.broadcast_to(x, batch + tail)
+            return np.ascontiguousarray(x).reshape((-1,) + tail)
 
         X = np.empty(batch + (9,))
         X_dot = np.empty(batch + (9,))

@@ -372,7 +372,7 @@ class FlyCraneModel:
         rot = np.asarray(load_rot, dtype=float)
         if rot.shape != (3, 3) or not np.abs(rot.T @ rot - _AXES).max() <= 1e-6:
             raise ValueError("load_rot must be a 3x3 rotation matrix")
-        if np.dot(np.cross(rot[:, 0], rot[:, 1]), rot[:, 2]) <= 0:
+        if np.linalg.det(rot) <= 0:
             raise ValueError("load_rot must be a proper rotation (det = +1)")
         rel = (quads - p_load) @ rot - self._base  # R^T (p_R - p_L) - b_i, load frame
         across, up = np.sum(rel * self._n, axis=1), rel[:, 2]
@@ -421,8 +421,9 @@ class FlyCraneModel:
                                  f"got {arrays[key].shape}")
         batch = np.broadcast_shapes(*(arrays[k].shape[:arrays[k].ndim - len(t)]
                                       for k, (_, t) in parts.items()))
-        rows = [np.ascontiguousarray(np.broadcast_to(arrays[k], batch + t)).reshape((-1,) + t)
-                for k, (_, t) in parts.items()]
+        rows = [np.ascontiguousarray(
+            arrays[k] if arrays[k].shape == batch + t else np.broadcast_to(arrays[k], batch + t)
+        ).reshape((-1,) + t) for k, (_, t) in parts.items()]
         q = np.empty(batch + (Q_DIM,))
         q_dot = np.empty(batch + (Q_DIM,))
         flycrane_coordinates_rows(*rows, self._base, self._n, q.reshape(-1, Q_DIM),
