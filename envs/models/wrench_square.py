@@ -27,6 +27,7 @@ this method is exact there and takes well under a millisecond inside A.
 
 from __future__ import annotations
 
+import numba as nb
 import numpy as np
 from numpy.typing import ArrayLike
 
@@ -62,21 +63,35 @@ def _ellipse_gap(
     quad = radii.T @ metric @ radii
     lin = 2.0 * radii.T @ metric @ offset
     c0 = offset @ metric @ offset + 0.5 * (quad[0, 0] + quad[1, 1])
-    c2, s2 = 0.5 * (quad[0, 0] - quad[1, 1]), quad[0, 1]
+    return _trig_polynomial_min(c0, lin[0], lin[1], 0.5 * (quad[0, 0] - quad[1, 1]),
+                                quad[0, 1])
 
-    def value(a: FloatArray) -> FloatArray:
-        return (
-            c0 + lin[0] * np.cos(a) + lin[1] * np.sin(a) + c2 * np.cos(2 * a) + s2 * np.sin(2 * a)
-        )
 
-    f = value(_ANGLES)
-    angle = _ANGLES[(f <= np.roll(f, 1)) & (f <= np.roll(f, -1))]
-    for _ in range(_NEWTON_STEPS):
-        cos, sin, cos2, sin2 = np.cos(angle), np.sin(angle), np.cos(2 * angle), np.sin(2 * angle)
-        slope = -lin[0] * sin + lin[1] * cos - 2 * c2 * sin2 + 2 * s2 * cos2
-        curve = -lin[0] * cos - lin[1] * sin - 4 * c2 * cos2 - 4 * s2 * sin2
-        angle = angle - np.where(curve > 0, slope / np.where(curve > 0, curve, 1.0), 0.0)
-    return float(np.sqrt(max(min(f.min(), value(angle).min()), 0.0)))
+@nb.njit(cache=True)
+def _trig_polynomial_min(c0: float, c1: float, s1: float, c2: float, s2: float) -> float:
+    """Square root of the minimum over a of c0 + c1 cos a + s1 sin a + c2 cos 2a + s2 sin 2a.
+
+    A grid of :data:`_ANGLES` brackets the local minima; Newton steps polish each (every
+    angle's value is an upper bound, so a step never undershoots the minimum).
+    """
+    n = _ANGLES.shape[0]
+    f = np.empty(n)
+    for i in range(n):
+        a = _ANGLES[i]
+        f[i] = c0 + c1 * np.cos(a) + s1 * np.sin(a) + c2 * np.cos(2 * a) + s2 * np.sin(2 * a)
+    best = f.min()
+    for i in range(n):
+        if f[i] <= f[i - 1] and f[i] <= f[(i + 1) % n]:
+            a = _ANGLES[i]
+            for _ in range(_NEWTON_STEPS):
+                cos, sin, cos2, sin2 = np.cos(a), np.sin(a), np.cos(2 * a), np.sin(2 * a)
+                slope = -c1 * sin + s1 * cos - 2 * c2 * sin2 + 2 * s2 * cos2
+                curve = -c1 * cos - s1 * sin - 4 * c2 * cos2 - 4 * s2 * sin2
+                if curve > 0:
+                    a -= slope / curve
+            value = c0 + c1 * np.cos(a) + s1 * np.sin(a) + c2 * np.cos(2 * a) + s2 * np.sin(2 * a)
+            best = min(best, value)
+    return np.sqrt(max(best, 0.0))
 
 
 def _pair_gaps(space: TensionSpace, Winv: FloatArray, t0: FloatArray) -> list[float]:
