@@ -217,7 +217,7 @@ class CableTeamEnv(gym.Env):
         """The reference at the present time."""
         kern, e = self._kernel, self._k
         ref = kern.ref[e]
-        return Reference(float(kern.time[e]), ref[0].copy(), ref[1].copy(), ref[2].copy())
+        return Reference(float(kern.state[e, 0]), ref[0].copy(), ref[1].copy(), ref[2].copy())
 
     def true_coordinates(self) -> FloatArray:
         """Controller coordinates of the true state now (computed once per step)."""
@@ -241,9 +241,7 @@ class CableTeamEnv(gym.Env):
         kern, e = self._kernel, self._k
         kern.actions[e] = 0.0
         self._sense(float(self.sim.data.time), ref0, n_substeps=0)
-        obs = kern.obs[e].copy()
-        return obs, self._info(kern.scalars[e].tolist(), float(kern.time[e]), _NO_CONTACTS,
-                               crashed=False)
+        return kern.obs[e].copy(), self._info(kern.scalars[e].tolist(), _NO_CONTACTS)
 
     @property
     def ideal_sensing(self) -> bool:
@@ -265,7 +263,6 @@ class CableTeamEnv(gym.Env):
         if ref is not None:
             rows = kern.ref[e]
             rows[0], rows[1], rows[2] = ref.pos, ref.vel, ref.acc
-        kern.time[e] = time
         if not kern.ideal:
             self.draw_noise(kern.noise[e])
         status = kern.run(self._rows, n_substeps)
@@ -319,18 +316,22 @@ class CableTeamEnv(gym.Env):
             time += self._timestep
         if self._sense(time) == sk.STATUS_BAD_ACTION:
             raise ValueError("action contains NaN or inf; allowed range is [-1, 1]")
+        events = self._contacts()
         scalars = kern.scalars[e].tolist()
-        events = self.sim.contact_events() if data.ncon else _NO_CONTACTS
-        # MuJoCo resets a copy whose accelerations blew up: its clock then restarts.
-        diverged = scalars[sk.S_NONFINITE] > 0 or data.time != time
-        crashed = events.any or diverged or scalars[sk.S_TOO_FAR] > 0
-        info = self._info(scalars, time, events, crashed)
-        reward = (info["reward_alive"] + info["reward_position"] + info["reward_angle"]
-                  + info["reward_effort"])
-        truncated = (not crashed) and time >= self._duration - 1e-9
+        info = self._info(scalars, events)
         if self.render_mode == "human":
             self.render()
-        return kern.obs[e].copy(), reward, crashed, truncated, info
+        return (kern.obs[e].copy(), scalars[sk.S_REWARD], scalars[sk.S_CRASHED] > 0,
+                scalars[sk.S_TRUNCATED] > 0, info)
+
+    def _contacts(self) -> ContactEvents:
+        """Classify the present contacts; a crash contact ends the episode (kernel row)."""
+        if not self.sim.data.ncon:
+            return _NO_CONTACTS
+        events = self.sim.contact_events()
+        if events.any:
+            sk.crash_on_contact(self._kernel.scalars[self._k])
+        return events
 
     def _apply_disturbances(self) -> None:
         dist = self.scenario.disturbance
@@ -350,14 +351,13 @@ class CableTeamEnv(gym.Env):
         return {"position_error_m": float(scalars[sk.S_POSITION_ERROR]),
                 "angle_error_rad": float(scalars[sk.S_ANGLE_ERROR])}
 
-    def _info(self, scalars: list[float], time: float, events: ContactEvents,
-              crashed: bool) -> dict[str, Any]:
+    def _info(self, scalars: list[float], events: ContactEvents) -> dict[str, Any]:
         kern, e = self._kernel, self._k
         state = kern.state[e]
         o_ten, o_thr = self._offsets[9], self._offsets[10]
         clipped = scalars[sk.S_ACTION_CLIPPED] > 0
         info: dict[str, Any] = {
-            "time": time,
+            "time": float(state[0]),
             "cable_tension": state[o_ten:o_thr].copy(),
             "thrust": state[o_thr:].reshape(self.truth.n, 3).copy(),
             "saturated": clipped or scalars[sk.S_SATURATED] > 0,
@@ -366,7 +366,7 @@ class CableTeamEnv(gym.Env):
             "contacts": events,
             "position_error_m": scalars[sk.S_POSITION_ERROR],
             "angle_error_rad": scalars[sk.S_ANGLE_ERROR],
-            "reward_alive": 0.0 if crashed else self.reward_weights["alive"],
+            "reward_alive": scalars[sk.S_REWARD_ALIVE],
             "reward_position": scalars[sk.S_REWARD_POSITION],
             "reward_angle": scalars[sk.S_REWARD_ANGLE],
             "reward_effort": scalars[sk.S_REWARD_EFFORT],

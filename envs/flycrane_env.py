@@ -119,9 +119,8 @@ class FlyCraneEnv(CableTeamEnv):
         """The nominal anchors B_i of each pair and the pairs' normals n_k (6, 3)."""
         return np.concatenate([self.nominal_model._base, self.nominal_model._n])
 
-    def _info(self, scalars: list[float], time: float, events: ContactEvents,
-              crashed: bool) -> dict[str, Any]:
-        info = super()._info(scalars, time, events, crashed)
+    def _info(self, scalars: list[float], events: ContactEvents) -> dict[str, Any]:
+        info = super()._info(scalars, events)
         if self.compute_hinf:
             info.update(self._hinf_terms())
         return info

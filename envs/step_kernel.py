@@ -19,6 +19,7 @@ from __future__ import annotations
 
 from typing import Any
 
+import mujoco
 import numba as nb
 import numpy as np
 from numpy.typing import NDArray
@@ -33,13 +34,16 @@ FloatArray = NDArray[np.float64]
 SYSTEM_CODE = {"acts": 0, "flycrane": 1}
 
 #: Columns of the per-copy ``scalars`` output.
-(S_POSITION_ERROR, S_ANGLE_ERROR, S_REWARD_POSITION, S_REWARD_ANGLE, S_REWARD_EFFORT,
- S_TOO_FAR, S_NONFINITE, S_ACTION_CLIPPED, S_SATURATED) = range(9)
-N_SCALARS = 9
+(S_POSITION_ERROR, S_ANGLE_ERROR, S_REWARD_ALIVE, S_REWARD_POSITION, S_REWARD_ANGLE,
+ S_REWARD_EFFORT, S_REWARD, S_TOO_FAR, S_DIVERGED, S_CRASHED, S_TRUNCATED, S_ACTION_CLIPPED,
+ S_SATURATED) = range(13)
+N_SCALARS = 13
 #: Per-copy status: stepped; not stepped (non-finite action); singular coordinates.
 STATUS_OK, STATUS_BAD_ACTION, STATUS_SINGULAR = 0, 1, 2
-#: Columns of ``field_ptrs``: MjData pointer and the arrays the kernel reads or writes.
+#: Columns of ``field_ptrs``: the MjData pointer, the arrays the kernel reads or writes,
+#: then MuJoCo's warning counters (``MjData.warning.number``).
 FIELDS = ("qpos", "qvel", "ctrl", "sensordata", "actuator_force", "xmat")
+_N_PTRS = len(FIELDS) + 2
 #: Columns of ``noise`` (per body: n quadrotors, then the load): position and velocity
 #: noise (uniform [0, 1) draws), rotation axis (normal draws), rotation angle ([0, 1)).
 NOISE_WIDTH = 10
@@ -107,24 +111,25 @@ def _coordinates(system: int, row: np.ndarray, n: int, m: int, model_params: np.
 _ARRAYS = ("field_ptrs", "sizes", "actions", "act_scale", "act_offset", "command", "bias",
            "params", "mixer_inv", "observer", "saturated", "adr", "quad_body", "quad_origin",
            "load_adr", "tension_adr", "meas_idx", "noise", "noise_amplitude", "model_params",
-           "angle_mask", "ref", "time", "weights", "state", "meas", "coords", "obs",
+           "angle_mask", "ref", "weights", "state", "meas", "coords", "obs",
            "scalars", "status", "consts")
 (D_FIELD_PTRS, D_SIZES, D_ACTIONS, D_ACT_SCALE, D_ACT_OFFSET, D_COMMAND, D_BIAS, D_PARAMS,
  D_MIXER_INV, D_OBSERVER, D_SATURATED, D_ADR, D_QUAD_BODY, D_QUAD_ORIGIN, D_LOAD_ADR,
  D_TENSION_ADR, D_MEAS_IDX, D_NOISE, D_NOISE_AMPLITUDE, D_MODEL_PARAMS, D_ANGLE_MASK, D_REF,
- D_TIME, D_WEIGHTS, D_STATE, D_MEAS, D_COORDS, D_OBS, D_SCALARS, D_STATUS,
+ D_WEIGHTS, D_STATE, D_MEAS, D_COORDS, D_OBS, D_SCALARS, D_STATUS,
  D_CONSTS) = range(len(_ARRAYS))
 _INTS = ("model_ptr", "num", "n", "m", "k", "width", "n_substeps", "level", "rigid", "ideal",
-         "system", "row_size", "obs_size")
+         "system", "row_size", "obs_size", "n_warnings", "warn_qpos", "warn_qvel", "warn_qacc")
 (D_MODEL_PTR, D_NUM, D_N, D_M, D_K, D_WIDTH, D_N_SUBSTEPS, D_LEVEL, D_RIGID, D_IDEAL,
- D_SYSTEM, D_ROW_SIZE, D_OBS_SIZE) = range(len(_ARRAYS), len(_ARRAYS) + len(_INTS))
+ D_SYSTEM, D_ROW_SIZE, D_OBS_SIZE, D_N_WARNINGS, D_WARN_QPOS, D_WARN_QVEL,
+ D_WARN_QACC) = range(len(_ARRAYS), len(_ARRAYS) + len(_INTS))
 #: Arrays that are not float64.
 _DTYPES = {name: np.dtype(np.int64) for name in (
     "field_ptrs", "sizes", "adr", "quad_body", "load_adr", "tension_adr", "meas_idx", "status")}
 _DTYPES.update(saturated=np.dtype(np.bool_), angle_mask=np.dtype(np.bool_),
                obs=np.dtype(np.float32))
 #: Entries of ``consts``.
-C_TIMESTEP, C_GRAVITY, C_MAX_ERROR = range(3)
+C_TIMESTEP, C_GRAVITY, C_MAX_ERROR, C_DURATION = range(4)
 
 
 @nb.njit(inline="always", **_JIT)
@@ -189,6 +194,13 @@ def _observe(ob: np.ndarray, ref: np.ndarray, q: np.ndarray, q_dot: np.ndarray,
 
 
 @nb.njit(**_JIT)
+def _sum_reward(sc: np.ndarray) -> None:
+    """The reward: the sum of its terms (alive, position, angle, effort)."""
+    sc[S_REWARD] = (sc[S_REWARD_ALIVE] + sc[S_REWARD_POSITION] + sc[S_REWARD_ANGLE]
+                    + sc[S_REWARD_EFFORT])
+
+
+@nb.njit(**_JIT)
 def _score(sc: np.ndarray, ref: np.ndarray, q_true: np.ndarray, st: np.ndarray,
            angle_mask: np.ndarray, weights: np.ndarray, effort: float, n: int, m: int,
            max_error: float) -> None:
@@ -216,6 +228,16 @@ def _score(sc: np.ndarray, ref: np.ndarray, q_true: np.ndarray, st: np.ndarray,
     sc[S_TOO_FAR] = 1.0 if far2 > max_error * max_error else 0.0
 
 
+@nb.njit(inline="always", **_JIT)
+def _instability_count(desc: np.ndarray, ptr: np.ndarray) -> int:
+    """How often MuJoCo has flagged bad qpos, qvel or qacc in this MjData (its warnings)."""
+    # MjWarningStat is {int lastinfo; int number}: the view starts at warning[0].number.
+    number = nb.carray(_as_void_pointer(ptr[_N_PTRS - 1]), (2 * desc[D_N_WARNINGS],),
+                       np.int32)
+    return (number[2 * desc[D_WARN_QPOS]] + number[2 * desc[D_WARN_QVEL]]
+            + number[2 * desc[D_WARN_QACC]])
+
+
 @nb.njit(**_JIT)
 def _step_copy(e: int, desc: np.ndarray, n_substeps: int) -> int:
     """One control period (``n_substeps`` physics steps) and post-step of copy e.
@@ -226,7 +248,7 @@ def _step_copy(e: int, desc: np.ndarray, n_substeps: int) -> int:
     num, n, m, k = desc[D_NUM], desc[D_N], desc[D_M], desc[D_K]
     width, size, obs_size = desc[D_WIDTH], desc[D_ROW_SIZE], desc[D_OBS_SIZE]
     rigid, ideal, system = desc[D_RIGID] != 0, desc[D_IDEAL] != 0, desc[D_SYSTEM]
-    ptr = _i64(desc, D_FIELD_PTRS, (num, 7))[e]
+    ptr = _i64(desc, D_FIELD_PTRS, (num, _N_PTRS))[e]
     sizes = _i64(desc, D_SIZES, (6,))
     qpos = nb.carray(_as_void_pointer(ptr[1]), (sizes[0],), np.float64)
     qvel = nb.carray(_as_void_pointer(ptr[2]), (sizes[1],), np.float64)
@@ -235,7 +257,7 @@ def _step_copy(e: int, desc: np.ndarray, n_substeps: int) -> int:
     actuator_force = nb.carray(_as_void_pointer(ptr[5]), (sizes[4],), np.float64)
     xmat = nb.carray(_as_void_pointer(ptr[6]), (sizes[5],), np.float64)
     adr = _i64(desc, D_ADR, (n, 3))
-    consts = _f64(desc, D_CONSTS, (3,))
+    consts = _f64(desc, D_CONSTS, (4,))
     saturated = _bool(desc, D_SATURATED, (num, n))[e]
     status = _i64(desc, D_STATUS, (num,))
     a = _f64(desc, D_ACTIONS, (num, n * width))[e]
@@ -243,6 +265,7 @@ def _step_copy(e: int, desc: np.ndarray, n_substeps: int) -> int:
     if not finite:
         status[e] = STATUS_BAD_ACTION
         return STATUS_BAD_ACTION
+    unstable = _instability_count(desc, ptr)
     if n_substeps > 0:
         command = _f64(desc, D_COMMAND, (num, n, width))[e]
         scale, offset = _f64(desc, D_ACT_SCALE, (width,)), _f64(desc, D_ACT_OFFSET, (width,))
@@ -258,7 +281,7 @@ def _step_copy(e: int, desc: np.ndarray, n_substeps: int) -> int:
             _f64(desc, D_OBSERVER, (num, n, 9))[e], consts[C_TIMESTEP], consts[C_GRAVITY],
             saturated,
         )
-    time = _f64(desc, D_TIME, (num,))[e]
+    time = inner_loop.read_clock(desc[D_MODEL_PTR], ptr[0])
     st = _f64(desc, D_STATE, (num, size))[e]
     me = _f64(desc, D_MEAS, (num, size))[e]
     readout.read_true_state(
@@ -294,10 +317,18 @@ def _step_copy(e: int, desc: np.ndarray, n_substeps: int) -> int:
     sc = _f64(desc, D_SCALARS, (num, N_SCALARS))[e]
     _score(sc, r, q_true, st, angle_mask, _f64(desc, D_WEIGHTS, (4,)), effort, n, m,
            consts[C_MAX_ERROR])
+    # Divergence: a non-finite state, or MuJoCo found one during the period (it then
+    # warns and resets the data); crash contacts are the env's to add (crash_on_contact).
     finite = True
     for j in range(qpos.shape[0]):
         finite = finite and np.isfinite(qpos[j])
-    sc[S_NONFINITE] = 0.0 if finite else 1.0
+    diverged = not finite or _instability_count(desc, ptr) > unstable
+    crashed = diverged or sc[S_TOO_FAR] > 0
+    sc[S_DIVERGED] = 1.0 if diverged else 0.0
+    sc[S_CRASHED] = 1.0 if crashed else 0.0
+    sc[S_REWARD_ALIVE] = 0.0 if crashed else _f64(desc, D_WEIGHTS, (4,))[0]
+    _sum_reward(sc)
+    sc[S_TRUNCATED] = 1.0 if not crashed and time >= consts[C_DURATION] - 1e-9 else 0.0
     sc[S_ACTION_CLIPPED] = 1.0 if clipped else 0.0
     any_sat = False
     for i in range(n):
@@ -335,7 +366,7 @@ class StepKernel:
     points each copy's simulation arrays and rows at it, so every copy's
     ``measurement()``, ``reference()`` and coordinates stay current. Copy e's inputs are
     row e of :attr:`actions`, :attr:`ref` (the reference at the end of the period: position,
-    velocity, acceleration, (3, k)), :attr:`time` (the time then, s) and :attr:`noise`;
+    velocity, acceleration, (3, k)) and :attr:`noise`;
     its outputs row e of :attr:`state` and :attr:`meas` (rows of
     :mod:`~multilift.envs.sim.readout`), :attr:`coords` (q_meas, qd_meas, q_true,
     qd_true), :attr:`obs`, :attr:`scalars` (the ``S_*`` columns) and :attr:`status`.
@@ -351,9 +382,11 @@ class StepKernel:
         s0, lay = sims[0], sims[0].layout
         self.num = num = len(envs)
         self.n, self.m, k = s0.n, s0.m, first.angle_mask.size
+        if s0.data.warning.number.strides != (8,):
+            raise RuntimeError("unexpected MjWarningStat layout in this MuJoCo version")
         self.field_ptrs = np.array(
             [[sim.data._address] + [getattr(sim.data, f).ctypes.data for f in FIELDS]
-             for sim in sims], dtype=np.int64)
+             + [sim.data.warning.number.ctypes.data] for sim in sims], dtype=np.int64)
         self.sizes = np.array([getattr(s0.data, f).size for f in FIELDS], dtype=np.int64)
         self.command = np.zeros((num,) + s0._command.shape)
         self.bias = np.zeros((num, self.n, 3))
@@ -381,7 +414,6 @@ class StepKernel:
         w = first.reward_weights
         self.weights = np.array([w["alive"], w["position"], w["angle"], w["effort"]])
         self.ref = np.zeros((num, 3, k))
-        self.time = np.zeros(num)
         self.actions = np.zeros((num, amap.size))
         self.state = np.zeros((num, lay.row_size))
         self.meas = np.zeros((num, lay.row_size))
@@ -390,7 +422,7 @@ class StepKernel:
         self.scalars = np.zeros((num, N_SCALARS))
         self.status = np.zeros(num, dtype=np.int64)
         self.consts = np.array([s0.timestep, first.config.physics.gravity,
-                                first.max_tracking_error])
+                                first.max_tracking_error, first.scenario.task.duration_s])
         self.n_substeps = s0.n_substeps
         self.all_rows = np.arange(num, dtype=np.int64)
         arrays = [getattr(self, name) for name in _ARRAYS]
@@ -403,7 +435,10 @@ class StepKernel:
                 "width": self.command.shape[2], "n_substeps": s0.n_substeps,
                 "level": s0._level_code, "rigid": int(lay.rigid), "ideal": int(self.ideal),
                 "system": SYSTEM_CODE[first.system], "row_size": lay.row_size,
-                "obs_size": self.obs.shape[1]}
+                "obs_size": self.obs.shape[1], "n_warnings": len(s0.data.warning),
+                "warn_qpos": int(mujoco.mjtWarning.mjWARN_BADQPOS),
+                "warn_qvel": int(mujoco.mjtWarning.mjWARN_BADQVEL),
+                "warn_qacc": int(mujoco.mjtWarning.mjWARN_BADQACC)}
         self._arrays = arrays  # the descriptor holds their addresses: keep them alive
         self.desc = np.array([arr.ctypes.data for arr in arrays] + [ints[k] for k in _INTS],
                              dtype=np.int64)
@@ -418,3 +453,12 @@ class StepKernel:
         if rows.shape[0] > 1:
             return int(step_copies_parallel(rows, self.desc, steps))
         return int(step_copies(rows, self.desc, steps))
+
+
+def crash_on_contact(scalars: FloatArray) -> None:
+    """Mark one copy's ``scalars`` row crashed by a contact: no alive reward, no truncation."""
+    if scalars[S_CRASHED] == 0:
+        scalars[S_CRASHED] = 1.0
+        scalars[S_REWARD_ALIVE] = 0.0
+        _sum_reward(scalars)
+        scalars[S_TRUNCATED] = 0.0

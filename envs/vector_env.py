@@ -105,11 +105,10 @@ class CableTeamVectorEnv(VectorEnv):
         if self._has_disturbance:
             for env in envs:
                 env._apply_disturbances()
-        time = np.array([d.time for d in self._datas])
+        time = kern.state[:, 0]  # the clocks, as the kernel read them after the last step
         timestep = first.sim.timestep
-        for _ in range(kern.n_substeps):  # the clocks as MuJoCo advances them
+        for _ in range(kern.n_substeps):  # advanced as MuJoCo advances them
             time = time + timestep
-        kern.time[:] = time
         if not first._constant_reference:
             ref = first.trajectory(time)
             kern.ref[:, 0], kern.ref[:, 1], kern.ref[:, 2] = ref.pos, ref.vel, ref.acc
@@ -120,7 +119,7 @@ class CableTeamVectorEnv(VectorEnv):
             bad = np.flatnonzero(kern.status == sk.STATUS_SINGULAR).tolist()
             raise ValueError(f"copies {bad}: the measured state has no coordinates (singular "
                              "kinematic Jacobian)")
-        obs, rewards, terminated, truncated, info = self._post_step(time)
+        obs, rewards, terminated, truncated, info = self._post_step()
         if self.metadata["autoreset_mode"] == AutoresetMode.SAME_STEP:
             ended = terminated | truncated
             if ended.any():
@@ -132,32 +131,25 @@ class CableTeamVectorEnv(VectorEnv):
                                                               truncated)
         return obs, rewards, terminated, truncated, info
 
-    def _post_step(
-        self, time: np.ndarray
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
-        envs, first, kern = self.envs, self.envs[0], self._kernel
+    def _post_step(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
+        kern = self._kernel
+        for e, data in enumerate(self._datas):
+            if data.ncon:
+                self.envs[e]._contacts()  # marks the copy's row if it crashed
         sc = kern.scalars
-        # MuJoCo resets a copy whose accelerations blew up (its clock restarts).
-        clock = np.array([d.time for d in self._datas])
-        diverged = (sc[:, sk.S_NONFINITE] > 0) | (clock != time)
-        contact = np.array([d.ncon > 0 and env.sim.contact_events().any
-                            for d, env in zip(self._datas, envs, strict=True)])
-        crashed = (sc[:, sk.S_TOO_FAR] > 0) | diverged | contact
-        alive = np.where(crashed, 0.0, first.reward_weights["alive"])
-        rewards = (alive + sc[:, sk.S_REWARD_POSITION] + sc[:, sk.S_REWARD_ANGLE]
-                   + sc[:, sk.S_REWARD_EFFORT])
-        truncated = ~crashed & (time >= first.scenario.task.duration_s - 1e-9)
-        o_ten, o_thr = first._offsets[9], first._offsets[10]
+        o_ten, o_thr = self.envs[0]._offsets[9], self.envs[0]._offsets[10]
         info = {
-            "time": time, "position_error_m": sc[:, sk.S_POSITION_ERROR].copy(),
+            "time": kern.state[:, 0].copy(), "position_error_m": sc[:, sk.S_POSITION_ERROR].copy(),
             "angle_error_rad": sc[:, sk.S_ANGLE_ERROR].copy(),
             "cable_tension": kern.state[:, o_ten:o_thr].copy(),
             "saturated": (sc[:, sk.S_SATURATED] > 0) | (sc[:, sk.S_ACTION_CLIPPED] > 0),
-            "reward_alive": alive, "reward_position": sc[:, sk.S_REWARD_POSITION].copy(),
+            "reward_alive": sc[:, sk.S_REWARD_ALIVE].copy(),
+            "reward_position": sc[:, sk.S_REWARD_POSITION].copy(),
             "reward_angle": sc[:, sk.S_REWARD_ANGLE].copy(),
             "reward_effort": sc[:, sk.S_REWARD_EFFORT].copy(),
         }
-        return kern.obs.copy(), rewards, crashed, truncated, info
+        return (kern.obs.copy(), sc[:, sk.S_REWARD].copy(), sc[:, sk.S_CRASHED] > 0,
+                sc[:, sk.S_TRUNCATED] > 0, info)
 
     def _autoreset(
         self, obs: np.ndarray, rewards: np.ndarray, terminated: np.ndarray,

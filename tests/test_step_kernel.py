@@ -89,3 +89,17 @@ def test_same_seed_same_noisy_episode():
         obs += [env.step(np.full(9, 0.1, dtype=np.float32))[0] for _ in range(10)]
         runs.append(np.stack(obs))
     np.testing.assert_array_equal(runs[0], runs[1])
+
+
+def test_numerical_divergence_terminates_single_and_batched():
+    env = gym.make("multilift/ACTS-v0")
+    env.reset(seed=0)
+    env.unwrapped.data.qvel[:] = np.nan  # MuJoCo resets the data; its clock restarts
+    _, reward, terminated, truncated, info = env.step(np.zeros(9, dtype=np.float32))
+    assert terminated and not truncated and info["reward_alive"] == 0.0
+    venv = gym.make_vec("multilift/ACTS-v0", num_envs=3, vectorization_mode="vector_entry_point")
+    venv.reset(seed=0)
+    venv.unwrapped.envs[1].sim.data.qvel[:] = np.nan
+    _, rewards, terminated, truncated, info = venv.step(np.zeros((3, 9), dtype=np.float32))
+    assert terminated.tolist() == [False, True, False] and not truncated.any()
+    assert info["reward_alive"].tolist() == [1.0, 0.0, 1.0]

@@ -46,6 +46,10 @@ llvm.load_library_permanently(
     os.path.join(os.path.dirname(mujoco.__file__), f"libmujoco.so.{mujoco.__version__}")
 )
 _mj_step = types.ExternalFunction("mj_step", types.void(types.voidptr, types.voidptr))
+_mj_get_state = types.ExternalFunction(
+    "mj_getState", types.void(types.voidptr, types.voidptr, types.voidptr, types.intc)
+)
+_STATE_TIME = int(mujoco.mjtState.mjSTATE_TIME)
 
 
 @nb.njit(cache=True, inline="always")
@@ -301,3 +305,11 @@ def run_substeps_batch(
         run_substeps(model_ptr, data_ptrs[e], n_substeps, level, rigid, command[e], bias[e],
                      params, mixer_inv, adr, qpos, qvel, ctrl, observer[e], dt, gravity,
                      saturated[e])
+
+
+@nb.njit(cache=True)
+def read_clock(model_ptr: int, data_ptr: int) -> float:
+    """``MjData.time`` (s), read through MuJoCo's ``mj_getState`` (no Python)."""
+    out = np.empty(1)
+    _mj_get_state(model_ptr, data_ptr, _as_void_pointer(out.ctypes.data), _STATE_TIME)
+    return out[0]
