@@ -87,7 +87,7 @@ def split(env: gym.Env, action: np.ndarray, steps: int, repeats: int, chunk: int
         "  StepKernel.run(n_substeps=0) (compiled post-step alone)":
             lambda: kern.run(rows, 0),
         "  _info (dict of the kernel's rows)":
-            lambda: u._info(kern.scalars[0].tolist(), 0.0, u.sim.contact_events(), False),
+            lambda: u._info(kern.scalars[0].tolist(), u.sim.contact_events()),
         "  trajectory(t)": lambda: u.trajectory(float(u.data.time)),
         "  sim.contact_events": lambda: u.sim.contact_events(),
         "controller reads: measurement() + reference()":

@@ -6,13 +6,14 @@ kernel clips and maps the normalised action to a physical command
 through :func:`~multilift.envs.sim.inner_loop.run_substeps` (onboard loops and
 ``mj_step``), reads the true state and the measurement into rows
 (:mod:`~multilift.envs.sim.readout`), adds the measurement noise drawn by the env,
-computes the controller coordinates of both (:mod:`~multilift.envs.models.
-compiled_coordinates`), and writes the observation, the tracking errors and the reward
-terms. A single env and the batch call the same per-copy code (:func:`_step_copy`), so
+computes the controller coordinates of both
+(:mod:`~multilift.envs.models.compiled_coordinates`), and writes the observation, the
+tracking errors, the reward terms and the crash, divergence and time-limit flags. A single env and the batch call the same per-copy code (:func:`_step_copy`), so
 they are bit-identical; the batch runs its copies in a numba ``prange``.
 
 What needs Python stays in the env: the reference (trajectories are numpy), drawing the
-noise from the env's seeded generator, contacts (MuJoCo's contact array) and ``info``.
+noise from the env's seeded generator, crash contacts (MuJoCo's contact array, read only
+when there are contacts) and the ``info`` dict.
 """
 
 from __future__ import annotations

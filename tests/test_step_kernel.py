@@ -91,7 +91,8 @@ def test_same_seed_same_noisy_episode():
     np.testing.assert_array_equal(runs[0], runs[1])
 
 
-def test_numerical_divergence_terminates_single_and_batched():
+def test_numerical_divergence_terminates_single_and_batched(tmp_path, monkeypatch):
+    monkeypatch.chdir(tmp_path)  # MuJoCo logs its instability warning to MUJOCO_LOG.TXT
     env = gym.make("multilift/ACTS-v0")
     env.reset(seed=0)
     env.unwrapped.data.qvel[:] = np.nan  # MuJoCo resets the data; its clock restarts
