@@ -8,8 +8,9 @@ through :func:`~multilift.envs.sim.inner_loop.run_substeps` (onboard loops and
 (:mod:`~multilift.envs.sim.readout`), adds the measurement noise drawn by the env,
 computes the controller coordinates of both
 (:mod:`~multilift.envs.models.compiled_coordinates`), and writes the observation, the
-tracking errors, the reward terms and the crash, divergence and time-limit flags. A single env and the batch call the same per-copy code (:func:`_step_copy`), so
-they are bit-identical; the batch runs its copies in a numba ``prange``.
+tracking errors, the reward terms and the crash, divergence and time-limit flags. A
+single env and the batch call the same per-copy code (:func:`_step_copy`), so they are
+bit-identical; the batch runs its copies in a numba ``prange``.
 
 What needs Python stays in the env: the reference (trajectories are numpy), drawing the
 noise from the env's seeded generator, crash contacts (MuJoCo's contact array, read only
@@ -366,11 +367,13 @@ class StepKernel:
     A single env owns one with N = 1; the batched env builds one over its N copies and
     points each copy's simulation arrays and rows at it, so every copy's
     ``measurement()``, ``reference()`` and coordinates stay current. Copy e's inputs are
-    row e of :attr:`actions`, :attr:`ref` (the reference at the end of the period: position,
-    velocity, acceleration, (3, k)) and :attr:`noise`;
-    its outputs row e of :attr:`state` and :attr:`meas` (rows of
+    row e of :attr:`actions`, :attr:`ref` (the reference at the end of the period:
+    position, velocity, acceleration, (3, k)) and :attr:`noise`; its outputs row e of
+    :attr:`state` and :attr:`meas` (rows of
     :mod:`~multilift.envs.sim.readout`), :attr:`coords` (q_meas, qd_meas, q_true,
     qd_true), :attr:`obs`, :attr:`scalars` (the ``S_*`` columns) and :attr:`status`.
+    The compiled call finds every array through :attr:`desc` (their addresses): write
+    into them in place, never rebind them.
 
     Args:
         envs: The copies (:class:`~multilift.envs.base_env.CableTeamEnv`, one system and
