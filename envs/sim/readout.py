@@ -156,23 +156,3 @@ def read_measured_state(
                         + (1 - 2 * (x * x + y * y)) * wz)
     for k in range(o_ten, size):
         row[k] = 0.0
-
-
-@nb.njit(cache=True)
-def true_state_row(
-    time: float, qpos: np.ndarray, qvel: np.ndarray, sensordata: np.ndarray,
-    actuator_force: np.ndarray, xmat: np.ndarray, rigid: bool, adr: np.ndarray,
-    quad_body: np.ndarray, quad_origin: np.ndarray, load_adr: np.ndarray,
-    tension_adr: np.ndarray, row: np.ndarray,
-) -> None:
-    """:func:`read_true_state`, callable from Python."""
-    read_true_state(time, qpos, qvel, sensordata, actuator_force, xmat, rigid, adr,
-                    quad_body, quad_origin, load_adr, tension_adr, row)
-
-
-@nb.njit(cache=True)
-def measured_state_row(
-    time: float, sensordata: np.ndarray, meas_idx: np.ndarray, m: int, row: np.ndarray
-) -> None:
-    """:func:`read_measured_state`, callable from Python."""
-    read_measured_state(time, sensordata, meas_idx, m, row)

@@ -322,7 +322,7 @@ class CableSimulation:
         ``cable_tension`` (m,). Every array is a fresh copy.
         """
         d, lay = self.data, self.layout
-        readout.true_state_row(
+        readout.read_true_state(
             d.time, d.qpos, d.qvel, d.sensordata, d.actuator_force, d.xmat.reshape(-1),
             lay.rigid, lay.adr, lay.quad_body, lay.quad_origin, lay.load_adr,
             lay.tension_adr, self._row,
@@ -334,7 +334,7 @@ class CableSimulation:
 
         The pose and velocity keys of :meth:`physical_state`.
         """
-        readout.measured_state_row(
+        readout.read_measured_state(
             self.data.time, self.data.sensordata, self.layout.meas_idx, self.m, self._row
         )
         return readout.split_row(self._row, self.n, self.m, readout.MEASURED_KEYS)
