@@ -6,9 +6,10 @@ measures the ACTS-v0 ``vector_entry_point`` env (one numba ``prange`` kernel per
 ``mujoco.batch.Batch.step(nstep=6)`` on the same model, each in a fresh subprocess per
 threading setting (the settings are read when the threading library loads):
 
-- ``default``: numba's default layer (OpenMP here) with libgomp's default wait policy;
+- ``multilift default``: numba's default layer (OpenMP here) with ``GOMP_SPINCOUNT=10000``,
+  which ``multilift.envs.sim`` sets unless the user did (workers spin briefly, then sleep);
+- ``GOMP_SPINCOUNT=300000``: libgomp's own default (long spin after each region);
 - ``OMP_WAIT_POLICY=passive``: idle OpenMP workers sleep instead of spinning;
-- ``GOMP_SPINCOUNT=10000``: libgomp workers spin briefly (default 300,000), then sleep;
 - ``NUMBA_THREADING_LAYER=workqueue``: numba's own simple thread pool;
 - ``NUMBA_NUM_THREADS=1``: one thread (the prange runs serially).
 
@@ -36,9 +37,9 @@ import sys
 import time
 
 SETTINGS = {
-    "default": {},
+    "multilift default": {},
+    "GOMP_SPINCOUNT=300000": {"GOMP_SPINCOUNT": "300000"},
     "OMP_WAIT_POLICY=passive": {"OMP_WAIT_POLICY": "passive"},
-    "GOMP_SPINCOUNT=10000": {"GOMP_SPINCOUNT": "10000"},
     "NUMBA_THREADING_LAYER=workqueue": {"NUMBA_THREADING_LAYER": "workqueue"},
     "NUMBA_NUM_THREADS=1": {"NUMBA_NUM_THREADS": "1"},
 }
@@ -121,7 +122,8 @@ def main() -> None:
                 burners = [subprocess.Popen([sys.executable, "-c", BURNER.format(s=args.burn_s)])
                            for _ in range(args.burners)]
             try:
-                env = {**os.environ, **extra}
+                env = {k: v for k, v in os.environ.items()
+                       if k not in ("GOMP_SPINCOUNT", "OMP_WAIT_POLICY")} | extra
                 res = subprocess.run(
                     [sys.executable, os.path.abspath(__file__), "--child", "--repeats",
                      str(args.repeats), "--sizes", *map(str, args.sizes)],
