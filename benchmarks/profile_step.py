@@ -13,7 +13,7 @@ at a fixed hover action, 100 Hz control (6 substeps):
 - ``mj_step(nstep=6)`` on a copy of the same model and state (the floor);
 - the Python the env adds around the kernel, called one by one on the present state:
   the ``info`` dict, the reference ``trajectory(t)`` (sampled once per episode when it
-  is constant, as hover is), ``contact_events``; and what a controller reads on top
+  is constant, as hover is); and what a controller reads on top
   (``measurement()``, ``reference()``) or a user asks for (``physical_state()``).
 
 Part 2 runs ``--steps`` env steps under cProfile and prints the functions with the
@@ -87,9 +87,8 @@ def split(env: gym.Env, action: np.ndarray, steps: int, repeats: int, chunk: int
         "  StepKernel.run(n_substeps=0) (compiled post-step alone)":
             lambda: kern.run(rows, 0),
         "  _info (dict of the kernel's rows)":
-            lambda: u._info(kern.scalars[0].tolist(), u.sim.contact_events()),
+            lambda: u._info(kern.scalars[0].tolist()),
         "  trajectory(t)": lambda: u.trajectory(float(u.data.time)),
-        "  sim.contact_events": lambda: u.sim.contact_events(),
         "controller reads: measurement() + reference()":
             lambda: (u.measurement(), u.reference()),
         "physical_state()": lambda: u.physical_state(),

@@ -57,7 +57,6 @@ def wrap_angles(err: FloatArray, mask: FloatArray) -> FloatArray:
     return out
 
 
-_NO_CONTACTS = ContactEvents(False, False, False)
 
 
 class CableTeamEnv(gym.Env):
@@ -241,7 +240,7 @@ class CableTeamEnv(gym.Env):
         kern, e = self._kernel, self._k
         kern.actions[e] = 0.0
         self._sense(float(self.sim.data.time), ref0, n_substeps=0)
-        return kern.obs[e].copy(), self._info(kern.scalars[e].tolist(), _NO_CONTACTS)
+        return kern.obs[e].copy(), self._info(kern.scalars[e].tolist())
 
     @property
     def ideal_sensing(self) -> bool:
@@ -316,22 +315,12 @@ class CableTeamEnv(gym.Env):
             time += self._timestep
         if self._sense(time) == sk.STATUS_BAD_ACTION:
             raise ValueError("action contains NaN or inf; allowed range is [-1, 1]")
-        events = self._contacts()
         scalars = kern.scalars[e].tolist()
-        info = self._info(scalars, events)
+        info = self._info(scalars)
         if self.render_mode == "human":
             self.render()
         return (kern.obs[e].copy(), scalars[sk.S_REWARD], scalars[sk.S_CRASHED] > 0,
                 scalars[sk.S_TRUNCATED] > 0, info)
-
-    def _contacts(self) -> ContactEvents:
-        """Classify the present contacts; a crash contact ends the episode (kernel row)."""
-        if not self.sim.data.ncon:
-            return _NO_CONTACTS
-        events = self.sim.contact_events()
-        if events.any:
-            sk.crash_on_contact(self._kernel.scalars[self._k])
-        return events
 
     def _apply_disturbances(self) -> None:
         dist = self.scenario.disturbance
@@ -351,7 +340,7 @@ class CableTeamEnv(gym.Env):
         return {"position_error_m": float(scalars[sk.S_POSITION_ERROR]),
                 "angle_error_rad": float(scalars[sk.S_ANGLE_ERROR])}
 
-    def _info(self, scalars: list[float], events: ContactEvents) -> dict[str, Any]:
+    def _info(self, scalars: list[float]) -> dict[str, Any]:
         kern, e = self._kernel, self._k
         state = kern.state[e]
         o_ten, o_thr = self._offsets[9], self._offsets[10]
@@ -363,7 +352,9 @@ class CableTeamEnv(gym.Env):
             "saturated": clipped or scalars[sk.S_SATURATED] > 0,
             "saturated_per_quad": kern.saturated[e].copy(),
             "action_clipped": clipped,
-            "contacts": events,
+            "contacts": ContactEvents(quad_quad=scalars[sk.S_QUAD_QUAD] > 0,
+                                      quad_ground=scalars[sk.S_QUAD_GROUND] > 0,
+                                      load_ground=scalars[sk.S_LOAD_GROUND] > 0),
             "position_error_m": scalars[sk.S_POSITION_ERROR],
             "angle_error_rad": scalars[sk.S_ANGLE_ERROR],
             "reward_alive": scalars[sk.S_REWARD_ALIVE],

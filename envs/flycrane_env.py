@@ -17,7 +17,7 @@ from multilift.envs.models.flycrane import (
     rotation_from_euler,
     rotation_from_quaternion,
 )
-from multilift.envs.sim.simulation import ContactEvents, quats_to_rots
+from multilift.envs.sim.simulation import quats_to_rots
 
 FloatArray = NDArray[np.float64]
 
@@ -119,8 +119,8 @@ class FlyCraneEnv(CableTeamEnv):
         """The nominal anchors B_i of each pair and the pairs' normals n_k (6, 3)."""
         return np.concatenate([self.nominal_model._base, self.nominal_model._n])
 
-    def _info(self, scalars: list[float], events: ContactEvents) -> dict[str, Any]:
-        info = super()._info(scalars, events)
+    def _info(self, scalars: list[float]) -> dict[str, Any]:
+        info = super()._info(scalars)
         if self.compute_hinf:
             info.update(self._hinf_terms())
         return info

@@ -13,8 +13,7 @@ single env and the batch call the same per-copy code (:func:`_step_copy`), so th
 bit-identical; the batch runs its copies in a numba ``prange``.
 
 What needs Python stays in the env: the reference (trajectories are numpy), drawing the
-noise from the env's seeded generator, crash contacts (MuJoCo's contact array, read only
-when there are contacts) and the ``info`` dict.
+noise from the env's seeded generator, and the ``info`` dict.
 """
 
 from __future__ import annotations
@@ -37,9 +36,9 @@ SYSTEM_CODE = {"acts": 0, "flycrane": 1}
 
 #: Columns of the per-copy ``scalars`` output.
 (S_POSITION_ERROR, S_ANGLE_ERROR, S_REWARD_ALIVE, S_REWARD_POSITION, S_REWARD_ANGLE,
- S_REWARD_EFFORT, S_REWARD, S_TOO_FAR, S_DIVERGED, S_CRASHED, S_TRUNCATED, S_ACTION_CLIPPED,
- S_SATURATED) = range(13)
-N_SCALARS = 13
+ S_REWARD_EFFORT, S_REWARD, S_TOO_FAR, S_DIVERGED, S_QUAD_QUAD, S_QUAD_GROUND, S_LOAD_GROUND,
+ S_CRASHED, S_TRUNCATED, S_ACTION_CLIPPED, S_SATURATED) = range(16)
+N_SCALARS = 16
 #: Per-copy status: stepped; not stepped (non-finite action); singular coordinates.
 STATUS_OK, STATUS_BAD_ACTION, STATUS_SINGULAR = 0, 1, 2
 #: Columns of ``field_ptrs``: the MjData pointer, the arrays the kernel reads or writes,
@@ -112,12 +111,13 @@ def _coordinates(system: int, row: np.ndarray, n: int, m: int, model_params: np.
 # Slots of the descriptor: the addresses of the kernel's arrays, then its constants.
 _ARRAYS = ("field_ptrs", "sizes", "actions", "act_scale", "act_offset", "command", "bias",
            "params", "mixer_inv", "observer", "saturated", "adr", "quad_body", "quad_origin",
-           "load_adr", "tension_adr", "meas_idx", "noise", "noise_amplitude", "model_params",
-           "angle_mask", "ref", "weights", "state", "meas", "coords", "obs",
+           "load_adr", "tension_adr", "meas_idx", "crash_adr", "noise", "noise_amplitude",
+           "model_params", "angle_mask", "ref", "weights", "state", "meas", "coords", "obs",
            "scalars", "status", "consts")
 (D_FIELD_PTRS, D_SIZES, D_ACTIONS, D_ACT_SCALE, D_ACT_OFFSET, D_COMMAND, D_BIAS, D_PARAMS,
  D_MIXER_INV, D_OBSERVER, D_SATURATED, D_ADR, D_QUAD_BODY, D_QUAD_ORIGIN, D_LOAD_ADR,
- D_TENSION_ADR, D_MEAS_IDX, D_NOISE, D_NOISE_AMPLITUDE, D_MODEL_PARAMS, D_ANGLE_MASK, D_REF,
+ D_TENSION_ADR, D_MEAS_IDX, D_CRASH_ADR, D_NOISE, D_NOISE_AMPLITUDE, D_MODEL_PARAMS,
+ D_ANGLE_MASK, D_REF,
  D_WEIGHTS, D_STATE, D_MEAS, D_COORDS, D_OBS, D_SCALARS, D_STATUS,
  D_CONSTS) = range(len(_ARRAYS))
 _INTS = ("model_ptr", "num", "n", "m", "k", "width", "n_substeps", "level", "rigid", "ideal",
@@ -127,7 +127,8 @@ _INTS = ("model_ptr", "num", "n", "m", "k", "width", "n_substeps", "level", "rig
  D_WARN_QACC) = range(len(_ARRAYS), len(_ARRAYS) + len(_INTS))
 #: Arrays that are not float64.
 _DTYPES = {name: np.dtype(np.int64) for name in (
-    "field_ptrs", "sizes", "adr", "quad_body", "load_adr", "tension_adr", "meas_idx", "status")}
+    "field_ptrs", "sizes", "adr", "quad_body", "load_adr", "tension_adr", "meas_idx",
+    "crash_adr", "status")}
 _DTYPES.update(saturated=np.dtype(np.bool_), angle_mask=np.dtype(np.bool_),
                obs=np.dtype(np.float32))
 #: Entries of ``consts``.
@@ -195,11 +196,18 @@ def _observe(ob: np.ndarray, ref: np.ndarray, q: np.ndarray, q_dot: np.ndarray,
             ob[o + 3 * i + 2] = 1 - 2 * (x * x + y * y)
 
 
-@nb.njit(**_JIT)
-def _sum_reward(sc: np.ndarray) -> None:
-    """The reward: the sum of its terms (alive, position, angle, effort)."""
-    sc[S_REWARD] = (sc[S_REWARD_ALIVE] + sc[S_REWARD_POSITION] + sc[S_REWARD_ANGLE]
-                    + sc[S_REWARD_EFFORT])
+@nb.njit(inline="always", **_JIT)
+def _crash_contacts(sc: np.ndarray, sensordata: np.ndarray, crash_adr: np.ndarray,
+                    n: int) -> None:
+    """Quad-ground, quad-quad and load-ground flags from the crash sensors (contacts found)."""
+    quad_ground, quad_quad = False, False
+    for j in range(n):
+        quad_ground = quad_ground or sensordata[crash_adr[j]] > 0
+    for j in range(n, crash_adr.shape[0] - 1):
+        quad_quad = quad_quad or sensordata[crash_adr[j]] > 0
+    sc[S_QUAD_GROUND] = 1.0 if quad_ground else 0.0
+    sc[S_QUAD_QUAD] = 1.0 if quad_quad else 0.0
+    sc[S_LOAD_GROUND] = 1.0 if sensordata[crash_adr[-1]] > 0 else 0.0
 
 
 @nb.njit(**_JIT)
@@ -320,16 +328,19 @@ def _step_copy(e: int, desc: np.ndarray, n_substeps: int) -> int:
     _score(sc, r, q_true, st, angle_mask, _f64(desc, D_WEIGHTS, (4,)), effort, n, m,
            consts[C_MAX_ERROR])
     # Divergence: a non-finite state, or MuJoCo found one during the period (it then
-    # warns and resets the data); crash contacts are the env's to add (crash_on_contact).
+    # warns and resets the data). Crash contacts: the scene's contact sensors.
     finite = True
     for j in range(qpos.shape[0]):
         finite = finite and np.isfinite(qpos[j])
     diverged = not finite or _instability_count(desc, ptr) > unstable
-    crashed = diverged or sc[S_TOO_FAR] > 0
+    _crash_contacts(sc, sensordata, _i64(desc, D_CRASH_ADR, (n + n * (n - 1) // 2 + 1,)), n)
+    crashed = (diverged or sc[S_TOO_FAR] > 0 or sc[S_QUAD_QUAD] > 0 or sc[S_QUAD_GROUND] > 0
+               or sc[S_LOAD_GROUND] > 0)
     sc[S_DIVERGED] = 1.0 if diverged else 0.0
     sc[S_CRASHED] = 1.0 if crashed else 0.0
     sc[S_REWARD_ALIVE] = 0.0 if crashed else _f64(desc, D_WEIGHTS, (4,))[0]
-    _sum_reward(sc)
+    sc[S_REWARD] = (sc[S_REWARD_ALIVE] + sc[S_REWARD_POSITION] + sc[S_REWARD_ANGLE]
+                    + sc[S_REWARD_EFFORT])
     sc[S_TRUNCATED] = 1.0 if not crashed and time >= consts[C_DURATION] - 1e-9 else 0.0
     sc[S_ACTION_CLIPPED] = 1.0 if clipped else 0.0
     any_sat = False
@@ -405,8 +416,8 @@ class StepKernel:
         self.act_scale, self.act_offset = amap.scale.copy(), amap.offset.copy()
         self.params, self.mixer_inv = s0._params, s0._mixer_inv
         self.adr, self.quad_body, self.quad_origin = lay.adr, lay.quad_body, lay.quad_origin
-        self.load_adr, self.tension_adr, self.meas_idx = (lay.load_adr, lay.tension_adr,
-                                                          lay.meas_idx)
+        self.load_adr, self.tension_adr = lay.load_adr, lay.tension_adr
+        self.meas_idx, self.crash_adr = lay.meas_idx, lay.crash_adr
         meas_cfg = first.scenario.measurement
         self.ideal = first.ideal_sensing
         self.noise = np.zeros((num, self.n + 1, NOISE_WIDTH))
@@ -457,12 +468,3 @@ class StepKernel:
         if rows.shape[0] > 1:
             return int(step_copies_parallel(rows, self.desc, steps))
         return int(step_copies(rows, self.desc, steps))
-
-
-def crash_on_contact(scalars: FloatArray) -> None:
-    """Mark one copy's ``scalars`` row crashed by a contact: no alive reward, no truncation."""
-    if scalars[S_CRASHED] == 0:
-        scalars[S_CRASHED] = 1.0
-        scalars[S_REWARD_ALIVE] = 0.0
-        _sum_reward(scalars)
-        scalars[S_TRUNCATED] = 0.0

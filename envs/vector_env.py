@@ -68,7 +68,6 @@ class CableTeamVectorEnv(VectorEnv):
         self._kernel = sk.StepKernel(self.envs)
         for e, env in enumerate(self.envs):
             env.attach_kernel(self._kernel, e)
-        self._datas = [env.sim.data for env in self.envs]
         self._done = np.zeros(num_envs, dtype=bool)
         self._has_disturbance = any(
             any(v) for v in (first.scenario.disturbance.low_level_force_n,
@@ -133,9 +132,6 @@ class CableTeamVectorEnv(VectorEnv):
 
     def _post_step(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
         kern = self._kernel
-        for e, data in enumerate(self._datas):
-            if data.ncon:
-                self.envs[e]._contacts()  # marks the copy's row if it crashed
         sc = kern.scalars
         o_ten, o_thr = self.envs[0]._offsets[9], self.envs[0]._offsets[10]
         info = {

@@ -104,3 +104,28 @@ def test_numerical_divergence_terminates_single_and_batched(tmp_path, monkeypatc
     _, rewards, terminated, truncated, info = venv.step(np.zeros((3, 9), dtype=np.float32))
     assert terminated.tolist() == [False, True, False] and not truncated.any()
     assert info["reward_alive"].tolist() == [1.0, 0.0, 1.0]
+
+
+@pytest.mark.parametrize("fidelity", ["rigid_body", "ideal_thrust"])
+def test_crash_sensors_match_mujoco_contacts(fidelity):
+    """info["contacts"] (the scene's contact sensors) equals a classification of MjData's
+    contact list, step by step through a fall onto the floor."""
+    env = gym.make("multilift/ACTS-v0", fidelity=fidelity)
+    u = env.unwrapped
+    env.reset(seed=1)
+    m, d = u.model, u.data
+    quads = {m.geom(f"quad{i}/hull").id for i in range(u.truth.n)}
+    floor, load = m.geom("floor").id, m.geom("load/hull").id
+    seen = False
+    for _ in range(300):
+        *_, terminated, _, info = env.step(-np.ones(9, dtype=np.float32))  # no thrust
+        pairs = [set(g) for g in d.contact.geom[: d.ncon]]
+        expected = (any(p <= quads and len(p) == 2 for p in pairs),
+                    any(floor in p and p & quads for p in pairs),
+                    any(p == {floor, load} for p in pairs))
+        c = info["contacts"]
+        assert (c.quad_quad, c.quad_ground, c.load_ground) == expected
+        seen = seen or any(expected)
+        if terminated:
+            break
+    assert seen and terminated

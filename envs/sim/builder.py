@@ -18,7 +18,9 @@ place those names are made:
   ``cable{j}/tension`` (``tendonlimitfrc``: the constraint force, N);
 - measurement sensors ``meas/{body}/pos|quat|linvel|angvel`` that sample at the
   scenario's mocap rate with its latency, natively (MuJoCo sensor ``interval`` and
-  ``delay``).
+  ``delay``);
+- crash sensors (MuJoCo ``contact`` sensors, the number of contacts found):
+  ``crash/quad{i}/floor``, ``crash/quad{i}/quad{k}`` (i < k), ``crash/load/floor``.
 
 Solver: ``implicitfast`` integrator, Newton solver. The cable limit uses
 ``solref = (physics.cable_timeconst, physics.cable_dampratio)`` and a stiff ``solimp``
@@ -80,6 +82,17 @@ class SceneNames:
     def bodies(self) -> list[str]:
         """Measured bodies: the quadrotors, then the load."""
         return [self.quad(i) for i in range(self.n)] + ["load"]
+
+    def crash_pairs(self) -> list[tuple[str, str, str]]:
+        """(sensor, geom, geom) of each crash contact.
+
+        Every quadrotor with the floor, every pair of quadrotors, then the load with the floor.
+        """
+        hull = [f"{self.quad(i)}/hull" for i in range(self.n)]
+        pairs = [(f"crash/{self.quad(i)}/floor", hull[i], "floor") for i in range(self.n)]
+        pairs += [(f"crash/{self.quad(i)}/{self.quad(k)}", hull[i], hull[k])
+                  for i in range(self.n) for k in range(i + 1, self.n)]
+        return pairs + [("crash/load/floor", "load/hull", "floor")]
 
 
 def rotor_layout(q: QuadrotorConfig) -> tuple[np.ndarray, np.ndarray]:
@@ -274,4 +287,10 @@ def build_spec(
         )
     for body in names.bodies():
         _add_meas_sensors(spec, names, body, meas_rate_hz, meas_latency_s)
+    for name, geom1, geom2 in names.crash_pairs():
+        # intprm: data = found (bit 0), no reduction, at most one contact reported.
+        spec.add_sensor(
+            name=name, type=mujoco.mjtSensor.mjSENS_CONTACT, objtype=mujoco.mjtObj.mjOBJ_GEOM,
+            objname=geom1, reftype=mujoco.mjtObj.mjOBJ_GEOM, refname=geom2, intprm=[1, 0, 1],
+        )
     return spec, names

@@ -69,6 +69,7 @@ class StateLayout:
     load_adr: NDArray[np.int64]  # (2,) the load's free joint qpos and qvel addresses
     tension_adr: NDArray[np.int64]  # (m,) into sensordata
     meas_idx: NDArray[np.int64]  # (n + 1, 13) into sensordata: pos, quat, linvel, angvel
+    crash_adr: NDArray[np.int64]  # into sensordata: n quad-floor, n(n-1)/2 quad-quad, load-floor
 
     @property
     def row_size(self) -> int:
@@ -189,13 +190,10 @@ class CableSimulation:
                 )[:, None] + np.arange(width)
                 for kind, width in (("pos", 3), ("quat", 4), ("linvel", 3), ("angvel", 3))
             ], axis=1).astype(np.int64),
+            crash_adr=np.array([m.sensor_adr[m.sensor(name).id] for name, _, _ in
+                                names.crash_pairs()], dtype=np.int64),
         )
         self._row = np.zeros(self.layout.row_size)
-        self._quad_geoms = np.array([m.geom(f"quad{i}/hull").id for i in range(self.n)])
-        self._load_geom = m.geom("load/hull").id
-        self._floor_geom = m.geom("floor").id
-        self._is_quad_geom = np.zeros(m.ngeom, dtype=bool)
-        self._is_quad_geom[self._quad_geoms] = True
         self._load_body = m.body("load").id
 
     # ------------------------------------------------------------------ state
@@ -340,17 +338,11 @@ class CableSimulation:
         return readout.split_row(self._row, self.n, self.m, readout.MEASURED_KEYS)
 
     def contact_events(self) -> ContactEvents:
-        """Classify the present contacts: quad-quad, quad-ground, load-ground."""
-        d = self.data
-        if d.ncon == 0:
-            return ContactEvents(False, False, False)
-        geoms = d.contact.geom[: d.ncon]
-        g1, g2 = geoms[:, 0], geoms[:, 1]
-        q1, q2 = self._is_quad_geom[g1], self._is_quad_geom[g2]
-        floor1, floor2 = g1 == self._floor_geom, g2 == self._floor_geom
-        load1, load2 = g1 == self._load_geom, g2 == self._load_geom
-        return ContactEvents(
-            quad_quad=bool(np.any(q1 & q2)),
-            quad_ground=bool(np.any((q1 & floor2) | (q2 & floor1))),
-            load_ground=bool(np.any((load1 & floor2) | (load2 & floor1))),
-        )
+        """The crash contacts of the last physics step: quad-quad, quad-ground, load-ground.
+
+        Read from the scene's crash sensors (MuJoCo ``contact`` sensors).
+        """
+        found = self.data.sensordata[self.layout.crash_adr] > 0
+        n = self.n
+        return ContactEvents(quad_quad=bool(found[n:-1].any()), quad_ground=bool(found[:n].any()),
+                             load_ground=bool(found[-1]))
