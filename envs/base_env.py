@@ -116,13 +116,14 @@ class CableTeamEnv(gym.Env):
         rate = control_rate_hz if control_rate_hz is not None else self.scenario.control_rate_hz
         self.action_level = action_level or self.default_action_level
         self.fidelity = fidelity
-        self.reward_weights = dict(DEFAULT_REWARD_WEIGHTS)
+        weights = dict(DEFAULT_REWARD_WEIGHTS)
         for key, value in (reward_weights or {}).items():
             if key not in DEFAULT_REWARD_WEIGHTS:
                 raise ValueError(
                     f"reward_weights key {key!r} unknown; allowed {list(DEFAULT_REWARD_WEIGHTS)}"
                 )
-            self.reward_weights[key] = float(value)
+            weights[key] = float(value)
+        self._reward_weights = weights
         self.compute_capacity_margin = compute_capacity_margin
         self.home = self._home_coordinates(cfg)
         self.trajectory = make_trajectory(self.scenario.task, self.home, self.angle_mask)
@@ -145,7 +146,6 @@ class CableTeamEnv(gym.Env):
         self._disturbance_on = False
         self._constant_reference = bool(getattr(self.trajectory, "constant", False))
         self._timestep = self.sim.timestep
-        self._duration = self.scenario.task.duration_s
         self.attach_kernel(sk.StepKernel([self]), 0)
 
     # ------------------------------------------------------------------ hooks
@@ -162,6 +162,32 @@ class CableTeamEnv(gym.Env):
     @abstractmethod
     def coordinates(self, measurement: Mapping[str, FloatArray]) -> tuple[FloatArray, FloatArray]:
         """Controller coordinates and their rates of a measured state (batch dims allowed)."""
+
+    @property
+    def reward_weights(self) -> dict[str, float]:
+        """The reward weights (a copy).
+
+        The compiled step holds its own; set them with the constructor's ``reward_weights``.
+        """
+        return dict(self._reward_weights)
+
+    def __getstate__(self) -> dict[str, Any]:
+        """Pickle and deep-copy without the step kernel (it holds raw addresses)."""
+        state = self.__dict__.copy()
+        kernel, row = state.pop("_kernel"), state.pop("_k")
+        del state["_rows"]
+        state["_kernel_rows"] = {name: getattr(kernel, name)[row].copy()
+                                 for name in sk.ROW_ARRAYS}
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        """Rebuild the step kernel over this copy's own MjData, with the saved rows."""
+        rows = state.pop("_kernel_rows")
+        self.__dict__.update(state)
+        kernel = sk.StepKernel([self])
+        for name, value in rows.items():
+            getattr(kernel, name)[0] = value
+        self.attach_kernel(kernel, 0)
 
     def kernel_model_params(self) -> FloatArray:
         """The nominal model's constants the step kernel's coordinates need (6, 3)."""

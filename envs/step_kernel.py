@@ -131,6 +131,9 @@ _DTYPES = {name: np.dtype(np.int64) for name in (
     "crash_adr", "status")}
 _DTYPES.update(saturated=np.dtype(np.bool_), angle_mask=np.dtype(np.bool_),
                obs=np.dtype(np.float32))
+#: The per-copy arrays (row e belongs to copy e): what a copy of an env carries over.
+ROW_ARRAYS = ("actions", "command", "bias", "observer", "saturated", "noise", "ref", "state",
+              "meas", "coords", "obs", "scalars", "status")
 #: Entries of ``consts``.
 C_TIMESTEP, C_GRAVITY, C_MAX_ERROR, C_DURATION = range(4)
 
@@ -408,8 +411,8 @@ class StepKernel:
         self.observer = np.zeros((num, self.n, 9))
         self.saturated = np.zeros((num, self.n), dtype=np.bool_)
         for e, sim in enumerate(sims):  # the simulations now write into these rows
-            self.observer[e] = sim._observer
-            self.bias[e] = sim.bias_force
+            self.command[e], self.observer[e] = sim._command, sim._observer
+            self.bias[e], self.saturated[e] = sim.bias_force, sim.saturated
             sim._command, sim.bias_force = self.command[e], self.bias[e]
             sim._observer, sim.saturated = self.observer[e], self.saturated[e]
         amap = first.action_map
@@ -457,6 +460,11 @@ class StepKernel:
         self._arrays = arrays  # the descriptor holds their addresses: keep them alive
         self.desc = np.array([arr.ctypes.data for arr in arrays] + [ints[k] for k in _INTS],
                              dtype=np.int64)
+
+    def __reduce__(self) -> Any:
+        """Refuse to be copied or pickled: a copy would step the original's memory."""
+        raise TypeError("a StepKernel holds raw addresses of its envs' MjData and arrays; "
+                        "copy or pickle the env instead (it rebuilds its kernel)")
 
     def run(self, rows: np.ndarray, n_substeps: int | None = None) -> int:
         """Step copies ``rows`` one control period and return the largest status.

@@ -1,5 +1,9 @@
 """The compiled step's outputs against an independent numpy reading of the same state."""
 
+
+import copy
+import pickle
+
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -129,3 +133,22 @@ def test_crash_sensors_match_mujoco_contacts(fidelity):
         if terminated:
             break
     assert seen and terminated
+
+
+@pytest.mark.parametrize("copy_env", [copy.deepcopy, lambda e: pickle.loads(pickle.dumps(e))])
+def test_copied_env_steps_its_own_simulation(copy_env):
+    """A copy rebuilds its kernel over its own MjData: stepping it leaves the original alone,
+    and both then follow the same trajectory."""
+    env = gym.make("multilift/ACTS-v0", scenario=NOISY).unwrapped
+    env.reset(seed=4)
+    for _ in range(5):
+        env.step(np.full(9, 0.1, dtype=np.float32))
+    twin = copy_env(env)
+    np.testing.assert_array_equal(twin.measurement()["load_pos"], env.measurement()["load_pos"])
+    before = env.data.qpos.copy()
+    twin_obs = [twin.step(np.full(9, 0.1, dtype=np.float32))[0] for _ in range(5)]
+    np.testing.assert_array_equal(env.data.qpos, before)
+    env_obs = [env.step(np.full(9, 0.1, dtype=np.float32))[0] for _ in range(5)]
+    np.testing.assert_array_equal(np.stack(twin_obs), np.stack(env_obs))
+    with pytest.raises(TypeError, match="raw addresses"):
+        copy.deepcopy(env._kernel)
