@@ -397,7 +397,8 @@ class CableTeamEnv(gym.Env):
         from multilift.envs.models.wrench import system_capacity_margin
 
         if state is None:
-            state = readout.split_row(self._kernel.state[self._k], self.truth.n, self.truth.m)
+            state = readout.split_row(self._kernel.state[self._k], self.truth.n, self.truth.m,
+                                      ("quad_pos", "load_pos", "load_quat"))
         rot = quats_to_rots(state["load_quat"]) if self.truth.d == 6 else None
         return float(
             system_capacity_margin(
