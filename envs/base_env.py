@@ -197,7 +197,9 @@ class CableTeamEnv(gym.Env):
         """Step through ``kernel`` as its copy ``row`` (the batched env attaches its own)."""
         self._kernel, self._k = kernel, row
         self._rows = np.array([row], dtype=np.int64)
-        self._offsets = readout.row_offsets(self.truth.n, self.truth.m)
+        n, m = self.truth.n, self.truth.m
+        self.tension_slice = readout.key_slice(n, m, "cable_tension")  # in a state row
+        self._thrust_slice = readout.key_slice(n, m, "thrust")
 
     # ------------------------------------------------------------------ Gymnasium API
     @property
@@ -265,7 +267,7 @@ class CableTeamEnv(gym.Env):
         self._disturbance_on = False
         kern, e = self._kernel, self._k
         kern.actions[e] = 0.0
-        self._sense(float(self.sim.data.time), ref0, n_substeps=0)
+        self._sense(ref0, n_substeps=0)
         return kern.obs[e].copy(), self._info(kern.scalars[e].tolist())
 
     @property
@@ -275,16 +277,13 @@ class CableTeamEnv(gym.Env):
         return (m.rate_hz is None and m.latency_s == 0 and m.position_noise_m == 0
                 and m.angle_noise_deg == 0 and m.velocity_noise_m_s == 0)
 
-    def _sense(self, time: float, ref: Reference | None = None,
-               n_substeps: int | None = None) -> int:
+    def _sense(self, ref: Reference | None, n_substeps: int | None = None) -> int:
         """Run the kernel for this copy: step (or only read, ``n_substeps=0``) and sense.
 
-        ``time`` is the time at the end of the period, ``ref`` the reference then (by
-        default the trajectory's, skipped when it is constant). Returns the status.
+        ``ref`` is the reference at the end of the period (``None``: keep the last one, for
+        a constant trajectory). Returns the status.
         """
         kern, e = self._kernel, self._k
-        if ref is None and not self._constant_reference:
-            ref = self.trajectory(time)
         if ref is not None:
             rows = kern.ref[e]
             rows[0], rows[1], rows[2] = ref.pos, ref.vel, ref.acc
@@ -335,11 +334,13 @@ class CableTeamEnv(gym.Env):
         kern.actions[e] = action
         if not self._disturbance_on:
             self._apply_disturbances()
-        data = self.sim.data
-        time = data.time
-        for _ in range(kern.n_substeps):  # the clock as MuJoCo advances it
-            time += self._timestep
-        if self._sense(time) == sk.STATUS_BAD_ACTION:
+        ref = None
+        if not self._constant_reference:
+            time = self.sim.data.time
+            for _ in range(kern.n_substeps):  # the clock as MuJoCo advances it
+                time += self._timestep
+            ref = self.trajectory(time)
+        if self._sense(ref) == sk.STATUS_BAD_ACTION:
             raise ValueError("action contains NaN or inf; allowed range is [-1, 1]")
         scalars = kern.scalars[e].tolist()
         info = self._info(scalars)
@@ -369,12 +370,11 @@ class CableTeamEnv(gym.Env):
     def _info(self, scalars: list[float]) -> dict[str, Any]:
         kern, e = self._kernel, self._k
         state = kern.state[e]
-        o_ten, o_thr = self._offsets[9], self._offsets[10]
         clipped = scalars[sk.S_ACTION_CLIPPED] > 0
         info: dict[str, Any] = {
             "time": float(state[0]),
-            "cable_tension": state[o_ten:o_thr].copy(),
-            "thrust": state[o_thr:].reshape(self.truth.n, 3).copy(),
+            "cable_tension": state[self.tension_slice].copy(),
+            "thrust": state[self._thrust_slice].reshape(self.truth.n, 3).copy(),
             "saturated": clipped or scalars[sk.S_SATURATED] > 0,
             "saturated_per_quad": kern.saturated[e].copy(),
             "action_clipped": clipped,

@@ -120,9 +120,9 @@ _ARRAYS = ("field_ptrs", "sizes", "actions", "act_scale", "act_offset", "command
  D_ANGLE_MASK, D_REF,
  D_WEIGHTS, D_STATE, D_MEAS, D_COORDS, D_OBS, D_SCALARS, D_STATUS,
  D_CONSTS) = range(len(_ARRAYS))
-_INTS = ("model_ptr", "num", "n", "m", "k", "width", "n_substeps", "level", "rigid", "ideal",
+_INTS = ("model_ptr", "num", "n", "m", "k", "width", "level", "rigid", "ideal",
          "system", "row_size", "obs_size", "n_warnings", "warn_qpos", "warn_qvel", "warn_qacc")
-(D_MODEL_PTR, D_NUM, D_N, D_M, D_K, D_WIDTH, D_N_SUBSTEPS, D_LEVEL, D_RIGID, D_IDEAL,
+(D_MODEL_PTR, D_NUM, D_N, D_M, D_K, D_WIDTH, D_LEVEL, D_RIGID, D_IDEAL,
  D_SYSTEM, D_ROW_SIZE, D_OBS_SIZE, D_N_WARNINGS, D_WARN_QPOS, D_WARN_QVEL,
  D_WARN_QACC) = range(len(_ARRAYS), len(_ARRAYS) + len(_INTS))
 #: Arrays that are not float64.
@@ -221,7 +221,7 @@ def _score(sc: np.ndarray, ref: np.ndarray, q_true: np.ndarray, st: np.ndarray,
 
     The alive term needs the contacts: the env adds it.
     """
-    o_lp = readout.row_offsets(n, m)[5]
+    o_lp = readout.row_offsets(n, m)[readout.K_LOAD_POS]
     pos2, ang2 = 0.0, 0.0
     for j in range(angle_mask.shape[0]):
         err = ref[0, j] - q_true[j]
@@ -303,7 +303,7 @@ def _step_copy(e: int, desc: np.ndarray, n_substeps: int) -> int:
         _i64(desc, D_LOAD_ADR, (2,)), _i64(desc, D_TENSION_ADR, (m,)), st,
     )
     if ideal:
-        measured = readout.row_offsets(n, m)[9]
+        measured = readout.row_offsets(n, m)[readout.K_TENSION]  # end of the measured keys
         for j in range(measured):
             me[j] = st[j]
         for j in range(measured, size):
@@ -450,8 +450,8 @@ class StepKernel:
                 raise TypeError(f"step kernel array {name} must be C-contiguous {dtype}, got "
                                 f"{arr.dtype}")
         ints = {"model_ptr": s0.model._address, "num": num, "n": self.n, "m": self.m, "k": k,
-                "width": self.command.shape[2], "n_substeps": s0.n_substeps,
-                "level": s0._level_code, "rigid": int(lay.rigid), "ideal": int(self.ideal),
+                "width": self.command.shape[2], "level": s0._level_code,
+                "rigid": int(lay.rigid), "ideal": int(self.ideal),
                 "system": SYSTEM_CODE[first.system], "row_size": lay.row_size,
                 "obs_size": self.obs.shape[1], "n_warnings": len(s0.data.warning),
                 "warn_qpos": int(mujoco.mjtWarning.mjWARN_BADQPOS),

@@ -104,11 +104,10 @@ class CableTeamVectorEnv(VectorEnv):
         if self._has_disturbance:
             for env in envs:
                 env._apply_disturbances()
-        time = kern.state[:, 0]  # the clocks, as the kernel read them after the last step
-        timestep = first.sim.timestep
-        for _ in range(kern.n_substeps):  # advanced as MuJoCo advances them
-            time = time + timestep
         if not first._constant_reference:
+            time = kern.state[:, 0]  # the clocks as the kernel read them after the last step,
+            for _ in range(kern.n_substeps):  # advanced as MuJoCo advances them
+                time = time + first.sim.timestep
             ref = first.trajectory(time)
             kern.ref[:, 0], kern.ref[:, 1], kern.ref[:, 2] = ref.pos, ref.vel, ref.acc
         if not kern.ideal:
@@ -133,11 +132,10 @@ class CableTeamVectorEnv(VectorEnv):
     def _post_step(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
         kern = self._kernel
         sc = kern.scalars
-        o_ten, o_thr = self.envs[0]._offsets[9], self.envs[0]._offsets[10]
         info = {
             "time": kern.state[:, 0].copy(), "position_error_m": sc[:, sk.S_POSITION_ERROR].copy(),
             "angle_error_rad": sc[:, sk.S_ANGLE_ERROR].copy(),
-            "cable_tension": kern.state[:, o_ten:o_thr].copy(),
+            "cable_tension": kern.state[:, self.envs[0].tension_slice].copy(),
             "saturated": (sc[:, sk.S_SATURATED] > 0) | (sc[:, sk.S_ACTION_CLIPPED] > 0),
             "reward_alive": sc[:, sk.S_REWARD_ALIVE].copy(),
             "reward_position": sc[:, sk.S_REWARD_POSITION].copy(),

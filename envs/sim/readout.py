@@ -24,6 +24,9 @@ STATE_KEYS = ("time", "quad_pos", "quad_vel", "quad_quat", "quad_omega", "load_p
               "load_vel", "load_quat", "load_omega", "cable_tension", "thrust")
 #: Keys a measurement has (a mocap system measures poses and velocities only).
 MEASURED_KEYS = STATE_KEYS[:9]
+#: Positions of keys in :data:`STATE_KEYS` (and in :func:`row_offsets`) the kernel uses.
+K_LOAD_POS = STATE_KEYS.index("load_pos")
+K_TENSION = STATE_KEYS.index("cable_tension")
 
 
 @nb.njit(cache=True, inline="always")
@@ -46,6 +49,13 @@ def row_shapes(n: int, m: int) -> dict[str, tuple[int, ...]]:
     return {"time": (), "quad_pos": (n, 3), "quad_vel": (n, 3), "quad_quat": (n, 4),
             "quad_omega": (n, 3), "load_pos": (3,), "load_vel": (3,), "load_quat": (4,),
             "load_omega": (3,), "cable_tension": (m,), "thrust": (n, 3)}
+
+
+def key_slice(n: int, m: int, key: str) -> slice:
+    """Where ``key`` lies in a row."""
+    starts = row_offsets(n, m)
+    k = STATE_KEYS.index(key)
+    return slice(starts[k], starts[k + 1])
 
 
 def split_row(row: FloatArray, n: int, m: int, keys: tuple[str, ...] = STATE_KEYS

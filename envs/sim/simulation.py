@@ -2,8 +2,8 @@
 
 :class:`CableSimulation` owns ``MjModel``/``MjData``, steps one control period at a time
 through the compiled :func:`~multilift.envs.sim.inner_loop.run_substeps`, and gives named
-accessors over the physics (``physical_state()``, ``measured_state()``,
-``contact_events()``). The Gymnasium and PettingZoo adapters are thin layers over it.
+accessors over the physics (``physical_state()``, ``measured_state()``). The Gymnasium
+and PettingZoo adapters are thin layers over it.
 """
 
 from __future__ import annotations
@@ -336,13 +336,3 @@ class CableSimulation:
             self.data.time, self.data.sensordata, self.layout.meas_idx, self.m, self._row
         )
         return readout.split_row(self._row, self.n, self.m, readout.MEASURED_KEYS)
-
-    def contact_events(self) -> ContactEvents:
-        """The crash contacts of the last physics step: quad-quad, quad-ground, load-ground.
-
-        Read from the scene's crash sensors (MuJoCo ``contact`` sensors).
-        """
-        found = self.data.sensordata[self.layout.crash_adr] > 0
-        n = self.n
-        return ContactEvents(quad_quad=bool(found[n:-1].any()), quad_ground=bool(found[:n].any()),
-                             load_ground=bool(found[-1]))
