@@ -73,7 +73,7 @@ def hover_action(env: gym.Env) -> np.ndarray:
         return np.zeros(u.action_map.size, dtype=np.float32)
     if u.action_level != "thrust_vector":
         raise ValueError(f"no hover action for action_level={u.action_level!r}")
-    from multilift.envs.sim.simulation import quats_to_rots
+    from multilift.envs.models.rotations import quats_to_rots
 
     quad_pos, load_pos, load_quat = u._positions_from_coordinates(u.home, u.config)
     rot = quats_to_rots(load_quat) if u.truth.d == 6 else None

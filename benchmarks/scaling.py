@@ -15,7 +15,7 @@ interleaved in chunks of ``--chunk`` control steps, the raw copy taking the sim'
 before each chunk (``mj_copyData``, untimed).
 
 Batch (N > 1): N copies stepped by
-:func:`~multilift.envs.sim.inner_loop.run_substeps_batch` (numba ``prange``, as
+:func:`~multilift.envs.sim.onboard.run_substeps_batch` (numba ``prange``, as
 ``envs/vector_env.py`` binds them) against ``mujoco.batch.Batch(model, N, nthread,
 persistent=True).step(nstep=6)`` with the same threads, the batch taking the copies'
 ``qpos``, ``qvel``, ``ctrl``, ``time`` and ``qacc_warmstart`` before each chunk.
@@ -43,10 +43,10 @@ import numba
 import numpy as np
 from mujoco.batch import Batch
 
-from multilift.envs.base_env import trim_quaternion
-from multilift.envs.config import SystemConfig, packaged_config
+from multilift.configs.schema import SystemConfig, packaged_config
+from multilift.envs.core.base_env import trim_quaternion
 from multilift.envs.models.cable_system import CableSystemModel
-from multilift.envs.sim import inner_loop
+from multilift.envs.sim import onboard
 from multilift.envs.sim.simulation import CableSimulation
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
@@ -147,7 +147,7 @@ def batched(cfg: SystemConfig, fidelity: str, nbatch: int, steps: int, repeats: 
     sizes = np.array([model.nq, model.nv, model.nu], dtype=np.int64)
 
     def ours() -> None:
-        inner_loop.run_substeps_batch(
+        onboard.run_substeps_batch(
             model._address, data_ptrs, field_ptrs, sizes, nsub, s0._level_code,
             fidelity == "rigid_body", command, bias, s0._params, s0._mixer_inv, s0._adr,
             observer, s0.timestep, cfg.physics.gravity, saturated,

@@ -2,7 +2,7 @@
 
 On a shared 2-core machine another busy process often holds one core. This script
 measures the ACTS-v0 ``vector_entry_point`` env (one numba ``prange`` kernel per step,
-:func:`multilift.envs.step_kernel.step_copies_parallel`) and, for reference, raw
+:func:`multilift.envs.core.step_kernel.step_copies_parallel`) and, for reference, raw
 ``mujoco.batch.Batch.step(nstep=6)`` on the same model, each in a fresh subprocess per
 threading setting (the settings are read when the threading library loads):
 

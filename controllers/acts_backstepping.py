@@ -23,8 +23,8 @@ import yaml
 from numpy.typing import NDArray
 from pydantic import AfterValidator, BeforeValidator, PositiveFloat, ValidationError
 
+from multilift.configs.schema import StrictModel, validation_error_to_value_error
 from multilift.controllers.base import Controller, Measurement
-from multilift.envs.config import StrictModel, validation_error_to_value_error
 from multilift.envs.models.acts import ACTSModel, state_error
 from multilift.envs.models.reference import Reference
 

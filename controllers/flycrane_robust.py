@@ -24,17 +24,16 @@ import yaml
 from numpy.typing import ArrayLike, NDArray
 from pydantic import PositiveFloat, ValidationError
 
+from multilift.configs.schema import StrictModel, validation_error_to_value_error
 from multilift.controllers.base import Controller, Measurement
-from multilift.envs.config import StrictModel, validation_error_to_value_error
 from multilift.envs.models.flycrane import (
     ANGLE_INDICES,
     N_QUADS,
     Q_DIM,
     FlyCraneModel,
-    rotation_from_quaternion,
-    wrap_angle,
 )
 from multilift.envs.models.reference import Reference
+from multilift.envs.models.rotations import rotation_from_quaternion, wrap_angle
 
 _GAINS_FILE = "controllers/flycrane_robust.yaml"
 #: Measurement keys the controller reads.

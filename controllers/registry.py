@@ -9,8 +9,8 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from typing import Any
 
+from multilift.configs.schema import SystemConfig
 from multilift.controllers.base import Controller
-from multilift.envs.config import SystemConfig
 
 
 @dataclass(frozen=True)

@@ -7,12 +7,12 @@ import gymnasium
 #: Gymnasium id -> (entry point, vector entry point).
 ENV_IDS: dict[str, tuple[str, str | None]] = {
     "multilift/ACTS-v0": (
-        "multilift.envs.acts_env:ACTSEnv",
-        "multilift.envs.vector_env:make_acts_vector_env",
+        "multilift.envs.systems.acts:ACTSEnv",
+        "multilift.envs.systems.acts:make_vector_env",
     ),
     "multilift/FlyCrane-v0": (
-        "multilift.envs.flycrane_env:FlyCraneEnv",
-        "multilift.envs.vector_env:make_flycrane_vector_env",
+        "multilift.envs.systems.flycrane:FlyCraneEnv",
+        "multilift.envs.systems.flycrane:make_vector_env",
     ),
 }
 

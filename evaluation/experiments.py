@@ -19,15 +19,17 @@ import numpy as np
 from tqdm import tqdm
 
 from multilift.evaluation.runner import run_episode
+from multilift.evaluation.seed_tables import ACTS_WRENCH_TABLE
 
 #: Distance (m) from the reference that counts as loss of control.
 FAIL_POSITION_ERROR_M = 0.3
 DYNAMIC_THETAS_DEG = (35.0, 45.0, 55.0)
 DYNAMIC_ACCELERATIONS = (0.5, 1.0, 1.5, 2.0, 3.0, 4.0, 5.0, 6.0, 8.0)
 DYNAMIC_AMPLITUDE_M = 0.5
-WRENCH_LOADS_KG = (1.15, 1.35, 1.65, 1.85, 2.05, 2.15)
-SEED_THETA_CRASH_DEG = dict(zip(WRENCH_LOADS_KG, (70, 65, 60, 55, 50, 35), strict=True))
-SEED_THETA_ZERO_DEG = dict(zip(WRENCH_LOADS_KG, (71, 67, 58, 51, 40, 34), strict=True))
+WRENCH_LOADS_KG = tuple(row[0] for row in ACTS_WRENCH_TABLE)
+#: The seed's theta_crash and theta(gamma = 0) per load (deg).
+SEED_THETA_CRASH_DEG = {row[0]: row[3] for row in ACTS_WRENCH_TABLE}
+SEED_THETA_ZERO_DEG = {row[0]: row[2] for row in ACTS_WRENCH_TABLE}
 RAMP_START_DEG, RAMP_END_DEG, RAMP_TIME_S = 25.0, 85.0, 90.0
 #: Loss of control in the wrench-limit ramp: load 5 cm or a cable 3 deg off its reference.
 LOSS_POSITION_M, LOSS_ANGLE_DEG = 0.05, 3.0
@@ -93,7 +95,7 @@ def dynamic_limit(seed: int = 0, progress: bool = False) -> list[dict[str, Any]]
 
 def wrench_limit(seed: int = 0, progress: bool = False) -> list[dict[str, Any]]:
     """theta_crash in flight beside theta(gamma = 0) and the seed's table, per load."""
-    from multilift.envs.config import load_system_config
+    from multilift.configs.schema import load_system_config
     from multilift.envs.models.wrench import symmetric_theta_at_zero_margin
 
     rows = []

@@ -11,7 +11,7 @@ from typing import Any
 
 import numpy as np
 
-from multilift.envs.base_env import wrap_angles
+from multilift.envs.models.rotations import wrap_angles
 
 #: A run succeeds if it does not crash and its RMS load position error stays below this (m).
 SUCCESS_RMS_POSITION_M = 0.1

@@ -15,11 +15,9 @@ from __future__ import annotations
 
 import csv
 import json
-import platform
-import subprocess
 from collections.abc import Sequence
 from dataclasses import dataclass
-from importlib import metadata, resources
+from importlib import resources
 from pathlib import Path
 from typing import Any
 
@@ -32,6 +30,7 @@ from multilift.controllers.registry import get_controller_spec
 from multilift.envs.registration import ENV_IDS
 from multilift.evaluation.metrics import RunRecorder
 from multilift.evaluation.policies import ControllerPolicy, Policy
+from multilift.evaluation.provenance import git_revision, package_versions
 
 SYSTEM_IDS = {"acts": "multilift/ACTS-v0", "flycrane": "multilift/FlyCrane-v0"}
 #: Analyses the runner asks each system's env for (they cost time, so envs skip them).
@@ -135,27 +134,6 @@ def run_episode(
     return EpisodeResult(system, label or controller, name, seed, rec.metrics(), rec)
 
 
-def _versions() -> dict[str, str]:
-    out = {"python": platform.python_version()}
-    for pkg in ("multilift", "mujoco", "numpy", "gymnasium", "numba", "scipy"):
-        try:
-            out[pkg] = metadata.version(pkg)
-        except metadata.PackageNotFoundError:
-            out[pkg] = "not installed"
-    return out
-
-
-def _git_revision() -> str | None:
-    here = Path(__file__).resolve().parent
-    try:
-        out = subprocess.run(
-            ["git", "rev-parse", "HEAD"], cwd=here, capture_output=True, text=True, timeout=5,
-        )
-    except (OSError, subprocess.SubprocessError):
-        return None
-    return out.stdout.strip() or None
-
-
 def plan_runs(
     suite: dict[str, Any],
     systems: Sequence[str] | None,
@@ -254,8 +232,8 @@ def run_benchmark(
         "runs": [r.row() for r in results],
         "experiments": exp_results,
         "config": {"suite": suite, "seeds": n_seeds, "policy": policy_path},
-        "versions": _versions(),
-        "git": _git_revision(),
+        "versions": package_versions(),
+        "git": git_revision(),
     }
     (out / "results.json").write_text(json.dumps(doc, indent=2, default=_json_default))
     _write_csv(out / "results.csv", results)

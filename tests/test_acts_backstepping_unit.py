@@ -10,12 +10,12 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
+from multilift.configs.schema import load_system_config
 from multilift.controllers.acts_backstepping import (
     ACTSBackstepping,
     BacksteppingGains,
     default_gains,
 )
-from multilift.envs.config import load_system_config
 from multilift.envs.models.acts import ACTSModel, state_error
 from multilift.envs.models.reference import Reference
 

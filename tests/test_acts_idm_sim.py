@@ -3,8 +3,8 @@
 import numpy as np
 import pytest
 
-from multilift.envs.base_env import trim_quaternion
-from multilift.envs.config import load_system_config
+from multilift.configs.schema import load_system_config
+from multilift.envs.core.base_env import trim_quaternion
 from multilift.envs.models.acts import ACTSModel
 from multilift.envs.sim.simulation import CableSimulation
 

@@ -8,15 +8,15 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from multilift.envs.config import load_system_config
+from multilift.configs.schema import load_system_config
 from multilift.envs.models.acts import (
     ACTSModel,
     cable_angles,
     state_error,
     unit_vectors,
-    wrap_angle,
 )
 from multilift.envs.models.cable_system import CableSystemModel
+from multilift.envs.models.rotations import wrap_angle
 
 pytestmark = pytest.mark.unit
 

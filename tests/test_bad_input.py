@@ -10,8 +10,8 @@ from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
 import multilift  # noqa: F401  (registers the ids)
-from multilift.envs.action_map import ACTION_LEVELS, ActionMap
-from multilift.envs.config import load_system_config
+from multilift.configs.schema import load_system_config
+from multilift.envs.core.action_map import ACTION_LEVELS, ActionMap
 from multilift.envs.sim.simulation import CableSimulation
 
 pytestmark = pytest.mark.unit

@@ -4,7 +4,7 @@ import json
 
 import pytest
 
-from multilift.evaluation.cli import main
+from multilift.cli import main
 from multilift.evaluation.runner import run_benchmark
 
 pytestmark = pytest.mark.integration

@@ -22,7 +22,7 @@ from stable_baselines3.common.env_checker import check_env as sb3_check_env
 import multilift  # noqa: F401  (registers the ids)
 from multilift.controllers.registry import get_controller_spec
 from multilift.envs.models.flycrane import FlyCraneModel, rotation_from_euler
-from multilift.envs.sim.simulation import quats_to_rots
+from multilift.envs.models.rotations import quats_to_rots
 from multilift.evaluation.policies import ControllerPolicy
 
 pytestmark = pytest.mark.integration

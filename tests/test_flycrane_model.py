@@ -8,19 +8,19 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.spatial.transform import Rotation
 
+from multilift.configs.schema import load_system_config
 from multilift.controllers.flycrane_robust import (
     FlyCraneRobustController,
     configuration_error,
 )
-from multilift.envs.config import load_system_config
 from multilift.envs.models.cable_system import CableSystemModel
 from multilift.envs.models.flycrane import (
     FlyCraneModel,
     euler_from_rotation,
     rotation_from_euler,
-    rotation_from_quaternion,
 )
 from multilift.envs.models.reference import Reference
+from multilift.envs.models.rotations import rotation_from_quaternion
 
 pytestmark = pytest.mark.unit
 
@@ -262,7 +262,7 @@ def test_controller_rejects_incomplete_measurements() -> None:
 
 def test_configuration_and_rates_match_inverse_map_and_jacobian():
     """The closed-form q_dot equals J(q)^-1 v_R, batched and not, on consistent motions."""
-    from multilift.envs.config import load_system_config
+    from multilift.configs.schema import load_system_config
     from multilift.envs.models.flycrane import FlyCraneModel, rotation_from_euler
 
     model = FlyCraneModel.from_config(load_system_config("flycrane"))

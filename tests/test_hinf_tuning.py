@@ -5,6 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from multilift.configs.schema import load_system_config
 from multilift.controllers.hinf_tuning import (
     InfeasibleBoundsError,
     certify_gain,
@@ -13,10 +14,10 @@ from multilift.controllers.hinf_tuning import (
     tune_hinf_gain,
     uncertainty_bounds,
 )
-from multilift.envs.config import load_system_config
+from multilift.envs.core.trajectories import quintic_blend
 from multilift.envs.models.flycrane import FlyCraneModel
-from multilift.envs.trajectories import quintic_blend
-from multilift.evaluation.tune_report import format_tune_report, tune_report
+from multilift.evaluation.text_reports import format_tune_report
+from multilift.evaluation.tune_report import tune_report
 
 pytestmark = pytest.mark.unit
 

@@ -34,7 +34,7 @@ def probe() -> dict:
 def test_import_registers_acts(probe: dict) -> None:
     assert "multilift/ACTS-v0" in probe["registered"]
     # Lazy string entry point: nothing is constructed at import.
-    assert probe["entry_point"] == "multilift.envs.acts_env:ACTSEnv"
+    assert probe["entry_point"] == "multilift.envs.systems.acts:ACTSEnv"
 
 
 def test_import_loads_neither_mujoco_nor_torch(probe: dict) -> None:

@@ -9,8 +9,7 @@ import numpy as np
 import pytest
 
 import multilift  # noqa: F401
-from multilift.envs.base_env import wrap_angles
-from multilift.envs.sim.simulation import quats_to_rots
+from multilift.envs.models.rotations import quats_to_rots, wrap_angles
 
 NOISY = {"base": "hover", "measurement": {"position_noise_m": 0.01, "angle_noise_deg": 2.0,
                                           "velocity_noise_m_s": 0.05}}

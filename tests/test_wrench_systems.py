@@ -10,7 +10,7 @@ import pytest
 from scipy.optimize import lsq_linear
 from wrench_cases import AZ, acts_model, coupled_space_3d, flycrane_like
 
-from multilift.envs.config import load_system_config
+from multilift.configs.schema import load_system_config
 from multilift.envs.models.wrench import (
     TensionSpace,
     best_configuration,
@@ -31,14 +31,10 @@ from multilift.envs.models.wrench import (
     wrench_set_distance,
     zero_margin_angle,
 )
-from multilift.evaluation.wrench_report import (
-    SEED_TABLE,
-    format_seed_table,
-    format_wrench_report,
-    plot_wrench,
-    seed_table,
-    wrench_report,
-)
+from multilift.evaluation.plots.wrench import plot_wrench
+from multilift.evaluation.seed_tables import ACTS_WRENCH_TABLE as SEED_TABLE
+from multilift.evaluation.text_reports import format_seed_table, format_wrench_report
+from multilift.evaluation.wrench_report import seed_table, wrench_report
 
 pytestmark = pytest.mark.unit
 

@@ -7,7 +7,7 @@ import itertools
 import numpy as np
 from scipy.spatial import ConvexHull
 
-from multilift.envs.config import load_system_config
+from multilift.configs.schema import load_system_config
 from multilift.envs.models.cable_system import CableSystemModel
 from multilift.envs.models.wrench import TensionSpace
 

@@ -22,7 +22,7 @@ import gymnasium as gym
 import yaml
 from pydantic import Field, ValidationError
 
-from multilift.envs.config import StrictModel, validation_error_to_value_error
+from multilift.configs.schema import StrictModel, validation_error_to_value_error
 
 ALGORITHMS = ("PPO", "SAC", "TD3")
 
@@ -58,7 +58,7 @@ def train_from_config(path: str | Path, resume: bool = False) -> Path:
     import stable_baselines3 as sb3
     from stable_baselines3.common.env_util import make_vec_env
 
-    from multilift.evaluation.runner import _git_revision, _versions
+    from multilift.evaluation.provenance import git_revision, package_versions
 
     cfg = load_train_config(path)
     out = Path(cfg.out_dir)
@@ -87,7 +87,7 @@ def train_from_config(path: str | Path, resume: bool = False) -> Path:
                 reset_num_timesteps=not resume)
     model.save(model_path)
     (out / "config.json").write_text(json.dumps(cfg.model_dump(), indent=2))
-    (out / "versions.json").write_text(json.dumps({"versions": _versions(),
-                                                   "git": _git_revision()}, indent=2))
+    (out / "versions.json").write_text(json.dumps({"versions": package_versions(),
+                                                   "git": git_revision()}, indent=2))
     vec.close()
     return model_path

@@ -2,7 +2,7 @@
 
 SB3's ``DummyVecEnv`` steps copies one by one in Python; this adapter hands PPO (or any
 SB3 algorithm) the compiled, multi-threaded batch of
-:class:`~multilift.envs.vector_env.CableTeamVectorEnv` instead, with SB3's conventions:
+:class:`~multilift.envs.core.vector_env.CableTeamVectorEnv` instead, with SB3's conventions:
 same-step autoreset, ``info["terminal_observation"]`` and ``info["TimeLimit.truncated"]``.
 """
 
@@ -16,7 +16,7 @@ import numpy as np
 from gymnasium.vector import AutoresetMode
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv
 
-from multilift.envs.vector_env import CableTeamVectorEnv
+from multilift.envs.core.vector_env import CableTeamVectorEnv
 
 
 class BatchedVecEnv(VecEnv):

@@ -25,7 +25,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from multilift.envs.config import SystemConfig
+from multilift.configs.schema import SystemConfig
 from multilift.envs.models.acts_geometry import (  # the geometry, re-exported here
     SINGULAR_TOL,
     CableFrames,
@@ -37,7 +37,6 @@ from multilift.envs.models.acts_geometry import (  # the geometry, re-exported h
     cable_frames,
     state_error,
     unit_vectors,
-    wrap_angle,
     wrench_matrix,
     wrench_matrix_inverse,
 )
@@ -48,7 +47,7 @@ FloatArray = NDArray[np.float64]
 _STACKED_EYE = np.tile(np.eye(3), (3, 1))  # d x_i / d x_p for each quadrotor
 
 __all__ = [
-    "SINGULAR_TOL", "ACTSModel", "cable_angles", "state_error", "unit_vectors", "wrap_angle",
+    "SINGULAR_TOL", "ACTSModel", "cable_angles", "state_error", "unit_vectors",
     "wrench_matrix",
 ]
 

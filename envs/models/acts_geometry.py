@@ -14,6 +14,7 @@ from numpy.typing import ArrayLike, NDArray
 
 # Below SINGULAR_TOL, sin(theta_i) (a vertical cable) or |det W| (coplanar cables) is singular.
 from multilift.envs.models.compiled_coordinates import SINGULAR_TOL
+from multilift.envs.models.rotations import wrap_angle
 
 FloatArray = NDArray[np.float64]
 
@@ -39,11 +40,6 @@ def _split_angles(C: ArrayLike) -> tuple[FloatArray, FloatArray]:
     """Split C = [phi_1, theta_1, ...] (6,) into phi (3,) and theta (3,), rad."""
     angles = _array(C, (6,), "C")
     return angles[0::2], angles[1::2]
-
-
-def wrap_angle(angle: ArrayLike) -> FloatArray:
-    """Wrap angles (rad) to (-pi, pi]."""
-    return np.pi - np.mod(np.pi - np.asarray(angle, dtype=float), 2.0 * np.pi)
 
 
 def state_error(X_d: ArrayLike, X: ArrayLike) -> FloatArray:

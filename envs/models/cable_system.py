@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import NDArray
 
-from multilift.envs.config import SystemConfig
+from multilift.configs.schema import SystemConfig
 
 FloatArray = NDArray[np.float64]
 

@@ -33,7 +33,7 @@ from typing import NamedTuple
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from multilift.envs.config import FlyCraneHome, PositionsHome, SystemConfig
+from multilift.configs.schema import FlyCraneHome, PositionsHome, SystemConfig
 from multilift.envs.models.compiled_coordinates import flycrane_coordinates_rows
 
 FloatArray = NDArray[np.float64]
@@ -91,31 +91,6 @@ def euler_from_rotation(rot: ArrayLike) -> FloatArray:
     phi = np.arctan2(r[2, 1], r[2, 2])
     psi = np.arctan2(r[1, 0], r[0, 0])
     return np.array([phi, np.arctan2(-r[2, 0], cos_theta), psi])
-
-
-def rotation_from_quaternion(quat: ArrayLike) -> FloatArray:
-    """Unit quaternion (w, x, y, z) to a rotation matrix; it is normalised first.
-
-    Raises:
-        ValueError: if the quaternion is not 4 finite numbers of non-zero norm.
-    """
-    qv = np.asarray(quat, dtype=float)
-    norm = np.linalg.norm(qv) if qv.shape == (4,) else 0.0
-    if not np.isfinite(norm) or norm < 1e-12:
-        raise ValueError(f"load_quat must be 4 finite numbers (w, x, y, z), got {quat!r}")
-    w, x, y, z = qv / norm
-    return np.array(
-        [
-            [1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)],
-            [2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)],
-            [2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)],
-        ]
-    )
-
-
-def wrap_angle(angle: ArrayLike) -> FloatArray:
-    """Wrap angles (rad) to [-pi, pi)."""
-    return (np.asarray(angle, dtype=float) + np.pi) % (2.0 * np.pi) - np.pi
 
 
 #: [e_a]x^k for each axis a and order k = 0, 1, 2: (axis, order, 3, 3).

@@ -35,7 +35,7 @@ from dataclasses import dataclass
 import mujoco
 import numpy as np
 
-from multilift.envs.config import QuadrotorConfig, SystemConfig
+from multilift.configs.schema import QuadrotorConfig, SystemConfig
 
 FIDELITIES = ("rigid_body", "ideal_thrust")
 _MEAS_KINDS = {

@@ -17,6 +17,8 @@ import numba as nb
 import numpy as np
 from numpy.typing import NDArray
 
+from multilift.envs.models.rotations import quat_to_rot
+
 FloatArray = NDArray[np.float64]
 
 #: The keys of a state row in order, with their shapes given n and m.
@@ -146,6 +148,7 @@ def read_measured_state(
     n = meas_idx.shape[0] - 1
     (_, o_qp, o_qv, o_qq, o_qw, o_lp, o_lv, o_lq, o_lw, o_ten, _, size) = row_offsets(n, m)
     row[0] = time
+    rot = np.empty((3, 3))
     for b in range(n + 1):
         o_p, o_v = (o_qp + 3 * b, o_qv + 3 * b) if b < n else (o_lp, o_lv)
         o_q, o_w = (o_qq + 4 * b, o_qw + 3 * b) if b < n else (o_lq, o_lw)
@@ -158,11 +161,8 @@ def read_measured_state(
         row[o_q], row[o_q + 1], row[o_q + 2], row[o_q + 3] = w, x, y, z
         wx, wy, wz = sensordata[idx[10]], sensordata[idx[11]], sensordata[idx[12]]
         # R^T omega_world with R of the measured quaternion.
-        row[o_w] = ((1 - 2 * (y * y + z * z)) * wx + 2 * (x * y + w * z) * wy
-                    + 2 * (x * z - w * y) * wz)
-        row[o_w + 1] = (2 * (x * y - w * z) * wx + (1 - 2 * (x * x + z * z)) * wy
-                        + 2 * (y * z + w * x) * wz)
-        row[o_w + 2] = (2 * (x * z + w * y) * wx + 2 * (y * z - w * x) * wy
-                        + (1 - 2 * (x * x + y * y)) * wz)
+        quat_to_rot(w, x, y, z, rot)
+        for a in range(3):
+            row[o_w + a] = rot[0, a] * wx + rot[1, a] * wy + rot[2, a] * wz
     for k in range(o_ten, size):
         row[k] = 0.0

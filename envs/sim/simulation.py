@@ -1,7 +1,7 @@
 """The simulation object: one MuJoCo scene of a cable system and its onboard loops.
 
 :class:`CableSimulation` owns ``MjModel``/``MjData``, steps one control period at a time
-through the compiled :func:`~multilift.envs.sim.inner_loop.run_substeps`, and gives named
+through the compiled :func:`~multilift.envs.sim.onboard.run_substeps`, and gives named
 accessors over the physics (``physical_state()``, ``measured_state()``). The Gymnasium
 and PettingZoo adapters are thin layers over it.
 """
@@ -14,8 +14,8 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
-from multilift.envs.config import SystemConfig
-from multilift.envs.sim import inner_loop, readout
+from multilift.configs.schema import SystemConfig
+from multilift.envs.sim import onboard, readout
 from multilift.envs.sim.builder import build_spec, mixer_matrix
 
 FloatArray = NDArray[np.float64]
@@ -33,23 +33,6 @@ class ContactEvents:
     def any(self) -> bool:
         """True if any crash contact is present."""
         return self.quad_quad or self.quad_ground or self.load_ground
-
-
-def quats_to_rots(quat: FloatArray) -> FloatArray:
-    """Rotation matrices (..., 3, 3) of unit quaternions (..., 4), w x y z."""
-    q = np.asarray(quat, dtype=float)
-    w, x, y, z = q[..., 0], q[..., 1], q[..., 2], q[..., 3]
-    out = np.empty(q.shape[:-1] + (3, 3))
-    out[..., 0, 0] = 1 - 2 * (y * y + z * z)
-    out[..., 0, 1] = 2 * (x * y - w * z)
-    out[..., 0, 2] = 2 * (x * z + w * y)
-    out[..., 1, 0] = 2 * (x * y + w * z)
-    out[..., 1, 1] = 1 - 2 * (x * x + z * z)
-    out[..., 1, 2] = 2 * (y * z - w * x)
-    out[..., 2, 0] = 2 * (x * z - w * y)
-    out[..., 2, 1] = 2 * (y * z + w * x)
-    out[..., 2, 2] = 1 - 2 * (x * x + y * y)
-    return out
 
 
 @dataclass(frozen=True)
@@ -105,8 +88,8 @@ class CableSimulation:
         meas_rate_hz: float | None = None,
         meas_latency_s: float = 0.0,
     ) -> None:
-        if action_level not in inner_loop.LEVEL_CODE:
-            raise ValueError(f"action_level={action_level!r} must be one of {inner_loop.LEVELS}")
+        if action_level not in onboard.LEVEL_CODE:
+            raise ValueError(f"action_level={action_level!r} must be one of {onboard.LEVELS}")
         if action_level == "rotor" and fidelity != "rigid_body":
             raise ValueError("action_level='rotor' needs fidelity='rigid_body'")
         if not (np.isfinite(control_rate_hz) and control_rate_hz > 0):
@@ -131,7 +114,7 @@ class CableSimulation:
         )
         self.model = spec.compile()
         self.data = mujoco.MjData(self.model)
-        self._level_code = inner_loop.LEVEL_CODE[action_level]
+        self._level_code = onboard.LEVEL_CODE[action_level]
         self._params = self._param_table()
         self._mixer_inv = np.linalg.inv(mixer_matrix(cfg.quadrotor))
         self._index_model()
@@ -144,20 +127,20 @@ class CableSimulation:
     # ------------------------------------------------------------------ set-up
     def _param_table(self) -> FloatArray:
         q = self.cfg.quadrotor
-        p = np.zeros((self.n, inner_loop.N_PARAMS))
+        p = np.zeros((self.n, onboard.N_PARAMS))
         inertia = np.array(q.inertia)
         w, zeta = q.attitude_frequency, q.attitude_damping
-        p[:, inner_loop.P_MASS] = q.mass
-        p[:, inner_loop.P_FMIN] = q.min_thrust
-        p[:, inner_loop.P_FMAX] = q.max_thrust
-        p[:, inner_loop.P_TILT_COS] = np.cos(np.deg2rad(q.max_tilt_deg))
-        p[:, inner_loop.P_KVEL] = q.velocity_gain
-        p[:, inner_loop.P_KOBS] = q.observer_gain
-        p[:, inner_loop.P_AMAX] = q.max_acceleration
+        p[:, onboard.P_MASS] = q.mass
+        p[:, onboard.P_FMIN] = q.min_thrust
+        p[:, onboard.P_FMAX] = q.max_thrust
+        p[:, onboard.P_TILT_COS] = np.cos(np.deg2rad(q.max_tilt_deg))
+        p[:, onboard.P_KVEL] = q.velocity_gain
+        p[:, onboard.P_KOBS] = q.observer_gain
+        p[:, onboard.P_AMAX] = q.max_acceleration
         # k_R = J w^2 and k_w = 2 zeta w J: a second-order attitude error response.
-        p[:, inner_loop.P_KR0: inner_loop.P_KR0 + 3] = inertia * w**2
-        p[:, inner_loop.P_KW0: inner_loop.P_KW0 + 3] = 2.0 * zeta * w * inertia
-        p[:, inner_loop.P_J0: inner_loop.P_J0 + 3] = inertia
+        p[:, onboard.P_KR0: onboard.P_KR0 + 3] = inertia * w**2
+        p[:, onboard.P_KW0: onboard.P_KW0 + 3] = 2.0 * zeta * w * inertia
+        p[:, onboard.P_J0: onboard.P_J0 + 3] = inertia
         return p
 
     def _index_model(self) -> None:
@@ -293,7 +276,7 @@ class CableSimulation:
         self._command[:] = command
         self.saturated[:] = False
         d = self.data
-        inner_loop.run_substeps(
+        onboard.run_substeps(
             self.model._address, d._address, self.n_substeps, self._level_code,
             self.fidelity == "rigid_body", self._command, self.bias_force, self._params,
             self._mixer_inv, self._adr, d.qpos, d.qvel, d.ctrl, self._observer,

@@ -18,9 +18,9 @@ import numpy as np
 from numpy.typing import ArrayLike
 from scipy.optimize import brentq, minimize_scalar
 
-from multilift.envs.config import SystemConfig
+from multilift.configs.schema import SystemConfig
 from multilift.envs.models.cable_system import CableSystemModel, FloatArray
-from multilift.envs.models.wrench_system import margin_from_directions
+from multilift.envs.models.wrench.system import margin_from_directions
 
 #: Search range of the polar angle (rad): 0.5 to 89.5 deg.
 DEFAULT_THETA_BOUNDS = (float(np.radians(0.5)), float(np.radians(89.5)))

@@ -16,7 +16,7 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
-from multilift.envs.config import QuadrotorConfig
+from multilift.configs.schema import QuadrotorConfig
 
 FloatArray = NDArray[np.float64]
 ACTION_LEVELS = ("thrust_vector", "acceleration", "velocity", "rotor")

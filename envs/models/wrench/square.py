@@ -20,7 +20,7 @@ each term in closed form:
   upper bound, so a step can never undershoot).
 
 Outside A, gamma is minus the Euclidean distance to A (the convex SOCP of
-:func:`~multilift.envs.models.wrench_coupled.wrench_set_distance`), as in the
+:func:`~multilift.envs.models.wrench.coupled.wrench_set_distance`), as in the
 support-function method. Fly-Crane (3 quadrotors, 6 cables, rigid load) is such a system;
 this method is exact there and takes well under a millisecond inside A.
 """
@@ -32,9 +32,9 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from multilift.envs.models.cable_system import FloatArray
-from multilift.envs.models.tension_space import TensionSpace, thrust_interval
-from multilift.envs.models.wrench_coupled import wrench_set_distance
-from multilift.envs.models.zonotope import weight_moments
+from multilift.envs.models.wrench.coupled import wrench_set_distance
+from multilift.envs.models.wrench.tension_space import TensionSpace, thrust_interval
+from multilift.envs.models.wrench.zonotope import weight_moments
 
 _ANGLES = np.linspace(0.0, 2.0 * np.pi, 90, endpoint=False)
 _NEWTON_STEPS = 5

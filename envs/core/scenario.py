@@ -18,7 +18,7 @@ from typing import Any, Literal
 import yaml
 from pydantic import Field, ValidationError, model_validator
 
-from multilift.envs.config import StrictModel, _deep_merge, validation_error_to_value_error
+from multilift.configs.schema import StrictModel, _deep_merge, validation_error_to_value_error
 
 Vector = tuple[float, ...]
 

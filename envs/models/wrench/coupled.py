@@ -30,7 +30,7 @@ How it is computed, and why it is exact where it matters:
 
 cvxpy (and its bundled Clarabel solver) is imported only when this method runs; the
 programs are compiled once per cable topology and re-solved with new parameters. When W
-is square and invertible, :mod:`multilift.envs.models.wrench_square` gives the same
+is square and invertible, :mod:`multilift.envs.models.wrench.square` gives the same
 margin in closed form, much faster; :func:`~multilift.envs.models.wrench.system_capacity_margin`
 uses it there, and the tests check that both methods agree.
 """
@@ -44,8 +44,8 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from multilift.envs.models.cable_system import FloatArray
-from multilift.envs.models.tension_space import TensionSpace
-from multilift.envs.models.zonotope import facet_normals, weight_moments
+from multilift.envs.models.wrench.tension_space import TensionSpace
+from multilift.envs.models.wrench.zonotope import facet_normals, weight_moments
 
 _SOLVER = "CLARABEL"
 _INSIDE_RTOL = 1e-7  # a distance below this (relative to the wrench scale) counts as inside

@@ -2,12 +2,12 @@
 
 ``gymnasium.make_vec("multilift/ACTS-v0", num_envs=64,
 vectorization_mode="vector_entry_point")`` returns a :class:`CableTeamVectorEnv`. Each
-copy keeps its own :class:`~multilift.envs.base_env.CableTeamEnv` (its MjData, seed,
+copy keeps its own :class:`~multilift.envs.core.base_env.CableTeamEnv` (its MjData, seed,
 scenario state), but a step does no Python per copy for the physics: the whole step of
 every copy (action map, onboard loops, ``mj_step``, state, coordinates, observation,
 errors, reward terms) runs in one numba ``prange`` over their MjData, each copy in one
 thread, through the same compiled per-copy code as a single env
-(:class:`~multilift.envs.step_kernel.StepKernel`), so the physics and the observations
+(:class:`~multilift.envs.core.step_kernel.StepKernel`), so the physics and the observations
 equal those of N single envs bit for bit (tested).
 
 Autoreset follows Gymnasium's ``NEXT_STEP`` mode by default: the step after a copy ended
@@ -28,8 +28,8 @@ import numpy as np
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from multilift.envs import step_kernel as sk
-from multilift.envs.base_env import CableTeamEnv
+from multilift.envs.core import step_kernel as sk
+from multilift.envs.core.base_env import CableTeamEnv
 
 
 class CableTeamVectorEnv(VectorEnv):
@@ -161,18 +161,4 @@ class CableTeamVectorEnv(VectorEnv):
             env.close()
 
 
-def make_acts_vector_env(num_envs: int = 1, **kwargs: Any) -> CableTeamVectorEnv:
-    """Vector entry point of ``multilift/ACTS-v0``."""
-    from multilift.envs.acts_env import ACTSEnv
-
-    return CableTeamVectorEnv(ACTSEnv, num_envs, **kwargs)
-
-
-def make_flycrane_vector_env(num_envs: int = 1, **kwargs: Any) -> CableTeamVectorEnv:
-    """Vector entry point of ``multilift/FlyCrane-v0``."""
-    from multilift.envs.flycrane_env import FlyCraneEnv
-
-    return CableTeamVectorEnv(FlyCraneEnv, num_envs, **kwargs)
-
-
-__all__ = ["CableTeamVectorEnv", "make_acts_vector_env", "make_flycrane_vector_env"]
+__all__ = ["CableTeamVectorEnv"]

@@ -4,7 +4,7 @@ Pure numpy/scipy (cvxpy only for coupled tensions, imported lazily); never MuJoC
 
 The available wrench set (ACTS seed eq. (3)) is ``A = {W t : t in T}``, with W (d, m)
 from :meth:`CableSystemModel.wrench_matrix` and T the tension space of
-:mod:`multilift.envs.models.tension_space`. The load is held when the required wrench
+:mod:`multilift.envs.models.wrench.tension_space`. The load is held when the required wrench
 ``w = m_p (xdd_p - g) - w_e`` (:meth:`CableSystemModel.required_wrench`) lies in A. The
 capacity margin gamma says by how much:
 
@@ -18,12 +18,12 @@ Units: N for forces and gamma; for d = 6, N m for moments unless ``char_length``
 given, which divides moments by a length L (m) so that gamma is in N throughout.
 
 This module is the public entry point; the implementation is split into
-:mod:`~multilift.envs.models.zonotope` (hyperplane shifting),
-:mod:`~multilift.envs.models.tension_space` (thrust and tension spaces (1), (2)),
-:mod:`~multilift.envs.models.wrench_coupled` (support-function method),
-:mod:`~multilift.envs.models.wrench_square` (exact method for square W, coupled or not),
-:mod:`~multilift.envs.models.wrench_system` (whole-system margin) and
-:mod:`~multilift.envs.models.wrench_maps` (sweeps over theta, mass, acceleration).
+:mod:`~multilift.envs.models.wrench.zonotope` (hyperplane shifting),
+:mod:`~multilift.envs.models.wrench.tension_space` (thrust and tension spaces (1), (2)),
+:mod:`~multilift.envs.models.wrench.coupled` (support-function method),
+:mod:`~multilift.envs.models.wrench.square` (exact method for square W, coupled or not),
+:mod:`~multilift.envs.models.wrench.system` (whole-system margin) and
+:mod:`~multilift.envs.models.wrench.maps` (sweeps over theta, mass, acceleration).
 Singularity detection lives here.
 """
 
@@ -35,19 +35,13 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from multilift.envs.models.cable_system import FloatArray
-from multilift.envs.models.tension_space import (
-    TensionSpace,
-    thrust_interval,
-    thrust_magnitudes,
-    thrust_space,
-)
-from multilift.envs.models.wrench_coupled import (
+from multilift.envs.models.wrench.coupled import (
     support_gap,
     support_margin,
     weakest_direction,
     wrench_set_distance,
 )
-from multilift.envs.models.wrench_maps import (
+from multilift.envs.models.wrench.maps import (
     best_configuration,
     limit_load,
     margin_over_acceleration,
@@ -58,9 +52,15 @@ from multilift.envs.models.wrench_maps import (
     symmetric_theta_at_zero_margin,
     zero_margin_angle,
 )
-from multilift.envs.models.wrench_square import square_margin
-from multilift.envs.models.wrench_system import margin_from_directions, system_capacity_margin
-from multilift.envs.models.zonotope import capacity_margin, facet_normals, weight_moments
+from multilift.envs.models.wrench.square import square_margin
+from multilift.envs.models.wrench.system import margin_from_directions, system_capacity_margin
+from multilift.envs.models.wrench.tension_space import (
+    TensionSpace,
+    thrust_interval,
+    thrust_magnitudes,
+    thrust_space,
+)
+from multilift.envs.models.wrench.zonotope import capacity_margin, facet_normals, weight_moments
 
 __all__ = [
     "SingularityReport",

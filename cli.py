@@ -10,8 +10,8 @@ from collections.abc import Sequence
 
 def _cmd_list(args: argparse.Namespace) -> int:
     from multilift.controllers.registry import CONTROLLERS
+    from multilift.envs.core.scenario import load_scenario, scenario_names
     from multilift.envs.registration import ENV_IDS
-    from multilift.envs.scenario import load_scenario, scenario_names
 
     print("Systems (Gymnasium ids):")
     for env_id in ENV_IDS:
@@ -43,7 +43,9 @@ def _cmd_bench(args: argparse.Namespace) -> int:
 
 
 def _cmd_wrench(args: argparse.Namespace) -> int:
-    from multilift.evaluation.wrench_report import format_wrench_report, plot_wrench, wrench_report
+    from multilift.evaluation.plots.wrench import plot_wrench
+    from multilift.evaluation.text_reports import format_wrench_report
+    from multilift.evaluation.wrench_report import wrench_report
 
     report = wrench_report(args.system, mass=args.mass)
     if args.plot:
@@ -56,7 +58,8 @@ def _cmd_wrench(args: argparse.Namespace) -> int:
 
 
 def _cmd_tune(args: argparse.Namespace) -> int:
-    from multilift.evaluation.tune_report import format_tune_report, tune_report
+    from multilift.evaluation.text_reports import format_tune_report
+    from multilift.evaluation.tune_report import tune_report
 
     report = tune_report(delta2=args.delta2, iota2=args.iota2, rho2=args.rho2, k_r=args.k_r)
     print(json.dumps(report, indent=2) if args.json else format_tune_report(report))

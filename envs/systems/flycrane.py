@@ -10,14 +10,11 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
-from multilift.envs.base_env import CableTeamEnv, wrap_angles
-from multilift.envs.config import SystemConfig
-from multilift.envs.models.flycrane import (
-    FlyCraneModel,
-    rotation_from_euler,
-    rotation_from_quaternion,
-)
-from multilift.envs.sim.simulation import quats_to_rots
+from multilift.configs.schema import SystemConfig
+from multilift.envs.core.base_env import CableTeamEnv
+from multilift.envs.core.vector_env import CableTeamVectorEnv
+from multilift.envs.models.flycrane import FlyCraneModel, rotation_from_euler
+from multilift.envs.models.rotations import quats_to_rots, rotation_from_quaternion, wrap_angles
 
 FloatArray = NDArray[np.float64]
 
@@ -171,3 +168,8 @@ def _ratio(num: float, den: float) -> float:
     if den > 1e-9:
         return num / den
     return 0.0 if num <= 1e-12 else float("inf")
+
+
+def make_vector_env(num_envs: int = 1, **kwargs: Any) -> CableTeamVectorEnv:
+    """Vector entry point of this system's id: ``num_envs`` copies stepped as one batch."""
+    return CableTeamVectorEnv(FlyCraneEnv, num_envs, **kwargs)

@@ -23,15 +23,11 @@ costs one Python call however many substeps it holds. Per substep and quadrotor:
 
 from __future__ import annotations
 
-import os
-
-import llvmlite.binding as llvm
-import mujoco
 import numba as nb
 import numpy as np
-from numba import types
-from numba.core import cgutils
-from numba.extending import intrinsic
+
+from multilift.envs.models.rotations import quat_to_rot
+from multilift.envs.sim.mujoco_capi import as_void_pointer, mj_step
 
 LEVELS = ("thrust_vector", "acceleration", "velocity", "rotor")
 LEVEL_CODE = {name: code for code, name in enumerate(LEVELS)}
@@ -41,15 +37,6 @@ P_MASS, P_FMIN, P_FMAX, P_TILT_COS, P_KVEL, P_KOBS, P_KR0, P_KR1, P_KR2 = range(
 P_KW0, P_KW1, P_KW2, P_J0, P_J1, P_J2, P_AMAX = range(9, 16)
 N_PARAMS = 16
 
-# MuJoCo's C mj_step, resolved by symbol name so that numba can cache the kernels.
-llvm.load_library_permanently(
-    os.path.join(os.path.dirname(mujoco.__file__), f"libmujoco.so.{mujoco.__version__}")
-)
-_mj_step = types.ExternalFunction("mj_step", types.void(types.voidptr, types.voidptr))
-_mj_get_state = types.ExternalFunction(
-    "mj_getState", types.void(types.voidptr, types.voidptr, types.voidptr, types.intc)
-)
-_STATE_TIME = int(mujoco.mjtState.mjSTATE_TIME)
 
 
 @nb.njit(cache=True, inline="always")
@@ -89,7 +76,7 @@ def _clip_thrust(fd: np.ndarray, fmin: float, fmax: float, tilt_cos: float) -> b
 @nb.njit(cache=True, inline="always")
 def attitude_rotor_thrusts(
     fd: np.ndarray, qpos: np.ndarray, qa: int, qvel: np.ndarray, va: int, p: np.ndarray,
-    mixer_inv: np.ndarray, ctrl: np.ndarray, ca: int,
+    mixer_inv: np.ndarray, ctrl: np.ndarray, ca: int, rot: np.ndarray,
 ) -> tuple[float, bool]:
     """Geometric attitude control and allocation for one quadrotor (no allocation).
 
@@ -103,16 +90,17 @@ def attitude_rotor_thrusts(
         mixer_inv: Inverse allocation matrix (4, 4).
         ctrl: ``MjData.ctrl``; the four rotor thrusts (N) are written at ``ca``.
         ca: ctrl address of rotor 0.
+        rot: (3, 3) scratch array for the body rotation.
 
     Returns:
         The total thrust the rotors apply (N, after the rotor limits) and whether a
         rotor saturated (yaw torque cut included).
     """
-    q0, q1, q2, q3 = qpos[qa + 3], qpos[qa + 4], qpos[qa + 5], qpos[qa + 6]
     # Columns r1, r2, r3 of the body rotation R.
-    r1x, r1y, r1z = 1 - 2 * (q2 * q2 + q3 * q3), 2 * (q1 * q2 + q0 * q3), 2 * (q1 * q3 - q0 * q2)
-    r2x, r2y, r2z = 2 * (q1 * q2 - q0 * q3), 1 - 2 * (q1 * q1 + q3 * q3), 2 * (q2 * q3 + q0 * q1)
-    r3x, r3y, r3z = 2 * (q1 * q3 + q0 * q2), 2 * (q2 * q3 - q0 * q1), 1 - 2 * (q1 * q1 + q2 * q2)
+    quat_to_rot(qpos[qa + 3], qpos[qa + 4], qpos[qa + 5], qpos[qa + 6], rot)
+    r1x, r1y, r1z = rot[0, 0], rot[1, 0], rot[2, 0]
+    r2x, r2y, r2z = rot[0, 1], rot[1, 1], rot[2, 1]
+    r3x, r3y, r3z = rot[0, 2], rot[1, 2], rot[2, 2]
     norm = np.sqrt(fd[0] ** 2 + fd[1] ** 2 + fd[2] ** 2)
     if norm > 1e-9:
         b3x, b3y, b3z = fd[0] / norm, fd[1] / norm, fd[2] / norm
@@ -169,11 +157,11 @@ def onboard_step(
     i: int, level: int, rigid: bool, command: np.ndarray, bias: np.ndarray,
     params: np.ndarray, mixer_inv: np.ndarray, adr: np.ndarray, qpos: np.ndarray,
     qvel: np.ndarray, ctrl: np.ndarray, observer: np.ndarray, dt: float, gravity: float,
-    saturated: np.ndarray, fd: np.ndarray,
+    saturated: np.ndarray, fd: np.ndarray, rot: np.ndarray,
 ) -> None:
     """One physics step of quadrotor i's onboard loops: writes its ``ctrl`` entries.
 
-    ``fd`` is a (3,) scratch array. Arguments are those of :func:`run_substeps`.
+    ``fd`` (3,) and ``rot`` (3, 3) are scratch arrays. Arguments are those of :func:`run_substeps`.
     """
     p = params[i]
     qa, va, ca = adr[i, 0], adr[i, 1], adr[i, 2]
@@ -203,7 +191,7 @@ def onboard_step(
     if _clip_thrust(fd, p[P_FMIN], p[P_FMAX], p[P_TILT_COS]):
         saturated[i] = True
     if rigid:
-        _, sat = attitude_rotor_thrusts(fd, qpos, qa, qvel, va, p, mixer_inv, ctrl, ca)
+        _, sat = attitude_rotor_thrusts(fd, qpos, qa, qvel, va, p, mixer_inv, ctrl, ca, rot)
         if sat:
             saturated[i] = True
     else:
@@ -248,22 +236,12 @@ def run_substeps(
         gravity: Gravity magnitude, m/s^2.
         saturated: Per-quadrotor flags (n,), set when any limit clipped a command.
     """
-    fd = np.empty(3)
+    fd, rot = np.empty(3), np.empty((3, 3))
     for _ in range(n_substeps):
         for i in range(command.shape[0]):
             onboard_step(i, level, rigid, command, bias, params, mixer_inv, adr, qpos, qvel,
-                         ctrl, observer, dt, gravity, saturated, fd)
-        _mj_step(model_ptr, data_ptr)
-
-
-@intrinsic
-def _as_void_pointer(typingctx, address):  # type: ignore[no-untyped-def]
-    """Reinterpret an integer address as ``void*`` (for :func:`numba.carray`)."""
-
-    def codegen(context, builder, signature, args):  # type: ignore[no-untyped-def]
-        return builder.inttoptr(args[0], cgutils.voidptr_t)
-
-    return types.voidptr(address), codegen
+                         ctrl, observer, dt, gravity, saturated, fd, rot)
+        mj_step(model_ptr, data_ptr)
 
 
 @nb.njit(cache=True, parallel=True)
@@ -277,7 +255,7 @@ def run_substeps_batch(
 
     Each copy runs its whole control period in one thread; the result is bit-identical
     to stepping each copy with :func:`run_substeps`. (The envs' batched path steps
-    through :mod:`multilift.envs.step_kernel`, which also computes the post-step; this is
+    through :mod:`multilift.envs.core.step_kernel`, which also computes the post-step; this is
     the simulation alone, for systems without an env.)
 
     Args:
@@ -299,17 +277,9 @@ def run_substeps_batch(
         saturated: Per-copy, per-quadrotor flags (N, n).
     """
     for e in nb.prange(data_ptrs.shape[0]):
-        qpos = nb.carray(_as_void_pointer(field_ptrs[e, 0]), (sizes[0],), np.float64)
-        qvel = nb.carray(_as_void_pointer(field_ptrs[e, 1]), (sizes[1],), np.float64)
-        ctrl = nb.carray(_as_void_pointer(field_ptrs[e, 2]), (sizes[2],), np.float64)
+        qpos = nb.carray(as_void_pointer(field_ptrs[e, 0]), (sizes[0],), np.float64)
+        qvel = nb.carray(as_void_pointer(field_ptrs[e, 1]), (sizes[1],), np.float64)
+        ctrl = nb.carray(as_void_pointer(field_ptrs[e, 2]), (sizes[2],), np.float64)
         run_substeps(model_ptr, data_ptrs[e], n_substeps, level, rigid, command[e], bias[e],
                      params, mixer_inv, adr, qpos, qvel, ctrl, observer[e], dt, gravity,
                      saturated[e])
-
-
-@nb.njit(cache=True)
-def read_clock(model_ptr: int, data_ptr: int) -> float:
-    """``MjData.time`` (s), read through MuJoCo's ``mj_getState`` (no Python)."""
-    out = np.empty(1)
-    _mj_get_state(model_ptr, data_ptr, _as_void_pointer(out.ctypes.data), _STATE_TIME)
-    return out[0]

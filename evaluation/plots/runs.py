@@ -78,7 +78,7 @@ def _save(fig: Any, path: Path) -> Path:
 def seed_hinf_gamma() -> tuple[float, float]:
     """(gamma, gamma / 2) of Theorem 1 for the Fly-Crane seed's bounds (tuner, (20))."""
     from multilift.controllers.hinf_tuning import tune_hinf_gain
-    from multilift.evaluation.tune_report import SEED_BOUNDS
+    from multilift.evaluation.seed_tables import FLYCRANE_SEED_BOUNDS as SEED_BOUNDS
 
     res = tune_hinf_gain(**SEED_BOUNDS)
     return res.gamma, res.gamma_proof
@@ -154,7 +154,7 @@ def plot_conditions(result: Any, path: Path) -> Path:
     bounds along the planned trajectory (with the verdicts' margin) and the seed's.
     """
     from multilift.evaluation.metrics import BOUND_MARGIN
-    from multilift.evaluation.tune_report import SEED_BOUNDS
+    from multilift.evaluation.seed_tables import FLYCRANE_SEED_BOUNDS as SEED_BOUNDS
 
     rec = result.recorder
     m = result.metrics

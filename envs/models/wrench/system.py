@@ -13,10 +13,10 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from multilift.envs.models.cable_system import CableSystemModel
-from multilift.envs.models.tension_space import TensionSpace
-from multilift.envs.models.wrench_coupled import support_margin
-from multilift.envs.models.wrench_square import square_margin
-from multilift.envs.models.zonotope import capacity_margin
+from multilift.envs.models.wrench.coupled import support_margin
+from multilift.envs.models.wrench.square import square_margin
+from multilift.envs.models.wrench.tension_space import TensionSpace
+from multilift.envs.models.wrench.zonotope import capacity_margin
 
 _MAX_CONDITION = 1e10  # beyond this W counts as singular for the square method
 

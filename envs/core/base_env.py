@@ -18,15 +18,16 @@ import gymnasium as gym
 import numpy as np
 from numpy.typing import NDArray
 
-from multilift.envs import step_kernel as sk
-from multilift.envs.action_map import ActionMap
-from multilift.envs.config import SystemConfig, load_system_config, with_cable_length
+from multilift.configs.schema import SystemConfig, load_system_config, with_cable_length
+from multilift.envs.core import step_kernel as sk
+from multilift.envs.core.action_map import ActionMap
+from multilift.envs.core.scenario import ScenarioConfig, load_scenario
+from multilift.envs.core.trajectories import make_trajectory
 from multilift.envs.models.cable_system import CableSystemModel
 from multilift.envs.models.reference import Reference
-from multilift.envs.scenario import ScenarioConfig, load_scenario
+from multilift.envs.models.rotations import quats_to_rots
 from multilift.envs.sim import readout
-from multilift.envs.sim.simulation import CableSimulation, ContactEvents, quats_to_rots
-from multilift.envs.trajectories import make_trajectory
+from multilift.envs.sim.simulation import CableSimulation, ContactEvents
 
 FloatArray = NDArray[np.float64]
 FIDELITIES = ("rigid_body", "ideal_thrust")
@@ -48,15 +49,6 @@ def trim_quaternion(direction: FloatArray) -> FloatArray:
     quat = np.empty(4)
     mujoco.mju_mat2Quat(quat, np.stack([b1, b2, b3], axis=1).reshape(-1))
     return quat
-
-
-def wrap_angles(err: FloatArray, mask: FloatArray) -> FloatArray:
-    """Wrap the angle entries (last axis) of error vectors into (-pi, pi]."""
-    out = np.array(err, dtype=float)
-    out[..., mask] = np.pi - np.mod(np.pi - out[..., mask], 2.0 * np.pi)
-    return out
-
-
 
 
 class CableTeamEnv(gym.Env):

@@ -4,12 +4,14 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from functools import cached_property
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
-from multilift.envs.base_env import CableTeamEnv
-from multilift.envs.config import ACTSHome, SystemConfig
+from multilift.configs.schema import ACTSHome, SystemConfig
+from multilift.envs.core.base_env import CableTeamEnv
+from multilift.envs.core.vector_env import CableTeamVectorEnv
 from multilift.envs.models.acts import ACTSModel
 
 FloatArray = NDArray[np.float64]
@@ -29,7 +31,7 @@ class ACTSEnv(CableTeamEnv):
 
     ## Action Space
     ``Box(-1, 1, (3 n,))`` (``(4 n,)`` at ``rotor``), per quadrotor, mapped by
-    :class:`~multilift.envs.action_map.ActionMap` to the chosen ``action_level``:
+    :class:`~multilift.envs.core.action_map.ActionMap` to the chosen ``action_level``:
     ``thrust_vector`` (default, N), ``acceleration`` (m/s^2), ``velocity`` (m/s),
     ``rotor`` (four rotor thrusts, N).
 
@@ -107,3 +109,8 @@ class ACTSEnv(CableTeamEnv):
             measurement["quad_pos"], measurement["quad_vel"], measurement["load_pos"],
             measurement["load_vel"],
         )
+
+
+def make_vector_env(num_envs: int = 1, **kwargs: Any) -> CableTeamVectorEnv:
+    """Vector entry point of this system's id: ``num_envs`` copies stepped as one batch."""
+    return CableTeamVectorEnv(ACTSEnv, num_envs, **kwargs)

@@ -1,7 +1,7 @@
 """Reference trajectories over a coordinate vector: hover, trigonometric, quintic, waypoints.
 
 Each returns a :class:`~multilift.envs.models.reference.Reference` (position, velocity,
-acceleration) at time t. Built from a :class:`~multilift.envs.scenario.TaskConfig`
+acceleration) at time t. Built from a :class:`~multilift.envs.core.scenario.TaskConfig`
 whose angles are in degrees; ``angle_mask`` says which coordinates are angles, and
 they are converted to radians here, at the edge.
 """
@@ -13,8 +13,8 @@ from typing import Any, Protocol
 import numpy as np
 from numpy.typing import NDArray
 
+from multilift.envs.core.scenario import TaskConfig
 from multilift.envs.models.reference import Reference
-from multilift.envs.scenario import TaskConfig
 
 FloatArray = NDArray[np.float64]
 

@@ -2,8 +2,8 @@
 
 For each copy of a system (one for a single env, N for the batched fast path) the
 kernel clips and maps the normalised action to a physical command
-(:class:`~multilift.envs.action_map.ActionMap`'s affine map), runs the control period
-through :func:`~multilift.envs.sim.inner_loop.run_substeps` (onboard loops and
+(:class:`~multilift.envs.core.action_map.ActionMap`'s affine map), runs the control period
+through :func:`~multilift.envs.sim.onboard.run_substeps` (onboard loops and
 ``mj_step``), reads the true state and the measurement into rows
 (:mod:`~multilift.envs.sim.readout`), adds the measurement noise drawn by the env,
 computes the controller coordinates of both
@@ -26,8 +26,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from multilift.envs.models.compiled_coordinates import acts_coordinates, flycrane_coordinates
-from multilift.envs.sim import inner_loop, readout
-from multilift.envs.sim.inner_loop import _as_void_pointer
+from multilift.envs.models.rotations import quat_to_rot, wrap_angle
+from multilift.envs.sim import mujoco_capi, onboard, readout
+from multilift.envs.sim.mujoco_capi import as_void_pointer
 
 FloatArray = NDArray[np.float64]
 
@@ -50,12 +51,6 @@ _N_PTRS = len(FIELDS) + 2
 NOISE_WIDTH = 10
 
 _JIT = {"cache": True, "error_model": "numpy"}
-
-
-@nb.njit(inline="always", **_JIT)
-def _wrap(angle: float) -> float:
-    """Wrap an angle (rad) into (-pi, pi]."""
-    return np.pi - (np.pi - angle) % (2.0 * np.pi)
 
 
 @nb.njit(inline="always", **_JIT)
@@ -95,14 +90,8 @@ def _coordinates(system: int, row: np.ndarray, n: int, m: int, model_params: np.
     if system == 0:
         return acts_coordinates(quad_pos, quad_vel, row[o_lp: o_lp + 3], row[o_lv: o_lv + 3],
                                 q, q_dot)
-    w, x, y, z = row[o_lq], row[o_lq + 1], row[o_lq + 2], row[o_lq + 3]
     rot = np.empty((3, 3))
-    rot[0, 0], rot[0, 1], rot[0, 2] = 1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (
-        x * z + w * y)
-    rot[1, 0], rot[1, 1], rot[1, 2] = 2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (
-        y * z - w * x)
-    rot[2, 0], rot[2, 1], rot[2, 2] = 2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (
-        x * x + y * y)
+    quat_to_rot(row[o_lq], row[o_lq + 1], row[o_lq + 2], row[o_lq + 3], rot)
     return flycrane_coordinates(quad_pos, quad_vel, row[o_lp: o_lp + 3], row[o_lv: o_lv + 3],
                                 rot, row[o_lw: o_lw + 3], model_params[0:3],
                                 model_params[3:6], q, q_dot)
@@ -140,17 +129,17 @@ C_TIMESTEP, C_GRAVITY, C_MAX_ERROR, C_DURATION = range(4)
 
 @nb.njit(inline="always", **_JIT)
 def _f64(desc: np.ndarray, slot: int, shape: tuple) -> np.ndarray:  # type: ignore[type-arg]
-    return nb.carray(_as_void_pointer(desc[slot]), shape, np.float64)
+    return nb.carray(as_void_pointer(desc[slot]), shape, np.float64)
 
 
 @nb.njit(inline="always", **_JIT)
 def _i64(desc: np.ndarray, slot: int, shape: tuple) -> np.ndarray:  # type: ignore[type-arg]
-    return nb.carray(_as_void_pointer(desc[slot]), shape, np.int64)
+    return nb.carray(as_void_pointer(desc[slot]), shape, np.int64)
 
 
 @nb.njit(inline="always", **_JIT)
 def _bool(desc: np.ndarray, slot: int, shape: tuple) -> np.ndarray:  # type: ignore[type-arg]
-    return nb.carray(_as_void_pointer(desc[slot]), shape, np.bool_)
+    return nb.carray(as_void_pointer(desc[slot]), shape, np.bool_)
 
 
 @nb.njit(inline="always", **_JIT)
@@ -178,7 +167,7 @@ def _observe(ob: np.ndarray, ref: np.ndarray, q: np.ndarray, q_dot: np.ndarray,
     k = angle_mask.shape[0]
     for j in range(k):
         err = ref[0, j] - q[j]
-        ob[j] = _wrap(err) if angle_mask[j] else err
+        ob[j] = wrap_angle(err) if angle_mask[j] else err
         ob[k + j] = ref[1, j] - q_dot[j]
         ob[2 * k + j] = ref[2, j]
     o = 3 * k
@@ -191,12 +180,12 @@ def _observe(ob: np.ndarray, ref: np.ndarray, q: np.ndarray, q_dot: np.ndarray,
         ob[o + c] = me[o_lv + c]
     if rigid:
         o += 3
+        rot = np.empty((3, 3))
         for i in range(n):
-            w, x, y, z = (me[o_qq + 4 * i], me[o_qq + 4 * i + 1], me[o_qq + 4 * i + 2],
-                          me[o_qq + 4 * i + 3])
-            ob[o + 3 * i] = 2 * (x * z + w * y)
-            ob[o + 3 * i + 1] = 2 * (y * z - w * x)
-            ob[o + 3 * i + 2] = 1 - 2 * (x * x + y * y)
+            quat_to_rot(me[o_qq + 4 * i], me[o_qq + 4 * i + 1], me[o_qq + 4 * i + 2],
+                        me[o_qq + 4 * i + 3], rot)
+            for c in range(3):
+                ob[o + 3 * i + c] = rot[c, 2]
 
 
 @nb.njit(inline="always", **_JIT)
@@ -226,7 +215,7 @@ def _score(sc: np.ndarray, ref: np.ndarray, q_true: np.ndarray, st: np.ndarray,
     for j in range(angle_mask.shape[0]):
         err = ref[0, j] - q_true[j]
         if angle_mask[j]:
-            ang2 += _wrap(err) ** 2
+            ang2 += wrap_angle(err) ** 2
         elif j < 3:
             pos2 += err * err
     pos_err, ang_err = np.sqrt(pos2), np.sqrt(ang2)
@@ -245,7 +234,7 @@ def _score(sc: np.ndarray, ref: np.ndarray, q_true: np.ndarray, st: np.ndarray,
 def _instability_count(desc: np.ndarray, ptr: np.ndarray) -> int:
     """How often MuJoCo has flagged bad qpos, qvel or qacc in this MjData (its warnings)."""
     # MjWarningStat is {int lastinfo; int number}: the view starts at warning[0].number.
-    number = nb.carray(_as_void_pointer(ptr[_N_PTRS - 1]), (2 * desc[D_N_WARNINGS],),
+    number = nb.carray(as_void_pointer(ptr[_N_PTRS - 1]), (2 * desc[D_N_WARNINGS],),
                        np.int32)
     return (number[2 * desc[D_WARN_QPOS]] + number[2 * desc[D_WARN_QVEL]]
             + number[2 * desc[D_WARN_QACC]])
@@ -263,12 +252,12 @@ def _step_copy(e: int, desc: np.ndarray, n_substeps: int) -> int:
     rigid, ideal, system = desc[D_RIGID] != 0, desc[D_IDEAL] != 0, desc[D_SYSTEM]
     ptr = _i64(desc, D_FIELD_PTRS, (num, _N_PTRS))[e]
     sizes = _i64(desc, D_SIZES, (6,))
-    qpos = nb.carray(_as_void_pointer(ptr[1]), (sizes[0],), np.float64)
-    qvel = nb.carray(_as_void_pointer(ptr[2]), (sizes[1],), np.float64)
-    ctrl = nb.carray(_as_void_pointer(ptr[3]), (sizes[2],), np.float64)
-    sensordata = nb.carray(_as_void_pointer(ptr[4]), (sizes[3],), np.float64)
-    actuator_force = nb.carray(_as_void_pointer(ptr[5]), (sizes[4],), np.float64)
-    xmat = nb.carray(_as_void_pointer(ptr[6]), (sizes[5],), np.float64)
+    qpos = nb.carray(as_void_pointer(ptr[1]), (sizes[0],), np.float64)
+    qvel = nb.carray(as_void_pointer(ptr[2]), (sizes[1],), np.float64)
+    ctrl = nb.carray(as_void_pointer(ptr[3]), (sizes[2],), np.float64)
+    sensordata = nb.carray(as_void_pointer(ptr[4]), (sizes[3],), np.float64)
+    actuator_force = nb.carray(as_void_pointer(ptr[5]), (sizes[4],), np.float64)
+    xmat = nb.carray(as_void_pointer(ptr[6]), (sizes[5],), np.float64)
     adr = _i64(desc, D_ADR, (n, 3))
     consts = _f64(desc, D_CONSTS, (4,))
     saturated = _bool(desc, D_SATURATED, (num, n))[e]
@@ -287,14 +276,14 @@ def _step_copy(e: int, desc: np.ndarray, n_substeps: int) -> int:
                 c = min(max(a[i * width + w], -1.0), 1.0)
                 command[i, w] = offset[w] + scale[w] * c
             saturated[i] = False
-        inner_loop.run_substeps(
+        onboard.run_substeps(
             desc[D_MODEL_PTR], ptr[0], n_substeps, desc[D_LEVEL], rigid, command,
-            _f64(desc, D_BIAS, (num, n, 3))[e], _f64(desc, D_PARAMS, (n, inner_loop.N_PARAMS)),
+            _f64(desc, D_BIAS, (num, n, 3))[e], _f64(desc, D_PARAMS, (n, onboard.N_PARAMS)),
             _f64(desc, D_MIXER_INV, (4, 4)), adr, qpos, qvel, ctrl,
             _f64(desc, D_OBSERVER, (num, n, 9))[e], consts[C_TIMESTEP], consts[C_GRAVITY],
             saturated,
         )
-    time = inner_loop.read_clock(desc[D_MODEL_PTR], ptr[0])
+    time = mujoco_capi.read_clock(desc[D_MODEL_PTR], ptr[0])
     st = _f64(desc, D_STATE, (num, size))[e]
     me = _f64(desc, D_MEAS, (num, size))[e]
     readout.read_true_state(
@@ -323,7 +312,7 @@ def _step_copy(e: int, desc: np.ndarray, n_substeps: int) -> int:
             coords[3, j] = qd_meas[j]
     else:
         ok = _coordinates(system, st, n, m, model_params, q_true, coords[3]) and ok
-    ob = nb.carray(_as_void_pointer(desc[D_OBS]), (num, obs_size), np.float32)[e]
+    ob = nb.carray(as_void_pointer(desc[D_OBS]), (num, obs_size), np.float32)[e]
     r = _f64(desc, D_REF, (num, 3, k))[e]
     angle_mask = _bool(desc, D_ANGLE_MASK, (k,))
     _observe(ob, r, q_meas, qd_meas, me, angle_mask, n, m, rigid)
@@ -390,7 +379,7 @@ class StepKernel:
     into them in place, never rebind them.
 
     Args:
-        envs: The copies (:class:`~multilift.envs.base_env.CableTeamEnv`, one system and
+        envs: The copies (:class:`~multilift.envs.core.base_env.CableTeamEnv`, one system and
             one set of constructor arguments).
     """
 

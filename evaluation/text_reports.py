@@ -1,0 +1,77 @@
+"""Text renderings of the wrench and H-infinity reports (``multilift wrench``, ``tune``)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from multilift.evaluation.seed_tables import FLYCRANE_SEED_BOUNDS, FLYCRANE_SEED_RESULT
+
+
+def _fmt(value: float | None, spec: str) -> str:
+    return "-" if value is None else format(value, spec)
+
+
+def format_wrench_report(report: dict[str, Any]) -> str:
+    """Human-readable text of :func:`wrench_report`: summary and a gamma-over-theta table."""
+    lines = [
+        f"Wrench analysis: {report['system']}, load {report['mass_kg']:.3f} kg, "
+        f"quadrotors {report['quadrotor_mass_kg']:.3f} kg / {report['max_thrust_n']:.1f} N, "
+        f"t_min {report['t_min_n']:.2f} N",
+        f"  max gamma           {report['gamma_max']:8.3f} N  at theta "
+        f"{report['theta_at_gamma_max_deg']:.2f} deg",
+        f"  theta(gamma = 0)    {_fmt(report['theta_at_gamma_zero_deg'], '8.2f')} deg",
+        f"  home (theta {report['home']['theta_deg']} deg): gamma {report['home']['gamma']:.3f} N",
+        f"  limit load          {report['limit_load_kg']:8.3f} kg  (theta >= "
+        f"{report['theta_min_deg']:.0f} deg); {report['limit_load_any_theta_kg']:.3f} kg "
+        "any theta",
+    ]
+    seed = report.get("seed")
+    if seed:
+        lines.append(
+            f"  seed                gamma_bar {seed['gamma_max_n']} N, theta(gamma=0) "
+            f"{seed['theta_at_gamma_zero_deg']:.0f} deg, theta_crash "
+            f"{seed['theta_crash_deg']:.0f} deg"
+        )
+    lines += ["", f"{'theta (deg)':>12} {'gamma (N)':>10} {'t (N)':>8} {'t_bar (N)':>10}"]
+    for row in report["sweep"]:
+        lines.append(
+            f"{row['theta_deg']:12.1f} {row['gamma']:10.3f} {row['tension_n']:8.3f} "
+            f"{row['max_tension_n']:10.3f}"
+        )
+    return "\n".join(lines)
+
+
+def format_seed_table(rows: list[dict[str, float | None]]) -> str:
+    """Text table of :func:`seed_table`, computed beside the seed's values."""
+    lines = [
+        f"{'mass (kg)':>9} {'gamma_max (N)':>14} {'seed':>5} {'theta(g=0) (deg)':>17} "
+        f"{'seed':>5} {'theta_crash seed':>17}"
+    ]
+    for r in rows:
+        lines.append(
+            f"{r['mass_kg']:9.2f} {r['gamma_max_n']:14.3f} {r['seed_gamma_max_n']:5.2f} "
+            f"{_fmt(r['theta_at_gamma_zero_deg'], '17.2f')} "
+            f"{r['seed_theta_at_gamma_zero_deg']:5.0f} {r['seed_theta_crash_deg']:17.0f}"
+        )
+    return "\n".join(lines)
+
+
+def format_tune_report(d: dict[str, Any]) -> str:
+    """Render a :func:`tune_report` dict as a few lines of text."""
+    lines = [
+        "Fly-Crane H-infinity gain (Theorem 1, problem (20))",
+        f"  bounds: delta^2 = {d['delta2']:g}, iota^2 = {d['iota2']:g}, "
+        f"rho^2 = {d['rho2']:g}, k_R = {d['k_r']:g} 1/s",
+        f"  k_q   = {d['k_q']:.4f} 1/s",
+        f"  gamma = {d['gamma']:.4f}  (LMI (19) as printed; the proof's coupling gives "
+        f"{d['gamma_proof']:.4f})",
+        f"  solver {d['solver']}: {d['status']}, LMI margin {d['margin']:.2e}",
+    ]
+    if all(abs(d[k] - v) <= 1e-12 * max(1.0, abs(v)) for k, v in FLYCRANE_SEED_BOUNDS.items()):
+        lines += [
+            f"  seed reports k_q = {FLYCRANE_SEED_RESULT['k_q']:g}, "
+            f"gamma = {FLYCRANE_SEED_RESULT['gamma']:g}: "
+            "k_q matches; no gain reaches gamma = 1",
+            "  under (16)-(17) with these bounds (gamma is not reproduced).",
+        ]
+    return "\n".join(lines)
