@@ -5,12 +5,17 @@ calls ``mj_step`` and ``mj_getState`` on the raw ``MjModel``/``MjData`` pointers
 installed ``mujoco`` package, so that one env step is one Python call. This module is the
 only place that knows how: it loads the package's shared library, declares the functions
 by symbol name (so numba can cache the kernels), and turns integer addresses into
-pointers.
+pointers. On import it also drops the package's numba cache when another MuJoCo (or
+numba) wrote it (:func:`invalidate_stale_numba_cache`): numba's cache does not key on
+the library that the compiled kernels call into.
 """
 
 from __future__ import annotations
 
+import hashlib
 import os
+import sys
+from pathlib import Path
 
 import llvmlite.binding as llvm
 import mujoco
@@ -20,10 +25,141 @@ from numba import types
 from numba.core import cgutils
 from numba.extending import intrinsic
 
+#: Per platform: the library the ``mujoco`` wheel ships for its version, then a pattern.
+_LIBRARY_NAMES = {
+    "linux": ("libmujoco.so.{version}", "libmujoco.so*"),
+    "darwin": ("libmujoco.{version}.dylib", "libmujoco*.dylib"),
+    "win32": ("mujoco.dll", "mujoco*.dll"),
+}
+#: Name of the file that records which MuJoCo and numba built a folder's numba cache.
+CACHE_STAMP_NAME = "multilift-numba-abi.txt"
+# As imported (not resolved): numba names the cache folders after the modules' paths.
+_PACKAGE_DIR = Path(os.path.abspath(__file__)).parents[2]
+
+
+def find_mujoco_library(package_dir: str | os.PathLike[str] | None = None,
+                        version: str | None = None, platform: str | None = None) -> str:
+    """The path of the MuJoCo shared library that the installed ``mujoco`` package ships.
+
+    Args:
+        package_dir: Folder of the ``mujoco`` package (default: the imported one's).
+        version: MuJoCo version (default: ``mujoco.__version__``).
+        platform: ``sys.platform`` value (default: this one's).
+
+    Returns:
+        The library's path: the one named for ``version`` if present, else the only file
+        matching the platform's pattern.
+
+    Raises:
+        ImportError: No such file in ``package_dir``, or several and none named for
+            ``version``.
+    """
+    folder = Path(package_dir if package_dir is not None else os.path.dirname(mujoco.__file__))
+    version = mujoco.__version__ if version is None else version
+    platform = sys.platform if platform is None else platform
+    key = ("win32" if platform.startswith(("win", "cygwin", "msys")) else
+           "darwin" if platform == "darwin" else "linux")
+    exact, pattern = _LIBRARY_NAMES[key]
+    exact = exact.format(version=version)
+    if (folder / exact).is_file():
+        return str(folder / exact)
+    found = sorted(str(p) for p in folder.glob(pattern) if p.is_file())
+    if len(found) == 1:
+        return found[0]
+    if not found:
+        raise ImportError(f"MuJoCo's shared library not found: looked for {exact} (or "
+                          f"{pattern}) in {folder}, the folder of the installed mujoco "
+                          f"{version} package; reinstall mujoco (pip install mujoco)")
+    raise ImportError(f"no {exact} in {folder}, and several files match {pattern}: "
+                      f"{[os.path.basename(f) for f in found]}; reinstall mujoco")
+
+
+def _source_dirs(package_dir: Path) -> list[Path]:
+    """The package's folders of modules: ``package_dir`` and its sub-packages."""
+    dirs, todo = [], [package_dir]
+    while todo:
+        folder = todo.pop()
+        dirs.append(folder)
+        try:
+            todo.extend(sub for sub in folder.iterdir() if sub.name != "__pycache__"
+                        and (sub / "__init__.py").is_file())
+        except OSError:
+            continue
+    return dirs
+
+
+def numba_cache_dirs(package_dir: str | os.PathLike[str] | None = None) -> list[Path]:
+    """The existing folders where numba may keep the cache of the package's functions.
+
+    For each module folder: its ``__pycache__`` (numba's in-tree cache), and the folder
+    numba uses under ``numba.config.CACHE_DIR`` (``NUMBA_CACHE_DIR``) or the user-wide
+    cache directory when that one is not writable (an install in site-packages).
+    """
+    from numba.core import caching, config
+
+    roots = [config.CACHE_DIR] if config.CACHE_DIR else []
+    try:
+        from numba.misc.appdirs import AppDirs
+
+        roots.append(AppDirs(appname="numba", appauthor=False).user_cache_dir)
+    except Exception:  # an older or newer numba: no user-wide folder then
+        pass
+    locator = getattr(caching, "_CacheLocator", None)
+    out = []
+    for folder in _source_dirs(Path(package_dir) if package_dir else _PACKAGE_DIR):
+        init = str(folder / "__init__.py")
+        if locator is not None:
+            sub = locator.get_suitable_cache_subpath(init)
+        else:  # numba's scheme: the folder's name and the SHA-1 of its absolute path
+            path = os.path.dirname(os.path.abspath(init))
+            sub = f"{os.path.basename(path)}_{hashlib.sha1(path.encode()).hexdigest()}"
+        out += [folder / "__pycache__"] + [Path(root) / sub for root in roots]
+    return [d for d in out if d.is_dir()]
+
+
+def invalidate_stale_numba_cache(package_dir: str | os.PathLike[str] | None = None,
+                                 stamp: str | None = None) -> list[str]:
+    """Delete the package's numba cache files that another MuJoCo or numba compiled.
+
+    The compiled kernels bake in MuJoCo's enum values, struct layouts and symbols, which
+    numba's cache does not key on. Each cache folder keeps a stamp file
+    (:data:`CACHE_STAMP_NAME`) with the versions that wrote it; where it differs from
+    ``stamp`` (or is missing), the folder's ``*.nbi``/``*.nbc`` files are deleted and the
+    stamp rewritten. A folder that cannot be written is skipped (never an error).
+
+    Args:
+        package_dir: The package's root folder (default: this package's).
+        stamp: What the stamp must say (default: the running MuJoCo and numba versions).
+
+    Returns:
+        The deleted files.
+    """
+    stamp = f"mujoco {mujoco.__version__}\nnumba {nb.__version__}\n" if stamp is None else stamp
+    removed = []
+    for folder in numba_cache_dirs(package_dir):
+        marker = folder / CACHE_STAMP_NAME
+        try:
+            try:
+                if marker.read_text() == stamp:
+                    continue
+            except FileNotFoundError:
+                pass
+            for path in folder.iterdir():
+                if path.suffix in (".nbi", ".nbc"):
+                    path.unlink(missing_ok=True)
+                    removed.append(str(path))
+            tmp = folder / f"{CACHE_STAMP_NAME}.{os.getpid()}.tmp"
+            tmp.write_text(stamp)
+            os.replace(tmp, marker)
+        except OSError:  # read-only install, or a race with another process: skip
+            continue
+    return removed
+
+
+# Before any cached kernel of the package is loaded (they load at their first call).
+invalidate_stale_numba_cache()
 # MuJoCo's C mj_step, resolved by symbol name so that numba can cache the kernels.
-llvm.load_library_permanently(
-    os.path.join(os.path.dirname(mujoco.__file__), f"libmujoco.so.{mujoco.__version__}")
-)
+llvm.load_library_permanently(find_mujoco_library())
 mj_step = types.ExternalFunction("mj_step", types.void(types.voidptr, types.voidptr))
 mj_get_state = types.ExternalFunction(
     "mj_getState", types.void(types.voidptr, types.voidptr, types.voidptr, types.intc)
