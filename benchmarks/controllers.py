@@ -17,9 +17,17 @@ The table gives the median, 10th and 99th percentile of one call, the control ra
 core sustains at the median (1 / median) and at the 99th percentile, and the same for
 ``ControllerPolicy.predict`` (compute plus the action normalisation the runner adds).
 
+A second table times the batched call (issue 17): for N = ``--sizes`` copies, N
+recorded pairs are stacked into one batched measurement (arrays (N, ...)) and reference
+(pos, vel, acc (N, k)), and ``compute`` on the batch is timed against N single calls
+on the same copies, alternating, ``--repeats`` times; the table gives the median µs per
+call and per copy of each, and their ratio. The batched result is checked equal to the
+single calls first.
+
 Usage::
 
     python benchmarks/controllers.py [--calls 20000] [--block 500] [--record 300]
+        [--sizes 1,8,64,256] [--repeats 15]
 """
 
 from __future__ import annotations
@@ -37,6 +45,7 @@ import numpy as np
 
 import multilift  # noqa: F401
 from multilift.controllers.registry import get_controller_spec
+from multilift.envs.models.reference import Reference
 from multilift.evaluation.policies import ControllerPolicy
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
@@ -82,12 +91,63 @@ def time_block(fn: Callable[[Any, Any], Any], pairs: list, start: int, k: int,
         out.append(clock() - t0)
 
 
+def stack_pairs(pairs: list, start: int, n: int) -> tuple[dict, Reference]:
+    """N consecutive recorded pairs as one batched measurement and reference."""
+    chosen = [pairs[(start + e) % len(pairs)] for e in range(n)]
+    keys = chosen[0][0].keys()
+    meas = {k: np.stack([np.asarray(m[k], dtype=float) for m, _ in chosen]) for k in keys}
+    refs = [r for _, r in chosen]
+    ref = Reference(np.array([r.time for r in refs]), *(np.stack([getattr(r, f) for r in refs])
+                                                         for f in ("pos", "vel", "acc")))
+    return meas, ref
+
+
+def time_batched(cases: dict, sizes: list[int], repeats: int) -> None:
+    """Print µs per call and per copy, N single calls against one batched call."""
+    print(f"\nBatched compute: median of {repeats} alternating repeats; single = N calls "
+          "on the N copies one by one, batched = one call on (N, ...) arrays\n")
+    print("| controller | N | single µs per step (N calls) | single µs per copy | "
+          "batched µs per call | batched µs per copy | speed-up |")
+    print("|---|--:|--:|--:|--:|--:|--:|")
+    clock = time.perf_counter_ns
+    for name, case in cases.items():
+        pairs, compute = case[2], case[5]
+        for n in sizes:
+            meas, ref = stack_pairs(pairs, 0, n)
+            singles = [pairs[e % len(pairs)] for e in range(n)]
+            expected = np.stack([compute(m, r) for m, r in singles])
+            got = compute(meas, ref)
+            if not np.allclose(got, expected, rtol=0, atol=1e-12):
+                raise RuntimeError(f"{name}: batched N={n} differs from the single calls")
+            inner = max(1, 2048 // n)  # calls per timing, so each lasts about a millisecond
+            t_single, t_batch = [], []
+            for _ in range(repeats):
+                t0 = clock()
+                for _ in range(max(1, inner // 8)):
+                    for m, r in singles:
+                        compute(m, r)
+                t_single.append((clock() - t0) / max(1, inner // 8) / 1e3)
+                t0 = clock()
+                for _ in range(inner):
+                    compute(meas, ref)
+                t_batch.append((clock() - t0) / inner / 1e3)
+            single, batch = float(np.median(t_single)), float(np.median(t_batch))
+            print(f"| {name} | {n} | {single:,.1f} | {single / n:.2f} | {batch:,.1f} | "
+                  f"{batch / n:.2f} | {single / batch:.1f}x |")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n", 1)[0])
     parser.add_argument("--calls", type=int, default=20000, help="timed calls per controller")
     parser.add_argument("--block", type=int, default=500, help="calls per alternating block")
     parser.add_argument("--record", type=int, default=300,
                         help="closed-loop steps recorded as inputs")
+    parser.add_argument("--sizes", default="1,8,64,256",
+                        help="batch sizes N for the batched table (comma separated)")
+    parser.add_argument("--repeats", type=int, default=15,
+                        help="repeats per batch size (median reported)")
+    parser.add_argument("--batched-only", action="store_true",
+                        help="skip the per-call table, print only the batched one")
     args = parser.parse_args()
     print(describe())
     cases = {}
@@ -109,6 +169,11 @@ def main() -> None:
         timings[(name, "predict")] = []
         cases[name] = cases[name] + (ctrl.compute, predict_like)
         time_block(ctrl.compute, pairs, 0, 200, [])  # warm-up
+    time_batched(cases, [int(n) for n in args.sizes.split(",")], args.repeats)
+    if args.batched_only:
+        for case in cases.values():
+            case[0].close()
+        return
     done = 0
     while done < args.calls:
         k = min(args.block, args.calls - done)

@@ -24,7 +24,7 @@ from numpy.typing import NDArray
 from pydantic import AfterValidator, BeforeValidator, PositiveFloat, ValidationError
 
 from multilift.configs.schema import StrictModel, validation_error_to_value_error
-from multilift.controllers.base import Controller, Measurement
+from multilift.controllers.base import Controller, Measurement, batch_inputs
 from multilift.envs.models.acts import ACTSModel, state_error
 from multilift.envs.models.reference import Reference
 
@@ -32,6 +32,8 @@ from multilift.envs.models.reference import Reference
 GAIN_BLOCKS = {"position": 3, "angles": 6}
 _N_STATE = sum(GAIN_BLOCKS.values())
 _GAINS_FILE = "controllers/acts_backstepping.yaml"
+#: Measurement keys the controller reads and their per-copy shapes.
+MEASURED = {"quad_pos": (3, 3), "quad_vel": (3, 3), "load_pos": (3,), "load_vel": (3,)}
 
 
 def _expand_block(value: Any, block: str) -> Any:
@@ -103,6 +105,9 @@ def default_gains() -> dict[str, Any]:
 class ACTSBackstepping(Controller):
     """Backstepping on the ACTS inverse dynamic model; outputs thrust vectors (3, 3), N.
 
+    ``compute`` also takes N copies at once (arrays with a leading batch axis) and
+    returns (N, 3, 3); see :meth:`compute`.
+
     Args:
         model: The nominal model the controller believes (may differ from the simulator).
         gains: The outer-loop gains.
@@ -138,31 +143,29 @@ class ACTSBackstepping(Controller):
     def compute(self, measurement: Measurement, reference: Reference) -> NDArray[np.float64]:
         """Thrust vectors f_i^d (3, 3), N, world frame, from the measured state.
 
+        Batched over N copies: every measured array with a leading axis N and the
+        reference's pos, vel and acc (N, 9) give (N, 3, 3); one copy is the batch N = 1.
+
         Args:
             measurement: ``quad_pos`` (3, 3) m, ``quad_vel`` (3, 3) m/s, ``load_pos`` (3,)
-                m, ``load_vel`` (3,) m/s, world frame.
-            reference: Desired X (9,), m and rad, with its rates (m/s, rad/s) and
-                accelerations (m/s^2, rad/s^2).
+                m, ``load_vel`` (3,) m/s, world frame (each with a leading N if batched).
+            reference: Desired X (9,) or (N, 9), m and rad, with its rates (m/s, rad/s)
+                and accelerations (m/s^2, rad/s^2).
 
         Raises:
-            ValueError: on a missing measurement, wrong shapes, or a singular configuration.
+            ValueError: on a missing measurement, wrong shapes (naming the field), or a
+                singular configuration (naming the copy when batched).
         """
-        missing = {"quad_pos", "quad_vel", "load_pos", "load_vel"} - set(measurement)
+        missing = set(MEASURED) - set(measurement)
         if missing:
             raise ValueError(f"measurement lacks {sorted(missing)}")
+        inputs = batch_inputs(measurement, MEASURED, reference, _N_STATE,
+                              reference_groups=(("vel", "acc"), ("pos",)))
+        m = inputs.measurement
         X, X_dot = self.model.state_from_positions(
-            measurement["quad_pos"],
-            measurement["quad_vel"],
-            measurement["load_pos"],
-            measurement["load_vel"],
+            m["quad_pos"], m["quad_vel"], m["load_pos"], m["load_vel"]
         )
-        vel_d, acc_d = (np.asarray(v, dtype=float) for v in (reference.vel, reference.acc))
-        if vel_d.shape != (_N_STATE,) or acc_d.shape != (_N_STATE,):
-            raise ValueError(
-                f"reference vel and acc must have shape ({_N_STATE},), "
-                f"got {vel_d.shape} and {acc_d.shape}"
-            )
-        e = state_error(reference.pos, X)
+        e = state_error(inputs.pos, X)
         # Seed, Backstepping Controller: f^d = D (Xdd_d + k_D e_dot + k_P e) + G.
-        X_ddot = acc_d + self._k_d * (vel_d - X_dot) + self._k_p * e
-        return self.model.inverse_dynamics(X, X_dot, X_ddot)
+        X_ddot = inputs.acc + self._k_d * (inputs.vel - X_dot) + self._k_p * e
+        return inputs.unbatch(self.model.inverse_dynamics(X, X_dot, X_ddot))

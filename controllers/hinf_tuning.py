@@ -203,10 +203,13 @@ def _solve(
     eps: float,
     solver: str,
     k_q: float | None = None,
+    gamma_max: float | None = None,
 ) -> tuple[str, dict[str, Any]]:
     """Solve (20), or min gamma^2 at a fixed k_q (q_k = k_q q), for (status, values).
 
     The strict inequalities are imposed with a margin: (16) >= eps I, (17) <= -eps I.
+    ``gamma_max`` adds gamma^2 <= gamma_max^2, so the problem is infeasible when no
+    solution reaches that gain.
     """
     names = ("P", "F1", "F2", "G1", "G2")
     eye: Any
@@ -223,6 +226,8 @@ def _solve(
     constraints = [m16 >> eps * np.eye(m16.shape[0]), m17 << -eps * np.eye(m17.shape[0])]
     if k_q is not None:
         constraints.append(q_k == k_q * q)
+    if gamma_max is not None:
+        constraints.append(gamma2 <= gamma_max**2)
     problem = cp.Problem(cp.Minimize(gamma2), constraints)
     problem.solve(solver=solver)
     if problem.status not in _SOLVED:
@@ -368,6 +373,35 @@ def certify_gain(
         )
         raise InfeasibleBoundsError(msg, "(17)", "k_q")
     raise _infeasible_error(bounds, float(k_r), eps, solver)
+
+
+def gamma_is_certified(
+    gamma: float,
+    delta2: float,
+    iota2: float,
+    rho2: float,
+    k_r: float,
+    *,
+    eps: float = 1e-6,
+    solver: str = "CLARABEL",
+) -> bool:
+    """Whether (16)-(17) (LMI (19) as printed) hold with gain ``gamma`` for some k_q.
+
+    A feasibility problem of its own: the LMIs with gamma^2 <= ``gamma``^2 and k_q free
+    (q and q_k both variables), solved and then checked in numpy; it does not read the
+    optimum of :func:`tune_hinf_gain`.
+
+    Raises:
+        ValueError: for a non-positive ``gamma`` or bad bounds (naming the argument).
+    """
+    if not np.isfinite(gamma) or gamma <= 0:
+        raise ValueError(f"gamma must be finite and > 0, got {gamma!r}")
+    bounds = _check_inputs(delta2, iota2, rho2, k_r)
+    status, values = _solve(bounds, float(k_r), "scalar", eps, solver, gamma_max=float(gamma))
+    if not values:
+        return False
+    result = _result(values, status, solver, bounds, float(k_r))
+    return result.verified and result.gamma <= gamma * (1.0 + 1e-6)
 
 
 # ------------------------------------------------------------------- bounds (21)

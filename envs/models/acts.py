@@ -32,6 +32,7 @@ from multilift.envs.models.acts_geometry import (  # the geometry, re-exported h
     _array,
     _check_cables_not_coplanar,
     _check_cables_not_vertical,
+    _copy_prefix,
     _trailing,
     cable_angles,
     cable_frames,
@@ -41,7 +42,11 @@ from multilift.envs.models.acts_geometry import (  # the geometry, re-exported h
     wrench_matrix_inverse,
 )
 from multilift.envs.models.cable_system import CableSystemModel
-from multilift.envs.models.compiled_coordinates import acts_coordinates_rows
+from multilift.envs.models.compiled_coordinates import (
+    acts_coordinates_rows,
+    acts_dynamics_terms_rows,
+    acts_inverse_dynamics_rows,
+)
 
 FloatArray = NDArray[np.float64]
 _STACKED_EYE = np.tile(np.eye(3), (3, 1))  # d x_i / d x_p for each quadrotor
@@ -211,7 +216,8 @@ class ACTSModel:
             vertical = np.flatnonzero(np.hypot(r[:, 0], r[:, 1])
                                       < SINGULAR_TOL * np.linalg.norm(r, axis=1))
             raise ValueError(
-                f"cable(s) {(vertical + 1).tolist()} vertical (sin(theta) = 0): phi is "
+                f"{_copy_prefix(bad, batch)}cable(s) {(vertical + 1).tolist()} vertical "
+                "(sin(theta) = 0): phi is "
                 "undefined and the kinematic Jacobian J is singular"
             )
         return X, X_dot
@@ -349,6 +355,10 @@ class ACTSModel:
         controller. Here G_total = -G - T_g absorbs both signs, so f = D Xddot + G_total
         everywhere (with b = -J c, J^{-1} b = -c).
 
+        Batched: X, X_dot (..., 9) and external_force (..., 3) (broadcast) give
+        D (..., 9, 9) and G_total (..., 9), copy by copy, through the compiled closed
+        form :func:`~multilift.envs.models.compiled_coordinates.acts_dynamics_terms`.
+
         Args:
             X: State (9,), m and rad.
             X_dot: State rate (9,), m/s and rad/s.
@@ -359,18 +369,41 @@ class ACTSModel:
             G_total (9,) in N.
 
         Raises:
-            ValueError: when the cables are coplanar (W singular).
+            ValueError: when the cables are coplanar (W singular), naming the copy.
         """
-        X = _array(X, (9,), "X")
-        frames = cable_frames(X[3:])
-        W_inv = wrench_matrix_inverse(frames.u)
-        m_q = np.repeat(self.quad_mass, 3)  # the diagonal of M_Q
-        D = m_q[:, None] * self._jacobian_inverse(frames) + self._tension_acceleration_matrix(
-            frames.u, W_inv)
-        g_stack = np.tile(self.g_vec, 3)
-        G_total = m_q * (self._c(frames, _array(X_dot, (9,), "X_dot")) - g_stack) - (
-            self._tension_gravity_term(frames.u, W_inv, external_force))
-        return D, G_total
+        batch, (X, X_dot, w_e) = self._rows(X, X_dot, external_force)
+        D = np.empty((X.shape[0], 9, 9))
+        G_total = np.empty((X.shape[0], 9))
+        self._raise_if_coplanar(acts_dynamics_terms_rows(
+            X, X_dot, w_e, self.quad_mass, self.lengths, self.load_mass, self.gravity, D,
+            G_total), batch)
+        return D.reshape(batch + (9, 9)), G_total.reshape(batch + (9,))
+
+    def _rows(self, X: ArrayLike, X_dot: ArrayLike, external_force: ArrayLike | None,
+              *more: ArrayLike) -> tuple[tuple[int, ...], list[FloatArray]]:
+        """Batch shape and C-contiguous rows (B, 9) of X, X_dot, *more, and w_e (B, 3)."""
+        given = (X, X_dot, *more)
+        names = ("X", "X_dot", "X_ddot")[: len(given)]
+        vectors = [_trailing(v, (9,), name) for v, name in zip(given, names, strict=True)]
+        w_e = (np.zeros(3) if external_force is None
+               else _trailing(external_force, (3,), "external_force"))
+        batch = np.broadcast_shapes(*(v.shape[:-1] for v in vectors), w_e.shape[:-1])
+
+        def rows(x: FloatArray) -> FloatArray:
+            if x.shape[:-1] != batch:
+                x = np.broadcast_to(x, batch + x.shape[-1:])
+            return np.ascontiguousarray(x).reshape(-1, x.shape[-1])
+
+        vectors.insert(2, w_e)
+        return batch, [rows(v) for v in vectors]
+
+    @staticmethod
+    def _raise_if_coplanar(bad: int, batch: tuple[int, ...]) -> None:
+        if bad >= 0:
+            raise ValueError(
+                f"{_copy_prefix(bad, batch)}cables are coplanar: the wrench matrix W is "
+                "singular, so the tensions and the kinematic Jacobian J are undefined"
+            )
 
     def inverse_dynamics(
         self,
@@ -381,6 +414,8 @@ class ACTSModel:
     ) -> FloatArray:
         """Thrust vectors f_i v_i (3, 3), N, that produce X_ddot (seed, Dynamic Modelling).
 
+        Batched: inputs (..., 9) (external_force (..., 3)) give thrusts (..., 3, 3).
+
         Args:
             X: State (9,), m and rad.
             X_dot: State rate (9,), m/s and rad/s.
@@ -390,8 +425,12 @@ class ACTSModel:
         Raises:
             ValueError: when the cables are coplanar (W singular).
         """
-        D, G_total = self.dynamics_terms(X, X_dot, external_force)
-        return (D @ _array(X_ddot, (9,), "X_ddot") + G_total).reshape(3, 3)
+        batch, (X, X_dot, w_e, X_ddot) = self._rows(X, X_dot, external_force, X_ddot)
+        thrust = np.empty((X.shape[0], 9))
+        self._raise_if_coplanar(acts_inverse_dynamics_rows(
+            X, X_dot, X_ddot, w_e, self.quad_mass, self.lengths, self.load_mass, self.gravity,
+            thrust), batch)
+        return thrust.reshape(batch + (3, 3))
 
     def forward_dynamics(
         self,

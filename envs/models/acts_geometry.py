@@ -37,30 +37,30 @@ def _trailing(value: ArrayLike, shape: tuple[int, ...], name: str) -> FloatArray
 
 
 def _split_angles(C: ArrayLike) -> tuple[FloatArray, FloatArray]:
-    """Split C = [phi_1, theta_1, ...] (6,) into phi (3,) and theta (3,), rad."""
-    angles = _array(C, (6,), "C")
-    return angles[0::2], angles[1::2]
+    """Split C = [phi_1, theta_1, ...] (..., 6) into phi (..., 3) and theta (..., 3), rad."""
+    angles = _trailing(C, (6,), "C")
+    return angles[..., 0::2], angles[..., 1::2]
 
 
 def state_error(X_d: ArrayLike, X: ArrayLike) -> FloatArray:
-    """Tracking error e = X_d - X (9,), with the azimuth errors wrapped to (-pi, pi].
+    """Tracking error e = X_d - X (..., 9), with the azimuth errors wrapped to (-pi, pi].
 
     Args:
-        X_d: Desired coordinates [x_p (m), C (rad)] (9,).
-        X: Actual coordinates (9,).
+        X_d: Desired coordinates [x_p (m), C (rad)] (9,) or a batch (..., 9).
+        X: Actual coordinates (9,) or (..., 9), broadcast against ``X_d``.
 
     Returns:
-        The error (9,): m for the load position, rad for the cable angles.
+        The error (..., 9): m for the load position, rad for the cable angles.
     """
-    e = _array(X_d, (9,), "X_d") - _array(X, (9,), "X")
-    e[3::2] = wrap_angle(e[3::2])
+    e = _trailing(X_d, (9,), "X_d") - _trailing(X, (9,), "X")
+    e[..., 3::2] = wrap_angle(e[..., 3::2])
     return e
 
 
 class CableFrames(NamedTuple):
     """Each cable's unit vector u_i and its first and second angle derivatives.
 
-    Every field is (3, 3), one row per cable: u, du/dphi, du/dtheta, d2u/dphi2,
+    Every field is (..., 3, 3), one row per cable: u, du/dphi, du/dtheta, d2u/dphi2,
     d2u/dtheta2, d2u/dphi dtheta.
     """
 
@@ -73,10 +73,10 @@ class CableFrames(NamedTuple):
 
 
 def cable_frames(C: ArrayLike) -> CableFrames:
-    """:class:`CableFrames` of the cable angles C (6,), from one set of sines and cosines."""
+    """:class:`CableFrames` of the cable angles C (..., 6), from one set of sines and cosines."""
     phi, theta = _split_angles(C)
     cp, sp, ct, st = np.cos(phi), np.sin(phi), np.cos(theta), np.sin(theta)
-    zero = np.zeros(3)
+    zero = np.zeros_like(cp)
     rows = np.array([
         [cp * st, sp * st, ct],  # u
         [-sp * st, cp * st, zero],  # du/dphi
@@ -84,19 +84,20 @@ def cable_frames(C: ArrayLike) -> CableFrames:
         [-cp * st, -sp * st, zero],  # d2u/dphi2
         [-cp * st, -sp * st, -ct],  # d2u/dtheta2
         [-sp * ct, cp * ct, zero],  # d2u/dphi dtheta
-    ]).transpose(0, 2, 1)
+    ])  # (6 fields, 3 components, ..., 3 cables)
+    rows = np.moveaxis(rows, 1, -1)
     return CableFrames(*rows)
 
 
 def unit_vectors(C: ArrayLike) -> FloatArray:
-    """Cable unit vectors u_i from the load to quadrotor i, one per row (3, 3).
+    """Cable unit vectors u_i from the load to quadrotor i, one per row (..., 3, 3).
 
     Args:
-        C: Cable angles [phi_1, theta_1, phi_2, theta_2, phi_3, theta_3] (6,), rad.
+        C: Cable angles [phi_1, theta_1, phi_2, theta_2, phi_3, theta_3] (..., 6), rad.
     """
     phi, theta = _split_angles(C)
     st = np.sin(theta)
-    return np.stack([np.cos(phi) * st, np.sin(phi) * st, np.cos(theta)], axis=1)
+    return np.stack([np.cos(phi) * st, np.sin(phi) * st, np.cos(theta)], axis=-1)
 
 
 def cable_angles(quad_pos: ArrayLike, load_pos: ArrayLike) -> FloatArray:
@@ -118,8 +119,8 @@ def cable_angles(quad_pos: ArrayLike, load_pos: ArrayLike) -> FloatArray:
 
 
 def wrench_matrix(C: ArrayLike) -> FloatArray:
-    """Wrench matrix W = [u_1 u_2 u_3] (3, 3) of the point-mass load (seed, load dynamics)."""
-    return unit_vectors(C).T
+    """Wrench matrix W = [u_1 u_2 u_3] (..., 3, 3) of the point-mass load (seed, load dynamics)."""
+    return np.swapaxes(unit_vectors(C), -1, -2)
 
 
 def _check_cables_not_vertical(C: ArrayLike) -> None:
@@ -138,16 +139,26 @@ def _check_cables_not_coplanar(C: ArrayLike) -> None:
     wrench_matrix_inverse(unit_vectors(C))
 
 
+def _copy_prefix(flat_index: int, batch: tuple[int, ...]) -> str:
+    """``"copy e: "`` naming a batch element for an error message; ``""`` unbatched."""
+    if not batch:
+        return ""
+    index = tuple(int(i) for i in np.unravel_index(flat_index, batch))
+    return f"copy {index[0] if len(index) == 1 else index}: "
+
+
 def wrench_matrix_inverse(u: FloatArray) -> FloatArray:
-    """W^{-1} (3, 3) of the cable unit vectors u (rows, (3, 3)).
+    """W^{-1} (..., 3, 3) of the cable unit vectors u (rows, (..., 3, 3)).
 
     Raises:
-        ValueError: when the cables are coplanar (W singular).
+        ValueError: when the cables are coplanar (W singular), naming the first such copy.
     """
-    W = u.T
-    if abs(np.linalg.det(W)) < SINGULAR_TOL:
+    W = np.swapaxes(u, -1, -2)
+    singular = np.abs(np.linalg.det(W)) < SINGULAR_TOL
+    if np.any(singular):
+        where = _copy_prefix(int(np.flatnonzero(singular)[0]), W.shape[:-2])
         raise ValueError(
-            "cables are coplanar: the wrench matrix W is singular, so the tensions "
+            f"{where}cables are coplanar: the wrench matrix W is singular, so the tensions "
             "and the kinematic Jacobian J are undefined"
         )
     return np.linalg.inv(W)

@@ -161,3 +161,122 @@ def flycrane_coordinates_rows(
                                     rot[b], omega[b], base, normals, q[b], q_dot[b]) and bad < 0:
             bad = b
     return bad
+
+
+@nb.njit(inline="always", **_JIT)
+def acts_dynamics_terms(
+    X: np.ndarray, X_dot: np.ndarray, external_force: np.ndarray, quad_mass: np.ndarray,
+    lengths: np.ndarray, load_mass: float, gravity: float, D: np.ndarray, G: np.ndarray,
+) -> bool:
+    """ACTS inverse dynamic model f = D Xddot + G_total, one copy (ACTS seed, IDM).
+
+    The closed form of :meth:`~multilift.envs.models.acts.ACTSModel.dynamics_terms`:
+    D = M_Q J^{-1} + T_xddp and G_total = M_Q (c - [g; g; g]) - T_g, with the rows of
+    W^{-1} = [u_1 u_2 u_3]^{-1} the cross products (u_j x u_k) / det W.
+
+    Args:
+        X: State [x_p, C] (9,), m and rad.
+        X_dot: State rate (9,), m/s and rad/s.
+        external_force: External force w_e on the load (3,), N.
+        quad_mass: Quadrotor masses (3,), kg.
+        lengths: Cable lengths (3,), m.
+        load_mass: Load mass, kg.
+        gravity: Gravity magnitude, m/s^2 (along -z).
+        D: Output D (9, 9), kg (kg m on the angle columns).
+        G: Output G_total (9,), N.
+
+    Returns:
+        False if the cables are coplanar (|det W| < SINGULAR_TOL; D and G not written).
+    """
+    u = np.empty((3, 3))
+    u_phi = np.empty((3, 3))
+    u_theta = np.empty((3, 3))
+    acc = np.empty((3, 3))  # the velocity term of l_i uddot_i, without l_i
+    for i in range(3):
+        phi, theta = X[3 + 2 * i], X[4 + 2 * i]
+        cp, sp, ct, st = np.cos(phi), np.sin(phi), np.cos(theta), np.sin(theta)
+        pd, td = X_dot[3 + 2 * i], X_dot[4 + 2 * i]
+        u[i, 0], u[i, 1], u[i, 2] = cp * st, sp * st, ct
+        u_phi[i, 0], u_phi[i, 1], u_phi[i, 2] = -sp * st, cp * st, 0.0
+        u_theta[i, 0], u_theta[i, 1], u_theta[i, 2] = cp * ct, sp * ct, -st
+        # d2u/dphi2 = [-cp st, -sp st, 0], d2u/dtheta2 = [-cp st, -sp st, -ct],
+        # d2u/dphi dtheta = [-sp ct, cp ct, 0].
+        acc[i, 0] = -cp * st * pd * pd - cp * st * td * td - 2.0 * sp * ct * pd * td
+        acc[i, 1] = -sp * st * pd * pd - sp * st * td * td + 2.0 * cp * ct * pd * td
+        acc[i, 2] = -ct * td * td
+    # W = [u_1 u_2 u_3]; row i of W^{-1} is (u_j x u_k) / det W, (i, j, k) cyclic.
+    w_inv = np.empty((3, 3))
+    for i in range(3):
+        j, k = (i + 1) % 3, (i + 2) % 3
+        w_inv[i, 0] = u[j, 1] * u[k, 2] - u[j, 2] * u[k, 1]
+        w_inv[i, 1] = u[j, 2] * u[k, 0] - u[j, 0] * u[k, 2]
+        w_inv[i, 2] = u[j, 0] * u[k, 1] - u[j, 1] * u[k, 0]
+    det = u[0, 0] * w_inv[0, 0] + u[0, 1] * w_inv[0, 1] + u[0, 2] * w_inv[0, 2]
+    if abs(det) < SINGULAR_TOL:
+        return False
+    for i in range(3):
+        for b in range(3):
+            w_inv[i, b] /= det
+    # Load: m_p g + w_e, g = [0, 0, -g]; the static tensions t_i = (W^{-1} (m_p g + w_e))_i.
+    load0 = external_force[0]
+    load1 = external_force[1]
+    load2 = -load_mass * gravity + external_force[2]
+    for i in range(3):
+        m_i, l_i = quad_mass[i], lengths[i]
+        t_i = w_inv[i, 0] * load0 + w_inv[i, 1] * load1 + w_inv[i, 2] * load2
+        for a in range(3):
+            row = 3 * i + a
+            for col in range(9):
+                D[row, col] = 0.0
+            for b in range(3):
+                D[row, b] = load_mass * u[i, a] * w_inv[i, b]
+            D[row, a] += m_i
+            D[row, 3 + 2 * i] = m_i * l_i * u_phi[i, a]
+            D[row, 4 + 2 * i] = m_i * l_i * u_theta[i, a]
+            g_a = -gravity if a == 2 else 0.0
+            G[row] = m_i * (l_i * acc[i, a] - g_a) - u[i, a] * t_i
+    return True
+
+
+@nb.njit(**_JIT)
+def acts_dynamics_terms_rows(
+    X: np.ndarray, X_dot: np.ndarray, external_force: np.ndarray, quad_mass: np.ndarray,
+    lengths: np.ndarray, load_mass: float, gravity: float, D: np.ndarray, G: np.ndarray,
+) -> int:
+    """:func:`acts_dynamics_terms` over B rows ((B, 9), (B, 3) in; (B, 9, 9), (B, 9) out).
+
+    Returns the first row with coplanar cables, or -1.
+    """
+    bad = -1
+    for b in range(X.shape[0]):
+        if not acts_dynamics_terms(X[b], X_dot[b], external_force[b], quad_mass, lengths,
+                                   load_mass, gravity, D[b], G[b]) and bad < 0:
+            bad = b
+    return bad
+
+
+@nb.njit(**_JIT)
+def acts_inverse_dynamics_rows(
+    X: np.ndarray, X_dot: np.ndarray, X_ddot: np.ndarray, external_force: np.ndarray,
+    quad_mass: np.ndarray, lengths: np.ndarray, load_mass: float, gravity: float,
+    thrust: np.ndarray,
+) -> int:
+    """Thrust f = D Xddot + G_total (B, 9), N, of B rows of X, X_dot, X_ddot (B, 9), w_e (B, 3).
+
+    Returns the first row with coplanar cables (its thrust left unwritten), or -1.
+    """
+    bad = -1
+    D = np.empty((9, 9))
+    G = np.empty(9)
+    for b in range(X.shape[0]):
+        if not acts_dynamics_terms(X[b], X_dot[b], external_force[b], quad_mass, lengths,
+                                   load_mass, gravity, D, G):
+            if bad < 0:
+                bad = b
+            continue
+        for row in range(9):
+            f = G[row]
+            for col in range(9):
+                f += D[row, col] * X_ddot[b, col]
+            thrust[b, row] = f
+    return bad

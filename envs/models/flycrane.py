@@ -50,6 +50,7 @@ _Z_AXIS = np.array([0.0, 0.0, 1.0])
 _STACKED_EYE = np.tile(np.eye(3), (N_QUADS, 1))  # d p_Rk / d p_L for each quadrotor
 _AXES = np.eye(3)
 _UNIT = np.eye(3, dtype=int)
+_ZERO_ORDERS = np.zeros(3, dtype=int)  # R itself, as the order-0 "partial" of each factor
 #: Factors of R = Rz(psi) Ry(theta) Rx(phi), left to right, as indices into eta.
 _EULER_FACTOR_ORDER = (2, 1, 0)
 
@@ -62,35 +63,55 @@ def _skew(v: FloatArray) -> FloatArray:
     return np.array([[0.0, -v[2], v[1]], [v[2], 0.0, -v[0]], [-v[1], v[0], 0.0]])
 
 
-def _axis_rotation(axis: int, angle: float) -> FloatArray:
-    """Rotation Rx, Ry or Rz (axis 0, 1, 2) by ``angle`` (rad)."""
+def _copy_prefix(flat_index: int, batch: tuple[int, ...]) -> str:
+    """``"copy e: "`` naming a batch element for an error message; ``""`` unbatched."""
+    if not batch:
+        return ""
+    index = tuple(int(i) for i in np.unravel_index(flat_index, batch))
+    return f"copy {index[0] if len(index) == 1 else index}: "
+
+
+def _axis_rotation(axis: int, angle: ArrayLike) -> FloatArray:
+    """Rotation Rx, Ry or Rz (axis 0, 1, 2) by ``angle`` (rad), scalar or (...,): (..., 3, 3)."""
     c, s = np.cos(angle), np.sin(angle)
-    if axis == 0:
-        return np.array([[1.0, 0.0, 0.0], [0.0, c, -s], [0.0, s, c]])
-    if axis == 1:
-        return np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
-    return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    i, j = [(1, 2), (0, 2), (0, 1)][axis]
+    out = np.zeros(np.shape(c) + (3, 3))
+    out[..., axis, axis] = 1.0
+    out[..., i, i] = c
+    out[..., j, j] = c
+    # Rx, Rz: [[c, -s], [s, c]] on (i, j); Ry: [[c, s], [-s, c]] on (x, z).
+    sign = -1.0 if axis == 1 else 1.0
+    out[..., i, j] = -sign * s
+    out[..., j, i] = sign * s
+    return out
 
 
 def rotation_from_euler(eta: ArrayLike) -> FloatArray:
-    """ZYX Euler angles [phi, theta, psi] (rad) to R = Rz(psi) Ry(theta) Rx(phi)."""
-    phi, theta, psi = np.asarray(eta, dtype=float)
+    """ZYX Euler angles [phi, theta, psi] (..., 3), rad, to R = Rz(psi) Ry(theta) Rx(phi)."""
+    eta = np.asarray(eta, dtype=float)
+    phi, theta, psi = eta[..., 0], eta[..., 1], eta[..., 2]
     return _axis_rotation(2, psi) @ _axis_rotation(1, theta) @ _axis_rotation(0, phi)
 
 
 def euler_from_rotation(rot: ArrayLike) -> FloatArray:
     """Inverse of :func:`rotation_from_euler` on phi, psi in (-pi, pi], |theta| < pi/2.
 
+    Batched: rotations (..., 3, 3) give angles (..., 3).
+
     Raises:
-        ValueError: at the ZYX Euler singularity |theta| = pi/2 (gimbal lock).
+        ValueError: at the ZYX Euler singularity |theta| = pi/2 (gimbal lock), naming
+            the first such copy.
     """
     r = np.asarray(rot, dtype=float)
-    cos_theta = np.hypot(r[0, 0], r[1, 0])
-    if cos_theta < 1e-9:
-        raise ValueError("load orientation is at the ZYX Euler singularity theta = +-90 deg")
-    phi = np.arctan2(r[2, 1], r[2, 2])
-    psi = np.arctan2(r[1, 0], r[0, 0])
-    return np.array([phi, np.arctan2(-r[2, 0], cos_theta), psi])
+    cos_theta = np.hypot(r[..., 0, 0], r[..., 1, 0])
+    locked = cos_theta < 1e-9
+    if np.any(locked):
+        where = _copy_prefix(int(np.flatnonzero(locked)[0]), r.shape[:-2])
+        raise ValueError(f"{where}load orientation is at the ZYX Euler singularity "
+                         "theta = +-90 deg")
+    phi = np.arctan2(r[..., 2, 1], r[..., 2, 2])
+    psi = np.arctan2(r[..., 1, 0], r[..., 0, 0])
+    return np.stack([phi, np.arctan2(-r[..., 2, 0], cos_theta), psi], axis=-1)
 
 
 #: [e_a]x^k for each axis a and order k = 0, 1, 2: (axis, order, 3, 3).
@@ -102,24 +123,25 @@ _SKEW_POWERS = np.array(
 def _factor_derivatives(eta: FloatArray) -> FloatArray:
     """d^k R_a / dx^k = [e_a]x^k R_a(x) of each factor R_a (R_a = exp(x [e_a]x)).
 
-    Returns (axis, order, 3, 3) for axes x, y, z (angles phi, theta, psi) and k = 0..2.
+    Returns (..., axis, order, 3, 3) for axes x, y, z (angles phi, theta, psi) and
+    k = 0..2, for eta (..., 3).
     """
-    rots = np.stack([_axis_rotation(a, eta[a]) for a in range(3)])
-    return _SKEW_POWERS @ rots[:, None]
+    rots = np.stack([_axis_rotation(a, eta[..., a]) for a in range(3)], axis=-3)
+    return _SKEW_POWERS @ rots[..., :, None, :, :]
 
 
 def _euler_partial(factors: FloatArray, orders: FloatArray) -> FloatArray:
-    """Partial derivative of R = Rz Ry Rx of the given orders in (phi, theta, psi)."""
-    out = np.eye(3)
-    for idx in _EULER_FACTOR_ORDER:
-        out = out @ factors[idx, orders[idx]]
+    """Partial derivative (..., 3, 3) of R = Rz Ry Rx of the given orders in (phi, theta, psi)."""
+    out = factors[..., _EULER_FACTOR_ORDER[0], orders[_EULER_FACTOR_ORDER[0]], :, :]
+    for idx in _EULER_FACTOR_ORDER[1:]:
+        out = out @ factors[..., idx, orders[idx], :, :]
     return out
 
 
 def _euler_first_derivatives(eta: FloatArray) -> FloatArray:
-    """dR[m] = dR / d eta_m (3, 3, 3)."""
+    """dR[..., m, :, :] = dR / d eta_m (..., 3, 3, 3) for eta (..., 3)."""
     factors = _factor_derivatives(eta)
-    return np.stack([_euler_partial(factors, _UNIT[m]) for m in range(3)])
+    return np.stack([_euler_partial(factors, _UNIT[m]) for m in range(3)], axis=-3)
 
 
 def _euler_second_derivatives(eta: FloatArray) -> FloatArray:
@@ -152,6 +174,15 @@ def _as_vector(x: ArrayLike, size: int, name: str) -> FloatArray:
     arr = np.asarray(x, dtype=float)
     if arr.shape != (size,) or not np.all(np.isfinite(arr)):
         raise ValueError(f"{name} must be {size} finite numbers, got shape {arr.shape}")
+    return arr
+
+
+def _as_vectors(x: ArrayLike, size: int, name: str) -> FloatArray:
+    """Like :func:`_as_vector` with leading batch dimensions allowed: (..., size)."""
+    arr = np.asarray(x, dtype=float)
+    if arr.ndim == 0 or arr.shape[-1] != size or not np.all(np.isfinite(arr)):
+        raise ValueError(f"{name} must be {size} finite numbers (or a batch (..., {size})), "
+                         f"got shape {arr.shape}")
     return arr
 
 
@@ -267,11 +298,11 @@ class FlyCraneModel:
     # -------------------------------------------------------------------- kinematics
 
     def _pair_points(self, alpha: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
-        """Quadrotor points ^P p_Rk in the load frame and their alpha derivatives (3, 3).
+        """Quadrotor points ^P p_Rk in the load frame and their alpha derivatives (..., 3, 3).
 
         Eq. (1): ^P p_Rk = b_i + l_i R_e(alpha) R_z(beta) e = foot + h (cos a n + sin a z).
         """
-        ca, sa = np.cos(alpha)[:, None], np.sin(alpha)[:, None]
+        ca, sa = np.cos(alpha)[..., None], np.sin(alpha)[..., None]
         h = self._height[:, None]
         radial = ca * self._n + sa * _Z_AXIS
         points = self._foot + h * radial
@@ -288,18 +319,25 @@ class FlyCraneModel:
         return q[POS] + points @ rotation_from_euler(q[EULER]).T
 
     def jacobian(self, q: ArrayLike) -> FloatArray:
-        """Analytic Jacobian J(q) = df/dq (9, 9) of eq. (3); rows grouped by quadrotor."""
-        q = _as_vector(q, Q_DIM, "q")
-        rot = rotation_from_euler(q[EULER])
-        d_rot = _euler_first_derivatives(q[EULER])
-        points, d_points, _ = self._pair_points(q[ALPHA])
-        jac = np.zeros((Q_DIM, Q_DIM))
-        jac[:, POS] = _STACKED_EYE
+        """Analytic Jacobian J(q) = df/dq (9, 9) of eq. (3); rows grouped by quadrotor.
+
+        Batched: q (..., 9) gives J (..., 9, 9), copy by copy.
+        """
+        q = _as_vectors(q, Q_DIM, "q")
+        batch = q.shape[:-1]
+        factors = _factor_derivatives(q[..., EULER])
+        rot = _euler_partial(factors, _ZERO_ORDERS)
+        d_rot = np.stack([_euler_partial(factors, _UNIT[m]) for m in range(3)], axis=-3)
+        points, d_points, _ = self._pair_points(q[..., ALPHA])
+        jac = np.zeros(batch + (Q_DIM, Q_DIM))
+        jac[..., :, POS] = _STACKED_EYE
         # Rows of quadrotor k: dR/d eta_m p_k on the Euler columns, R dp_k/d alpha_k.
-        jac[:, EULER] = np.einsum("mab,kb->kam", d_rot, points).reshape(Q_DIM, 3)
-        moving = d_points @ rot.T
+        # euler[..., m, k, a] = (dR/d eta_m p_k)_a, moved to [..., k, a, m].
+        euler = points[..., None, :, :] @ np.swapaxes(d_rot, -1, -2)
+        jac[..., :, EULER] = np.moveaxis(euler, -3, -1).reshape(batch + (Q_DIM, 3))
+        moving = d_points @ np.swapaxes(rot, -1, -2)
         for k in range(N_QUADS):
-            jac[3 * k: 3 * k + 3, 6 + k] = moving[k]
+            jac[..., 3 * k: 3 * k + 3, 6 + k] = moving[..., k, :]
         return jac
 
     def jacobian_dot(self, q: ArrayLike, q_dot: ArrayLike) -> FloatArray:
@@ -323,7 +361,7 @@ class FlyCraneModel:
     def configuration_from_poses(
         self, quad_pos: ArrayLike, load_pos: ArrayLike, load_rot: ArrayLike
     ) -> FloatArray:
-        """Invert (2): the configuration q (9,) of measured poses.
+        """Invert (2): the configuration q (9,) of measured poses; batch dims allowed.
 
         eta_L comes from R_L (ZYX); alpha_k is the dihedral angle between the load plane
         and the plane through B_i, B_j and the quadrotor, in (-pi, pi]. It is the exact
@@ -332,31 +370,49 @@ class FlyCraneModel:
         perturbed or slack system): only the plane through B_i B_j is used.
 
         Args:
-            quad_pos: Quadrotor positions (3, 3), m, world frame.
-            load_pos: Load position (3,), m, world frame.
-            load_rot: Load rotation matrix (3, 3), load frame to world.
+            quad_pos: Quadrotor positions (3, 3) or (..., 3, 3), m, world frame.
+            load_pos: Load position (3,) or (..., 3), m, world frame.
+            load_rot: Load rotation matrix (3, 3) or (..., 3, 3), load frame to world.
+
+        Returns:
+            q (..., 9), m and rad, for the inputs' common batch shape.
 
         Raises:
             ValueError: on bad shapes, a non-rotation matrix, the Euler singularity, or
-                a quadrotor on the line of its two anchors (alpha undefined).
+                a quadrotor on the line of its two anchors (alpha undefined); batched,
+                naming the first offending copy.
         """
         quads = np.asarray(quad_pos, dtype=float)
-        if quads.shape != (N_QUADS, 3) or not np.all(np.isfinite(quads)):
+        if quads.shape[quads.ndim - 2:] != (N_QUADS, 3) or not np.all(np.isfinite(quads)):
             raise ValueError(f"quad_pos must be (3, 3) finite, got shape {quads.shape}")
-        p_load = _as_vector(load_pos, 3, "load_pos")
+        p_load = _as_vectors(load_pos, 3, "load_pos")
         rot = np.asarray(load_rot, dtype=float)
-        if rot.shape != (3, 3) or not np.abs(rot.T @ rot - _AXES).max() <= 1e-6:
+        if rot.shape[rot.ndim - 2:] != (3, 3):
             raise ValueError("load_rot must be a 3x3 rotation matrix")
-        if np.linalg.det(rot) <= 0:
-            raise ValueError("load_rot must be a proper rotation (det = +1)")
-        rel = (quads - p_load) @ rot - self._base  # R^T (p_R - p_L) - b_i, load frame
-        across, up = np.sum(rel * self._n, axis=1), rel[:, 2]
-        off_line = np.hypot(across, up)
-        if np.any(off_line < 1e-9 * self._height):
-            k = int(np.argmin(off_line / self._height))
-            raise ValueError(f"quadrotor {k} lies on the line of its anchors: alpha undefined")
+        batch = np.broadcast_shapes(quads.shape[:-2], p_load.shape[:-1], rot.shape[:-2])
+        if rot.shape[:-2] != batch:
+            rot = np.broadcast_to(rot, batch + (3, 3))
+        not_rot = ~(np.abs(np.swapaxes(rot, -1, -2) @ rot - _AXES).max(axis=(-2, -1)) <= 1e-6)
+        if np.any(not_rot):
+            where = _copy_prefix(int(np.flatnonzero(not_rot)[0]), batch)
+            raise ValueError(f"{where}load_rot must be a 3x3 rotation matrix")
+        improper = np.linalg.det(rot) <= 0
+        if np.any(improper):
+            where = _copy_prefix(int(np.flatnonzero(improper)[0]), batch)
+            raise ValueError(f"{where}load_rot must be a proper rotation (det = +1)")
+        if p_load.shape[:-1] != batch:
+            p_load = np.broadcast_to(p_load, batch + (3,))
+        # R^T (p_R - p_L) - b_i, load frame.
+        rel = (quads - p_load[..., None, :]) @ rot - self._base
+        across, up = np.sum(rel * self._n, axis=-1), rel[..., 2]
+        off_line = (np.hypot(across, up) / self._height).reshape(-1, N_QUADS)
+        if np.any(off_line < 1e-9):
+            first = int(np.flatnonzero(np.any(off_line < 1e-9, axis=1))[0])
+            k = int(np.argmin(off_line[first]))
+            raise ValueError(f"{_copy_prefix(first, batch)}quadrotor {k} lies on the line of "
+                             "its anchors: alpha undefined")
         alpha = np.arctan2(up, across)
-        return np.concatenate([p_load, euler_from_rotation(rot), alpha])
+        return np.concatenate([p_load, euler_from_rotation(rot), alpha], axis=-1)
 
     def configuration_and_rates(
         self,
