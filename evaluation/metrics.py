@@ -1,4 +1,4 @@
-"""Per-run metrics, named with their units (DESIGN.md "Evaluation").
+"""Per-run metrics, named with their units (README.md, "Evaluation").
 
 A :class:`RunRecorder` collects what each step reports; :meth:`RunRecorder.metrics`
 reduces it. Metrics that do not apply to a system are ``None`` (JSON ``null``).
@@ -103,6 +103,7 @@ class RunRecorder:
         slack = tension < SLACK_TENSION_N
         slack_events = int(np.sum(slack[1:] & ~slack[:-1])) if tension.shape[0] > 1 else 0
         rms_pos = _rms(pos)
+        l2_gain = self.l2_gain_max(skip_s=1.0)
         return {
             "rms_position_error_m": rms_pos,
             "max_position_error_m": float(np.max(pos)) if pos.size else None,
@@ -122,7 +123,11 @@ class RunRecorder:
                             and rms_pos < SUCCESS_RMS_POSITION_M),
             "crashed": self.crashed,
             "crash_time_s": self.crash_time,
-            "hinf_ratio_max": self.l2_gain_max(),
+            # Finite-horizon L2 gain sqrt(int |e_q|^2 / int |w|^2), maximised over t >= 1 s
+            # (see l2_gain_max), not an H-infinity norm: "hinf_ratio_max" is the historical
+            # key, "l2_gain_after_1s" the same value under the name that says what it is.
+            "hinf_ratio_max": l2_gain,
+            "l2_gain_after_1s": l2_gain,
             "wrench_estimation_error": None,
             "duration_s": float(t[-1]) if t.size else 0.0,
             **self.condition_metrics(),
@@ -153,11 +158,17 @@ class RunRecorder:
         return dict(zip(keys, (*run, *plan, *ok), strict=True))
 
     def l2_gain_max(self, skip_s: float = 1.0) -> float | None:
-        """max_t sqrt(int_0^t |e_q|^2 / int_0^t |w|^2): the finite-horizon L2 gain.
+        """The finite-horizon L2 gain of the run, maximised over t >= t_0 + skip_s.
 
-        Theorem 1 of the Fly-Crane seed bounds this by gamma (eq. (15) read in the
-        L2 sense of its proof, eq. (30)); the first ``skip_s`` seconds are left out of
-        the maximum (not of the integrals), where both integrals are near zero.
+        max_t sqrt(int_0^t |e_q|^2 / int_0^t |w|^2), from the disturbance w of (11) to the
+        configuration error e_q of the recorded run, measured on this one signal w and
+        horizon: not the closed loop's induced L2 (H-infinity) gain, which is the supremum
+        of such ratios over all w (for a run starting at e_q = 0 this ratio is at most
+        that). Theorem 1 of the Fly-Crane seed bounds it by gamma (eq. (15) read in the
+        L2 sense of its proof, eq. (30)). The first ``skip_s`` seconds are left out of
+        the maximum (not of the integrals), where both integrals are near zero and their
+        ratio is noise. It is reported as ``l2_gain_after_1s`` (and, under its historical
+        name, ``hinf_ratio_max``) with the default ``skip_s`` = 1 s.
         """
         if not self.eq_norm:
             return None

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from multilift.evaluation.seed_tables import FLYCRANE_SEED_BOUNDS, FLYCRANE_SEED_RESULT
+from multilift.evaluation.seed_tables import FLYCRANE_SEED_BOUNDS
 
 
 def _fmt(value: float | None, spec: str) -> str:
@@ -57,7 +57,11 @@ def format_seed_table(rows: list[dict[str, float | None]]) -> str:
 
 
 def format_tune_report(d: dict[str, Any]) -> str:
-    """Render a :func:`tune_report` dict as a few lines of text."""
+    """Render a :func:`tune_report` dict as a few lines of text.
+
+    Every verdict printed is one of the dict's computed booleans (``k_q_matches_seed``,
+    ``gamma_1_certified``, ``seed_gamma_reproduced``); nothing is inferred from the inputs.
+    """
     lines = [
         "Fly-Crane H-infinity gain (Theorem 1, problem (20))",
         f"  bounds: delta^2 = {d['delta2']:g}, iota^2 = {d['iota2']:g}, "
@@ -67,11 +71,26 @@ def format_tune_report(d: dict[str, Any]) -> str:
         f"{d['gamma_proof']:.4f})",
         f"  solver {d['solver']}: {d['status']}, LMI margin {d['margin']:.2e}",
     ]
-    if all(abs(d[k] - v) <= 1e-12 * max(1.0, abs(v)) for k, v in FLYCRANE_SEED_BOUNDS.items()):
-        lines += [
-            f"  seed reports k_q = {FLYCRANE_SEED_RESULT['k_q']:g}, "
-            f"gamma = {FLYCRANE_SEED_RESULT['gamma']:g}: "
-            "k_q matches; no gain reaches gamma = 1",
-            "  under (16)-(17) with these bounds (gamma is not reproduced).",
-        ]
+    if not d["inputs_are_seed_bounds"]:
+        sb = FLYCRANE_SEED_BOUNDS
+        lines.append(
+            f"  (the seed's numbers are for delta^2 = {sb['delta2']:g}, iota^2 = "
+            f"{sb['iota2']:g}, rho^2 = {sb['rho2']:g}, k_R = {sb['k_r']:g})"
+        )
+    dk = abs(d["k_q"] - d["seed_k_q"])
+    k_q_verdict = (f"<= {d['k_q_tolerance']:g}: matches" if d["k_q_matches_seed"]
+                   else f"> {d['k_q_tolerance']:g}: differs")
+    gamma_verdict = (
+        "some k_q reaches gamma = 1 ((16)-(17) feasible at gamma <= 1)"
+        if d["gamma_1_certified"]
+        else "no k_q reaches gamma = 1 ((16)-(17) infeasible at gamma <= 1)"
+    )
+    lines += [
+        f"  seed reports k_q = {d['seed_k_q']:g}, gamma = {d['seed_gamma']:g}",
+        f"  k_q: |{d['k_q']:.4f} - {d['seed_k_q']:g}| = {dk:.4f} {k_q_verdict}",
+        f"  gamma: {gamma_verdict}",
+        f"  the seed's gamma = {d['seed_gamma']:g} is "
+        + ("reproduced" if d["seed_gamma_reproduced"] else "not reproduced")
+        + f" (the minimum over k_q is {d['gamma']:.4f})",
+    ]
     return "\n".join(lines)

@@ -8,8 +8,14 @@ from __future__ import annotations
 
 from typing import Any
 
-from multilift.controllers.hinf_tuning import tune_hinf_gain
-from multilift.evaluation.seed_tables import FLYCRANE_SEED_BOUNDS
+from multilift.controllers.hinf_tuning import gamma_is_certified, tune_hinf_gain
+from multilift.evaluation.seed_tables import FLYCRANE_SEED_BOUNDS, FLYCRANE_SEED_RESULT
+
+#: The seed prints k_q = 0.38, two decimals: a tuned k_q "matches" it within half a unit
+#: of the last printed digit.
+SEED_K_Q_TOLERANCE = 0.005
+#: Relative tolerance under which the inputs count as the seed's bounds.
+_SAME_INPUT_RTOL = 1e-12
 
 
 def tune_report(
@@ -21,13 +27,23 @@ def tune_report(
     Returns:
         ``k_q`` (1/s), ``gamma`` (LMI (19) as printed), ``gamma_proof`` (gamma / 2, the
         proof's own coupling), the inputs ``delta2``, ``iota2``, ``rho2``, ``k_r``, the
-        LMI scalars ``q`` and ``q_k``, the solver ``status`` and ``solver``, and the
-        numerically checked LMI ``margin``.
+        LMI scalars ``q`` and ``q_k``, the solver ``status`` and ``solver``, the
+        numerically checked LMI ``margin``, and the verdicts, each computed here:
+        ``inputs_are_seed_bounds`` (the inputs equal the seed's Sec. IV values),
+        ``seed_k_q`` and ``seed_gamma`` (what the seed reports), ``k_q_tolerance``
+        (:data:`SEED_K_Q_TOLERANCE`), ``k_q_matches_seed`` (|k_q - seed_k_q| <=
+        k_q_tolerance), ``gamma_1_certified`` (whether (16)-(17) are feasible with
+        gamma <= 1 for some k_q, a feasibility problem solved apart from (20)) and
+        ``seed_gamma_reproduced`` (``gamma_1_certified`` and gamma within 1% of the
+        seed's).
 
     Raises:
         InfeasibleBoundsError: (a ``ValueError``) if Theorem 1 certifies no gain.
     """
     res = tune_hinf_gain(delta2, iota2, rho2, k_r)
+    inputs = {"delta2": res.delta2, "iota2": res.iota2, "rho2": res.rho2, "k_r": res.k_r}
+    seed_k_q, seed_gamma = FLYCRANE_SEED_RESULT["k_q"], FLYCRANE_SEED_RESULT["gamma"]
+    gamma_1 = gamma_is_certified(1.0, delta2, iota2, rho2, k_r)
     return {
         "k_q": res.k_q,
         "gamma": res.gamma,
@@ -41,4 +57,14 @@ def tune_report(
         "status": res.status,
         "solver": res.solver,
         "margin": res.margin,
+        "inputs_are_seed_bounds": all(
+            abs(inputs[k] - v) <= _SAME_INPUT_RTOL * max(1.0, abs(v))
+            for k, v in FLYCRANE_SEED_BOUNDS.items()
+        ),
+        "seed_k_q": seed_k_q,
+        "seed_gamma": seed_gamma,
+        "k_q_tolerance": SEED_K_Q_TOLERANCE,
+        "k_q_matches_seed": bool(abs(res.k_q - seed_k_q) <= SEED_K_Q_TOLERANCE),
+        "gamma_1_certified": bool(gamma_1),
+        "seed_gamma_reproduced": bool(gamma_1 and abs(res.gamma - seed_gamma) <= 0.01 * seed_gamma),
     }

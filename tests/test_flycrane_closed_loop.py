@@ -1,9 +1,10 @@
 """The Fly-Crane seed's four experiments, flown by the robust kinematic controller in MuJoCo.
 
 (1) ``flycrane/nominal``: final errors (last 2 s) under 2 cm, 2 deg attitude, 2 deg alpha
-(the seed's Fig. 9). (2) ``flycrane/cable-error`` and (3) ``flycrane/disturbance``: the
-finite-horizon L2 gain max_t sqrt(int |e_q|^2 / int |w|^2) stays below the gamma that
-the tuner gives for the seed's bounds (eq. (15) in the L2 sense of the proof, (30)), and
+(the seed's Fig. 9; the run is far below, and the test bounds its measured values).
+(2) ``flycrane/cable-error`` and (3) ``flycrane/disturbance``: the finite-horizon L2 gain
+max_t sqrt(int |e_q|^2 / int |w|^2) (t >= 1 s, metric ``l2_gain_after_1s``) stays below
+the gamma that Theorem 1 gives (eq. (15) in the L2 sense of the proof, (30)), and
 conditions (12)-(14) are checked along the run against the bounds (21) of the planned
 trajectory (the seed's Fig. 5). (4) ``flycrane/fast`` completes without a crash.
 
@@ -54,6 +55,18 @@ def seed_gamma() -> HinfResult:
     return tune_hinf_gain(**SEED_BOUNDS)
 
 
+def certified_proof_gain(m: dict) -> float:
+    """gamma / 2 that Theorem 1 certifies for k_q = 0.38 at the run's planned bounds (21).
+
+    The bounds are loosened by ``BOUND_MARGIN`` (the verdicts' looseness).
+    """
+    loose = 1.0 + BOUND_MARGIN
+    return certify_gain(
+        K_Q, loose * m["planned_delta2"], m["planned_iota2"] / loose, loose * m["planned_rho2"],
+        15.0,
+    ).gamma_proof
+
+
 def final_errors(result: EpisodeResult, window_s: float = 2.0) -> dict[str, float]:
     """Largest position (m), attitude (deg) and alpha (deg) error norms of the last 2 s."""
     rec = result.recorder
@@ -70,7 +83,9 @@ def test_seed_gamma_is_the_tuners() -> None:
     res = seed_gamma()
     assert res.verified
     assert res.k_q == pytest.approx(K_Q, abs=0.005)
-    assert res.gamma_proof == pytest.approx(res.gamma / 2)
+    # The shipped k_q = 0.38 is certified for the seed's bounds at the optimum's gamma
+    # (4.7498 vs 4.7498 over all k_q), a separate solve at the fixed gain.
+    assert certify_gain(K_Q, **SEED_BOUNDS).gamma == pytest.approx(res.gamma, rel=1e-3)
 
 
 def test_experiment_1_nominal_reaches_the_target() -> None:
@@ -78,30 +93,45 @@ def test_experiment_1_nominal_reaches_the_target() -> None:
     m = res.metrics
     assert not m["crashed"] and m["duration_s"] == pytest.approx(26.0)
     errors = final_errors(res)
-    assert errors["position_m"] < 0.02, errors
-    assert errors["attitude_deg"] < 2.0, errors
-    assert errors["alpha_deg"] < 2.0, errors
-    # Along the move too, the error stays small (no model error, no disturbance).
+    # The seed's Fig. 9 asks for 2 cm / 2 deg; measured (seed 0): 0.35 mm, 0.028 deg,
+    # 0.023 deg, bounded here at about 2-3x.
+    assert errors["position_m"] < 1e-3, errors
+    assert errors["attitude_deg"] < 0.06, errors
+    assert errors["alpha_deg"] < 0.05, errors
+    # Along the move too, the error stays small (no model error, no disturbance):
+    # measured 1.9 mm (8.7 mm before the batched controller/kernel rework).
     assert m["max_position_error_m"] < 0.02
     assert m["min_tension_n"] > 0 and m["slack_events"] == 0
-    assert m["hinf_ratio_max"] <= seed_gamma().gamma_proof
+    # L2 gain after 1 s: measured 0.092 (0.044 before that rework); Theorem 1
+    # certifies 0.176 at the planned bounds.
+    assert m["l2_gain_after_1s"] == m["hinf_ratio_max"]
+    assert m["l2_gain_after_1s"] < 0.15
+    assert m["l2_gain_after_1s"] <= certified_proof_gain(m)
 
 
-@pytest.mark.parametrize("scenario", ["flycrane/cable-error", "flycrane/disturbance"])
-def test_experiments_2_3_l2_gain_below_gamma(scenario: str) -> None:
+@pytest.mark.parametrize(
+    ("scenario", "low", "high"),
+    [
+        # Measured (seed 0): 0.153 (cable error; 0.113 before the batched
+        # controller/kernel rework), 0.152 (disturbance); the bounds are about a third
+        # to a half and 1.6x of that, so a lost e_q or w (gain 0) fails too.
+        ("flycrane/cable-error", 0.05, 0.25),
+        ("flycrane/disturbance", 0.08, 0.25),
+    ],
+)
+def test_experiments_2_3_l2_gain_below_gamma(scenario: str, low: float, high: float) -> None:
     m = fly(scenario).metrics
     assert not m["crashed"]
-    gain = m["hinf_ratio_max"]
-    assert gain is not None and np.isfinite(gain) and gain > 0
-    # Eq. (15) in the L2 sense: below the seed-bounds gamma (4.75), and below the
-    # proof's gamma / 2 (its q/2 couplings), the stricter reading.
-    assert gain <= seed_gamma().gamma
+    gain = m["l2_gain_after_1s"]
+    assert gain == m["hinf_ratio_max"]
+    assert low < gain < high, gain
+    # Eq. (15) in the L2 sense, with the proof's gamma / 2 (its q/2 couplings): below
+    # the seed-bounds value (2.37), and below what Theorem 1 certifies for k_q = 0.38
+    # at this run's planned bounds (5.16 for the cable error, whose delta^2 is 0.051;
+    # 0.176 for the disturbance, 1.15x its measured gain).
     assert gain <= seed_gamma().gamma_proof
-    # And below what Theorem 1 certifies for k_q = 0.38 at this run's planned bounds.
-    delta2, iota2, rho2 = (m["planned_delta2"], m["planned_iota2"], m["planned_rho2"])
-    loose = 1.0 + BOUND_MARGIN
-    certified = certify_gain(K_Q, loose * delta2, iota2 / loose, loose * rho2, 15.0)
-    assert gain <= certified.gamma_proof, (gain, certified.gamma_proof)
+    certified = certified_proof_gain(m)
+    assert gain <= certified, (gain, certified)
 
 
 def test_experiment_3_offset_is_the_cascades() -> None:
@@ -114,7 +144,7 @@ def test_experiment_3_offset_is_the_cascades() -> None:
     err = np.asarray(rec.coordinate_error)[t >= t[-1] - 2.0].mean(axis=0)
     offset = 1.7 / 1.03 / (15.0 * K_Q)  # 0.29 m
     assert err[:3] == pytest.approx(np.full(3, -offset), rel=0.02)
-    assert np.rad2deg(np.abs(err[3:])).max() < 0.5
+    assert np.rad2deg(np.abs(err[3:])).max() < 0.05  # measured 0.016 deg
 
 
 @pytest.mark.parametrize(
@@ -152,22 +182,26 @@ def test_experiment_4_fast_completes_without_crash() -> None:
     m = res.metrics
     assert not m["crashed"] and m["crash_time_s"] is None
     assert m["duration_s"] == pytest.approx(12.0)
-    assert m["max_position_error_m"] < 0.2
+    assert m["max_position_error_m"] < 0.2  # measured 0.111 m
     errors = final_errors(res)
+    # Measured 6.7 mm and 0.76 deg.
     assert errors["position_m"] < 0.02 and errors["alpha_deg"] < 2.0, errors
-    assert m["hinf_ratio_max"] <= seed_gamma().gamma_proof
+    # L2 gain after 1 s: measured 0.037. Condition (13) fails on this run, so Theorem 1's
+    # 0.274 at the planned bounds is an empirical bound here, not a certified one.
+    assert m["l2_gain_after_1s"] < 0.075
+    assert m["l2_gain_after_1s"] <= certified_proof_gain(m)
 
 
 def test_velocity_references_are_recorded() -> None:
     # v_R* (the commands) and v_R per vehicle, for the seed's velocity-tracking plots:
-    # once the move is under way the onboard loop tracks v_R* within a few cm/s.
+    # once the move is under way the onboard loop tracks v_R* within 1 cm/s.
     rec = fly("flycrane/nominal").recorder
     v_ref, v_r = np.asarray(rec.v_ref), np.asarray(rec.v_r)
     assert v_ref.shape == v_r.shape == (len(rec.time), 3, 3)
     t = np.asarray(rec.time)
     moving = (t > 2.0) & (t < 20.0)
-    assert np.max(np.linalg.norm(v_ref[moving], axis=2)) > 0.02
-    assert np.max(np.abs(v_ref[moving] - v_r[moving])) < 0.05
+    assert np.max(np.linalg.norm(v_ref[moving], axis=2)) > 0.07  # measured 0.142 m/s
+    assert np.max(np.abs(v_ref[moving] - v_r[moving])) < 0.01  # measured 3.5 mm/s
 
 
 def test_plots_of_the_seed_figures(tmp_path) -> None:

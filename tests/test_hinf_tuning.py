@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pytest
 
@@ -9,6 +11,7 @@ from multilift.configs.schema import load_system_config
 from multilift.controllers.hinf_tuning import (
     InfeasibleBoundsError,
     certify_gain,
+    gamma_is_certified,
     lmi_matrices,
     trajectory_bounds,
     tune_hinf_gain,
@@ -43,17 +46,39 @@ def test_seed_bounds_are_feasible_and_reproduce_the_seed_gain(seed_result) -> No
     assert seed_result.k_q == pytest.approx(0.38, abs=0.005)  # the seed's k_q = 0.38
     assert seed_result.gamma > 1.0  # the seed's gamma = 1 is not certified by (16)-(17)
     assert seed_result.gamma == pytest.approx(4.75, abs=0.01)
-    assert seed_result.gamma_proof == pytest.approx(seed_result.gamma / 2)
     assert seed_result.q > 0 and seed_result.q_k > 0
+
+
+@pytest.mark.parametrize(("k_r", "k_q"), [(15.0, 0.38), (15.0, 2.0), (2.0, 1.0), (4.0, 3.0)])
+def test_proof_gain_bounds_the_nominal_loops_hinf_norm(k_r, k_q) -> None:
+    # With an exact, constant Jacobian (delta = rho = 0) the error dynamics (10) are
+    # e'' = -k_R k_q e - k_R e' + w on each axis, H(s) = 1 / (s^2 + k_R s + k_R k_q).
+    # The proof's gain (gamma / 2) must bound ||H||_inf; when the loop is overdamped
+    # enough that |H| peaks at s = 0 (k_R >= 2 k_q), the LMIs are lossless and it equals
+    # ||H||_inf = 1 / (k_R k_q), so the printed gamma is twice the true gain.
+    res = certify_gain(k_q, 0.0, 0.078, 0.0, k_r)
+    omega = np.r_[0.0, np.logspace(-3, 3, 60001)]
+    hinf = float(np.max(1.0 / np.abs(-(omega**2) + 1j * omega * k_r + k_r * k_q)))
+    assert res.gamma_proof >= hinf * (1 - 1e-6)
+    if k_r >= 2 * k_q:
+        assert hinf == pytest.approx(1.0 / (k_r * k_q), rel=1e-6)
+        # (the eps = 1e-6 margin of the strict LMIs costs up to 0.3 %: 0.03341 vs 1/30)
+        assert res.gamma_proof == pytest.approx(hinf, rel=5e-3)
+        assert res.gamma > 1.9 * hinf
 
 
 def test_lmis_hold_numerically_at_the_solution(seed_result) -> None:
     m16, m17 = lmi_matrices(seed_result)
     assert m16.shape == (18, 18) and m17.shape == (63, 63)
-    np.testing.assert_allclose(m17, m17.T)
     assert np.linalg.eigvalsh(m16)[0] > 0  # (16) positive definite
     assert np.linalg.eigvalsh(m17)[-1] < 0  # (17) negative definite
     assert seed_result.margin > 0 and seed_result.verified
+    # gamma is minimal, so (17) is active at the optimum: its largest eigenvalue sits at
+    # the imposed margin -eps (1e-6), not deeper inside the cone.
+    assert np.linalg.eigvalsh(m17)[-1] == pytest.approx(-1e-6, rel=0.05)
+    # Slightly below the optimum no solution exists (an independent feasibility solve).
+    assert gamma_is_certified(seed_result.gamma * 1.001, *SEED)
+    assert not gamma_is_certified(seed_result.gamma * 0.999, *SEED)
 
 
 def test_scalar_blocks_are_a_kronecker_product(seed_result) -> None:
@@ -131,7 +156,12 @@ def test_uncertainty_bounds_cover_the_seeds_cable_error_and_certify_its_gain() -
     plus10 = trajectory_bounds(MODEL.with_cable_length_scale(1.1), MODEL, q_traj, q_dot_traj)
     assert cables.delta2 >= plus10.delta2 and cables.iota2 <= plus10.iota2
     assert cables.delta2 == pytest.approx(0.052, abs=0.002)  # the seed's delta^2 = 0.055
-    assert certify_gain(0.38, *cables, 15.0).gamma > 0  # the shipped k_q is certified
+    # The shipped k_q = 0.38 is certified for these bounds: (16)-(17) hold at its gamma
+    # (8.34), which is no lower than the optimum over k_q (7.59 at k_q = 0.29).
+    shipped = certify_gain(0.38, *cables, 15.0)
+    assert shipped.verified and np.linalg.eigvalsh(shipped.lmi17())[-1] < 0
+    assert shipped.k_q == pytest.approx(0.38)
+    assert shipped.gamma >= tune_hinf_gain(*cables, 15.0).gamma - 1e-4
     sampled = uncertainty_bounds(MODEL, q_traj, q_dot_traj, 0.10, samples=8, seed=1)
     assert sampled.delta2 >= cables.delta2 and sampled.iota2 <= cables.iota2
     assert sampled == uncertainty_bounds(MODEL, q_traj, q_dot_traj, 0.10, samples=8, seed=1)
@@ -140,11 +170,32 @@ def test_uncertainty_bounds_cover_the_seeds_cable_error_and_certify_its_gain() -
         uncertainty_bounds(MODEL, q_traj, q_dot_traj, 1.5)
 
 
-def test_tune_report_has_the_cli_keys() -> None:
+def test_tune_report_computes_its_verdicts() -> None:
     report = tune_report()
-    for key in ("k_q", "gamma", "delta2", "iota2", "rho2", "k_r", "status"):
+    for key in ("k_q", "gamma", "delta2", "iota2", "rho2", "k_r", "status",
+                "k_q_matches_seed", "gamma_1_certified", "seed_gamma_reproduced"):
         assert key in report
     assert report["k_q"] == pytest.approx(0.38, abs=0.005)
+    # The seed's bounds: k_q = 0.3788 is within 0.005 of the seed's 0.38; the minimum
+    # gamma is 4.75, and the feasibility solve at gamma = 1 fails on its own.
+    assert report["inputs_are_seed_bounds"] is True
+    assert report["k_q_matches_seed"] is True
+    assert report["gamma_1_certified"] is False
+    assert report["seed_gamma_reproduced"] is False
+    assert report == json.loads(json.dumps(report))
     text = format_tune_report(report)
-    assert "k_q" in text and "seed reports k_q = 0.38" in text
-    assert "seed reports" not in format_tune_report(tune_report(0.04, 0.078, 0.01, 15.0))
+    assert "seed reports k_q = 0.38" in text and "matches" in text
+    assert "no k_q reaches gamma = 1" in text and "not reproduced" in text
+    # A smaller delta^2: k_q = 1.52, gamma = 0.48 - both verdicts flip.
+    other = tune_report(0.03, 0.078, 0.01, 15.0)
+    assert other["inputs_are_seed_bounds"] is False
+    assert other["k_q_matches_seed"] is False and other["gamma_1_certified"] is True
+    assert other["seed_gamma_reproduced"] is False  # gamma = 0.48, not 1
+    text = format_tune_report(other)
+    assert "differs" in text and "some k_q reaches gamma = 1" in text
+    # delta^2 = 0.0391 puts the optimum just under 1 (0.996): the seed's gamma is met.
+    near = tune_report(0.0391, 0.078, 0.01, 15.0)
+    assert near["gamma"] == pytest.approx(1.0, abs=0.01) and near["gamma"] < 1.0
+    assert near["gamma_1_certified"] is True and near["seed_gamma_reproduced"] is True
+    # Just above it (gamma = 1.004) no gain reaches 1.
+    assert tune_report(0.0392, 0.078, 0.01, 15.0)["gamma_1_certified"] is False

@@ -14,7 +14,8 @@ costs one Python call however many substeps it holds. Per substep and quadrotor:
 2. f_d is clipped to the thrust cone (tilt <= max_tilt, f_min <= |f_d| <= f_bar).
 3. ``rigid_body``: a geometric SO(3) attitude controller (Lee, Leok, McClamroch 2010)
    with yaw held at 0: R_d from b3 = f_d/|f_d|, e_R = vee(R_d^T R - R^T R_d)/2,
-   tau = -k_R e_R - k_w w + w x J w, f = f_d . R e3, then the rotor thrusts
+   tau = -k_att_p e_R - k_att_d w + w x J w (attitude gains, not the velocity gain k_R),
+   f = f_d . R e3, then the rotor thrusts
    A^{-1} [f, tau] clipped to [f_min/4, f_bar/4], the yaw torque scaled down first
    where it alone would exceed the rotor limits (yaw has the lowest priority, as in
    PX4's mixer). ``ideal_thrust``: f_d goes straight to the world-frame force actuators.
@@ -33,8 +34,11 @@ LEVELS = ("thrust_vector", "acceleration", "velocity", "rotor")
 LEVEL_CODE = {name: code for code, name in enumerate(LEVELS)}
 
 # Rows of the per-quadrotor parameter table passed to the kernel.
-P_MASS, P_FMIN, P_FMAX, P_TILT_COS, P_KVEL, P_KOBS, P_KR0, P_KR1, P_KR2 = range(9)
-P_KW0, P_KW1, P_KW2, P_J0, P_J1, P_J2, P_AMAX = range(9, 16)
+# P_ATT_KP*/P_ATT_KD*: the attitude loop's proportional gain on e_R (N m) and derivative
+# gain on the body rate (N m s) per body axis (not the Fly-Crane velocity gain k_R).
+P_MASS, P_FMIN, P_FMAX, P_TILT_COS, P_KVEL, P_KOBS = range(6)
+P_ATT_KP0, P_ATT_KP1, P_ATT_KP2 = range(6, 9)
+P_ATT_KD0, P_ATT_KD1, P_ATT_KD2, P_J0, P_J1, P_J2, P_AMAX = range(9, 16)
 N_PARAMS = 16
 
 
@@ -51,9 +55,7 @@ def _clip_thrust(fd: np.ndarray, fmin: float, fmax: float, tilt_cos: float) -> b
         tilt_sin = np.sqrt(1.0 - tilt_cos**2)
         if fd[2] <= 0.0:
             fd[2] = max(fmin, 1e-6) * tilt_cos
-            horiz_max = fd[2] * tilt_sin / tilt_cos
-        else:
-            horiz_max = fd[2] * tilt_sin / tilt_cos
+        horiz_max = fd[2] * tilt_sin / tilt_cos
         if horiz > 0.0:
             scale = horiz_max / horiz
             fd[0] *= scale
@@ -78,7 +80,7 @@ def attitude_rotor_thrusts(
     fd: np.ndarray, qpos: np.ndarray, qa: int, qvel: np.ndarray, va: int, p: np.ndarray,
     mixer_inv: np.ndarray, ctrl: np.ndarray, ca: int, rot: np.ndarray,
 ) -> tuple[float, bool]:
-    """Geometric attitude control and allocation for one quadrotor (no allocation).
+    """Geometric attitude control and rotor allocation for one quadrotor (no heap allocation).
 
     Args:
         fd: Desired thrust vector, world frame (3,), N (already in the thrust cone).
@@ -118,9 +120,9 @@ def attitude_rotor_thrusts(
     w0, w1, w2 = qvel[va + 3], qvel[va + 4], qvel[va + 5]
     jw0, jw1, jw2 = p[P_J0] * w0, p[P_J1] * w1, p[P_J2] * w2
     thrust = max(fd[0] * r3x + fd[1] * r3y + fd[2] * r3z, 0.0)
-    tau0 = -p[P_KR0] * e0 - p[P_KW0] * w0 + (w1 * jw2 - w2 * jw1)
-    tau1 = -p[P_KR1] * e1 - p[P_KW1] * w1 + (w2 * jw0 - w0 * jw2)
-    tau2 = -p[P_KR2] * e2 - p[P_KW2] * w2 + (w0 * jw1 - w1 * jw0)
+    tau0 = -p[P_ATT_KP0] * e0 - p[P_ATT_KD0] * w0 + (w1 * jw2 - w2 * jw1)
+    tau1 = -p[P_ATT_KP1] * e1 - p[P_ATT_KD1] * w1 + (w2 * jw0 - w0 * jw2)
+    tau2 = -p[P_ATT_KP2] * e2 - p[P_ATT_KD2] * w2 + (w0 * jw1 - w1 * jw0)
     lo = p[P_FMIN] / 4.0
     hi = p[P_FMAX] / 4.0
     # Yaw has the lowest priority (as PX4's mixer): thrust and roll/pitch torques first,
