@@ -29,9 +29,11 @@ def _cmd_list(args: argparse.Namespace) -> int:
 def _cmd_bench(args: argparse.Namespace) -> int:
     from multilift.evaluation.runner import run_benchmark
 
+    seeds = None if args.seeds is None else (args.seeds[0] if len(args.seeds) == 1
+                                              else args.seeds)
     doc = run_benchmark(
         out_dir=args.out, systems=args.systems, controllers=args.controllers,
-        scenarios=args.scenarios, seeds=args.seeds, policy_path=args.policy,
+        scenarios=args.scenarios, seeds=seeds, policy_path=args.policy,
         video=args.video, experiments=False if args.no_experiments else None,
     )
     from pathlib import Path
@@ -87,9 +89,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--systems", nargs="+", help="systems to run (default: all in the suite)")
     p.add_argument("--controllers", nargs="+", help="controllers to run")
     p.add_argument("--scenarios", nargs="+", help="scenarios (system/name) to run")
-    p.add_argument("--seeds", type=int, help="seeds per (controller, scenario)")
+    p.add_argument("--seeds", type=int, nargs="+", metavar="N",
+                   help="a count of seeds (0..N-1), or an explicit list: --seeds 7 8 9")
     p.add_argument("--out", default="results", help="output folder (default: results)")
-    p.add_argument("--policy", help="a stable-baselines3 model to evaluate instead")
+    p.add_argument("--policy", metavar="PATH",
+                   help="a trained run (folder or its model.zip): flies its env and scenarios "
+                        "beside the baselines")
     p.add_argument("--video", action="store_true", help="also write videos of seed 0")
     p.add_argument("--no-experiments", action="store_true",
                    help="skip the limit experiments (dynamic limit, wrench limit)")
@@ -112,8 +117,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.set_defaults(func=_cmd_tune)
 
     p = sub.add_parser("train", help="train a stable-baselines3 policy from a YAML config")
-    p.add_argument("config", help="training config (YAML)")
-    p.add_argument("--resume", action="store_true", help="continue from the saved model")
+    p.add_argument("config", help="training config (YAML), e.g. configs/train/acts_hover.yaml")
+    p.add_argument("--resume", action="store_true",
+                   help="continue from the run's last checkpoint")
     p.set_defaults(func=_cmd_train)
     return parser
 
@@ -123,9 +129,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return int(args.func(args))
-    except ValueError as err:
+    except (ValueError, TypeError, RuntimeError) as err:
         print(f"multilift: error: {err}", file=sys.stderr)
         return 2
+    except KeyboardInterrupt:
+        print("multilift: interrupted", file=sys.stderr)
+        return 130
 
 
 if __name__ == "__main__":

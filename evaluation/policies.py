@@ -3,16 +3,28 @@
 Anything with stable-baselines3's ``predict(observation, state, episode_start,
 deterministic) -> (action, state)`` can be evaluated. :class:`ControllerPolicy` gives a
 classical controller that interface: it reads the env's measurement and reference (what
-the real robot would have) and returns the normalised action.
+the real robot would have) and returns the normalised action. :class:`PolicyRun` is a
+trained policy with the record of the env it was trained in (``run.json``, written by
+``multilift train``), so that the benchmark rebuilds exactly that env.
 """
 
 from __future__ import annotations
 
+import json
+from dataclasses import dataclass
+from pathlib import Path
 from typing import Any, Protocol
 
+import gymnasium as gym
 import numpy as np
 
 from multilift.controllers.base import Controller
+from multilift.envs.wrappers.residual import ResidualWrapper, baseline_action
+
+#: The file a training run writes beside its model.
+RUN_RECORD = "run.json"
+#: Gymnasium id of each system name of the CLI.
+SYSTEM_IDS = {"acts": "multilift/ACTS-v0", "flycrane": "multilift/FlyCrane-v0"}
 
 
 class Policy(Protocol):
@@ -53,23 +65,107 @@ class ControllerPolicy:
         deterministic: bool = True,
     ) -> tuple[np.ndarray, Any]:
         """Normalised action of the controller for the env's present measurement."""
-        command = self.controller.compute(self.env.measurement(), self.env.reference())
-        action = np.clip(self.env.action_map.to_normalized(command), -1.0, 1.0)
-        return action.astype(np.float32), state
+        return baseline_action(self.controller, self.env), state
 
 
-def load_sb3_policy(path: str) -> Policy:
+@dataclass
+class PolicyRun:
+    """A trained policy and the env it was trained in.
+
+    Attributes:
+        name: The row label in results, ``policy:<run folder name>``.
+        policy: The loaded model (``predict``).
+        env_id: Gymnasium id it was trained on.
+        env_kwargs: Every env argument of the training run.
+        residual: The residual settings (``controller``, ``scale``, ``policy_repeat``,
+            ``gains``), or ``None``.
+        record: The whole ``run.json``.
+    """
+
+    name: str
+    policy: Policy
+    env_id: str
+    env_kwargs: dict[str, Any]
+    residual: dict[str, Any] | None
+    record: dict[str, Any]
+
+    @property
+    def system(self) -> str:
+        """The CLI system name (``acts``, ``flycrane``)."""
+        return next(s for s, i in SYSTEM_IDS.items() if i == self.env_id)
+
+    @property
+    def scenario(self) -> str | dict[str, Any]:
+        """The scenario it was trained on (the system's hover if none was named)."""
+        return self.env_kwargs.get("scenario", f"{self.system}/hover")
+
+    def make_env(self, scenario: str | dict[str, Any] | None = None,
+                 **extra: Any) -> gym.Env:
+        """The training env (optionally on another scenario), residual wrapper included.
+
+        Raises:
+            ValueError: if the env's spaces differ from the policy's, saying what differs.
+        """
+        kwargs = {**self.env_kwargs, **extra}
+        if scenario is not None:
+            kwargs["scenario"] = scenario
+        env = gym.make(self.env_id, **kwargs)
+        spaces = getattr(self.policy, "observation_space", None), getattr(
+            self.policy, "action_space", None)
+        for what, theirs, ours in (("observation", spaces[0], env.observation_space),
+                                   ("action", spaces[1], env.action_space)):
+            if theirs is not None and theirs.shape != ours.shape:
+                env.close()
+                raise ValueError(
+                    f"policy {self.name}: its {what} space {theirs.shape} differs from the "
+                    f"env's {ours.shape} built from its run record ({self.env_id}, "
+                    f"{self.env_kwargs}); the record does not match the model")
+        if self.residual:
+            env = ResidualWrapper(env, **self.residual)
+        return env
+
+
+def load_policy_run(path: str | Path) -> PolicyRun:
+    """Load a trained policy: a run folder, or its ``model.zip`` (with ``run.json`` beside).
+
+    Raises:
+        ValueError: naming the missing or unreadable file.
+        RuntimeError: if stable-baselines3 is not installed.
+    """
+    p = Path(path)
+    folder = p if p.is_dir() else p.parent
+    model_path = folder / "model.zip" if p.is_dir() else p
+    if not model_path.is_file():
+        raise ValueError(f"--policy {str(path)!r}: no model file at {model_path}")
+    record_path = folder / RUN_RECORD
+    if not record_path.is_file():
+        raise ValueError(f"--policy {str(path)!r}: no {RUN_RECORD} beside the model; it is "
+                         "written by `multilift train` and says which env to rebuild")
+    try:
+        record = json.loads(record_path.read_text())
+        env_id, env_kwargs = record["env_id"], dict(record["env_kwargs"])
+    except (json.JSONDecodeError, KeyError, TypeError) as err:
+        raise ValueError(f"{record_path} is not a multilift run record: {err}") from None
+    if env_id not in SYSTEM_IDS.values():
+        raise ValueError(f"{record_path}: env_id {env_id!r} is not a multilift system")
+    policy = load_sb3_policy(model_path, record.get("algorithm"))
+    return PolicyRun(f"policy:{folder.name}", policy, env_id, env_kwargs,
+                     record.get("residual"), record)
+
+
+def load_sb3_policy(path: str | Path, algorithm: str | None = None) -> Policy:
     """Load a stable-baselines3 PPO/SAC/TD3 model saved at ``path`` (needs ``[train]``)."""
     try:
-        from stable_baselines3 import PPO, SAC, TD3
+        import stable_baselines3 as sb3
     except ImportError as err:  # pragma: no cover - depends on the install
         raise RuntimeError(
             "--policy needs stable-baselines3: pip install multilift[train]"
         ) from err
+    names = [algorithm] if algorithm else ["PPO", "SAC", "TD3"]
     errors = []
-    for algo in (PPO, SAC, TD3):
+    for name in names:
         try:
-            return algo.load(path, device="cpu")
+            return getattr(sb3, name).load(str(path), device="cpu")
         except Exception as err:  # noqa: BLE001 - try the next algorithm
-            errors.append(f"{algo.__name__}: {err}")
+            errors.append(f"{name}: {err}")
     raise ValueError(f"could not load a policy from {path}: " + "; ".join(errors))

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import csv
 import json
+import os
 from collections.abc import Sequence
 from dataclasses import dataclass
 from importlib import resources
@@ -28,11 +29,11 @@ from tqdm import tqdm
 
 from multilift.controllers.registry import get_controller_spec
 from multilift.envs.registration import ENV_IDS
+from multilift.envs.wrappers.residual import ResidualWrapper
 from multilift.evaluation.metrics import RunRecorder
-from multilift.evaluation.policies import ControllerPolicy, Policy
+from multilift.evaluation.policies import SYSTEM_IDS, ControllerPolicy, Policy, PolicyRun
 from multilift.evaluation.provenance import git_revision, package_versions
 
-SYSTEM_IDS = {"acts": "multilift/ACTS-v0", "flycrane": "multilift/FlyCrane-v0"}
 #: Analyses the runner asks each system's env for (they cost time, so envs skip them).
 DIAGNOSTICS = {
     "acts": {"compute_capacity_margin": True},
@@ -79,49 +80,27 @@ def make_env(system: str, scenario: str | dict[str, Any], action_level: str,
     return gym.make(SYSTEM_IDS[system], scenario=scenario, action_level=action_level, **kwargs)
 
 
-def run_episode(
-    system: str,
-    controller: str,
-    scenario: str | dict[str, Any],
-    seed: int,
-    policy: Policy | None = None,
-    env_kwargs: dict[str, Any] | None = None,
-    frames: list[np.ndarray] | None = None,
-    label: str | None = None,
-) -> EpisodeResult:
-    """Fly one episode of ``controller`` (or of a learned ``policy``) and measure it.
+def fly_episode(env: gym.Env, policy: Policy, seed: int,
+                frames: list[np.ndarray] | None = None) -> RunRecorder:
+    """Fly one episode of ``policy`` (deterministic) in ``env`` and record every period.
 
-    Args:
-        system: ``acts`` or ``flycrane``.
-        controller: A registered baseline; with ``policy`` it only names the run and
-            fixes the action level.
-        scenario: Scenario name or dict.
-        seed: Episode seed.
-        policy: A learned policy with ``predict``; ``None`` flies the baseline.
-        env_kwargs: Extra env arguments.
-        frames: If given, rendered frames (rgb) are appended at about 30 fps.
-        label: Name of the run's controller in the results (default ``controller``).
+    A residual wrapper's periods are recorded one by one, also when its policy repeats.
     """
-    spec = get_controller_spec(controller)
-    kwargs = {**DIAGNOSTICS.get(system, {}), **(env_kwargs or {})}
-    if frames is not None:
-        kwargs["render_mode"] = "rgb_array"
-    env = make_env(system, scenario, spec.action_level, **kwargs)
     u = env.unwrapped
-    if policy is None:
-        gains = u.scenario.controller_gains.get(controller)
-        policy = ControllerPolicy(spec.build(u.nominal_config(), gains), env)
-        policy.reset()
     rec = RunRecorder(
         angle_mask=u.angle_mask, rigid_load=u.truth.d == 6, coordinate_names=u.coordinate_names
     )
+    per_period = isinstance(env, ResidualWrapper)
+    if per_period:
+        env.on_period = rec.record
     obs, _ = env.reset(seed=seed)
     frame_every = max(1, int(round(1.0 / (30.0 * u.dt))))
     step = 0
     while True:
         action, _ = policy.predict(obs, deterministic=True)
         obs, _, terminated, truncated, info = env.step(action)
-        rec.record(env, info)
+        if not per_period:
+            rec.record(env, info)
         if frames is not None and step % frame_every == 0:
             frames.append(env.render())
         step += 1
@@ -130,18 +109,93 @@ def run_episode(
         if terminated or truncated:
             break
     env.close()
+    return rec
+
+
+def run_episode(
+    system: str,
+    controller: str,
+    scenario: str | dict[str, Any],
+    seed: int,
+    env_kwargs: dict[str, Any] | None = None,
+    frames: list[np.ndarray] | None = None,
+) -> EpisodeResult:
+    """Fly one episode of the baseline ``controller`` and measure it.
+
+    Args:
+        system: ``acts`` or ``flycrane``.
+        controller: A registered baseline.
+        scenario: Scenario name or dict.
+        seed: Episode seed.
+        env_kwargs: Extra env arguments.
+        frames: If given, rendered frames (rgb) are appended at about 30 fps.
+    """
+    spec = get_controller_spec(controller)
+    kwargs = {**DIAGNOSTICS.get(system, {}), **(env_kwargs or {})}
+    if frames is not None:
+        kwargs["render_mode"] = "rgb_array"
+    env = make_env(system, scenario, spec.action_level, **kwargs)
+    u = env.unwrapped
+    gains = u.scenario.controller_gains.get(controller)
+    policy = ControllerPolicy(spec.build(u.nominal_config(), gains), env)
+    policy.reset()
     name = u.scenario.name
-    return EpisodeResult(system, label or controller, name, seed, rec.metrics(), rec)
+    rec = fly_episode(env, policy, seed, frames)
+    return EpisodeResult(system, controller, name, seed, rec.metrics(), rec)
+
+
+def run_policy_episode(run: PolicyRun, scenario: str | dict[str, Any] | None, seed: int,
+                       frames: list[np.ndarray] | None = None) -> EpisodeResult:
+    """Fly one episode of a trained policy in the env it was trained in.
+
+    Args:
+        run: The policy and its run record.
+        scenario: Scenario to fly (``None``: the one it was trained on).
+        seed: Episode seed.
+        frames: As :func:`run_episode`.
+    """
+    extra = dict(DIAGNOSTICS.get(run.system, {}))
+    if frames is not None:
+        extra["render_mode"] = "rgb_array"
+    env = run.make_env(scenario, **extra)
+    name = env.unwrapped.scenario.name
+    rec = fly_episode(env, run.policy, seed, frames)
+    return EpisodeResult(run.system, run.name, name, seed, rec.metrics(), rec)
+
+
+def _check_names(suite: dict[str, Any], systems: Sequence[str] | None,
+                 controllers: Sequence[str] | None, scenarios: Sequence[str] | None) -> None:
+    """Refuse unknown system, controller and scenario names, listing the known ones."""
+    from multilift.controllers.registry import CONTROLLERS
+    from multilift.envs.core.scenario import scenario_names
+
+    for name in systems or ():
+        if name not in SYSTEM_IDS:
+            raise ValueError(f"unknown system {name!r}; known: {', '.join(SYSTEM_IDS)}")
+    for name in controllers or ():
+        if name not in CONTROLLERS:
+            raise ValueError(f"unknown controller {name!r}; known: {', '.join(CONTROLLERS)}")
+    for name in scenarios or ():
+        system = name.partition("/")[0]
+        known = scenario_names(system) if system in SYSTEM_IDS else []
+        if name not in known:
+            every = [s for sys_name in SYSTEM_IDS for s in scenario_names(sys_name)]
+            raise ValueError(f"unknown scenario {name!r}; known: {', '.join(every)}")
 
 
 def plan_runs(
     suite: dict[str, Any],
     systems: Sequence[str] | None,
     controllers: Sequence[str] | None,
-    scenarios: Sequence[str] | None,
-) -> list[tuple[str, str, str]]:
-    """(system, controller, scenario) triples of the suite, filtered by the options."""
-    plan = []
+    scenarios: Sequence[str | dict[str, Any]] | None,
+) -> list[tuple[str, str, str | dict[str, Any]]]:
+    """(system, controller, scenario) triples of the suite, filtered by the options.
+
+    A scenario not in the suite (a name or a dict ``{"name": "system/...", ...}``) is run
+    by every suite controller of its system (those in ``controllers`` if given).
+    """
+    plan: list[tuple[str, str, str | dict[str, Any]]] = []
+    names = [s if isinstance(s, str) else s.get("name", "") for s in scenarios or ()]
     for entry in suite["runs"]:
         system = entry["system"]
         if systems and system not in systems:
@@ -150,22 +204,34 @@ def plan_runs(
             if controllers and ctrl not in controllers:
                 continue
             for scen in entry["scenarios"]:
-                if scenarios and scen not in scenarios:
+                if scenarios and scen not in names:
                     continue
                 plan.append((system, ctrl, scen))
-    if scenarios:
-        known = {s for _, _, s in plan}
-        for scen in scenarios:
-            if scen not in known:
-                system = scen.partition("/")[0]
-                ctrl = next(
-                    (c for e in suite["runs"] if e["system"] == system for c in e["controllers"]
-                     if not controllers or c in controllers), None,
-                )
-                if ctrl is None:
-                    raise ValueError(f"no controller in the suite flies scenario {scen!r}")
-                plan.append((system, ctrl, scen))
+    known = {s for _, _, s in plan if isinstance(s, str)}
+    for scen, name in zip(scenarios or (), names, strict=True):
+        if isinstance(scen, str) and scen in known:
+            continue
+        system = name.partition("/")[0]
+        ctrls = [c for e in suite["runs"] if e["system"] == system for c in e["controllers"]
+                 if not controllers or c in controllers]
+        if not ctrls:
+            raise ValueError(f"no controller in the suite flies scenario {name!r}")
+        plan += [(system, c, scen) for c in dict.fromkeys(ctrls)]
     return plan
+
+
+def _seed_list(seeds: int | Sequence[int] | None, default: int) -> list[int]:
+    """A seed count (0..n-1) or an explicit list of seeds."""
+    if seeds is None:
+        seeds = default
+    if isinstance(seeds, int) and not isinstance(seeds, bool):
+        if seeds < 1:
+            raise ValueError(f"--seeds {seeds}: a count must be >= 1")
+        return list(range(seeds))
+    out = [int(s) for s in seeds]
+    if not out or any(s < 0 for s in out) or len(set(out)) != len(out):
+        raise ValueError(f"--seeds {out}: give a count or distinct seeds >= 0")
+    return out
 
 
 def run_benchmark(
@@ -173,7 +239,7 @@ def run_benchmark(
     systems: Sequence[str] | None = None,
     controllers: Sequence[str] | None = None,
     scenarios: Sequence[str] | None = None,
-    seeds: int | None = None,
+    seeds: int | Sequence[int] | None = None,
     policy_path: str | None = None,
     video: bool = False,
     experiments: bool | None = None,
@@ -186,43 +252,68 @@ def run_benchmark(
         systems: Systems to run (default: all in the suite).
         controllers: Controllers to run (default: all in the suite).
         scenarios: Scenarios to run; one not in the suite is run with its system's
-            first controller.
-        seeds: Seeds per (controller, scenario); ``None`` for the suite's.
-        policy_path: A stable-baselines3 model to evaluate instead of the baselines, on
-            the same scenarios (its action level must match the controller named).
+            controllers.
+        seeds: A count of seeds (0..n-1) or an explicit list; ``None`` for the suite's.
+        policy_path: A trained policy (run folder or its ``model.zip``): its env is rebuilt
+            from the run record and it flies the scenarios it was trained on (or
+            ``scenarios``), beside the baselines of its system on the same seeds.
         video: Also write a short video of the first seed of each scenario.
         experiments: Run the suite's experiments (dynamic limit, wrench limit);
-            ``None`` runs them only when no filter is given.
+            ``None`` runs them only when no filter or policy is given.
         progress: Show a progress bar.
+
+    Raises:
+        ValueError: for unknown names or a bad policy, before anything runs or is written.
     """
     from multilift.evaluation import experiments as exp
     from multilift.evaluation import plots
 
     suite = default_suite()
-    n_seeds = int(seeds if seeds is not None else suite.get("seeds", 1))
-    if n_seeds < 1:
-        raise ValueError(f"seeds={n_seeds} must be >= 1")
-    plan = plan_runs(suite, systems, controllers, scenarios)
-    policy = None
+    seed_list = _seed_list(seeds, int(suite.get("seeds", 1)))
+    _check_names(suite, systems, controllers, scenarios)
+    run = None
+    plan_scenarios: Sequence[str | dict[str, Any]] | None = scenarios
     if policy_path is not None:
-        from multilift.evaluation.policies import load_sb3_policy
+        from multilift.evaluation.policies import load_policy_run
 
-        policy = load_sb3_policy(policy_path)
+        run = load_policy_run(policy_path)
+        if systems and run.system not in systems:
+            raise ValueError(f"policy {run.name} was trained on {run.system}, not on "
+                             f"{', '.join(systems)}")
+        for name in scenarios or ():
+            if name.partition("/")[0] != run.system:
+                raise ValueError(f"policy {run.name} was trained on {run.system}; it cannot "
+                                 f"fly scenario {name!r}")
+        plan_scenarios = list(scenarios) if scenarios else [run.scenario]
+        systems = [run.system]
+    plan = plan_runs(suite, systems, controllers, plan_scenarios)
+    jobs: list[tuple[str, str | None, str | dict[str, Any], int]] = [
+        (s, c, sc, seed) for (s, c, sc) in plan for seed in seed_list]
+    if run is not None:
+        jobs += [(run.system, None, sc, seed) for sc in plan_scenarios or () for seed in seed_list]
+    run_experiments = experiments if experiments is not None else not (
+        systems or controllers or scenarios or run
+    )
+    if not jobs and not run_experiments:
+        raise ValueError("nothing to run: the filters select no (controller, scenario) pair")
     out = Path(out_dir)
-    out.mkdir(parents=True, exist_ok=True)
+    if out.exists() and not out.is_dir():
+        raise ValueError(f"--out {str(out_dir)!r} is a file, not a folder")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as err:
+        raise ValueError(f"--out {str(out_dir)!r} cannot be created: {err}") from None
     results: list[EpisodeResult] = []
-    videos: list[Path] = []
-    jobs = [(s, c, sc, seed) for (s, c, sc) in plan for seed in range(n_seeds)]
     for system, ctrl, scen, seed in tqdm(jobs, desc="bench", disable=not progress):
-        frames: list[np.ndarray] | None = [] if video and seed == 0 else None
-        label = None if policy_path is None else f"policy:{Path(policy_path).name}"
-        res = run_episode(system, ctrl, scen, seed, policy=policy, frames=frames, label=label)
+        frames: list[np.ndarray] | None = [] if video and seed == seed_list[0] else None
+        if ctrl is None:
+            assert run is not None
+            res = run_policy_episode(run, scen, seed, frames=frames)
+        else:
+            res = run_episode(system, ctrl, scen, seed, frames=frames)
         results.append(res)
         if frames:
-            videos.append(plots.write_video(frames, out / "videos", res))
-    run_experiments = experiments if experiments is not None else not (
-        systems or controllers or scenarios
-    )
+            plots.write_video(frames, out / "videos", res)
     exp_results = (
         exp.run_experiments(suite.get("experiments", []), systems, progress)
         if run_experiments else {}
@@ -231,18 +322,26 @@ def run_benchmark(
         "schema": 1,
         "runs": [r.row() for r in results],
         "experiments": exp_results,
-        "config": {"suite": suite, "seeds": n_seeds, "policy": policy_path},
+        "config": {"suite": suite, "seeds": seed_list, "policy": policy_path,
+                   "policy_record": None if run is None else {
+                       k: run.record.get(k) for k in ("env_id", "env_kwargs", "residual")}},
         "versions": package_versions(),
         "git": git_revision(),
     }
-    (out / "results.json").write_text(json.dumps(doc, indent=2, default=_json_default))
+    _atomic_write(out / "results.json", json.dumps(doc, indent=2, default=_json_default))
     _write_csv(out / "results.csv", results)
-    summary = summary_markdown(results, exp_results)
-    (out / "summary.md").write_text(summary)
+    _atomic_write(out / "summary.md", summary_markdown(results, exp_results))
     plots.plot_runs(results, out / "plots")
     if exp_results:
         plots.plot_experiments(exp_results, out / "plots")
     return doc
+
+
+def _atomic_write(path: Path, text: str) -> None:
+    """Write ``text`` to ``path`` through a temporary file and a rename."""
+    tmp = path.with_name(path.name + ".partial")
+    tmp.write_text(text)
+    os.replace(tmp, path)
 
 
 def _json_default(obj: Any) -> Any:
@@ -254,16 +353,15 @@ def _json_default(obj: Any) -> Any:
 
 
 def _write_csv(path: Path, results: list[EpisodeResult]) -> None:
-    if not results:
-        path.write_text("")
-        return
-    keys = list(results[0].metrics)
-    with open(path, "w", newline="") as fh:
+    keys = list(dict.fromkeys(k for r in results for k in r.metrics))
+    tmp = path.with_name(path.name + ".partial")
+    with open(tmp, "w", newline="") as fh:
         writer = csv.writer(fh)
         writer.writerow(["system", "controller", "scenario", "seed", *keys])
         for r in results:
             writer.writerow([r.system, r.controller, r.scenario, r.seed,
                              *[r.metrics.get(k) for k in keys]])
+    os.replace(tmp, path)
 
 
 def _mean_std(values: list[Any]) -> str:

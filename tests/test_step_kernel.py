@@ -30,7 +30,8 @@ def expected_observation(u) -> np.ndarray:
              meas["load_vel"]]
     if u.fidelity == "rigid_body":
         parts.append(quats_to_rots(meas["quad_quat"])[:, :, 2].ravel())
-    return np.concatenate(parts).astype(np.float32)
+    scale, low, high = u.observation_scaling()
+    return np.clip(np.concatenate(parts) * scale, low, high).astype(np.float32)
 
 
 @pytest.mark.parametrize(("env_id", "fidelity", "scenario"), CASES)
@@ -58,8 +59,13 @@ def test_step_outputs_match_numpy(env_id, fidelity, scenario):
         assert info["position_error_m"] == pytest.approx(np.linalg.norm(err[:3]), abs=1e-12)
         assert info["angle_error_rad"] == pytest.approx(np.linalg.norm(err[u.angle_mask]),
                                                         abs=1e-12)
-        effort = -u.reward_weights["effort"] * np.sum(action.astype(float)**2) / u.truth.n
+        mean_sq = np.sum(action.astype(float)**2) / u.truth.n
+        effort = u.reward_weights["effort"] * np.exp(-mean_sq / u.reward_widths["effort"])
         assert info["reward_effort"] == pytest.approx(effort, rel=1e-9)
+        position = u.reward_weights["position"] * np.exp(
+            -(np.linalg.norm(err[:3]) / u.reward_widths["position_m"]) ** 2)
+        assert info["reward_position"] == pytest.approx(position, rel=1e-9)
+        assert 0.0 < reward <= 1.0
         assert reward == pytest.approx(sum(v for k, v in info.items() if k.startswith("reward_")))
         assert ref.time == pytest.approx(info["time"]) and info["time"] == u.data.time
 
@@ -106,7 +112,9 @@ def test_numerical_divergence_terminates_single_and_batched(tmp_path, monkeypatc
     venv.unwrapped.envs[1].sim.data.qvel[:] = np.nan
     _, rewards, terminated, truncated, info = venv.step(np.zeros((3, 9), dtype=np.float32))
     assert terminated.tolist() == [False, True, False] and not truncated.any()
-    assert info["reward_alive"].tolist() == [1.0, 0.0, 1.0]
+    alive = venv.unwrapped.envs[0].reward_weights["alive"]
+    assert info["reward_alive"].tolist() == [alive, 0.0, alive]
+    assert info["termination"][1] == "diverged"
 
 
 @pytest.mark.parametrize("fidelity", ["rigid_body", "ideal_thrust"])

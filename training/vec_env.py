@@ -8,7 +8,7 @@ same-step autoreset, ``info["terminal_observation"]`` and ``info["TimeLimit.trun
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import gymnasium as gym
@@ -17,6 +17,7 @@ from gymnasium.vector import AutoresetMode
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv
 
 from multilift.envs.core.vector_env import CableTeamVectorEnv
+from multilift.envs.wrappers.residual import ResidualVectorEnv
 
 
 class BatchedVecEnv(VecEnv):
@@ -26,16 +27,21 @@ class BatchedVecEnv(VecEnv):
         env_id: ``multilift/ACTS-v0`` or ``multilift/FlyCrane-v0``.
         num_envs: Number of copies.
         seed: Copy i is reset with ``seed + i``.
+        residual: Fly a residual policy over a baseline run for all copies at once: the
+            keyword arguments of :class:`~multilift.envs.wrappers.residual.ResidualVectorEnv`
+            (``controller``, ``scale``, ``policy_repeat``, ``gains``); ``None`` for none.
         **env_kwargs: Env arguments (``scenario``, ``action_level``, ``fidelity``...).
     """
 
     def __init__(self, env_id: str, num_envs: int, seed: int | None = None,
-                 **env_kwargs: Any) -> None:
+                 residual: Mapping[str, Any] | None = None, **env_kwargs: Any) -> None:
         venv = gym.make_vec(env_id, num_envs=num_envs, vectorization_mode="vector_entry_point",
                             autoreset_mode=AutoresetMode.SAME_STEP, **env_kwargs)
         if not isinstance(venv.unwrapped, CableTeamVectorEnv):
             raise ValueError(f"{env_id} has no multilift batched entry point")
-        self.venv = venv.unwrapped
+        self.venv: Any = venv.unwrapped
+        if residual is not None:
+            self.venv = ResidualVectorEnv(self.venv, **residual)
         self._seed = seed
         self._actions: np.ndarray | None = None
         super().__init__(num_envs, self.venv.single_observation_space,
@@ -59,6 +65,7 @@ class BatchedVecEnv(VecEnv):
         for e in np.flatnonzero(dones):
             infos[e]["terminal_observation"] = info["final_obs"][e]
             infos[e]["TimeLimit.truncated"] = bool(truncated[e] and not terminated[e])
+            infos[e]["termination"] = info["termination"][e]
         return obs, rewards.astype(np.float32), dones, infos
 
     def close(self) -> None:

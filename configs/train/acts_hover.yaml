@@ -1,9 +1,22 @@
-# Example: PPO on ACTS hover at the thrust-vector level (multilift train configs/train_acts_hover.yaml)
+# PPO from scratch: hold the ACTS load at its hover pose (rigid-body quadrotors, velocity
+# level, 100 Hz). `multilift train configs/train/acts_hover.yaml` reproduces
+# training/policies/acts-hover-ppo (about 8 min on one core of the 2-core machine).
 env_id: multilift/ACTS-v0
-env_kwargs: {scenario: acts/hover, action_level: thrust_vector, fidelity: ideal_thrust}
+env_kwargs: {scenario: acts/hover, action_level: velocity, fidelity: rigid_body}
 algorithm: PPO
-algorithm_kwargs: {n_steps: 512, batch_size: 128}
-total_timesteps: 20000
-n_envs: 2
+algorithm_kwargs:
+  n_steps: 512
+  batch_size: 2048
+  n_epochs: 10
+  learning_rate: 3.0e-4
+  gamma: 0.99
+  gae_lambda: 0.95
+  # Exploration of 0.03 in normalised units (6 cm/s): wider noise lets the load drift.
+  policy_kwargs: {log_std_init: -3.5, net_arch: [128, 128]}
+total_timesteps: 2000000
+n_envs: 16
 seed: 0
-out_dir: runs/acts-hover-ppo
+checkpoint_every: 200000
+eval_every: 200000
+eval_seeds: [1000, 1001, 1002, 1003, 1004]
+out_dir: training/policies/acts-hover-ppo

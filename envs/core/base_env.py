@@ -32,10 +32,51 @@ from multilift.envs.sim.simulation import CableSimulation, ContactEvents
 FloatArray = NDArray[np.float64]
 FIDELITIES = ("rigid_body", "ideal_thrust")
 
-#: Reward weights: r = alive - w_pos |e_p| - w_angle |e_angles| - w_effort |a|^2 / n.
-DEFAULT_REWARD_WEIGHTS = {"alive": 1.0, "position": 2.0, "angle": 0.5, "effort": 0.02}
-#: Distance (m) from the reference beyond which the episode ends as diverged.
-MAX_TRACKING_ERROR_M = 2.0
+#: Reward weights (they sum to 1, so the reward lies in [0, 1] and is 0 only on a crash):
+#: r = alive + position exp(-(e_p/w_p)^2) + position_coarse exp(-(e_p/w_pc)^2)
+#:     + angle exp(-(e_C/w_C)^2) + effort exp(-(|a|^2/n)/w_a).
+DEFAULT_REWARD_WEIGHTS = {"alive": 0.2, "position": 0.5, "position_coarse": 0.0, "angle": 0.2,
+                          "effort": 0.1}
+#: Kernel widths of the reward terms: load position error (m, fine and coarse), norm of the
+#: coordinate-angle error (rad), mean squared normalised action per quadrotor.
+DEFAULT_REWARD_WIDTHS = {"position_m": 0.05, "position_coarse_m": 0.3, "angle_rad": 0.1,
+                         "effort": 0.5}
+#: Observation scale of position errors (1/m): 10 maps 10 cm to 1.
+POSITION_ERROR_SCALE = 10.0
+#: Why an episode ended, from the kernel's flags (``info["termination"]``).
+CRASH_REASONS = ((sk.S_DIVERGED, "diverged"), (sk.S_QUAD_QUAD, "crash:quad_quad"),
+                 (sk.S_QUAD_GROUND, "crash:quad_ground"), (sk.S_LOAD_GROUND, "crash:load_ground"),
+                 (sk.S_TOO_FAR, "tracking_error"))
+
+
+def termination_reason(scalars: Any) -> str | None:
+    """Why a step ended its episode, from one row of the kernel's ``scalars``.
+
+    ``crash:<contact>``, ``diverged``, ``tracking_error`` or ``time_limit``; ``None`` while
+    the episode goes on.
+    """
+    if scalars[sk.S_CRASHED] > 0:
+        for column, reason in CRASH_REASONS:
+            if scalars[column] > 0:
+                return reason
+    return "time_limit" if scalars[sk.S_TRUNCATED] > 0 else None
+
+
+def _positive_weights(given: Mapping[str, Any] | None, defaults: dict[str, float], name: str,
+                      allow_zero: bool) -> dict[str, float]:
+    """Merge ``given`` over ``defaults``, checking keys and values (finite, >= 0 or > 0)."""
+    if given is not None and not isinstance(given, Mapping):
+        raise TypeError(f"{name} must be a dict with keys {list(defaults)}, got {given!r}")
+    out = dict(defaults)
+    for key, value in (given or {}).items():
+        if key not in defaults:
+            raise ValueError(f"{name} key {key!r} unknown; allowed {list(defaults)}")
+        if isinstance(value, bool) or not isinstance(value, (int, float)) or not np.isfinite(
+                value) or value < 0 or (value == 0 and not allow_zero):
+            bound = ">= 0" if allow_zero else "> 0"
+            raise ValueError(f"{name}[{key!r}]={value!r} must be a finite number {bound}")
+        out[key] = float(value)
+    return out
 
 
 def trim_quaternion(direction: FloatArray) -> FloatArray:
@@ -68,8 +109,6 @@ class CableTeamEnv(gym.Env):
     coordinate_names: tuple[str, ...] = ()
     #: Default action level.
     default_action_level: str = "thrust_vector"
-    #: Load distance (m) from the reference beyond which the episode ends as diverged.
-    max_tracking_error: float = MAX_TRACKING_ERROR_M
 
     def __init__(
         self,
@@ -81,6 +120,9 @@ class CableTeamEnv(gym.Env):
         payload_mass: float | None = None,
         cable_length: float | None = None,
         reward_weights: Mapping[str, float] | None = None,
+        reward_widths: Mapping[str, float] | None = None,
+        action_scale: float = 1.0,
+        integral_time_constant_s: float | None = None,
         compute_capacity_margin: bool = False,
         render_mode: str | None = None,
         render_size: tuple[int, int] = (480, 640),
@@ -108,15 +150,22 @@ class CableTeamEnv(gym.Env):
         rate = control_rate_hz if control_rate_hz is not None else self.scenario.control_rate_hz
         self.action_level = action_level or self.default_action_level
         self.fidelity = fidelity
-        weights = dict(DEFAULT_REWARD_WEIGHTS)
-        for key, value in (reward_weights or {}).items():
-            if key not in DEFAULT_REWARD_WEIGHTS:
-                raise ValueError(
-                    f"reward_weights key {key!r} unknown; allowed {list(DEFAULT_REWARD_WEIGHTS)}"
-                )
-            weights[key] = float(value)
-        self._reward_weights = weights
-        self.compute_capacity_margin = compute_capacity_margin
+        self._reward_weights = _positive_weights(reward_weights, DEFAULT_REWARD_WEIGHTS,
+                                                 "reward_weights", allow_zero=True)
+        self._reward_widths = _positive_weights(reward_widths, DEFAULT_REWARD_WIDTHS,
+                                                "reward_widths", allow_zero=False)
+        if integral_time_constant_s is not None and (
+                isinstance(integral_time_constant_s, bool)
+                or not isinstance(integral_time_constant_s, (int, float))
+                or not np.isfinite(integral_time_constant_s) or integral_time_constant_s <= 0):
+            raise ValueError(f"integral_time_constant_s={integral_time_constant_s!r} must be "
+                             "None or a positive number of seconds")
+        self.integral_time_constant_s = (None if integral_time_constant_s is None
+                                         else float(integral_time_constant_s))
+        if not isinstance(compute_capacity_margin, (bool, np.bool_)):
+            raise TypeError(f"compute_capacity_margin={compute_capacity_margin!r} must be a bool")
+        self.compute_capacity_margin = bool(compute_capacity_margin)
+        self.max_tracking_error = self.scenario.task.max_position_error_m
         self.home = self._home_coordinates(cfg)
         self.trajectory = make_trajectory(self.scenario.task, self.home, self.angle_mask)
         quad_pos, load_pos, load_quat = self._positions_from_coordinates(self.home, cfg)
@@ -126,11 +175,14 @@ class CableTeamEnv(gym.Env):
             action_level=self.action_level, control_rate_hz=rate,
             meas_rate_hz=meas.rate_hz, meas_latency_s=meas.latency_s,
         )
-        self.action_map = ActionMap(self.action_level, cfg.quadrotor, cfg.n_quadrotors)
+        self.action_map = ActionMap(self.action_level, cfg.quadrotor, cfg.n_quadrotors,
+                                    trim_thrust=self._static_thrusts(quad_pos, load_pos,
+                                                                     load_quat),
+                                    action_scale=action_scale)
         self.action_space = gym.spaces.Box(-1.0, 1.0, (self.action_map.size,), np.float32)
-        k, n = self.angle_mask.size, cfg.n_quadrotors
-        self._obs_size = 3 * k + 6 * n + 3 + (3 * n if fidelity == "rigid_body" else 0)
-        self.observation_space = gym.spaces.Box(-np.inf, np.inf, (self._obs_size,), np.float32)
+        _, low, high = self.observation_scaling()
+        self.observation_space = gym.spaces.Box(low.astype(np.float32), high.astype(np.float32),
+                                                dtype=np.float32)
         self.render_mode = render_mode
         self._render_size = render_size
         self._renderer: Any = None
@@ -162,6 +214,37 @@ class CableTeamEnv(gym.Env):
         The compiled step holds its own; set them with the constructor's ``reward_weights``.
         """
         return dict(self._reward_weights)
+
+    @property
+    def reward_widths(self) -> dict[str, float]:
+        """The reward kernels' widths (a copy; set them with ``reward_widths``)."""
+        return dict(self._reward_widths)
+
+    def observation_scaling(self) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """Per-entry scale of the observation and its bounds (low, high), after scaling.
+
+        Position errors are scaled by :data:`POSITION_ERROR_SCALE` and bounded by the
+        termination distance (twice, for measurement noise), angle errors (rad) by pi,
+        quadrotor positions relative to the load by the longest cable plus anchor radius
+        (bounded by 1.5: taut cables stretch a little), thrust axes by 1; rates and the
+        reference acceleration are in SI units, unbounded.
+        """
+        k, n = self.angle_mask.size, self.config.n_quadrotors
+        reach = max(c.length + float(np.linalg.norm(c.anchor)) for c in self.config.cables)
+        pos_bound = 2.0 * self.max_tracking_error * POSITION_ERROR_SCALE
+        err_scale = np.where(self.angle_mask, 1.0, POSITION_ERROR_SCALE)
+        err_bound = np.where(self.angle_mask, np.pi, pos_bound)
+        inf_k, inf_n = np.full(k, np.inf), np.full(3 * n, np.inf)
+        scale = [err_scale, np.ones(2 * k), np.full(3 * n, 1.0 / reach), np.ones(3 * n + 3)]
+        bound = [err_bound, inf_k, inf_k, np.full(3 * n, 1.5), inf_n, np.full(3, np.inf)]
+        if self.fidelity == "rigid_body":
+            scale.append(np.ones(3 * n))
+            bound.append(np.ones(3 * n))
+        if self.integral_time_constant_s is not None:
+            scale.append(np.full(3, POSITION_ERROR_SCALE))
+            bound.append(np.full(3, pos_bound))
+        high = np.concatenate(bound)
+        return np.concatenate(scale), -high, high
 
     def __getstate__(self) -> dict[str, Any]:
         """Pickle and deep-copy without the step kernel (it holds raw addresses)."""
@@ -254,9 +337,13 @@ class CableTeamEnv(gym.Env):
         thrust = self._static_thrusts(quad_pos, load_pos, load_quat)
         quats = (np.stack([trim_quaternion(f) for f in thrust])
                  if self.fidelity == "rigid_body" else None)
+        weight = self.config.quadrotor.mass * self.config.physics.gravity
         self.sim.reset(quad_pos, load_pos, load_quat, quad_quats=quats,
-                       rotor_thrusts=np.linalg.norm(thrust, axis=1) / 4.0)
+                       rotor_thrusts=np.linalg.norm(thrust, axis=1) / 4.0,
+                       external_forces=np.array([0.0, 0.0, weight]) - thrust)
         self._disturbance_on = False
+        self._episode_disturbance = self._draw_disturbance()
+        self._ended = False
         kern, e = self._kernel, self._k
         kern.actions[e] = 0.0
         self._sense(ref0, n_substeps=0)
@@ -318,6 +405,9 @@ class CableTeamEnv(gym.Env):
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         """Apply one normalised action for one control period."""
         kern, e = self._kernel, self._k
+        if self._ended:
+            gym.logger.warn("step() called after the episode ended "
+                            f"({self._termination}); call reset() first")
         if np.shape(action) != kern.actions.shape[1:]:
             raise ValueError(
                 f"action shape {np.shape(action)} must be ({self.action_map.size},) for "
@@ -336,21 +426,41 @@ class CableTeamEnv(gym.Env):
             raise ValueError("action contains NaN or inf; allowed range is [-1, 1]")
         scalars = kern.scalars[e].tolist()
         info = self._info(scalars)
+        if info["termination"] is not None:
+            self._ended, self._termination = True, info["termination"]
         if self.render_mode == "human":
             self.render()
         return (kern.obs[e].copy(), scalars[sk.S_REWARD], scalars[sk.S_CRASHED] > 0,
                 scalars[sk.S_TRUNCATED] > 0, info)
 
-    def _apply_disturbances(self) -> None:
+    def _draw_disturbance(self) -> tuple[float, FloatArray, FloatArray, FloatArray]:
+        """This episode's disturbance: onset (s), low-level, quadrotor and load forces (N)."""
         dist = self.scenario.disturbance
-        if self._disturbance_on or self.sim.data.time < dist.start_time_s - 1e-12:
+        rnd = dist.random
+        if rnd is None:
+            return (dist.start_time_s, np.asarray(dist.low_level_force_n, dtype=float),
+                    np.asarray(dist.quad_force_n, dtype=float),
+                    np.asarray(dist.load_force_n, dtype=float))
+        rng = self.np_random
+        start = float(rng.uniform(*rnd.start_time_s))
+        forces = [rng.uniform(-bound, bound, 3) for bound in (
+            rnd.low_level_force_max_n, rnd.quad_force_max_n, rnd.load_force_max_n)]
+        return start, forces[0], forces[1], forces[2]
+
+    def _apply_disturbances(self) -> None:
+        start, low_level, quad, load = self._episode_disturbance
+        if self._disturbance_on or self.sim.data.time < start - 1e-12:
             return
-        n = self.truth.n
-        self.sim.bias_force[:] = np.asarray(dist.low_level_force_n)
-        self.sim.set_external_forces(
-            np.tile(dist.quad_force_n, (n, 1)), np.asarray(dist.load_force_n)
-        )
+        self.sim.bias_force[:] = low_level
+        self.sim.set_external_forces(np.tile(quad, (self.truth.n, 1)), load)
         self._disturbance_on = True
+
+    @property
+    def episode_disturbance(self) -> dict[str, Any]:
+        """The disturbance of the present episode (drawn at reset where randomised)."""
+        start, low_level, quad, load = self._episode_disturbance
+        return {"start_time_s": start, "low_level_force_n": low_level.copy(),
+                "quad_force_n": quad.copy(), "load_force_n": load.copy()}
 
     # ------------------------------------------------------------------ info
     def tracking_errors(self) -> dict[str, float]:
@@ -377,9 +487,11 @@ class CableTeamEnv(gym.Env):
             "angle_error_rad": scalars[sk.S_ANGLE_ERROR],
             "reward_alive": scalars[sk.S_REWARD_ALIVE],
             "reward_position": scalars[sk.S_REWARD_POSITION],
+            "reward_position_coarse": scalars[sk.S_REWARD_POSITION_COARSE],
             "reward_angle": scalars[sk.S_REWARD_ANGLE],
             "reward_effort": scalars[sk.S_REWARD_EFFORT],
         }
+        info["termination"] = termination_reason(scalars)
         if self.compute_capacity_margin:
             info["capacity_margin"] = self.capacity_margin()
         return info

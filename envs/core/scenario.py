@@ -43,6 +43,8 @@ class TaskConfig(StrictModel):
         initial_noise: Half-width of the uniform perturbation of the initial
             configuration around the reference start, per coordinate (m and deg);
             ``None`` for the system's default.
+        max_position_error_m: Load distance from the reference (m) beyond which the
+            episode ends (``info["termination"] == "tracking_error"``).
     """
 
     kind: Literal["hover", "trigonometric", "quintic", "waypoints"] = "hover"
@@ -56,6 +58,7 @@ class TaskConfig(StrictModel):
     move_time_s: float = Field(5.0, gt=0)
     start_time_s: float = Field(0.0, ge=0)
     initial_noise: Vector | None = None
+    max_position_error_m: float = Field(2.0, gt=0, le=100)
 
     @model_validator(mode="after")
     def _fields_for_kind(self) -> TaskConfig:
@@ -101,6 +104,34 @@ class ModelErrorConfig(StrictModel):
     quad_mass_scale: float = Field(1.0, gt=0)
 
 
+class RandomDisturbanceConfig(StrictModel):
+    """Disturbances drawn per episode from the env's generator (at ``reset``).
+
+    Each force component is uniform in [-max, max] (so both direction and magnitude vary),
+    and the onset time uniform in ``start_time_s``. The drawn values replace the fixed ones
+    of :class:`DisturbanceConfig`.
+
+    Attributes:
+        low_level_force_max_n: Per-axis bound of the low-level bias force (N).
+        quad_force_max_n: Per-axis bound of the external force on every quadrotor (N).
+        load_force_max_n: Per-axis bound of the external force on the load (N).
+        start_time_s: (earliest, latest) onset time (s).
+    """
+
+    low_level_force_max_n: float = Field(0.0, ge=0, le=100)
+    quad_force_max_n: float = Field(0.0, ge=0, le=100)
+    load_force_max_n: float = Field(0.0, ge=0, le=100)
+    start_time_s: tuple[float, float] = (0.0, 0.0)
+
+    @model_validator(mode="after")
+    def _ordered(self) -> RandomDisturbanceConfig:
+        lo, hi = self.start_time_s
+        if not 0 <= lo <= hi:
+            raise ValueError(f"disturbance.random.start_time_s={self.start_time_s} must be "
+                             "0 <= earliest <= latest")
+        return self
+
+
 class DisturbanceConfig(StrictModel):
     """External disturbances (world frame, N), active from ``start_time_s``.
 
@@ -110,12 +141,20 @@ class DisturbanceConfig(StrictModel):
         quad_force_n: External force on every quadrotor (wind), N.
         load_force_n: External force on the load, N.
         start_time_s: Time the disturbances start (s).
+        random: Draw the forces and the onset per episode instead (``None``: fixed).
     """
 
     low_level_force_n: tuple[float, float, float] = (0.0, 0.0, 0.0)
     quad_force_n: tuple[float, float, float] = (0.0, 0.0, 0.0)
     load_force_n: tuple[float, float, float] = (0.0, 0.0, 0.0)
     start_time_s: float = Field(0.0, ge=0)
+    random: RandomDisturbanceConfig | None = None
+
+    @property
+    def active(self) -> bool:
+        """True if this scenario applies any disturbance."""
+        return self.random is not None or any(
+            any(v) for v in (self.low_level_force_n, self.quad_force_n, self.load_force_n))
 
 
 class ScenarioConfig(StrictModel):

@@ -38,8 +38,11 @@ SYSTEM_CODE = {"acts": 0, "flycrane": 1}
 #: Columns of the per-copy ``scalars`` output.
 (S_POSITION_ERROR, S_ANGLE_ERROR, S_REWARD_ALIVE, S_REWARD_POSITION, S_REWARD_ANGLE,
  S_REWARD_EFFORT, S_REWARD, S_TOO_FAR, S_DIVERGED, S_QUAD_QUAD, S_QUAD_GROUND, S_LOAD_GROUND,
- S_CRASHED, S_TRUNCATED, S_ACTION_CLIPPED, S_SATURATED) = range(16)
-N_SCALARS = 16
+ S_CRASHED, S_TRUNCATED, S_ACTION_CLIPPED, S_SATURATED, S_REWARD_POSITION_COARSE) = range(17)
+N_SCALARS = 17
+#: Reward terms: their weights (``weights``) and kernel widths (``widths``), in order.
+REWARD_TERMS = ("alive", "position", "position_coarse", "angle", "effort")
+REWARD_WIDTHS = ("position_m", "position_coarse_m", "angle_rad", "effort")
 #: Per-copy status: stepped; not stepped (non-finite action); singular coordinates.
 STATUS_OK, STATUS_BAD_ACTION, STATUS_SINGULAR = 0, 1, 2
 #: Columns of ``field_ptrs``: the MjData pointer, the arrays the kernel reads or writes,
@@ -98,17 +101,19 @@ def _coordinates(system: int, row: np.ndarray, n: int, m: int, model_params: np.
 
 
 # Slots of the descriptor: the addresses of the kernel's arrays, then its constants.
-_ARRAYS = ("field_ptrs", "sizes", "actions", "act_scale", "act_offset", "command", "bias",
+_ARRAYS = ("field_ptrs", "sizes", "actions", "act_gain_up", "act_gain_down", "command", "bias",
            "params", "mixer_inv", "observer", "saturated", "adr", "quad_body", "quad_origin",
            "load_adr", "tension_adr", "meas_idx", "crash_adr", "noise", "noise_amplitude",
            "model_params", "angle_mask", "ref", "weights", "state", "meas", "coords", "obs",
-           "scalars", "status", "consts")
-(D_FIELD_PTRS, D_SIZES, D_ACTIONS, D_ACT_SCALE, D_ACT_OFFSET, D_COMMAND, D_BIAS, D_PARAMS,
+           "scalars", "status", "consts", "act_trim", "widths", "obs_scale", "obs_low",
+           "obs_high", "integral")
+(D_FIELD_PTRS, D_SIZES, D_ACTIONS, D_ACT_GAIN_UP, D_ACT_GAIN_DOWN, D_COMMAND, D_BIAS, D_PARAMS,
  D_MIXER_INV, D_OBSERVER, D_SATURATED, D_ADR, D_QUAD_BODY, D_QUAD_ORIGIN, D_LOAD_ADR,
  D_TENSION_ADR, D_MEAS_IDX, D_CRASH_ADR, D_NOISE, D_NOISE_AMPLITUDE, D_MODEL_PARAMS,
  D_ANGLE_MASK, D_REF,
  D_WEIGHTS, D_STATE, D_MEAS, D_COORDS, D_OBS, D_SCALARS, D_STATUS,
- D_CONSTS) = range(len(_ARRAYS))
+ D_CONSTS, D_ACT_TRIM, D_WIDTHS, D_OBS_SCALE, D_OBS_LOW, D_OBS_HIGH,
+ D_INTEGRAL) = range(len(_ARRAYS))
 _INTS = ("model_ptr", "num", "n", "m", "k", "width", "level", "rigid", "ideal",
          "system", "row_size", "obs_size", "n_warnings", "warn_qpos", "warn_qvel", "warn_qacc")
 (D_MODEL_PTR, D_NUM, D_N, D_M, D_K, D_WIDTH, D_LEVEL, D_RIGID, D_IDEAL,
@@ -122,9 +127,11 @@ _DTYPES.update(saturated=np.dtype(np.bool_), angle_mask=np.dtype(np.bool_),
                obs=np.dtype(np.float32))
 #: The per-copy arrays (row e belongs to copy e): what a copy of an env carries over.
 ROW_ARRAYS = ("actions", "command", "bias", "observer", "saturated", "noise", "ref", "state",
-              "meas", "coords", "obs", "scalars", "status")
-#: Entries of ``consts``.
-C_TIMESTEP, C_GRAVITY, C_MAX_ERROR, C_DURATION = range(4)
+              "meas", "coords", "obs", "scalars", "status", "integral")
+#: Entries of ``consts``: physics timestep (s), gravity (m/s^2), tracking-error limit (m),
+#: episode duration (s), integral update rate dt/tau (0: no integral observation).
+C_TIMESTEP, C_GRAVITY, C_MAX_ERROR, C_DURATION, C_INTEGRAL_RATE = range(5)
+N_CONSTS = 5
 
 
 @nb.njit(inline="always", **_JIT)
@@ -157,11 +164,15 @@ def _action_effort(a: np.ndarray) -> tuple[bool, bool, float]:
 
 @nb.njit(**_JIT)
 def _observe(ob: np.ndarray, ref: np.ndarray, q: np.ndarray, q_dot: np.ndarray,
-             me: np.ndarray, angle_mask: np.ndarray, n: int, m: int, rigid: bool) -> None:
-    """Write the observation (float32) of copy's measured coordinates and state.
+             me: np.ndarray, angle_mask: np.ndarray, n: int, m: int, rigid: bool,
+             integral: np.ndarray, with_integral: bool, scale: np.ndarray, low: np.ndarray,
+             high: np.ndarray) -> None:
+    """Write the observation (float32) of a copy's measured coordinates and state.
 
     Layout: e_q (angles wrapped), e_qdot, qddot_d, quadrotor positions relative to the
-    load, quadrotor velocities, load velocity, and for rigid bodies the thrust axes.
+    load, quadrotor velocities, load velocity, for rigid bodies the thrust axes, and
+    optionally the low-passed load position error; each entry times ``scale``, then
+    clipped to [``low``, ``high``].
     """
     (_, o_qp, o_qv, o_qq, _, o_lp, o_lv, _, _, _, _, _) = readout.row_offsets(n, m)
     k = angle_mask.shape[0]
@@ -178,14 +189,20 @@ def _observe(ob: np.ndarray, ref: np.ndarray, q: np.ndarray, q_dot: np.ndarray,
     o += 6 * n
     for c in range(3):
         ob[o + c] = me[o_lv + c]
+    o += 3
     if rigid:
-        o += 3
         rot = np.empty((3, 3))
         for i in range(n):
             quat_to_rot(me[o_qq + 4 * i], me[o_qq + 4 * i + 1], me[o_qq + 4 * i + 2],
                         me[o_qq + 4 * i + 3], rot)
             for c in range(3):
                 ob[o + 3 * i + c] = rot[c, 2]
+        o += 3 * n
+    if with_integral:
+        for c in range(3):
+            ob[o + c] = integral[c]
+    for j in range(ob.shape[0]):
+        ob[j] = min(max(ob[j] * scale[j], low[j]), high[j])
 
 
 @nb.njit(inline="always", **_JIT)
@@ -204,11 +221,14 @@ def _crash_contacts(sc: np.ndarray, sensordata: np.ndarray, crash_adr: np.ndarra
 
 @nb.njit(**_JIT)
 def _score(sc: np.ndarray, ref: np.ndarray, q_true: np.ndarray, st: np.ndarray,
-           angle_mask: np.ndarray, weights: np.ndarray, effort: float, n: int, m: int,
-           max_error: float) -> None:
-    """Write the true tracking errors, the reward terms and the too-far flag.
+           angle_mask: np.ndarray, weights: np.ndarray, widths: np.ndarray, effort: float,
+           n: int, m: int, max_error: float) -> None:
+    """Write the true tracking errors, the shaping reward terms and the too-far flag.
 
-    The alive term needs the contacts: the env adds it.
+    Each shaping term is its weight times a kernel in (0, 1] of an error: exp(-(e/w)^2)
+    for the load position (m; a fine and a coarse width) and the coordinate angles (rad),
+    exp(-(|a|^2/n)/w) for the effort. The alive term needs the crash flags: the caller
+    adds it and zeroes the terms of a crashed step.
     """
     o_lp = readout.row_offsets(n, m)[readout.K_LOAD_POS]
     pos2, ang2 = 0.0, 0.0
@@ -221,9 +241,10 @@ def _score(sc: np.ndarray, ref: np.ndarray, q_true: np.ndarray, st: np.ndarray,
     pos_err, ang_err = np.sqrt(pos2), np.sqrt(ang2)
     sc[S_POSITION_ERROR] = pos_err
     sc[S_ANGLE_ERROR] = ang_err
-    sc[S_REWARD_POSITION] = -weights[1] * pos_err
-    sc[S_REWARD_ANGLE] = -weights[2] * ang_err
-    sc[S_REWARD_EFFORT] = -weights[3] * effort / n
+    sc[S_REWARD_POSITION] = weights[1] * np.exp(-pos2 / widths[0] ** 2)
+    sc[S_REWARD_POSITION_COARSE] = weights[2] * np.exp(-pos2 / widths[1] ** 2)
+    sc[S_REWARD_ANGLE] = weights[3] * np.exp(-ang2 / widths[2] ** 2)
+    sc[S_REWARD_EFFORT] = weights[4] * np.exp(-effort / n / widths[3])
     far2 = 0.0
     for c in range(3):
         far2 += (st[o_lp + c] - ref[0, c]) ** 2
@@ -259,7 +280,7 @@ def _step_copy(e: int, desc: np.ndarray, n_substeps: int) -> int:
     actuator_force = nb.carray(as_void_pointer(ptr[5]), (sizes[4],), np.float64)
     xmat = nb.carray(as_void_pointer(ptr[6]), (sizes[5],), np.float64)
     adr = _i64(desc, D_ADR, (n, 3))
-    consts = _f64(desc, D_CONSTS, (4,))
+    consts = _f64(desc, D_CONSTS, (N_CONSTS,))
     saturated = _bool(desc, D_SATURATED, (num, n))[e]
     status = _i64(desc, D_STATUS, (num,))
     a = _f64(desc, D_ACTIONS, (num, n * width))[e]
@@ -270,11 +291,12 @@ def _step_copy(e: int, desc: np.ndarray, n_substeps: int) -> int:
     unstable = _instability_count(desc, ptr)
     if n_substeps > 0:
         command = _f64(desc, D_COMMAND, (num, n, width))[e]
-        scale, offset = _f64(desc, D_ACT_SCALE, (width,)), _f64(desc, D_ACT_OFFSET, (width,))
-        for i in range(n):
+        trim = _f64(desc, D_ACT_TRIM, (n, width))
+        up, down = _f64(desc, D_ACT_GAIN_UP, (n, width)), _f64(desc, D_ACT_GAIN_DOWN, (n, width))
+        for i in range(n):  # ActionMap.to_physical of the clipped action
             for w in range(width):
                 c = min(max(a[i * width + w], -1.0), 1.0)
-                command[i, w] = offset[w] + scale[w] * c
+                command[i, w] = trim[i, w] + (c * up[i, w] if c >= 0.0 else c * down[i, w])
             saturated[i] = False
         onboard.run_substeps(
             desc[D_MODEL_PTR], ptr[0], n_substeps, desc[D_LEVEL], rigid, command,
@@ -315,10 +337,18 @@ def _step_copy(e: int, desc: np.ndarray, n_substeps: int) -> int:
     ob = nb.carray(as_void_pointer(desc[D_OBS]), (num, obs_size), np.float32)[e]
     r = _f64(desc, D_REF, (num, 3, k))[e]
     angle_mask = _bool(desc, D_ANGLE_MASK, (k,))
-    _observe(ob, r, q_meas, qd_meas, me, angle_mask, n, m, rigid)
+    integral = _f64(desc, D_INTEGRAL, (num, 3))[e]
+    rate = consts[C_INTEGRAL_RATE]
+    for c in range(3):  # low-passed measured load position error (a leaky integral)
+        integral[c] = 0.0 if n_substeps == 0 else integral[c] + rate * (
+            r[0, c] - q_meas[c] - integral[c])
+    _observe(ob, r, q_meas, qd_meas, me, angle_mask, n, m, rigid, integral, rate > 0.0,
+             _f64(desc, D_OBS_SCALE, (obs_size,)), _f64(desc, D_OBS_LOW, (obs_size,)),
+             _f64(desc, D_OBS_HIGH, (obs_size,)))
     sc = _f64(desc, D_SCALARS, (num, N_SCALARS))[e]
-    _score(sc, r, q_true, st, angle_mask, _f64(desc, D_WEIGHTS, (4,)), effort, n, m,
-           consts[C_MAX_ERROR])
+    weights = _f64(desc, D_WEIGHTS, (len(REWARD_TERMS),))
+    _score(sc, r, q_true, st, angle_mask, weights, _f64(desc, D_WIDTHS, (len(REWARD_WIDTHS),)),
+           effort, n, m, consts[C_MAX_ERROR])
     # Divergence: a non-finite state, or MuJoCo found one during the period (it then
     # warns and resets the data). Crash contacts: the scene's contact sensors.
     finite = True
@@ -330,9 +360,12 @@ def _step_copy(e: int, desc: np.ndarray, n_substeps: int) -> int:
                or sc[S_LOAD_GROUND] > 0)
     sc[S_DIVERGED] = 1.0 if diverged else 0.0
     sc[S_CRASHED] = 1.0 if crashed else 0.0
-    sc[S_REWARD_ALIVE] = 0.0 if crashed else _f64(desc, D_WEIGHTS, (4,))[0]
-    sc[S_REWARD] = (sc[S_REWARD_ALIVE] + sc[S_REWARD_POSITION] + sc[S_REWARD_ANGLE]
-                    + sc[S_REWARD_EFFORT])
+    if crashed:  # a crashed step earns nothing: staying in flight always pays more
+        for j in (S_REWARD_POSITION, S_REWARD_POSITION_COARSE, S_REWARD_ANGLE, S_REWARD_EFFORT):
+            sc[j] = 0.0
+    sc[S_REWARD_ALIVE] = 0.0 if crashed else weights[0]
+    sc[S_REWARD] = (sc[S_REWARD_ALIVE] + sc[S_REWARD_POSITION] + sc[S_REWARD_POSITION_COARSE]
+                    + sc[S_REWARD_ANGLE] + sc[S_REWARD_EFFORT])
     sc[S_TRUNCATED] = 1.0 if not crashed and time >= consts[C_DURATION] - 1e-9 else 0.0
     sc[S_ACTION_CLIPPED] = 1.0 if clipped else 0.0
     any_sat = False
@@ -405,7 +438,8 @@ class StepKernel:
             sim._command, sim.bias_force = self.command[e], self.bias[e]
             sim._observer, sim.saturated = self.observer[e], self.saturated[e]
         amap = first.action_map
-        self.act_scale, self.act_offset = amap.scale.copy(), amap.offset.copy()
+        self.act_trim = np.ascontiguousarray(amap.trim, dtype=float)
+        self.act_gain_up, self.act_gain_down = amap.gain_up.copy(), amap.gain_down.copy()
         self.params, self.mixer_inv = s0._params, s0._mixer_inv
         self.adr, self.quad_body, self.quad_origin = lay.adr, lay.quad_body, lay.quad_origin
         self.load_adr, self.tension_adr = lay.load_adr, lay.tension_adr
@@ -418,8 +452,11 @@ class StepKernel:
              np.deg2rad(meas_cfg.angle_noise_deg)])
         self.model_params = np.ascontiguousarray(first.kernel_model_params(), dtype=float)
         self.angle_mask = np.asarray(first.angle_mask, dtype=np.bool_).copy()
-        w = first.reward_weights
-        self.weights = np.array([w["alive"], w["position"], w["angle"], w["effort"]])
+        w, widths = first.reward_weights, first.reward_widths
+        self.weights = np.array([w[key] for key in REWARD_TERMS])
+        self.widths = np.array([widths[key] for key in REWARD_WIDTHS])
+        self.obs_scale, self.obs_low, self.obs_high = first.observation_scaling()
+        self.integral = np.zeros((num, 3))
         self.ref = np.zeros((num, 3, k))
         self.actions = np.zeros((num, amap.size))
         self.state = np.zeros((num, lay.row_size))
@@ -428,8 +465,10 @@ class StepKernel:
         self.obs = np.zeros((num,) + first.observation_space.shape, dtype=np.float32)
         self.scalars = np.zeros((num, N_SCALARS))
         self.status = np.zeros(num, dtype=np.int64)
+        tau = first.integral_time_constant_s
         self.consts = np.array([s0.timestep, first.config.physics.gravity,
-                                first.max_tracking_error, first.scenario.task.duration_s])
+                                first.max_tracking_error, first.scenario.task.duration_s,
+                                0.0 if tau is None else min(1.0, s0.dt / tau)])
         self.n_substeps = s0.n_substeps
         self.all_rows = np.arange(num, dtype=np.int64)
         arrays = [getattr(self, name) for name in _ARRAYS]
@@ -449,19 +488,51 @@ class StepKernel:
         self._arrays = arrays  # the descriptor holds their addresses: keep them alive
         self.desc = np.array([arr.ctypes.data for arr in arrays] + [ints[k] for k in _INTS],
                              dtype=np.int64)
+        # What the addresses and constants came from, checked by run(): each copy's
+        # simulation, its MjModel, MjData (also kept alive: the kernel points into it) and
+        # a live view of its options; and the timestep the kernel's constants hold.
+        self._bound = [(sim, sim.model, sim.data, sim.model.opt) for sim in sims]
+        self._timestep = float(s0.timestep)
 
     def __reduce__(self) -> Any:
         """Refuse to be copied or pickled: a copy would step the original's memory."""
         raise TypeError("a StepKernel holds raw addresses of its envs' MjData and arrays; "
                         "copy or pickle the env instead (it rebuilds its kernel)")
 
+    def _raise_unbound(self, sim: Any, model: Any, data: Any, opt: Any) -> None:
+        """Say how a copy's simulation left what the kernel was built over."""
+        fix = "build a new env (make it with the wanted arguments) instead"
+        if sim.data is not data:
+            raise RuntimeError(
+                "env.unwrapped.sim.data was rebound to another MjData after the env was built; "
+                "the compiled step would still step the old one. Copy a state into the env's "
+                f"own MjData (mujoco.mj_copyData(sim.data, sim.model, other)), or {fix}")
+        if sim.model is not model:
+            raise RuntimeError(
+                "env.unwrapped.sim.model was rebound to another MjModel after the env was "
+                f"built; the compiled step would still step the old one: {fix}")
+        raise RuntimeError(
+            f"env.unwrapped.model.opt.timestep changed from {self._timestep} to {opt.timestep} "
+            "s after the env was built; the compiled step's onboard loops, the control period "
+            "and the reference clock use the old one. Set the physics rate in the system "
+            f"config (physics.rate_hz) and {fix}")
+
     def run(self, rows: np.ndarray, n_substeps: int | None = None) -> int:
         """Step copies ``rows`` one control period and return the largest status.
 
         ``n_substeps`` overrides the period's physics steps; 0 only reads the state and
         computes the outputs (at reset).
+
+        Raises:
+            RuntimeError: A copy's ``sim.data`` or ``sim.model`` was rebound, or its
+                ``model.opt.timestep`` changed, since the kernel was built.
         """
         steps = self.n_substeps if n_substeps is None else n_substeps
+        bound = (self._bound if rows.shape[0] == self.num else
+                 [self._bound[e] for e in rows.tolist()])
+        for sim, model, data, opt in bound:  # ~0.1 us a copy; 0.3-0.4 us for one env
+            if sim.data is not data or sim.model is not model or opt.timestep != self._timestep:
+                self._raise_unbound(sim, model, data, opt)
         if rows.shape[0] > 1:
             return int(step_copies_parallel(rows, self.desc, steps))
         return int(step_copies(rows, self.desc, steps))

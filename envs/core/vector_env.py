@@ -29,7 +29,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from multilift.envs.core import step_kernel as sk
-from multilift.envs.core.base_env import CableTeamEnv
+from multilift.envs.core.base_env import CableTeamEnv, termination_reason
 
 
 class CableTeamVectorEnv(VectorEnv):
@@ -69,11 +69,7 @@ class CableTeamVectorEnv(VectorEnv):
         for e, env in enumerate(self.envs):
             env.attach_kernel(self._kernel, e)
         self._done = np.zeros(num_envs, dtype=bool)
-        self._has_disturbance = any(
-            any(v) for v in (first.scenario.disturbance.low_level_force_n,
-                             first.scenario.disturbance.quad_force_n,
-                             first.scenario.disturbance.load_force_n)
-        )
+        self._has_disturbance = first.scenario.disturbance.active
 
     # ------------------------------------------------------------------ API
     def reset(
@@ -139,11 +135,16 @@ class CableTeamVectorEnv(VectorEnv):
             "saturated": (sc[:, sk.S_SATURATED] > 0) | (sc[:, sk.S_ACTION_CLIPPED] > 0),
             "reward_alive": sc[:, sk.S_REWARD_ALIVE].copy(),
             "reward_position": sc[:, sk.S_REWARD_POSITION].copy(),
+            "reward_position_coarse": sc[:, sk.S_REWARD_POSITION_COARSE].copy(),
             "reward_angle": sc[:, sk.S_REWARD_ANGLE].copy(),
             "reward_effort": sc[:, sk.S_REWARD_EFFORT].copy(),
         }
-        return (kern.obs.copy(), sc[:, sk.S_REWARD].copy(), sc[:, sk.S_CRASHED] > 0,
-                sc[:, sk.S_TRUNCATED] > 0, info)
+        terminated, truncated = sc[:, sk.S_CRASHED] > 0, sc[:, sk.S_TRUNCATED] > 0
+        reasons = np.full(self.num_envs, None, dtype=object)
+        for e in np.flatnonzero(terminated | truncated):
+            reasons[e] = termination_reason(sc[e])
+        info["termination"] = reasons
+        return kern.obs.copy(), sc[:, sk.S_REWARD].copy(), terminated, truncated, info
 
     def _autoreset(
         self, obs: np.ndarray, rewards: np.ndarray, terminated: np.ndarray,

@@ -62,13 +62,18 @@ def key_slice(n: int, m: int, key: str) -> slice:
 
 def split_row(row: FloatArray, n: int, m: int, keys: tuple[str, ...] = STATE_KEYS
               ) -> dict[str, FloatArray]:
-    """The named arrays of a row, as fresh copies (``time`` a 0-d array)."""
+    """The named arrays of a row (..., row_size), as fresh copies (..., *shape).
+
+    Leading axes are kept: the rows of N copies (N, row_size) give arrays (N, *shape)
+    (``time`` (N,); a 0-d array for one row).
+    """
     starts = row_offsets(n, m)
     shapes = row_shapes(n, m)
+    lead = row.shape[:-1]
     out = {}
     for k, key in enumerate(STATE_KEYS):
         if key in keys:
-            out[key] = row[starts[k]: starts[k + 1]].reshape(shapes[key]).copy()
+            out[key] = row[..., starts[k]: starts[k + 1]].reshape(lead + shapes[key]).copy()
     return out
 
 

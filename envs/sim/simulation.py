@@ -137,9 +137,10 @@ class CableSimulation:
         p[:, onboard.P_KVEL] = q.velocity_gain
         p[:, onboard.P_KOBS] = q.observer_gain
         p[:, onboard.P_AMAX] = q.max_acceleration
-        # k_R = J w^2 and k_w = 2 zeta w J: a second-order attitude error response.
-        p[:, onboard.P_KR0: onboard.P_KR0 + 3] = inertia * w**2
-        p[:, onboard.P_KW0: onboard.P_KW0 + 3] = 2.0 * zeta * w * inertia
+        # Attitude gains (not the velocity gain k_R): k_att_p = J w^2, k_att_d = 2 zeta w J,
+        # a second-order attitude error response.
+        p[:, onboard.P_ATT_KP0: onboard.P_ATT_KP0 + 3] = inertia * w**2
+        p[:, onboard.P_ATT_KD0: onboard.P_ATT_KD0 + 3] = 2.0 * zeta * w * inertia
         p[:, onboard.P_J0: onboard.P_J0 + 3] = inertia
         return p
 
@@ -209,12 +210,15 @@ class CableSimulation:
         quad_velocities: FloatArray | None = None,
         load_velocity: FloatArray | None = None,
         rotor_thrusts: FloatArray | None = None,
+        external_forces: FloatArray | None = None,
     ) -> None:
         """Reset to the built configuration, or to the given one, at rest unless told.
 
         ``quad_quats`` (n, 4, w x y z) applies to ``rigid_body`` quadrotors only;
         ``rotor_thrusts`` (n,), N per rotor, starts lagged rotors (motor_time_constant > 0)
-        spinning at that thrust instead of at rest.
+        spinning at that thrust instead of at rest; ``external_forces`` (n, 3), N, starts
+        the onboard momentum observers at that estimate (the static cable pull), as a
+        vehicle that was hovering before the episode would have it.
         """
         mujoco.mj_resetData(self.model, self.data)
         d = self.data
@@ -245,6 +249,11 @@ class CableSimulation:
         mujoco.mj_forward(self.model, d)
         self._observer[:] = 0.0
         self._observer[:, 0:3] = self.cfg.quadrotor.mass * self.physical_state()["quad_vel"]
+        k_obs = self.cfg.quadrotor.observer_gain
+        if external_forces is not None and k_obs > 0:
+            # r = K_o (m v - m v_0 - I) equals the estimate at v = v_0 when I = -r / K_o.
+            self._observer[:, 6:9] = external_forces
+            self._observer[:, 3:6] = -np.asarray(external_forces) / k_obs
         self._fill_sensor_history()
         mujoco.mj_forward(self.model, d)
 
@@ -295,7 +304,7 @@ class CableSimulation:
 
     # ------------------------------------------------------------------ accessors
     def physical_state(self) -> dict[str, FloatArray]:
-        """The true state (the contract of DESIGN.md), SI units, world frame.
+        """The true state, SI units, world frame: what controllers measure, before noise.
 
         Keys: ``time``, ``quad_pos`` (n, 3), ``quad_vel`` (n, 3), ``quad_quat`` (n, 4,
         w x y z), ``quad_omega`` (n, 3, body frame), ``thrust`` (n, 3, world frame),
