@@ -49,3 +49,13 @@ fast:
       - [0.5, 0.4, 1.0, 0.0, 0.0, 30.0, 60.0, 60.0, 60.0]
       - [0.28, -0.06, 0.7, 8.0, 13.0, 53.0, 32.0, 20.0, 62.0]
     initial_noise: [0, 0, 0, 0, 0, 0, 0, 0, 0]
+
+# Training scenario of the residual policy (configs/train/flycrane_residual.yaml): the
+# nominal experiment with a low-level bias force drawn per episode from the env's
+# generator: each axis uniform in [-1.7, 1.7] N (the seed's magnitude, any direction),
+# starting at a time uniform in [0, 20] s. Held-out seeds of it are the evaluation.
+random-disturbance:
+  <<: *nominal
+  description: "Nominal experiment with a random low-level force (<= 1.7 N per axis) from a random time"
+  disturbance:
+    random: {low_level_force_max_n: 1.7, start_time_s: [0.0, 20.0]}
