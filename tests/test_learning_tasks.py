@@ -177,3 +177,43 @@ def test_controller_policy_and_residual_share_the_baseline_action():
     policy = ControllerPolicy(wrapped.controller, env)
     a, _ = policy.predict(None)
     assert a.dtype == np.float32 and a.shape == env.action_space.shape
+
+
+RANDOM_MASSES = {"base": "hover", "randomization": {
+    "payload_mass_scale": [0.7, 1.3], "quad_mass_scale": [0.9, 1.1], "thrust_scale": [0.95, 1.05]}}
+
+
+def test_randomized_masses_are_drawn_per_episode_and_per_copy_in_the_batch():
+    venv = gym.make_vec("multilift/ACTS-v0", num_envs=3, vectorization_mode="vector_entry_point",
+                        scenario=RANDOM_MASSES, action_level="velocity")
+    singles = [gym.make("multilift/ACTS-v0", scenario=RANDOM_MASSES, action_level="velocity")
+               for _ in range(3)]
+    venv.reset(seed=20)
+    for i, env in enumerate(singles):
+        env.reset(seed=20 + i)
+    copies = venv.unwrapped.envs
+    load = copies[0].sim.model.body("load").id
+    masses = [c.sim.model.body_mass[load] for c in copies]
+    assert len(set(masses)) == 3  # each copy its own draw, within the range
+    built = copies[0].config.load.mass
+    assert all(0.7 * built <= m <= 1.3 * built for m in masses)
+    actions = np.zeros((3, 9), dtype=np.float32)
+    for _ in range(30):  # the batch steps each copy with its own model
+        venv.step(actions)
+        for env in singles:
+            env.step(actions[0])
+    for c, env in zip(copies, singles, strict=True):
+        np.testing.assert_array_equal(c.physical_state()["load_pos"],
+                                      env.unwrapped.physical_state()["load_pos"])
+    # Only the load randomised, the nominal trim thrusts held: heavier loads sink faster.
+    payload = {"base": "hover", "randomization": {"payload_mass_scale": [0.7, 1.3]},
+               "task": {"kind": "hover", "initial_noise": [0.0] * 9}}
+    venv = gym.make_vec("multilift/ACTS-v0", num_envs=3, vectorization_mode="vector_entry_point",
+                        scenario=payload, action_level="thrust_vector")
+    venv.reset(seed=0)
+    for _ in range(20):
+        venv.step(actions)
+    copies = venv.unwrapped.envs
+    masses = [c.sim.model.body_mass[load] for c in copies]
+    z = [c.physical_state()["load_pos"][2] for c in copies]
+    assert list(np.argsort(z)) == list(np.argsort(masses)[::-1])

@@ -68,3 +68,12 @@ dynamic-limit:
     amplitude: [0.5, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
     frequency_hz: [0.2, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
     initial_noise: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
+
+# Training and evaluation scenario of the ACTS residual policy
+# (configs/train/acts_residual.yaml): the seed's 30 Hz noisy study with a nominal model
+# that is wrong: load 20 % light, quadrotors 5 % light, cables 5 % long.
+model-error:
+  <<: *trignoise
+  description: Trigonometric, 30 Hz with noise; nominal load -20 %, quadrotors -5 %, cables +5 %
+  control_rate_hz: 30
+  model_error: {payload_mass_scale: 0.8, quad_mass_scale: 0.95, cable_length_scale: 1.05}

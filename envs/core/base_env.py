@@ -343,6 +343,7 @@ class CableTeamEnv(gym.Env):
                        external_forces=np.array([0.0, 0.0, weight]) - thrust)
         self._disturbance_on = False
         self._episode_disturbance = self._draw_disturbance()
+        self._draw_physical_scales()
         self._ended = False
         kern, e = self._kernel, self._k
         kern.actions[e] = 0.0
@@ -446,6 +447,17 @@ class CableTeamEnv(gym.Env):
         forces = [rng.uniform(-bound, bound, 3) for bound in (
             rnd.low_level_force_max_n, rnd.quad_force_max_n, rnd.load_force_max_n)]
         return start, forces[0], forces[1], forces[2]
+
+    def _draw_physical_scales(self) -> None:
+        """Draw this episode's masses and thrust scale (``scenario.randomization``)."""
+        rnd = self.scenario.randomization
+        if not rnd.active:
+            return
+        rng = self.np_random
+        self.sim.set_physical_scales(
+            payload_mass=float(rng.uniform(*rnd.payload_mass_scale)),
+            quad_mass=rng.uniform(*rnd.quad_mass_scale, self.truth.n),
+            thrust=float(rng.uniform(*rnd.thrust_scale)))
 
     def _apply_disturbances(self) -> None:
         start, low_level, quad, load = self._episode_disturbance

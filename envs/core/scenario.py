@@ -157,6 +157,37 @@ class DisturbanceConfig(StrictModel):
             any(v) for v in (self.low_level_force_n, self.quad_force_n, self.load_force_n))
 
 
+class RandomizationConfig(StrictModel):
+    """Physical parameters drawn per episode (uniform in [low, high]) from the env's own
+    generator, as scales of the configured values; the controllers' nominal model keeps
+    the configured ones (so this is model error that changes every episode).
+
+    Attributes:
+        payload_mass_scale: Load mass and inertia.
+        quad_mass_scale: Each quadrotor's mass and inertia (drawn per quadrotor).
+        thrust_scale: Every rotor's thrust per command (a thrust-coefficient error).
+    """
+
+    payload_mass_scale: tuple[float, float] = (1.0, 1.0)
+    quad_mass_scale: tuple[float, float] = (1.0, 1.0)
+    thrust_scale: tuple[float, float] = (1.0, 1.0)
+
+    @model_validator(mode="after")
+    def _ranges(self) -> RandomizationConfig:
+        for name in ("payload_mass_scale", "quad_mass_scale", "thrust_scale"):
+            lo, hi = getattr(self, name)
+            if not 0.2 <= lo <= hi <= 5.0:
+                raise ValueError(f"randomization.{name}={(lo, hi)} must satisfy "
+                                 "0.2 <= low <= high <= 5")
+        return self
+
+    @property
+    def active(self) -> bool:
+        """True if any range is not the single value 1."""
+        return any(r != (1.0, 1.0) for r in (self.payload_mass_scale, self.quad_mass_scale,
+                                             self.thrust_scale))
+
+
 class ScenarioConfig(StrictModel):
     """One scenario of one system.
 
@@ -169,6 +200,7 @@ class ScenarioConfig(StrictModel):
         measurement: Sensing.
         model_error: Nominal-model error.
         disturbance: Disturbances.
+        randomization: Physical parameters drawn per episode (domain randomisation).
         controller_gains: Per-controller gain overrides for this scenario.
     """
 
@@ -180,6 +212,7 @@ class ScenarioConfig(StrictModel):
     measurement: MeasurementConfig = MeasurementConfig()
     model_error: ModelErrorConfig = ModelErrorConfig()
     disturbance: DisturbanceConfig = DisturbanceConfig()
+    randomization: RandomizationConfig = RandomizationConfig()
     controller_gains: dict[str, dict[str, Any]] = Field(default_factory=dict)
 
     @property

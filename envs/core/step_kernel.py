@@ -46,9 +46,11 @@ REWARD_WIDTHS = ("position_m", "position_coarse_m", "angle_rad", "effort")
 #: Per-copy status: stepped; not stepped (non-finite action); singular coordinates.
 STATUS_OK, STATUS_BAD_ACTION, STATUS_SINGULAR = 0, 1, 2
 #: Columns of ``field_ptrs``: the MjData pointer, the arrays the kernel reads or writes,
-#: then MuJoCo's warning counters (``MjData.warning.number``).
+#: MuJoCo's warning counters (``MjData.warning.number``), then the copy's own MjModel
+#: (copies may differ in masses: domain randomisation).
 FIELDS = ("qpos", "qvel", "ctrl", "sensordata", "actuator_force", "xmat")
-_N_PTRS = len(FIELDS) + 2
+_P_WARNINGS, _P_MODEL = len(FIELDS) + 1, len(FIELDS) + 2
+_N_PTRS = len(FIELDS) + 3
 #: Columns of ``noise`` (per body: n quadrotors, then the load): position and velocity
 #: noise (uniform [0, 1) draws), rotation axis (normal draws), rotation angle ([0, 1)).
 NOISE_WIDTH = 10
@@ -114,9 +116,9 @@ _ARRAYS = ("field_ptrs", "sizes", "actions", "act_gain_up", "act_gain_down", "co
  D_WEIGHTS, D_STATE, D_MEAS, D_COORDS, D_OBS, D_SCALARS, D_STATUS,
  D_CONSTS, D_ACT_TRIM, D_WIDTHS, D_OBS_SCALE, D_OBS_LOW, D_OBS_HIGH,
  D_INTEGRAL) = range(len(_ARRAYS))
-_INTS = ("model_ptr", "num", "n", "m", "k", "width", "level", "rigid", "ideal",
+_INTS = ("num", "n", "m", "k", "width", "level", "rigid", "ideal",
          "system", "row_size", "obs_size", "n_warnings", "warn_qpos", "warn_qvel", "warn_qacc")
-(D_MODEL_PTR, D_NUM, D_N, D_M, D_K, D_WIDTH, D_LEVEL, D_RIGID, D_IDEAL,
+(D_NUM, D_N, D_M, D_K, D_WIDTH, D_LEVEL, D_RIGID, D_IDEAL,
  D_SYSTEM, D_ROW_SIZE, D_OBS_SIZE, D_N_WARNINGS, D_WARN_QPOS, D_WARN_QVEL,
  D_WARN_QACC) = range(len(_ARRAYS), len(_ARRAYS) + len(_INTS))
 #: Arrays that are not float64.
@@ -255,7 +257,7 @@ def _score(sc: np.ndarray, ref: np.ndarray, q_true: np.ndarray, st: np.ndarray,
 def _instability_count(desc: np.ndarray, ptr: np.ndarray) -> int:
     """How often MuJoCo has flagged bad qpos, qvel or qacc in this MjData (its warnings)."""
     # MjWarningStat is {int lastinfo; int number}: the view starts at warning[0].number.
-    number = nb.carray(as_void_pointer(ptr[_N_PTRS - 1]), (2 * desc[D_N_WARNINGS],),
+    number = nb.carray(as_void_pointer(ptr[_P_WARNINGS]), (2 * desc[D_N_WARNINGS],),
                        np.int32)
     return (number[2 * desc[D_WARN_QPOS]] + number[2 * desc[D_WARN_QVEL]]
             + number[2 * desc[D_WARN_QACC]])
@@ -299,13 +301,13 @@ def _step_copy(e: int, desc: np.ndarray, n_substeps: int) -> int:
                 command[i, w] = trim[i, w] + (c * up[i, w] if c >= 0.0 else c * down[i, w])
             saturated[i] = False
         onboard.run_substeps(
-            desc[D_MODEL_PTR], ptr[0], n_substeps, desc[D_LEVEL], rigid, command,
+            ptr[_P_MODEL], ptr[0], n_substeps, desc[D_LEVEL], rigid, command,
             _f64(desc, D_BIAS, (num, n, 3))[e], _f64(desc, D_PARAMS, (n, onboard.N_PARAMS)),
             _f64(desc, D_MIXER_INV, (4, 4)), adr, qpos, qvel, ctrl,
             _f64(desc, D_OBSERVER, (num, n, 9))[e], consts[C_TIMESTEP], consts[C_GRAVITY],
             saturated,
         )
-    time = mujoco_capi.read_clock(desc[D_MODEL_PTR], ptr[0])
+    time = mujoco_capi.read_clock(ptr[_P_MODEL], ptr[0])
     st = _f64(desc, D_STATE, (num, size))[e]
     me = _f64(desc, D_MEAS, (num, size))[e]
     readout.read_true_state(
@@ -426,7 +428,8 @@ class StepKernel:
             raise RuntimeError("unexpected MjWarningStat layout in this MuJoCo version")
         self.field_ptrs = np.array(
             [[sim.data._address] + [getattr(sim.data, f).ctypes.data for f in FIELDS]
-             + [sim.data.warning.number.ctypes.data] for sim in sims], dtype=np.int64)
+             + [sim.data.warning.number.ctypes.data, sim.model._address] for sim in sims],
+            dtype=np.int64)
         self.sizes = np.array([getattr(s0.data, f).size for f in FIELDS], dtype=np.int64)
         self.command = np.zeros((num,) + s0._command.shape)
         self.bias = np.zeros((num, self.n, 3))
@@ -477,7 +480,7 @@ class StepKernel:
             if arr.dtype != dtype or not arr.flags.c_contiguous:
                 raise TypeError(f"step kernel array {name} must be C-contiguous {dtype}, got "
                                 f"{arr.dtype}")
-        ints = {"model_ptr": s0.model._address, "num": num, "n": self.n, "m": self.m, "k": k,
+        ints = {"num": num, "n": self.n, "m": self.m, "k": k,
                 "width": self.command.shape[2], "level": s0._level_code,
                 "rigid": int(lay.rigid), "ideal": int(self.ideal),
                 "system": SYSTEM_CODE[first.system], "row_size": lay.row_size,

@@ -179,6 +179,25 @@ class CableSimulation:
         )
         self._row = np.zeros(self.layout.row_size)
         self._load_body = m.body("load").id
+        # The built values that set_physical_scales scales (domain randomisation).
+        self._built = {"body_mass": m.body_mass.copy(), "body_inertia": m.body_inertia.copy(),
+                       "actuator_gear": m.actuator_gear.copy()}
+
+    def set_physical_scales(self, payload_mass: float = 1.0,
+                            quad_mass: FloatArray | float = 1.0, thrust: float = 1.0) -> None:
+        """Scale this simulation's load mass and inertia, each quadrotor's mass and inertia
+        ((n,) or one scale), and every rotor's thrust and drag torque (actuator gear), all
+        relative to the built model; 1 restores it. The step kernel reads this copy's own
+        MjModel, so copies of a batch may differ.
+        """
+        m, built = self.model, self._built
+        quad = np.broadcast_to(np.asarray(quad_mass, dtype=float), (self.n,))
+        scale = np.ones(m.nbody)
+        scale[self._load_body] = payload_mass
+        scale[self._quad_body] = quad
+        m.body_mass[:] = built["body_mass"] * scale
+        m.body_inertia[:] = built["body_inertia"] * scale[:, None]
+        m.actuator_gear[:] = built["actuator_gear"] * thrust
 
     # ------------------------------------------------------------------ state
     @property

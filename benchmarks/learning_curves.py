@@ -1,0 +1,52 @@
+"""Learning curves of the committed policies: held-out RMS load error against env steps.
+
+    python benchmarks/learning_curves.py [RUN_DIR ...]
+
+Reads each run's ``eval.csv`` (written by ``multilift train`` at every ``eval_every``
+steps: the deterministic policy on the held-out ``eval_seeds``), prints the table and
+writes ``learning_curve.png`` into the run folder. Default: every run under
+``training/policies/``.
+"""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+
+from multilift.training.sb3 import read_learning_curve  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1] / "training" / "policies"
+
+
+def main(argv: list[str]) -> None:
+    runs = [Path(a) for a in argv] or sorted(p for p in ROOT.iterdir() if (p / "eval.csv").exists())
+    for run in runs:
+        rows = read_learning_curve(run)
+        print(f"\n{run.name}\n| env steps | wall (min) | RMS load error (mm) | worst seed (mm) |"
+              " crashed |\n|--:|--:|--:|--:|--:|")
+        for r in rows:
+            print(f"| {r['timesteps']:,.0f} | {r['wall_time_s'] / 60:.1f} | "
+                  f"{r['rms_position_error_m'] * 1000:.1f} | "
+                  f"{r['max_rms_position_error_m'] * 1000:.1f} | {r['crash_fraction']:.0%} |")
+        fig, ax = plt.subplots(figsize=(5, 3.2), layout="constrained")
+        steps = [r["timesteps"] for r in rows]
+        ax.semilogy(steps, [r["rms_position_error_m"] * 1000 for r in rows], "o-",
+                    label="mean over held-out seeds")
+        ax.semilogy(steps, [r["max_rms_position_error_m"] * 1000 for r in rows], "--",
+                    label="worst seed")
+        ax.set_xlabel("env steps")
+        ax.set_ylabel("RMS load error (mm)")
+        ax.set_title(run.name)
+        ax.grid(True, which="both", alpha=0.3)
+        ax.legend()
+        fig.savefig(run / "learning_curve.png", dpi=110)
+        plt.close(fig)
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])

@@ -1,0 +1,22 @@
+# PPO from scratch: track the seed's trigonometric load and cable-angle trajectory at
+# 50 Hz (acts/trig-50hz), the reference (errors, their rates, the reference acceleration)
+# in the observation; rigid-body quadrotors at the velocity level.
+# `multilift train configs/train/acts_track.yaml` reproduces training/policies/acts-track-ppo.
+env_id: multilift/ACTS-v0
+env_kwargs: {scenario: acts/trig-50hz, action_level: velocity, fidelity: rigid_body}
+algorithm: PPO
+algorithm_kwargs:
+  n_steps: 512
+  batch_size: 2048
+  n_epochs: 10
+  learning_rate: 3.0e-4
+  gamma: 0.98
+  gae_lambda: 0.95
+  policy_kwargs: {log_std_init: -3.5, net_arch: [128, 128]}
+total_timesteps: 3000000
+n_envs: 16
+seed: 0
+checkpoint_every: 250000
+eval_every: 250000
+eval_seeds: [1000, 1001, 1002]
+out_dir: training/policies/acts-track-ppo
