@@ -33,21 +33,31 @@ class ACTSEnv(CableTeamEnv):
     ``Box(-1, 1, (3 n,))`` (``(4 n,)`` at ``rotor``), per quadrotor, mapped by
     :class:`~multilift.envs.core.action_map.ActionMap` to the chosen ``action_level``:
     ``thrust_vector`` (default, N), ``acceleration`` (m/s^2), ``velocity`` (m/s),
-    ``rotor`` (four rotor thrusts, N).
+    ``rotor`` (four rotor thrusts, N). A zero action is the trim: the static thrust share
+    of each quadrotor at the home configuration (``thrust_vector``; ``rotor``: a quarter
+    of its norm per rotor), zero acceleration or velocity; each axis maps [-1, 0] onto
+    [limit, trim] and [0, 1] onto [trim, limit], times ``action_scale``.
 
     ## Observation Space
-    ``Box(-inf, inf, (57,), float32)`` for rigid bodies (48 for ideal thrust), from the
-    measured state (scenario's mocap rate, latency and noise):
-    e_X = X_d - X (9: load position m, cable angles rad, wrapped), e_Xdot (9),
-    Xddot_d (9), quadrotor positions relative to the load (9, m), quadrotor velocities
-    (9, m/s), load velocity (3, m/s), and for rigid bodies each quadrotor's thrust axis
-    (9, unit vectors).
+    ``Box(low, high, (57,), float32)`` for rigid bodies (48 for ideal thrust; +3 with
+    ``integral_time_constant_s``), from the measured state (scenario's mocap rate,
+    latency and noise), scaled to order one:
+    e_X = X_d - X (9: load position x10 per m, bounded by twice the termination distance;
+    cable angles rad, wrapped, bounded by pi), e_Xdot (9, m/s and rad/s), Xddot_d (9),
+    quadrotor positions relative to the load (9, divided by the cable length, bounded by
+    1.5), quadrotor velocities (9, m/s), load velocity (3, m/s), for rigid bodies each
+    quadrotor's thrust axis (9, unit vectors), and optionally the low-passed load
+    position error (3, x10 per m: a leaky integral, time constant
+    ``integral_time_constant_s``).
 
     ## Rewards
-    Per step, returned by term in ``info`` (they sum to the reward):
-    ``reward_alive`` = 1 unless crashed, ``reward_position`` = -2 |e_p| (m),
-    ``reward_angle`` = -0.5 |e_C| (rad), ``reward_effort`` = -0.02 |a|^2 / n
-    (weights: ``reward_weights``).
+    In [0, 1] per step, 0 only on a crash (staying in flight always pays), the sum of
+    terms returned in ``info``: ``reward_alive`` = w_alive, ``reward_position`` =
+    w_p exp(-(e_p / s_p)^2) (e_p the load position error, m), ``reward_position_coarse``
+    (the same with a wider s_pc), ``reward_angle`` = w_C exp(-(e_C / s_C)^2) (e_C the
+    cable-angle error norm, rad), ``reward_effort`` = w_a exp(-(|a|^2 / n) / s_a). Weights
+    (``reward_weights``, default alive 0.2, position 0.5, position_coarse 0, angle 0.2,
+    effort 0.1) and widths (``reward_widths``, default 0.05 m, 0.3 m, 0.1 rad, 0.5).
 
     ## Starting State
     At rest in the air at the reference's start, perturbed uniformly by +-2 cm on the
@@ -57,8 +67,11 @@ class ACTSEnv(CableTeamEnv):
 
     ## Episode End
     ``terminated`` on a crash: quadrotor-quadrotor or quadrotor-ground contact, the load
-    on the ground, numerical divergence, or the load more than 2 m from its reference.
-    ``truncated`` when the task's ``duration_s`` of simulated time is reached.
+    on the ground, numerical divergence, or the load farther from its reference than the
+    task's ``max_position_error_m`` (2 m by default). ``truncated`` when the task's
+    ``duration_s`` of simulated time is reached. ``info["termination"]`` says which:
+    ``crash:quad_quad``, ``crash:quad_ground``, ``crash:load_ground``, ``diverged``,
+    ``tracking_error`` or ``time_limit``.
 
     ## Info
     ``cable_tension`` (3,) N, ``thrust`` (3, 3) N, ``saturated`` (any clipping of the
@@ -71,7 +84,8 @@ class ACTSEnv(CableTeamEnv):
     ``config`` (path, dict merged over ``configs/acts.yaml``, or SystemConfig),
     ``scenario`` (``acts/<name>``, dict, or ScenarioConfig; default ``acts/hover``),
     ``action_level``, ``fidelity``, ``control_rate_hz`` (must divide 600),
-    ``payload_mass`` (kg), ``cable_length`` (m), ``reward_weights``,
+    ``payload_mass`` (kg), ``cable_length`` (m), ``reward_weights``, ``reward_widths``,
+    ``action_scale`` (0 < s <= 1), ``integral_time_constant_s`` (s or None),
     ``compute_capacity_margin``, ``render_mode`` (``rgb_array`` or ``human``).
 
     ## Version History

@@ -36,13 +36,18 @@ class FlyCraneEnv(CableTeamEnv):
     ``thrust_vector`` and ``rotor`` are available too.
 
     ## Observation Space
-    ``Box(-inf, inf, (57,), float32)`` (rigid-body quadrotors): e_q = q_d - q (9, m and
-    rad), e_qdot (9), qddot_d (9), quadrotor positions relative to the load (9),
-    quadrotor velocities (9), load velocity (3), thrust axes (9).
+    ``Box(low, high, (57,), float32)`` (rigid-body quadrotors; +3 with
+    ``integral_time_constant_s``), scaled and bounded as ACTS-v0's: e_q = q_d - q (9,
+    position x10 per m, angles rad), e_qdot (9), qddot_d (9), quadrotor positions relative
+    to the load (9, over cable length plus anchor radius), quadrotor velocities (9), load
+    velocity (3), thrust axes (9), optionally the low-passed load position error (3).
 
     ## Rewards
-    As ACTS-v0: ``reward_alive``, ``reward_position`` (-2 |e_p|), ``reward_angle``
-    (-0.5 |[e_eta, e_alpha]|), ``reward_effort``; they sum to the reward.
+    As ACTS-v0, in [0, 1] and 0 only on a crash: ``reward_alive``, ``reward_position``
+    and ``reward_position_coarse`` (kernels of the load position error),
+    ``reward_angle`` (kernel of |[e_eta, e_alpha]|), ``reward_effort``; they sum to the
+    reward. A zero action is zero reference velocity (the onboard observers start at the
+    static cable pull, so the team holds still).
 
     ## Starting State
     At rest at the reference's start (+-2 cm, +-2 deg), cables taut, quadrotors trimmed.
@@ -51,8 +56,9 @@ class FlyCraneEnv(CableTeamEnv):
 
     ## Episode End
     ``terminated`` on a crash (contacts between quadrotors or with the ground, the
-    platform on the ground, divergence, 2 m from the reference); ``truncated`` at the
-    task's ``duration_s``.
+    platform on the ground, divergence, farther than the task's ``max_position_error_m``
+    from the reference); ``truncated`` at the task's ``duration_s``;
+    ``info["termination"]`` says which, as ACTS-v0.
 
     ## Info
     As ACTS-v0, plus ``eq_norm`` (||e_q||), ``w_norm`` (||w|| of eq. (11) with the true
@@ -109,7 +115,9 @@ class FlyCraneEnv(CableTeamEnv):
 
     def __init__(self, *, compute_hinf: bool = False, **kwargs: Any) -> None:
         """See the class docstring; ``compute_hinf`` adds the eq. (11) terms to ``info``."""
-        self.compute_hinf = compute_hinf
+        if not isinstance(compute_hinf, (bool, np.bool_)):
+            raise TypeError(f"compute_hinf={compute_hinf!r} must be a bool")
+        self.compute_hinf = bool(compute_hinf)
         super().__init__(**kwargs)
 
     def kernel_model_params(self) -> FloatArray:
