@@ -18,6 +18,14 @@ runs:
       - flycrane/cable-error
       - flycrane/disturbance
       - flycrane/fast
+  # Decentralized baselines beside the centralized ones, under per-agent noise and
+  # communication loss (NC: the others' desired states).
+  - system: acts
+    controllers: [backstepping, backstepping-decentralized, backstepping-nc]
+    scenarios: [acts/agent-noise, acts/comm-loss]
+  - system: flycrane
+    controllers: [robust-kinematic, robust-kinematic-decentralized]
+    scenarios: [flycrane/agent-noise, flycrane/comm-loss]
 experiments:
   - acts/dynamic-limit
   - acts/wrench-limit

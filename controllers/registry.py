@@ -46,6 +46,21 @@ def _flycrane_robust(cfg: SystemConfig, gains: Mapping[str, Any] | None) -> Cont
     return FlyCraneRobustController.from_config(FlyCraneModel.from_config(cfg), gains)
 
 
+def _decentralized(base: Callable[[SystemConfig, Mapping[str, Any] | None], Controller],
+                   system: str, neighbours: bool
+                   ) -> Callable[[SystemConfig, Mapping[str, Any] | None], Controller]:
+    """Builder of one copy of ``base`` per quadrotor (communicating, or NC: desired states)."""
+    def build(cfg: SystemConfig, gains: Mapping[str, Any] | None) -> Controller:
+        from multilift.controllers.decentralized import DecentralizedController, split_options
+
+        base_gains, options = split_options(gains)
+        options["communication"] = {"neighbours": neighbours,
+                                    **(options.get("communication") or {})}
+        return DecentralizedController(base(cfg, base_gains), system, **options)
+
+    return build
+
+
 CONTROLLERS: dict[str, ControllerSpec] = {
     spec.name: spec
     for spec in (
@@ -57,6 +72,26 @@ CONTROLLERS: dict[str, ControllerSpec] = {
             "robust-kinematic", "flycrane", "velocity",
             "Fly-Crane robust kinematic controller, H-inf tuned (Sanalitra et al.)",
             _flycrane_robust,
+        ),
+        ControllerSpec(
+            "backstepping-decentralized", "acts", "thrust_vector",
+            "one backstepping per quadrotor, the others' states communicated",
+            _decentralized(_acts_backstepping, "acts", True),
+        ),
+        ControllerSpec(
+            "backstepping-nc", "acts", "thrust_vector",
+            "one backstepping per quadrotor, the others' desired states (NC)",
+            _decentralized(_acts_backstepping, "acts", False),
+        ),
+        ControllerSpec(
+            "robust-kinematic-decentralized", "flycrane", "velocity",
+            "one robust kinematic controller per quadrotor, states communicated",
+            _decentralized(_flycrane_robust, "flycrane", True),
+        ),
+        ControllerSpec(
+            "robust-kinematic-nc", "flycrane", "velocity",
+            "one robust kinematic controller per quadrotor, desired states (NC)",
+            _decentralized(_flycrane_robust, "flycrane", False),
         ),
     )
 }

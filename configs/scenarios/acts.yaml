@@ -77,3 +77,19 @@ model-error:
   description: Trigonometric, 30 Hz with noise; nominal load -20 %, quadrotors -5 %, cables +5 %
   control_rate_hz: 30
   model_error: {payload_mass_scale: 0.8, quad_mass_scale: 0.95, cable_length_scale: 1.05}
+
+# Decentralized baselines under degraded sensing and links (these options reach only
+# the decentralized controllers; the centralized row is the reference).
+agent-noise:
+  <<: *trig
+  description: Trigonometric, 50 Hz; each quadrotor's own sensors +-5 mm, +-0.05 m/s (decentralized)
+  control_rate_hz: 50
+  controller_gains:
+    backstepping-decentralized: {agent_noise: {position_m: 0.005, velocity_m_s: 0.05}}
+    backstepping-nc: {agent_noise: {position_m: 0.005, velocity_m_s: 0.05}}
+comm-loss:
+  <<: *trig
+  description: Trigonometric, 50 Hz; links delayed 100 ms, half of the messages lost (decentralized)
+  control_rate_hz: 50
+  controller_gains:
+    backstepping-decentralized: {communication: {delay_steps: 5, drop_rate: 0.5}}

@@ -59,3 +59,17 @@ random-disturbance:
   description: "Nominal experiment with a random low-level force (<= 1.7 N per axis) from a random time"
   disturbance:
     random: {low_level_force_max_n: 1.7, start_time_s: [0.0, 20.0]}
+
+# Decentralized baselines under degraded sensing and links (these options reach only
+# the decentralized controllers; the centralized row is the reference).
+agent-noise:
+  <<: *nominal
+  description: "Experiment 1; each quadrotor's own sensors +-5 mm (decentralized)"
+  controller_gains:
+    robust-kinematic-decentralized: {agent_noise: {position_m: 0.005}}
+    robust-kinematic-nc: {agent_noise: {position_m: 0.005}}
+comm-loss:
+  <<: *nominal
+  description: "Experiment 1; links delayed 100 ms, half of the messages lost (decentralized)"
+  controller_gains:
+    robust-kinematic-decentralized: {communication: {delay_steps: 10, drop_rate: 0.5}}

@@ -1,0 +1,191 @@
+"""Decentralized baselines: every quadrotor runs its own copy of a centralized controller.
+
+Quadrotor i measures itself and the load with its own sensors (optionally with its own
+noise, ``agent_noise``) and builds the team measurement the controller needs from
+
+- the other quadrotors' states as communicated (``communication`` with ``neighbours``:
+  over the lossy, delayed links of :class:`~multilift.envs.models.communication.
+  CommunicationChannel`, the last received value held), the C-controller of the FPR
+  seed ("zeta_j are shared between the drones"); or
+- their DESIRED states where they are not communicated (``neighbours: False``), the
+  NC-controller of the FPR seed ("using of desired state zeta^d_j for the other drones
+  on each drone i"): quadrotor j placed where the reference's coordinates of its cable
+  put it relative to the load quadrotor i measures.
+
+It then runs the controller on that measurement and keeps only its own row of the
+output. All n views of N copies go through the controller in one batched call (N n
+rows). With perfect links and no agent noise each view is the team measurement, so the
+output equals the centralized controller's, bit for bit (tested).
+
+Options (the ``gains`` of a decentralized registry entry, beside the base gains):
+``communication`` (``neighbours``, ``delay_steps``, ``drop_rate``), ``agent_noise``
+(``position_m``, ``velocity_m_s``: half-widths of uniform noise on what each agent's own
+sensors measure of itself and the load) and ``seed`` (of the drops and the agent noise,
+drawn again from the seed at every ``reset()``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from multilift.controllers.base import Controller, Measurement, batch_inputs
+from multilift.envs.models.acts_geometry import cable_frames
+from multilift.envs.models.communication import CommunicationChannel, check_communication
+from multilift.envs.models.flycrane import euler_from_rotation
+from multilift.envs.models.reference import Reference
+from multilift.envs.models.rotations import quats_to_rots
+
+FloatArray = NDArray[np.float64]
+#: Option keys of a decentralized controller (the rest are the base controller's gains).
+OPTION_KEYS = ("communication", "agent_noise", "seed")
+
+
+def split_options(gains: Mapping[str, Any] | None) -> tuple[dict[str, Any] | None,
+                                                             dict[str, Any]]:
+    """Split a decentralized entry's ``gains`` into the base gains and the options."""
+    gains = dict(gains or {})
+    options = {k: gains.pop(k) for k in OPTION_KEYS if k in gains}
+    return gains or None, options
+
+
+class ACTSView:
+    """ACTS: quadrotor j's state from the reference's cable angles (x_j = x_p + l_j u_j)."""
+
+    tails = {"quad_pos": (3, 3), "quad_vel": (3, 3), "load_pos": (3,), "load_vel": (3,)}
+    own_keys = ("quad_pos", "quad_vel")
+
+    def __init__(self, model: Any) -> None:
+        self.lengths = np.asarray(model.lengths, dtype=float)
+
+    def desired(self, meas: dict[str, FloatArray], pos: FloatArray,
+                vel: FloatArray) -> dict[str, FloatArray]:
+        """Quadrotor positions and velocities (N, 3, 3) the reference puts at the load.
+
+        Seed (ACTS), loop closure x_j = x_p + l_j u_j and its rate
+        xdot_j = xdot_p + l_j (u_phi phidot_j + u_theta thetadot_j).
+        """
+        frames = cable_frames(pos[:, 3:])
+        l_j = self.lengths[:, None]
+        rates = vel[:, 3:].reshape(-1, 3, 2)
+        qpos = meas["load_pos"][:, None] + l_j * frames.u
+        qvel = meas["load_vel"][:, None] + l_j * (frames.u_phi * rates[..., :1]
+                                                 + frames.u_theta * rates[..., 1:])
+        return {"quad_pos": qpos, "quad_vel": qvel}
+
+
+class FlyCraneView:
+    """Fly-Crane: quadrotor j at p_R = f([p_L, eta_L, alpha^d]) of the measured load pose."""
+
+    tails = {"quad_pos": (3, 3), "load_pos": (3,), "load_quat": (4,)}
+    own_keys = ("quad_pos",)
+
+    def __init__(self, model: Any) -> None:
+        self.model = model
+
+    def desired(self, meas: dict[str, FloatArray], pos: FloatArray,
+                vel: FloatArray) -> dict[str, FloatArray]:
+        """Quadrotor positions (N, 3, 3) of the measured load pose and the desired alpha.
+
+        Seed (Fly-Crane), eqs. (1)-(2): p_R = f(q) with q = [p_L, eta_L, alpha_d].
+        """
+        rot = quats_to_rots(meas["load_quat"] / np.linalg.norm(meas["load_quat"], axis=-1,
+                                                                keepdims=True))
+        q = np.concatenate([meas["load_pos"], euler_from_rotation(rot), pos[:, 6:9]], axis=1)
+        return {"quad_pos": np.stack([self.model.forward_kinematics(row) for row in q])}
+
+
+VIEWS = {"acts": ACTSView, "flycrane": FlyCraneView}
+
+
+class DecentralizedController(Controller):
+    """n copies of ``base``, one per quadrotor, each on its own view (see the module).
+
+    Args:
+        base: The centralized controller (its ``model`` is the nominal model).
+        system: ``acts`` or ``flycrane`` (how a desired state places a quadrotor).
+        communication: As :func:`~multilift.envs.models.communication.check_communication`;
+            default perfect links (``{"neighbours": True}``).
+        agent_noise: ``{"position_m": a, "velocity_m_s": b}``.
+        seed: Seed of the drops and the agent noise.
+    """
+
+    def __init__(self, base: Controller, system: str, communication: Any = True,
+                 agent_noise: Mapping[str, float] | None = None, seed: int = 0) -> None:
+        self.base = base
+        self.action_level = base.action_level
+        self.view = VIEWS[system](base.model)  # type: ignore[attr-defined]
+        self.communication = check_communication(communication)
+        noise = dict(agent_noise or {})
+        unknown = set(noise) - {"position_m", "velocity_m_s"}
+        if unknown:
+            raise ValueError(f"agent_noise keys {sorted(unknown)} unknown; allowed "
+                             "['position_m', 'velocity_m_s']")
+        self.noise = {k: float(noise.get(k, 0.0)) for k in ("position_m", "velocity_m_s")}
+        if any(not np.isfinite(v) or v < 0 for v in self.noise.values()):
+            raise ValueError(f"agent_noise={noise!r} must be finite half-widths >= 0")
+        self.seed = int(seed)
+        self.reset()
+
+    def reset(self) -> None:
+        """Reset the base controller, the links and the random draws."""
+        self.base.reset()
+        self.rng = np.random.default_rng(self.seed)
+        self.channel: CommunicationChannel | None = None
+
+    def _own_measurements(self, m: dict[str, FloatArray], n: int) -> dict[str, FloatArray]:
+        """What each agent's sensors measure (N, n, ...): the team measurement plus its noise."""
+        out = {key: np.repeat(arr[:, None], n, axis=1) for key, arr in m.items()}
+        for key, amp in (("pos", self.noise["position_m"]), ("vel", self.noise["velocity_m_s"])):
+            if amp == 0.0:
+                continue
+            for name in (f"quad_{key}", f"load_{key}"):
+                if name in out:
+                    out[name] = out[name] + self.rng.uniform(-amp, amp, out[name].shape)
+        return out
+
+    def compute(self, measurement: Measurement, reference: Reference) -> FloatArray:
+        """Each quadrotor's own row of the controller's output on its own view.
+
+        Same shapes as the base controller: (n, 3), or (N, n, 3) batched.
+        """
+        view = self.view
+        inputs = batch_inputs(measurement, view.tails, reference, np.shape(reference.pos)[-1],
+                              reference_groups=(("pos",), ("vel",), ("acc",)))
+        m, num = inputs.measurement, inputs.size
+        n = m["quad_pos"].shape[1]
+        own = self._own_measurements(m, n)  # [:, i] is agent i's
+        idx = np.arange(n)
+        views = {key: own[key].copy() for key in own}  # (N, n viewers, ...)
+        if self.communication["neighbours"]:
+            sent = np.concatenate([own[k][:, idx, idx].reshape(num, n, -1)
+                                   for k in view.own_keys], axis=2)
+            if self.channel is None or self.channel.num != num:
+                self.channel = CommunicationChannel(num, n, sent.shape[2],
+                                                    self.communication["delay_steps"],
+                                                    self.communication["drop_rate"])
+                self.channel.reset(sent)
+            draws = (self.rng.random((num, n, n)) if self.communication["drop_rate"] > 0
+                     else None)
+            held = self.channel.transmit(sent, draws)  # (N, receiver, sender, width)
+            start = 0
+            for key in view.own_keys:
+                views[key] = held[..., start: start + 3].copy()
+                start += 3
+        else:
+            flat = {key: arr.reshape((num * n,) + arr.shape[2:]) for key, arr in own.items()}
+            desired = view.desired(flat, np.repeat(inputs.pos, n, axis=0),
+                                   np.repeat(inputs.vel, n, axis=0))
+            for key, arr in desired.items():
+                views[key] = arr.reshape((num, n) + arr.shape[1:])
+        for key in view.own_keys:  # each agent measures itself
+            views[key][:, idx, idx] = own[key][:, idx, idx]
+        flat = {key: arr.reshape((num * n,) + arr.shape[2:]) for key, arr in views.items()}
+        acc = None if inputs.acc is None else np.repeat(inputs.acc, n, axis=0)
+        ref = Reference(np.zeros(num * n), np.repeat(inputs.pos, n, axis=0),
+                        np.repeat(inputs.vel, n, axis=0), acc)
+        out = self.base.compute(flat, ref).reshape(num, n, n, -1)
+        return inputs.unbatch(out[:, idx, idx])

@@ -1,0 +1,43 @@
+"""Multi-agent (PettingZoo) envs of every system, one agent per quadrotor.
+
+:func:`parallel_env` gives a PettingZoo ``ParallelEnv`` and :func:`parallel_vec_env` N
+copies stepped in the compiled batch with arrays ``[num_envs, n_agents, ...]``; both are
+built on the single-agent env (same arguments, simulation, step kernel, task, reward and
+termination). Systems are listed in :data:`~multilift.envs.multiagent.registry.SYSTEMS`.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from multilift.envs.multiagent.parallel import CableTeamParallelEnv
+from multilift.envs.multiagent.registry import SYSTEMS, get_system
+from multilift.envs.multiagent.vector import CableTeamParallelVectorEnv
+
+
+def parallel_env(name: str, **kwargs: Any) -> CableTeamParallelEnv:
+    """The PettingZoo ``ParallelEnv`` of system ``name`` (``"ACTS"``, ``"FlyCrane"``).
+
+    Args:
+        name: A key of :data:`SYSTEMS`.
+        **kwargs: The single env's keyword arguments, plus ``communication``,
+            ``reward_mix`` and ``render_mode``.
+    """
+    system = get_system(name)
+    return CableTeamParallelEnv(system.env_class(), system, **kwargs)
+
+
+def parallel_vec_env(name: str, num_envs: int, **kwargs: Any) -> CableTeamParallelVectorEnv:
+    """N teams of system ``name`` stepped as one batch (arrays ``[num_envs, n_agents, ...]``).
+
+    Args:
+        name: A key of :data:`SYSTEMS`.
+        num_envs: Number of copies.
+        **kwargs: As :func:`parallel_env` (no rendering), plus ``autoreset_mode``.
+    """
+    system = get_system(name)
+    return CableTeamParallelVectorEnv(system.env_class(), system, num_envs, **kwargs)
+
+
+__all__ = ["SYSTEMS", "CableTeamParallelEnv", "CableTeamParallelVectorEnv", "parallel_env",
+           "parallel_vec_env"]

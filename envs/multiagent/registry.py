@@ -1,0 +1,46 @@
+"""Which single-agent env each multi-agent system is built on, and how its coordinates split.
+
+Adding a system is one line in :data:`SYSTEMS`: its env class and how many of its
+controller coordinates describe the load (first) and each agent (then, agent by agent).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from importlib import import_module
+from typing import Any
+
+
+@dataclass(frozen=True)
+class MultiAgentSystem:
+    """A system of :func:`multilift.envs.parallel_env`.
+
+    Attributes:
+        entry_point: ``module:Class`` of its single-agent env (a ``CableTeamEnv``).
+        load_coordinates: How many leading controller coordinates are the load's.
+        coordinates_per_agent: Coordinates of each agent's own cable(s) or leg, after them.
+    """
+
+    entry_point: str
+    load_coordinates: int
+    coordinates_per_agent: int
+
+    def env_class(self) -> Any:
+        """The single-agent env class (imported now)."""
+        module, _, name = self.entry_point.partition(":")
+        return getattr(import_module(module), name)
+
+
+#: Multi-agent systems by name: ACTS X = [x_p, (phi_i, theta_i) per cable]; Fly-Crane
+#: q = [p_L, eta_L, alpha_i per cable pair].
+SYSTEMS: dict[str, MultiAgentSystem] = {
+    "ACTS": MultiAgentSystem("multilift.envs.systems.acts:ACTSEnv", 3, 2),
+    "FlyCrane": MultiAgentSystem("multilift.envs.systems.flycrane:FlyCraneEnv", 6, 1),
+}
+
+
+def get_system(name: str) -> MultiAgentSystem:
+    """Look up a multi-agent system, with an error listing the known ones."""
+    if name not in SYSTEMS:
+        raise ValueError(f"multi-agent system {name!r} is unknown; known: {sorted(SYSTEMS)}")
+    return SYSTEMS[name]
