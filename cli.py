@@ -35,6 +35,7 @@ def _cmd_bench(args: argparse.Namespace) -> int:
         out_dir=args.out, systems=args.systems, controllers=args.controllers,
         scenarios=args.scenarios, seeds=seeds, policy_path=args.policy,
         video=args.video, experiments=False if args.no_experiments else None,
+        resume=args.resume,
     )
     from pathlib import Path
 
@@ -49,6 +50,10 @@ def _cmd_wrench(args: argparse.Namespace) -> int:
     from multilift.evaluation.text_reports import format_wrench_report
     from multilift.evaluation.wrench_report import wrench_report
 
+    if args.plot:
+        from multilift.evaluation.runner import writable_folder
+
+        writable_folder(args.out, "--out")
     report = wrench_report(args.system, mass=args.mass)
     if args.plot:
         report["plots"] = [str(p) for p in plot_wrench(report, args.out)]
@@ -76,6 +81,20 @@ def _cmd_train(args: argparse.Namespace) -> int:
     return 0
 
 
+def _mass_kg(text: str) -> float:
+    """``--mass``: a finite load mass in kg, > 0 and plausible (argparse type)."""
+    from multilift.configs.schema import LOAD_MASS_MAX_KG
+
+    try:
+        value = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number of kg") from None
+    if not (0.0 < value <= LOAD_MASS_MAX_KG):  # also refuses nan and inf
+        raise argparse.ArgumentTypeError(
+            f"{text!r} must be a finite mass in kg, > 0 and <= {LOAD_MASS_MAX_KG:g}")
+    return value
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``multilift``."""
     parser = argparse.ArgumentParser(
@@ -98,11 +117,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--video", action="store_true", help="also write videos of seed 0")
     p.add_argument("--no-experiments", action="store_true",
                    help="skip the limit experiments (dynamic limit, wrench limit)")
+    p.add_argument("--resume", action="store_true",
+                   help="reuse the runs an interrupted bench in --out finished (runs.jsonl) "
+                        "and fly only the others")
     p.set_defaults(func=_cmd_bench)
 
     p = sub.add_parser("wrench", help="capacity margin over a configuration sweep")
     p.add_argument("system", choices=["acts"], help="the system")
-    p.add_argument("--mass", type=float, required=True, help="load mass (kg)")
+    p.add_argument("--mass", type=_mass_kg, required=True, help="load mass (kg)")
     p.add_argument("--json", action="store_true", help="machine-readable output")
     p.add_argument("--plot", action="store_true", help="draw tension space, wrench set, gamma")
     p.add_argument("--out", default="results/wrench", help="folder for --plot")
@@ -129,8 +151,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     try:
         return int(args.func(args))
-    except (ValueError, TypeError, RuntimeError) as err:
-        print(f"multilift: error: {err}", file=sys.stderr)
+    except (ValueError, TypeError, RuntimeError, OSError) as err:
+        message = " ".join(str(err).split())  # one line, whatever the error's layout
+        print(f"multilift: error: {message}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print("multilift: interrupted", file=sys.stderr)

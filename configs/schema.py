@@ -14,21 +14,71 @@ Unknown keys raise ``ValueError`` naming the key (pydantic ``extra="forbid"``).
 from __future__ import annotations
 
 import copy
+import itertools
+import math
+import types
+import typing
 from collections.abc import Mapping
 from importlib import resources
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
+import numpy as np
 import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 Vec3 = tuple[float, float, float]
+#: Plausible cable lengths (m) and masses (kg): outside them a config is a typo.
+CABLE_LENGTH_RANGE_M = (0.05, 20.0)
+QUADROTOR_MASS_MAX_KG = 100.0
+LOAD_MASS_MAX_KG = 1000.0
+
+
+def _type_error(annotation: Any, value: Any) -> str | None:
+    """Why ``value`` does not fit a numeric or boolean ``annotation``, or ``None``.
+
+    ``None`` also for annotations of other kinds: pydantic checks the rest.
+    """
+    origin, args = typing.get_origin(annotation), typing.get_args(annotation)
+    if annotation is bool:
+        return None if isinstance(value, (bool, np.bool_)) else "must be true or false"
+    if annotation in (int, float):
+        if isinstance(value, (bool, np.bool_, str, bytes)):
+            return f"must be a number, got {value!r}"
+        return None
+    if origin in (typing.Union, types.UnionType):
+        if value is None and type(None) in args:
+            return None
+        reasons = [_type_error(a, value) for a in args if a is not type(None)]
+        return reasons[0] if reasons and all(reasons) else None
+    if origin is tuple and isinstance(value, (list, tuple)):
+        items = (zip(itertools.repeat(args[0]), value) if len(args) == 2 and args[1] is ...
+                 else zip(args, value, strict=False))
+        for k, (arg, item) in enumerate(items):
+            reason = _type_error(arg, item)
+            if reason:
+                return f"[{k}] {reason}"
+    return None
 
 
 class StrictModel(BaseModel):
-    """Base for configs: unknown keys are errors, models are immutable."""
+    """Base for configs: unknown keys are errors, models are immutable.
 
-    model_config = ConfigDict(extra="forbid", frozen=True)
+    Numbers are finite numbers (not strings, not bools) and bools are bools (not ``"no"``).
+    """
+
+    model_config = ConfigDict(extra="forbid", frozen=True, allow_inf_nan=False)
+
+    @model_validator(mode="before")
+    @classmethod
+    def _strict_scalars(cls, data: Any) -> Any:
+        if isinstance(data, Mapping):
+            for name, value in data.items():
+                field = cls.model_fields.get(name) if isinstance(name, str) else None
+                reason = None if field is None else _type_error(field.annotation, value)
+                if reason:
+                    raise ValueError(f"{name} {reason}")
+        return data
 
 
 class PhysicsConfig(StrictModel):
@@ -82,7 +132,7 @@ class QuadrotorConfig(StrictModel):
             levels; 0 disables it.
     """
 
-    mass: float = Field(1.05, gt=0)
+    mass: float = Field(1.05, gt=0, le=QUADROTOR_MASS_MAX_KG)
     inertia: Vec3 = (0.010, 0.010, 0.018)
     arm_length: float = Field(0.2, gt=0)
     max_thrust: float = Field(18.0, gt=0)
@@ -123,7 +173,7 @@ class LoadConfig(StrictModel):
     """
 
     type: Literal["point_mass", "rigid_body"] = "point_mass"
-    mass: float = Field(0.65, gt=0)
+    mass: float = Field(0.65, gt=0, le=LOAD_MASS_MAX_KG)
     inertia: Vec3 = (0.01, 0.01, 0.02)
     radius: float = Field(0.05, gt=0)
     thickness: float = Field(0.01, gt=0)
@@ -140,7 +190,7 @@ class CableConfig(StrictModel):
 
     quadrotor: int = Field(ge=0)
     anchor: Vec3 = (0.0, 0.0, 0.0)
-    length: float = Field(gt=0)
+    length: float = Field(ge=CABLE_LENGTH_RANGE_M[0], le=CABLE_LENGTH_RANGE_M[1])
 
 
 class ACTSHome(StrictModel):
@@ -216,6 +266,7 @@ class SystemConfig(StrictModel):
             raise ValueError(f"home.cable_angles_deg needs {m} (phi, theta) pairs")
         if isinstance(home, PositionsHome) and len(home.quad_positions) != n:
             raise ValueError(f"home.quad_positions needs {n} positions")
+        check_start_geometry(self)
         return self
 
     @property
@@ -229,6 +280,124 @@ class SystemConfig(StrictModel):
         return 3 if self.load.type == "point_mass" else 6
 
 
+def _rotation_zyx(euler_deg: Vec3) -> np.ndarray:
+    """R = Rz(psi) Ry(theta) Rx(phi) of ZYX Euler angles [phi, theta, psi] in degrees."""
+    phi, theta, psi = np.deg2rad(euler_deg)
+    cx, sx, cy, sy, cz, sz = (np.cos(phi), np.sin(phi), np.cos(theta), np.sin(theta),
+                              np.cos(psi), np.sin(psi))
+    rz = np.array([[cz, -sz, 0.0], [sz, cz, 0.0], [0.0, 0.0, 1.0]])
+    ry = np.array([[cy, 0.0, sy], [0.0, 1.0, 0.0], [-sy, 0.0, cy]])
+    rx = np.array([[1.0, 0.0, 0.0], [0.0, cx, -sx], [0.0, sx, cx]])
+    return rz @ ry @ rx
+
+
+def home_positions(cfg: SystemConfig) -> tuple[np.ndarray, np.ndarray, np.ndarray] | None:
+    """Quadrotor positions (n, 3), load position (3,) and rotation (3, 3) of ``cfg.home``.
+
+    ACTS homes put quadrotor ``cables[j].quadrotor`` at x_p + l_j (sin theta cos phi,
+    sin theta sin phi, cos theta); Fly-Crane homes put quadrotor k at the apex of the
+    triangle of its two anchors and cables, tilted by alpha_k from the load plane (the
+    conventions of the system models). ``None`` for a home that does not fit the team
+    (the system's model reports that).
+
+    Raises:
+        ValueError: when a Fly-Crane cable pair cannot reach across its anchors.
+    """
+    home, n = cfg.home, cfg.n_quadrotors
+    load_pos = np.asarray(home.load_position, dtype=float)
+    if isinstance(home, ACTSHome):
+        quads: list[np.ndarray | None] = [None] * n
+        for cable, (phi, theta) in zip(cfg.cables, np.deg2rad(home.cable_angles_deg),
+                                       strict=True):
+            u = np.array([np.cos(phi) * np.sin(theta), np.sin(phi) * np.sin(theta),
+                          np.cos(theta)])
+            if quads[cable.quadrotor] is None:
+                quads[cable.quadrotor] = load_pos + cable.length * u
+        return np.array(quads), load_pos, np.eye(3)
+    rot = _rotation_zyx(home.load_euler_deg)
+    if isinstance(home, PositionsHome):
+        return np.asarray(home.quad_positions, dtype=float), load_pos, rot
+    pairs = [[j for j, c in enumerate(cfg.cables) if c.quadrotor == k] for k in range(n)]
+    if n != 3 or any(len(p) != 2 for p in pairs) or cfg.load.type != "rigid_body":
+        return None
+    points = []
+    for k, ((i, j), alpha) in enumerate(zip(pairs, np.deg2rad(home.alpha_deg), strict=True)):
+        b_i, b_j = (np.asarray(cfg.cables[c].anchor, dtype=float) for c in (i, j))
+        l_i, l_j = cfg.cables[i].length, cfg.cables[j].length
+        base = float(np.linalg.norm(b_j - b_i))
+        if not abs(l_i - l_j) < base < l_i + l_j:
+            raise ValueError(
+                f"cables[{i}], cables[{j}] (quadrotor {k}): anchors {base:.4g} m apart and "
+                f"lengths {l_i:.4g} m, {l_j:.4g} m cannot meet at a quadrotor (need "
+                "|l_i - l_j| < anchor distance < l_i + l_j)")
+        e = (b_j - b_i) / base
+        beta = math.acos((l_i**2 + base**2 - l_j**2) / (2.0 * l_i * base))
+        normal = np.cross([0.0, 0.0, 1.0], e)
+        foot, height = b_i + l_i * math.cos(beta) * e, l_i * math.sin(beta)
+        points.append(foot + height * (math.cos(alpha) * normal
+                                       + math.sin(alpha) * np.array([0.0, 0.0, 1.0])))
+    return load_pos + np.array(points) @ rot.T, load_pos, rot
+
+
+def check_start_geometry(cfg: SystemConfig) -> None:
+    """Refuse a home that starts in contact or that the cables cannot hold.
+
+    At home: every quadrotor clears the ground (z > quadrotor.radius) and every other
+    quadrotor (centres >= 2 quadrotor.radius apart), the load clears the ground, every
+    cable spans the distance from its quadrotor to its anchor (distance <= length), and no
+    two cables leave one anchor point in the same direction (their quadrotors would sit
+    on one line and the cables could not share the load).
+
+    Raises:
+        ValueError: naming the quadrotors, cables or load, the distances and the limit.
+    """
+    placed = home_positions(cfg)
+    if placed is None:
+        return
+    quads, load_pos, rot = placed
+    radius = cfg.quadrotor.radius
+    if not np.all(np.isfinite(quads)):
+        raise ValueError("home: the quadrotor positions are not finite")
+    anchors = load_pos + np.array([c.anchor for c in cfg.cables], dtype=float) @ rot.T
+    vectors = quads[[c.quadrotor for c in cfg.cables]] - anchors
+    spans = np.linalg.norm(vectors, axis=1)
+    for i, j in itertools.combinations(range(len(cfg.cables)), 2):
+        if (cfg.cables[i].quadrotor == cfg.cables[j].quadrotor
+                or np.linalg.norm(anchors[i] - anchors[j]) > 1e-9
+                or min(spans[i], spans[j]) < 1e-12):
+            continue
+        cos = float(vectors[i] @ vectors[j] / (spans[i] * spans[j]))
+        if cos > math.cos(math.radians(0.5)):
+            raise ValueError(
+                f"home: cables[{i}] and cables[{j}] leave the same anchor in the same "
+                f"direction ({math.degrees(math.acos(min(cos, 1.0))):.3g} deg apart; "
+                "coincident attachment directions): give them distinct angles")
+    for j, (cable, span) in enumerate(zip(cfg.cables, spans, strict=True)):
+        if span > cable.length * (1.0 + 1e-6) + 1e-9:
+            raise ValueError(
+                f"home: cables[{j}] (length {cable.length:.4g} m) cannot span the "
+                f"{span:.4g} m from quadrotor {cable.quadrotor} to its anchor")
+    for i, pos in enumerate(quads):
+        if pos[2] <= radius:
+            raise ValueError(
+                f"home: quadrotor {i} is at z = {pos[2]:.4g} m, at or below the ground "
+                f"(it must be above quadrotor.radius = {radius:.4g} m)")
+    for i, j in itertools.combinations(range(len(quads)), 2):
+        dist = float(np.linalg.norm(quads[i] - quads[j]))
+        if dist < 2.0 * radius:
+            raise ValueError(
+                f"home: quadrotors {i} and {j} are {dist:.4g} m apart, less than "
+                f"2 x quadrotor.radius = {2.0 * radius:.4g} m: they touch at the start "
+                "(cables too short, or cable angles too close)")
+    load = cfg.load
+    half = ([load.radius] * 3 if load.type == "point_mass"
+            else [load.radius, load.radius, load.thickness])
+    lowest = load_pos[2] - float(np.abs(rot[2]) @ np.asarray(half))
+    if lowest <= 0.0:
+        raise ValueError(f"home: the load reaches z = {lowest:.4g} m, at or below the ground "
+                         "(raise home.load_position)")
+
+
 def _deep_merge(base: dict[str, Any], update: Mapping[str, Any]) -> dict[str, Any]:
     out = copy.deepcopy(base)
     for key, value in update.items():
@@ -240,9 +409,22 @@ def _deep_merge(base: dict[str, Any], update: Mapping[str, Any]) -> dict[str, An
 
 
 def read_yaml(path: str | Path) -> dict[str, Any]:
-    """Read a YAML mapping from a file path."""
-    with open(path, encoding="utf-8") as fh:
-        data = yaml.safe_load(fh)
+    """Read a YAML mapping from a file path.
+
+    Raises:
+        ValueError: for a missing or unreadable file, invalid YAML or no mapping, naming
+            the file.
+    """
+    try:
+        with open(path, encoding="utf-8") as fh:
+            data = yaml.safe_load(fh)
+    except OSError as err:
+        raise ValueError(f"config file {path}: {err.strerror or err}") from None
+    except yaml.YAMLError as err:
+        mark = getattr(err, "problem_mark", None)
+        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+        raise ValueError(f"config file {path} is not valid YAML{where}: "
+                         f"{getattr(err, 'problem', None) or err}") from None
     if not isinstance(data, dict):
         raise ValueError(f"config file {path} must hold a mapping")
     return data
@@ -263,7 +445,8 @@ def validation_error_to_value_error(err: ValidationError, what: str) -> ValueErr
     parts = []
     for e in err.errors():
         loc = ".".join(str(p) for p in e["loc"])
-        parts.append(f"{loc}: {e['msg']}" if loc else e["msg"])
+        msg = e["msg"].removeprefix("Value error, ")
+        parts.append(f"{loc}: {msg}" if loc else msg)
     return ValueError(f"invalid {what}: " + "; ".join(parts))
 
 

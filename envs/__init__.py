@@ -7,6 +7,13 @@ and the pure-numpy models in :mod:`multilift.envs.models`.
 from importlib import import_module
 from typing import Any
 
+from multilift.envs.gl_backend import configure_headless_gl
+
+# Before any module of this package imports mujoco (all lie under this package): MuJoCo
+# reads MUJOCO_GL once, at import.
+configure_headless_gl()
+
+
 #: The multi-agent layer, imported on first use (a string entry point, as the Gymnasium
 #: ids are: importing this package stays free of MuJoCo).
 _MULTIAGENT = "multilift.envs.multiagent"

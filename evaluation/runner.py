@@ -8,14 +8,26 @@ output folder:
 - ``results.csv``: one row per run;
 - ``summary.md``: mean +- std per controller and scenario, and the experiments' tables;
 - ``plots/``: tracking of the load and of the cable coordinates, error histograms;
-- ``videos/`` with ``video=True``.
+- ``videos/`` with ``video=True``;
+- ``runs.jsonl`` and ``runs/``: the journal of finished runs, one line per run appended
+  (and fsynced) when the run has finished, with its time series in ``runs/<key>.pkl``
+  written first. ``resume=True`` (``multilift bench --resume``) reuses the runs it names,
+  keyed by (system, controller, scenario, seed), and flies only the others; a line that
+  is cut off or whose time series is missing counts as not finished.
+
+Each output file is written to a temporary file and renamed over the old one, only after
+every run has finished: a bench that fails, is interrupted or selects nothing leaves the
+previous results as they were.
 """
 
 from __future__ import annotations
 
 import csv
+import hashlib
 import json
 import os
+import pickle
+import tempfile
 from collections.abc import Sequence
 from dataclasses import dataclass
 from importlib import resources
@@ -181,6 +193,9 @@ def _check_names(suite: dict[str, Any], systems: Sequence[str] | None,
         if name not in known:
             every = [s for sys_name in SYSTEM_IDS for s in scenario_names(sys_name)]
             raise ValueError(f"unknown scenario {name!r}; known: {', '.join(every)}")
+        if systems and system not in systems:
+            raise ValueError(f"scenario {name!r} is a scenario of {system}, which --systems "
+                             f"({', '.join(systems)}) leaves out")
 
 
 def plan_runs(
@@ -244,6 +259,7 @@ def run_benchmark(
     video: bool = False,
     experiments: bool | None = None,
     progress: bool = True,
+    resume: bool = False,
 ) -> dict[str, Any]:
     """Run the suite and write results.json, results.csv, summary.md and plots.
 
@@ -261,9 +277,13 @@ def run_benchmark(
         experiments: Run the suite's experiments (dynamic limit, wrench limit);
             ``None`` runs them only when no filter or policy is given.
         progress: Show a progress bar.
+        resume: Reuse the runs that ``runs.jsonl`` in ``out_dir`` says finished (an
+            interrupted bench) and fly only the others; without it the journal starts
+            afresh. Runs that record a video are flown again.
 
     Raises:
-        ValueError: for unknown names or a bad policy, before anything runs or is written.
+        ValueError: for unknown names, a bad policy or an output folder that is a file or
+            cannot be written, before anything runs or is written.
     """
     from multilift.evaluation import experiments as exp
     from multilift.evaluation import plots
@@ -296,21 +316,23 @@ def run_benchmark(
     )
     if not jobs and not run_experiments:
         raise ValueError("nothing to run: the filters select no (controller, scenario) pair")
-    out = Path(out_dir)
-    if out.exists() and not out.is_dir():
-        raise ValueError(f"--out {str(out_dir)!r} is a file, not a folder")
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-    except OSError as err:
-        raise ValueError(f"--out {str(out_dir)!r} cannot be created: {err}") from None
+    out = writable_folder(out_dir, "--out")
+    journal = RunJournal(out, resume=resume)
     results: list[EpisodeResult] = []
     for system, ctrl, scen, seed in tqdm(jobs, desc="bench", disable=not progress):
+        key = run_key(system, ctrl if ctrl is not None else run.name if run else "", scen, seed)
         frames: list[np.ndarray] | None = [] if video and seed == seed_list[0] else None
+        done = journal.finished.get(key)
+        if done is not None and frames is None:
+            results.append(done)
+            continue
         if ctrl is None:
             assert run is not None
             res = run_policy_episode(run, scen, seed, frames=frames)
         else:
             res = run_episode(system, ctrl, scen, seed, frames=frames)
+        res.metrics = json.loads(json.dumps(res.metrics, default=_json_default))
+        journal.add(key, res)
         results.append(res)
         if frames:
             plots.write_video(frames, out / "videos", res)
@@ -337,11 +359,105 @@ def run_benchmark(
     return doc
 
 
-def _atomic_write(path: Path, text: str) -> None:
-    """Write ``text`` to ``path`` through a temporary file and a rename."""
+def writable_folder(path: str | Path, flag: str) -> Path:
+    """``path`` as a folder that exists (created) and can be written, or a clear error.
+
+    Raises:
+        ValueError: naming ``flag`` and the path when it is a file, cannot be created or
+            cannot be written.
+    """
+    out = Path(path)
+    if out.exists() and not out.is_dir():
+        raise ValueError(f"{flag} {str(path)!r} is a file, not a folder")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryFile(dir=out):
+            pass
+    except OSError as err:
+        raise ValueError(f"{flag} {str(path)!r} cannot be created or written: "
+                         f"{err.strerror or err}") from None
+    return out
+
+
+def run_key(system: str, controller: str, scenario: str | dict[str, Any],
+            seed: int) -> tuple[str, str, str, int]:
+    """Identity of one run in the journal: (system, controller, scenario, seed).
+
+    A scenario given as a dict is keyed by its canonical JSON.
+    """
+    scen = scenario if isinstance(scenario, str) else json.dumps(scenario, sort_keys=True)
+    return (system, controller, scen, int(seed))
+
+
+class RunJournal:
+    """The finished runs of a bench in ``out/runs.jsonl`` (one JSON line per run).
+
+    A run's time series is pickled to ``out/runs/<hash>.pkl`` (temporary file, fsync,
+    rename) before its line is appended and fsynced, so a line exists only for a run that
+    finished and whose series is on disk. Loading skips lines that do not parse (a write
+    cut off), lack a field or name a missing or unreadable series, and rewrites the
+    journal without them, so that later lines start on a line of their own.
+
+    Args:
+        out: The bench's output folder.
+        resume: Load the runs already journaled; otherwise start an empty journal.
+    """
+
+    def __init__(self, out: Path, resume: bool) -> None:
+        self.path = out / "runs.jsonl"
+        self.series = out / "runs"
+        self.finished: dict[tuple[str, str, str, int], EpisodeResult] = {}
+        lines: list[str] = []
+        if resume and self.path.is_file():
+            for line in self.path.read_text(encoding="utf-8").splitlines():
+                entry = self._load(line)
+                if entry is not None:
+                    self.finished[entry[0]] = entry[1]
+                    lines.append(line)
+        _atomic_write(self.path, "".join(f"{line}\n" for line in lines))
+
+    def _load(self, line: str) -> tuple[tuple[str, str, str, int], EpisodeResult] | None:
+        try:
+            entry = json.loads(line)
+            system, controller, scenario, seed = entry["key"]
+            row = entry["row"]
+            with open(self.series / entry["series"], "rb") as fh:
+                recorder = pickle.load(fh)
+            result = EpisodeResult(row["system"], row["controller"], row["scenario"],
+                                   int(row["seed"]), dict(row["metrics"]), recorder)
+        except Exception:  # noqa: BLE001  (any damage: the run is not taken as finished)
+            return None
+        if not isinstance(recorder, RunRecorder):
+            return None
+        return (str(system), str(controller), str(scenario), int(seed)), result
+
+    def add(self, key: tuple[str, str, str, int], result: EpisodeResult) -> None:
+        """Journal one finished run: its series first, then its line (both fsynced)."""
+        self.series.mkdir(exist_ok=True)
+        name = hashlib.sha1(json.dumps(key).encode()).hexdigest()[:20] + ".pkl"
+        _atomic_write_bytes(self.series / name, pickle.dumps(result.recorder))
+        line = json.dumps({"key": list(key), "row": result.row(), "series": name},
+                          default=_json_default)
+        with open(self.path, "a", encoding="utf-8") as fh:
+            fh.write(line + "\n")
+            fh.flush()
+            os.fsync(fh.fileno())
+        self.finished[key] = result
+
+
+def _atomic_write_bytes(path: Path, data: bytes) -> None:
+    """Write ``data`` to ``path`` through a temporary file (fsynced) and a rename."""
     tmp = path.with_name(path.name + ".partial")
-    tmp.write_text(text)
+    with open(tmp, "wb") as fh:
+        fh.write(data)
+        fh.flush()
+        os.fsync(fh.fileno())
     os.replace(tmp, path)
+
+
+def _atomic_write(path: Path, text: str) -> None:
+    """Write ``text`` to ``path`` through a temporary file (fsynced) and a rename."""
+    _atomic_write_bytes(path, text.encode("utf-8"))
 
 
 def _json_default(obj: Any) -> Any:
@@ -361,6 +477,8 @@ def _write_csv(path: Path, results: list[EpisodeResult]) -> None:
         for r in results:
             writer.writerow([r.system, r.controller, r.scenario, r.seed,
                              *[r.metrics.get(k) for k in keys]])
+        fh.flush()
+        os.fsync(fh.fileno())
     os.replace(tmp, path)
 
 

@@ -98,7 +98,8 @@ def test_from_cable_model_orders_lengths_by_quadrotor() -> None:
 def test_from_config_rejects_other_systems() -> None:
     six = [{"quadrotor": i // 2, "length": 1.0} for i in range(6)]
     with pytest.raises(ValueError, match="3 cables"):
-        cfg = load_system_config("acts", cables=six, home={"cable_angles_deg": [[0, 40]] * 6})
+        angles = [[60 * j, 40] for j in range(6)]  # distinct: one direction per cable
+        cfg = load_system_config("acts", cables=six, home={"cable_angles_deg": angles})
         ACTSModel.from_config(cfg)
     with pytest.raises(ValueError, match="point-mass"):
         ACTSModel.from_config(load_system_config("acts", load={"type": "rigid_body"}))

@@ -83,7 +83,11 @@ def load_train_config(path: str | Path) -> TrainConfig:
     try:
         data = yaml.safe_load(p.read_text(encoding="utf-8"))
     except yaml.YAMLError as err:
-        raise ValueError(f"training config {str(path)!r} is not valid YAML: {err}") from None
+        mark = getattr(err, "problem_mark", None)
+        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+        problem = getattr(err, "problem", None) or str(err)
+        raise ValueError(f"training config {str(path)!r} is not valid YAML{where}: "
+                         f"{problem}") from None
     if data is None:
         raise ValueError(f"training config {str(path)!r} is empty; it needs at least "
                          "total_timesteps and out_dir")

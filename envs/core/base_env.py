@@ -20,7 +20,7 @@ from numpy.typing import NDArray
 
 from multilift.configs.schema import SystemConfig, load_system_config, with_cable_length
 from multilift.envs.core import step_kernel as sk
-from multilift.envs.core.action_map import ActionMap
+from multilift.envs.core.action_map import ACTION_LEVELS, ActionMap
 from multilift.envs.core.scenario import ScenarioConfig, load_scenario
 from multilift.envs.core.trajectories import make_trajectory
 from multilift.envs.models.cable_system import CableSystemModel
@@ -79,6 +79,46 @@ def _positive_weights(given: Mapping[str, Any] | None, defaults: dict[str, float
     return out
 
 
+def _check_number(name: str, value: Any, allow_none: bool = True,
+                  positive: bool = True) -> float | None:
+    """``value`` as a float: a finite real number (not a bool, not a string), > 0 if asked.
+
+    Raises:
+        TypeError: for a value that is not a real number, naming the argument.
+        ValueError: for a non-finite or non-positive number, naming the argument.
+    """
+    if value is None and allow_none:
+        return None
+    what = "a finite number" + (" > 0" if positive else "") + (" or None" if allow_none else "")
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer,
+                                                                      np.floating)):
+        raise TypeError(f"{name}={value!r} must be {what}, got {type(value).__name__}")
+    if not np.isfinite(value) or (positive and value <= 0):
+        raise ValueError(f"{name}={value!r} must be {what}")
+    return float(value)
+
+
+def _check_choice(name: str, value: Any, allowed: tuple[str, ...] | list[str],
+                  allow_none: bool = False) -> None:
+    """Refuse a value that is not one of ``allowed`` (strings), naming the argument."""
+    if value is None and allow_none:
+        return
+    if not isinstance(value, str) or value not in allowed:
+        extra = " or None" if allow_none else ""
+        raise ValueError(f"{name}={value!r} must be one of {list(allowed)}{extra}")
+
+
+def _check_render_size(value: Any, limit: tuple[int, int]) -> tuple[int, int]:
+    """``render_size`` as (height, width): two positive ints within the offscreen buffer."""
+    ok = (isinstance(value, (tuple, list)) and len(value) == 2
+          and all(isinstance(v, (int, np.integer)) and not isinstance(v, (bool, np.bool_))
+                  for v in value))
+    if not ok or not (0 < value[0] <= limit[0] and 0 < value[1] <= limit[1]):
+        raise ValueError(f"render_size={value!r} must be (height, width): two ints in "
+                         f"1..{limit[0]} and 1..{limit[1]} (the offscreen buffer)")
+    return int(value[0]), int(value[1])
+
+
 def trim_quaternion(direction: FloatArray) -> FloatArray:
     """Quaternion (w x y z) with zero yaw whose body z axis points along ``direction``."""
     b3 = np.asarray(direction, dtype=float) / np.linalg.norm(direction)
@@ -128,22 +168,21 @@ class CableTeamEnv(gym.Env):
         render_size: tuple[int, int] = (480, 640),
     ) -> None:
         super().__init__()
-        if fidelity not in FIDELITIES:
-            raise ValueError(f"fidelity={fidelity!r} must be one of {FIDELITIES}")
-        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
-            raise ValueError(
-                f"render_mode={render_mode!r} must be one of {self.metadata['render_modes']}"
-            )
+        _check_choice("fidelity", fidelity, FIDELITIES)
+        _check_choice("render_mode", render_mode, self.metadata["render_modes"], allow_none=True)
+        _check_choice("action_level", action_level, tuple(ACTION_LEVELS), allow_none=True)
+        control_rate_hz = _check_number("control_rate_hz", control_rate_hz)
+        payload_mass = _check_number("payload_mass", payload_mass)
+        cable_length = _check_number("cable_length", cable_length)
         self.scenario = load_scenario(scenario, self.system)
         cfg = load_system_config(self.system, config)
         mass = payload_mass if payload_mass is not None else self.scenario.payload_mass
         if mass is not None:
-            if not np.isfinite(mass) or mass <= 0:
-                raise ValueError(f"payload_mass={mass} must be a positive number of kg")
-            cfg = load_system_config(self.system, cfg, load={"mass": float(mass)})
+            try:
+                cfg = load_system_config(self.system, cfg, load={"mass": float(mass)})
+            except ValueError as err:
+                raise ValueError(f"payload_mass={mass!r}: {err}") from None
         if cable_length is not None:
-            if not np.isfinite(cable_length) or cable_length <= 0:
-                raise ValueError(f"cable_length={cable_length} must be a positive length in m")
             cfg = with_cable_length(cfg, float(cable_length))
         self.config = cfg
         self.truth = CableSystemModel.from_config(cfg)
@@ -184,7 +223,8 @@ class CableTeamEnv(gym.Env):
         self.observation_space = gym.spaces.Box(low.astype(np.float32), high.astype(np.float32),
                                                 dtype=np.float32)
         self.render_mode = render_mode
-        self._render_size = render_size
+        self._render_size = _check_render_size(render_size, (
+            int(self.sim.model.vis.global_.offheight), int(self.sim.model.vis.global_.offwidth)))
         self._renderer: Any = None
         self._viewer: Any = None
         self._disturbance_on = False
@@ -528,10 +568,10 @@ class CableTeamEnv(gym.Env):
         """Render a frame (``rgb_array``) or update the viewer (``human``)."""
         if self.render_mode == "rgb_array":
             if self._renderer is None:
-                import mujoco
+                from multilift.envs.sim.gl import offscreen_renderer
 
                 height, width = self._render_size
-                self._renderer = mujoco.Renderer(self.sim.model, height, width)
+                self._renderer = offscreen_renderer(self.sim.model, height, width)
             self._renderer.update_scene(self.sim.data, camera="track")
             return self._renderer.render()
         if self.render_mode == "human":

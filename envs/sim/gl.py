@@ -4,34 +4,46 @@ MuJoCo picks its OpenGL backend from ``MUJOCO_GL`` once, when ``mujoco`` is firs
 imported, and with ``MUJOCO_GL=osmesa`` set but no OSMesa library installed ``import
 mujoco`` itself fails. :func:`configure_headless_gl` therefore chooses a backend only
 where its library exists, and only where the user has not decided: it never overrides
-``MUJOCO_GL`` and does nothing when ``DISPLAY`` is set (GLFW works there). It runs when
-:mod:`multilift.envs.sim` is imported, before this package imports ``mujoco``.
+``MUJOCO_GL`` and does nothing when ``DISPLAY`` is set (GLFW works there). It lives in
+:mod:`multilift.envs.gl_backend` and runs when :mod:`multilift.envs` is imported, before
+any module of this package imports ``mujoco``; this module re-exports it.
 """
 
 from __future__ import annotations
 
-import ctypes.util
+import ctypes.util  # noqa: F401  (tests patch ctypes.util.find_library through here)
 import os
-import sys
+from typing import Any
 
-#: Backends tried in order, with the shared library each one needs.
-_HEADLESS_BACKENDS = (("egl", "EGL"), ("osmesa", "OSMesa"))
+from multilift.envs.gl_backend import (  # noqa: F401  (re-exported)
+    _HEADLESS_BACKENDS,
+    INSTALL_HINT,
+    _known_problem,
+    configure_headless_gl,
+)
+
+#: The first backend failure of this process (its message), raised again by later calls.
+_failure: list[str] = []
 
 
-def configure_headless_gl() -> str | None:
-    """Set ``MUJOCO_GL`` to a headless backend whose library is installed.
+def offscreen_renderer(model: Any, height: int, width: int) -> Any:
+    """A ``mujoco.Renderer`` of ``model`` (height x width), or one clear error.
 
-    Returns:
-        The backend set (``"egl"`` or ``"osmesa"``), or ``None`` when nothing was set:
-        ``MUJOCO_GL`` already set, a ``DISPLAY`` present, ``mujoco`` already imported
-        (too late to choose), or neither libEGL nor libOSMesa found.
+    Raises:
+        RuntimeError: where no OpenGL backend works, saying which one failed and what to
+            install; the same error on every later call of this process.
     """
-    if os.environ.get("MUJOCO_GL") or os.environ.get("DISPLAY"):
-        return None
-    if "mujoco" in sys.modules:
-        return None
-    for backend, library in _HEADLESS_BACKENDS:
-        if ctypes.util.find_library(library):
-            os.environ["MUJOCO_GL"] = backend
-            return backend
-    return None
+    if _failure:
+        raise RuntimeError(_failure[0])
+    import mujoco
+
+    problem = _known_problem(mujoco)
+    if problem is None:
+        try:
+            return mujoco.Renderer(model, height, width)
+        except Exception as err:  # noqa: BLE001  (any backend failure: report it once)
+            problem = f"{type(err).__name__}: {err}"
+    backend = os.environ.get("MUJOCO_GL") or "unset, so GLFW"
+    _failure.append(f"render_mode='rgb_array' has no working OpenGL backend (MUJOCO_GL: "
+                    f"{backend}): {problem}. To render, {INSTALL_HINT}.")
+    raise RuntimeError(_failure[0])
