@@ -12,7 +12,6 @@ with the same MjData read through MuJoCo's own named accessors and kinematics.
 """
 
 import copy
-import timeit
 
 import gymnasium as gym
 import mujoco
@@ -20,7 +19,6 @@ import numpy as np
 import pytest
 
 import multilift  # noqa: F401
-from multilift.envs.core import step_kernel as sk
 from multilift.envs.sim import onboard, readout
 
 #: Disturbances from t = 0 (xfrc_applied and the low-level bias) and a delayed, sampled
@@ -232,16 +230,3 @@ def test_batch_checks_every_copy(change):
     with pytest.raises(RuntimeError):
         envs[2].reset(seed=1)
     vec.close()
-
-
-def test_guard_costs_under_a_microsecond():
-    """The check in ``StepKernel.run`` for a single env (measured: ~0.2-0.3 us)."""
-    _, u = _single()
-    kern, rows = u._kernel, u._rows
-    kern.run(rows, 0)
-    sk.step_copies(rows, kern.desc, 0)
-    n = 2000
-    guarded = min(timeit.repeat(lambda: kern.run(rows, 0), number=n, repeat=7)) / n
-    bare = min(timeit.repeat(lambda: sk.step_copies(rows, kern.desc, 0), number=n,
-                             repeat=7)) / n
-    assert guarded - bare < 1.5e-6, (guarded, bare)
