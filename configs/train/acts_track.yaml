@@ -3,7 +3,13 @@
 # in the observation; rigid-body quadrotors at the velocity level.
 # `multilift train configs/train/acts_track.yaml` reproduces training/policies/acts-track-ppo.
 env_id: multilift/ACTS-v0
-env_kwargs: {scenario: acts/trig-50hz, action_level: velocity, fidelity: rigid_body}
+env_kwargs:
+  scenario: acts/trig-50hz
+  action_level: velocity
+  fidelity: rigid_body
+  # A coarse position kernel (0.3 m) beside the fine one (5 cm): the policy wanders far
+  # from a moving reference early on, where a 5 cm kernel alone gives no gradient.
+  reward_weights: {alive: 0.2, position: 0.3, position_coarse: 0.2, angle: 0.2, effort: 0.1}
 algorithm: PPO
 algorithm_kwargs:
   n_steps: 512
