@@ -163,7 +163,7 @@ def test_random_disturbance_is_drawn_per_episode_from_the_seed():
     for seed in (0, 1, 0):
         env.reset(seed=seed)
         d = env.unwrapped.episode_disturbance
-        assert 0.0 <= d["start_time_s"] <= 20.0
+        assert 0.0 <= d["start_time_s"] <= 40.0
         assert np.all(np.abs(d["low_level_force_n"]) <= 1.7)
         draws.append(d["low_level_force_n"])
     np.testing.assert_array_equal(draws[0], draws[2])

@@ -53,12 +53,14 @@ fast:
 # Training scenario of the residual policy (configs/train/flycrane_residual.yaml): the
 # nominal experiment with a low-level bias force drawn per episode from the env's
 # generator: each axis uniform in [-1.7, 1.7] N (the seed's magnitude, any direction),
-# starting at a time uniform in [0, 20] s. Held-out seeds of it are the evaluation.
+# starting at a time uniform in [0, 40] s (so about a third of the 26 s episodes stay
+# undisturbed: the policy must leave the nominal flight alone). Held-out seeds of it are
+# the evaluation.
 random-disturbance:
   <<: *nominal
-  description: "Nominal experiment with a random low-level force (<= 1.7 N per axis) from a random time"
+  description: "Nominal experiment with a random low-level force (<= 1.7 N per axis) from a random time (0-40 s)"
   disturbance:
-    random: {low_level_force_max_n: 1.7, start_time_s: [0.0, 20.0]}
+    random: {low_level_force_max_n: 1.7, start_time_s: [0.0, 40.0]}
 
 # Decentralized baselines under degraded sensing and links (these options reach only
 # the decentralized controllers; the centralized row is the reference).

@@ -9,8 +9,10 @@ env_kwargs:
   action_level: velocity
   fidelity: rigid_body
   integral_time_constant_s: 2.0
+  # A 1 cm kernel (the undisturbed error is ~1 mm, so a 5 cm kernel cannot tell 1 from
+  # 4 mm) beside a 0.3 m one (the disturbed error starts at ~0.3 m).
   reward_weights: {alive: 0.2, position: 0.3, position_coarse: 0.3, angle: 0.1, effort: 0.1}
-  reward_widths: {position_m: 0.05, position_coarse_m: 0.3}
+  reward_widths: {position_m: 0.01, position_coarse_m: 0.3}
 residual: {controller: robust-kinematic, scale: 0.2, policy_repeat: 10}
 algorithm: PPO
 algorithm_kwargs:
@@ -22,7 +24,7 @@ algorithm_kwargs:
   gae_lambda: 0.95
   # 0.15 x scale 0.2 = 0.03 of the velocity range: exploration that does not drift the load.
   policy_kwargs: {log_std_init: -1.9, net_arch: [128, 128]}
-total_timesteps: 400000
+total_timesteps: 500000
 n_envs: 16
 seed: 0
 checkpoint_every: 50000
