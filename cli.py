@@ -76,7 +76,7 @@ def _cmd_tune(args: argparse.Namespace) -> int:
 def _cmd_train(args: argparse.Namespace) -> int:
     from multilift.training.sb3 import train_from_config
 
-    path = train_from_config(args.config, resume=args.resume)
+    path = train_from_config(args.config, resume=args.resume, multi_agent=args.multi_agent)
     print(f"model saved to {path}")
     return 0
 
@@ -142,6 +142,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("config", help="training config (YAML), e.g. configs/train/acts_hover.yaml")
     p.add_argument("--resume", action="store_true",
                    help="continue from the run's last checkpoint")
+    p.add_argument("--multi-agent", action="store_true",
+                   help="train the config's multi_agent block: one policy shared by the "
+                        "quadrotors, each on its own local observation")
     p.set_defaults(func=_cmd_train)
     return parser
 

@@ -1,6 +1,7 @@
 """Env steps per second of ACTS-v0 and FlyCrane-v0 beside raw MuJoCo on the same model.
 
-For each system, fidelity (``rigid_body``, ``ideal_thrust``) and capacity-margin setting,
+For each system, fidelity (``rigid_body``, ``ideal_thrust``) and capacity-margin setting
+(``compute_capacity_margin``: gamma computed inside the compiled step, in ``info``),
 at 100 Hz control (6 physics substeps at 600 Hz) with a fixed hover action, this times
 
 - ``env``: ``env.step(action)`` of ``gymnasium.make("multilift/<System>-v0", ...)``,
@@ -14,7 +15,10 @@ configuration (normalised); FlyCrane-v0 at its default ``velocity`` level holds 
 reference velocity (the onboard loop u = k_R (0 - v) plus the momentum observer then
 hold the team still).
 
-The two are interleaved in chunks: before each chunk the raw copy takes the env's
+With both capacity-margin settings asked for (the default), the margin-off env, the
+margin-on env and the raw copy are interleaved in the same chunks (:func:`bench_pair`),
+so the side-by-side table compares steps taken at the same moment. Otherwise the two are
+interleaved in chunks: before each chunk the raw copy takes the env's
 present state (``mj_copyData``, not timed), then the env runs ``--chunk`` steps, then the
 raw copy runs the same number. So both step the same states of the same model with the
 same number of substeps on the same machine at the same moment. Each repeat runs
@@ -146,6 +150,61 @@ def bench(
     }
 
 
+def bench_pair(system: str, fidelity: str, steps: int, repeats: int, chunk: int
+               ) -> dict[str, dict[str, float]]:
+    """Margin off and on side by side: per chunk, the off env, the on env, then raw.
+
+    The raw copy takes the off env's state before each chunk; both envs hover from the
+    same seed, so the three step the same states at the same moment (what a shared,
+    loaded machine needs for ratios to mean something).
+    """
+    env_id, level = SYSTEMS[system]
+    envs = {m: gym.make(env_id, fidelity=fidelity, action_level=level,
+                        control_rate_hz=CONTROL_RATE_HZ, scenario=LONG_HOVER,
+                        compute_capacity_margin=m == "on") for m in ("off", "on")}
+    u = envs["off"].unwrapped
+    action = hover_action(envs["off"])
+    raw = mujoco.MjData(u.model)
+    times: dict[str, list[float]] = {"off": [], "on": [], "raw": []}
+    for rep in range(repeats + 1):  # the first pass is a warm-up
+        for env in envs.values():
+            env.reset(seed=0)
+            env.step(action)
+        spent = dict.fromkeys(times, 0.0)
+        done = 0
+        while done < steps:
+            k = min(chunk, steps - done)
+            mujoco.mj_copyData(raw, u.model, u.data)
+            for m, env in envs.items():
+                t0 = time.perf_counter()
+                for _ in range(k):
+                    _, _, terminated, truncated, _ = env.step(action)
+                spent[m] += time.perf_counter() - t0
+                if terminated or truncated:
+                    raise RuntimeError(f"episode ended during the benchmark ({system}, {m})")
+            t0 = time.perf_counter()
+            for _ in range(k):
+                mujoco.mj_step(u.model, raw, nstep=u.sim.n_substeps)
+            spent["raw"] += time.perf_counter() - t0
+            done += k
+        if rep:
+            for key in times:
+                times[key].append(spent[key])
+    out = {}
+    for m in ("off", "on"):
+        rates = [steps / t for t in times[m]]
+        env_rate = statistics.median(rates)
+        out[m] = {"level": level, "env": env_rate,
+                  "raw": statistics.median([steps / t for t in times["raw"]]),
+                  "ratio": statistics.median([r / e for r, e in zip(times["raw"], times[m],
+                                                                       strict=True)]),
+                  "drones": env_rate * u.truth.n, "us": 1e6 / env_rate,
+                  "spread": (max(rates) - min(rates)) / env_rate}
+    for env in envs.values():
+        env.close()
+    return out
+
+
 SYNC_FIELDS = ("qpos", "qvel", "ctrl", "qacc_warmstart", "time")
 
 
@@ -233,14 +292,15 @@ def main() -> None:
     )
     print(header)
     print("|---|---|---|---|--:|--:|--:|--:|--:|--:|")
+    results: dict[tuple[str, str, str], dict[str, float]] = {}
     for system in args.systems:
         for fidelity in args.fidelities:
+            pair = (bench_pair(system, fidelity, args.steps, args.repeats, args.chunk)
+                    if {"off", "on"} <= set(args.margin) else {})
             for margin in args.margin:
-                # The margin of the coupled, rigid-load Fly-Crane costs ~2 ms: fewer steps.
-                steps = args.steps
-                if system == "flycrane" and margin == "on":
-                    steps = max(1, steps // 5)
-                r = bench(system, fidelity, margin == "on", steps, args.repeats, args.chunk)
+                r = pair.get(margin) or bench(system, fidelity, margin == "on", args.steps,
+                                              args.repeats, args.chunk)
+                results[(system, fidelity, margin)] = r
                 print(
                     f"| {system} | {r['level']} | {fidelity} | {margin} | {r['env']:.0f} | "
                     f"{r['us']:.0f} | {r['raw']:.0f} | {r['ratio']:.3f} | {r['drones']:.0f} | "
@@ -252,6 +312,17 @@ def main() -> None:
         "overhead).\nspread: (max - min) / median of the env rate over the repeats.\n"
         "drone-steps/s: env steps/s x 3 quadrotors."
     )
+    if {"off", "on"} <= set(args.margin):
+        print("\nSide by side (medians of the rows above; each env/raw against the raw steps "
+              "timed beside it):\n")
+        print("| system | fidelity | env/raw, margin off | env/raw, margin on | µs/step off | "
+              "µs/step on | cost of gamma, µs/step |")
+        print("|---|---|--:|--:|--:|--:|--:|")
+        for system in args.systems:
+            for fidelity in args.fidelities:
+                off, on = results[(system, fidelity, "off")], results[(system, fidelity, "on")]
+                print(f"| {system} | {fidelity} | {off['ratio']:.3f} | {on['ratio']:.3f} | "
+                      f"{off['us']:.0f} | {on['us']:.0f} | {on['us'] - off['us']:+.0f} |")
     if not args.batch_sizes:
         return
     nthread = numba.config.NUMBA_NUM_THREADS

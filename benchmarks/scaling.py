@@ -1,9 +1,10 @@
 """Cost growth with team size n and batch size N, beside raw MuJoCo on the same model.
 
-Teams of n = 3, 4, 6 quadrotors (ACTS quadrotors, 1.05 kg, 18 N), each on one 1 m
-cable to a point-mass load of 0.65 n / 3 kg (so each vehicle carries what an ACTS one
-does), are built programmatically as ``PositionsHome`` configs: quadrotors on a cone of
-half-angle 40 deg around the load (azimuths 360 i / n deg). Each is simulated through
+Teams of n = 3, 4, 6, 10 quadrotors (ACTS quadrotors, 1.05 kg, 18 N), each on one 1 m
+cable (1.51 m for n = 10, so that neighbours start 0.6 m apart) to a point-mass load of
+0.65 n / 3 kg (so each vehicle carries what an ACTS one does), are built programmatically
+as ``PositionsHome`` configs: quadrotors on a cone of half-angle 40 deg around the load
+(azimuths 360 i / n deg). Each is simulated through
 :class:`multilift.envs.sim.simulation.CableSimulation` directly (no env, no Python per
 substep) at the ``thrust_vector`` level, 100 Hz control (6 physics substeps at 600 Hz),
 holding the static hover thrusts of :class:`CableSystemModel` (minimum-norm tensions),
@@ -24,6 +25,14 @@ Reported (medians over ``--repeats``): µs per control step of one copy, µs per
 quadrotor-substep (control step / (n x 6)), the same for raw MuJoCo, and raw/ours
 (1 = no overhead over the physics).
 
+A second table gives the cost of a reset per team, ``CableSimulation.reset`` (state,
+trim attitudes, ``mj_forward``) beside one ``mj_step(nstep=6)``, and the compiled
+capacity margin of the hover state (:func:`~multilift.envs.models.wrench.system.packed_margin`,
+what ``compute_capacity_margin=True`` adds to a step; hyperplane shifting over the
+n (n - 1) / 2 facet normals). The env classes (``ACTS-v0``: n = 3 only, its model is the
+seed's three-cable ACTS) are timed by ``env_step.py``; a third table gives their
+``env.reset()`` beside ``env.step``.
+
 Usage::
 
     python benchmarks/scaling.py [--teams 3 4 6] [--batch-sizes 1 8 64]
@@ -37,6 +46,7 @@ import os
 import statistics
 import sys
 import time
+from collections.abc import Callable
 
 import mujoco
 import numba
@@ -55,6 +65,12 @@ from _machine import describe  # noqa: E402
 CONTROL_RATE_HZ = 100.0
 CONE_DEG = 40.0
 CABLE_M = 1.0
+GAP_M = 0.6  # least distance between neighbouring quadrotors at home (2 radii + 0.1 m)
+
+
+def cable_length(n: int) -> float:
+    """1 m, or longer where n quadrotors on the 40 deg cone would be closer than GAP_M."""
+    return max(CABLE_M, GAP_M / (2.0 * np.sin(np.pi / n) * np.sin(np.deg2rad(CONE_DEG))))
 LOAD_POS = np.array([0.0, 0.0, 1.0])
 SYNC_FIELDS = ("qpos", "qvel", "ctrl", "qacc_warmstart")
 
@@ -64,14 +80,14 @@ def team_config(n: int) -> SystemConfig:
     data = packaged_config("acts")
     theta = np.deg2rad(CONE_DEG)
     az = 2 * np.pi * np.arange(n) / n
-    quads = LOAD_POS + CABLE_M * np.stack(
+    quads = LOAD_POS + cable_length(n) * np.stack(
         [np.sin(theta) * np.cos(az), np.sin(theta) * np.sin(az), np.full(n, np.cos(theta))], 1
     )
     data.update(
         name=f"team{n}",
         n_quadrotors=n,
         load={**data["load"], "mass": 0.65 * n / 3},
-        cables=[{"quadrotor": i, "length": CABLE_M} for i in range(n)],
+        cables=[{"quadrotor": i, "length": cable_length(n)} for i in range(n)],
         home={"kind": "positions", "load_position": LOAD_POS.tolist(),
               "quad_positions": [q.tolist() for q in quads]},
     )
@@ -191,9 +207,64 @@ def batched(cfg: SystemConfig, fidelity: str, nbatch: int, steps: int, repeats: 
     return statistics.median(ours_us), statistics.median(raw_us)
 
 
+def _median_us(fn: Callable[[], object], number: int, repeats: int) -> float:
+    """Median over ``repeats`` of the mean µs of ``number`` calls of fn."""
+    fn()
+    times = []
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        for _ in range(number):
+            fn()
+        times.append(1e6 * (time.perf_counter() - t0) / number)
+    return statistics.median(times)
+
+
+def reset_cost(cfg: SystemConfig, fidelity: str, repeats: int) -> dict[str, float]:
+    """µs per CableSimulation.reset, per raw mj_step(nstep=6), per compiled gamma."""
+    from multilift.envs.models.wrench.system import pack_model, packed_margin
+
+    sim, _ = make_sim(cfg, fidelity)
+    quads, quats, _ = hover(cfg)
+    raw = mujoco.MjData(sim.model)
+    mujoco.mj_copyData(raw, sim.model, sim.data)
+    floats, ints = pack_model(CableSystemModel.from_config(cfg))
+    zero, eye = np.zeros(3), np.eye(3)
+    rot_quats = quats if fidelity == "rigid_body" else None
+    return {
+        "reset": _median_us(lambda: sim.reset(quads, LOAD_POS, quad_quats=rot_quats), 50,
+                            repeats),
+        "raw": _median_us(lambda: mujoco.mj_step(sim.model, raw, nstep=sim.n_substeps), 50,
+                          repeats),
+        "margin": _median_us(lambda: packed_margin(floats, ints, quads, LOAD_POS, eye, zero),
+                             2000, repeats),
+    }
+
+
+def env_reset_cost(env_id: str, fidelity: str, repeats: int) -> dict[str, float]:
+    """µs per env.reset() and per env.step() (zero action) of a registered env."""
+    import gymnasium as gym
+
+    import multilift  # noqa: F401
+
+    env = gym.make(env_id, fidelity=fidelity, control_rate_hz=CONTROL_RATE_HZ)
+    env.reset(seed=0)
+    zero = np.zeros(env.action_space.shape, dtype=np.float32)
+    seeds = iter(range(10**6))
+    out = {"reset": _median_us(lambda: env.reset(seed=next(seeds)), 20, repeats)}
+
+    def step() -> None:
+        _, _, terminated, truncated, _ = env.step(zero)
+        if terminated or truncated:
+            env.reset()
+
+    out["step"] = _median_us(step, 100, repeats)
+    env.close()
+    return out
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n", 1)[0])
-    parser.add_argument("--teams", type=int, nargs="+", default=[3, 4, 6])
+    parser.add_argument("--teams", type=int, nargs="+", default=[3, 4, 6, 10])
     parser.add_argument("--batch-sizes", type=int, nargs="+", default=[1, 8, 64])
     parser.add_argument("--fidelities", nargs="+", choices=["rigid_body", "ideal_thrust"],
                         default=["rigid_body", "ideal_thrust"])
@@ -225,6 +296,21 @@ def main() -> None:
                 print(f"| {n} | {fidelity} | {nv} | {nbatch} | {ours:.1f} | {ours / per:.2f} | "
                       f"{raw:.1f} | {raw / per:.2f} | {raw / ours:.2f} | {1e6 / ours:.0f} | "
                       f"{n * 1e6 / ours:.0f} |", flush=True)
+    print("\n| n quads | fidelity | µs / sim.reset | µs / raw mj_step(nstep=6) | reset / step | "
+          "µs / compiled capacity margin |")
+    print("|--:|---|--:|--:|--:|--:|")
+    for fidelity in args.fidelities:
+        for n in args.teams:
+            r = reset_cost(team_config(n), fidelity, args.repeats)
+            print(f"| {n} | {fidelity} | {r['reset']:.1f} | {r['raw']:.1f} | "
+                  f"{r['reset'] / r['raw']:.2f} | {r['margin']:.2f} |", flush=True)
+    print("\n| env | fidelity | µs / env.reset() | µs / env.step() | reset / step |")
+    print("|---|---|--:|--:|--:|")
+    for env_id in ("multilift/ACTS-v0", "multilift/FlyCrane-v0"):
+        for fidelity in args.fidelities:
+            r = env_reset_cost(env_id, fidelity, args.repeats)
+            print(f"| {env_id} | {fidelity} | {r['reset']:.0f} | {r['step']:.0f} | "
+                  f"{r['reset'] / r['step']:.1f} |", flush=True)
 
 
 if __name__ == "__main__":

@@ -35,6 +35,7 @@ from numpy.typing import NDArray
 from multilift.controllers.base import Controller, Measurement, batch_inputs
 from multilift.envs.models.acts_geometry import cable_frames
 from multilift.envs.models.communication import CommunicationChannel, check_communication
+from multilift.envs.models.faults import comm_lost, sensor_bias
 from multilift.envs.models.flycrane import euler_from_rotation
 from multilift.envs.models.reference import Reference
 from multilift.envs.models.rotations import quats_to_rots
@@ -128,7 +129,16 @@ class DecentralizedController(Controller):
         if any(not np.isfinite(v) or v < 0 for v in self.noise.values()):
             raise ValueError(f"agent_noise={noise!r} must be finite half-widths >= 0")
         self.seed = int(seed)
+        self.faults: tuple[Any, ...] = ()
         self.reset()
+
+    def set_faults(self, faults: Any) -> None:
+        """Fly under the scenario's agent faults (:mod:`multilift.envs.models.faults`).
+
+        Its ``comm`` windows cut links, its ``sensor`` biases shift what an agent
+        measures of itself (and so what it sends).
+        """
+        self.faults = tuple(faults)
 
     def reset(self) -> None:
         """Reset the base controller, the links and the random draws."""
@@ -159,6 +169,10 @@ class DecentralizedController(Controller):
         n = m["quad_pos"].shape[1]
         own = self._own_measurements(m, n)  # [:, i] is agent i's
         idx = np.arange(n)
+        time = float(np.asarray(reference.time, dtype=float).reshape(-1)[0])
+        if self.faults:
+            bias = sensor_bias(self.faults, n, time)
+            own["quad_pos"][:, idx, idx] += bias
         views = {key: own[key].copy() for key in own}  # (N, n viewers, ...)
         if self.communication["neighbours"]:
             sent = np.concatenate([own[k][:, idx, idx].reshape(num, n, -1)
@@ -170,6 +184,10 @@ class DecentralizedController(Controller):
                 self.channel.reset(sent)
             draws = (self.rng.random((num, n, n)) if self.communication["drop_rate"] > 0
                      else None)
+            lost = comm_lost(self.faults, n, time) if self.faults else None
+            if lost is not None and lost.any():
+                draws = np.ones((num, n, n)) if draws is None else draws
+                draws[:, lost] = -1.0  # below any drop rate: lost
             held = self.channel.transmit(sent, draws)  # (N, receiver, sender, width)
             start = 0
             for key in view.own_keys:

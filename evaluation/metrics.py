@@ -52,10 +52,16 @@ class RunRecorder:
     v_r: list[np.ndarray] = field(default_factory=list)
     crashed: bool = False
     crash_time: float | None = None
+    #: When the scenario's first agent fault starts (s), or None without faults.
+    fault_time_s: float | None = None
 
     def record(self, env: Any, info: dict[str, Any]) -> None:
         """Append the state after one step (true state, not the measurement)."""
         u = env.unwrapped
+        if not self.time and u.scenario.faults:
+            from multilift.envs.models.faults import first_fault_time
+
+            self.fault_time_s = first_fault_time(u.scenario.faults)
         q = u.true_coordinates()
         ref = u.reference()
         err = wrap_angles(ref.pos - q, self.angle_mask)
@@ -103,6 +109,7 @@ class RunRecorder:
         slack = tension < SLACK_TENSION_N
         slack_events = int(np.sum(slack[1:] & ~slack[:-1])) if tension.shape[0] > 1 else 0
         rms_pos = _rms(pos)
+        after = None if self.fault_time_s is None else t >= self.fault_time_s - 1e-9
         l2_gain = self.l2_gain_max(skip_s=1.0)
         return {
             "rms_position_error_m": rms_pos,
@@ -110,6 +117,12 @@ class RunRecorder:
             "rms_attitude_error_deg": None if attitude is None else _rms_vec(attitude),
             "rms_angle_error_deg": _rms_vec(cable_angles),
             "min_capacity_margin": _finite_min(gamma),
+            # Agent faults (scenario.faults): the load error and margin from the first
+            # fault's start on (None without faults, or if the run ended before it).
+            "fault_time_s": self.fault_time_s,
+            "rms_position_error_after_fault_m": None if after is None else _rms(pos[after]),
+            "min_capacity_margin_after_fault": None if after is None else _finite_min(
+                gamma[after]),
             "time_below_zero_margin_s": float(np.sum(gamma < 0) * dt) if gamma.size else None,
             "thrust_saturation_fraction": (
                 float(np.mean(self.saturated)) if self.saturated else None

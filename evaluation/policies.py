@@ -55,6 +55,8 @@ class ControllerPolicy:
                 f"controller outputs {controller.action_level!r} but the env's "
                 f"action_level is {self.env.action_level!r}"
             )
+        if hasattr(controller, "set_faults"):  # agent-level faults (comm, own sensors)
+            controller.set_faults(self.env.scenario.faults)
 
     def reset(self) -> None:
         """Reset the controller before an episode."""
@@ -80,6 +82,9 @@ class PolicyRun:
         residual: The residual settings (``controller``, ``scale``, ``policy_repeat``,
             ``gains``), or ``None``.
         record: The whole ``run.json``.
+        multi_agent: The ``multi_agent`` block of a shared policy (its env gives one row
+            per agent, :class:`~multilift.envs.multiagent.rows.TeamRowsWrapper`), or
+            ``None``.
     """
 
     name: str
@@ -88,6 +93,7 @@ class PolicyRun:
     env_kwargs: dict[str, Any]
     residual: dict[str, Any] | None
     record: dict[str, Any]
+    multi_agent: dict[str, Any] | None = None
 
     @property
     def system(self) -> str:
@@ -110,15 +116,21 @@ class PolicyRun:
         if scenario is not None:
             kwargs["scenario"] = scenario
         env = gym.make(self.env_id, **kwargs)
+        ours = env.observation_space, env.action_space
+        if self.multi_agent is not None:
+            from multilift.envs.multiagent.rows import TeamRowsWrapper
+
+            env = TeamRowsWrapper(env, self.multi_agent)
+            ours = env.agent_observation_space, env.agent_action_space
         spaces = getattr(self.policy, "observation_space", None), getattr(
             self.policy, "action_space", None)
-        for what, theirs, ours in (("observation", spaces[0], env.observation_space),
-                                   ("action", spaces[1], env.action_space)):
-            if theirs is not None and theirs.shape != ours.shape:
+        for what, theirs, ours_space in (("observation", spaces[0], ours[0]),
+                                         ("action", spaces[1], ours[1])):
+            if theirs is not None and theirs.shape != ours_space.shape:
                 env.close()
                 raise ValueError(
                     f"policy {self.name}: its {what} space {theirs.shape} differs from the "
-                    f"env's {ours.shape} built from its run record ({self.env_id}, "
+                    f"env's {ours_space.shape} built from its run record ({self.env_id}, "
                     f"{self.env_kwargs}); the record does not match the model")
         if self.residual:
             env = ResidualWrapper(env, **self.residual)
@@ -149,8 +161,13 @@ def load_policy_run(path: str | Path) -> PolicyRun:
     if env_id not in SYSTEM_IDS.values():
         raise ValueError(f"{record_path}: env_id {env_id!r} is not a multilift system")
     policy = load_sb3_policy(model_path, record.get("algorithm"))
+    multi_agent = record.get("multi_agent")
+    if multi_agent:
+        from multilift.envs.multiagent.rows import SharedTeamPolicy
+
+        policy = SharedTeamPolicy(policy)
     return PolicyRun(f"policy:{folder.name}", policy, env_id, env_kwargs,
-                     record.get("residual"), record)
+                     record.get("residual"), record, multi_agent or None)
 
 
 def load_sb3_policy(path: str | Path, algorithm: str | None = None) -> Policy:

@@ -104,11 +104,18 @@ class TrainingMonitor(BaseCallback):
         from multilift.evaluation.runner import fly_episode
 
         rms, crashes = [], 0
+        env: Any
         for seed in self.cfg.eval_seeds:
-            env: Any = gym.make(self.cfg.env_id, **self.cfg.env_kwargs)
+            policy: Any = self.model
+            if getattr(self.cfg, "multi_agent", None) is not None:
+                from multilift.training.multiagent import eval_env_and_policy
+
+                env, policy = eval_env_and_policy(self.cfg, self.model)
+            else:
+                env = gym.make(self.cfg.env_id, **self.cfg.env_kwargs)
             if self.cfg.residual is not None:
                 env = ResidualWrapper(env, **self.cfg.residual.model_dump())
-            rec = fly_episode(env, self.model, seed)
+            rec = fly_episode(env, policy, seed)
             metrics = rec.metrics()
             rms.append(metrics["rms_position_error_m"])
             crashes += bool(metrics["crashed"])

@@ -14,7 +14,9 @@
   (``batched``: the compiled batch; ``dummy``: SB3's own);
 - ``checkpoint_every`` and ``eval_every`` (env steps), ``eval_seeds`` (held-out seeds of
   the periodic evaluation, with the benchmark's metrics);
-- ``out_dir``: the run folder.
+- ``out_dir``: the run folder;
+- ``multi_agent``: a policy shared by the agents of a team (``multilift train --multi-agent``;
+  :mod:`multilift.training.multiagent`), or ``null``.
 
 The run folder holds ``model.zip`` (the final policy), ``run.json`` (the record that
 ``multilift bench --policy`` rebuilds the env from: env id, every env argument, the
@@ -37,6 +39,7 @@ import yaml
 from pydantic import Field, ValidationError
 
 from multilift.configs.schema import StrictModel, validation_error_to_value_error
+from multilift.training.multiagent import MultiAgentConfig, check_multi_agent
 from multilift.training.threads import ThreadPlan, apply_thread_plan, plan_threads
 
 ALGORITHMS = ("PPO", "SAC", "TD3")
@@ -69,6 +72,7 @@ class TrainConfig(StrictModel):
     eval_every: int = Field(200_000, gt=0)
     eval_seeds: list[int] = Field(default_factory=lambda: list(range(1000, 1005)))
     out_dir: str
+    multi_agent: MultiAgentConfig | None = None
 
 
 def load_train_config(path: str | Path) -> TrainConfig:
@@ -131,6 +135,10 @@ def make_train_env(cfg: TrainConfig) -> Any:
     from stable_baselines3.common.vec_env import DummyVecEnv, VecMonitor
 
     residual = cfg.residual.model_dump() if cfg.residual else None
+    if cfg.multi_agent is not None:
+        from multilift.training.ma_vec_env import make_multiagent_vec_env
+
+        return VecMonitor(make_multiagent_vec_env(cfg))
     if cfg.vec_env == "batched":
         from multilift.training.vec_env import BatchedVecEnv
 
@@ -157,19 +165,24 @@ def run_record(cfg: TrainConfig, plan: ThreadPlan, steps: int, wall_s: float) ->
     return {
         "schema": 1, "env_id": cfg.env_id, "env_kwargs": cfg.env_kwargs,
         "residual": cfg.residual.model_dump() if cfg.residual else None,
+        "multi_agent": cfg.multi_agent.model_dump() if cfg.multi_agent else None,
         "algorithm": cfg.algorithm, "model": "model.zip", "trained_timesteps": steps,
         "wall_time_s": wall_s, "threads": plan.describe(), "config": cfg.model_dump(),
         "git": git_revision(), "versions": package_versions(),
     }
 
 
-def train_from_config(path: str | Path, resume: bool = False, progress: bool = True) -> Path:
+def train_from_config(path: str | Path, resume: bool = False, progress: bool = True,
+                      multi_agent: bool = False) -> Path:
     """Train (or resume) the run described by the YAML at ``path``; return the model path.
+
+    ``multi_agent`` (``--multi-agent``) trains the config's ``multi_agent`` block.
 
     Raises:
         ValueError: for an invalid config, env arguments, or an unreadable checkpoint.
     """
     cfg = load_train_config(path)
+    check_multi_agent(cfg, multi_agent)
     plan = plan_threads(cfg.n_envs)
     apply_thread_plan(plan)
     if progress:
@@ -200,8 +213,13 @@ def train_from_config(path: str | Path, resume: bool = False, progress: bool = T
         else:
             kwargs = {"verbose": 0, "device": "cpu", "seed": cfg.seed, "tensorboard_log": tb,
                       **cfg.algorithm_kwargs}
+            policy: Any = cfg.policy
+            if cfg.multi_agent is not None:
+                from multilift.training.multiagent import policy_and_kwargs
+
+                policy, kwargs = policy_and_kwargs(cfg, vec.venv, kwargs)
             try:
-                model = algo(cfg.policy, vec, **kwargs)
+                model = algo(policy, vec, **kwargs)
             except TypeError as err:
                 raise ValueError(f"algorithm_kwargs rejected by {cfg.algorithm}: {err}") from None
         remaining = cfg.total_timesteps - model.num_timesteps

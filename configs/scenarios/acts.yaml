@@ -93,3 +93,30 @@ comm-loss:
   control_rate_hz: 50
   controller_gains:
     backstepping-decentralized: {communication: {delay_steps: 5, drop_rate: 0.5}}
+
+# Agent faults mid-flight (scenario.faults; multilift.envs.models.faults). Errors after the
+# fault: metric rms_position_error_after_fault_m.
+fault-motor:
+  description: Hover; quadrotor 0's rotors weaken to 70 % of their thrust at t = 4 s
+  control_rate_hz: 100
+  task: {kind: hover, duration_s: 10.0}
+  faults:
+    - {kind: motor, quadrotor: 0, start_time_s: 4.0, thrust_scale: 0.7}
+fault-quad-lost:
+  description: Hover; quadrotor 0 fails (no thrust) at t = 4 s
+  control_rate_hz: 100
+  task: {kind: hover, duration_s: 10.0}
+  faults:
+    - {kind: motor, quadrotor: 0, start_time_s: 4.0, thrust_scale: 0.0}
+fault-comm:
+  <<: *trig
+  description: Trigonometric, 50 Hz; every link lost from t = 4 s to 8 s (decentralized)
+  control_rate_hz: 50
+  faults:
+    - {kind: comm, quadrotor: null, start_time_s: 4.0, end_time_s: 8.0}
+fault-sensor:
+  description: Hover; quadrotor 1's own position sensor biased 3 cm in x from t = 4 s (decentralized)
+  control_rate_hz: 100
+  task: {kind: hover, duration_s: 10.0}
+  faults:
+    - {kind: sensor, quadrotor: 1, start_time_s: 4.0, position_bias_m: [0.03, 0.0, 0.0]}

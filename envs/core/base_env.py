@@ -21,6 +21,7 @@ from numpy.typing import NDArray
 from multilift.configs.schema import SystemConfig, load_system_config, with_cable_length
 from multilift.envs.core import step_kernel as sk
 from multilift.envs.core.action_map import ACTION_LEVELS, ActionMap
+from multilift.envs.core.faults import FaultSchedule
 from multilift.envs.core.scenario import ScenarioConfig, load_scenario
 from multilift.envs.core.trajectories import make_trajectory
 from multilift.envs.models.cable_system import CableSystemModel
@@ -34,13 +35,16 @@ FIDELITIES = ("rigid_body", "ideal_thrust")
 
 #: Reward weights (they sum to 1, so the reward lies in [0, 1] and is 0 only on a crash):
 #: r = alive + position exp(-(e_p/w_p)^2) + position_coarse exp(-(e_p/w_pc)^2)
-#:     + angle exp(-(e_C/w_C)^2) + effort exp(-(|a|^2/n)/w_a).
+#:     + angle exp(-(e_C/w_C)^2) + effort exp(-(|a|^2/n)/w_a)
+#:     + capacity_margin (1 - exp(-max(gamma, 0)/w_gamma))  (off by default; needs
+#:       ``compute_capacity_margin=True``).
 DEFAULT_REWARD_WEIGHTS = {"alive": 0.2, "position": 0.5, "position_coarse": 0.0, "angle": 0.2,
-                          "effort": 0.1}
+                          "effort": 0.1, "capacity_margin": 0.0}
 #: Kernel widths of the reward terms: load position error (m, fine and coarse), norm of the
-#: coordinate-angle error (rad), mean squared normalised action per quadrotor.
+#: coordinate-angle error (rad), mean squared normalised action per quadrotor, capacity
+#: margin (N).
 DEFAULT_REWARD_WIDTHS = {"position_m": 0.05, "position_coarse_m": 0.3, "angle_rad": 0.1,
-                         "effort": 0.5}
+                         "effort": 0.5, "capacity_margin_n": 5.0}
 #: Observation scale of position errors (1/m): 10 maps 10 cm to 1.
 POSITION_ERROR_SCALE = 10.0
 #: Why an episode ended, from the kernel's flags (``info["termination"]``).
@@ -164,6 +168,7 @@ class CableTeamEnv(gym.Env):
         action_scale: float = 1.0,
         integral_time_constant_s: float | None = None,
         compute_capacity_margin: bool = False,
+        observe_capacity_margin: bool = False,
         render_mode: str | None = None,
         render_size: tuple[int, int] = (480, 640),
     ) -> None:
@@ -204,6 +209,10 @@ class CableTeamEnv(gym.Env):
         if not isinstance(compute_capacity_margin, (bool, np.bool_)):
             raise TypeError(f"compute_capacity_margin={compute_capacity_margin!r} must be a bool")
         self.compute_capacity_margin = bool(compute_capacity_margin)
+        if not isinstance(observe_capacity_margin, (bool, np.bool_)):
+            raise TypeError(f"observe_capacity_margin={observe_capacity_margin!r} must be a bool")
+        self.observe_capacity_margin = bool(observe_capacity_margin)
+        self._check_margin_options()
         self.max_tracking_error = self.scenario.task.max_position_error_m
         self.home = self._home_coordinates(cfg)
         self.trajectory = make_trajectory(self.scenario.task, self.home, self.angle_mask)
@@ -228,6 +237,7 @@ class CableTeamEnv(gym.Env):
         self._renderer: Any = None
         self._viewer: Any = None
         self._disturbance_on = False
+        self.faults = FaultSchedule(self)  # agent faults of the scenario (motor gears)
         self._constant_reference = bool(getattr(self.trajectory, "constant", False))
         self._timestep = self.sim.timestep
         self.attach_kernel(sk.StepKernel([self]), 0)
@@ -283,6 +293,10 @@ class CableTeamEnv(gym.Env):
         if self.integral_time_constant_s is not None:
             scale.append(np.full(3, POSITION_ERROR_SCALE))
             bound.append(np.full(3, pos_bound))
+        if self.observe_capacity_margin:  # gamma and the m cable tensions, over f_bar
+            f_bar = float(self.config.quadrotor.max_thrust)
+            scale.append(np.full(self.truth.m + 1, 1.0 / f_bar))
+            bound.append(np.concatenate([[float(n)], np.full(self.truth.m, np.inf)]))
         high = np.concatenate(bound)
         return np.concatenate(scale), -high, high
 
@@ -384,6 +398,7 @@ class CableTeamEnv(gym.Env):
         self._disturbance_on = False
         self._episode_disturbance = self._draw_disturbance()
         self._draw_physical_scales()
+        self.faults.reset()
         self._ended = False
         kern, e = self._kernel, self._k
         kern.actions[e] = 0.0
@@ -457,6 +472,7 @@ class CableTeamEnv(gym.Env):
         kern.actions[e] = action
         if not self._disturbance_on:
             self._apply_disturbances()
+        self.faults.apply()
         ref = None
         if not self._constant_reference:
             time = self.sim.data.time
@@ -545,12 +561,31 @@ class CableTeamEnv(gym.Env):
         }
         info["termination"] = termination_reason(scalars)
         if self.compute_capacity_margin:
-            info["capacity_margin"] = self.capacity_margin()
+            gamma = scalars[sk.S_CAPACITY_MARGIN]  # computed in the compiled step
+            info["capacity_margin"] = self.capacity_margin() if np.isnan(gamma) else gamma
+            info["reward_capacity_margin"] = scalars[sk.S_REWARD_CAPACITY_MARGIN]
         return info
 
     def capacity_margin(self, state: Mapping[str, FloatArray] | None = None) -> float:
-        """Capacity margin gamma (N) of the true configuration, at the reference acceleration."""
+        """Capacity margin gamma (N) of the true configuration, at the reference acceleration.
+
+        Through the numpy API (the same compiled code as the step's
+        ``info["capacity_margin"]``), for the present state or a given one.
+        """
         from multilift.envs.models.wrench import system_capacity_margin
+    def _check_margin_options(self) -> None:
+        """Refuse margin observations or rewards without the margin or the compiled method."""
+        weight = self._reward_weights["capacity_margin"]
+        if not (self.observe_capacity_margin or weight > 0):
+            return
+        if not self.compute_capacity_margin:
+            raise ValueError("observe_capacity_margin=True and reward_weights['capacity_margin']"
+                             " > 0 need compute_capacity_margin=True")
+        if self.truth.coupled and self.truth.m != self.truth.d:
+            raise ValueError("the capacity margin of coupled tensions with m != d (support-"
+                             "function method) is not compiled: it cannot be observed or "
+                             "rewarded")
+
 
         if state is None:
             state = readout.split_row(self._kernel.state[self._k], self.truth.n, self.truth.m,

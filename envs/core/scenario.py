@@ -188,6 +188,37 @@ class RandomizationConfig(StrictModel):
                                              self.thrust_scale))
 
 
+class FaultConfig(StrictModel):
+    """A fault of one quadrotor (or of the links) in a time window.
+
+    See :mod:`multilift.envs.models.faults`.
+
+    Attributes:
+        kind: ``motor`` (its rotors give ``thrust_scale`` times the commanded thrust),
+            ``comm`` (its links, or all links with ``quadrotor: null``, are lost) or
+            ``sensor`` (its own position measurement is biased by ``position_bias_m``).
+        quadrotor: Index of the quadrotor hit (``null`` for all links of ``comm``).
+        start_time_s: When the fault starts (s).
+        end_time_s: When it ends (s); ``None`` for the rest of the episode.
+        thrust_scale: ``motor``: 0.7 a weakened motor set, 0 a failed quadrotor.
+        position_bias_m: ``sensor``: bias of the measured position (m, world frame).
+    """
+
+    kind: Literal["motor", "comm", "sensor"]
+    quadrotor: int | None = Field(0, ge=0, le=63)
+    start_time_s: float = Field(0.0, ge=0)
+    end_time_s: float | None = Field(None, gt=0)
+    thrust_scale: float = Field(0.7, ge=0, le=1)
+    position_bias_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
+
+    @model_validator(mode="after")
+    def _window(self) -> FaultConfig:
+        if self.end_time_s is not None and self.end_time_s <= self.start_time_s:
+            raise ValueError(f"faults: end_time_s={self.end_time_s} must follow "
+                             f"start_time_s={self.start_time_s}")
+        return self
+
+
 class ScenarioConfig(StrictModel):
     """One scenario of one system.
 
@@ -201,6 +232,7 @@ class ScenarioConfig(StrictModel):
         model_error: Nominal-model error.
         disturbance: Disturbances.
         randomization: Physical parameters drawn per episode (domain randomisation).
+        faults: Agent faults (motor, communication, sensor) in time windows.
         controller_gains: Per-controller gain overrides for this scenario.
     """
 
@@ -213,6 +245,7 @@ class ScenarioConfig(StrictModel):
     model_error: ModelErrorConfig = ModelErrorConfig()
     disturbance: DisturbanceConfig = DisturbanceConfig()
     randomization: RandomizationConfig = RandomizationConfig()
+    faults: tuple[FaultConfig, ...] = ()
     controller_gains: dict[str, dict[str, Any]] = Field(default_factory=dict)
 
     @property

@@ -10,7 +10,11 @@ computes the controller coordinates of both
 (:mod:`~multilift.envs.models.compiled_coordinates`), and writes the observation, the
 tracking errors, the reward terms and the crash, divergence and time-limit flags. A
 single env and the batch call the same per-copy code (:func:`_step_copy`), so they are
-bit-identical; the batch runs its copies in a numba ``prange``.
+bit-identical; the batch runs its copies in a numba ``prange`` or one after the other,
+whichever is faster under the present load (:mod:`~multilift.envs.core.batch_threads`).
+With ``compute_capacity_margin`` it also computes the capacity margin gamma of the true
+state (:func:`~multilift.envs.models.wrench.system.packed_margin`, the wrench package's
+compiled code), optionally observed and rewarded.
 
 What needs Python stays in the env: the reference (trajectories are numpy), drawing the
 noise from the env's seeded generator, and the ``info`` dict.
@@ -25,8 +29,10 @@ import numba as nb
 import numpy as np
 from numpy.typing import NDArray
 
+from multilift.envs.core.batch_threads import BatchScheduler
 from multilift.envs.models.compiled_coordinates import acts_coordinates, flycrane_coordinates
 from multilift.envs.models.rotations import quat_to_rot, wrap_angle
+from multilift.envs.models.wrench.system import pack_model, packed_margin
 from multilift.envs.sim import mujoco_capi, onboard, readout
 from multilift.envs.sim.mujoco_capi import as_void_pointer
 
@@ -38,11 +44,12 @@ SYSTEM_CODE = {"acts": 0, "flycrane": 1}
 #: Columns of the per-copy ``scalars`` output.
 (S_POSITION_ERROR, S_ANGLE_ERROR, S_REWARD_ALIVE, S_REWARD_POSITION, S_REWARD_ANGLE,
  S_REWARD_EFFORT, S_REWARD, S_TOO_FAR, S_DIVERGED, S_QUAD_QUAD, S_QUAD_GROUND, S_LOAD_GROUND,
- S_CRASHED, S_TRUNCATED, S_ACTION_CLIPPED, S_SATURATED, S_REWARD_POSITION_COARSE) = range(17)
-N_SCALARS = 17
+ S_CRASHED, S_TRUNCATED, S_ACTION_CLIPPED, S_SATURATED, S_REWARD_POSITION_COARSE,
+ S_CAPACITY_MARGIN, S_REWARD_CAPACITY_MARGIN) = range(19)
+N_SCALARS = 19
 #: Reward terms: their weights (``weights``) and kernel widths (``widths``), in order.
-REWARD_TERMS = ("alive", "position", "position_coarse", "angle", "effort")
-REWARD_WIDTHS = ("position_m", "position_coarse_m", "angle_rad", "effort")
+REWARD_TERMS = ("alive", "position", "position_coarse", "angle", "effort", "capacity_margin")
+REWARD_WIDTHS = ("position_m", "position_coarse_m", "angle_rad", "effort", "capacity_margin_n")
 #: Per-copy status: stepped; not stepped (non-finite action); singular coordinates.
 STATUS_OK, STATUS_BAD_ACTION, STATUS_SINGULAR = 0, 1, 2
 #: Columns of ``field_ptrs``: the MjData pointer, the arrays the kernel reads or writes,
@@ -108,23 +115,25 @@ _ARRAYS = ("field_ptrs", "sizes", "actions", "act_gain_up", "act_gain_down", "co
            "load_adr", "tension_adr", "meas_idx", "crash_adr", "noise", "noise_amplitude",
            "model_params", "angle_mask", "ref", "weights", "state", "meas", "coords", "obs",
            "scalars", "status", "consts", "act_trim", "widths", "obs_scale", "obs_low",
-           "obs_high", "integral")
+           "obs_high", "integral", "wrench_f", "wrench_i")
 (D_FIELD_PTRS, D_SIZES, D_ACTIONS, D_ACT_GAIN_UP, D_ACT_GAIN_DOWN, D_COMMAND, D_BIAS, D_PARAMS,
  D_MIXER_INV, D_OBSERVER, D_SATURATED, D_ADR, D_QUAD_BODY, D_QUAD_ORIGIN, D_LOAD_ADR,
  D_TENSION_ADR, D_MEAS_IDX, D_CRASH_ADR, D_NOISE, D_NOISE_AMPLITUDE, D_MODEL_PARAMS,
  D_ANGLE_MASK, D_REF,
  D_WEIGHTS, D_STATE, D_MEAS, D_COORDS, D_OBS, D_SCALARS, D_STATUS,
  D_CONSTS, D_ACT_TRIM, D_WIDTHS, D_OBS_SCALE, D_OBS_LOW, D_OBS_HIGH,
- D_INTEGRAL) = range(len(_ARRAYS))
+ D_INTEGRAL, D_WRENCH_F, D_WRENCH_I) = range(len(_ARRAYS))
 _INTS = ("num", "n", "m", "k", "width", "level", "rigid", "ideal",
-         "system", "row_size", "obs_size", "n_warnings", "warn_qpos", "warn_qvel", "warn_qacc")
+         "system", "row_size", "obs_size", "n_warnings", "warn_qpos", "warn_qvel", "warn_qacc",
+         "margin", "n_wrench_f", "n_wrench_i", "obs_margin")
 (D_NUM, D_N, D_M, D_K, D_WIDTH, D_LEVEL, D_RIGID, D_IDEAL,
  D_SYSTEM, D_ROW_SIZE, D_OBS_SIZE, D_N_WARNINGS, D_WARN_QPOS, D_WARN_QVEL,
- D_WARN_QACC) = range(len(_ARRAYS), len(_ARRAYS) + len(_INTS))
+ D_WARN_QACC, D_MARGIN, D_N_WRENCH_F, D_N_WRENCH_I,
+ D_OBS_MARGIN) = range(len(_ARRAYS), len(_ARRAYS) + len(_INTS))
 #: Arrays that are not float64.
 _DTYPES = {name: np.dtype(np.int64) for name in (
     "field_ptrs", "sizes", "adr", "quad_body", "load_adr", "tension_adr", "meas_idx",
-    "crash_adr", "status")}
+    "crash_adr", "status", "wrench_i")}
 _DTYPES.update(saturated=np.dtype(np.bool_), angle_mask=np.dtype(np.bool_),
                obs=np.dtype(np.float32))
 #: The per-copy arrays (row e belongs to copy e): what a copy of an env carries over.
@@ -263,6 +272,48 @@ def _instability_count(desc: np.ndarray, ptr: np.ndarray) -> int:
             + number[2 * desc[D_WARN_QACC]])
 
 
+@nb.njit(inline="always", **_JIT)
+def _capacity_margin(desc: np.ndarray, st: np.ndarray, load_acc: np.ndarray, n: int,
+                     m: int) -> float:
+    """Capacity margin gamma (N) of a true state row at the load acceleration ``load_acc``.
+
+    :func:`~multilift.envs.models.wrench.system.packed_margin` of the env's model (the
+    computation of the numpy API); NaN where it needs the support-function method.
+    """
+    (_, o_qp, _, _, _, o_lp, _, o_lq, _, _, _, _) = readout.row_offsets(n, m)
+    rot = np.empty((3, 3))
+    quat_to_rot(st[o_lq], st[o_lq + 1], st[o_lq + 2], st[o_lq + 3], rot)
+    return packed_margin(_f64(desc, D_WRENCH_F, (desc[D_N_WRENCH_F],)),
+                         _i64(desc, D_WRENCH_I, (desc[D_N_WRENCH_I],)),
+                         st[o_qp: o_qp + 3 * n].reshape((n, 3)), st[o_lp: o_lp + 3], rot,
+                         load_acc)
+
+
+@nb.njit(inline="always", **_JIT)
+def _margin_outputs(desc: np.ndarray, sc: np.ndarray, ob: np.ndarray, st: np.ndarray,
+                    load_acc: np.ndarray, n: int, m: int, obs_size: int, weight: float,
+                    width: float) -> None:
+    """Gamma, its reward term and (optionally) its observation entries (NaN, 0 when off).
+
+    The reward term is ``weight (1 - exp(-gamma / width))`` for gamma > 0, else 0; the
+    observation's optional last m + 1 entries are gamma (0 where it is NaN) and the true
+    cable tensions, scaled and clipped like the others.
+    """
+    gamma = _capacity_margin(desc, st, load_acc, n, m) if desc[D_MARGIN] != 0 else np.nan
+    sc[S_CAPACITY_MARGIN] = gamma
+    sc[S_REWARD_CAPACITY_MARGIN] = 0.0
+    if weight > 0.0 and gamma > 0.0:
+        sc[S_REWARD_CAPACITY_MARGIN] = weight * (1.0 - np.exp(-gamma / width))
+    if desc[D_OBS_MARGIN] != 0:
+        o_t = readout.row_offsets(n, m)[readout.K_TENSION]
+        scale, low = _f64(desc, D_OBS_SCALE, (obs_size,)), _f64(desc, D_OBS_LOW, (obs_size,))
+        high = _f64(desc, D_OBS_HIGH, (obs_size,))
+        for j in range(m + 1):
+            o = obs_size - m - 1 + j
+            value = (0.0 if np.isnan(gamma) else gamma) if j == 0 else st[o_t + j - 1]
+            ob[o] = min(max(value * scale[o], low[o]), high[o])
+
+
 @nb.njit(**_JIT)
 def _step_copy(e: int, desc: np.ndarray, n_substeps: int) -> int:
     """One control period (``n_substeps`` physics steps) and post-step of copy e.
@@ -349,8 +400,9 @@ def _step_copy(e: int, desc: np.ndarray, n_substeps: int) -> int:
              _f64(desc, D_OBS_HIGH, (obs_size,)))
     sc = _f64(desc, D_SCALARS, (num, N_SCALARS))[e]
     weights = _f64(desc, D_WEIGHTS, (len(REWARD_TERMS),))
-    _score(sc, r, q_true, st, angle_mask, weights, _f64(desc, D_WIDTHS, (len(REWARD_WIDTHS),)),
-           effort, n, m, consts[C_MAX_ERROR])
+    widths_m = _f64(desc, D_WIDTHS, (len(REWARD_WIDTHS),))
+    _margin_outputs(desc, sc, ob, st, r[2, :3], n, m, obs_size, weights[5], widths_m[4])
+    _score(sc, r, q_true, st, angle_mask, weights, widths_m, effort, n, m, consts[C_MAX_ERROR])
     # Divergence: a non-finite state, or MuJoCo found one during the period (it then
     # warns and resets the data). Crash contacts: the scene's contact sensors.
     finite = True
@@ -363,11 +415,12 @@ def _step_copy(e: int, desc: np.ndarray, n_substeps: int) -> int:
     sc[S_DIVERGED] = 1.0 if diverged else 0.0
     sc[S_CRASHED] = 1.0 if crashed else 0.0
     if crashed:  # a crashed step earns nothing: staying in flight always pays more
-        for j in (S_REWARD_POSITION, S_REWARD_POSITION_COARSE, S_REWARD_ANGLE, S_REWARD_EFFORT):
+        for j in (S_REWARD_POSITION, S_REWARD_POSITION_COARSE, S_REWARD_ANGLE, S_REWARD_EFFORT,
+                  S_REWARD_CAPACITY_MARGIN):
             sc[j] = 0.0
     sc[S_REWARD_ALIVE] = 0.0 if crashed else weights[0]
     sc[S_REWARD] = (sc[S_REWARD_ALIVE] + sc[S_REWARD_POSITION] + sc[S_REWARD_POSITION_COARSE]
-                    + sc[S_REWARD_ANGLE] + sc[S_REWARD_EFFORT])
+                    + sc[S_REWARD_ANGLE] + sc[S_REWARD_EFFORT]) + sc[S_REWARD_CAPACITY_MARGIN]
     sc[S_TRUNCATED] = 1.0 if not crashed and time >= consts[C_DURATION] - 1e-9 else 0.0
     sc[S_ACTION_CLIPPED] = 1.0 if clipped else 0.0
     any_sat = False
@@ -460,6 +513,10 @@ class StepKernel:
         self.widths = np.array([widths[key] for key in REWARD_WIDTHS])
         self.obs_scale, self.obs_low, self.obs_high = first.observation_scaling()
         self.integral = np.zeros((num, 3))
+        # The capacity margin: the true model's constants for the compiled wrench code.
+        self.margin = bool(first.compute_capacity_margin)
+        self.obs_margin = bool(getattr(first, "observe_capacity_margin", False))
+        self.wrench_f, self.wrench_i = pack_model(first.truth)
         self.ref = np.zeros((num, 3, k))
         self.actions = np.zeros((num, amap.size))
         self.state = np.zeros((num, lay.row_size))
@@ -473,6 +530,8 @@ class StepKernel:
                                 first.max_tracking_error, first.scenario.task.duration_s,
                                 0.0 if tau is None else min(1.0, s0.dt / tau)])
         self.n_substeps = s0.n_substeps
+        #: Serial or threaded stepping of the batch (:mod:`~multilift.envs.core.batch_threads`).
+        self.scheduler = BatchScheduler()
         self.all_rows = np.arange(num, dtype=np.int64)
         arrays = [getattr(self, name) for name in _ARRAYS]
         for name, arr in zip(_ARRAYS, arrays, strict=True):
@@ -487,7 +546,9 @@ class StepKernel:
                 "obs_size": self.obs.shape[1], "n_warnings": len(s0.data.warning),
                 "warn_qpos": int(mujoco.mjtWarning.mjWARN_BADQPOS),
                 "warn_qvel": int(mujoco.mjtWarning.mjWARN_BADQVEL),
-                "warn_qacc": int(mujoco.mjtWarning.mjWARN_BADQACC)}
+                "warn_qacc": int(mujoco.mjtWarning.mjWARN_BADQACC),
+                "margin": int(self.margin), "n_wrench_f": self.wrench_f.size,
+                "n_wrench_i": self.wrench_i.size, "obs_margin": int(self.obs_margin)}
         self._arrays = arrays  # the descriptor holds their addresses: keep them alive
         self.desc = np.array([arr.ctypes.data for arr in arrays] + [ints[k] for k in _INTS],
                              dtype=np.int64)
@@ -537,5 +598,5 @@ class StepKernel:
             if sim.data is not data or sim.model is not model or opt.timestep != self._timestep:
                 self._raise_unbound(sim, model, data, opt)
         if rows.shape[0] > 1:
-            return int(step_copies_parallel(rows, self.desc, steps))
+            return self.scheduler.run(step_copies, step_copies_parallel, rows, self.desc, steps)
         return int(step_copies(rows, self.desc, steps))

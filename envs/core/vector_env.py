@@ -16,7 +16,8 @@ resets it (its action is ignored) and returns its first observation. With
 last observation is in ``info["final_obs"]`` (rows where ``info["_final_obs"]``) and the
 returned row is the new episode's first (what stable-baselines3 expects). ``info`` holds arrays
 (``time``, ``position_error_m``, ``angle_error_rad``, ``cable_tension``, the reward terms,
-``saturated``); the capacity margin is not computed on this path. Each copy's
+``saturated``, and with ``compute_capacity_margin=True`` ``capacity_margin`` and
+``reward_capacity_margin``, computed in the compiled step). Each copy's
 ``measurement()``, ``reference()`` and ``true_coordinates()`` stay current.
 """
 
@@ -101,6 +102,9 @@ class CableTeamVectorEnv(VectorEnv):
         if self._has_disturbance:
             for env in envs:
                 env._apply_disturbances()
+        if first.faults.motor:
+            for env in envs:
+                env.faults.apply()
         if not first._constant_reference:
             time = kern.state[:, 0]  # the clocks as the kernel read them after the last step,
             for _ in range(kern.n_substeps):  # advanced as MuJoCo advances them
@@ -140,6 +144,12 @@ class CableTeamVectorEnv(VectorEnv):
             "reward_angle": sc[:, sk.S_REWARD_ANGLE].copy(),
             "reward_effort": sc[:, sk.S_REWARD_EFFORT].copy(),
         }
+        if kern.margin:
+            gamma = sc[:, sk.S_CAPACITY_MARGIN].copy()
+            for e in np.flatnonzero(np.isnan(gamma)):  # the support-function method
+                gamma[e] = self.envs[e].capacity_margin()
+            info["capacity_margin"] = gamma
+            info["reward_capacity_margin"] = sc[:, sk.S_REWARD_CAPACITY_MARGIN].copy()
         terminated, truncated = sc[:, sk.S_CRASHED] > 0, sc[:, sk.S_TRUNCATED] > 0
         reasons = np.full(self.num_envs, None, dtype=object)
         for e in np.flatnonzero(terminated | truncated):

@@ -20,6 +20,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from multilift.envs.models.communication import CommunicationChannel, check_communication
+from multilift.envs.models.faults import comm_lost
 from multilift.envs.multiagent.observations import LocalObservation
 from multilift.envs.multiagent.registry import MultiAgentSystem
 from multilift.envs.multiagent.rewards import agent_rewards, check_reward_mix
@@ -57,12 +58,19 @@ class TeamAdapter:
 
     def draw_drops(self, rows: NDArray[np.int64]) -> None:
         """Draw the coming period's message losses of copies ``rows`` (before their step)."""
-        if self.channel is None or self.channel.drop_rate == 0.0:
+        faults = self.envs[0].scenario.faults
+        if self.channel is None or (self.channel.drop_rate == 0.0 and not faults):
             self._draws = None
             return
-        self._draws = np.stack([self.envs[e].np_random.random((self.n, self.n))
-                                for e in rows.tolist()]) if rows.size else np.zeros(
-            (0, self.n, self.n))
+        if self.channel.drop_rate == 0.0:
+            draws = np.ones((rows.size, self.n, self.n))
+        else:
+            draws = np.stack([self.envs[e].np_random.random((self.n, self.n))
+                              for e in rows.tolist()]) if rows.size else np.zeros(
+                (0, self.n, self.n))
+        for r, e in enumerate(rows.tolist()):  # scenario comm faults: links lost
+            draws[r, comm_lost(faults, self.n, float(self.envs[e].sim.data.time))] = -1.0
+        self._draws = draws
 
     def observe(self, team_obs: NDArray[np.float32], stepped: NDArray[np.int64] | None,
                 started: NDArray[np.int64] | None) -> NDArray[np.float32]:

@@ -48,7 +48,9 @@ class ACTSEnv(CableTeamEnv):
     1.5), quadrotor velocities (9, m/s), load velocity (3, m/s), for rigid bodies each
     quadrotor's thrust axis (9, unit vectors), and optionally the low-passed load
     position error (3, x10 per m: a leaky integral, time constant
-    ``integral_time_constant_s``).
+    ``integral_time_constant_s``), and with ``observe_capacity_margin=True`` (needs
+    ``compute_capacity_margin=True``) the capacity margin gamma and the 3 true cable
+    tensions, each over the quadrotor's maximum thrust (gamma bounded by n = 3).
 
     ## Rewards
     In [0, 1] per step, 0 only on a crash (staying in flight always pays), the sum of
@@ -58,6 +60,9 @@ class ACTSEnv(CableTeamEnv):
     cable-angle error norm, rad), ``reward_effort`` = w_a exp(-(|a|^2 / n) / s_a). Weights
     (``reward_weights``, default alive 0.2, position 0.5, position_coarse 0, angle 0.2,
     effort 0.1) and widths (``reward_widths``, default 0.05 m, 0.3 m, 0.1 rad, 0.5).
+    Optional ``reward_capacity_margin`` = w_gamma (1 - exp(-max(gamma, 0) / s_gamma))
+    (weight ``capacity_margin``, default 0; width ``capacity_margin_n``, default 5 N;
+    needs ``compute_capacity_margin=True``).
 
     ## Starting State
     At rest in the air at the reference's start, perturbed uniformly by +-2 cm on the
@@ -76,9 +81,9 @@ class ACTSEnv(CableTeamEnv):
     ## Info
     ``cable_tension`` (3,) N, ``thrust`` (3, 3) N, ``saturated`` (any clipping of the
     action or of the onboard thrust/rotor limits), ``capacity_margin`` (N, for the true
-    configuration at the reference acceleration; only with
-    ``compute_capacity_margin=True``, as the benchmark runner sets it), ``position_error_m``,
-    ``angle_error_rad``, the reward terms.
+    configuration at the reference acceleration, computed in the compiled step; only with
+    ``compute_capacity_margin=True``, as the benchmark runner sets it; the batch gives it
+    per copy), ``position_error_m``, ``angle_error_rad``, the reward terms.
 
     ## Arguments
     ``config`` (path, dict merged over ``configs/acts.yaml``, or SystemConfig),
@@ -86,7 +91,8 @@ class ACTSEnv(CableTeamEnv):
     ``action_level``, ``fidelity``, ``control_rate_hz`` (must divide 600),
     ``payload_mass`` (kg), ``cable_length`` (m), ``reward_weights``, ``reward_widths``,
     ``action_scale`` (0 < s <= 1), ``integral_time_constant_s`` (s or None),
-    ``compute_capacity_margin``, ``render_mode`` (``rgb_array`` or ``human``).
+    ``compute_capacity_margin``, ``observe_capacity_margin``, ``render_mode``
+    (``rgb_array`` or ``human``).
 
     ## Version History
     - v0: first release.

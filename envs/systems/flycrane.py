@@ -40,7 +40,8 @@ class FlyCraneEnv(CableTeamEnv):
     ``integral_time_constant_s``), scaled and bounded as ACTS-v0's: e_q = q_d - q (9,
     position x10 per m, angles rad), e_qdot (9), qddot_d (9), quadrotor positions relative
     to the load (9, over cable length plus anchor radius), quadrotor velocities (9), load
-    velocity (3), thrust axes (9), optionally the low-passed load position error (3).
+    velocity (3), thrust axes (9), optionally the low-passed load position error (3) and
+    (``observe_capacity_margin=True``) gamma and the 6 cable tensions over f_bar (7).
 
     ## Rewards
     As ACTS-v0, in [0, 1] and 0 only on a crash: ``reward_alive``, ``reward_position``

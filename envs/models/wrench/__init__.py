@@ -1,6 +1,8 @@
 """Wrench analysis: capacity margin, whole-system margin, singularities (ACTS seed).
 
-Pure numpy/scipy (cvxpy only for coupled tensions, imported lazily); never MuJoCo.
+numpy over numba-compiled cores (cvxpy only for the support-function method's descent,
+imported lazily); never MuJoCo. The compiled cores are the functions the env's compiled
+step calls (``compute_capacity_margin=True``): one implementation for both.
 
 The available wrench set (ACTS seed eq. (3)) is ``A = {W t : t in T}``, with W (d, m)
 from :meth:`CableSystemModel.wrench_matrix` and T the tension space of

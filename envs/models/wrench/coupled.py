@@ -14,8 +14,10 @@ instead, which is never larger in magnitude.
 
 How it is computed, and why it is exact where it matters:
 
-1. Outside or not: the distance ``min_{t in T} ||W t - w||`` is a second-order cone
-   program (convex), solved by cvxpy; a positive distance is the answer (negated).
+1. Outside or not: the distance ``min_{t in T} ||W t - w||`` is a small convex program,
+   solved by the compiled barrier method of
+   :func:`~multilift.envs.models.wrench.square.set_distance` (by cvxpy only where T has no
+   interior); a positive distance is the answer (negated).
 2. Inside, ``n -> h_A(n) - n^T w`` is convex, but minimising it over the sphere is not a
    convex problem (it asks for the nearest boundary point from inside). Every unit n
    gives an upper bound, evaluated in closed form with ``h_A(n) = h_T(W^T n)``
@@ -28,7 +30,7 @@ How it is computed, and why it is exact where it matters:
    only shorten the ray (the supporting hyperplane bounds the next one), and a fixed
    point is a nearest-boundary (KKT) point.
 
-cvxpy (and its bundled Clarabel solver) is imported only when this method runs; the
+cvxpy (and its bundled Clarabel solver) is imported only when the descent runs; the
 programs are compiled once per cable topology and re-solved with new parameters. When W
 is square and invertible, :mod:`multilift.envs.models.wrench.square` gives the same
 margin in closed form, much faster; :func:`~multilift.envs.models.wrench.system_capacity_margin`
@@ -44,6 +46,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from multilift.envs.models.cable_system import FloatArray
+from multilift.envs.models.wrench.square import set_distance, space_arrays
 from multilift.envs.models.wrench.tension_space import TensionSpace
 from multilift.envs.models.wrench.zonotope import facet_normals, weight_moments
 
@@ -52,7 +55,10 @@ _INSIDE_RTOL = 1e-7  # a distance below this (relative to the wrench scale) coun
 
 
 def wrench_set_distance(W: ArrayLike, space: TensionSpace, w: ArrayLike) -> float:
-    """Euclidean distance from w to ``A = W(T)`` (0 inside), by a convex SOCP.
+    """Euclidean distance from w to ``A = W(T)`` (0 inside).
+
+    The compiled barrier method (:func:`~multilift.envs.models.wrench.square.set_distance`);
+    cvxpy's SOCP where T has no interior.
 
     Args:
         W: Wrench matrix (d, m).
@@ -62,6 +68,22 @@ def wrench_set_distance(W: ArrayLike, space: TensionSpace, w: ArrayLike) -> floa
     Returns:
         The distance (same units as w); inf if T is empty.
     """
+    return _set_distance(np.asarray(W, float), space, np.asarray(w, float))[0]
+
+
+def _set_distance(W: FloatArray, space: TensionSpace, w: FloatArray) -> tuple[float, FloatArray]:
+    """Distance from w to A (0 inside; inf if T is empty) and the nearest point of A."""
+    if space.is_empty():
+        return float("inf"), np.full(len(w), np.nan)
+    t = np.empty(space.m)
+    dist = float(set_distance(*space_arrays(W, w, space), t))
+    if np.isnan(dist):
+        return _bound_programs(W, space, w).distance()
+    return dist, W @ t
+
+
+def cvxpy_set_distance(W: ArrayLike, space: TensionSpace, w: ArrayLike) -> float:
+    """:func:`wrench_set_distance` by cvxpy's SOCP (any T, also without interior)."""
     if space.is_empty():
         return float("inf")
     return _bound_programs(np.asarray(W, float), space, np.asarray(w, float)).distance()[0]
@@ -258,10 +280,10 @@ def weakest_direction(
     W, w = weight_moments(W, w, char_length)
     if space.is_empty():
         return -np.inf, np.full(len(w), np.nan)
-    programs = _bound_programs(W, space, w)
-    dist, nearest = programs.distance()
+    dist, nearest = _set_distance(W, space, w)
     if dist > _INSIDE_RTOL * (1.0 + np.linalg.norm(w)):
         return -dist, (w - nearest) / dist
+    programs = _bound_programs(W, space, w)
     d = len(w)
     facets = facet_normals(W)
     sample = np.random.default_rng(seed).standard_normal((n_samples or 200 * d * d, d))

@@ -5,20 +5,134 @@ Builds the wrench matrix, the tension space and the required wrench of a
 to the exact zonotope method, coupled ones with an invertible square W (m = d, e.g.
 Fly-Crane) to the exact square method, other coupled ones to the support-function
 method. Re-exported by :mod:`multilift.envs.models.wrench`.
+
+The dispatch and everything but the support-function method are compiled
+(:func:`margin_core`); :func:`pack_model` and :func:`packed_margin` give the env's compiled
+step the same computation from a state row, with no Python per step.
 """
 
 from __future__ import annotations
 
+import numba as nb
 import numpy as np
 from numpy.typing import ArrayLike
 
 from multilift.envs.models.cable_system import CableSystemModel
 from multilift.envs.models.wrench.coupled import support_margin
-from multilift.envs.models.wrench.square import square_margin
-from multilift.envs.models.wrench.tension_space import TensionSpace
-from multilift.envs.models.wrench.zonotope import capacity_margin
+from multilift.envs.models.wrench.square import OK, space_arrays, square_margin_core
+from multilift.envs.models.wrench.tension_space import TensionSpace, apparent_weights
+from multilift.envs.models.wrench.zonotope import (
+    column_subsets,
+    weight_moments,
+    zonotope_margin,
+)
 
-_MAX_CONDITION = 1e10  # beyond this W counts as singular for the square method
+#: Status of :func:`margin_core` when it leaves gamma to the support-function method
+#: (coupled tensions with a non-square or singular W; gamma is then NaN).
+NEEDS_SUPPORT = 3
+_JIT = {"cache": True, "error_model": "numpy"}
+
+
+@nb.njit(**_JIT)
+def margin_core(W: np.ndarray, w: np.ndarray, u: np.ndarray, cable_quad: np.ndarray,
+                singles: np.ndarray, pairs: np.ndarray, weight: np.ndarray, fbar: np.ndarray,
+                t_min: np.ndarray, subsets: np.ndarray) -> tuple[float, int]:
+    """``(gamma, status)`` of ``A = W(T)`` and the required wrench w (compiled dispatch).
+
+    Uncoupled: hyperplane shifting over the box of T (-inf if the box is empty); coupled
+    with a square W: :func:`~multilift.envs.models.wrench.square.square_margin_core`;
+    otherwise status :data:`NEEDS_SUPPORT` (gamma NaN).
+    """
+    d, m = W.shape
+    if pairs.shape[0] > 0:
+        if d == m:
+            gamma, status = square_margin_core(W, w, u, cable_quad, singles, pairs, weight,
+                                               fbar, t_min)
+            if status == OK:
+                return gamma, OK
+        return np.nan, NEEDS_SUPPORT
+    lo, hi = np.empty(m), np.empty(m)
+    for j in range(m):
+        i = cable_quad[j]
+        ua = u[j, 0] * weight[i, 0] + u[j, 1] * weight[i, 1] + u[j, 2] * weight[i, 2]
+        aa = weight[i, 0] ** 2 + weight[i, 1] ** 2 + weight[i, 2] ** 2
+        disc = ua * ua - aa + fbar[i] * fbar[i]
+        if not disc >= 0.0:  # this quadrotor cannot hold itself: T is empty
+            return -np.inf, OK
+        lo[j], hi[j] = max(t_min[j], ua - np.sqrt(disc)), ua + np.sqrt(disc)
+        if not lo[j] <= hi[j]:
+            return -np.inf, OK
+    return zonotope_margin(W, lo, hi, w, subsets), OK
+
+
+def pack_model(model: CableSystemModel) -> tuple[np.ndarray, np.ndarray]:
+    """A model's constants for :func:`packed_margin`: floats and ints (C-contiguous).
+
+    floats: ``load_mass, gravity, quad_mass (n), max_thrust (n), anchors (m, 3)``; ints:
+    ``n, m, d, cable_quad (m), #singles, singles, #pairs, pairs (p, 2), #subsets,
+    subsets (s, d-1)``.
+    """
+    space = TensionSpace(np.zeros((model.m, 3)), model.cable_quad, np.zeros((model.n, 3)),
+                         model.max_thrust.astype(float), np.zeros(model.m))
+    subsets = column_subsets(model.m, model.d)
+    floats = np.concatenate([[model.load_mass, model.gravity], model.quad_mass,
+                             model.max_thrust, np.ravel(model.anchors)]).astype(float)
+    ints = np.concatenate([[model.n, model.m, model.d], model.cable_quad,
+                           [len(space.singles)], space.singles, [len(space.pairs)],
+                           np.ravel(space.pairs), [len(subsets)], np.ravel(subsets)])
+    return np.ascontiguousarray(floats), np.ascontiguousarray(ints, dtype=np.int64)
+
+
+@nb.njit(**_JIT)
+def packed_margin(floats: np.ndarray, ints: np.ndarray, quad_pos: np.ndarray,
+                  load_pos: np.ndarray, load_rot: np.ndarray, load_acc: np.ndarray) -> float:
+    """:func:`system_capacity_margin` of a packed model (:func:`pack_model`), compiled.
+
+    Zero external wrench, ``t_min = 0``, quadrotors accelerating with the load; the load
+    rotation is used for d = 6 only. NaN where the support-function method is needed.
+    """
+    n, m, d = ints[0], ints[1], ints[2]
+    cable_quad = ints[3: 3 + m]
+    o = 3 + m
+    singles = ints[o + 1: o + 1 + ints[o]]
+    o += 1 + ints[o]
+    pairs = ints[o + 1: o + 1 + 2 * ints[o]].reshape((ints[o], 2))
+    o += 1 + 2 * ints[o]
+    subsets = ints[o + 1: o + 1 + ints[o] * (d - 1)].reshape((ints[o], d - 1))
+    load_mass, gravity = floats[0], floats[1]
+    quad_mass, fbar = floats[2: 2 + n], floats[2 + n: 2 + 2 * n]
+    anchors = floats[2 + 2 * n: 2 + 2 * n + 3 * m].reshape((m, 3))
+    u = np.empty((m, 3))
+    W = np.empty((d, m))
+    for j in range(m):
+        b = np.empty(3)
+        for c in range(3):
+            b[c] = anchors[j, c]
+            if d == 6:
+                b[c] = (load_rot[c, 0] * anchors[j, 0] + load_rot[c, 1] * anchors[j, 1]
+                        + load_rot[c, 2] * anchors[j, 2])
+        for c in range(3):
+            u[j, c] = quad_pos[cable_quad[j], c] - (load_pos[c] + b[c])
+        size = np.sqrt(u[j, 0] ** 2 + u[j, 1] ** 2 + u[j, 2] ** 2)
+        for c in range(3):
+            u[j, c] /= size
+            W[c, j] = u[j, c]
+        if d == 6:
+            W[3, j] = b[1] * u[j, 2] - b[2] * u[j, 1]
+            W[4, j] = b[2] * u[j, 0] - b[0] * u[j, 2]
+            W[5, j] = b[0] * u[j, 1] - b[1] * u[j, 0]
+    w = np.zeros(d)
+    w[0] = load_mass * (load_acc[0] - 0.0)
+    w[1] = load_mass * (load_acc[1] - 0.0)
+    w[2] = load_mass * (load_acc[2] - (-gravity))
+    acc = np.empty((n, 3))
+    for i in range(n):
+        acc[i] = load_acc
+    weight = np.empty((n, 3))
+    apparent_weights(quad_mass, gravity, acc, weight)
+    gamma, _ = margin_core(W, w, u, cable_quad, singles, pairs, weight, fbar, np.zeros(m),
+                           subsets)
+    return gamma
 
 
 def margin_from_directions(
@@ -41,16 +155,13 @@ def margin_from_directions(
     u = np.asarray(u, dtype=float)
     acc = np.zeros(3) if load_acc is None else np.asarray(load_acc, dtype=float)
     space = TensionSpace.from_model(model, u, t_min, acc if quad_acc is None else quad_acc)
-    W = model.wrench_matrix(u, load_rot)
-    w = model.required_wrench(acc, external_wrench, load_ang_acc)
-    if space.coupled:
-        if W.shape[0] == W.shape[1] and np.linalg.cond(W) < _MAX_CONDITION:
-            return square_margin(W, space, w, char_length=char_length)
-        return support_margin(W, space, w, char_length=char_length)
-    low, high = space.box()
-    if not np.all(low <= high):  # some quadrotor cannot hold itself: T is empty
-        return -np.inf
-    return capacity_margin(W, low, high, w, char_length=char_length)
+    W, w = weight_moments(model.wrench_matrix(u, load_rot),
+                          model.required_wrench(acc, external_wrench, load_ang_acc), char_length)
+    args = space_arrays(W, w, space)
+    gamma, status = margin_core(*args, column_subsets(model.m, model.d))
+    if status == NEEDS_SUPPORT:
+        return support_margin(W, space, w)
+    return float(gamma)
 
 
 def system_capacity_margin(

@@ -1,7 +1,9 @@
 """Thrust space (1) and tension space (2) of a cable system (ACTS seed, "Wrench Analysis").
 
-Pure numpy. A quadrotor i holding cables J_i must produce the thrust (ACTS seed,
-quadrotor dynamics ``f_i v_i + m_i g - sum_{j in J_i} t_j u_j = m_i xdd_i``)
+Numpy API over numba-compiled cores (the same functions the env's compiled step calls,
+through :mod:`~multilift.envs.models.wrench.system`). A quadrotor i holding cables J_i
+must produce the thrust (ACTS seed, quadrotor dynamics
+``f_i v_i + m_i g - sum_{j in J_i} t_j u_j = m_i xdd_i``)
 
     f_i v_i = sum_{j in J_i} t_j u_j - a_i,   a_i = m_i (g - xdd_i)  ("apparent weight", N),
 
@@ -22,12 +24,167 @@ from __future__ import annotations
 
 from dataclasses import dataclass, field
 
+import numba as nb
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from multilift.envs.models.cable_system import CableSystemModel, FloatArray
 
 _FEAS_RTOL = 1e-9  # feasibility tolerance of candidate points, relative to f_bar^2 or f_bar
+_JIT = {"cache": True, "error_model": "numpy"}
+
+
+@nb.njit(**_JIT)
+def interval_roots(ua: float, aa: float, fbar: float) -> tuple[float, float]:
+    """Roots of ``t^2 - 2 t ua + aa - fbar^2`` (one cable's thrust constraint); NaN if none."""
+    disc = ua * ua - aa + fbar * fbar
+    if disc >= 0.0:
+        root = np.sqrt(disc)
+        return ua - root, ua + root
+    return np.nan, np.nan
+
+
+@nb.njit(**_JIT)
+def intervals_into(u: np.ndarray, weight: np.ndarray, fbar: np.ndarray, lo: np.ndarray,
+                   hi: np.ndarray) -> None:
+    """:func:`thrust_interval` of k cables into ``lo`` and ``hi`` (k,)."""
+    for i in range(u.shape[0]):
+        ua = u[i, 0] * weight[i, 0] + u[i, 1] * weight[i, 1] + u[i, 2] * weight[i, 2]
+        aa = weight[i, 0] ** 2 + weight[i, 1] ** 2 + weight[i, 2] ** 2
+        lo[i], hi[i] = interval_roots(ua, aa, fbar[i])
+
+
+@nb.njit(**_JIT)
+def pair_quadratic_of(uj: np.ndarray, uk: np.ndarray, a: np.ndarray,
+                      fbar: float) -> tuple[float, float, float, float]:
+    """``(cos, b_j, b_k, c0)`` of the coupled constraint (:meth:`TensionSpace.pair_quadratic`)."""
+    cos = uj[0] * uk[0] + uj[1] * uk[1] + uj[2] * uk[2]
+    bj = uj[0] * a[0] + uj[1] * a[1] + uj[2] * a[2]
+    bk = uk[0] * a[0] + uk[1] * a[1] + uk[2] * a[2]
+    return cos, bj, bk, a[0] * a[0] + a[1] * a[1] + a[2] * a[2] - fbar * fbar
+
+
+@nb.njit(**_JIT)
+def pair_support_point(cos: float, bj: float, bk: float, c0: float, tau_j: float,
+                       tau_k: float, fbar: float, cj: float,
+                       ck: float) -> tuple[float, float]:
+    """Maximiser of ``cj x_j + ck x_k`` over one coupled pair's set; NaN if it is empty.
+
+    The set ``{x >= tau, x^T G x - 2 b^T x + c0 <= 0}`` (``G = [[1, cos], [cos, 1]]``)
+    is an ellipse cut by a wedge; a linear function peaks at the ellipse's tangent point or
+    at a vertex: the wedge apex, or where an edge ``x_j = tau_j`` or ``x_k = tau_k`` meets
+    the ellipse. Feasible candidates only; ties go to the first in that order.
+    """
+    slack = _FEAS_RTOL * fbar
+    best, best_j, best_k = -np.inf, np.nan, np.nan
+    b = (bj, bk)
+    tau = (tau_j, tau_k)
+    for cand in range(6):
+        if cand == 0:
+            xj, xk = tau_j, tau_k
+        elif cand < 5:  # edge x_fix = tau_fix meets the ellipse (two roots per edge)
+            free = (cand - 1) // 2
+            fix = 1 - free
+            half_p = cos * tau[fix] - b[free]
+            disc = half_p * half_p - (tau[fix] * tau[fix] - 2.0 * b[fix] * tau[fix] + c0)
+            if disc < 0.0:
+                continue
+            root = -half_p - np.sqrt(disc) if cand % 2 == 1 else -half_p + np.sqrt(disc)
+            xj, xk = (root, tau_k) if free == 0 else (tau_j, root)
+        else:  # tangent point of the ellipse in direction c
+            det = 1.0 - cos * cos
+            if det <= 1e-9:
+                continue
+            x0j, x0k = (bj - cos * bk) / det, (bk - cos * bj) / det
+            kappa = bj * x0j + bk * x0k - c0
+            gj, gk = (cj - cos * ck) / det, (ck - cos * cj) / det
+            quad = gj * cj + gk * ck
+            scale = np.sqrt(max(kappa, 0.0) / quad) if quad > 0.0 else 0.0
+            xj, xk = x0j + gj * scale, x0k + gk * scale
+        resid = xj * (xj - 2.0 * bj) + xk * (xk - 2.0 * bk) + 2.0 * cos * xj * xk + c0
+        if resid <= slack * fbar and xj >= tau_j - slack and xk >= tau_k - slack:
+            value = xj * cj + xk * ck
+            if value > best or np.isnan(best_j):
+                best, best_j, best_k = value, xj, xk
+    return best_j, best_k
+
+
+@nb.njit(**_JIT)
+def space_support(c: np.ndarray, u: np.ndarray, cable_quad: np.ndarray,
+                  singles: np.ndarray, pairs: np.ndarray, weight: np.ndarray,
+                  fbar: np.ndarray, t_min: np.ndarray, h: np.ndarray,
+                  t_star: np.ndarray) -> None:
+    """:meth:`TensionSpace.support` of directions c (k, m) into h (k,) and t_star (k, m)."""
+    ok = True
+    lo = np.empty(singles.shape[0])
+    hi = np.empty(singles.shape[0])
+    for a in range(singles.shape[0]):
+        j = singles[a]
+        i = cable_quad[j]
+        ua = u[j, 0] * weight[i, 0] + u[j, 1] * weight[i, 1] + u[j, 2] * weight[i, 2]
+        aa = weight[i, 0] ** 2 + weight[i, 1] ** 2 + weight[i, 2] ** 2
+        low, hi[a] = interval_roots(ua, aa, fbar[i])
+        lo[a] = max(t_min[j], low) if not np.isnan(low) else np.nan
+        ok = ok and lo[a] <= hi[a]
+    for r in range(c.shape[0]):
+        for a in range(singles.shape[0]):
+            j = singles[a]
+            t_star[r, j] = hi[a] if c[r, j] >= 0.0 else lo[a]
+        for p in range(pairs.shape[0]):
+            j, k = pairs[p, 0], pairs[p, 1]
+            i = cable_quad[j]
+            cos, bj, bk, c0 = pair_quadratic_of(u[j], u[k], weight[i], fbar[i])
+            t_star[r, j], t_star[r, k] = pair_support_point(
+                cos, bj, bk, c0, t_min[j], t_min[k], fbar[i], c[r, j], c[r, k])
+        value, finite = 0.0, ok
+        for j in range(c.shape[1]):
+            value += c[r, j] * t_star[r, j]
+            finite = finite and np.isfinite(t_star[r, j])
+        h[r] = value if finite else -np.inf
+
+
+@nb.njit(**_JIT)
+def thrust_norms(t: np.ndarray, u: np.ndarray, cable_quad: np.ndarray, weight: np.ndarray,
+                 out: np.ndarray) -> None:
+    """``||sum_{j on i} t_j u_j - a_i||`` of tensions t (k, m) into out (k, n), N."""
+    n = weight.shape[0]
+    f = np.empty((n, 3))
+    for r in range(t.shape[0]):
+        for i in range(n):
+            for c in range(3):
+                f[i, c] = 0.0
+        for j in range(t.shape[1]):
+            i = cable_quad[j]
+            for c in range(3):
+                f[i, c] += t[r, j] * u[j, c]
+        for i in range(n):
+            out[r, i] = np.sqrt((f[i, 0] - weight[i, 0]) ** 2 + (f[i, 1] - weight[i, 1]) ** 2
+                                + (f[i, 2] - weight[i, 2]) ** 2)
+
+
+@nb.njit(**_JIT)
+def contains_point(t: np.ndarray, u: np.ndarray, cable_quad: np.ndarray, weight: np.ndarray,
+                   fbar: np.ndarray, t_min: np.ndarray, tol: float) -> bool:
+    """Whether tensions t (m,) lie in T up to ``tol`` (N) (:meth:`TensionSpace.contains`)."""
+    for j in range(t.shape[0]):
+        if not t[j] >= t_min[j] - tol:
+            return False
+    norms = np.empty((1, weight.shape[0]))
+    thrust_norms(t.reshape((1, t.shape[0])), u, cable_quad, weight, norms)
+    for i in range(weight.shape[0]):
+        if not norms[0, i] <= fbar[i] + tol:
+            return False
+    return True
+
+
+@nb.njit(**_JIT)
+def apparent_weights(quad_mass: np.ndarray, gravity: float, quad_acc: np.ndarray,
+                     out: np.ndarray) -> None:
+    """``a_i = m_i (g - xdd_i)`` (n, 3), N, with ``g = [0, 0, -gravity]`` and xdd_i (n, 3)."""
+    for i in range(quad_mass.shape[0]):
+        out[i, 0] = quad_mass[i] * (0.0 - quad_acc[i, 0])
+        out[i, 1] = quad_mass[i] * (0.0 - quad_acc[i, 1])
+        out[i, 2] = quad_mass[i] * (-gravity - quad_acc[i, 2])
 
 
 def thrust_space(model: CableSystemModel) -> tuple[FloatArray, FloatArray]:
@@ -64,10 +221,12 @@ def thrust_interval(
         ``(t_low, t_bar)`` (k,) each, N: the roots of the seed's uncoupled thrust
         constraint; NaN where the quadrotor cannot even hold itself.
     """
-    ua = np.einsum("ij,ij->i", u, apparent_weight)
-    disc = ua**2 - np.einsum("ij,ij->i", apparent_weight, apparent_weight) + max_thrust**2
-    root = np.sqrt(np.where(disc >= 0, disc, np.nan))
-    return ua - root, ua + root
+    u = np.ascontiguousarray(u, dtype=float).reshape(-1, 3)
+    weight = np.ascontiguousarray(np.broadcast_to(apparent_weight, u.shape), dtype=float)
+    fbar = np.ascontiguousarray(np.broadcast_to(max_thrust, u.shape[:1]), dtype=float)
+    lo, hi = np.empty(len(u)), np.empty(len(u))
+    intervals_into(u, weight, fbar, lo, hi)
+    return lo, hi
 
 
 @dataclass(frozen=True)
@@ -164,11 +323,11 @@ class TensionSpace:
     def thrusts(self, t: ArrayLike) -> FloatArray:
         """Thrust magnitudes ``||sum_j t_j u_j - a_i||`` needed for tensions t (..., n), N."""
         t = np.asarray(t, float)
-        forces = np.zeros((*t.shape[:-1], len(self.max_thrust), 3))
-        for i in range(len(self.max_thrust)):
-            on_i = self.cable_quad == i
-            forces[..., i, :] = t[..., on_i] @ self.u[on_i] - self.apparent_weight[i]
-        return np.linalg.norm(forces, axis=-1)
+        flat = np.ascontiguousarray(t.reshape(-1, t.shape[-1]))
+        out = np.empty((len(flat), len(self.max_thrust)))
+        thrust_norms(flat, np.ascontiguousarray(self.u), self.cable_quad,
+                     np.ascontiguousarray(self.apparent_weight), out)
+        return out.reshape(*t.shape[:-1], len(self.max_thrust))
 
     def contains(self, t: ArrayLike, tol: float = 1e-9) -> NDArray[np.bool_]:
         """Whether tensions t (..., m) lie in T, up to ``tol`` (N)."""
@@ -189,7 +348,7 @@ class TensionSpace:
         Exact and vectorised: T is a product over quadrotors, so the maximum splits into
         one interval per single cable and one planar convex set per coupled pair, whose
         maximum lies at the ellipse's tangent point or at a vertex (see
-        :meth:`_pair_support`). It is the closed-form solution of the convex program
+        :func:`pair_support_point`). It is the closed-form solution of the convex program
         ``max c^T t s.t. t in T`` (the tests check it against cvxpy).
 
         Args:
@@ -199,18 +358,11 @@ class TensionSpace:
             ``(h, t_star)``: values (k,) (N times the unit of c; -inf if T is empty) and
             maximisers (k, m), N.
         """
-        c = np.atleast_2d(np.asarray(c, float))
-        t_star = np.zeros_like(c)
-        s = self.singles
-        q = self.cable_quad[s]
-        lo, hi = thrust_interval(self.u[s], self.apparent_weight[q], self.max_thrust[q])
-        lo = np.maximum(self.t_min[s], lo)
-        ok = bool(np.all(lo <= hi))
-        t_star[:, s] = np.where(c[:, s] >= 0, hi, lo)
-        for j, k in self.pairs:
-            t_star[:, [j, k]] = self._pair_support(j, k, c[:, [j, k]])
-        h = np.einsum("ij,ij->i", c, t_star)
-        return np.where(ok & np.all(np.isfinite(t_star), axis=1), h, -np.inf), t_star
+        c = np.ascontiguousarray(np.atleast_2d(np.asarray(c, float)))
+        h, t_star = np.empty(len(c)), np.zeros_like(c)
+        space_support(c, self.u, self.cable_quad, self.singles, self.pairs,
+                      self.apparent_weight, self.max_thrust, self.t_min, h, t_star)
+        return h, t_star
 
     def pair_quadratic(self, j: int, k: int) -> tuple[float, FloatArray, float]:
         """Coefficients of the seed's coupled thrust constraint of cables j, k.
@@ -222,51 +374,6 @@ class TensionSpace:
             ``c0 = |a_i|^2 - f_bar_i^2`` (N^2).
         """
         i = self.cable_quad[j]
-        a = self.apparent_weight[i]
-        b = np.array([self.u[j] @ a, self.u[k] @ a])
-        return float(self.u[j] @ self.u[k]), b, float(a @ a - self.max_thrust[i] ** 2)
-
-    def _pair_support(self, j: int, k: int, c: FloatArray) -> FloatArray:
-        """Maximiser of ``c^T x`` over one coupled pair's set (k, 2); NaN if empty.
-
-        The set ``{x >= tau, x^T G x - 2 b^T x + c0 <= 0}`` (seed's coupled constraint,
-        ``G = [[1, u_j^T u_k], [u_j^T u_k, 1]]``, ``b = [u_j^T a, u_k^T a]``,
-        ``c0 = |a|^2 - f_bar^2``) is an ellipse cut by a wedge. A linear function peaks at
-        the ellipse's tangent point or at a vertex: the wedge apex, or where an edge
-        ``x_j = tau_j`` or ``x_k = tau_k`` meets the ellipse. Feasible candidates only.
-        """
-        cos, b, c0 = self.pair_quadratic(j, k)
-        G = np.array([[1.0, cos], [cos, 1.0]])
-        tau = self.t_min[[j, k]]
-        fbar = self.max_thrust[self.cable_quad[j]]
-        # Candidates that do not depend on c: apex and edge-ellipse intersections.
-        fixed = [tau]
-        for free in (0, 1):
-            fix = 1 - free
-            half_p = G[0, 1] * tau[fix] - b[free]
-            const = tau[fix] ** 2 - 2.0 * b[fix] * tau[fix] + c0
-            disc = half_p**2 - const
-            if disc >= 0:
-                for root in (-half_p - np.sqrt(disc), -half_p + np.sqrt(disc)):
-                    point = tau.copy()
-                    point[free] = root
-                    fixed.append(point)
-        cands = np.broadcast_to(np.array(fixed), (len(c), len(fixed), 2))
-        det = 1.0 - cos**2
-        if det > 1e-9:  # tangent point of the ellipse in direction c
-            Ginv = np.linalg.inv(G)
-            x0 = Ginv @ b
-            kappa = float(b @ x0) - c0
-            gc = c @ Ginv
-            quad = np.einsum("ij,ij->i", gc, c)
-            scale = np.sqrt(max(kappa, 0.0) / np.where(quad > 0, quad, 1.0))
-            tangent = x0 + gc * np.where(quad > 0, scale, 0.0)[:, None]
-            cands = np.concatenate([cands, tangent[:, None, :]], axis=1)
-        xj, xk = cands[..., 0], cands[..., 1]
-        resid = xj * (xj - 2.0 * b[0]) + xk * (xk - 2.0 * b[1]) + 2.0 * cos * xj * xk + c0
-        slack = _FEAS_RTOL * fbar
-        feasible = (resid <= slack * fbar) & (xj >= tau[0] - slack) & (xk >= tau[1] - slack)
-        values = np.where(feasible, xj * c[:, :1] + xk * c[:, 1:], -np.inf)
-        best = np.argmax(values, axis=1)
-        out = cands[np.arange(len(c)), best]
-        return np.where(np.isfinite(values.max(axis=1))[:, None], out, np.nan)
+        cos, bj, bk, c0 = pair_quadratic_of(self.u[j], self.u[k], self.apparent_weight[i],
+                                            float(self.max_thrust[i]))
+        return cos, np.array([bj, bk]), c0

@@ -1,6 +1,8 @@
 """Zonotope capacity margin by hyperplane shifting (uncoupled tensions, ACTS seed eq. (3)).
 
-Pure numpy/scipy. The wrench set of m cables with box tensions is the zonotope
+A numpy API over numba-compiled cores (:func:`facet_normals_into`, :func:`zonotope_margin`,
+:func:`box_distance`): the env's compiled step calls the same functions. The wrench set
+of m cables with box tensions is the zonotope
 ``{W t : t_min <= t <= t_max}`` (the seed's ``sum_j alpha_j dt_j w_j + W t_min``,
 ``0 <= alpha_j <= 1``). Its public entry point :func:`capacity_margin` is re-exported by
 :mod:`multilift.envs.models.wrench`, where users import it.
@@ -11,14 +13,200 @@ from __future__ import annotations
 from functools import lru_cache
 from itertools import combinations
 
+import numba as nb
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.optimize import lsq_linear
 
 from multilift.envs.models.cable_system import FloatArray
 
 _RANK_RTOL = 1e-9  # a column subset or W is rank deficient below this relative size
-_ROLL1, _ROLL2 = np.array([1, 2, 0]), np.array([2, 0, 1])  # cross product index shifts
+_JIT = {"cache": True, "error_model": "numpy"}
+
+
+@nb.njit(**_JIT)
+def small_det(a: np.ndarray) -> float:
+    """Determinant of a small square matrix (Gaussian elimination, partial pivoting)."""
+    n = a.shape[0]
+    lu = a.copy()
+    det = 1.0
+    for c in range(n):
+        piv = c
+        for r in range(c + 1, n):
+            if abs(lu[r, c]) > abs(lu[piv, c]):
+                piv = r
+        if lu[piv, c] == 0.0:
+            return 0.0
+        if piv != c:
+            for k in range(n):
+                lu[c, k], lu[piv, k] = lu[piv, k], lu[c, k]
+            det = -det
+        det *= lu[c, c]
+        for r in range(c + 1, n):
+            f = lu[r, c] / lu[c, c]
+            for k in range(c, n):
+                lu[r, k] -= f * lu[c, k]
+    return det
+
+
+@nb.njit(**_JIT)
+def facet_normals_into(W: np.ndarray, subsets: np.ndarray, out: np.ndarray) -> int:
+    """Unit normals of the independent column subsets (p, d-1) of W into out; their count.
+
+    d = 3: the cross product; otherwise the generalised cross product (signed cofactors).
+    """
+    d, m = W.shape
+    col = np.empty(m)
+    for j in range(m):
+        col[j] = np.sqrt(np.sum(W[:, j] ** 2))
+    minor = np.empty((d - 1, d - 1))
+    normal = np.empty(d)
+    count = 0
+    for p in range(subsets.shape[0]):
+        s = subsets[p]
+        if d == 3:
+            a0, a1, a2 = W[0, s[0]], W[1, s[0]], W[2, s[0]]
+            b0, b1, b2 = W[0, s[1]], W[1, s[1]], W[2, s[1]]
+            normal[0] = a1 * b2 - a2 * b1
+            normal[1] = a2 * b0 - a0 * b2
+            normal[2] = a0 * b1 - a1 * b0
+        else:
+            for k in range(d):
+                r2 = 0
+                for r in range(d):
+                    if r != k:
+                        for c in range(d - 1):
+                            minor[r2, c] = W[r, s[c]]
+                        r2 += 1
+                normal[k] = small_det(minor) * (1.0 if k % 2 == 0 else -1.0)
+        size = np.sqrt(np.sum(normal ** 2))
+        scale = 1.0
+        for c in range(d - 1):
+            scale *= col[s[c]]
+        if size > _RANK_RTOL * scale:
+            for k in range(d):
+                out[count, k] = normal[k] / size
+            count += 1
+    return count
+
+
+@nb.njit(**_JIT)
+def _face_residual(W: np.ndarray, rhs: np.ndarray, free: np.ndarray, state: np.ndarray,
+                   tmin: np.ndarray, tmax: np.ndarray) -> float:
+    """Residual of one face of the box (state 0: t = tmin, 1: t = tmax, 2: free).
+
+    inf if the free columns are dependent or their least-squares solution leaves the box.
+    """
+    d = W.shape[0]
+    r = rhs.copy()
+    cols = np.empty((d, free.shape[0]))
+    f = 0
+    for a in range(free.shape[0]):
+        j = free[a]
+        if state[a] == 2:
+            cols[:, f] = W[:, j]
+            f += 1
+        else:
+            r -= W[:, j] * (tmin[j] if state[a] == 0 else tmax[j])
+    if f > d:
+        return np.inf
+    q = np.empty((d, f))  # modified Gram-Schmidt: cols = q R
+    R = np.zeros((f, f))
+    for c in range(f):
+        v = cols[:, c].copy()
+        size0 = np.sqrt(np.sum(v ** 2))
+        for k in range(c):
+            R[k, c] = np.sum(q[:, k] * v)
+            v -= R[k, c] * q[:, k]
+        R[c, c] = np.sqrt(np.sum(v ** 2))
+        if not R[c, c] > _RANK_RTOL * size0:
+            return np.inf
+        q[:, c] = v / R[c, c]
+    x = np.empty(f)
+    for c in range(f - 1, -1, -1):
+        x[c] = np.sum(q[:, c] * r)
+        for k in range(c + 1, f):
+            x[c] -= R[c, k] * x[k]
+        x[c] /= R[c, c]
+    c = 0
+    for a in range(free.shape[0]):
+        if state[a] == 2:
+            j = free[a]
+            tol = 1e-12 * (1.0 + abs(tmin[j]) + abs(tmax[j]))
+            if x[c] < tmin[j] - tol or x[c] > tmax[j] + tol:
+                return np.inf
+            r -= cols[:, c] * x[c]
+            c += 1
+    return np.sqrt(np.sum(r ** 2))
+
+
+@nb.njit(**_JIT)
+def box_distance(W: np.ndarray, tmin: np.ndarray, tmax: np.ndarray, w: np.ndarray) -> float:
+    """Euclidean distance from w to ``{W t : tmin <= t <= tmax}``, exactly.
+
+    The minimum of ``||W t - w||`` over the box is attained at a point where the columns
+    of the tensions strictly inside their bounds are independent (a vertex of the set of
+    minimisers), so it is the least of the least-squares residuals over the faces of the
+    box with independent free columns that keep their solution in the box. The 3^m faces
+    are enumerated: this is for the rank-deficient W of singular configurations only.
+    """
+    m = W.shape[1]
+    rhs = w.copy()
+    nfree = 0
+    for j in range(m):
+        if tmax[j] <= tmin[j]:
+            rhs -= W[:, j] * tmin[j]
+        else:
+            nfree += 1
+    free = np.empty(nfree, dtype=np.int64)
+    a = 0
+    for j in range(m):
+        if tmax[j] > tmin[j]:
+            free[a] = j
+            a += 1
+    state = np.zeros(nfree, dtype=np.int64)
+    best = np.inf
+    while True:
+        best = min(best, _face_residual(W, rhs, free, state, tmin, tmax))
+        a = 0
+        while a < nfree and state[a] == 2:
+            state[a] = 0
+            a += 1
+        if a == nfree:
+            break
+        state[a] += 1
+    scale = 1.0 + np.sqrt(np.sum(w ** 2))
+    return best if best > _RANK_RTOL * scale else 0.0
+
+
+@nb.njit(**_JIT)
+def zonotope_margin(W: np.ndarray, tmin: np.ndarray, tmax: np.ndarray, w: np.ndarray,
+                    subsets: np.ndarray) -> float:
+    """Hyperplane-shifting gamma (see :func:`capacity_margin`) of checked inputs.
+
+    ``subsets`` are the column subsets of size d-1 (:func:`column_subsets`).
+    """
+    d, m = W.shape
+    normals = np.empty((subsets.shape[0], d))
+    p = facet_normals_into(W, subsets, normals)
+    half = 0.5 * (tmax - tmin)
+    center = np.empty(d)
+    for r in range(d):
+        center[r] = w[r] - np.sum(W[r] * (tmin + half))
+    wmax = np.max(np.abs(W)) if m > 0 else 0.0
+    gamma, spread_max = np.inf, 0.0
+    for k in range(p):
+        reach, offset = 0.0, 0.0
+        for j in range(m):
+            s = abs(np.sum(normals[k] * W[:, j]))
+            spread_max = max(spread_max, s)
+            reach += s * half[j]
+        for r in range(d):
+            offset += normals[k, r] * center[r]
+        gamma = min(gamma, reach - abs(offset))
+    if p == 0 or spread_max <= _RANK_RTOL * wmax:
+        gap = box_distance(W, tmin, tmax, w)
+        return -gap if gap > 0 else 0.0
+    return gamma
 
 
 def weight_moments(
@@ -48,12 +236,11 @@ def weight_moments(
 
 
 @lru_cache(maxsize=64)
-def _subsets(m: int, d: int) -> tuple[NDArray[np.int64], NDArray[np.int64], FloatArray]:
-    """Column subsets of size d-1, row deletions and cofactor signs for normals."""
+def column_subsets(m: int, d: int) -> NDArray[np.int64]:
+    """Column subsets of size d-1 of m columns (p, d-1), for the facet normals."""
     subsets = np.array(list(combinations(range(m), d - 1)), dtype=np.int64).reshape(-1, d - 1)
-    keep_rows = np.array([[r for r in range(d) if r != k] for k in range(d)], dtype=np.int64)
-    signs = (-1.0) ** np.arange(d)
-    return subsets, keep_rows, signs
+    subsets.setflags(write=False)
+    return subsets
 
 
 def facet_normals(W: ArrayLike) -> FloatArray:
@@ -68,21 +255,11 @@ def facet_normals(W: ArrayLike) -> FloatArray:
     Returns:
         Normals (p, d), one per independent subset (sign arbitrary).
     """
-    W = np.asarray(W, dtype=float)
+    W = np.ascontiguousarray(W, dtype=float)
     d, m = W.shape
-    subsets, keep_rows, signs = _subsets(m, d)
-    if d == 3:
-        a, b = W[:, subsets[:, 0]], W[:, subsets[:, 1]]  # (3, p)
-        normals = (a[_ROLL1] * b[_ROLL2] - a[_ROLL2] * b[_ROLL1]).T
-    else:
-        minors = np.moveaxis(W[:, subsets], 0, 1)[:, keep_rows, :]  # (p, d, d-1, d-1)
-        normals = np.linalg.det(minors) * signs
-    size = np.sqrt(np.einsum("pi,pi->p", normals, normals))
-    col_norms = np.sqrt(np.einsum("ij,ij->j", W, W))
-    valid = size > _RANK_RTOL * col_norms[subsets].prod(axis=1)
-    if valid.all():
-        return normals / size[:, None]
-    return normals[valid] / size[valid, None]
+    subsets = column_subsets(m, d)
+    out = np.empty((len(subsets), d))
+    return out[: facet_normals_into(W, subsets, out)]
 
 
 def capacity_margin(
@@ -109,7 +286,7 @@ def capacity_margin(
     ``gamma >= 0`` exactly when w is in the set.
 
     If W has rank < d (singular configuration) the set has no interior: gamma is 0 on
-    the set and minus the Euclidean distance to it elsewhere (bounded least squares).
+    the set and minus the Euclidean distance to it elsewhere (:func:`box_distance`).
 
     Args:
         W: Wrench matrix (d, m), d = 3 (N) or 6 (N, N m).
@@ -133,33 +310,15 @@ def capacity_margin(
     half = 0.5 * (tmax - tmin)
     if not (half >= 0).all():
         raise ValueError(f"need t_min <= t_max, got t_min={tmin}, t_max={tmax}")
-    normals = facet_normals(W)
-    spread = np.abs(normals @ W)  # (p, m): |n^T w_k|
-    if spread.size == 0 or spread.max() <= _RANK_RTOL * np.abs(W).max():
-        gap = _box_distance(W, tmin, tmax, w)
-        return -gap if gap > 0 else 0.0
-    # Seed eq. (3) as a centred zonotope: hi/lo(n) = n^T W c +/- |n^T W| (t_max - t_min) / 2,
-    # c = (t_min + t_max) / 2.
-    offset = normals @ (w - W @ (tmin + half))
-    return float((spread @ half - np.abs(offset)).min())
+    return float(zonotope_margin(np.ascontiguousarray(W), tmin, tmax, np.ascontiguousarray(w),
+                                 column_subsets(m, d)))
 
 
 def _as_bounds(bound: float | ArrayLike, m: int) -> FloatArray:
     """Tension bounds as an (m,) float array."""
     arr = np.asarray(bound, dtype=float)
     if arr.shape == (m,):
-        return arr
+        return np.ascontiguousarray(arr)
     if arr.ndim == 0:
         return np.full(m, float(arr))
     raise ValueError(f"tension bounds have shape {arr.shape}, expected () or ({m},)")
-
-
-def _box_distance(W: FloatArray, tmin: FloatArray, tmax: FloatArray, w: FloatArray) -> float:
-    """Euclidean distance from w to ``{W t : tmin <= t <= tmax}`` (bounded least squares)."""
-    fixed = tmax <= tmin
-    rhs = w - W[:, fixed] @ tmin[fixed]
-    if np.all(fixed):
-        return float(np.linalg.norm(rhs))
-    sol = lsq_linear(W[:, ~fixed], rhs, bounds=(tmin[~fixed], tmax[~fixed]), tol=1e-12)
-    dist = float(np.linalg.norm(W[:, ~fixed] @ sol.x - rhs))
-    return dist if dist > _RANK_RTOL * (1.0 + np.linalg.norm(w)) else 0.0

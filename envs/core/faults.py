@@ -1,0 +1,71 @@
+"""The motor faults of a scenario, applied to an env's actuator gears.
+
+See :mod:`multilift.envs.models.faults` for the fault kinds and their windows.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from multilift.envs.models.faults import active
+
+FloatArray = NDArray[np.float64]
+
+
+class FaultSchedule:
+    """The motor faults of one env: its actuator gears over the episode.
+
+    Args:
+        env: A ``CableTeamEnv`` (its scenario's ``faults``, simulation and quadrotors).
+    """
+
+    def __init__(self, env: Any) -> None:
+        self.env = env
+        self.motor = [f for f in env.scenario.faults if f.kind == "motor"]
+        n = env.truth.n
+        for f in env.scenario.faults:
+            if f.quadrotor is not None and f.quadrotor >= n:
+                raise ValueError(f"fault of quadrotor {f.quadrotor}: the team has {n} "
+                                 f"(0..{n - 1})")
+            if f.kind in ("motor", "sensor") and f.quadrotor is None:
+                raise ValueError(f"a {f.kind} fault needs the quadrotor it hits")
+        model = env.sim.model
+        names = [model.actuator(j).name for j in range(model.nu)]
+        #: Actuator indices of each quadrotor.
+        self.actuators = [np.array([j for j, a in enumerate(names) if a.startswith(f"quad{i}/")],
+                                   dtype=np.int64) for i in range(n)]
+        self._gear: FloatArray | None = None
+        self._scale = np.ones(n)
+
+    def reset(self) -> None:
+        """Keep the gears drawn for this episode (before any fault)."""
+        if not self.motor:
+            return
+        if not self.env.scenario.randomization.active:  # else drawn afresh at this reset
+            self.env.sim.set_physical_scales()  # undo the last episode's faults
+        self._gear = self.env.sim.model.actuator_gear.copy()
+        self._scale[:] = 1.0
+
+    def apply(self) -> None:
+        """Set the gears of the faults active at the simulation's present time."""
+        if not self.motor or self._gear is None:
+            return
+        scale = np.ones_like(self._scale)
+        time = float(self.env.sim.data.time)
+        for f in self.motor:
+            if active(f, time):
+                scale[f.quadrotor] *= f.thrust_scale
+        if np.array_equal(scale, self._scale):
+            return
+        self._scale = scale
+        gear = self.env.sim.model.actuator_gear
+        for i, rows in enumerate(self.actuators):
+            gear[rows] = self._gear[rows] * scale[i]
+
+    @property
+    def thrust_scales(self) -> FloatArray:
+        """Each quadrotor's present thrust scale (n,)."""
+        return self._scale.copy()
