@@ -358,7 +358,10 @@ class CableTeamEnv(gym.Env):
         return SystemConfig.model_validate(data)
 
     def physical_state(self) -> dict[str, FloatArray]:
-        """True state (DESIGN.md contract); see :meth:`CableSimulation.physical_state`."""
+        """True state in SI units, world frame (the keys users script against).
+
+        See :meth:`CableSimulation.physical_state`.
+        """
         return self.sim.physical_state()
 
     def measurement(self) -> dict[str, FloatArray]:
@@ -566,13 +569,6 @@ class CableTeamEnv(gym.Env):
             info["reward_capacity_margin"] = scalars[sk.S_REWARD_CAPACITY_MARGIN]
         return info
 
-    def capacity_margin(self, state: Mapping[str, FloatArray] | None = None) -> float:
-        """Capacity margin gamma (N) of the true configuration, at the reference acceleration.
-
-        Through the numpy API (the same compiled code as the step's
-        ``info["capacity_margin"]``), for the present state or a given one.
-        """
-        from multilift.envs.models.wrench import system_capacity_margin
     def _check_margin_options(self) -> None:
         """Refuse margin observations or rewards without the margin or the compiled method."""
         weight = self._reward_weights["capacity_margin"]
@@ -586,6 +582,13 @@ class CableTeamEnv(gym.Env):
                              "function method) is not compiled: it cannot be observed or "
                              "rewarded")
 
+    def capacity_margin(self, state: Mapping[str, FloatArray] | None = None) -> float:
+        """Capacity margin gamma (N) of the true configuration, at the reference acceleration.
+
+        Through the numpy API (the same compiled code as the step's
+        ``info["capacity_margin"]``), for the present state or a given one.
+        """
+        from multilift.envs.models.wrench import system_capacity_margin
 
         if state is None:
             state = readout.split_row(self._kernel.state[self._k], self.truth.n, self.truth.m,
