@@ -107,7 +107,9 @@ def test_every_package_module_is_parsed():
                  "multilift.configs.schema", "multilift.evaluation.runner",
                  "multilift.envs.sim.mujoco_capi", "multilift.envs.core.step_kernel"):
         assert name in MODULES
-    assert not any(".venv" in str(p) or "tests" in p.parts for p in MODULES.values())
+    # Only the package's own modules (a checkout's .venv, build or tests are not walked).
+    assert not any({".venv", "build", "tests"} & set(p.relative_to(ROOT).parts)
+                   for p in MODULES.values())
     assert "mujoco" in direct_imports("multilift.envs.sim.mujoco_capi")
     # The checker sees through relative, lazy and parent-package imports.
     assert "multilift.envs.sim.mujoco_capi" in closure("multilift.envs.core.step_kernel")
