@@ -27,7 +27,7 @@ def main(argv: list[str]) -> None:
     runs = [Path(a) for a in argv] or sorted(p for p in ROOT.iterdir() if (p / "eval.csv").exists())
     for run in runs:
         rows = read_learning_curve(run)
-        print(f"\n{run.name}\n| env steps | wall (min) | RMS load error (mm) | worst seed (mm) |"
+        print(f"\n{run.name}\n| steps (policy actions) | wall (min) | RMS load error (mm) | worst seed (mm) |"
               " crashed |\n|--:|--:|--:|--:|--:|")
         for r in rows:
             print(f"| {r['timesteps']:,.0f} | {r['wall_time_s'] / 60:.1f} | "
@@ -39,7 +39,7 @@ def main(argv: list[str]) -> None:
                     label="mean over held-out seeds")
         ax.semilogy(steps, [r["max_rms_position_error_m"] * 1000 for r in rows], "--",
                     label="worst seed")
-        ax.set_xlabel("env steps")
+        ax.set_xlabel("steps (policy actions)")
         ax.set_ylabel("RMS load error (mm)")
         ax.set_title(run.name)
         ax.grid(True, which="both", alpha=0.3)
