@@ -217,3 +217,33 @@ def test_randomized_masses_are_drawn_per_episode_and_per_copy_in_the_batch():
     masses = [c.sim.model.body_mass[load] for c in copies]
     z = [c.physical_state()["load_pos"][2] for c in copies]
     assert list(np.argsort(z)) == list(np.argsort(masses)[::-1])
+
+
+def test_randomized_cable_lengths_and_noise_start_taut_and_differ_per_copy():
+    scenario = {"base": "hover", "measurement": {"position_noise_m": 0.002},
+                "randomization": {"cable_length_scale": [0.9, 1.1], "noise_scale": [0.5, 1.5]}}
+    venv = gym.make_vec("multilift/FlyCrane-v0", num_envs=3,
+                        vectorization_mode="vector_entry_point", scenario=scenario)
+    venv.reset(seed=3)
+    kern = venv.unwrapped._kernel
+    lengths, amplitudes = [], []
+    for e, copy in enumerate(venv.unwrapped.envs):
+        m = copy.sim.model
+        built = np.array([c.length for c in copy.config.cables])
+        scale = m.tendon_range[:, 1] / built
+        assert np.allclose(scale, scale[0]) and 0.9 <= scale[0] <= 1.1
+        lengths.append(scale[0])
+        amplitudes.append(kern.noise_amplitude[e, 0] / 0.002)
+        # The episode starts with every cable at its drawn length (taut, not stretched).
+        np.testing.assert_allclose(copy.data.ten_length, m.tendon_range[:, 1], atol=1e-9)
+    assert len(set(lengths)) == 3 and all(0.5 <= a <= 1.5 for a in amplitudes)
+    for _ in range(100):
+        _, _, terminated, _, info = venv.step(np.zeros((3, 9), dtype=np.float32))
+        assert not terminated.any()
+    assert np.all(info["position_error_m"] < 0.05)
+
+
+def test_motor_lag_randomization_needs_lagged_rotors():
+    with pytest.raises(ValueError, match="motor_time_constant"):
+        gym.make("multilift/ACTS-v0", scenario={
+            "base": "hover", "randomization": {"motor_time_constant_scale": [0.5, 2.0]}})

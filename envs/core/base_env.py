@@ -240,6 +240,13 @@ class CableTeamEnv(gym.Env):
         self.faults = FaultSchedule(self)  # agent faults of the scenario (motor gears)
         self._constant_reference = bool(getattr(self.trajectory, "constant", False))
         self._timestep = self.sim.timestep
+        meas = self.scenario.measurement
+        self._noise_amplitude = np.array([meas.position_noise_m, meas.velocity_noise_m_s,
+                                          np.deg2rad(meas.angle_noise_deg)])
+        rnd = self.scenario.randomization
+        if rnd.motor_time_constant_scale != (1.0, 1.0) and cfg.quadrotor.motor_time_constant <= 0:
+            raise ValueError("scenario.randomization.motor_time_constant_scale needs "
+                             "quadrotor.motor_time_constant > 0 (rotors without lag)")
         self.attach_kernel(sk.StepKernel([self]), 0)
 
     # ------------------------------------------------------------------ hooks
@@ -390,7 +397,8 @@ class CableTeamEnv(gym.Env):
         ref0 = self.trajectory(0.0)
         noise = self._initial_noise()
         q0 = ref0.pos + self.np_random.uniform(-noise, noise)
-        quad_pos, load_pos, load_quat = self._positions_from_coordinates(q0, self.config)
+        geometry = self._draw_physical_scales()
+        quad_pos, load_pos, load_quat = self._positions_from_coordinates(q0, geometry)
         thrust = self._static_thrusts(quad_pos, load_pos, load_quat)
         quats = (np.stack([trim_quaternion(f) for f in thrust])
                  if self.fidelity == "rigid_body" else None)
@@ -400,7 +408,6 @@ class CableTeamEnv(gym.Env):
                        external_forces=np.array([0.0, 0.0, weight]) - thrust)
         self._disturbance_on = False
         self._episode_disturbance = self._draw_disturbance()
-        self._draw_physical_scales()
         self.faults.reset()
         self._ended = False
         kern, e = self._kernel, self._k
@@ -507,16 +514,32 @@ class CableTeamEnv(gym.Env):
             rnd.low_level_force_max_n, rnd.quad_force_max_n, rnd.load_force_max_n)]
         return start, forces[0], forces[1], forces[2]
 
-    def _draw_physical_scales(self) -> None:
-        """Draw this episode's masses and thrust scale (``scenario.randomization``)."""
+    def _draw_physical_scales(self) -> SystemConfig:
+        """Draw this episode's physical parameters (``scenario.randomization``).
+
+        Sets them in the simulation (its own MjModel) and the measurement-noise row of the
+        kernel; returns the config whose geometry the episode starts from (the drawn
+        cable lengths), the env's own config when they are not randomised.
+        """
         rnd = self.scenario.randomization
         if not rnd.active:
-            return
+            return self.config
         rng = self.np_random
+        length = float(rng.uniform(*rnd.cable_length_scale))
         self.sim.set_physical_scales(
             payload_mass=float(rng.uniform(*rnd.payload_mass_scale)),
             quad_mass=rng.uniform(*rnd.quad_mass_scale, self.truth.n),
-            thrust=float(rng.uniform(*rnd.thrust_scale)))
+            thrust=float(rng.uniform(*rnd.thrust_scale)), cable_length=length,
+            motor_time_constant=float(rng.uniform(*rnd.motor_time_constant_scale)))
+        kern = self._kernel
+        kern.noise_amplitude[self._k] = self._noise_amplitude * float(
+            rng.uniform(*rnd.noise_scale))
+        if length == 1.0:
+            return self.config
+        data = self.config.model_dump()
+        for cable in data["cables"]:
+            cable["length"] *= length
+        return SystemConfig.model_validate(data)
 
     def _apply_disturbances(self) -> None:
         start, low_level, quad, load = self._episode_disturbance

@@ -166,15 +166,24 @@ class RandomizationConfig(StrictModel):
         payload_mass_scale: Load mass and inertia.
         quad_mass_scale: Each quadrotor's mass and inertia (drawn per quadrotor).
         thrust_scale: Every rotor's thrust per command (a thrust-coefficient error).
+        cable_length_scale: Every cable's length (one draw for the team); the episode
+            starts with the drawn lengths taut.
+        motor_time_constant_scale: The rotors' lag time constant (needs
+            ``quadrotor.motor_time_constant > 0``).
+        noise_scale: The scenario's measurement-noise amplitudes.
     """
 
     payload_mass_scale: tuple[float, float] = (1.0, 1.0)
     quad_mass_scale: tuple[float, float] = (1.0, 1.0)
     thrust_scale: tuple[float, float] = (1.0, 1.0)
+    cable_length_scale: tuple[float, float] = (1.0, 1.0)
+    motor_time_constant_scale: tuple[float, float] = (1.0, 1.0)
+    noise_scale: tuple[float, float] = (1.0, 1.0)
 
     @model_validator(mode="after")
     def _ranges(self) -> RandomizationConfig:
-        for name in ("payload_mass_scale", "quad_mass_scale", "thrust_scale"):
+        for name in ("payload_mass_scale", "quad_mass_scale", "thrust_scale",
+                     "cable_length_scale", "motor_time_constant_scale", "noise_scale"):
             lo, hi = getattr(self, name)
             if not 0.2 <= lo <= hi <= 5.0:
                 raise ValueError(f"randomization.{name}={(lo, hi)} must satisfy "
@@ -184,8 +193,9 @@ class RandomizationConfig(StrictModel):
     @property
     def active(self) -> bool:
         """True if any range is not the single value 1."""
-        return any(r != (1.0, 1.0) for r in (self.payload_mass_scale, self.quad_mass_scale,
-                                             self.thrust_scale))
+        return any(r != (1.0, 1.0) for r in (
+            self.payload_mass_scale, self.quad_mass_scale, self.thrust_scale,
+            self.cable_length_scale, self.motor_time_constant_scale, self.noise_scale))
 
 
 class FaultConfig(StrictModel):

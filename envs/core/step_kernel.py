@@ -138,7 +138,7 @@ _DTYPES.update(saturated=np.dtype(np.bool_), angle_mask=np.dtype(np.bool_),
                obs=np.dtype(np.float32))
 #: The per-copy arrays (row e belongs to copy e): what a copy of an env carries over.
 ROW_ARRAYS = ("actions", "command", "bias", "observer", "saturated", "noise", "ref", "state",
-              "meas", "coords", "obs", "scalars", "status", "integral")
+              "meas", "coords", "obs", "scalars", "status", "integral", "noise_amplitude")
 #: Entries of ``consts``: physics timestep (s), gravity (m/s^2), tracking-error limit (m),
 #: episode duration (s), integral update rate dt/tau (0: no integral observation).
 C_TIMESTEP, C_GRAVITY, C_MAX_ERROR, C_DURATION, C_INTEGRAL_RATE = range(5)
@@ -376,7 +376,7 @@ def _step_copy(e: int, desc: np.ndarray, n_substeps: int) -> int:
         readout.read_measured_state(time, sensordata, _i64(desc, D_MEAS_IDX, (n + 1, 13)), m,
                                     me)
         _add_noise(me, _f64(desc, D_NOISE, (num, n + 1, NOISE_WIDTH))[e],
-                   _f64(desc, D_NOISE_AMPLITUDE, (3,)), n, m)
+                   _f64(desc, D_NOISE_AMPLITUDE, (num, 3))[e], n, m)
     coords = _f64(desc, D_COORDS, (num, 4, k))[e]
     model_params = _f64(desc, D_MODEL_PARAMS, (6, 3))
     q_meas, qd_meas, q_true = coords[0], coords[1], coords[2]
@@ -503,9 +503,8 @@ class StepKernel:
         meas_cfg = first.scenario.measurement
         self.ideal = first.ideal_sensing
         self.noise = np.zeros((num, self.n + 1, NOISE_WIDTH))
-        self.noise_amplitude = np.array(
-            [meas_cfg.position_noise_m, meas_cfg.velocity_noise_m_s,
-             np.deg2rad(meas_cfg.angle_noise_deg)])
+        self.noise_amplitude = np.tile([meas_cfg.position_noise_m, meas_cfg.velocity_noise_m_s,
+                                        np.deg2rad(meas_cfg.angle_noise_deg)], (num, 1))
         self.model_params = np.ascontiguousarray(first.kernel_model_params(), dtype=float)
         self.angle_mask = np.asarray(first.angle_mask, dtype=np.bool_).copy()
         w, widths = first.reward_weights, first.reward_widths

@@ -181,14 +181,20 @@ class CableSimulation:
         self._load_body = m.body("load").id
         # The built values that set_physical_scales scales (domain randomisation).
         self._built = {"body_mass": m.body_mass.copy(), "body_inertia": m.body_inertia.copy(),
-                       "actuator_gear": m.actuator_gear.copy()}
+                       "actuator_gear": m.actuator_gear.copy(),
+                       "actuator_dynprm": m.actuator_dynprm.copy(),
+                       "tendon_range": m.tendon_range.copy()}
 
     def set_physical_scales(self, payload_mass: float = 1.0,
-                            quad_mass: FloatArray | float = 1.0, thrust: float = 1.0) -> None:
-        """Scale this simulation's load mass and inertia, each quadrotor's mass and inertia
-        ((n,) or one scale), and every rotor's thrust and drag torque (actuator gear), all
-        relative to the built model; 1 restores it. The step kernel reads this copy's own
-        MjModel, so copies of a batch may differ.
+                            quad_mass: FloatArray | float = 1.0, thrust: float = 1.0,
+                            cable_length: float = 1.0, motor_time_constant: float = 1.0,
+                            ) -> None:
+        """Scale this simulation's physical parameters relative to the built model.
+
+        The load mass and inertia, each quadrotor's mass and inertia ((n,) or one scale),
+        every rotor's thrust and drag torque (actuator gear), every cable's length and the
+        rotors' lag time constant; the defaults restore the built model.
+        The step kernel reads this copy's own MjModel, so copies of a batch may differ.
         """
         m, built = self.model, self._built
         quad = np.broadcast_to(np.asarray(quad_mass, dtype=float), (self.n,))
@@ -198,6 +204,8 @@ class CableSimulation:
         m.body_mass[:] = built["body_mass"] * scale
         m.body_inertia[:] = built["body_inertia"] * scale[:, None]
         m.actuator_gear[:] = built["actuator_gear"] * thrust
+        m.tendon_range[:, 1] = built["tendon_range"][:, 1] * cable_length
+        m.actuator_dynprm[:, 0] = built["actuator_dynprm"][:, 0] * motor_time_constant
 
     # ------------------------------------------------------------------ state
     @property
