@@ -24,7 +24,8 @@ ROOT = Path(__file__).resolve().parents[1] / "training" / "policies"
 
 
 def main(argv: list[str]) -> None:
-    runs = [Path(a) for a in argv] or sorted(p for p in ROOT.iterdir() if (p / "eval.csv").exists())
+    runs = [Path(a) for a in argv] or sorted(
+        p for p in ROOT.iterdir() if (p / "eval.csv").exists())
     for run in runs:
         rows = read_learning_curve(run)
         print(f"\n{run.name}\n| steps (policy actions) | wall (min) | RMS load error (mm) | worst seed (mm) |"

@@ -80,7 +80,7 @@ def test_observation_is_scaled_bounded_and_has_the_integral_when_asked():
     plain = gym.make("multilift/ACTS-v0", action_level="velocity")
     integ = gym.make("multilift/ACTS-v0", action_level="velocity", integral_time_constant_s=1.0)
     assert integ.observation_space.shape[0] == plain.observation_space.shape[0] + 3
-    low, high = plain.observation_space.low, plain.observation_space.high
+    high = plain.observation_space.high
     assert np.isfinite(high[:3]).all() and np.isfinite(high[-9:]).all()  # errors, axes
     obs, _ = integ.reset(seed=1)
     np.testing.assert_array_equal(obs[-3:], 0.0)

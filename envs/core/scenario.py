@@ -158,9 +158,11 @@ class DisturbanceConfig(StrictModel):
 
 
 class RandomizationConfig(StrictModel):
-    """Physical parameters drawn per episode (uniform in [low, high]) from the env's own
-    generator, as scales of the configured values; the controllers' nominal model keeps
-    the configured ones (so this is model error that changes every episode).
+    """Physical parameters drawn per episode (uniform in [low, high]).
+
+    Drawn from the env's own generator, as scales of the configured values; the
+    controllers' nominal model keeps the configured ones (so this is model error that
+    changes every episode).
 
     Attributes:
         payload_mass_scale: Load mass and inertia.
