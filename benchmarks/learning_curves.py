@@ -28,8 +28,8 @@ def main(argv: list[str]) -> None:
         p for p in ROOT.iterdir() if (p / "eval.csv").exists())
     for run in runs:
         rows = read_learning_curve(run)
-        print(f"\n{run.name}\n| steps (policy actions) | wall (min) | RMS load error (mm) | worst seed (mm) |"
-              " crashed |\n|--:|--:|--:|--:|--:|")
+        print(f"\n{run.name}\n| steps (policy actions) | wall (min) | RMS load error (mm) |"
+              " worst seed (mm) | crashed |\n|--:|--:|--:|--:|--:|")
         for r in rows:
             print(f"| {r['timesteps']:,.0f} | {r['wall_time_s'] / 60:.1f} | "
                   f"{r['rms_position_error_m'] * 1000:.1f} | "
