@@ -1,0 +1,133 @@
+"""Configuration of the Flying Parallel Robot (FPR) prototype (seed, FPR part).
+
+The seed's prototype (Six et al., 2018) is a moving platform, three rigid legs attached
+to it by revolute joints, and a quadrotor on each leg's end by a spherical joint. The
+seed gives no dimensions; the defaults below are our documented choice, plausible for a
+prototype carried by three 1.05 kg quadrotors (the ACTS quadrotor of ``acts.yaml``):
+
+- platform: a 0.30 kg plate of radius 0.15 m (the attachment circle), inertia of a thin
+  disc, m r^2 / 4 = 1.7e-3 kg m^2 about x and y and m r^2 / 2 = 3.4e-3 kg m^2 about z;
+- legs: 0.60 m carbon tubes of 0.05 kg, a uniform rod: m l^2 / 12 = 1.5e-3 kg m^2 about
+  the two axes across it, and 1e-6 kg m^2 about its own axis (a 1 cm tube);
+- hinges at three attachment points 120 deg apart on the platform circle (azimuths 0,
+  120, 240 deg), each hinge axis tangent to the circle, so that a leg swings in the
+  vertical plane through the platform's centre. The leg angle is the elevation of the
+  leg above the platform plane (rad, positive up: the quadrotors fly above the platform);
+- joint limits 5 to 85 deg of elevation: at 0 deg a quadrotor's rotors would be level
+  with the platform, at 90 deg the three quadrotors would be 0.26 m apart, closer than two
+  hull radii (2 x 0.25 m); the home elevation is 45 deg, which puts the quadrotors
+  0.99 m apart.
+
+This module is a leaf: it imports nothing of the package but
+:class:`multilift.configs.schema.StrictModel`.
+"""
+
+from __future__ import annotations
+
+from pydantic import Field, model_validator
+
+from multilift.configs.schema import StrictModel
+
+Vec3 = tuple[float, float, float]
+
+
+def _check_inertia(name: str, inertia: Vec3) -> None:
+    """Principal moments must be positive and satisfy the triangle inequality."""
+    a, b, c = inertia
+    if min(a, b, c) <= 0:
+        raise ValueError(f"{name}: principal moments must be positive, got {inertia}")
+    if a + b < c or b + c < a or a + c < b:
+        raise ValueError(f"{name}: principal moments violate the triangle inequality: {inertia}")
+
+
+class FprPlatformConfig(StrictModel):
+    """The moving platform: a rigid body whose centre of mass is its frame's origin.
+
+    Attributes:
+        mass: Mass (kg).
+        inertia: Principal moments of inertia (kg m^2) about the platform's x, y, z.
+        radius: Radius of the circle of the leg attachment points (m).
+    """
+
+    mass: float = Field(0.30, gt=0)
+    inertia: Vec3 = (1.7e-3, 1.7e-3, 3.4e-3)
+    radius: float = Field(0.15, gt=0)
+
+    @model_validator(mode="after")
+    def _inertia(self) -> FprPlatformConfig:
+        _check_inertia("platform.inertia", self.inertia)
+        return self
+
+
+class FprLegConfig(StrictModel):
+    """One rigid leg: a uniform rod from its hinge (at the platform) to its quadrotor.
+
+    Attributes:
+        length: Distance from the hinge axis to the spherical joint (m).
+        mass: Mass (kg); the centre of mass is at mid-length.
+        inertia: Principal moments about the centre of mass (kg m^2): along the leg, then
+            the two axes across it (the hinge axis, and the third).
+        angle_min_deg: Lower joint limit, elevation above the platform plane (deg).
+        angle_max_deg: Upper joint limit (deg).
+        home_angle_deg: Elevation at the home configuration (deg).
+    """
+
+    length: float = Field(0.60, gt=0)
+    mass: float = Field(0.05, gt=0)
+    inertia: Vec3 = (1e-6, 1.5e-3, 1.5e-3)
+    angle_min_deg: float = Field(5.0, ge=-180, le=180)
+    angle_max_deg: float = Field(85.0, ge=-180, le=180)
+    home_angle_deg: float = 45.0
+
+    @model_validator(mode="after")
+    def _limits(self) -> FprLegConfig:
+        _check_inertia("leg.inertia", self.inertia)
+        if not self.angle_min_deg < self.angle_max_deg:
+            raise ValueError("leg: angle_min_deg must be below angle_max_deg")
+        if not self.angle_min_deg <= self.home_angle_deg <= self.angle_max_deg:
+            raise ValueError("leg: home_angle_deg must lie within the joint limits")
+        return self
+
+
+class FprQuadrotorConfig(StrictModel):
+    """A quadrotor as the FPR sees it: a rigid body on a spherical joint at its centre.
+
+    Attributes:
+        mass: Mass (kg), as in ``acts.yaml``.
+        inertia: Principal moments of inertia (kg m^2), as in ``acts.yaml``.
+        radius: Collision radius of the airframe (m).
+    """
+
+    mass: float = Field(1.05, gt=0)
+    inertia: Vec3 = (0.010, 0.010, 0.018)
+    radius: float = Field(0.25, gt=0)
+
+    @model_validator(mode="after")
+    def _inertia(self) -> FprQuadrotorConfig:
+        _check_inertia("quadrotor.inertia", self.inertia)
+        return self
+
+
+class FprConfig(StrictModel):
+    """The FPR prototype: platform, three legs and three quadrotors (seed, FPR part).
+
+    Attributes:
+        name: Model name.
+        platform: The moving platform.
+        leg: The three identical legs.
+        quadrotor: The three identical quadrotors.
+        attachment_azimuths_deg: Azimuths of the hinge points on the platform circle (deg,
+            about the platform's z from its x); each hinge axis is tangent to the circle.
+        home_position: Platform position at the home configuration (m, world).
+        gravity: Gravitational acceleration (m/s^2), along -z of the world.
+        rate_hz: Physics rate (Hz).
+    """
+
+    name: str = "fpr"
+    platform: FprPlatformConfig = FprPlatformConfig()
+    leg: FprLegConfig = FprLegConfig()
+    quadrotor: FprQuadrotorConfig = FprQuadrotorConfig()
+    attachment_azimuths_deg: Vec3 = (0.0, 120.0, 240.0)
+    home_position: Vec3 = (0.0, 0.0, 1.0)
+    gravity: float = Field(9.81, ge=0)
+    rate_hz: float = Field(600.0, gt=0)
