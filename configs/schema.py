@@ -132,7 +132,7 @@ class QuadrotorConfig(StrictModel):
             levels; 0 disables it.
     """
 
-    mass: float = Field(1.05, gt=0, le=QUADROTOR_MASS_MAX_KG)
+    mass: float = Field(1.05, ge=0.01, le=QUADROTOR_MASS_MAX_KG)
     inertia: Vec3 = (0.010, 0.010, 0.018)
     arm_length: float = Field(0.2, gt=0)
     max_thrust: float = Field(18.0, gt=0)
@@ -173,7 +173,7 @@ class LoadConfig(StrictModel):
     """
 
     type: Literal["point_mass", "rigid_body"] = "point_mass"
-    mass: float = Field(0.65, gt=0, le=LOAD_MASS_MAX_KG)
+    mass: float = Field(0.65, ge=0.001, le=LOAD_MASS_MAX_KG)
     inertia: Vec3 = (0.01, 0.01, 0.02)
     radius: float = Field(0.05, gt=0)
     thickness: float = Field(0.01, gt=0)
