@@ -339,11 +339,19 @@ def home_positions(cfg: SystemConfig) -> tuple[np.ndarray, np.ndarray, np.ndarra
     return load_pos + np.array(points) @ rot.T, load_pos, rot
 
 
+#: Ground clearance (m) a home must keep below the quadrotors and the load: episodes start
+#: perturbed around home (by default +-2 cm on the load and +-2 deg on the cable angles),
+#: and a start on the ground ends every episode at its first step.
+START_CLEARANCE_M = 0.05
+
+
 def check_start_geometry(cfg: SystemConfig) -> None:
     """Refuse a home that starts in contact or that the cables cannot hold.
 
-    At home: every quadrotor clears the ground (z > quadrotor.radius) and every other
-    quadrotor (centres >= 2 quadrotor.radius apart), the load clears the ground, every
+    At home: every quadrotor clears the ground (z > quadrotor.radius +
+    :data:`START_CLEARANCE_M`) and every other
+    quadrotor (centres >= 2 quadrotor.radius apart), the load clears the ground by
+    :data:`START_CLEARANCE_M`, every
     cable spans the distance from its quadrotor to its anchor (distance <= length), and no
     two cables leave one anchor point in the same direction (their quadrotors would sit
     on one line and the cables could not share the load).
@@ -378,10 +386,11 @@ def check_start_geometry(cfg: SystemConfig) -> None:
                 f"home: cables[{j}] (length {cable.length:.4g} m) cannot span the "
                 f"{span:.4g} m from quadrotor {cable.quadrotor} to its anchor")
     for i, pos in enumerate(quads):
-        if pos[2] <= radius:
+        if pos[2] <= radius + START_CLEARANCE_M:
             raise ValueError(
-                f"home: quadrotor {i} is at z = {pos[2]:.4g} m, at or below the ground "
-                f"(it must be above quadrotor.radius = {radius:.4g} m)")
+                f"home: quadrotor {i} is at z = {pos[2]:.4g} m, below the ground clearance "
+                f"(it must be above quadrotor.radius + {START_CLEARANCE_M} m = "
+                f"{radius + START_CLEARANCE_M:.4g} m)")
     for i, j in itertools.combinations(range(len(quads)), 2):
         dist = float(np.linalg.norm(quads[i] - quads[j]))
         if dist < 2.0 * radius:
@@ -393,9 +402,10 @@ def check_start_geometry(cfg: SystemConfig) -> None:
     half = ([load.radius] * 3 if load.type == "point_mass"
             else [load.radius, load.radius, load.thickness])
     lowest = load_pos[2] - float(np.abs(rot[2]) @ np.asarray(half))
-    if lowest <= 0.0:
-        raise ValueError(f"home: the load reaches z = {lowest:.4g} m, at or below the ground "
-                         "(raise home.load_position)")
+    if lowest <= START_CLEARANCE_M:
+        raise ValueError(f"home: the load reaches z = {lowest:.4g} m, within "
+                         f"{START_CLEARANCE_M} m of the ground, where the start perturbation "
+                         "touches it (raise home.load_position)")
 
 
 def _deep_merge(base: dict[str, Any], update: Mapping[str, Any]) -> dict[str, Any]:
