@@ -51,7 +51,7 @@ def _cmd_wrench(args: argparse.Namespace) -> int:
     from multilift.evaluation.wrench_report import wrench_report
 
     if args.plot:
-        from multilift.evaluation.runner import writable_folder
+        from multilift.evaluation.results_io import writable_folder
 
         writable_folder(args.out, "--out")
     report = wrench_report(args.system, mass=args.mass)

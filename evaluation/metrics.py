@@ -198,9 +198,9 @@ def planned_hinf_bounds(env: Any, step_s: float = 0.02) -> tuple[float, float, f
     The reference q_d(t), q_dot_d(t) is sampled every ``step_s`` over the task's
     duration; J and J_dot are the simulated system's (``env.true_model``), J_hat the
     controller's (``env.nominal_model``): see
-    :func:`multilift.controllers.hinf_tuning.trajectory_bounds`.
+    :func:`multilift.controllers.hinf_bounds.trajectory_bounds`.
     """
-    from multilift.controllers.hinf_tuning import trajectory_bounds
+    from multilift.controllers.hinf_bounds import trajectory_bounds
 
     times = np.arange(0.0, env.scenario.task.duration_s + 1e-9, step_s)
     refs = [env.trajectory(float(t)) for t in times]

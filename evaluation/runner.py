@@ -22,14 +22,8 @@ previous results as they were.
 
 from __future__ import annotations
 
-import csv
-import hashlib
 import json
-import os
-import pickle
-import tempfile
 from collections.abc import Sequence
-from dataclasses import dataclass
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -45,6 +39,15 @@ from multilift.envs.wrappers.residual import ResidualWrapper
 from multilift.evaluation.metrics import RunRecorder
 from multilift.evaluation.policies import SYSTEM_IDS, ControllerPolicy, Policy, PolicyRun
 from multilift.evaluation.provenance import git_revision, package_versions
+from multilift.evaluation.results_io import (
+    EpisodeResult,
+    RunJournal,
+    atomic_write,
+    json_default,
+    run_key,
+    writable_folder,
+    write_csv,
+)
 
 #: Analyses the runner asks each system's env for (they cost time, so envs skip them).
 DIAGNOSTICS = {
@@ -57,25 +60,6 @@ SUMMARY_METRICS = (
     "rms_angle_error_deg", "min_capacity_margin", "thrust_saturation_fraction",
     "min_tension_n", "hinf_ratio_max", "success",
 )
-
-
-@dataclass
-class EpisodeResult:
-    """One run: its identity, metrics and time series."""
-
-    system: str
-    controller: str
-    scenario: str
-    seed: int
-    metrics: dict[str, Any]
-    recorder: RunRecorder
-
-    def row(self) -> dict[str, Any]:
-        """The results.json entry."""
-        return {
-            "system": self.system, "controller": self.controller,
-            "scenario": self.scenario, "seed": self.seed, "metrics": self.metrics,
-        }
 
 
 def default_suite() -> dict[str, Any]:
@@ -331,7 +315,7 @@ def run_benchmark(
             res = run_policy_episode(run, scen, seed, frames=frames)
         else:
             res = run_episode(system, ctrl, scen, seed, frames=frames)
-        res.metrics = json.loads(json.dumps(res.metrics, default=_json_default))
+        res.metrics = json.loads(json.dumps(res.metrics, default=json_default))
         journal.add(key, res)
         results.append(res)
         if frames:
@@ -350,136 +334,13 @@ def run_benchmark(
         "versions": package_versions(),
         "git": git_revision(),
     }
-    _atomic_write(out / "results.json", json.dumps(doc, indent=2, default=_json_default))
-    _write_csv(out / "results.csv", results)
-    _atomic_write(out / "summary.md", summary_markdown(results, exp_results))
+    atomic_write(out / "results.json", json.dumps(doc, indent=2, default=json_default))
+    write_csv(out / "results.csv", results)
+    atomic_write(out / "summary.md", summary_markdown(results, exp_results))
     plots.plot_runs(results, out / "plots")
     if exp_results:
         plots.plot_experiments(exp_results, out / "plots")
     return doc
-
-
-def writable_folder(path: str | Path, flag: str) -> Path:
-    """``path`` as a folder that exists (created) and can be written, or a clear error.
-
-    Raises:
-        ValueError: naming ``flag`` and the path when it is a file, cannot be created or
-            cannot be written.
-    """
-    out = Path(path)
-    if out.exists() and not out.is_dir():
-        raise ValueError(f"{flag} {str(path)!r} is a file, not a folder")
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-        with tempfile.TemporaryFile(dir=out):
-            pass
-    except OSError as err:
-        raise ValueError(f"{flag} {str(path)!r} cannot be created or written: "
-                         f"{err.strerror or err}") from None
-    return out
-
-
-def run_key(system: str, controller: str, scenario: str | dict[str, Any],
-            seed: int) -> tuple[str, str, str, int]:
-    """Identity of one run in the journal: (system, controller, scenario, seed).
-
-    A scenario given as a dict is keyed by its canonical JSON.
-    """
-    scen = scenario if isinstance(scenario, str) else json.dumps(scenario, sort_keys=True)
-    return (system, controller, scen, int(seed))
-
-
-class RunJournal:
-    """The finished runs of a bench in ``out/runs.jsonl`` (one JSON line per run).
-
-    A run's time series is pickled to ``out/runs/<hash>.pkl`` (temporary file, fsync,
-    rename) before its line is appended and fsynced, so a line exists only for a run that
-    finished and whose series is on disk. Loading skips lines that do not parse (a write
-    cut off), lack a field or name a missing or unreadable series, and rewrites the
-    journal without them, so that later lines start on a line of their own.
-
-    Args:
-        out: The bench's output folder.
-        resume: Load the runs already journaled; otherwise start an empty journal.
-    """
-
-    def __init__(self, out: Path, resume: bool) -> None:
-        self.path = out / "runs.jsonl"
-        self.series = out / "runs"
-        self.finished: dict[tuple[str, str, str, int], EpisodeResult] = {}
-        lines: list[str] = []
-        if resume and self.path.is_file():
-            for line in self.path.read_text(encoding="utf-8").splitlines():
-                entry = self._load(line)
-                if entry is not None:
-                    self.finished[entry[0]] = entry[1]
-                    lines.append(line)
-        _atomic_write(self.path, "".join(f"{line}\n" for line in lines))
-
-    def _load(self, line: str) -> tuple[tuple[str, str, str, int], EpisodeResult] | None:
-        try:
-            entry = json.loads(line)
-            system, controller, scenario, seed = entry["key"]
-            row = entry["row"]
-            with open(self.series / entry["series"], "rb") as fh:
-                recorder = pickle.load(fh)
-            result = EpisodeResult(row["system"], row["controller"], row["scenario"],
-                                   int(row["seed"]), dict(row["metrics"]), recorder)
-        except Exception:  # noqa: BLE001  (any damage: the run is not taken as finished)
-            return None
-        if not isinstance(recorder, RunRecorder):
-            return None
-        return (str(system), str(controller), str(scenario), int(seed)), result
-
-    def add(self, key: tuple[str, str, str, int], result: EpisodeResult) -> None:
-        """Journal one finished run: its series first, then its line (both fsynced)."""
-        self.series.mkdir(exist_ok=True)
-        name = hashlib.sha1(json.dumps(key).encode()).hexdigest()[:20] + ".pkl"
-        _atomic_write_bytes(self.series / name, pickle.dumps(result.recorder))
-        line = json.dumps({"key": list(key), "row": result.row(), "series": name},
-                          default=_json_default)
-        with open(self.path, "a", encoding="utf-8") as fh:
-            fh.write(line + "\n")
-            fh.flush()
-            os.fsync(fh.fileno())
-        self.finished[key] = result
-
-
-def _atomic_write_bytes(path: Path, data: bytes) -> None:
-    """Write ``data`` to ``path`` through a temporary file (fsynced) and a rename."""
-    tmp = path.with_name(path.name + ".partial")
-    with open(tmp, "wb") as fh:
-        fh.write(data)
-        fh.flush()
-        os.fsync(fh.fileno())
-    os.replace(tmp, path)
-
-
-def _atomic_write(path: Path, text: str) -> None:
-    """Write ``text`` to ``path`` through a temporary file (fsynced) and a rename."""
-    _atomic_write_bytes(path, text.encode("utf-8"))
-
-
-def _json_default(obj: Any) -> Any:
-    if isinstance(obj, np.generic):
-        return obj.item()
-    if isinstance(obj, np.ndarray):
-        return obj.tolist()
-    raise TypeError(f"cannot serialise {type(obj)}")
-
-
-def _write_csv(path: Path, results: list[EpisodeResult]) -> None:
-    keys = list(dict.fromkeys(k for r in results for k in r.metrics))
-    tmp = path.with_name(path.name + ".partial")
-    with open(tmp, "w", newline="") as fh:
-        writer = csv.writer(fh)
-        writer.writerow(["system", "controller", "scenario", "seed", *keys])
-        for r in results:
-            writer.writerow([r.system, r.controller, r.scenario, r.seed,
-                             *[r.metrics.get(k) for k in keys]])
-        fh.flush()
-        os.fsync(fh.fileno())
-    os.replace(tmp, path)
 
 
 def _mean_std(values: list[Any]) -> str:

@@ -8,14 +8,13 @@ import numpy as np
 import pytest
 
 from multilift.configs.schema import load_system_config
+from multilift.controllers.hinf_bounds import trajectory_bounds, uncertainty_bounds
 from multilift.controllers.hinf_tuning import (
     InfeasibleBoundsError,
     certify_gain,
     gamma_is_certified,
     lmi_matrices,
-    trajectory_bounds,
     tune_hinf_gain,
-    uncertainty_bounds,
 )
 from multilift.envs.core.trajectories import quintic_blend
 from multilift.envs.models.flycrane import FlyCraneModel

@@ -13,6 +13,8 @@ import numpy as np
 from stable_baselines3.common.callbacks import BaseCallback
 from tqdm import tqdm
 
+from multilift.evaluation.results_io import atomic_write
+
 #: Columns of ``eval.csv``, the learning curve.
 EVAL_COLUMNS = ("timesteps", "wall_time_s", "rms_position_error_m", "max_rms_position_error_m",
                 "crash_fraction")
@@ -91,10 +93,8 @@ class TrainingMonitor(BaseCallback):
             tmp = self.ckpt_dir / "replay_buffer.partial.pkl"
             self.model.save_replay_buffer(tmp)
             tmp.replace(self.ckpt_dir / "replay_buffer.pkl")
-        state = self.ckpt_dir / "state.json.partial"
-        state.write_text(json.dumps({"timesteps": int(self.model.num_timesteps),
-                                     "wall_time_s": self.wall_s()}))
-        state.replace(self.ckpt_dir / "state.json")
+        atomic_write(self.ckpt_dir / "state.json", json.dumps(
+            {"timesteps": int(self.model.num_timesteps), "wall_time_s": self.wall_s()}))
 
     def evaluate(self, steps: int) -> dict[str, float]:
         """Fly the held-out seeds; log and append the learning curve's row."""

@@ -39,6 +39,7 @@ import yaml
 from pydantic import Field, ValidationError
 
 from multilift.configs.schema import StrictModel, validation_error_to_value_error
+from multilift.evaluation.results_io import atomic_write
 from multilift.training.multiagent import MultiAgentConfig, check_multi_agent
 from multilift.training.threads import ThreadPlan, apply_thread_plan, plan_threads
 
@@ -107,12 +108,6 @@ def _atomic_save(model: Any, path: Path) -> None:
     """Save an SB3 model to ``path`` through a temporary file and a rename."""
     tmp = path.with_name(path.stem + ".partial.zip")
     model.save(tmp)
-    os.replace(tmp, path)
-
-
-def _atomic_write(path: Path, text: str) -> None:
-    tmp = path.with_name(path.name + ".partial")
-    tmp.write_text(text)
     os.replace(tmp, path)
 
 
@@ -232,7 +227,7 @@ def train_from_config(path: str | Path, resume: bool = False, progress: bool = T
         wall = time.perf_counter() - start + monitor.previous_wall_s
         model_path = out / "model.zip"
         _atomic_save(model, model_path)
-        _atomic_write(out / RUN_RECORD, json.dumps(
+        atomic_write(out / RUN_RECORD, json.dumps(
             run_record(cfg, plan, int(model.num_timesteps), wall), indent=2))
     finally:
         vec.close()

@@ -9,7 +9,6 @@ rendering — lives here once.
 
 from __future__ import annotations
 
-import os
 from abc import abstractmethod
 from collections.abc import Mapping
 from typing import Any
@@ -21,107 +20,32 @@ from numpy.typing import NDArray
 from multilift.configs.schema import SystemConfig, load_system_config, with_cable_length
 from multilift.envs.core import step_kernel as sk
 from multilift.envs.core.action_map import ACTION_LEVELS, ActionMap
+from multilift.envs.core.arguments import (
+    check_bool,
+    check_choice,
+    check_number,
+    check_render_size,
+    check_weights,
+)
 from multilift.envs.core.faults import FaultSchedule
+from multilift.envs.core.randomization import draw_disturbance, draw_physical
 from multilift.envs.core.scenario import ScenarioConfig, load_scenario
+from multilift.envs.core.task_terms import (
+    DEFAULT_REWARD_WEIGHTS,
+    DEFAULT_REWARD_WIDTHS,
+    observation_scaling,
+    termination_reason,
+)
 from multilift.envs.core.trajectories import make_trajectory
 from multilift.envs.models.cable_system import CableSystemModel
 from multilift.envs.models.reference import Reference
 from multilift.envs.models.rotations import quats_to_rots
 from multilift.envs.sim import readout
+from multilift.envs.sim.builder import FIDELITIES
 from multilift.envs.sim.simulation import CableSimulation, ContactEvents
+from multilift.envs.sim.view import SceneView
 
 FloatArray = NDArray[np.float64]
-FIDELITIES = ("rigid_body", "ideal_thrust")
-
-#: Reward weights (they sum to 1, so the reward lies in [0, 1] and is 0 only on a crash):
-#: r = alive + position exp(-(e_p/w_p)^2) + position_coarse exp(-(e_p/w_pc)^2)
-#:     + angle exp(-(e_C/w_C)^2) + effort exp(-(|a|^2/n)/w_a)
-#:     + capacity_margin (1 - exp(-max(gamma, 0)/w_gamma))  (off by default; needs
-#:       ``compute_capacity_margin=True``).
-DEFAULT_REWARD_WEIGHTS = {"alive": 0.2, "position": 0.5, "position_coarse": 0.0, "angle": 0.2,
-                          "effort": 0.1, "capacity_margin": 0.0}
-#: Kernel widths of the reward terms: load position error (m, fine and coarse), norm of the
-#: coordinate-angle error (rad), mean squared normalised action per quadrotor, capacity
-#: margin (N).
-DEFAULT_REWARD_WIDTHS = {"position_m": 0.05, "position_coarse_m": 0.3, "angle_rad": 0.1,
-                         "effort": 0.5, "capacity_margin_n": 5.0}
-#: Observation scale of position errors (1/m): 10 maps 10 cm to 1.
-POSITION_ERROR_SCALE = 10.0
-#: Why an episode ended, from the kernel's flags (``info["termination"]``).
-CRASH_REASONS = ((sk.S_DIVERGED, "diverged"), (sk.S_QUAD_QUAD, "crash:quad_quad"),
-                 (sk.S_QUAD_GROUND, "crash:quad_ground"), (sk.S_LOAD_GROUND, "crash:load_ground"),
-                 (sk.S_TOO_FAR, "tracking_error"))
-
-
-def termination_reason(scalars: Any) -> str | None:
-    """Why a step ended its episode, from one row of the kernel's ``scalars``.
-
-    ``crash:<contact>``, ``diverged``, ``tracking_error`` or ``time_limit``; ``None`` while
-    the episode goes on.
-    """
-    if scalars[sk.S_CRASHED] > 0:
-        for column, reason in CRASH_REASONS:
-            if scalars[column] > 0:
-                return reason
-    return "time_limit" if scalars[sk.S_TRUNCATED] > 0 else None
-
-
-def _positive_weights(given: Mapping[str, Any] | None, defaults: dict[str, float], name: str,
-                      allow_zero: bool) -> dict[str, float]:
-    """Merge ``given`` over ``defaults``, checking keys and values (finite, >= 0 or > 0)."""
-    if given is not None and not isinstance(given, Mapping):
-        raise TypeError(f"{name} must be a dict with keys {list(defaults)}, got {given!r}")
-    out = dict(defaults)
-    for key, value in (given or {}).items():
-        if key not in defaults:
-            raise ValueError(f"{name} key {key!r} unknown; allowed {list(defaults)}")
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or not np.isfinite(
-                value) or value < 0 or (value == 0 and not allow_zero):
-            bound = ">= 0" if allow_zero else "> 0"
-            raise ValueError(f"{name}[{key!r}]={value!r} must be a finite number {bound}")
-        out[key] = float(value)
-    return out
-
-
-def _check_number(name: str, value: Any, allow_none: bool = True,
-                  positive: bool = True) -> float | None:
-    """``value`` as a float: a finite real number (not a bool, not a string), > 0 if asked.
-
-    Raises:
-        TypeError: for a value that is not a real number, naming the argument.
-        ValueError: for a non-finite or non-positive number, naming the argument.
-    """
-    if value is None and allow_none:
-        return None
-    what = "a finite number" + (" > 0" if positive else "") + (" or None" if allow_none else "")
-    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer,
-                                                                      np.floating)):
-        raise TypeError(f"{name}={value!r} must be {what}, got {type(value).__name__}")
-    if not np.isfinite(value) or (positive and value <= 0):
-        raise ValueError(f"{name}={value!r} must be {what}")
-    return float(value)
-
-
-def _check_choice(name: str, value: Any, allowed: tuple[str, ...] | list[str],
-                  allow_none: bool = False) -> None:
-    """Refuse a value that is not one of ``allowed`` (strings), naming the argument."""
-    if value is None and allow_none:
-        return
-    if not isinstance(value, str) or value not in allowed:
-        extra = " or None" if allow_none else ""
-        raise ValueError(f"{name}={value!r} must be one of {list(allowed)}{extra}")
-
-
-def _check_render_size(value: Any, limit: tuple[int, int]) -> tuple[int, int]:
-    """``render_size`` as (height, width): two positive ints within the offscreen buffer."""
-    ok = (isinstance(value, (tuple, list)) and len(value) == 2
-          and all(isinstance(v, (int, np.integer)) and not isinstance(v, (bool, np.bool_))
-                  for v in value))
-    if not ok or not (0 < value[0] <= limit[0] and 0 < value[1] <= limit[1]):
-        raise ValueError(f"render_size={value!r} must be (height, width): two ints in "
-                         f"1..{limit[0]} and 1..{limit[1]} (the offscreen buffer)")
-    return int(value[0]), int(value[1])
-
 
 def trim_quaternion(direction: FloatArray) -> FloatArray:
     """Quaternion (w x y z) with zero yaw whose body z axis points along ``direction``."""
@@ -173,12 +97,12 @@ class CableTeamEnv(gym.Env):
         render_size: tuple[int, int] = (480, 640),
     ) -> None:
         super().__init__()
-        _check_choice("fidelity", fidelity, FIDELITIES)
-        _check_choice("render_mode", render_mode, self.metadata["render_modes"], allow_none=True)
-        _check_choice("action_level", action_level, tuple(ACTION_LEVELS), allow_none=True)
-        control_rate_hz = _check_number("control_rate_hz", control_rate_hz)
-        payload_mass = _check_number("payload_mass", payload_mass)
-        cable_length = _check_number("cable_length", cable_length)
+        check_choice("fidelity", fidelity, FIDELITIES)
+        check_choice("render_mode", render_mode, self.metadata["render_modes"], allow_none=True)
+        check_choice("action_level", action_level, tuple(ACTION_LEVELS), allow_none=True)
+        control_rate_hz = check_number("control_rate_hz", control_rate_hz)
+        payload_mass = check_number("payload_mass", payload_mass)
+        cable_length = check_number("cable_length", cable_length)
         self.scenario = load_scenario(scenario, self.system)
         cfg = load_system_config(self.system, config)
         mass = payload_mass if payload_mass is not None else self.scenario.payload_mass
@@ -194,24 +118,16 @@ class CableTeamEnv(gym.Env):
         rate = control_rate_hz if control_rate_hz is not None else self.scenario.control_rate_hz
         self.action_level = action_level or self.default_action_level
         self.fidelity = fidelity
-        self._reward_weights = _positive_weights(reward_weights, DEFAULT_REWARD_WEIGHTS,
+        self._reward_weights = check_weights(reward_weights, DEFAULT_REWARD_WEIGHTS,
                                                  "reward_weights", allow_zero=True)
-        self._reward_widths = _positive_weights(reward_widths, DEFAULT_REWARD_WIDTHS,
+        self._reward_widths = check_weights(reward_widths, DEFAULT_REWARD_WIDTHS,
                                                 "reward_widths", allow_zero=False)
-        if integral_time_constant_s is not None and (
-                isinstance(integral_time_constant_s, bool)
-                or not isinstance(integral_time_constant_s, (int, float))
-                or not np.isfinite(integral_time_constant_s) or integral_time_constant_s <= 0):
-            raise ValueError(f"integral_time_constant_s={integral_time_constant_s!r} must be "
-                             "None or a positive number of seconds")
-        self.integral_time_constant_s = (None if integral_time_constant_s is None
-                                         else float(integral_time_constant_s))
-        if not isinstance(compute_capacity_margin, (bool, np.bool_)):
-            raise TypeError(f"compute_capacity_margin={compute_capacity_margin!r} must be a bool")
-        self.compute_capacity_margin = bool(compute_capacity_margin)
-        if not isinstance(observe_capacity_margin, (bool, np.bool_)):
-            raise TypeError(f"observe_capacity_margin={observe_capacity_margin!r} must be a bool")
-        self.observe_capacity_margin = bool(observe_capacity_margin)
+        self.integral_time_constant_s = check_number("integral_time_constant_s",
+                                                     integral_time_constant_s)
+        self.compute_capacity_margin = check_bool("compute_capacity_margin",
+                                                  compute_capacity_margin)
+        self.observe_capacity_margin = check_bool("observe_capacity_margin",
+                                                  observe_capacity_margin)
         self._check_margin_options()
         self.max_tracking_error = self.scenario.task.max_position_error_m
         self.home = self._home_coordinates(cfg)
@@ -232,10 +148,9 @@ class CableTeamEnv(gym.Env):
         self.observation_space = gym.spaces.Box(low.astype(np.float32), high.astype(np.float32),
                                                 dtype=np.float32)
         self.render_mode = render_mode
-        self._render_size = _check_render_size(render_size, (
+        self._render_size = check_render_size(render_size, (
             int(self.sim.model.vis.global_.offheight), int(self.sim.model.vis.global_.offwidth)))
-        self._renderer: Any = None
-        self._viewer: Any = None
+        self._view = SceneView(self.sim, render_mode, self._render_size)
         self._disturbance_on = False
         self.faults = FaultSchedule(self)  # agent faults of the scenario (motor gears)
         self._constant_reference = bool(getattr(self.trajectory, "constant", False))
@@ -280,32 +195,12 @@ class CableTeamEnv(gym.Env):
     def observation_scaling(self) -> tuple[FloatArray, FloatArray, FloatArray]:
         """Per-entry scale of the observation and its bounds (low, high), after scaling.
 
-        Position errors are scaled by :data:`POSITION_ERROR_SCALE` and bounded by the
-        termination distance (twice, for measurement noise), angle errors (rad) by pi,
-        quadrotor positions relative to the load by the longest cable plus anchor radius
-        (bounded by 1.5: taut cables stretch a little), thrust axes by 1; rates and the
-        reference acceleration are in SI units, unbounded.
+        See :func:`multilift.envs.core.task_terms.observation_scaling`.
         """
-        k, n = self.angle_mask.size, self.config.n_quadrotors
-        reach = max(c.length + float(np.linalg.norm(c.anchor)) for c in self.config.cables)
-        pos_bound = 2.0 * self.max_tracking_error * POSITION_ERROR_SCALE
-        err_scale = np.where(self.angle_mask, 1.0, POSITION_ERROR_SCALE)
-        err_bound = np.where(self.angle_mask, np.pi, pos_bound)
-        inf_k, inf_n = np.full(k, np.inf), np.full(3 * n, np.inf)
-        scale = [err_scale, np.ones(2 * k), np.full(3 * n, 1.0 / reach), np.ones(3 * n + 3)]
-        bound = [err_bound, inf_k, inf_k, np.full(3 * n, 1.5), inf_n, np.full(3, np.inf)]
-        if self.fidelity == "rigid_body":
-            scale.append(np.ones(3 * n))
-            bound.append(np.ones(3 * n))
-        if self.integral_time_constant_s is not None:
-            scale.append(np.full(3, POSITION_ERROR_SCALE))
-            bound.append(np.full(3, pos_bound))
-        if self.observe_capacity_margin:  # gamma and the m cable tensions, over f_bar
-            f_bar = float(self.config.quadrotor.max_thrust)
-            scale.append(np.full(self.truth.m + 1, 1.0 / f_bar))
-            bound.append(np.concatenate([[float(n)], np.full(self.truth.m, np.inf)]))
-        high = np.concatenate(bound)
-        return np.concatenate(scale), -high, high
+        return observation_scaling(
+            self.angle_mask, self.config, self.fidelity, self.max_tracking_error,
+            integral=self.integral_time_constant_s is not None,
+            capacity_margin=self.observe_capacity_margin)
 
     def __getstate__(self) -> dict[str, Any]:
         """Pickle and deep-copy without the step kernel (it holds raw addresses)."""
@@ -407,7 +302,7 @@ class CableTeamEnv(gym.Env):
                        rotor_thrusts=np.linalg.norm(thrust, axis=1) / 4.0,
                        external_forces=np.array([0.0, 0.0, weight]) - thrust)
         self._disturbance_on = False
-        self._episode_disturbance = self._draw_disturbance()
+        self._episode_disturbance = draw_disturbance(self.scenario.disturbance, self.np_random)
         self.faults.reset()
         self._ended = False
         kern, e = self._kernel, self._k
@@ -500,20 +395,6 @@ class CableTeamEnv(gym.Env):
         return (kern.obs[e].copy(), scalars[sk.S_REWARD], scalars[sk.S_CRASHED] > 0,
                 scalars[sk.S_TRUNCATED] > 0, info)
 
-    def _draw_disturbance(self) -> tuple[float, FloatArray, FloatArray, FloatArray]:
-        """This episode's disturbance: onset (s), low-level, quadrotor and load forces (N)."""
-        dist = self.scenario.disturbance
-        rnd = dist.random
-        if rnd is None:
-            return (dist.start_time_s, np.asarray(dist.low_level_force_n, dtype=float),
-                    np.asarray(dist.quad_force_n, dtype=float),
-                    np.asarray(dist.load_force_n, dtype=float))
-        rng = self.np_random
-        start = float(rng.uniform(*rnd.start_time_s))
-        forces = [rng.uniform(-bound, bound, 3) for bound in (
-            rnd.low_level_force_max_n, rnd.quad_force_max_n, rnd.load_force_max_n)]
-        return start, forces[0], forces[1], forces[2]
-
     def _draw_physical_scales(self) -> SystemConfig:
         """Draw this episode's physical parameters (``scenario.randomization``).
 
@@ -524,37 +405,32 @@ class CableTeamEnv(gym.Env):
         rnd = self.scenario.randomization
         if not rnd.active:
             return self.config
-        rng = self.np_random
-        length = float(rng.uniform(*rnd.cable_length_scale))
+        draw = draw_physical(rnd, self.np_random, self.truth.n)
         self.sim.set_physical_scales(
-            payload_mass=float(rng.uniform(*rnd.payload_mass_scale)),
-            quad_mass=rng.uniform(*rnd.quad_mass_scale, self.truth.n),
-            thrust=float(rng.uniform(*rnd.thrust_scale)), cable_length=length,
-            motor_time_constant=float(rng.uniform(*rnd.motor_time_constant_scale)))
-        kern = self._kernel
-        kern.noise_amplitude[self._k] = self._noise_amplitude * float(
-            rng.uniform(*rnd.noise_scale))
-        if length == 1.0:
+            payload_mass=draw.payload_mass, quad_mass=draw.quad_mass, thrust=draw.thrust,
+            cable_length=draw.cable_length, motor_time_constant=draw.motor_time_constant)
+        self._kernel.noise_amplitude[self._k] = self._noise_amplitude * draw.noise
+        if draw.cable_length == 1.0:
             return self.config
         data = self.config.model_dump()
         for cable in data["cables"]:
-            cable["length"] *= length
+            cable["length"] *= draw.cable_length
         return SystemConfig.model_validate(data)
 
     def _apply_disturbances(self) -> None:
-        start, low_level, quad, load = self._episode_disturbance
-        if self._disturbance_on or self.sim.data.time < start - 1e-12:
+        dist = self._episode_disturbance
+        if self._disturbance_on or self.sim.data.time < dist.start_time_s - 1e-12:
             return
-        self.sim.bias_force[:] = low_level
-        self.sim.set_external_forces(np.tile(quad, (self.truth.n, 1)), load)
+        self.sim.bias_force[:] = dist.low_level_force_n
+        self.sim.set_external_forces(np.tile(dist.quad_force_n, (self.truth.n, 1)),
+                                     dist.load_force_n)
         self._disturbance_on = True
 
     @property
     def episode_disturbance(self) -> dict[str, Any]:
         """The disturbance of the present episode (drawn at reset where randomised)."""
-        start, low_level, quad, load = self._episode_disturbance
-        return {"start_time_s": start, "low_level_force_n": low_level.copy(),
-                "quad_force_n": quad.copy(), "load_force_n": load.copy()}
+        return {key: value.copy() if isinstance(value, np.ndarray) else value
+                for key, value in self._episode_disturbance._asdict().items()}
 
     # ------------------------------------------------------------------ info
     def tracking_errors(self) -> dict[str, float]:
@@ -627,29 +503,8 @@ class CableTeamEnv(gym.Env):
     # ------------------------------------------------------------------ rendering
     def render(self) -> np.ndarray | None:
         """Render a frame (``rgb_array``) or update the viewer (``human``)."""
-        if self.render_mode == "rgb_array":
-            if self._renderer is None:
-                from multilift.envs.sim.gl import offscreen_renderer
-
-                height, width = self._render_size
-                self._renderer = offscreen_renderer(self.sim.model, height, width)
-            self._renderer.update_scene(self.sim.data, camera="track")
-            return self._renderer.render()
-        if self.render_mode == "human":
-            if self._viewer is None:
-                if not os.environ.get("DISPLAY"):
-                    raise RuntimeError("render_mode='human' needs a display; use 'rgb_array'")
-                import mujoco.viewer
-
-                self._viewer = mujoco.viewer.launch_passive(self.sim.model, self.sim.data)
-            self._viewer.sync()
-        return None
+        return self._view.render()
 
     def close(self) -> None:
         """Release the renderer and viewer."""
-        if self._renderer is not None:
-            self._renderer.close()
-            self._renderer = None
-        if self._viewer is not None:
-            self._viewer.close()
-            self._viewer = None
+        self._view.close()

@@ -30,7 +30,8 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from multilift.envs.core import step_kernel as sk
-from multilift.envs.core.base_env import CableTeamEnv, termination_reason
+from multilift.envs.core.base_env import CableTeamEnv
+from multilift.envs.core.task_terms import termination_reason
 
 
 class CableTeamVectorEnv(VectorEnv):
