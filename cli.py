@@ -35,7 +35,7 @@ def _cmd_bench(args: argparse.Namespace) -> int:
         out_dir=args.out, systems=args.systems, controllers=args.controllers,
         scenarios=args.scenarios, seeds=seeds, policy_path=args.policy,
         video=args.video, experiments=False if args.no_experiments else None,
-        resume=args.resume,
+        resume=args.resume, ray_address=args.ray,
     )
     from pathlib import Path
 
@@ -120,6 +120,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--resume", action="store_true",
                    help="reuse the runs an interrupted bench in --out finished (runs.jsonl) "
                         "and fly only the others")
+    p.add_argument("--ray", nargs="?", const="local", metavar="ADDRESS",
+                   help="fly the runs as Ray tasks: on a local Ray instance, or on the "
+                        "cluster at ADDRESS (auto, HOST:PORT, ray://HOST:PORT); needs "
+                        "multilift[distributed]")
     p.set_defaults(func=_cmd_bench)
 
     p = sub.add_parser("wrench", help="capacity margin over a configuration sweep")

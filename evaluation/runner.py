@@ -15,6 +15,10 @@ output folder:
   keyed by (system, controller, scenario, seed), and flies only the others; a line that
   is cut off or whose time series is missing counts as not finished.
 
+``ray_address`` (``multilift bench --ray [ADDRESS]``) flies the runs as Ray tasks
+(:mod:`multilift.evaluation.ray_bench`), on a local instance or a cluster; the files and
+their numbers are the same, and the journal is written as each task finishes.
+
 Each output file is written to a temporary file and renamed over the old one, only after
 every run has finished: a bench that fails, is interrupted or selects nothing leaves the
 previous results as they were.
@@ -159,6 +163,34 @@ def run_policy_episode(run: PolicyRun, scenario: str | dict[str, Any] | None, se
     return EpisodeResult(run.system, run.name, name, seed, rec.metrics(), rec)
 
 
+#: One benchmark run: (system, baseline or None for the policy, scenario, seed).
+Job = tuple[str, str | None, str | dict[str, Any], int]
+
+
+def fly_job(job: Job, run: PolicyRun | None, video: bool
+            ) -> tuple[EpisodeResult, list[np.ndarray] | None]:
+    """Fly one run of the benchmark and measure it (here, or inside a Ray task).
+
+    Args:
+        job: (system, controller, scenario, seed); controller ``None`` flies ``run``.
+        run: The trained policy of the bench, if any.
+        video: Also return its rendered frames.
+
+    Returns:
+        The result (metrics as plain JSON values) and the frames (``None`` without video).
+    """
+    system, ctrl, scen, seed = job
+    frames: list[np.ndarray] | None = [] if video else None
+    if ctrl is None:
+        if run is None:
+            raise ValueError("a policy run needs the policy (--policy)")
+        res = run_policy_episode(run, scen, seed, frames=frames)
+    else:
+        res = run_episode(system, ctrl, scen, seed, frames=frames)
+    res.metrics = json.loads(json.dumps(res.metrics, default=json_default))
+    return res, frames
+
+
 def _check_names(suite: dict[str, Any], systems: Sequence[str] | None,
                  controllers: Sequence[str] | None, scenarios: Sequence[str] | None) -> None:
     """Refuse unknown system, controller and scenario names, listing the known ones."""
@@ -244,6 +276,7 @@ def run_benchmark(
     experiments: bool | None = None,
     progress: bool = True,
     resume: bool = False,
+    ray_address: str | None = None,
 ) -> dict[str, Any]:
     """Run the suite and write results.json, results.csv, summary.md and plots.
 
@@ -264,6 +297,10 @@ def run_benchmark(
         resume: Reuse the runs that ``runs.jsonl`` in ``out_dir`` says finished (an
             interrupted bench) and fly only the others; without it the journal starts
             afresh. Runs that record a video are flown again.
+        ray_address: Fly the runs as Ray tasks (``multilift bench --ray``): ``"local"``
+            starts a local Ray instance, anything else is a cluster address (``auto``,
+            ``HOST:PORT``, ``ray://HOST:PORT``); ``None`` flies them here, one by one.
+            Both write the same files with the same numbers; the experiments run here.
 
     Raises:
         ValueError: for unknown names, a bad policy or an output folder that is a file or
@@ -291,7 +328,7 @@ def run_benchmark(
         plan_scenarios = list(scenarios) if scenarios else [run.scenario]
         systems = [run.system]
     plan = plan_runs(suite, systems, controllers, plan_scenarios)
-    jobs: list[tuple[str, str | None, str | dict[str, Any], int]] = [
+    jobs: list[Job] = [
         (s, c, sc, seed) for (s, c, sc) in plan for seed in seed_list]
     if run is not None:
         jobs += [(run.system, None, sc, seed) for sc in plan_scenarios or () for seed in seed_list]
@@ -302,31 +339,37 @@ def run_benchmark(
         raise ValueError("nothing to run: the filters select no (controller, scenario) pair")
     out = writable_folder(out_dir, "--out")
     journal = RunJournal(out, resume=resume)
-    results: list[EpisodeResult] = []
-    for system, ctrl, scen, seed in tqdm(jobs, desc="bench", disable=not progress):
-        key = run_key(system, ctrl if ctrl is not None else run.name if run else "", scen, seed)
-        frames: list[np.ndarray] | None = [] if video and seed == seed_list[0] else None
-        done = journal.finished.get(key)
-        if done is not None and frames is None:
-            results.append(done)
-            continue
-        if ctrl is None:
-            assert run is not None
-            res = run_policy_episode(run, scen, seed, frames=frames)
-        else:
-            res = run_episode(system, ctrl, scen, seed, frames=frames)
-        res.metrics = json.loads(json.dumps(res.metrics, default=json_default))
-        journal.add(key, res)
-        results.append(res)
-        if frames:
-            plots.write_video(frames, out / "videos", res)
+    name = run.name if run is not None else ""
+    keys = [run_key(s, c if c is not None else name, sc, seed) for s, c, sc, seed in jobs]
+    videos = [video and seed == seed_list[0] for *_, seed in jobs]
+    # A journaled run is reused unless it must record a video.
+    results: list[EpisodeResult | None] = [
+        None if v else journal.finished.get(k) for k, v in zip(keys, videos, strict=True)]
+    pending = [i for i, r in enumerate(results) if r is None]
+    if ray_address is None:
+        finished = ((i, *fly_job(jobs[i], run, videos[i])) for i in pending)
+    else:
+        from multilift.evaluation.ray_bench import ray_runs
+
+        finished = ray_runs([(jobs[i], videos[i]) for i in pending], policy_path,
+                            ray_address, indices=pending)
+    with tqdm(total=len(jobs), initial=len(jobs) - len(pending), desc="bench",
+              disable=not progress) as bar:
+        for i, res, frames in finished:
+            journal.add(keys[i], res)
+            results[i] = res
+            if frames:
+                plots.write_video(frames, out / "videos", res)
+            bar.update()
+    done = [r for r in results if r is not None]
+    assert len(done) == len(jobs)
     exp_results = (
         exp.run_experiments(suite.get("experiments", []), systems, progress)
         if run_experiments else {}
     )
     doc = {
         "schema": 1,
-        "runs": [r.row() for r in results],
+        "runs": [r.row() for r in done],
         "experiments": exp_results,
         "config": {"suite": suite, "seeds": seed_list, "policy": policy_path,
                    "policy_record": None if run is None else {
@@ -335,9 +378,9 @@ def run_benchmark(
         "git": git_revision(),
     }
     atomic_write(out / "results.json", json.dumps(doc, indent=2, default=json_default))
-    write_csv(out / "results.csv", results)
-    atomic_write(out / "summary.md", summary_markdown(results, exp_results))
-    plots.plot_runs(results, out / "plots")
+    write_csv(out / "results.csv", done)
+    atomic_write(out / "summary.md", summary_markdown(done, exp_results))
+    plots.plot_runs(done, out / "plots")
     if exp_results:
         plots.plot_experiments(exp_results, out / "plots")
     return doc

@@ -154,13 +154,37 @@ def test_the_checker_catches_a_violation(monkeypatch):
     assert any(c.endswith("-> mujoco") for c in bad)
 
 
-def test_import_multilift_loads_neither_mujoco_nor_torch():
-    code = ("import sys, multilift, gymnasium; gymnasium.spec('multilift/ACTS-v0'); "
-            "print(sorted(m for m in ('mujoco', 'torch', 'numba', 'stable_baselines3') "
-            "if m in sys.modules))")
+#: The only modules that may import Ray (the optional extra ``[distributed]``).
+RAY_MODULES = ("multilift.evaluation.ray_session", "multilift.evaluation.rllib_policy",
+               "multilift.training.rllib", "multilift.training.rllib_env",
+               "multilift.training.sweep")
+
+
+def test_ray_is_imported_only_by_the_distributed_modules():
+    bad = sorted(f"{name} -> {target}" for name in MODULES if name not in RAY_MODULES
+                 for target in direct_imports(name) if target == "ray"
+                 or target.startswith("ray."))
+    assert bad == []
+    assert "ray" in direct_imports("multilift.evaluation.ray_session")
+
+
+def _loaded_after(code: str) -> str:
+    """The heavy modules loaded in a fresh process after running ``code``."""
+    code += ("; import sys; print(sorted(m for m in ('mujoco', 'torch', 'numba', "
+             "'stable_baselines3', 'ray') if m in sys.modules))")
     env = dict(os.environ, PYTHONPATH=os.pathsep.join(
         [str(ROOT.parent)] + [p for p in os.environ.get("PYTHONPATH", "").split(os.pathsep) if p]))
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          env=env, check=True, cwd=ROOT.parent)
-    loaded = out.stdout.strip().splitlines()[-1]
-    assert "mujoco" not in loaded and "torch" not in loaded, loaded
+    return out.stdout.strip().splitlines()[-1]
+
+
+def test_import_multilift_loads_neither_mujoco_nor_torch_nor_ray():
+    loaded = _loaded_after("import multilift, gymnasium; gymnasium.spec('multilift/ACTS-v0')")
+    assert "mujoco" not in loaded and "torch" not in loaded and "ray" not in loaded, loaded
+
+
+def test_the_cli_and_the_bench_load_ray_only_when_asked():
+    loaded = _loaded_after("import multilift.cli, multilift.evaluation.runner, "
+                           "multilift.evaluation.ray_bench; multilift.cli.build_parser()")
+    assert "ray" not in loaded, loaded

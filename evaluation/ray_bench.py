@@ -1,0 +1,76 @@
+"""The benchmark's runs as Ray tasks (``multilift bench --ray [ADDRESS]``).
+
+Each run (system, controller, scenario, seed) is one Ray task of one CPU that calls the
+same :func:`~multilift.evaluation.runner.fly_job` as the local runner, so a run's numbers
+do not depend on where it flew. :func:`ray_runs` yields the runs as their tasks finish;
+the runner journals each at once (``runs.jsonl``, so ``--resume`` works after an
+interruption) and writes the files in the plan's order, as the local runner does.
+
+On a cluster every node needs multilift installed (the same version), and a ``--policy``
+path must be readable on every node (a shared file system).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterator, Sequence
+from functools import cache
+from typing import Any
+
+import numpy as np
+
+from multilift.evaluation.ray_session import ray_session
+from multilift.evaluation.results_io import EpisodeResult
+
+
+@cache
+def _policy_run(path: str) -> Any:
+    """The trained policy of a bench, loaded once per worker process."""
+    from multilift.evaluation.policies import load_policy_run
+
+    return load_policy_run(path)
+
+
+def _fly(job: Any, policy_path: str | None,
+         video: bool) -> tuple[EpisodeResult, list[np.ndarray] | None]:
+    """The body of a Ray task: one run, flown in the worker."""
+    from multilift.evaluation.runner import fly_job
+
+    run = _policy_run(policy_path) if policy_path is not None and job[1] is None else None
+    return fly_job(job, run, video)
+
+
+def ray_runs(jobs: Sequence[tuple[Any, bool]], policy_path: str | None, address: str,
+             indices: Sequence[int] | None = None,
+             num_cpus: int | None = None,
+             ) -> Iterator[tuple[int, EpisodeResult, list[np.ndarray] | None]]:
+    """Fly runs as Ray tasks; yield ``(index, result, frames)`` as each task finishes.
+
+    Args:
+        jobs: ``(job, video)`` pairs, a job being (system, controller, scenario, seed).
+        policy_path: The bench's ``--policy`` (loaded in each worker), or ``None``.
+        address: ``"local"`` or a cluster address (:func:`ray_session`).
+        indices: The index yielded for each job (default: its position).
+        num_cpus: CPUs of a local instance (default: every core).
+
+    Raises:
+        RuntimeError: if a task failed (its error is chained) or Ray is unreachable.
+    """
+    index = list(range(len(jobs))) if indices is None else list(indices)
+    if not jobs:
+        return
+    with ray_session(address, num_cpus) as ray:
+        task = ray.remote(num_cpus=1)(_fly)
+        refs = {task.remote(job, policy_path, video): (i, job)
+                for i, (job, video) in zip(index, jobs, strict=True)}
+        try:
+            while refs:
+                ready, _ = ray.wait(list(refs), num_returns=1)
+                i, job = refs.pop(ready[0])
+                try:
+                    result, frames = ray.get(ready[0])
+                except ray.exceptions.RayTaskError as err:
+                    raise RuntimeError(f"run {job} failed on Ray: {err.cause!r}") from err
+                yield i, result, frames
+        finally:
+            for ref in refs:  # interrupted or failed: drop the runs not yet finished
+                ray.cancel(ref)
