@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import csv
 import json
 import time
 from collections.abc import Callable
@@ -14,10 +13,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 from tqdm import tqdm
 
 from multilift.evaluation.results_io import atomic_write
-
-#: Columns of ``eval.csv``, the learning curve.
-EVAL_COLUMNS = ("timesteps", "wall_time_s", "rms_position_error_m", "max_rms_position_error_m",
-                "crash_fraction")
+from multilift.training import learning_curve
 
 
 class TrainingMonitor(BaseCallback):
@@ -101,39 +97,23 @@ class TrainingMonitor(BaseCallback):
         import gymnasium as gym
 
         from multilift.envs.wrappers.residual import ResidualWrapper
-        from multilift.evaluation.runner import fly_episode
 
-        rms, crashes = [], 0
-        env: Any
-        for seed in self.cfg.eval_seeds:
-            policy: Any = self.model
-            if getattr(self.cfg, "multi_agent", None) is not None:
-                from multilift.training.multiagent import eval_env_and_policy
-
-                env, policy = eval_env_and_policy(self.cfg, self.model)
-            else:
-                env = gym.make(self.cfg.env_id, **self.cfg.env_kwargs)
+        def make_env() -> Any:
+            env = gym.make(self.cfg.env_id, **self.cfg.env_kwargs)
             if self.cfg.residual is not None:
                 env = ResidualWrapper(env, **self.cfg.residual.model_dump())
-            rec = fly_episode(env, policy, seed)
-            metrics = rec.metrics()
-            rms.append(metrics["rms_position_error_m"])
-            crashes += bool(metrics["crashed"])
-        row = {"timesteps": steps, "wall_time_s": self.wall_s(),
-               "rms_position_error_m": float(np.mean(rms)),
-               "max_rms_position_error_m": float(np.max(rms)),
-               "crash_fraction": crashes / max(1, len(self.cfg.eval_seeds))}
-        new = not self.eval_path.exists()
-        with open(self.eval_path, "a", newline="") as fh:
-            writer = csv.DictWriter(fh, fieldnames=EVAL_COLUMNS)
-            if new:
-                writer.writeheader()
-            writer.writerow(row)
+            return env
+
+        policy: Any = self.model
+        if getattr(self.cfg, "multi_agent", None) is not None:
+            from multilift.training.multiagent import team_evaluation
+
+            make_env, policy = team_evaluation(self.cfg, self.model)
+        row = learning_curve.evaluate(make_env, policy, self.cfg.eval_seeds, steps,
+                                      self.wall_s())
+        learning_curve.append_row(self.eval_path, row)
         for key, value in row.items():
             self.logger.record(f"eval/{key}", value)
         if self.bar is not None:
-            self.bar.write(f"  eval @ {steps} steps: RMS load error "
-                           f"{row['rms_position_error_m'] * 1000:.1f} mm (max "
-                           f"{row['max_rms_position_error_m'] * 1000:.1f}), crashes "
-                           f"{crashes}/{len(self.cfg.eval_seeds)}")
+            self.bar.write(learning_curve.describe(row, len(self.cfg.eval_seeds)))
         return row

@@ -26,6 +26,7 @@ The block (:class:`MultiAgentConfig`):
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any, Literal
 
 from pydantic import Field
@@ -96,11 +97,16 @@ def policy_and_kwargs(cfg: Any, vec: Any, kwargs: dict[str, Any]) -> tuple[Any, 
     return CentralCriticPolicy, {**kwargs, "policy_kwargs": policy_kwargs}
 
 
-def eval_env_and_policy(cfg: Any, model: Any) -> tuple[Any, Any]:
-    """A single env with one row per agent and the shared policy flying it (evaluation)."""
+def team_evaluation(cfg: Any, model: Any) -> tuple[Callable[[], Any], Any]:
+    """Evaluation of a shared policy: a maker of single envs with one row per agent, and
+    the policy flying them."""
     import gymnasium as gym
 
     from multilift.envs.multiagent.rows import SharedTeamPolicy, TeamRowsWrapper
 
-    env = TeamRowsWrapper(gym.make(cfg.env_id, **cfg.env_kwargs), cfg.multi_agent.model_dump())
-    return env, SharedTeamPolicy(model)
+    options = cfg.multi_agent.model_dump()
+
+    def make_env() -> Any:
+        return TeamRowsWrapper(gym.make(cfg.env_id, **cfg.env_kwargs), options)
+
+    return make_env, SharedTeamPolicy(model)

@@ -1,0 +1,61 @@
+"""The learning curve of a training run: held-out evaluations in ``eval.csv``.
+
+Every backend (stable-baselines3's callback, the RLlib loop) flies its present policy
+through the benchmark's episode loop (:func:`multilift.evaluation.runner.fly_episode`)
+on the run's held-out seeds and appends one row with the benchmark's metrics.
+"""
+
+from __future__ import annotations
+
+import csv
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+#: Columns of ``eval.csv``, the learning curve.
+EVAL_COLUMNS = ("timesteps", "wall_time_s", "rms_position_error_m", "max_rms_position_error_m",
+                "crash_fraction")
+
+
+def evaluate(make_env: Callable[[], Any], policy: Any, seeds: Sequence[int], steps: int,
+             wall_s: float) -> dict[str, float]:
+    """Fly ``policy`` (deterministic) once per seed; the learning curve's row.
+
+    Args:
+        make_env: Builds the env the policy flies (one per seed).
+        policy: Anything with ``predict`` (:class:`~multilift.evaluation.policies.Policy`).
+        seeds: Held-out episode seeds.
+        steps: Env steps trained so far.
+        wall_s: Training wall time so far (s).
+    """
+    from multilift.evaluation.runner import fly_episode
+
+    rms, crashes = [], 0
+    for seed in seeds:
+        metrics = fly_episode(make_env(), policy, seed).metrics()
+        rms.append(metrics["rms_position_error_m"])
+        crashes += bool(metrics["crashed"])
+    return {"timesteps": steps, "wall_time_s": wall_s,
+            "rms_position_error_m": float(np.mean(rms)),
+            "max_rms_position_error_m": float(np.max(rms)),
+            "crash_fraction": crashes / max(1, len(seeds))}
+
+
+def append_row(path: Path, row: dict[str, float]) -> None:
+    """Append a row to ``eval.csv`` (with its header when the file is new)."""
+    new = not path.exists()
+    with open(path, "a", newline="") as fh:
+        writer = csv.DictWriter(fh, fieldnames=EVAL_COLUMNS)
+        if new:
+            writer.writeheader()
+        writer.writerow(row)
+
+
+def describe(row: dict[str, float], seeds: int) -> str:
+    """One line for the progress bar."""
+    return (f"  eval @ {int(row['timesteps'])} steps: RMS load error "
+            f"{row['rms_position_error_m'] * 1000:.1f} mm (max "
+            f"{row['max_rms_position_error_m'] * 1000:.1f}), crashes "
+            f"{round(row['crash_fraction'] * seeds)}/{seeds}")
