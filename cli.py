@@ -74,9 +74,19 @@ def _cmd_tune(args: argparse.Namespace) -> int:
 
 
 def _cmd_train(args: argparse.Namespace) -> int:
-    from multilift.training.sb3 import train_from_config
+    if args.backend == "rllib":
+        if args.multi_agent:
+            raise ValueError("--multi-agent is the stable-baselines3 path's flag; "
+                             "--backend rllib always trains the multi_agent block")
+        from multilift.training.rllib import train_rllib
 
-    path = train_from_config(args.config, resume=args.resume, multi_agent=args.multi_agent)
+        path = train_rllib(args.config, resume=args.resume, address=args.ray)
+    else:
+        if args.ray is not None:
+            raise ValueError("--ray needs --backend rllib (stable-baselines3 trains here)")
+        from multilift.training.sb3 import train_from_config
+
+        path = train_from_config(args.config, resume=args.resume, multi_agent=args.multi_agent)
     print(f"model saved to {path}")
     return 0
 
@@ -142,8 +152,15 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="machine-readable output")
     p.set_defaults(func=_cmd_tune)
 
-    p = sub.add_parser("train", help="train a stable-baselines3 policy from a YAML config")
+    p = sub.add_parser("train", help="train a policy from a YAML config (stable-baselines3 "
+                                      "or RLlib)")
     p.add_argument("config", help="training config (YAML), e.g. configs/train/acts_hover.yaml")
+    p.add_argument("--backend", choices=["sb3", "rllib"], default="sb3",
+                   help="sb3: stable-baselines3 here (default); rllib: RLlib PPO on the "
+                        "multi-agent env, on Ray (needs multilift[distributed])")
+    p.add_argument("--ray", metavar="ADDRESS",
+                   help="with --backend rllib: the Ray cluster to run on (auto, HOST:PORT, "
+                        "ray://HOST:PORT); default: a local Ray instance")
     p.add_argument("--resume", action="store_true",
                    help="continue from the run's last checkpoint")
     p.add_argument("--multi-agent", action="store_true",

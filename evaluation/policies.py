@@ -23,6 +23,8 @@ from multilift.envs.wrappers.residual import ResidualWrapper, baseline_action
 
 #: The file a training run writes beside its model.
 RUN_RECORD = "run.json"
+#: ``run.json``'s ``backend`` of a run trained with RLlib.
+RLLIB_BACKEND = "rllib"
 #: Gymnasium id of each system name of the CLI.
 SYSTEM_IDS = {"acts": "multilift/ACTS-v0", "flycrane": "multilift/FlyCrane-v0"}
 
@@ -140,26 +142,25 @@ class PolicyRun:
 def load_policy_run(path: str | Path) -> PolicyRun:
     """Load a trained policy: a run folder, or its ``model.zip`` (with ``run.json`` beside).
 
+    A run of ``multilift train --backend rllib`` (``"backend": "rllib"`` in ``run.json``)
+    loads its RLlib checkpoint (:mod:`multilift.evaluation.rllib_policy`).
+
     Raises:
         ValueError: naming the missing or unreadable file.
         RuntimeError: if stable-baselines3 is not installed.
     """
     p = Path(path)
     folder = p if p.is_dir() else p.parent
+    record_path = folder / RUN_RECORD
+    if record_path.is_file() and _read_record(record_path)[0].get("backend") == RLLIB_BACKEND:
+        return _load_rllib_run(folder, record_path)
     model_path = folder / "model.zip" if p.is_dir() else p
     if not model_path.is_file():
         raise ValueError(f"--policy {str(path)!r}: no model file at {model_path}")
-    record_path = folder / RUN_RECORD
     if not record_path.is_file():
         raise ValueError(f"--policy {str(path)!r}: no {RUN_RECORD} beside the model; it is "
                          "written by `multilift train` and says which env to rebuild")
-    try:
-        record = json.loads(record_path.read_text())
-        env_id, env_kwargs = record["env_id"], dict(record["env_kwargs"])
-    except (json.JSONDecodeError, KeyError, TypeError) as err:
-        raise ValueError(f"{record_path} is not a multilift run record: {err}") from None
-    if env_id not in SYSTEM_IDS.values():
-        raise ValueError(f"{record_path}: env_id {env_id!r} is not a multilift system")
+    record, env_id, env_kwargs = _read_record(record_path)
     policy = load_sb3_policy(model_path, record.get("algorithm"))
     multi_agent = record.get("multi_agent")
     if multi_agent:
@@ -168,6 +169,37 @@ def load_policy_run(path: str | Path) -> PolicyRun:
         policy = SharedTeamPolicy(policy)
     return PolicyRun(f"policy:{folder.name}", policy, env_id, env_kwargs,
                      record.get("residual"), record, multi_agent or None)
+
+
+def _read_record(record_path: Path) -> tuple[dict[str, Any], str, dict[str, Any]]:
+    """The run record, its env id and env arguments, or a clear error."""
+    try:
+        record = json.loads(record_path.read_text())
+        env_id, env_kwargs = record["env_id"], dict(record["env_kwargs"])
+    except (json.JSONDecodeError, KeyError, TypeError) as err:
+        raise ValueError(f"{record_path} is not a multilift run record: {err}") from None
+    if env_id not in SYSTEM_IDS.values():
+        raise ValueError(f"{record_path}: env_id {env_id!r} is not a multilift system")
+    return record, env_id, env_kwargs
+
+
+def _load_rllib_run(folder: Path, record_path: Path) -> PolicyRun:
+    """A run of ``multilift train --backend rllib``: its checkpoint and agents' policies.
+
+    Raises:
+        RuntimeError: if Ray (RLlib) is not installed.
+    """
+    from multilift.evaluation.rllib_policy import load_rllib_policy
+
+    record, env_id, env_kwargs = _read_record(record_path)
+    try:
+        policy_of, multi_agent = dict(record["policies"]), dict(record["multi_agent"])
+    except (KeyError, TypeError) as err:
+        raise ValueError(f"{record_path}: an RLlib run record needs 'policies' and "
+                         f"'multi_agent' ({err})") from None
+    policy = load_rllib_policy(folder / record.get("model", "model"), policy_of)
+    return PolicyRun(f"policy:{folder.name}", policy, env_id, env_kwargs, None, record,
+                     multi_agent)
 
 
 def load_sb3_policy(path: str | Path, algorithm: str | None = None) -> Policy:

@@ -76,8 +76,8 @@ class TrainConfig(StrictModel):
     multi_agent: MultiAgentConfig | None = None
 
 
-def load_train_config(path: str | Path) -> TrainConfig:
-    """Read and validate a training config.
+def load_train_config(path: str | Path, schema: type[StrictModel] = TrainConfig) -> Any:
+    """Read and validate a training config (against ``schema``: SB3's, or RLlib's).
 
     Raises:
         ValueError: for a missing, empty or unparsable file, or invalid fields (named).
@@ -99,7 +99,7 @@ def load_train_config(path: str | Path) -> TrainConfig:
     if not isinstance(data, dict):
         raise ValueError(f"training config {str(path)!r} must be a mapping of keys")
     try:
-        return TrainConfig.model_validate(data)
+        return schema.model_validate(data)
     except ValidationError as err:
         raise validation_error_to_value_error(err, f"training config {path}") from None
 
