@@ -91,6 +91,16 @@ def _cmd_train(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_sweep(args: argparse.Namespace) -> int:
+    from multilift.training.sweep import run_sweep
+
+    rows = run_sweep(args.config, address=args.ray, resume=args.resume)
+    for r in rows:
+        print(f"{r['metrics']}  {r['changes']}  {r['run']}")
+    print(f"{len(rows)} trials, best first, in sweep.json and sweep.csv")
+    return 0
+
+
 def _mass_kg(text: str) -> float:
     """``--mass``: a finite load mass in kg, > 0 and plausible (argparse type)."""
     from multilift.configs.schema import LOAD_MASS_MAX_KG
@@ -167,6 +177,16 @@ def build_parser() -> argparse.ArgumentParser:
                    help="train the config's multi_agent block: one policy shared by the "
                         "quadrotors, each on its own local observation")
     p.set_defaults(func=_cmd_train)
+
+    p = sub.add_parser("sweep", help="a grid of training runs (hyperparameters, domain "
+                                      "randomisation) on Ray Tune")
+    p.add_argument("config", help="sweep config (YAML), e.g. configs/sweeps/acts_hover_dr.yaml")
+    p.add_argument("--ray", metavar="ADDRESS",
+                   help="the Ray cluster to run on (auto, HOST:PORT, ray://HOST:PORT); "
+                        "default: a local Ray instance")
+    p.add_argument("--resume", action="store_true",
+                   help="restore the interrupted sweep in its out_dir")
+    p.set_defaults(func=_cmd_sweep)
     return parser
 
 
