@@ -98,8 +98,10 @@ def policy_and_kwargs(cfg: Any, vec: Any, kwargs: dict[str, Any]) -> tuple[Any, 
 
 
 def team_evaluation(cfg: Any, model: Any) -> tuple[Callable[[], Any], Any]:
-    """Evaluation of a shared policy: a maker of single envs with one row per agent, and
-    the policy flying them."""
+    """Evaluation of a shared policy: a maker of its envs, and the policy flying them.
+
+    Each env is a single env with one row per agent (``TeamRowsWrapper``).
+    """
     import gymnasium as gym
 
     from multilift.envs.multiagent.rows import SharedTeamPolicy, TeamRowsWrapper
