@@ -43,18 +43,14 @@ ROLLOUT_TEAM_STEPS, MINIBATCH, EPOCHS, NET = 4096, 2048, 10, [128, 128]
 
 
 def bench_sweep(seeds: int, repeats: int) -> None:
-    import ray
-
-    from multilift.evaluation.ray_session import WORKER_ENV
+    from multilift.evaluation.ray_session import ray_session
     from multilift.evaluation.runner import run_benchmark
 
     kwargs = {"scenarios": SCENARIOS, "seeds": seeds, "progress": False}
     start = time.perf_counter()
-    ray.init(num_cpus=2, object_store_memory=200 * 2**20, include_dashboard=False,
-             runtime_env={"env_vars": dict(WORKER_ENV)}, log_to_driver=False)
-    startup = time.perf_counter() - start
     times: dict[str, list[float]] = {"here": [], "ray": []}
-    with TemporaryDirectory() as tmp:
+    with ray_session("local", num_cpus=2), TemporaryDirectory() as tmp:
+        startup = time.perf_counter() - start
         # Warm: numba's on-disk cache here, and both Ray workers' imports.
         run_benchmark(out_dir=Path(tmp) / "warm", scenarios=["acts/hover"], seeds=2,
                       ray_address="local", progress=False)
@@ -66,7 +62,6 @@ def bench_sweep(seeds: int, repeats: int) -> None:
                                             ray_address="local" if where == "ray" else None,
                                             **kwargs)
                 times[where].append(time.perf_counter() - t)
-    ray.shutdown()
     same = docs["here"]["runs"] == docs["ray"]["runs"]
     n = len(docs["here"]["runs"])
     print(f"\n### Bench sweep: {n} runs ({', '.join(SCENARIOS)} x suite baselines x "
@@ -125,17 +120,13 @@ def rllib_rate(steps: int) -> float:
 
 
 def training(steps: int, repeats: int) -> None:
-    import ray
+    from multilift.evaluation.ray_session import ray_session
 
-    from multilift.evaluation.ray_session import WORKER_ENV
-
-    ray.init(num_cpus=2, object_store_memory=200 * 2**20, include_dashboard=False,
-             runtime_env={"env_vars": dict(WORKER_ENV)}, log_to_driver=False)
     rates: dict[str, list[float]] = {"sb3": [], "rllib": []}
-    for _ in range(repeats):
-        rates["sb3"].append(sb3_rate(steps))
-        rates["rllib"].append(rllib_rate(steps))
-    ray.shutdown()
+    with ray_session("local", num_cpus=2):
+        for _ in range(repeats):
+            rates["sb3"].append(sb3_rate(steps))
+            rates["rllib"].append(rllib_rate(steps))
     print(f"\n### PPO training on the ACTS multi-agent env, shared policy, "
           f"{steps:,} team steps per measurement, median of {repeats}\n")
     print("| path | team env steps/s | agent transitions/s | vs SB3 |")

@@ -89,8 +89,11 @@ def ray_session(address: str | None = LOCAL, num_cpus: int | None = None) -> Ite
         raise ValueError(f"num_cpus={num_cpus} must be >= 1")
     runtime_env = {"env_vars": dict(WORKER_ENV)}
     if address in (None, LOCAL):
-        ray.init(num_cpus=num_cpus, include_dashboard=False, runtime_env=runtime_env,
-                 object_store_memory=LOCAL_OBJECT_STORE_BYTES, log_to_driver=False)
+        # address="local": a new instance, even where this machine runs a cluster
+        # (plain ray.init() would join that one and refuse num_cpus).
+        ray.init(address="local", num_cpus=num_cpus, include_dashboard=False,
+                 runtime_env=runtime_env, object_store_memory=LOCAL_OBJECT_STORE_BYTES,
+                 log_to_driver=False)
     else:
         check_reachable(address)
         try:

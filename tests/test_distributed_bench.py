@@ -11,7 +11,7 @@ ray = pytest.importorskip("ray")
 
 from multilift.cli import main  # noqa: E402
 from multilift.evaluation import runner  # noqa: E402
-from multilift.evaluation.ray_session import WORKER_ENV, ray_session  # noqa: E402
+from multilift.evaluation.ray_session import ray_session  # noqa: E402
 from multilift.evaluation.runner import run_benchmark  # noqa: E402
 
 pytestmark = [pytest.mark.distributed, pytest.mark.integration]
@@ -21,13 +21,6 @@ SWEEP = {"scenarios": ["acts/hover", "acts/comm-loss"],
          "controllers": ["backstepping", "backstepping-decentralized"], "seeds": 2}
 
 
-@pytest.fixture(scope="module")
-def local_ray():
-    """A local Ray of 2 CPUs with a small object store, shut down after the module."""
-    ray.init(num_cpus=2, object_store_memory=200 * 2**20, include_dashboard=False,
-             runtime_env={"env_vars": dict(WORKER_ENV)}, log_to_driver=False)
-    yield ray
-    ray.shutdown()
 
 
 @pytest.fixture(scope="module")

@@ -31,15 +31,6 @@ SHORT = {"base": "hover", "task": {"kind": "hover", "duration_s": 0.5}}
 ENV_KWARGS = {"scenario": SHORT, "action_level": "velocity", "fidelity": "rigid_body"}
 
 
-@pytest.fixture(scope="module")
-def local_ray():
-    """A local Ray of 2 CPUs with a small object store, shut down after the module."""
-    from multilift.evaluation.ray_session import WORKER_ENV
-
-    ray.init(num_cpus=2, object_store_memory=200 * 2**20, include_dashboard=False,
-             runtime_env={"env_vars": dict(WORKER_ENV)}, log_to_driver=False)
-    yield ray
-    ray.shutdown()
 
 
 def _config(tmp_path, name="run", **over):

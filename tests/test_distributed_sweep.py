@@ -25,14 +25,6 @@ RANDOM = {**SHORT, "name": "acts/short-dr",
           "randomization": {"payload_mass_scale": [0.8, 1.2], "thrust_scale": [0.95, 1.05]}}
 
 
-@pytest.fixture(scope="module")
-def local_ray():
-    from multilift.evaluation.ray_session import WORKER_ENV
-
-    ray.init(num_cpus=2, object_store_memory=200 * 2**20, include_dashboard=False,
-             runtime_env={"env_vars": dict(WORKER_ENV)}, log_to_driver=False)
-    yield ray
-    ray.shutdown()
 
 
 def _sweep(tmp_path, **over):
