@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import json
 from collections.abc import Sequence
+from contextlib import closing
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -351,10 +352,12 @@ def run_benchmark(
     else:
         from multilift.evaluation.ray_bench import ray_runs
 
-        finished = ray_runs([(jobs[i], videos[i]) for i in pending], policy_path,
-                            ray_address, indices=pending)
-    with tqdm(total=len(jobs), initial=len(jobs) - len(pending), desc="bench",
-              disable=not progress) as bar:
+        path = None if policy_path is None else str(Path(policy_path).resolve())
+        finished = ray_runs([(jobs[i], videos[i]) for i in pending], path, ray_address,
+                            indices=pending)
+    # closing: an interruption ends the runs in flight (and a Ray session) at once.
+    with closing(finished), tqdm(total=len(jobs), initial=len(jobs) - len(pending),
+                                 desc="bench", disable=not progress) as bar:
         for i, res, frames in finished:
             journal.add(keys[i], res)
             results[i] = res
