@@ -77,7 +77,7 @@ def load_rllib_policy(checkpoint: str | Path, policy_of: Mapping[str, str]) -> R
     import_ray()
     from ray.rllib.core.rl_module.rl_module import RLModule
 
-    path = Path(checkpoint) / MODULES_IN_CHECKPOINT
+    path = (Path(checkpoint) / MODULES_IN_CHECKPOINT).resolve()  # RLlib takes URIs
     if not path.is_dir():
         raise ValueError(f"{checkpoint} is not an RLlib algorithm checkpoint (no {path})")
     try:

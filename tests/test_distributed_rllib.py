@@ -63,7 +63,8 @@ def test_wrapper_mends_rllibs_pettingzoo_wrapper():
     env.close()
 
 
-def test_ppo_trains_checkpoints_restores_resumes_and_flies_in_bench(local_ray, tmp_path):
+def test_ppo_trains_checkpoints_restores_resumes_and_flies_in_bench(local_ray, tmp_path,
+                                                                   monkeypatch):
     path = _config(tmp_path)
     assert main(["train", "--backend", "rllib", str(path)]) == 0
     run = tmp_path / "run"
@@ -91,8 +92,10 @@ def test_ppo_trains_checkpoints_restores_resumes_and_flies_in_bench(local_ray, t
     path.write_text(yaml.safe_dump(data))
     train_rllib(path, resume=True, progress=False)
     assert json.loads((run / "run.json").read_text())["trained_timesteps"] >= 800
-    # The trained policy flies beside the decentralized baseline in the benchmark.
-    doc = run_benchmark(out_dir=tmp_path / "bench", seeds=[2], policy_path=str(run),
+    # The trained policy flies beside the decentralized baseline in the benchmark (given
+    # as a relative path, as on a command line).
+    monkeypatch.chdir(tmp_path)
+    doc = run_benchmark(out_dir=tmp_path / "bench", seeds=[2], policy_path="run",
                         scenarios=["acts/hover"], controllers=["backstepping-decentralized"],
                         progress=False)
     rows_by = {r["controller"]: r["metrics"] for r in doc["runs"]}
