@@ -104,3 +104,28 @@ def test_shipped_sweep_validates_every_trial():
     path = resources.files("multilift.configs").joinpath("sweeps/acts_hover_dr.yaml")
     sweep, _ = load_sweep(str(path))
     assert len(trials(sweep)) == 6
+
+
+def test_a_restarted_trial_resumes_from_its_checkpoint(tmp_path, monkeypatch):
+    """Tune restarts an interrupted trial in its own folder: it continues that run."""
+    from ray import tune
+
+    from multilift.training import sweep as sweep_module
+
+    class Context:
+        def get_trial_dir(self):
+            return str(tmp_path / "trial")
+
+    reported = []
+    (tmp_path / "trial").mkdir()
+    monkeypatch.setattr(tune, "get_context", Context)
+    monkeypatch.setattr(tune, "report", reported.append)
+    sweep, base = load_sweep(_sweep(tmp_path))
+    keys = list(sweep.grid)
+    params = {"p0": 1e-4, "p1": SHORT}
+    first = sweep_module.run_trial(params, base, keys, sweep.overrides)
+    curve = (tmp_path / "trial" / "run" / "eval.csv").read_text()
+    again = sweep_module.run_trial(params, base, keys, sweep.overrides)
+    # Resumed at its total: no step more, no evaluation more (a fresh run would append).
+    assert (tmp_path / "trial" / "run" / "eval.csv").read_text() == curve
+    assert again == first and reported == [first, first]
