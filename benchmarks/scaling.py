@@ -159,14 +159,15 @@ def batched(cfg: SystemConfig, fidelity: str, nbatch: int, steps: int, repeats: 
     saturated = np.zeros((nbatch, n), dtype=np.bool_)
     data_ptrs = np.array([s.data._address for s in sims], dtype=np.int64)
     field_ptrs = np.array([[s.data.qpos.ctypes.data, s.data.qvel.ctypes.data,
-                            s.data.ctrl.ctypes.data] for s in sims], dtype=np.int64)
-    sizes = np.array([model.nq, model.nv, model.nu], dtype=np.int64)
+                            s.data.ctrl.ctypes.data, s.data.sensordata.ctypes.data]
+                           for s in sims], dtype=np.int64)
+    sizes = np.array([model.nq, model.nv, model.nu, model.nsensordata], dtype=np.int64)
 
     def ours() -> None:
         onboard.run_substeps_batch(
             model._address, data_ptrs, field_ptrs, sizes, nsub, s0._level_code,
             fidelity == "rigid_body", command, bias, s0._params, s0._mixer_inv, s0._adr,
-            observer, s0.timestep, cfg.physics.gravity, saturated,
+            observer, s0.timestep, cfg.physics.gravity, saturated, s0.layout.quad_sensors,
         )
 
     batch = Batch(model, nsim=nbatch, nthread=nthread, persistent=True)

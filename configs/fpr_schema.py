@@ -18,15 +18,33 @@ prototype carried by three 1.05 kg quadrotors (the ACTS quadrotor of ``acts.yaml
   hull radii (2 x 0.25 m); the home elevation is 45 deg, which puts the quadrotors
   0.99 m apart.
 
+- the quadrotors are the shared quadrotor description (``QuadrotorConfig``: 1.05 kg, 18 N,
+  rotors and onboard loops), as in ``acts.yaml``;
+- the end effector is a 0.15 m tool under the platform's centre with a 2 cm ball tip;
+  the optional contact surface is a horizontal plate (off by default).
+
 This module is a leaf: it imports nothing of the package but
-:class:`multilift.configs.schema.StrictModel`.
+:mod:`multilift.configs.schema` (its strict base, the quadrotor and physics blocks that
+every system shares).
 """
 
 from __future__ import annotations
 
-from pydantic import Field, model_validator
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
 
-from multilift.configs.schema import StrictModel
+from pydantic import Field, ValidationError, model_validator
+
+from multilift.configs.schema import (
+    START_CLEARANCE_M,
+    PhysicsConfig,
+    QuadrotorConfig,
+    StrictModel,
+    _deep_merge,
+    read_yaml,
+    validation_error_to_value_error,
+)
 
 Vec3 = tuple[float, float, float]
 
@@ -89,23 +107,33 @@ class FprLegConfig(StrictModel):
         return self
 
 
-class FprQuadrotorConfig(StrictModel):
-    """A quadrotor as the FPR sees it: a rigid body on a spherical joint at its centre.
+class FprToolConfig(StrictModel):
+    """The end effector: a rigid tool under the platform's centre, tipped by a ball.
 
     Attributes:
-        mass: Mass (kg), as in ``acts.yaml``.
-        inertia: Principal moments of inertia (kg m^2), as in ``acts.yaml``.
-        radius: Collision radius of the airframe (m).
+        length: Distance from the platform's centre to the tip, along -z of the platform
+            (m).
+        radius: Radius of the tip's contact sphere (m).
     """
 
-    mass: float = Field(1.05, gt=0)
-    inertia: Vec3 = (0.010, 0.010, 0.018)
-    radius: float = Field(0.25, gt=0)
+    length: float = Field(0.15, gt=0, le=2.0)
+    radius: float = Field(0.02, gt=0, le=0.2)
 
-    @model_validator(mode="after")
-    def _inertia(self) -> FprQuadrotorConfig:
-        _check_inertia("quadrotor.inertia", self.inertia)
-        return self
+
+class FprSurfaceConfig(StrictModel):
+    """An optional horizontal plate under the platform to push on (a contact surface).
+
+    Attributes:
+        enabled: Whether the scene has the plate.
+        height: Height of the plate's top (m, world z).
+        center: Centre of the plate in x and y (m, world).
+        half_size: Half-extent of the square plate (m).
+    """
+
+    enabled: bool = False
+    height: float = Field(0.6, gt=0)
+    center: tuple[float, float] = (0.0, 0.0)
+    half_size: float = Field(0.5, gt=0)
 
 
 class FprConfig(StrictModel):
@@ -115,19 +143,74 @@ class FprConfig(StrictModel):
         name: Model name.
         platform: The moving platform.
         leg: The three identical legs.
-        quadrotor: The three identical quadrotors.
+        quadrotor: The three identical quadrotors: the shared quadrotor description of
+            :class:`~multilift.configs.schema.QuadrotorConfig` (rotors, thrust limits,
+            onboard loops), whose mass and inertia are those of ``acts.yaml``'s.
+        tool: The end effector under the platform.
+        surface: The optional contact surface.
         attachment_azimuths_deg: Azimuths of the hinge points on the platform circle (deg,
             about the platform's z from its x); each hinge axis is tangent to the circle.
         home_position: Platform position at the home configuration (m, world).
-        gravity: Gravitational acceleration (m/s^2), along -z of the world.
-        rate_hz: Physics rate (Hz).
+        physics: Physics rate (Hz) and gravity (m/s^2, along -z of the world).
     """
 
     name: str = "fpr"
     platform: FprPlatformConfig = FprPlatformConfig()
     leg: FprLegConfig = FprLegConfig()
-    quadrotor: FprQuadrotorConfig = FprQuadrotorConfig()
+    quadrotor: QuadrotorConfig = QuadrotorConfig()
+    tool: FprToolConfig = FprToolConfig()
+    surface: FprSurfaceConfig = FprSurfaceConfig()
     attachment_azimuths_deg: Vec3 = (0.0, 120.0, 240.0)
     home_position: Vec3 = (0.0, 0.0, 1.0)
-    gravity: float = Field(9.81, ge=0)
-    rate_hz: float = Field(600.0, gt=0)
+    physics: PhysicsConfig = PhysicsConfig()
+
+    @property
+    def n_quadrotors(self) -> int:
+        """Team size: three quadrotors, one per leg."""
+        return 3
+
+    @property
+    def m_cables(self) -> int:
+        """No cables: the legs are rigid."""
+        return 0
+
+    @model_validator(mode="after")
+    def _clearance(self) -> FprConfig:
+        tip = self.home_position[2] - self.tool.length - self.tool.radius
+        if tip <= START_CLEARANCE_M:
+            raise ValueError(f"home_position: the tool tip reaches z = {tip:.4g} m, within "
+                             f"{START_CLEARANCE_M} m of the ground (raise home_position)")
+        if self.surface.enabled and self.surface.height >= tip:
+            raise ValueError(f"surface.height={self.surface.height} m must lie below the "
+                             f"tool tip at home (z = {tip:.4g} m): episodes start in the air")
+        return self
+
+
+def load_fpr_config(config: str | Path | Mapping[str, Any] | FprConfig | None = None,
+                    **overrides: Any) -> FprConfig:
+    """A validated :class:`FprConfig`: the prototype, a YAML path, or a dict merged over it.
+
+    Args:
+        config: A path to a YAML file, a dict merged over the prototype values, a ready
+            :class:`FprConfig`, or ``None`` for the prototype.
+        **overrides: Nested fragments merged last (``platform={"mass": 0.5}``).
+
+    Raises:
+        ValueError: naming the field, for unknown keys or values out of range.
+    """
+    if isinstance(config, FprConfig):
+        data = config.model_dump()
+    elif isinstance(config, (str, Path)):
+        data = read_yaml(config)
+    elif isinstance(config, Mapping):
+        data = dict(config)
+    elif config is None:
+        data = {}
+    else:
+        raise TypeError(f"config must be a path, a dict or an FprConfig, got {config!r}")
+    for key, value in overrides.items():
+        data = _deep_merge(data, {key: value})
+    try:
+        return FprConfig.model_validate(data)
+    except ValidationError as err:
+        raise validation_error_to_value_error(err, "FPR config") from None

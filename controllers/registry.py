@@ -46,6 +46,13 @@ def _flycrane_robust(cfg: SystemConfig, gains: Mapping[str, Any] | None) -> Cont
     return FlyCraneRobustController.from_config(FlyCraneModel.from_config(cfg), gains)
 
 
+def _fpr_impedance(cfg: Any, gains: Mapping[str, Any] | None) -> Controller:
+    from multilift.controllers.fpr_impedance import FprImpedance
+    from multilift.envs.models.fpr import FprModel
+
+    return FprImpedance.from_config(FprModel.from_config(cfg), cfg.quadrotor.max_thrust, gains)
+
+
 def _decentralized(base: Callable[[SystemConfig, Mapping[str, Any] | None], Controller],
                    system: str, neighbours: bool
                    ) -> Callable[[SystemConfig, Mapping[str, Any] | None], Controller]:
@@ -92,6 +99,11 @@ CONTROLLERS: dict[str, ControllerSpec] = {
             "robust-kinematic-nc", "flycrane", "velocity",
             "one robust kinematic controller per quadrotor, desired states (NC)",
             _decentralized(_flycrane_robust, "flycrane", False),
+        ),
+        ControllerSpec(
+            "impedance", "fpr", "thrust_vector",
+            "FPR impedance control on a momentum-based wrench observer (Liu et al.)",
+            _fpr_impedance,
         ),
     )
 }

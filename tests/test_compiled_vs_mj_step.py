@@ -53,7 +53,8 @@ def reference_period(u, e, d, observer, saturated):
             onboard.onboard_step(i, sim._level_code, sim.fidelity == "rigid_body", command, bias,
                                  sim._params, sim._mixer_inv, sim.layout.adr, d.qpos, d.qvel,
                                  d.ctrl, observer, u.model.opt.timestep,
-                                 u.config.physics.gravity, saturated, fd, rot)
+                                 u.config.physics.gravity, saturated, fd, rot, d.sensordata,
+                                 sim.layout.quad_sensors)
         mujoco.mj_step(u.model, d)
 
 

@@ -26,12 +26,8 @@ import pytest
 from pydantic import ValidationError
 
 import multilift
-from multilift.configs.fpr_schema import (
-    FprConfig,
-    FprLegConfig,
-    FprPlatformConfig,
-    FprQuadrotorConfig,
-)
+from multilift.configs.fpr_schema import FprConfig, FprLegConfig, FprPlatformConfig
+from multilift.configs.schema import QuadrotorConfig
 from multilift.envs.models.fpr import NQ, NV, FprModel
 from multilift.envs.sim.fpr_builder import FprNames, build_fpr_model, home_qpos, reduced_indices
 
@@ -39,7 +35,7 @@ pytestmark = pytest.mark.unit
 
 CFG = FprConfig()
 #: The same robot with point-mass quadrotors (see the module docstring).
-CFG_POINT = FprConfig(quadrotor=FprQuadrotorConfig(inertia=(1e-10, 1e-10, 1e-10)))
+CFG_POINT = FprConfig(quadrotor=QuadrotorConfig(inertia=(1e-10, 1e-10, 1e-10)))
 NAMES = FprNames()
 SEEDS = range(12)
 TOL = 1e-7

@@ -104,17 +104,10 @@ class CableTeamEnv(gym.Env):
         payload_mass = check_number("payload_mass", payload_mass)
         cable_length = check_number("cable_length", cable_length)
         self.scenario = load_scenario(scenario, self.system)
-        cfg = load_system_config(self.system, config)
         mass = payload_mass if payload_mass is not None else self.scenario.payload_mass
-        if mass is not None:
-            try:
-                cfg = load_system_config(self.system, cfg, load={"mass": float(mass)})
-            except ValueError as err:
-                raise ValueError(f"payload_mass={mass!r}: {err}") from None
-        if cable_length is not None:
-            cfg = with_cable_length(cfg, float(cable_length))
+        cfg = self._load_config(config, mass, cable_length)
         self.config = cfg
-        self.truth = CableSystemModel.from_config(cfg)
+        self.truth = self._truth_model(cfg)
         rate = control_rate_hz if control_rate_hz is not None else self.scenario.control_rate_hz
         self.action_level = action_level or self.default_action_level
         self.fidelity = fidelity
@@ -134,7 +127,7 @@ class CableTeamEnv(gym.Env):
         self.trajectory = make_trajectory(self.scenario.task, self.home, self.angle_mask)
         quad_pos, load_pos, load_quat = self._positions_from_coordinates(self.home, cfg)
         meas = self.scenario.measurement
-        self.sim = CableSimulation(
+        self.sim = self.simulation_class(
             cfg, quad_pos, load_pos, load_quat, fidelity=fidelity,
             action_level=self.action_level, control_rate_hz=rate,
             meas_rate_hz=meas.rate_hz, meas_latency_s=meas.latency_s,
@@ -165,6 +158,27 @@ class CableTeamEnv(gym.Env):
         self.attach_kernel(sk.StepKernel([self]), 0)
 
     # ------------------------------------------------------------------ hooks
+    #: The simulation class (the FPR's tree has its own).
+    simulation_class: type[CableSimulation] = CableSimulation
+
+    def _load_config(self, config: Any, payload_mass: float | None,
+                     cable_length: float | None) -> Any:
+        """The system config of the ``config`` argument with the scenario's ``system_config``
+        and the mass and length overrides."""
+        cfg = load_system_config(self.system, config, **self.scenario.system_config)
+        if payload_mass is not None:
+            try:
+                cfg = load_system_config(self.system, cfg, load={"mass": float(payload_mass)})
+            except ValueError as err:
+                raise ValueError(f"payload_mass={payload_mass!r}: {err}") from None
+        if cable_length is not None:
+            cfg = with_cable_length(cfg, float(cable_length))
+        return cfg
+
+    def _truth_model(self, cfg: Any) -> Any:
+        """The true system's model (n, m, d, statics; the capacity margin's model)."""
+        return CableSystemModel.from_config(cfg)
+
     @abstractmethod
     def _home_coordinates(self, cfg: SystemConfig) -> FloatArray:
         """Controller coordinates of the config's home (SI, radians)."""
@@ -423,7 +437,7 @@ class CableTeamEnv(gym.Env):
             return
         self.sim.bias_force[:] = dist.low_level_force_n
         self.sim.set_external_forces(np.tile(dist.quad_force_n, (self.truth.n, 1)),
-                                     dist.load_force_n)
+                                     dist.load_force_n, dist.load_torque_n_m)
         self._disturbance_on = True
 
     @property

@@ -26,12 +26,14 @@ class EpisodeDisturbance(NamedTuple):
         low_level_force_n: Bias of every vehicle's commanded force (3,), N.
         quad_force_n: External force on every quadrotor (3,), N.
         load_force_n: External force on the load (3,), N.
+        load_torque_n_m: External torque on a rigid load (3,), N m (fixed, never drawn).
     """
 
     start_time_s: float
     low_level_force_n: FloatArray
     quad_force_n: FloatArray
     load_force_n: FloatArray
+    load_torque_n_m: FloatArray
 
 
 class PhysicalDraw(NamedTuple):
@@ -56,11 +58,13 @@ def draw_disturbance(dist: DisturbanceConfig, rng: np.random.Generator) -> Episo
         return EpisodeDisturbance(dist.start_time_s,
                                   np.asarray(dist.low_level_force_n, dtype=float),
                                   np.asarray(dist.quad_force_n, dtype=float),
-                                  np.asarray(dist.load_force_n, dtype=float))
+                                  np.asarray(dist.load_force_n, dtype=float),
+                                  np.asarray(dist.load_torque_n_m, dtype=float))
     start = float(rng.uniform(*rnd.start_time_s))
     low_level, quad, load = (rng.uniform(-bound, bound, 3) for bound in (
         rnd.low_level_force_max_n, rnd.quad_force_max_n, rnd.load_force_max_n))
-    return EpisodeDisturbance(start, low_level, quad, load)
+    return EpisodeDisturbance(start, low_level, quad, load,
+                              np.asarray(dist.load_torque_n_m, dtype=float))
 
 
 def draw_physical(rnd: RandomizationConfig, rng: np.random.Generator,

@@ -140,6 +140,7 @@ class DisturbanceConfig(StrictModel):
             seed, eq. (32)): a bias of the commanded force.
         quad_force_n: External force on every quadrotor (wind), N.
         load_force_n: External force on the load, N.
+        load_torque_n_m: External torque on a rigid load (the FPR's platform), N m.
         start_time_s: Time the disturbances start (s).
         random: Draw the forces and the onset per episode instead (``None``: fixed).
     """
@@ -147,6 +148,7 @@ class DisturbanceConfig(StrictModel):
     low_level_force_n: tuple[float, float, float] = (0.0, 0.0, 0.0)
     quad_force_n: tuple[float, float, float] = (0.0, 0.0, 0.0)
     load_force_n: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    load_torque_n_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
     start_time_s: float = Field(0.0, ge=0)
     random: RandomDisturbanceConfig | None = None
 
@@ -154,7 +156,8 @@ class DisturbanceConfig(StrictModel):
     def active(self) -> bool:
         """True if this scenario applies any disturbance."""
         return self.random is not None or any(
-            any(v) for v in (self.low_level_force_n, self.quad_force_n, self.load_force_n))
+            any(v) for v in (self.low_level_force_n, self.quad_force_n, self.load_force_n,
+                             self.load_torque_n_m))
 
 
 class RandomizationConfig(StrictModel):
@@ -246,6 +249,8 @@ class ScenarioConfig(StrictModel):
         randomization: Physical parameters drawn per episode (domain randomisation).
         faults: Agent faults (motor, communication, sensor) in time windows.
         controller_gains: Per-controller gain overrides for this scenario.
+        system_config: Overrides merged over the system config for this scenario (the
+            FPR's contact plate: ``{"surface": {"enabled": true}}``).
     """
 
     name: str
@@ -259,6 +264,7 @@ class ScenarioConfig(StrictModel):
     randomization: RandomizationConfig = RandomizationConfig()
     faults: tuple[FaultConfig, ...] = ()
     controller_gains: dict[str, dict[str, Any]] = Field(default_factory=dict)
+    system_config: dict[str, Any] = Field(default_factory=dict)
 
     @property
     def system(self) -> str:

@@ -38,8 +38,10 @@ from multilift.envs.sim.mujoco_capi import as_void_pointer
 
 FloatArray = NDArray[np.float64]
 
-#: Systems whose coordinates the kernel computes.
-SYSTEM_CODE = {"acts": 0, "flycrane": 1}
+#: Systems whose coordinates the kernel computes. The FPR's q = [p, eta, theta] is the
+#: Fly-Crane's closed form with the hinge points as anchors and the radial directions as
+#: the pairs' normals (an elevation above the platform plane).
+SYSTEM_CODE = {"acts": 0, "flycrane": 1, "fpr": 1}
 
 #: Columns of the per-copy ``scalars`` output.
 (S_POSITION_ERROR, S_ANGLE_ERROR, S_REWARD_ALIVE, S_REWARD_POSITION, S_REWARD_ANGLE,
@@ -71,14 +73,14 @@ _ARRAYS = ("field_ptrs", "sizes", "actions", "act_gain_up", "act_gain_down", "co
            "load_adr", "tension_adr", "meas_idx", "crash_adr", "noise", "noise_amplitude",
            "model_params", "angle_mask", "ref", "weights", "state", "meas", "coords", "obs",
            "scalars", "status", "consts", "act_trim", "widths", "obs_scale", "obs_low",
-           "obs_high", "integral", "wrench_f", "wrench_i")
+           "obs_high", "integral", "wrench_f", "wrench_i", "quad_sensors")
 (D_FIELD_PTRS, D_SIZES, D_ACTIONS, D_ACT_GAIN_UP, D_ACT_GAIN_DOWN, D_COMMAND, D_BIAS, D_PARAMS,
  D_MIXER_INV, D_OBSERVER, D_SATURATED, D_ADR, D_QUAD_BODY, D_QUAD_ORIGIN, D_LOAD_ADR,
  D_TENSION_ADR, D_MEAS_IDX, D_CRASH_ADR, D_NOISE, D_NOISE_AMPLITUDE, D_MODEL_PARAMS,
  D_ANGLE_MASK, D_REF,
  D_WEIGHTS, D_STATE, D_MEAS, D_COORDS, D_OBS, D_SCALARS, D_STATUS,
  D_CONSTS, D_ACT_TRIM, D_WIDTHS, D_OBS_SCALE, D_OBS_LOW, D_OBS_HIGH,
- D_INTEGRAL, D_WRENCH_F, D_WRENCH_I) = range(len(_ARRAYS))
+ D_INTEGRAL, D_WRENCH_F, D_WRENCH_I, D_QUAD_SENSORS) = range(len(_ARRAYS))
 _INTS = ("num", "n", "m", "k", "width", "level", "rigid", "ideal",
          "system", "row_size", "obs_size", "n_warnings", "warn_qpos", "warn_qvel", "warn_qacc",
          "margin", "n_wrench_f", "n_wrench_i", "obs_margin")
@@ -89,7 +91,7 @@ _INTS = ("num", "n", "m", "k", "width", "level", "rigid", "ideal",
 #: Arrays that are not float64.
 _DTYPES = {name: np.dtype(np.int64) for name in (
     "field_ptrs", "sizes", "adr", "quad_body", "load_adr", "tension_adr", "meas_idx",
-    "crash_adr", "status", "wrench_i")}
+    "crash_adr", "status", "wrench_i", "quad_sensors")}
 _DTYPES.update(saturated=np.dtype(np.bool_), angle_mask=np.dtype(np.bool_),
                obs=np.dtype(np.float32))
 #: The per-copy arrays (row e belongs to copy e): what a copy of an env carries over.
@@ -233,6 +235,7 @@ def _step_copy(e: int, desc: np.ndarray, n_substeps: int) -> int:
     actuator_force = nb.carray(as_void_pointer(ptr[5]), (sizes[4],), np.float64)
     xmat = nb.carray(as_void_pointer(ptr[6]), (sizes[5],), np.float64)
     adr = _i64(desc, D_ADR, (n, 3))
+    quad_sensors = _i64(desc, D_QUAD_SENSORS, (n, 4))
     consts = _f64(desc, D_CONSTS, (N_CONSTS,))
     saturated = _bool(desc, D_SATURATED, (num, n))[e]
     status = _i64(desc, D_STATUS, (num,))
@@ -256,7 +259,7 @@ def _step_copy(e: int, desc: np.ndarray, n_substeps: int) -> int:
             _f64(desc, D_BIAS, (num, n, 3))[e], _f64(desc, D_PARAMS, (n, onboard.N_PARAMS)),
             _f64(desc, D_MIXER_INV, (4, 4)), adr, qpos, qvel, ctrl,
             _f64(desc, D_OBSERVER, (num, n, 9))[e], consts[C_TIMESTEP], consts[C_GRAVITY],
-            saturated,
+            saturated, sensordata, quad_sensors,
         )
     time = mujoco_capi.read_clock(ptr[_P_MODEL], ptr[0])
     st = _f64(desc, D_STATE, (num, size))[e]
@@ -264,7 +267,7 @@ def _step_copy(e: int, desc: np.ndarray, n_substeps: int) -> int:
     readout.read_true_state(
         time, qpos, qvel, sensordata, actuator_force, xmat, rigid, adr,
         _i64(desc, D_QUAD_BODY, (n,)), _f64(desc, D_QUAD_ORIGIN, (n, 3)),
-        _i64(desc, D_LOAD_ADR, (2,)), _i64(desc, D_TENSION_ADR, (m,)), st,
+        _i64(desc, D_LOAD_ADR, (2,)), _i64(desc, D_TENSION_ADR, (m,)), st, quad_sensors,
     )
     if ideal:
         measured = readout.row_offsets(n, m)[readout.K_TENSION]  # end of the measured keys
@@ -400,6 +403,7 @@ class StepKernel:
         self.adr, self.quad_body, self.quad_origin = lay.adr, lay.quad_body, lay.quad_origin
         self.load_adr, self.tension_adr = lay.load_adr, lay.tension_adr
         self.meas_idx, self.crash_adr = lay.meas_idx, lay.crash_adr
+        self.quad_sensors = lay.quad_sensors
         meas_cfg = first.scenario.measurement
         self.ideal = first.ideal_sensing
         self.noise = np.zeros((num, self.n + 1, NOISE_WIDTH))
@@ -415,7 +419,8 @@ class StepKernel:
         # The capacity margin: the true model's constants for the compiled wrench code.
         self.margin = bool(first.compute_capacity_margin)
         self.obs_margin = bool(getattr(first, "observe_capacity_margin", False))
-        self.wrench_f, self.wrench_i = pack_model(first.truth)
+        self.wrench_f, self.wrench_i = (pack_model(first.truth) if self.margin else
+                                        (np.zeros(1), np.zeros(1, dtype=np.int64)))
         self.ref = np.zeros((num, 3, k))
         self.actions = np.zeros((num, amap.size))
         self.state = np.zeros((num, lay.row_size))

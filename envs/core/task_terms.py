@@ -49,9 +49,9 @@ def termination_reason(scalars: Any) -> str | None:
     return "time_limit" if scalars[sk.S_TRUNCATED] > 0 else None
 
 
-def observation_scaling(angle_mask: NDArray[np.bool_], config: SystemConfig, fidelity: str,
+def observation_scaling(angle_mask: NDArray[np.bool_], config: Any, fidelity: str,
                         max_error: float, integral: bool = False,
-                        capacity_margin: bool = False,
+                        capacity_margin: bool = False, reach: float | None = None,
                         ) -> tuple[FloatArray, FloatArray, FloatArray]:
     """Per-entry scale of the observation and its bounds (low, high), after scaling.
 
@@ -61,10 +61,12 @@ def observation_scaling(angle_mask: NDArray[np.bool_], config: SystemConfig, fid
     anchor radius (bounded by 1.5: taut cables stretch a little), thrust axes (rigid
     bodies) by 1; rates and the reference acceleration are in SI units, unbounded. With
     ``integral`` the low-passed position error follows; with ``capacity_margin`` gamma
-    and the cable tensions over f_bar.
+    and the cable tensions over f_bar. ``reach`` (m) replaces the cables' reach (the FPR:
+    platform radius plus leg length).
     """
     k, n = angle_mask.size, config.n_quadrotors
-    reach = max(c.length + float(np.linalg.norm(c.anchor)) for c in config.cables)
+    if reach is None:
+        reach = max(c.length + float(np.linalg.norm(c.anchor)) for c in config.cables)
     pos_bound = 2.0 * max_error * POSITION_ERROR_SCALE
     err_scale = np.where(angle_mask, 1.0, POSITION_ERROR_SCALE)
     err_bound = np.where(angle_mask, np.pi, pos_bound)

@@ -38,13 +38,55 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from multilift.configs.fpr_schema import FprConfig
-from multilift.envs.models.rotations import rotation_from_quaternion
+from multilift.envs.models.compiled_coordinates import flycrane_coordinates_rows
+from multilift.envs.models.rotations import quaternion_from_rotation, rotation_from_quaternion
 
 FloatArray = NDArray[np.float64]
 
-#: Sizes of q and nu.
-NQ, NV = 10, 9
+#: Sizes of q and nu, and of the controller coordinates [p, eta, theta] (ZYX Euler angles).
+NQ, NV, NK = 10, 9, 9
 _EZ = np.array([0.0, 0.0, 1.0])
+
+
+def _axis(k: int, angle: float) -> FloatArray:
+    """Rotation by ``angle`` (rad) about axis k of the frame."""
+    c, s = np.cos(angle), np.sin(angle)
+    i, j = (k + 1) % 3, (k + 2) % 3
+    out = np.eye(3)
+    out[i, i], out[i, j], out[j, i], out[j, j] = c, -s, s, c
+    return out
+
+
+def euler_rate_matrix(eta: ArrayLike) -> tuple[FloatArray, FloatArray]:
+    """E(eta) with omega = E eta_dot (body frame, ZYX angles [phi, theta, psi]), and E's
+    partial derivatives dE/dphi, dE/dtheta stacked (2, 3, 3)."""
+    phi, theta = float(eta[0]), float(eta[1])
+    sp, cp, st, ct = np.sin(phi), np.cos(phi), np.sin(theta), np.cos(theta)
+    e = np.array([[1.0, 0.0, -st], [0.0, cp, sp * ct], [0.0, -sp, cp * ct]])
+    d_phi = np.array([[0.0, 0.0, 0.0], [0.0, -sp, cp * ct], [0.0, -cp, -sp * ct]])
+    d_theta = np.array([[0.0, 0.0, -ct], [0.0, 0.0, -sp * st], [0.0, 0.0, -cp * st]])
+    return e, np.stack([d_phi, d_theta])
+
+
+def reduced_state(x: ArrayLike, x_dot: ArrayLike, x_ddot: ArrayLike | None = None
+                  ) -> tuple[FloatArray, FloatArray, FloatArray | None]:
+    """q (10,), nu (9,) and nu_dot (9,) of controller coordinates x = [p, eta, theta] (9,).
+
+    R = Rz(psi) Ry(theta) Rx(phi); omega = E(eta) eta_dot (body frame) and
+    omega_dot = E eta_ddot + E_dot eta_dot.
+    """
+    x, xd = np.asarray(x, dtype=float), np.asarray(x_dot, dtype=float)
+    eta = x[3:6]
+    rot = _axis(2, eta[2]) @ _axis(1, eta[1]) @ _axis(0, eta[0])
+    q = np.concatenate([x[:3], quaternion_from_rotation(rot), x[6:9]])
+    e, de = euler_rate_matrix(eta)
+    nu = np.concatenate([xd[:3], e @ xd[3:6], xd[6:9]])
+    if x_ddot is None:
+        return q, nu, None
+    xdd = np.asarray(x_ddot, dtype=float)
+    e_dot = de[0] * xd[3] + de[1] * xd[4]
+    nu_dot = np.concatenate([xdd[:3], e @ xdd[3:6] + e_dot @ xd[3:6], xdd[6:9]])
+    return q, nu, nu_dot
 
 
 def _skew(a: FloatArray) -> FloatArray:
@@ -81,6 +123,9 @@ class FprModel:
     quad_mass: float
     gravity: float
 
+    #: The team as the env core counts it: 3 quadrotors, no cables, a 6-DoF load.
+    n, m, d = 3, 0, 6
+
     @classmethod
     def from_config(cls, cfg: FprConfig) -> FprModel:
         """The nominal model of an :class:`FprConfig`."""
@@ -96,7 +141,7 @@ class FprModel:
             leg_mass=cfg.leg.mass,
             leg_inertia=np.asarray(cfg.leg.inertia, dtype=float),
             quad_mass=cfg.quadrotor.mass,
-            gravity=cfg.gravity,
+            gravity=cfg.physics.gravity,
         )
 
     # --- kinematics ---------------------------------------------------------------------
@@ -151,6 +196,46 @@ class FprModel:
             jac_dot[:, 6 + i] = rot @ (w @ dc - s * u[i] * theta_dot[i])
             out.append((jac, jac_dot))
         return out
+
+    def coordinates(
+        self, quad_pos: ArrayLike, quad_vel: ArrayLike, load_pos: ArrayLike,
+        load_vel: ArrayLike, load_rot: ArrayLike, load_omega: ArrayLike,
+    ) -> tuple[FloatArray, FloatArray]:
+        """Controller coordinates x = [p, eta, theta] (..., 9) and their rates of poses.
+
+        theta_i = atan2(d . e_z, d . e_r,i) with d = R^T (x_i - p) - r_i, the elevation of
+        the leg to the measured quadrotor (the seed's "leg angles from relative
+        position"); eta the ZYX Euler angles of R; the compiled closed form the step
+        kernel uses (the Fly-Crane's, with the hinge points as anchors and e_r,i as
+        normals). Batch dims allowed.
+
+        Args:
+            quad_pos: Quadrotor positions (..., 3, 3), m, world.
+            quad_vel: Quadrotor velocities (..., 3, 3), m/s.
+            load_pos: Platform position (..., 3), m.
+            load_vel: Platform velocity (..., 3), m/s.
+            load_rot: Platform rotation (..., 3, 3), platform to world.
+            load_omega: Platform angular velocity (..., 3), rad/s, platform frame.
+        """
+        parts = [(quad_pos, (3, 3)), (quad_vel, (3, 3)), (load_pos, (3,)), (load_vel, (3,)),
+                 (load_rot, (3, 3)), (load_omega, (3,))]
+        arrays = [np.asarray(a, dtype=float) for a, _ in parts]
+        batch = arrays[2].shape[:-1]
+        rows = [np.ascontiguousarray(np.broadcast_to(a, batch + t)).reshape((-1,) + t)
+                for a, (_, t) in zip(arrays, parts, strict=True)]
+        x = np.empty(batch + (NK,))
+        x_dot = np.empty(batch + (NK,))
+        flycrane_coordinates_rows(*rows, np.ascontiguousarray(self.attach),
+                                  np.ascontiguousarray(self.radial), x.reshape(-1, NK),
+                                  x_dot.reshape(-1, NK))
+        return x, x_dot
+
+    def static_thrusts(self, q: ArrayLike, external: ArrayLike | None = None) -> FloatArray:
+        """Thrusts f (3, 3), N, that hold q at rest: J^T f = g(q) - tau_e (eq. 9, nu = 0)."""
+        tau = self.gravity_vector(q)
+        if external is not None:
+            tau = tau - np.asarray(external, dtype=float)
+        return np.linalg.solve(self.jacobian(q).T, tau).reshape(3, 3)
 
     def jacobian(self, q: ArrayLike) -> FloatArray:
         """J (9, 9): the quadrotor centres' velocities (m/s, world, stacked) are J nu."""

@@ -66,3 +66,25 @@ def wrap_angles(err: ArrayLike, mask: ArrayLike) -> FloatArray:
     m = np.asarray(mask, dtype=bool)
     out[..., m] = wrap_angle(out[..., m])
     return out
+
+
+def quaternion_from_rotation(rot: ArrayLike) -> FloatArray:
+    """Unit quaternion (w, x, y, z), w >= 0, of a rotation matrix (3, 3) (Shepperd's method)."""
+    r = np.asarray(rot, dtype=float)
+    trace = r[0, 0] + r[1, 1] + r[2, 2]
+    cands = np.array([trace, r[0, 0], r[1, 1], r[2, 2]])
+    k = int(np.argmax(cands))
+    if k == 0:
+        s = 2.0 * np.sqrt(1.0 + trace)
+        q = np.array([0.25 * s, (r[2, 1] - r[1, 2]) / s, (r[0, 2] - r[2, 0]) / s,
+                      (r[1, 0] - r[0, 1]) / s])
+    else:
+        i, j, m = k - 1, k % 3, (k + 1) % 3
+        s = 2.0 * np.sqrt(1.0 + r[i, i] - r[j, j] - r[m, m])
+        q = np.empty(4)
+        q[0] = (r[m, j] - r[j, m]) / s
+        q[1 + i] = 0.25 * s
+        q[1 + j] = (r[j, i] + r[i, j]) / s
+        q[1 + m] = (r[m, i] + r[i, m]) / s
+    q /= np.linalg.norm(q)
+    return -q if q[0] < 0 else q

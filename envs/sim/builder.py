@@ -54,10 +54,17 @@ _CABLE_MIN_LENGTH = 1e-6
 
 @dataclass(frozen=True)
 class SceneNames:
-    """Names of every element the simulation reads or writes."""
+    """Names of every element the simulation reads or writes.
+
+    Attributes:
+        n: Quadrotors.
+        m: Cables.
+        load: Body name of the carried load (``platform`` for the FPR).
+    """
 
     n: int
     m: int
+    load: str = "load"
 
     def quad(self, i: int) -> str:
         """Body name of quadrotor i."""
@@ -79,9 +86,13 @@ class SceneNames:
         """Measurement sensor of ``kind`` (pos, quat, linvel, angvel) on ``body``."""
         return f"meas/{body}/{kind}"
 
+    def onboard(self, i: int, kind: str) -> str:
+        """Onboard sensor of quadrotor i on a ball joint (pos, quat, linvel, gyro)."""
+        return f"onboard/{self.quad(i)}/{kind}"
+
     def bodies(self) -> list[str]:
         """Measured bodies: the quadrotors, then the load."""
-        return [self.quad(i) for i in range(self.n)] + ["load"]
+        return [self.quad(i) for i in range(self.n)] + [self.load]
 
     def crash_pairs(self) -> list[tuple[str, str, str]]:
         """(sensor, geom, geom) of each crash contact.
@@ -92,7 +103,7 @@ class SceneNames:
         pairs = [(f"crash/{self.quad(i)}/floor", hull[i], "floor") for i in range(self.n)]
         pairs += [(f"crash/{self.quad(i)}/{self.quad(k)}", hull[i], hull[k])
                   for i in range(self.n) for k in range(i + 1, self.n)]
-        return pairs + [("crash/load/floor", "load/hull", "floor")]
+        return pairs + [(f"crash/{self.load}/floor", f"{self.load}/hull", "floor")]
 
 
 def rotor_layout(q: QuadrotorConfig) -> tuple[np.ndarray, np.ndarray]:
@@ -141,6 +152,20 @@ def _set_inertial(body: mujoco.MjsBody, mass: float, inertia: tuple[float, ...])
     body.explicitinertial = True
 
 
+#: How a quadrotor is mounted: ``free`` (a free joint: rotors, ``rigid_body``), ``slide``
+#: (three slide joints: a point mass, ``ideal_thrust``) or ``ball`` (a ball joint at its
+#: centre on a parent body, the FPR's legs; either fidelity).
+MOUNTS = ("free", "slide", "ball")
+#: Onboard sensors of a ball-mounted quadrotor: world position, world orientation, world
+#: linear velocity of its centre, body angular velocity (the state a free joint holds).
+ONBOARD_KINDS = (("pos", mujoco.mjtSensor.mjSENS_FRAMEPOS, 3),
+                 ("quat", mujoco.mjtSensor.mjSENS_FRAMEQUAT, 4),
+                 ("linvel", mujoco.mjtSensor.mjSENS_FRAMELINVEL, 3),
+                 ("gyro", mujoco.mjtSensor.mjSENS_GYRO, 3))
+#: Name of the world site that world-frame force actuators refer to (``refsite``).
+WORLD_SITE = "world/frame"
+
+
 def add_quadrotor(
     spec: mujoco.MjSpec,
     names: SceneNames,
@@ -148,10 +173,23 @@ def add_quadrotor(
     q: QuadrotorConfig,
     position: np.ndarray,
     fidelity: str,
+    parent: mujoco.MjsBody | None = None,
+    quat: np.ndarray | None = None,
 ) -> None:
-    """Add quadrotor ``index`` at ``position`` (m) with its joints and actuators."""
+    """Add quadrotor ``index`` at ``position`` (m) with its joints and actuators.
+
+    Without ``parent`` it flies free in the world (``rigid_body``: free joint and rotors;
+    ``ideal_thrust``: slide joints and world-frame force actuators). With ``parent`` it
+    sits on a ball joint at its centre, at ``position`` and ``quat`` in the parent's frame
+    (the FPR's leg ends): rotors for ``rigid_body``, world-frame force actuators at its
+    centre for ``ideal_thrust`` (site transmission with the world ``refsite``), and the
+    onboard sensors (:data:`ONBOARD_KINDS`) from which the onboard loops read its state.
+    """
     name = names.quad(index)
-    body = spec.worldbody.add_body(name=name, pos=list(position))
+    holder = spec.worldbody if parent is None else parent
+    body = holder.add_body(name=name, pos=list(position))
+    if quat is not None:
+        body.quat = [float(c) for c in quat]
     _set_inertial(body, q.mass, q.inertia)
     body.add_site(name=f"{name}/com", size=[0.01, 0, 0])
     # Collision sphere (massless: the inertial above is explicit) and visuals.
@@ -174,8 +212,16 @@ def add_quadrotor(
             size=[0.07, 0.004, 0], contype=0, conaffinity=0,
             rgba=[0.9, 0.4, 0.1, 0.6] if signs[k] < 0 else [0.1, 0.5, 0.9, 0.6], mass=0,
         )
-    if fidelity == "rigid_body":
+    if parent is not None:
+        body.add_joint(name=f"{name}/ball", type=mujoco.mjtJoint.mjJNT_BALL)
+        for kind, stype, _ in ONBOARD_KINDS:
+            gyro = stype == mujoco.mjtSensor.mjSENS_GYRO
+            spec.add_sensor(name=names.onboard(index, kind), type=stype,
+                            objtype=mujoco.mjtObj.mjOBJ_SITE if gyro else mujoco.mjtObj.mjOBJ_BODY,
+                            objname=f"{name}/com" if gyro else name)
+    elif fidelity == "rigid_body":
         body.add_freejoint(name=f"{name}/root")
+    if fidelity == "rigid_body":
         for k in range(4):
             site = names.rotor(index, k)
             body.add_site(name=site, pos=list(pos[k]), size=[0.005, 0, 0])
@@ -186,16 +232,34 @@ def add_quadrotor(
             if q.motor_time_constant > 0:
                 act.dyntype = mujoco.mjtDyn.mjDYN_FILTEREXACT
                 act.dynprm[0] = q.motor_time_constant
-    else:
-        for axis, vec in zip("xyz", np.eye(3), strict=True):
+        return
+    for axis, vec in zip("xyz", np.eye(3), strict=True):
+        if parent is None:
             joint = body.add_joint(
                 name=f"{name}/{axis}", type=mujoco.mjtJoint.mjJNT_SLIDE, axis=list(vec)
             )
             act = spec.add_actuator(
                 name=f"{name}/f{axis}", target=joint.name, trntype=mujoco.mjtTrn.mjTRN_JOINT
             )
-            act.ctrllimited = True
-            act.ctrlrange = [-q.max_thrust, q.max_thrust] if axis != "z" else [0, q.max_thrust]
+        else:  # a world-frame force at the centre (the refsite's frame)
+            act = spec.add_actuator(name=f"{name}/f{axis}", target=f"{name}/com",
+                                    trntype=mujoco.mjtTrn.mjTRN_SITE, refsite=WORLD_SITE)
+            act.gear = [*vec, 0.0, 0.0, 0.0]
+        act.ctrllimited = True
+        act.ctrlrange = [-q.max_thrust, q.max_thrust] if axis != "z" else [0, q.max_thrust]
+
+
+def add_measurement_sensors(spec: mujoco.MjSpec, names: SceneNames, rate_hz: float | None,
+                            latency_s: float) -> None:
+    """The mocap sensors of every measured body and the crash contact sensors."""
+    for body in names.bodies():
+        _add_meas_sensors(spec, names, body, rate_hz, latency_s)
+    for name, geom1, geom2 in names.crash_pairs():
+        # intprm: data = found (bit 0), no reduction, at most one contact reported.
+        spec.add_sensor(
+            name=name, type=mujoco.mjtSensor.mjSENS_CONTACT, objtype=mujoco.mjtObj.mjOBJ_GEOM,
+            objname=geom1, reftype=mujoco.mjtObj.mjOBJ_GEOM, refname=geom2, intprm=[1, 0, 1],
+        )
 
 
 def _add_load(spec: mujoco.MjSpec, cfg: SystemConfig, position: np.ndarray,
@@ -285,12 +349,5 @@ def build_spec(
             name=names.tension(j), type=mujoco.mjtSensor.mjSENS_TENDONLIMITFRC,
             objtype=mujoco.mjtObj.mjOBJ_TENDON, objname=names.cable(j),
         )
-    for body in names.bodies():
-        _add_meas_sensors(spec, names, body, meas_rate_hz, meas_latency_s)
-    for name, geom1, geom2 in names.crash_pairs():
-        # intprm: data = found (bit 0), no reduction, at most one contact reported.
-        spec.add_sensor(
-            name=name, type=mujoco.mjtSensor.mjSENS_CONTACT, objtype=mujoco.mjtObj.mjOBJ_GEOM,
-            objname=geom1, reftype=mujoco.mjtObj.mjOBJ_GEOM, refname=geom2, intprm=[1, 0, 1],
-        )
+    add_measurement_sensors(spec, names, meas_rate_hz, meas_latency_s)
     return spec, names

@@ -1,7 +1,7 @@
 """MuJoCo's C API called from numba: the library, its functions, and raw pointers.
 
 The compiled step (:mod:`multilift.envs.sim.onboard`, :mod:`multilift.envs.core.step_kernel`)
-calls ``mj_step`` and ``mj_getState`` on the raw ``MjModel``/``MjData`` pointers of the
+calls ``mj_step`` (or its halves ``mj_step1``/``mj_step2``) and ``mj_getState`` on the raw ``MjModel``/``MjData`` pointers of the
 installed ``mujoco`` package, so that one env step is one Python call. This module is the
 only place that knows how: it loads the package's shared library, declares the functions
 by symbol name (so numba can cache the kernels), and turns integer addresses into
@@ -161,6 +161,10 @@ invalidate_stale_numba_cache()
 # MuJoCo's C mj_step, resolved by symbol name so that numba can cache the kernels.
 llvm.load_library_permanently(find_mujoco_library())
 mj_step = types.ExternalFunction("mj_step", types.void(types.voidptr, types.voidptr))
+# Its two halves: position and velocity stages (kinematics, sensors), then actuation,
+# acceleration and integration; for quadrotors whose state is read from sensors.
+mj_step1 = types.ExternalFunction("mj_step1", types.void(types.voidptr, types.voidptr))
+mj_step2 = types.ExternalFunction("mj_step2", types.void(types.voidptr, types.voidptr))
 mj_get_state = types.ExternalFunction(
     "mj_getState", types.void(types.voidptr, types.voidptr, types.voidptr, types.intc)
 )

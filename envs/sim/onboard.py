@@ -20,6 +20,13 @@ costs one Python call however many substeps it holds. Per substep and quadrotor:
    where it alone would exceed the rotor limits (yaw has the lowest priority, as in
    PX4's mixer). ``ideal_thrust``: f_d goes straight to the world-frame force actuators.
 4. ``mj_step``.
+
+A quadrotor on a free joint is read from ``qpos``/``qvel``. One on a ball joint (the
+FPR's legs) is read from its onboard sensors (``sens``: world position, orientation and
+linear velocity, body rates), which MuJoCo computes in the position and velocity stages:
+then each substep runs ``mj_step2`` after the onboard loops and ``mj_step1`` after it, so
+the sensors always hold the present state (``mj_step1`` + ``mj_step2`` is ``mj_step``; the
+period starts after ``mj_forward`` or the previous period's ``mj_step1``).
 """
 
 from __future__ import annotations
@@ -28,7 +35,7 @@ import numba as nb
 import numpy as np
 
 from multilift.envs.models.rotations import quat_to_rot
-from multilift.envs.sim.mujoco_capi import as_void_pointer, mj_step
+from multilift.envs.sim.mujoco_capi import as_void_pointer, mj_step, mj_step1, mj_step2
 
 LEVELS = ("thrust_vector", "acceleration", "velocity", "rotor")
 LEVEL_CODE = {name: code for code, name in enumerate(LEVELS)}
@@ -77,17 +84,19 @@ def _clip_thrust(fd: np.ndarray, fmin: float, fmax: float, tilt_cos: float) -> b
 
 @nb.njit(cache=True, inline="always")
 def attitude_rotor_thrusts(
-    fd: np.ndarray, qpos: np.ndarray, qa: int, qvel: np.ndarray, va: int, p: np.ndarray,
+    fd: np.ndarray, quat: np.ndarray, qa: int, rates: np.ndarray, wa: int, p: np.ndarray,
     mixer_inv: np.ndarray, ctrl: np.ndarray, ca: int, rot: np.ndarray,
 ) -> tuple[float, bool]:
     """Geometric attitude control and rotor allocation for one quadrotor (no heap allocation).
 
     Args:
         fd: Desired thrust vector, world frame (3,), N (already in the thrust cone).
-        qpos: ``MjData.qpos``; the body quaternion (w x y z) is at ``qa + 3``.
-        qa: qpos address of the quadrotor's free joint.
-        qvel: ``MjData.qvel``; the body-frame angular velocity is at ``va + 3``.
-        va: qvel address of the free joint.
+        quat: Array holding the body's world quaternion (w x y z) at ``qa`` (``qpos``, or
+            ``sensordata`` for a ball-mounted quadrotor).
+        qa: Its address there.
+        rates: Array holding the body-frame angular velocity at ``wa`` (``qvel`` or
+            ``sensordata``).
+        wa: Its address there.
         p: Parameter row (N_PARAMS,).
         mixer_inv: Inverse allocation matrix (4, 4).
         ctrl: ``MjData.ctrl``; the four rotor thrusts (N) are written at ``ca``.
@@ -99,7 +108,7 @@ def attitude_rotor_thrusts(
         rotor saturated (yaw torque cut included).
     """
     # Columns r1, r2, r3 of the body rotation R.
-    quat_to_rot(qpos[qa + 3], qpos[qa + 4], qpos[qa + 5], qpos[qa + 6], rot)
+    quat_to_rot(quat[qa], quat[qa + 1], quat[qa + 2], quat[qa + 3], rot)
     r1x, r1y, r1z = rot[0, 0], rot[1, 0], rot[2, 0]
     r2x, r2y, r2z = rot[0, 1], rot[1, 1], rot[2, 1]
     r3x, r3y, r3z = rot[0, 2], rot[1, 2], rot[2, 2]
@@ -117,7 +126,7 @@ def attitude_rotor_thrusts(
     e0 = 0.5 * ((b3x * r2x + b3y * r2y + b3z * r2z) - (b2x * r3x + b2y * r3y + b2z * r3z))
     e1 = 0.5 * ((b1x * r3x + b1y * r3y + b1z * r3z) - (b3x * r1x + b3y * r1y + b3z * r1z))
     e2 = 0.5 * ((b2x * r1x + b2y * r1y + b2z * r1z) - (b1x * r2x + b1y * r2y + b1z * r2z))
-    w0, w1, w2 = qvel[va + 3], qvel[va + 4], qvel[va + 5]
+    w0, w1, w2 = rates[wa], rates[wa + 1], rates[wa + 2]
     jw0, jw1, jw2 = p[P_J0] * w0, p[P_J1] * w1, p[P_J2] * w2
     thrust = max(fd[0] * r3x + fd[1] * r3y + fd[2] * r3z, 0.0)
     tau0 = -p[P_ATT_KP0] * e0 - p[P_ATT_KD0] * w0 + (w1 * jw2 - w2 * jw1)
@@ -159,7 +168,8 @@ def onboard_step(
     i: int, level: int, rigid: bool, command: np.ndarray, bias: np.ndarray,
     params: np.ndarray, mixer_inv: np.ndarray, adr: np.ndarray, qpos: np.ndarray,
     qvel: np.ndarray, ctrl: np.ndarray, observer: np.ndarray, dt: float, gravity: float,
-    saturated: np.ndarray, fd: np.ndarray, rot: np.ndarray,
+    saturated: np.ndarray, fd: np.ndarray, rot: np.ndarray, sensordata: np.ndarray,
+    sens: np.ndarray,
 ) -> None:
     """One physics step of quadrotor i's onboard loops: writes its ``ctrl`` entries.
 
@@ -167,6 +177,10 @@ def onboard_step(
     """
     p = params[i]
     qa, va, ca = adr[i, 0], adr[i, 1], adr[i, 2]
+    # Where its state lives: its free joint, or its onboard sensors (a ball joint).
+    quat, q_at, vel, v_at, w_at = qpos, qa + 3, qvel, va, va + 3
+    if sens[i, 0] >= 0:
+        quat, q_at, vel, v_at, w_at = sensordata, sens[i, 1], sensordata, sens[i, 2], sens[i, 3]
     mass = p[P_MASS]
     if level == 3:  # rotor thrusts, straight to the actuators
         lo, hi = p[P_FMIN] / 4.0, p[P_FMAX] / 4.0
@@ -183,7 +197,7 @@ def onboard_step(
         else:
             u = command[i, a]
             if level == 2:
-                u = p[P_KVEL] * (command[i, a] - qvel[va + a])  # Fly-Crane seed, eq. (6)
+                u = p[P_KVEL] * (command[i, a] - vel[v_at + a])  # Fly-Crane seed, eq. (6)
             elif abs(u) > p[P_AMAX]:  # the acceleration level's documented range
                 u = p[P_AMAX] if u > 0 else -p[P_AMAX]
                 saturated[i] = True
@@ -193,7 +207,7 @@ def onboard_step(
     if _clip_thrust(fd, p[P_FMIN], p[P_FMAX], p[P_TILT_COS]):
         saturated[i] = True
     if rigid:
-        _, sat = attitude_rotor_thrusts(fd, qpos, qa, qvel, va, p, mixer_inv, ctrl, ca, rot)
+        _, sat = attitude_rotor_thrusts(fd, quat, q_at, vel, w_at, p, mixer_inv, ctrl, ca, rot)
         if sat:
             saturated[i] = True
     else:
@@ -206,7 +220,7 @@ def onboard_step(
         for a in range(3):
             observer[i, 3 + a] += (fd[a] + observer[i, 6 + a]) * dt
             observer[i, 6 + a] = kobs * (
-                mass * qvel[va + a] - observer[i, a] - observer[i, 3 + a]
+                mass * vel[v_at + a] - observer[i, a] - observer[i, 3 + a]
             )
 
 
@@ -216,6 +230,7 @@ def run_substeps(
     command: np.ndarray, bias: np.ndarray, params: np.ndarray, mixer_inv: np.ndarray,
     adr: np.ndarray, qpos: np.ndarray, qvel: np.ndarray, ctrl: np.ndarray,
     observer: np.ndarray, dt: float, gravity: float, saturated: np.ndarray,
+    sensordata: np.ndarray, sens: np.ndarray,
 ) -> None:
     """Run ``n_substeps`` physics steps with the onboard loops of every quadrotor.
 
@@ -237,13 +252,24 @@ def run_substeps(
         dt: Physics timestep, s.
         gravity: Gravity magnitude, m/s^2.
         saturated: Per-quadrotor flags (n,), set when any limit clipped a command.
+        sensordata: ``MjData.sensordata``.
+        sens: Per-quadrotor sensordata addresses (n, 4) of the onboard sensors (position,
+            quaternion, linear velocity, gyro) of ball-mounted quadrotors; -1 for a free
+            joint (read from qpos and qvel).
     """
     fd, rot = np.empty(3), np.empty((3, 3))
+    sensed = False
+    for i in range(command.shape[0]):
+        sensed = sensed or sens[i, 0] >= 0
     for _ in range(n_substeps):
         for i in range(command.shape[0]):
             onboard_step(i, level, rigid, command, bias, params, mixer_inv, adr, qpos, qvel,
-                         ctrl, observer, dt, gravity, saturated, fd, rot)
-        mj_step(model_ptr, data_ptr)
+                         ctrl, observer, dt, gravity, saturated, fd, rot, sensordata, sens)
+        if sensed:  # integrate, then bring the sensors to the new state
+            mj_step2(model_ptr, data_ptr)
+            mj_step1(model_ptr, data_ptr)
+        else:
+            mj_step(model_ptr, data_ptr)
 
 
 @nb.njit(cache=True, parallel=True)
@@ -251,7 +277,7 @@ def run_substeps_batch(
     model_ptr: int, data_ptrs: np.ndarray, field_ptrs: np.ndarray, sizes: np.ndarray,
     n_substeps: int, level: int, rigid: bool, command: np.ndarray, bias: np.ndarray,
     params: np.ndarray, mixer_inv: np.ndarray, adr: np.ndarray, observer: np.ndarray,
-    dt: float, gravity: float, saturated: np.ndarray,
+    dt: float, gravity: float, saturated: np.ndarray, sens: np.ndarray,
 ) -> None:
     """:func:`run_substeps` for a batch of MjData of one model, in parallel threads.
 
@@ -263,8 +289,8 @@ def run_substeps_batch(
     Args:
         model_ptr: ``MjModel._address`` (shared, read-only).
         data_ptrs: ``MjData._address`` of each copy (N,).
-        field_ptrs: Addresses of each copy's qpos, qvel and ctrl arrays (N, 3).
-        sizes: nq, nv, nu.
+        field_ptrs: Addresses of each copy's qpos, qvel, ctrl and sensordata arrays (N, 4).
+        sizes: nq, nv, nu, nsensordata.
         n_substeps: As in :func:`run_substeps`.
         level: As in :func:`run_substeps`.
         rigid: As in :func:`run_substeps`.
@@ -277,11 +303,13 @@ def run_substeps_batch(
         dt: Physics timestep, s.
         gravity: Gravity magnitude, m/s^2.
         saturated: Per-copy, per-quadrotor flags (N, n).
+        sens: As in :func:`run_substeps`.
     """
     for e in nb.prange(data_ptrs.shape[0]):
         qpos = nb.carray(as_void_pointer(field_ptrs[e, 0]), (sizes[0],), np.float64)
         qvel = nb.carray(as_void_pointer(field_ptrs[e, 1]), (sizes[1],), np.float64)
         ctrl = nb.carray(as_void_pointer(field_ptrs[e, 2]), (sizes[2],), np.float64)
+        sensordata = nb.carray(as_void_pointer(field_ptrs[e, 3]), (sizes[3],), np.float64)
         run_substeps(model_ptr, data_ptrs[e], n_substeps, level, rigid, command[e], bias[e],
                      params, mixer_inv, adr, qpos, qvel, ctrl, observer[e], dt, gravity,
-                     saturated[e])
+                     saturated[e], sensordata, sens)

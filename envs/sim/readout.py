@@ -82,7 +82,7 @@ def read_true_state(
     time: float, qpos: np.ndarray, qvel: np.ndarray, sensordata: np.ndarray,
     actuator_force: np.ndarray, xmat: np.ndarray, rigid: bool, adr: np.ndarray,
     quad_body: np.ndarray, quad_origin: np.ndarray, load_adr: np.ndarray,
-    tension_adr: np.ndarray, row: np.ndarray,
+    tension_adr: np.ndarray, row: np.ndarray, quad_sensors: np.ndarray,
 ) -> None:
     """Write the true state into ``row``.
 
@@ -96,28 +96,36 @@ def read_true_state(
         rigid: Free-joint quadrotors with rotors (True) or slide-joint point masses.
         adr: Per-quadrotor qpos, qvel and ctrl addresses (n, 3).
         quad_body: Body id of each quadrotor (n,).
-        quad_origin: Body positions of slide-joint quadrotors (n, 3), 0 for free joints.
+        quad_origin: Body positions of slide-joint quadrotors (n, 3), 0 for the others.
         load_adr: The load's free joint qpos and qvel addresses (2,).
         tension_adr: Sensordata address of each cable's limit force (m,).
         row: Output row (see the module docstring).
+        quad_sensors: Sensordata addresses (n, 4) of the onboard position, quaternion,
+            linear velocity and gyro sensors of ball-mounted quadrotors (read from there,
+            fresh after ``mj_step1``); -1 for quadrotors read from their own joints.
     """
     n, m = adr.shape[0], tension_adr.shape[0]
     (_, o_qp, o_qv, o_qq, o_qw, o_lp, o_lv, o_lq, o_lw, o_ten, o_thr, _) = row_offsets(n, m)
     row[0] = time
     for i in range(n):
         qa, va, ca = adr[i, 0], adr[i, 1], adr[i, 2]
+        pos, p_at, vel, v_at, quat, q_at, w_at = (qpos, qa, qvel, va, qpos, qa + 3, va + 3)
+        sa = quad_sensors[i]
+        if sa[0] >= 0:
+            pos, p_at, vel, v_at, quat, q_at, w_at = (sensordata, sa[0], sensordata, sa[2],
+                                                      sensordata, sa[1], sa[3])
         for a in range(3):
-            row[o_qp + 3 * i + a] = quad_origin[i, a] + qpos[qa + a]
-            row[o_qv + 3 * i + a] = qvel[va + a]
+            row[o_qp + 3 * i + a] = quad_origin[i, a] + pos[p_at + a]
+            row[o_qv + 3 * i + a] = vel[v_at + a]
         if rigid:
             for a in range(4):
-                row[o_qq + 4 * i + a] = qpos[qa + 3 + a]
+                row[o_qq + 4 * i + a] = quat[q_at + a]
             total = 0.0
             for k in range(4):
                 total += actuator_force[ca + k]
             b = 9 * quad_body[i]
             for a in range(3):
-                row[o_qw + 3 * i + a] = qvel[va + 3 + a]
+                row[o_qw + 3 * i + a] = vel[w_at + a]
                 row[o_thr + 3 * i + a] = xmat[b + 3 * a + 2] * total  # f R e3
         else:
             row[o_qq + 4 * i] = 1.0

@@ -16,7 +16,7 @@ from numpy.typing import NDArray
 
 from multilift.configs.schema import SystemConfig
 from multilift.envs.sim import onboard, readout
-from multilift.envs.sim.builder import build_spec, mixer_matrix
+from multilift.envs.sim.builder import ONBOARD_KINDS, SceneNames, build_spec, mixer_matrix
 
 FloatArray = NDArray[np.float64]
 
@@ -53,6 +53,8 @@ class StateLayout:
     tension_adr: NDArray[np.int64]  # (m,) into sensordata
     meas_idx: NDArray[np.int64]  # (n + 1, 13) into sensordata: pos, quat, linvel, angvel
     crash_adr: NDArray[np.int64]  # into sensordata: n quad-floor, n(n-1)/2 quad-quad, load-floor
+    # (n, 4) into sensordata: onboard pos, quat, linvel, gyro of ball-mounted quads, else -1
+    quad_sensors: NDArray[np.int64]
 
     @property
     def row_size(self) -> int:
@@ -62,6 +64,11 @@ class StateLayout:
 
 class CableSimulation:
     """MuJoCo simulation of n quadrotors, m cables and a load, built from a config.
+
+    Subclasses build other scenes of quadrotors and a load through :meth:`_build_spec`
+    and :meth:`_set_configuration` (the FPR: :class:`~multilift.envs.sim.fpr_simulation.
+    FprSimulation`); :attr:`mount` says how its quadrotors are held (``free`` or, for
+    ``ideal_thrust``, ``slide``; ``ball`` on the FPR's legs).
 
     Args:
         cfg: The system config (the truth; the controller's nominal model may differ).
@@ -108,7 +115,7 @@ class CableSimulation:
         self.action_level = action_level
         self.n_substeps = int(round(ratio))
         self.n, self.m = cfg.n_quadrotors, cfg.m_cables
-        spec, self.names = build_spec(
+        spec, self.names = self._build_spec(
             cfg, np.asarray(quad_positions), np.asarray(load_position),
             np.asarray(load_quat), fidelity, meas_rate_hz, meas_latency_s,
         )
@@ -125,6 +132,17 @@ class CableSimulation:
         self.reset()
 
     # ------------------------------------------------------------------ set-up
+    #: Free-flying quadrotors (slide joints for ``ideal_thrust``); ``ball`` on a parent.
+    mount = "free"
+
+    def _build_spec(self, cfg: SystemConfig, quad_positions: FloatArray,
+                    load_position: FloatArray, load_quat: FloatArray, fidelity: str,
+                    meas_rate_hz: float | None, meas_latency_s: float,
+                    ) -> tuple[mujoco.MjSpec, SceneNames]:
+        """The scene's MjSpec and its names (the cable system of ``cfg``)."""
+        return build_spec(cfg, quad_positions, load_position, load_quat, fidelity,
+                          meas_rate_hz, meas_latency_s)
+
     def _param_table(self) -> FloatArray:
         q = self.cfg.quadrotor
         p = np.zeros((self.n, onboard.N_PARAMS))
@@ -147,14 +165,19 @@ class CableSimulation:
     def _index_model(self) -> None:
         m, names = self.model, self.names
         rigid = self.fidelity == "rigid_body"
+        ball = self.mount == "ball"
         self._adr = np.zeros((self.n, 3), dtype=np.int64)
+        sensors = np.full((self.n, 4), -1, dtype=np.int64)
         for i in range(self.n):
-            jname = f"quad{i}/root" if rigid else f"quad{i}/x"
+            jname = f"quad{i}/ball" if ball else f"quad{i}/root" if rigid else f"quad{i}/x"
             jid = m.joint(jname).id
             act = names.rotor(i, 0) if rigid else f"quad{i}/fx"
             self._adr[i] = (m.jnt_qposadr[jid], m.jnt_dofadr[jid], m.actuator(act).id)
-        self._load_qadr = m.jnt_qposadr[m.joint("load/root").id]
-        self._load_vadr = m.jnt_dofadr[m.joint("load/root").id]
+            if ball:
+                sensors[i] = [m.sensor_adr[m.sensor(names.onboard(i, kind)).id]
+                              for kind, _, _ in ONBOARD_KINDS]
+        root = m.joint(f"{names.load}/root").id
+        self._load_qadr, self._load_vadr = m.jnt_qposadr[root], m.jnt_dofadr[root]
         self._quad_body = np.array([m.body(f"quad{i}").id for i in range(self.n)], dtype=np.int64)
         self.layout = StateLayout(
             n=self.n,
@@ -162,7 +185,8 @@ class CableSimulation:
             rigid=rigid,
             adr=self._adr,
             quad_body=self._quad_body,
-            quad_origin=np.zeros((self.n, 3)) if rigid else m.body_pos[self._quad_body].copy(),
+            quad_origin=(m.body_pos[self._quad_body].copy() if not (rigid or ball)
+                         else np.zeros((self.n, 3))),
             load_adr=np.array([self._load_qadr, self._load_vadr], dtype=np.int64),
             tension_adr=np.array(
                 [m.sensor_adr[m.sensor(names.tension(j)).id] for j in range(self.m)],
@@ -176,9 +200,10 @@ class CableSimulation:
             ], axis=1).astype(np.int64),
             crash_adr=np.array([m.sensor_adr[m.sensor(name).id] for name, _, _ in
                                 names.crash_pairs()], dtype=np.int64),
+            quad_sensors=sensors,
         )
         self._row = np.zeros(self.layout.row_size)
-        self._load_body = m.body("load").id
+        self._load_body = m.body(names.load).id
         # The built values that set_physical_scales scales (domain randomisation).
         self._built = {"body_mass": m.body_mass.copy(), "body_inertia": m.body_inertia.copy(),
                        "actuator_gear": m.actuator_gear.copy(),
@@ -248,6 +273,31 @@ class CableSimulation:
         vehicle that was hovering before the episode would have it.
         """
         mujoco.mj_resetData(self.model, self.data)
+        self._set_configuration(quad_positions, load_position, load_quat, quad_quats,
+                                quad_velocities, load_velocity)
+        d = self.data
+        if rotor_thrusts is not None and self.model.na > 0:
+            lo, hi = self.cfg.quadrotor.min_thrust / 4, self.cfg.quadrotor.max_thrust / 4
+            d.act[:] = np.repeat(np.clip(rotor_thrusts, lo, hi), 4)
+        self.bias_force[:] = 0.0
+        self.saturated[:] = False
+        mujoco.mj_forward(self.model, d)
+        self._observer[:] = 0.0
+        self._observer[:, 0:3] = self.cfg.quadrotor.mass * self.physical_state()["quad_vel"]
+        k_obs = self.cfg.quadrotor.observer_gain
+        if external_forces is not None and k_obs > 0:
+            # r = K_o (m v - m v_0 - I) equals the estimate at v = v_0 when I = -r / K_o.
+            self._observer[:, 6:9] = external_forces
+            self._observer[:, 3:6] = -np.asarray(external_forces) / k_obs
+        self._fill_sensor_history()
+        mujoco.mj_forward(self.model, d)
+
+    def _set_configuration(
+        self, quad_positions: FloatArray | None, load_position: FloatArray | None,
+        load_quat: FloatArray | None, quad_quats: FloatArray | None,
+        quad_velocities: FloatArray | None, load_velocity: FloatArray | None,
+    ) -> None:
+        """Write the given poses and velocities into the reset ``qpos``/``qvel``."""
         d = self.data
         for i in range(self.n):
             qa, va = self._adr[i, 0], self._adr[i, 1]
@@ -268,21 +318,6 @@ class CableSimulation:
             d.qpos[self._load_qadr + 3: self._load_qadr + 7] = load_quat
         if load_velocity is not None:
             d.qvel[self._load_vadr: self._load_vadr + 3] = load_velocity
-        if rotor_thrusts is not None and self.model.na > 0:
-            lo, hi = self.cfg.quadrotor.min_thrust / 4, self.cfg.quadrotor.max_thrust / 4
-            d.act[:] = np.repeat(np.clip(rotor_thrusts, lo, hi), 4)
-        self.bias_force[:] = 0.0
-        self.saturated[:] = False
-        mujoco.mj_forward(self.model, d)
-        self._observer[:] = 0.0
-        self._observer[:, 0:3] = self.cfg.quadrotor.mass * self.physical_state()["quad_vel"]
-        k_obs = self.cfg.quadrotor.observer_gain
-        if external_forces is not None and k_obs > 0:
-            # r = K_o (m v - m v_0 - I) equals the estimate at v = v_0 when I = -r / K_o.
-            self._observer[:, 6:9] = external_forces
-            self._observer[:, 3:6] = -np.asarray(external_forces) / k_obs
-        self._fill_sensor_history()
-        mujoco.mj_forward(self.model, d)
 
     def _fill_sensor_history(self) -> None:
         """Fill delayed sensors' histories with the present state (no zeros at t=0)."""
@@ -316,18 +351,25 @@ class CableSimulation:
             self.model._address, d._address, self.n_substeps, self._level_code,
             self.fidelity == "rigid_body", self._command, self.bias_force, self._params,
             self._mixer_inv, self._adr, d.qpos, d.qvel, d.ctrl, self._observer,
-            self.timestep, self.cfg.physics.gravity, self.saturated,
+            self.timestep, self.cfg.physics.gravity, self.saturated, d.sensordata,
+            self.layout.quad_sensors,
         )
 
     def set_external_forces(
-        self, quad_forces: FloatArray | None = None, load_force: FloatArray | None = None
+        self, quad_forces: FloatArray | None = None, load_force: FloatArray | None = None,
+        load_torque: FloatArray | None = None,
     ) -> None:
-        """Apply constant world-frame forces (N) at the quadrotors' and load's centres."""
+        """Apply constant world-frame forces (N) at the quadrotors' and load's centres.
+
+        ``load_torque`` (N m, world frame) is a torque on the load (a rigid one).
+        """
         xfrc = self.data.xfrc_applied
         if quad_forces is not None:
             xfrc[self._quad_body, :3] = quad_forces
         if load_force is not None:
             xfrc[self._load_body, :3] = load_force
+        if load_torque is not None:
+            xfrc[self._load_body, 3:] = load_torque
 
     # ------------------------------------------------------------------ accessors
     def physical_state(self) -> dict[str, FloatArray]:
@@ -342,7 +384,7 @@ class CableSimulation:
         readout.read_true_state(
             d.time, d.qpos, d.qvel, d.sensordata, d.actuator_force, d.xmat.reshape(-1),
             lay.rigid, lay.adr, lay.quad_body, lay.quad_origin, lay.load_adr,
-            lay.tension_adr, self._row,
+            lay.tension_adr, self._row, lay.quad_sensors,
         )
         return readout.split_row(self._row, self.n, self.m)
 
