@@ -20,8 +20,11 @@ output equals the centralized controller's, bit for bit (tested).
 Options (the ``gains`` of a decentralized registry entry, beside the base gains):
 ``communication`` (``neighbours``, ``delay_steps``, ``drop_rate``), ``agent_noise``
 (``position_m``, ``velocity_m_s``: half-widths of uniform noise on what each agent's own
-sensors measure of itself and the load) and ``seed`` (of the drops and the agent noise,
-drawn again from the seed at every ``reset()``).
+sensors measure of itself and the load), ``camera`` (``position_m``, ``angle_deg``:
+standard deviations of Gaussian noise on the load pose each agent's onboard camera
+measures, the FPR seed's virtual camera, :data:`SEED_CAMERA`; the load's velocities stay
+as measured) and ``seed`` (of the drops and the agent noise, drawn again from the seed at
+every ``reset()``).
 """
 
 from __future__ import annotations
@@ -42,7 +45,7 @@ from multilift.envs.models.rotations import quats_to_rots
 
 FloatArray = NDArray[np.float64]
 #: Option keys of a decentralized controller (the rest are the base controller's gains).
-OPTION_KEYS = ("communication", "agent_noise", "seed")
+OPTION_KEYS = ("communication", "agent_noise", "camera", "seed")
 
 
 def split_options(gains: Mapping[str, Any] | None) -> tuple[dict[str, Any] | None,
@@ -99,7 +102,41 @@ class FlyCraneView:
         return {"quad_pos": np.stack([self.model.forward_kinematics(row) for row in q])}
 
 
-VIEWS = {"acts": ACTSView, "flycrane": FlyCraneView}
+class FprView:
+    """FPR: quadrotor j at the end of its leg at the desired angle theta_j^d on the platform
+    pose that quadrotor i's camera measures."""
+
+    tails = {"quad_pos": (3, 3), "quad_vel": (3, 3), "load_pos": (3,), "load_vel": (3,),
+             "load_quat": (4,), "load_omega": (3,)}
+    own_keys = ("quad_pos", "quad_vel")
+
+    def __init__(self, model: Any) -> None:
+        self.model = model
+
+    def desired(self, meas: dict[str, FloatArray], pos: FloatArray,
+                vel: FloatArray) -> dict[str, FloatArray]:
+        """Quadrotor positions and velocities (N, 3, 3) of the measured platform and theta^d.
+
+        Seed (FPR), NC-controller: x_j = p + R (r_j + l u_j(theta_j^d)) and
+        xdot_j = v + R (omega x c_j + l du_j/dtheta theta_dot_j^d), c_j = r_j + l u_j.
+        """
+        model = self.model
+        rot = quats_to_rots(meas["load_quat"] / np.linalg.norm(meas["load_quat"], axis=-1,
+                                                                keepdims=True))
+        qpos, qvel = np.empty((pos.shape[0], 3, 3)), np.empty((pos.shape[0], 3, 3))
+        for b in range(pos.shape[0]):
+            u, du = model.leg_directions(pos[b, 6:9])
+            c = model.attach + model.leg_length * u
+            rate = np.cross(meas["load_omega"][b], c) + model.leg_length * du * vel[b, 6:9, None]
+            qpos[b] = meas["load_pos"][b] + c @ rot[b].T
+            qvel[b] = meas["load_vel"][b] + rate @ rot[b].T
+        return {"quad_pos": qpos, "quad_vel": qvel}
+
+
+VIEWS = {"acts": ACTSView, "flycrane": FlyCraneView, "fpr": FprView}
+#: The FPR seed's virtual camera: Gaussian noise of 2 cm (each axis) on the relative
+#: position and 2 deg (each axis of the rotation vector) on the relative attitude.
+SEED_CAMERA = {"position_m": 0.02, "angle_deg": 2.0}
 
 
 class DecentralizedController(Controller):
@@ -111,11 +148,14 @@ class DecentralizedController(Controller):
         communication: As :func:`~multilift.envs.models.communication.check_communication`;
             default perfect links (``{"neighbours": True}``).
         agent_noise: ``{"position_m": a, "velocity_m_s": b}``.
+        camera: ``{"position_m": s_p, "angle_deg": s_a}``: each agent's camera noise on
+            the load pose (needs ``load_quat`` in the view: the FPR).
         seed: Seed of the drops and the agent noise.
     """
 
     def __init__(self, base: Controller, system: str, communication: Any = True,
-                 agent_noise: Mapping[str, float] | None = None, seed: int = 0) -> None:
+                 agent_noise: Mapping[str, float] | None = None,
+                 camera: Mapping[str, float] | None = None, seed: int = 0) -> None:
         self.base = base
         self.action_level = base.action_level
         self.view = VIEWS[system](base.model)  # type: ignore[attr-defined]
@@ -128,6 +168,14 @@ class DecentralizedController(Controller):
         self.noise = {k: float(noise.get(k, 0.0)) for k in ("position_m", "velocity_m_s")}
         if any(not np.isfinite(v) or v < 0 for v in self.noise.values()):
             raise ValueError(f"agent_noise={noise!r} must be finite half-widths >= 0")
+        cam = dict(camera or {})
+        unknown = set(cam) - {"position_m", "angle_deg"}
+        if unknown:
+            raise ValueError(f"camera keys {sorted(unknown)} unknown; allowed "
+                             "['angle_deg', 'position_m']")
+        self.camera = {k: float(cam.get(k, 0.0)) for k in ("position_m", "angle_deg")}
+        if any(not np.isfinite(v) or v < 0 for v in self.camera.values()):
+            raise ValueError(f"camera={cam!r} must be finite standard deviations >= 0")
         self.seed = int(seed)
         self.faults: tuple[Any, ...] = ()
         self.reset()
@@ -155,6 +203,13 @@ class DecentralizedController(Controller):
             for name in (f"quad_{key}", f"load_{key}"):
                 if name in out:
                     out[name] = out[name] + self.rng.uniform(-amp, amp, out[name].shape)
+        sigma_p, sigma_a = self.camera["position_m"], np.deg2rad(self.camera["angle_deg"])
+        if sigma_p > 0:
+            out["load_pos"] = out["load_pos"] + self.rng.normal(0.0, sigma_p,
+                                                                out["load_pos"].shape)
+        if sigma_a > 0:
+            out["load_quat"] = _rotate_quats(out["load_quat"], self.rng.normal(
+                0.0, sigma_a, out["load_quat"].shape[:-1] + (3,)))
         return out
 
     def compute(self, measurement: Measurement, reference: Reference) -> FloatArray:
@@ -202,8 +257,38 @@ class DecentralizedController(Controller):
         for key in view.own_keys:  # each agent measures itself
             views[key][:, idx, idx] = own[key][:, idx, idx]
         flat = {key: arr.reshape((num * n,) + arr.shape[2:]) for key, arr in views.items()}
+        if "time" in measurement:
+            flat["time"] = np.repeat(np.broadcast_to(np.asarray(measurement["time"], float),
+                                                     (num,)), n)
         acc = None if inputs.acc is None else np.repeat(inputs.acc, n, axis=0)
         ref = Reference(np.zeros(num * n), np.repeat(inputs.pos, n, axis=0),
                         np.repeat(inputs.vel, n, axis=0), acc)
         out = self.base.compute(flat, ref).reshape(num, n, n, -1)
+        self._team = (num, n)
         return inputs.unbatch(out[:, idx, idx])
+
+    @property
+    def desired_wrench(self) -> FloatArray:
+        """The base controller's desired wrench (the FPR impedance's tau_e^d)."""
+        return self.base.desired_wrench  # type: ignore[attr-defined]
+
+    def wrench_estimate(self) -> FloatArray | None:
+        """The agents' mean wrench estimate (N, 6), where the base controller has one."""
+        get = getattr(self.base, "wrench_estimate", None)
+        est = get() if get is not None else None
+        if est is None:
+            return None
+        num, n = self._team
+        return est.reshape(num, n, -1).mean(axis=1)
+
+
+def _rotate_quats(quat: FloatArray, rotvec: FloatArray) -> FloatArray:
+    """Unit quaternions (..., 4) turned by the rotation vectors (..., 3) (rad, body side)."""
+    angle = np.linalg.norm(rotvec, axis=-1, keepdims=True)
+    axis = rotvec / np.maximum(angle, 1e-12)
+    w1, v1 = np.cos(0.5 * angle), np.sin(0.5 * angle) * axis
+    w0, v0 = quat[..., :1], quat[..., 1:]
+    w = w0 * w1 - np.sum(v0 * v1, axis=-1, keepdims=True)
+    v = w0 * v1 + w1 * v0 + np.cross(v0, v1)
+    out = np.concatenate([w, v], axis=-1)
+    return out / np.linalg.norm(out, axis=-1, keepdims=True)

@@ -54,13 +54,22 @@ def _fpr_impedance(cfg: Any, gains: Mapping[str, Any] | None) -> Controller:
 
 
 def _decentralized(base: Callable[[SystemConfig, Mapping[str, Any] | None], Controller],
-                   system: str, neighbours: bool
+                   system: str, neighbours: bool, camera: bool = False
                    ) -> Callable[[SystemConfig, Mapping[str, Any] | None], Controller]:
-    """Builder of one copy of ``base`` per quadrotor (communicating, or NC: desired states)."""
+    """Builder of one copy of ``base`` per quadrotor (communicating, or NC: desired states).
+
+    ``camera``: each agent sees the load through the seed's virtual camera by default.
+    """
     def build(cfg: SystemConfig, gains: Mapping[str, Any] | None) -> Controller:
-        from multilift.controllers.decentralized import DecentralizedController, split_options
+        from multilift.controllers.decentralized import (
+            SEED_CAMERA,
+            DecentralizedController,
+            split_options,
+        )
 
         base_gains, options = split_options(gains)
+        if camera:
+            options["camera"] = {**SEED_CAMERA, **(options.get("camera") or {})}
         options["communication"] = {"neighbours": neighbours,
                                     **(options.get("communication") or {})}
         return DecentralizedController(base(cfg, base_gains), system, **options)
@@ -104,6 +113,16 @@ CONTROLLERS: dict[str, ControllerSpec] = {
             "impedance", "fpr", "thrust_vector",
             "FPR impedance control on a momentum-based wrench observer (Liu et al.)",
             _fpr_impedance,
+        ),
+        ControllerSpec(
+            "decentralized-c", "fpr", "thrust_vector",
+            "FPR C-controller: impedance per quadrotor, leg states shared, onboard camera",
+            _decentralized(_fpr_impedance, "fpr", True, camera=True),
+        ),
+        ControllerSpec(
+            "decentralized-nc", "fpr", "thrust_vector",
+            "FPR NC-controller: impedance per quadrotor, others' desired states, camera",
+            _decentralized(_fpr_impedance, "fpr", False, camera=True),
         ),
     )
 }

@@ -50,6 +50,12 @@ class RunRecorder:
     #: Vehicle reference velocities v_R* and velocities v_R (n, 3), m/s, when reported.
     v_ref: list[np.ndarray] = field(default_factory=list)
     v_r: list[np.ndarray] = field(default_factory=list)
+    #: The FPR: the true wrench on the platform and the controller's estimate (6,) (force N,
+    #: torque N m, world), the tool's contact force and the desired push (N).
+    external_wrench: list[np.ndarray] = field(default_factory=list)
+    wrench_estimate: list[np.ndarray] = field(default_factory=list)
+    tool_force: list[float] = field(default_factory=list)
+    desired_contact_force: list[float] = field(default_factory=list)
     crashed: bool = False
     crash_time: float | None = None
     #: When the scenario's first agent fault starts (s), or None without faults.
@@ -87,6 +93,12 @@ class RunRecorder:
             self.v_ref.append(np.array(info["v_ref"], dtype=float))
         if "v_r" in info:
             self.v_r.append(np.array(info["v_r"], dtype=float))
+        if "tool_force" in info:
+            self.tool_force.append(float(info["tool_force"]))
+        if "wrench_estimate" in info:
+            self.external_wrench.append(np.array(info["external_wrench"], dtype=float))
+            self.wrench_estimate.append(np.array(info["wrench_estimate"], dtype=float))
+            self.desired_contact_force.append(float(info["desired_contact_force_n"]))
 
     def mark_crash(self, time: float) -> None:
         """The episode terminated on a crash at ``time`` (s)."""
@@ -141,10 +153,35 @@ class RunRecorder:
             # key, "l2_gain_after_1s" the same value under the name that says what it is.
             "hinf_ratio_max": l2_gain,
             "l2_gain_after_1s": l2_gain,
-            "wrench_estimation_error": None,
+            **self.wrench_metrics(),
             "duration_s": float(t[-1]) if t.size else 0.0,
             **self.condition_metrics(),
         }
+
+    def wrench_metrics(self) -> dict[str, Any]:
+        """The FPR's wrench-estimation and contact-force errors (None where not recorded).
+
+        ``wrench_estimation_error`` (N): RMS over the run of |F_hat - F|, the force part of
+        the observer's estimate against the true wrench on the platform;
+        ``wrench_estimation_error_torque_n_m`` the same for the torque (world frame);
+        ``rms_contact_force_error_n``: RMS of (contact force - desired push) over the
+        second half of a run that asks for a push (N), with ``mean_contact_force_n``.
+        """
+        out: dict[str, Any] = {"wrench_estimation_error": None,
+                               "wrench_estimation_error_torque_n_m": None,
+                               "rms_contact_force_error_n": None, "mean_contact_force_n": None}
+        if self.wrench_estimate:
+            err = np.asarray(self.wrench_estimate) - np.asarray(self.external_wrench)
+            out["wrench_estimation_error"] = _rms(np.linalg.norm(err[:, :3], axis=1))
+            out["wrench_estimation_error_torque_n_m"] = _rms(np.linalg.norm(err[:, 3:],
+                                                                            axis=1))
+        desired = np.asarray(self.desired_contact_force)
+        if desired.size and self.tool_force and np.any(desired > 0):
+            half = len(self.tool_force) // 2
+            force = np.asarray(self.tool_force)[half:]
+            out["rms_contact_force_error_n"] = _rms(force - desired[half:])
+            out["mean_contact_force_n"] = float(np.mean(force))
+        return out
 
     def condition_metrics(self, margin: float | None = None) -> dict[str, Any]:
         """Conditions (12)-(14) of Theorem 1 along the run, against the planned bounds.

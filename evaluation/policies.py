@@ -70,6 +70,20 @@ class ControllerPolicy:
         """Normalised action of the controller for the env's present measurement."""
         return baseline_action(self.controller, self.env), state
 
+    def diagnostics(self) -> dict[str, Any]:
+        """What the controller estimates, for the metrics (the FPR's wrench observer).
+
+        ``wrench_estimate`` (6,): force (N, world) and torque (N m, world) on the load;
+        ``desired_contact_force_n``: the push its desired wrench asks (N, along -z).
+        Empty for controllers without an estimator.
+        """
+        get = getattr(self.controller, "wrench_estimate", None)
+        estimate = get() if get is not None else None
+        if estimate is None:
+            return {}
+        return {"wrench_estimate": np.asarray(estimate)[0],
+                "desired_contact_force_n": -float(self.controller.desired_wrench[2])}
+
 
 @dataclass
 class PolicyRun:

@@ -53,12 +53,14 @@ from multilift.evaluation.results_io import (
 DIAGNOSTICS = {
     "acts": {"compute_capacity_margin": True},
     "flycrane": {"compute_capacity_margin": True, "compute_hinf": True},
+    "fpr": {},
 }
 #: Metrics shown in summary.md (all are in results.json).
 SUMMARY_METRICS = (
     "rms_position_error_m", "max_position_error_m", "rms_attitude_error_deg",
     "rms_angle_error_deg", "min_capacity_margin", "thrust_saturation_fraction",
-    "min_tension_n", "hinf_ratio_max", "success",
+    "min_tension_n", "hinf_ratio_max", "wrench_estimation_error", "rms_contact_force_error_n",
+    "success",
 )
 
 
@@ -94,9 +96,10 @@ def fly_episode(env: gym.Env, policy: Policy, seed: int,
     step = 0
     while True:
         action, _ = policy.predict(obs, deterministic=True)
+        extra = policy.diagnostics() if hasattr(policy, "diagnostics") else {}
         obs, _, terminated, truncated, info = env.step(action)
         if not per_period:
-            rec.record(env, info)
+            rec.record(env, {**info, **extra} if extra else info)
         if frames is not None and step % frame_every == 0:
             frames.append(env.render())
         step += 1
