@@ -9,12 +9,13 @@ from multilift.envs import parallel_env, parallel_vec_env
 from multilift.envs.multiagent import SYSTEMS
 from multilift.envs.systems.acts import ACTSEnv
 from multilift.envs.systems.flycrane import FlyCraneEnv
+from multilift.envs.systems.fpr import FprEnv
 
 pytestmark = pytest.mark.integration
 
 LEVELS = ("thrust_vector", "acceleration", "velocity", "rotor")
-SINGLE = {"ACTS": ACTSEnv, "FlyCrane": FlyCraneEnv}
-PREFIX = {"ACTS": "acts", "FlyCrane": "flycrane"}
+SINGLE = {"ACTS": ACTSEnv, "FlyCrane": FlyCraneEnv, "FPR": FprEnv}
+PREFIX = {"ACTS": "acts", "FlyCrane": "flycrane", "FPR": "fpr"}
 COMM = {"neighbours": True, "delay_steps": 2, "drop_rate": 0.3}
 
 

@@ -32,10 +32,11 @@ class MultiAgentSystem:
 
 
 #: Multi-agent systems by name: ACTS X = [x_p, (phi_i, theta_i) per cable]; Fly-Crane
-#: q = [p_L, eta_L, alpha_i per cable pair].
+#: q = [p_L, eta_L, alpha_i per cable pair]; FPR x = [p, eta, theta_i per leg].
 SYSTEMS: dict[str, MultiAgentSystem] = {
     "ACTS": MultiAgentSystem("multilift.envs.systems.acts:ACTSEnv", 3, 2),
     "FlyCrane": MultiAgentSystem("multilift.envs.systems.flycrane:FlyCraneEnv", 6, 1),
+    "FPR": MultiAgentSystem("multilift.envs.systems.fpr:FprEnv", 6, 1),
 }
 
 
