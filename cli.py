@@ -12,6 +12,7 @@ def _cmd_list(args: argparse.Namespace) -> int:
     from multilift.controllers.registry import CONTROLLERS
     from multilift.envs.core.scenario import load_scenario, scenario_names
     from multilift.envs.registration import ENV_IDS
+    from multilift.evaluation.policies import SYSTEM_IDS
 
     print("Systems (Gymnasium ids):")
     for env_id in ENV_IDS:
@@ -20,7 +21,7 @@ def _cmd_list(args: argparse.Namespace) -> int:
     for spec in CONTROLLERS.values():
         print(f"  {spec.name:18s} {spec.system:9s} {spec.action_level:14s} {spec.description}")
     print("Scenarios:")
-    for system in ("acts", "flycrane"):
+    for system in SYSTEM_IDS:
         for name in scenario_names(system):
             print(f"  {name:26s} {load_scenario(name, system).description}")
     return 0

@@ -1,4 +1,4 @@
-"""Env steps per second of ACTS-v0 and FlyCrane-v0 beside raw MuJoCo on the same model.
+"""Env steps per second of ACTS-v0, FlyCrane-v0 and FPR-v0 beside raw MuJoCo on the same model.
 
 For each system, fidelity (``rigid_body``, ``ideal_thrust``) and capacity-margin setting
 (``compute_capacity_margin``: gamma computed inside the compiled step, in ``info``),
@@ -13,7 +13,9 @@ at 100 Hz control (6 physics substeps at 600 Hz) with a fixed hover action, this
 Hover actions: ACTS-v0 at ``thrust_vector`` holds the static thrusts of the home
 configuration (normalised); FlyCrane-v0 at its default ``velocity`` level holds a zero
 reference velocity (the onboard loop u = k_R (0 - v) plus the momentum observer then
-hold the team still).
+hold the team still); FPR-v0 at ``thrust_vector`` holds its trim (zero action: the
+thrusts J^-T g of the home configuration). The FPR has no cables, so no capacity-margin
+rows.
 
 With both capacity-margin settings asked for (the default), the margin-off env, the
 margin-on env and the raw copy are interleaved in the same chunks (:func:`bench_pair`),
@@ -34,7 +36,7 @@ threads, same thread count), the batch taking every copy's ``qpos``, ``qvel``, `
 
 Usage::
 
-    python benchmarks/env_step.py [--systems acts flycrane] [--steps 2000] [--repeats 5]
+    python benchmarks/env_step.py [--systems acts flycrane fpr] [--steps 2000] [--repeats 5]
         [--chunk 50] [--margin off on] [--batch-sizes 8 64]
 """
 
@@ -63,7 +65,10 @@ LONG_HOVER = {"base": "hover", "task": {"kind": "hover", "duration_s": 1.0e6}}
 SYSTEMS = {
     "acts": ("multilift/ACTS-v0", "thrust_vector"),
     "flycrane": ("multilift/FlyCrane-v0", "velocity"),
+    "fpr": ("multilift/FPR-v0", "thrust_vector"),
 }
+#: Systems without a capacity margin (no cables).
+NO_MARGIN = {"fpr"}
 
 
 def hover_action(env: gym.Env) -> np.ndarray:
@@ -73,8 +78,8 @@ def hover_action(env: gym.Env) -> np.ndarray:
     ``acceleration``: zeros (the onboard loop and observer hold the hover).
     """
     u = env.unwrapped
-    if u.action_level in ("velocity", "acceleration"):
-        return np.zeros(u.action_map.size, dtype=np.float32)
+    if u.action_level in ("velocity", "acceleration") or u.truth.m == 0:
+        return np.zeros(u.action_map.size, dtype=np.float32)  # (no cables: the trim)
     if u.action_level != "thrust_vector":
         raise ValueError(f"no hover action for action_level={u.action_level!r}")
     from multilift.envs.models.rotations import quats_to_rots
@@ -258,7 +263,7 @@ def bench_batch(system: str, fidelity: str, nbatch: int, steps: int, repeats: in
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n", 1)[0])
     parser.add_argument("--systems", nargs="+", choices=sorted(SYSTEMS),
-                        default=["acts", "flycrane"])
+                        default=["acts", "flycrane", "fpr"])
     parser.add_argument("--fidelities", nargs="+", choices=["rigid_body", "ideal_thrust"],
                         default=["rigid_body", "ideal_thrust"])
     parser.add_argument("--margin", nargs="+", choices=["off", "on"], default=["off", "on"],
@@ -294,10 +299,11 @@ def main() -> None:
     print("|---|---|---|---|--:|--:|--:|--:|--:|--:|")
     results: dict[tuple[str, str, str], dict[str, float]] = {}
     for system in args.systems:
+        margins = [m for m in args.margin if system not in NO_MARGIN or m == "off"]
         for fidelity in args.fidelities:
             pair = (bench_pair(system, fidelity, args.steps, args.repeats, args.chunk)
-                    if {"off", "on"} <= set(args.margin) else {})
-            for margin in args.margin:
+                    if {"off", "on"} <= set(margins) else {})
+            for margin in margins:
                 r = pair.get(margin) or bench(system, fidelity, margin == "on", args.steps,
                                               args.repeats, args.chunk)
                 results[(system, fidelity, margin)] = r
@@ -318,7 +324,7 @@ def main() -> None:
         print("| system | fidelity | env/raw, margin off | env/raw, margin on | µs/step off | "
               "µs/step on | cost of gamma, µs/step |")
         print("|---|---|--:|--:|--:|--:|--:|")
-        for system in args.systems:
+        for system in (s for s in args.systems if s not in NO_MARGIN):
             for fidelity in args.fidelities:
                 off, on = results[(system, fidelity, "off")], results[(system, fidelity, "on")]
                 print(f"| {system} | {fidelity} | {off['ratio']:.3f} | {on['ratio']:.3f} | "

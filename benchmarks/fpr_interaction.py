@@ -94,7 +94,8 @@ def main() -> None:
     t, pos, force = stiff_run["t"], stiff_run["pos"], stiff_run["true"][-1, :3]
     disp = pos[t > t[-1] - 2.0].mean(axis=0) - pos[t < ONSET_S].mean(axis=0)
     print("\n## Apparent stiffness (rigid_body, K_O = 10)\n")
-    print("| axis | force (N) | displacement (m) | force / displacement (N/m) | K^d (N/m) | ratio |")
+    print("| axis | force (N) | displacement (m) | force / displacement (N/m) | K^d (N/m) "
+          "| ratio |")
     print("|---|---|---|---|---|---|")
     for a, name in enumerate("xy"):
         stiffness = force[a] / disp[a]

@@ -26,6 +26,12 @@ runs:
   - system: flycrane
     controllers: [robust-kinematic, robust-kinematic-decentralized]
     scenarios: [flycrane/agent-noise, flycrane/comm-loss]
+  # The Flying Parallel Robot: impedance on the wrench observer (mocap state) beside the
+  # decentralized C- and NC-controllers, whose quadrotors see the platform through the
+  # seed's virtual camera (2 cm, 2 deg Gaussian noise).
+  - system: fpr
+    controllers: [impedance, decentralized-c, decentralized-nc]
+    scenarios: [fpr/hover, fpr/track, fpr/teleop, fpr/external-wrench, fpr/contact]
 experiments:
   - acts/dynamic-limit
   - acts/wrench-limit

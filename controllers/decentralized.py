@@ -103,8 +103,10 @@ class FlyCraneView:
 
 
 class FprView:
-    """FPR: quadrotor j at the end of its leg at the desired angle theta_j^d on the platform
-    pose that quadrotor i's camera measures."""
+    """FPR: quadrotor j at its leg's end, at theta_j^d, on the platform pose i measures.
+
+    Quadrotor i measures the platform's pose with its own camera.
+    """
 
     tails = {"quad_pos": (3, 3), "quad_vel": (3, 3), "load_pos": (3,), "load_vel": (3,),
              "load_quat": (4,), "load_omega": (3,)}

@@ -132,14 +132,18 @@ class MomentumObserver:
         self._p0: FloatArray | None = None
         self._integral: FloatArray | None = None
 
-    def update(self, time: FloatArray, q: FloatArray, nu: FloatArray, tau_prev: FloatArray
+    def update(self, time: FloatArray, q: FloatArray, nu: FloatArray, tau_prev: FloatArray,
+               terms: list[tuple[FloatArray, FloatArray, FloatArray]] | None = None,
                ) -> FloatArray:
         """The estimate tau_e_hat (B, 9) at ``time`` (B,), s, of q (B, 10) and nu (B, 9).
 
-        ``tau_prev`` (B, 9) is the actuation J^T f held since the previous update.
+        ``tau_prev`` (B, 9) is the actuation J^T f held since the previous update;
+        ``terms`` the model's (M, C, g) of each row where the caller has them.
         """
         rows = q.shape[0]
-        momentum = np.stack([self.model.mass_matrix(q[b]) @ nu[b] for b in range(rows)])
+        if terms is None:
+            terms = [self.model.dynamics_terms(q[b], nu[b]) for b in range(rows)]
+        momentum = np.stack([terms[b][0] @ nu[b] for b in range(rows)])
         if self.estimate is None or self.estimate.shape[0] != rows:
             self._p0, self._integral = momentum, np.zeros((rows, 9))
             self.estimate = np.zeros((rows, 9))
@@ -149,8 +153,8 @@ class MomentumObserver:
                 self._integral[b] += (time[b] - t0) * (drift + tau_prev[b] + self.estimate[b])
             self.estimate = self.gain * (momentum - self._integral - self._p0)
         # C^T nu - g of eq. 10 at this sample, for the next period.
-        self._last = [(float(time[b]), self.model.coriolis(q[b], nu[b]).T @ nu[b]
-                       - self.model.gravity_vector(q[b])) for b in range(rows)]
+        self._last = [(float(time[b]), terms[b][1].T @ nu[b] - terms[b][2])
+                      for b in range(rows)]
         return self.estimate
 
 
@@ -211,8 +215,10 @@ class FprImpedance(Controller):
         return self._desired.copy()
 
     def wrench_estimate(self) -> FloatArray | None:
-        """The observer's estimate of the force (N, world) and torque (N m, world) on the
-        platform (N, 6), or ``None`` before the first call."""
+        """The observer's estimate of the wrench on the platform (N, 6), or ``None``.
+
+        Force (N, world) and torque (N m, world); ``None`` before the first call.
+        """
         est = self.observer.estimate
         if est is None or self._rot is None:
             return None
@@ -246,7 +252,8 @@ class FprImpedance(Controller):
         nu = np.concatenate([m["load_vel"], m["load_omega"], x_dot[:, 6:]], axis=1)
         tau_prev = np.zeros((rows, 9)) if self._tau is None or self._tau.shape[0] != rows \
             else self._tau
-        est = self.observer.update(time, q, nu, tau_prev)
+        terms = [self.model.dynamics_terms(q[b], nu[b]) for b in range(rows)]
+        est = self.observer.update(time, q, nu, tau_prev, terms)
         self._rot = rot
         acc = np.zeros((rows, 9)) if inputs.acc is None else inputs.acc
         thrust = np.empty((rows, 3, 3))
@@ -261,15 +268,16 @@ class FprImpedance(Controller):
                                   nud[6:] - nu[b, 6:]])
             nud_dot = np.concatenate([nud_dot[:3], align @ nud_dot[3:6], nud_dot[6:]])
             eps_tau = -est[b] - self._desired  # eq. 14
-            mass = self.model.mass_matrix(q[b])
+            mass, coriolis, gravity = terms[b]
             # Eq. 16: tau = M nu_dot^d + M (M^d)^-1 [B^d dnu + K^d eps_q - eps_tau]
             #               + C nu + g - tau_e_hat.
             tau = (mass @ (nud_dot + (self._bd * dnu + self._kd * eps_q - eps_tau) / self._md)
-                   + self.model.bias(q[b], nu[b]) - est[b])
-            f = np.linalg.solve(self.model.jacobian(q[b]).T, tau).reshape(3, 3)  # eq. 17
+                   + coriolis @ nu[b] + gravity - est[b])
+            jac = self.model.jacobian(q[b])
+            f = np.linalg.solve(jac.T, tau).reshape(3, 3)  # eq. 17
             norms = np.linalg.norm(f, axis=1, keepdims=True)
             f *= np.minimum(1.0, self.max_thrust / np.maximum(norms, 1e-12))
             thrust[b] = f
-            tau_out[b] = self.model.jacobian(q[b]).T @ f.reshape(9)
+            tau_out[b] = jac.T @ f.reshape(9)
         self._tau = tau_out
         return inputs.unbatch(thrust)

@@ -159,3 +159,17 @@ def test_render_rgb_array() -> None:
     except Exception as err:  # no OpenGL backend on this machine
         pytest.skip(f"no headless OpenGL: {err}")
     assert frame.shape == (48, 64, 3) and frame.std() > 0
+
+
+def test_vector_entry_point_copies_equal_single_envs() -> None:
+    venv = gym.make_vec(ENV_ID, num_envs=3, vectorization_mode="vector_entry_point")
+    obs, _ = venv.reset(seed=0)
+    rng = np.random.default_rng(1)
+    actions = 0.2 * rng.uniform(-1, 1, (10, 3, 9)).astype(np.float32)
+    for a in actions:
+        obs, *_ = venv.step(a)
+    single = gym.make(ENV_ID)
+    o, _ = single.reset(seed=2)  # copy e is seeded seed + e
+    for a in actions:
+        o, *_ = single.step(a[2])
+    np.testing.assert_array_equal(obs[2], o)

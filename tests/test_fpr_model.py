@@ -262,3 +262,16 @@ def test_acceleration_solves_eq9(robot):
     np.testing.assert_allclose(fpr.mass_matrix(q) @ acc + fpr.bias(q, nu), tau, atol=1e-10)
     with pytest.raises(ValueError):
         fpr.mass_matrix(q[:9])
+
+
+def test_dynamics_terms_equal_the_separate_terms() -> None:
+    fpr = FprModel.from_config(CFG)
+    rng = np.random.default_rng(4)
+    q = np.concatenate([rng.uniform(-1, 1, 3), [1.0, 0.0, 0.0, 0.0], rng.uniform(0.2, 1.2, 3)])
+    q[3:7] = rng.normal(size=4)
+    q[3:7] /= np.linalg.norm(q[3:7])
+    nu = rng.uniform(-2, 2, NV)
+    mass, cor, grav = fpr.dynamics_terms(q, nu)
+    np.testing.assert_allclose(mass, fpr.mass_matrix(q), rtol=0, atol=1e-12)
+    np.testing.assert_allclose(cor, fpr.coriolis(q, nu), rtol=0, atol=1e-12)
+    np.testing.assert_allclose(grav, fpr.gravity_vector(q), rtol=0, atol=1e-12)

@@ -60,4 +60,6 @@ contact:
     goal: [0.0, 0.0, 0.77, 0, 0, 0, 45, 45, 45]
     initial_noise: [0, 0, 0, 0, 0, 0, 0, 0, 0]
   controller_gains:
-    impedance: {desired_wrench: {position: [0.0, 0.0, -5.0]}}
+    impedance: &push {desired_wrench: {position: [0.0, 0.0, -5.0]}}
+    decentralized-c: *push
+    decentralized-nc: *push

@@ -163,8 +163,10 @@ class CableTeamEnv(gym.Env):
 
     def _load_config(self, config: Any, payload_mass: float | None,
                      cable_length: float | None) -> Any:
-        """The system config of the ``config`` argument with the scenario's ``system_config``
-        and the mass and length overrides."""
+        """The system config of the ``config`` argument, with the overrides.
+
+        The scenario's ``system_config``, then the payload mass and cable length.
+        """
         cfg = load_system_config(self.system, config, **self.scenario.system_config)
         if payload_mass is not None:
             try:

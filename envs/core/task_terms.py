@@ -11,7 +11,6 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from multilift.configs.schema import SystemConfig
 from multilift.envs.core import step_kernel as sk
 
 FloatArray = NDArray[np.float64]

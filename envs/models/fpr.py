@@ -58,8 +58,11 @@ def _axis(k: int, angle: float) -> FloatArray:
 
 
 def euler_rate_matrix(eta: ArrayLike) -> tuple[FloatArray, FloatArray]:
-    """E(eta) with omega = E eta_dot (body frame, ZYX angles [phi, theta, psi]), and E's
-    partial derivatives dE/dphi, dE/dtheta stacked (2, 3, 3)."""
+    """E(eta) with omega = E eta_dot, and its partial derivatives.
+
+    omega is the body-frame angular velocity of the ZYX angles eta = [phi, theta, psi]
+    (rad); the derivatives dE/dphi and dE/dtheta come stacked (2, 3, 3).
+    """
     phi, theta = float(eta[0]), float(eta[1])
     sp, cp, st, ct = np.sin(phi), np.cos(phi), np.sin(theta), np.cos(theta)
     e = np.array([[1.0, 0.0, -st], [0.0, cp, sp * ct], [0.0, -sp, cp * ct]])
@@ -70,7 +73,7 @@ def euler_rate_matrix(eta: ArrayLike) -> tuple[FloatArray, FloatArray]:
 
 def reduced_state(x: ArrayLike, x_dot: ArrayLike, x_ddot: ArrayLike | None = None
                   ) -> tuple[FloatArray, FloatArray, FloatArray | None]:
-    """q (10,), nu (9,) and nu_dot (9,) of controller coordinates x = [p, eta, theta] (9,).
+    """The model's q (10,), nu (9,) and nu_dot (9,) of coordinates x = [p, eta, theta] (9,).
 
     R = Rz(psi) Ry(theta) Rx(phi); omega = E(eta) eta_dot (body frame) and
     omega_dot = E eta_ddot + E_dot eta_dot.
@@ -314,6 +317,17 @@ class FprModel:
         for m, jv, *_ in self._bodies(q, np.zeros(NV)):
             out += m * self.gravity * jv.T @ _EZ
         return out
+
+    def dynamics_terms(self, q: ArrayLike, nu: ArrayLike
+                       ) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """M(q), C(q, nu) and g(q) of eq. 9 in one pass over the bodies (see each one)."""
+        nuv = np.asarray(nu, dtype=float)
+        mass, cor, grav = np.zeros((NV, NV)), np.zeros((NV, NV)), np.zeros(NV)
+        for m, jv, jv_dot, inertia, jw, jw_dot in self._bodies(q, nuv):
+            mass += m * jv.T @ jv + jw.T @ inertia @ jw
+            cor += m * jv.T @ jv_dot + jw.T @ (inertia @ jw_dot + _skew(jw @ nuv) @ inertia @ jw)
+            grav += m * self.gravity * jv.T @ _EZ
+        return mass, cor, grav
 
     def bias(self, q: ArrayLike, nu: ArrayLike) -> FloatArray:
         """C(q, nu) nu + g(q) (9,), MuJoCo's ``qfrc_bias`` of the reduced robot."""

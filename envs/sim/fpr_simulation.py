@@ -80,8 +80,10 @@ class FprSimulation(CableSimulation):
         return float(self.data.sensordata[self._tool_force_adr])
 
     def physical_state(self) -> dict[str, FloatArray]:
-        """:meth:`CableSimulation.physical_state` (the load is the platform, no cables)
-        plus ``leg_angle`` (3,), rad."""
+        """The true state: :meth:`CableSimulation.physical_state` plus ``leg_angle``.
+
+        The load is the platform; there are no cables; ``leg_angle`` (3,) is in rad.
+        """
         state = super().physical_state()
         state["leg_angle"] = self.leg_angles()
         return state

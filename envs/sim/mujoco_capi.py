@@ -1,7 +1,8 @@
 """MuJoCo's C API called from numba: the library, its functions, and raw pointers.
 
 The compiled step (:mod:`multilift.envs.sim.onboard`, :mod:`multilift.envs.core.step_kernel`)
-calls ``mj_step`` (or its halves ``mj_step1``/``mj_step2``) and ``mj_getState`` on the raw ``MjModel``/``MjData`` pointers of the
+calls ``mj_step`` (or its halves ``mj_step1``/``mj_step2``) and
+``mj_getState`` on the raw ``MjModel``/``MjData`` pointers of the
 installed ``mujoco`` package, so that one env step is one Python call. This module is the
 only place that knows how: it loads the package's shared library, declares the functions
 by symbol name (so numba can cache the kernels), and turns integer addresses into

@@ -164,6 +164,21 @@ def attitude_rotor_thrusts(
 
 
 @nb.njit(cache=True, inline="always")
+def state_source(
+    i: int, adr: np.ndarray, qpos: np.ndarray, qvel: np.ndarray, sensordata: np.ndarray,
+    sens: np.ndarray,
+) -> tuple[np.ndarray, int, np.ndarray, int, int]:
+    """Where quadrotor i's state lives: its free joint, or its onboard sensors (ball joint).
+
+    Returns the array and address of its world quaternion, the array holding its world
+    linear velocity and body rates, and their addresses.
+    """
+    if sens[i, 0] >= 0:
+        return sensordata, sens[i, 1], sensordata, sens[i, 2], sens[i, 3]
+    return qpos, adr[i, 0] + 3, qvel, adr[i, 1], adr[i, 1] + 3
+
+
+@nb.njit(cache=True, inline="always")
 def onboard_step(
     i: int, level: int, rigid: bool, command: np.ndarray, bias: np.ndarray,
     params: np.ndarray, mixer_inv: np.ndarray, adr: np.ndarray, qpos: np.ndarray,
@@ -176,11 +191,8 @@ def onboard_step(
     ``fd`` (3,) and ``rot`` (3, 3) are scratch arrays. Arguments are those of :func:`run_substeps`.
     """
     p = params[i]
-    qa, va, ca = adr[i, 0], adr[i, 1], adr[i, 2]
-    # Where its state lives: its free joint, or its onboard sensors (a ball joint).
-    quat, q_at, vel, v_at, w_at = qpos, qa + 3, qvel, va, va + 3
-    if sens[i, 0] >= 0:
-        quat, q_at, vel, v_at, w_at = sensordata, sens[i, 1], sensordata, sens[i, 2], sens[i, 3]
+    ca = adr[i, 2]
+    quat, q_at, vel, v_at, w_at = state_source(i, adr, qpos, qvel, sensordata, sens)
     mass = p[P_MASS]
     if level == 3:  # rotor thrusts, straight to the actuators
         lo, hi = p[P_FMIN] / 4.0, p[P_FMAX] / 4.0

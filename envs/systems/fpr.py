@@ -156,7 +156,7 @@ class FprEnv(CableTeamEnv):
         return np.concatenate([model.attach, model.radial])
 
     def coordinates(self, measurement: Mapping[str, FloatArray]) -> tuple[FloatArray, FloatArray]:
-        """x = [p, eta, theta] and x_dot of a measured state (batch dims allowed)."""
+        """The coordinates [p, eta, theta] and their rates of a measured state (batch dims)."""
         return self.nominal_model.coordinates(
             measurement["quad_pos"], measurement["quad_vel"], measurement["load_pos"],
             measurement["load_vel"], quats_to_rots(measurement["load_quat"]),
