@@ -30,6 +30,7 @@ every system shares).
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
@@ -180,6 +181,20 @@ class FprConfig(StrictModel):
         if tip <= START_CLEARANCE_M:
             raise ValueError(f"home_position: the tool tip reaches z = {tip:.4g} m, within "
                              f"{START_CLEARANCE_M} m of the ground (raise home_position)")
+        elevation = math.radians(self.leg.home_angle_deg)
+        reach = self.platform.radius + self.leg.length * math.cos(elevation)
+        low = self.home_position[2] + self.leg.length * math.sin(elevation)
+        radius = self.quadrotor.radius
+        phi = [math.radians(a) for a in self.attachment_azimuths_deg]
+        for i, j in ((0, 1), (1, 2), (0, 2)):
+            gap = 2.0 * reach * abs(math.sin(0.5 * (phi[i] - phi[j])))
+            if gap < 2.0 * radius:
+                raise ValueError(f"home: quadrotors {i} and {j} are {gap:.4g} m apart, less "
+                                 f"than 2 x quadrotor.radius = {2 * radius:.4g} m (longer legs "
+                                 "or a lower leg.home_angle_deg)")
+        if low <= radius + START_CLEARANCE_M:
+            raise ValueError(f"home: the quadrotors are at z = {low:.4g} m, below "
+                             f"quadrotor.radius + {START_CLEARANCE_M} m (raise home_position)")
         if self.surface.enabled and self.surface.height >= tip:
             raise ValueError(f"surface.height={self.surface.height} m must lie below the "
                              f"tool tip at home (z = {tip:.4g} m): episodes start in the air")

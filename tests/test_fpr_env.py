@@ -173,3 +173,14 @@ def test_vector_entry_point_copies_equal_single_envs() -> None:
     for a in actions:
         o, *_ = single.step(a[2])
     np.testing.assert_array_equal(obs[2], o)
+
+
+def test_configs_that_start_in_contact_are_refused() -> None:
+    from multilift.configs.fpr_schema import load_fpr_config
+
+    with pytest.raises(ValueError, match="quadrotors 0 and 1"):
+        load_fpr_config({"leg": {"length": 0.2, "home_angle_deg": 80.0}})
+    with pytest.raises(ValueError, match="tool tip"):
+        load_fpr_config({"home_position": [0.0, 0.0, 0.2]})
+    cfg = load_fpr_config({"leg": {"length": 0.8}})
+    assert cfg.leg.length == 0.8 and cfg.platform.mass == 0.30

@@ -20,8 +20,9 @@ from hypothesis.extra.numpy import arrays
 import multilift  # noqa: F401  (registers the ids)
 from multilift.configs.schema import load_system_config
 
-ENV_IDS = ("multilift/ACTS-v0", "multilift/FlyCrane-v0")
-SYSTEM = {"multilift/ACTS-v0": "acts", "multilift/FlyCrane-v0": "flycrane"}
+ENV_IDS = ("multilift/ACTS-v0", "multilift/FlyCrane-v0", "multilift/FPR-v0")
+SYSTEM = {"multilift/ACTS-v0": "acts", "multilift/FlyCrane-v0": "flycrane",
+          "multilift/FPR-v0": "fpr"}
 FAST = settings(max_examples=15, deadline=None, derandomize=True,
                 suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
 
