@@ -238,12 +238,13 @@ class FprImpedance(Controller):
         Raises:
             ValueError: on missing keys or wrong shapes, naming the field.
         """
-        missing = set(MEASURED) - set(measurement)
+        missing = (set(MEASURED) | {"time"}) - set(measurement)
         if missing:
-            raise ValueError(f"measurement lacks {sorted(missing)}")
+            raise ValueError(f"measurement lacks {sorted(missing)} (the observer integrates "
+                             "eq. 12 over the measurement times)")
         inputs = batch_inputs(measurement, MEASURED, reference, 9)
         m, rows = inputs.measurement, inputs.size
-        time = np.broadcast_to(np.asarray(measurement.get("time", 0.0), dtype=float), (rows,))
+        time = np.broadcast_to(np.asarray(measurement["time"], dtype=float), (rows,))
         quat = m["load_quat"] / np.linalg.norm(m["load_quat"], axis=1, keepdims=True)
         rot = quats_to_rots(quat)
         x, x_dot = self.model.coordinates(m["quad_pos"], m["quad_vel"], m["load_pos"],

@@ -175,3 +175,20 @@ def test_contact_force_tracks_the_desired_push() -> None:
     assert metrics["mean_contact_force_n"] == pytest.approx(5.0, abs=0.25)
     assert metrics["rms_contact_force_error_n"] < 0.5
     assert metrics["wrench_estimation_error"] < 1.0
+
+
+@pytest.mark.unit
+def test_impedance_needs_the_measurement_time() -> None:
+    controller = FprImpedance.from_config(MODEL, 18.0)
+    q, _, _ = reduced_state(HOME, np.zeros(9))
+    quads = MODEL.quadrotor_positions(q)
+    meas = {"quad_pos": quads, "quad_vel": np.zeros((3, 3)), "load_pos": q[:3],
+            "load_vel": np.zeros(3), "load_quat": q[3:7], "load_omega": np.zeros(3)}
+    from multilift.envs.models.reference import Reference
+
+    ref = Reference(0.0, HOME, np.zeros(9), np.zeros(9))
+    with pytest.raises(ValueError, match="time"):
+        controller.compute(meas, ref)
+    thrust = controller.compute({**meas, "time": np.array(0.0)}, ref)
+    # At rest at the reference with no estimate yet: the static thrusts of eq. 9.
+    np.testing.assert_allclose(thrust, MODEL.static_thrusts(q), atol=1e-9)

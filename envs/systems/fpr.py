@@ -71,7 +71,9 @@ class FprEnv(CableTeamEnv):
     :class:`~multilift.configs.fpr_schema.FprConfig`, or an FprConfig; scenarios
     ``fpr/<name>`` (default ``fpr/hover``); ``payload_mass`` sets the platform mass;
     ``cable_length`` is refused (the legs are rigid: ``config={"leg": {"length": ...}}``).
-    ``compute_capacity_margin`` is refused (no cables).
+    ``compute_capacity_margin`` is refused (no cables). A scenario's ``model_error``
+    scales the nominal platform mass (``payload_mass_scale``), quadrotor mass and leg
+    length (``cable_length_scale``).
 
     ## Version History
     - v0: first release.
