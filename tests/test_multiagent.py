@@ -222,5 +222,5 @@ def test_invalid_options_are_named():
         parallel_env("ACTS", communication={"drop_rate": 2})
     with pytest.raises(ValueError, match="unknown"):
         parallel_env("ACTS", communication={"latency": 1})
-    with pytest.raises(ValueError, match="FPR"):
-        parallel_env("FPR")
+    with pytest.raises(ValueError, match="NoSuchTeam"):
+        parallel_env("NoSuchTeam")
