@@ -133,12 +133,12 @@ class MomentumObserver:
         self._integral: FloatArray | None = None
 
     def update(self, time: FloatArray, q: FloatArray, nu: FloatArray, tau_prev: FloatArray,
-               terms: list[tuple[FloatArray, FloatArray, FloatArray]] | None = None,
+               terms: list[tuple[FloatArray, ...]] | None = None,
                ) -> FloatArray:
         """The estimate tau_e_hat (B, 9) at ``time`` (B,), s, of q (B, 10) and nu (B, 9).
 
         ``tau_prev`` (B, 9) is the actuation J^T f held since the previous update;
-        ``terms`` the model's (M, C, g) of each row where the caller has them.
+        ``terms`` the model's (M, C, g, J) of each row where the caller has them.
         """
         rows = q.shape[0]
         if terms is None:
@@ -269,12 +269,11 @@ class FprImpedance(Controller):
                                   nud[6:] - nu[b, 6:]])
             nud_dot = np.concatenate([nud_dot[:3], align @ nud_dot[3:6], nud_dot[6:]])
             eps_tau = -est[b] - self._desired  # eq. 14
-            mass, coriolis, gravity = terms[b]
+            mass, coriolis, gravity, jac = terms[b]
             # Eq. 16: tau = M nu_dot^d + M (M^d)^-1 [B^d dnu + K^d eps_q - eps_tau]
             #               + C nu + g - tau_e_hat.
             tau = (mass @ (nud_dot + (self._bd * dnu + self._kd * eps_q - eps_tau) / self._md)
                    + coriolis @ nu[b] + gravity - est[b])
-            jac = self.model.jacobian(q[b])
             f = np.linalg.solve(jac.T, tau).reshape(3, 3)  # eq. 17
             norms = np.linalg.norm(f, axis=1, keepdims=True)
             f *= np.minimum(1.0, self.max_thrust / np.maximum(norms, 1e-12))

@@ -319,15 +319,17 @@ class FprModel:
         return out
 
     def dynamics_terms(self, q: ArrayLike, nu: ArrayLike
-                       ) -> tuple[FloatArray, FloatArray, FloatArray]:
-        """M(q), C(q, nu) and g(q) of eq. 9 in one pass over the bodies (see each one)."""
+                       ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+        """M(q), C(q, nu), g(q) of eq. 9 and J(q) in one pass over the bodies (see each)."""
         nuv = np.asarray(nu, dtype=float)
         mass, cor, grav = np.zeros((NV, NV)), np.zeros((NV, NV)), np.zeros(NV)
-        for m, jv, jv_dot, inertia, jw, jw_dot in self._bodies(q, nuv):
+        bodies = self._bodies(q, nuv)
+        for m, jv, jv_dot, inertia, jw, jw_dot in bodies:
             mass += m * jv.T @ jv + jw.T @ inertia @ jw
             cor += m * jv.T @ jv_dot + jw.T @ (inertia @ jw_dot + _skew(jw @ nuv) @ inertia @ jw)
             grav += m * self.gravity * jv.T @ _EZ
-        return mass, cor, grav
+        # The quadrotors (the last three bodies) are the points J maps nu to.
+        return mass, cor, grav, np.concatenate([body[1] for body in bodies[-3:]], axis=0)
 
     def bias(self, q: ArrayLike, nu: ArrayLike) -> FloatArray:
         """C(q, nu) nu + g(q) (9,), MuJoCo's ``qfrc_bias`` of the reduced robot."""
