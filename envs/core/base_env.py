@@ -1,9 +1,11 @@
 """Shared Gymnasium env over a :class:`~multilift.envs.sim.simulation.CableSimulation`.
 
-A system env (ACTS, Fly-Crane) subclasses :class:`CableTeamEnv` and supplies its
+A system env (ACTS, Fly-Crane, FPR) subclasses :class:`CableTeamEnv` and supplies its
 coordinates through a few hooks: the home configuration, the positions a configuration
 puts the bodies at, and the coordinates of a measured state (through the nominal model).
-Everything else — scenario, action mapping, noise, reward terms, termination, ``info``,
+A system that is not a cable team (the FPR's legs) also replaces its config loader, its
+true model and its simulation class (:meth:`_load_config`, :meth:`_truth_model`,
+:attr:`simulation_class`) and the trim (:meth:`_static_thrusts`). Everything else — scenario, action mapping, noise, reward terms, termination, ``info``,
 rendering — lives here once.
 """
 
