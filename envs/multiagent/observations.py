@@ -7,8 +7,9 @@ same scales and bounds (numpy fancy indexing over the whole batch, no Python per
 For agent i (L load coordinates, c coordinates per agent, its own c_i):
 
 - the load's terms: e_q, e_qdot and qddot_d of the L load coordinates
-  (ACTS: x_p; Fly-Crane: p_L and eta_L), then the same three of its own coordinates c_i
-  (ACTS: phi_i, theta_i of its cable; Fly-Crane: alpha_i of its cable pair);
+  (ACTS: x_p; Fly-Crane: p_L and eta_L; FPR: the platform's p and eta), then the same
+  three of its own coordinates c_i (ACTS: phi_i, theta_i of its cable; Fly-Crane: alpha_i
+  of its cable pair; FPR: theta_i of its leg);
 - its own state: position relative to the load (scaled by the longest cable reach),
   velocity (m/s), the load's velocity relative to it (m/s), and for rigid bodies its
   thrust axis (unit vector);
