@@ -96,10 +96,12 @@ def test_physical_state_matches_mujoco_accessors(fidelity: str) -> None:
     np.testing.assert_allclose(state["load_pos"], probe.xpos[m.body("platform").id], atol=1e-12)
 
 
-@pytest.mark.parametrize("level", ["thrust_vector", "velocity"])
-def test_compiled_step_equals_plain_mj_step(level: str) -> None:
+@pytest.mark.parametrize(("fidelity", "level"), [("rigid_body", "thrust_vector"),
+                                                 ("rigid_body", "velocity"),
+                                                 ("ideal_thrust", "acceleration")])
+def test_compiled_step_equals_plain_mj_step(fidelity: str, level: str) -> None:
     """One period through the kernel equals the onboard loop + ``mujoco.mj_step`` in Python."""
-    env = gym.make(ENV_ID, action_level=level)
+    env = gym.make(ENV_ID, action_level=level, fidelity=fidelity)
     env.reset(seed=1)
     u = env.unwrapped
     sim, kern = u.sim, u._kernel
@@ -116,7 +118,8 @@ def test_compiled_step_equals_plain_mj_step(level: str) -> None:
     for _ in range(sim.n_substeps):
         mujoco.mj_forward(u.model, d)  # the sensors of the present state
         for i in range(3):
-            onboard.onboard_step(i, sim._level_code, True, command, kern.bias[0].copy(),
+            onboard.onboard_step(i, sim._level_code, fidelity == "rigid_body", command,
+                                 kern.bias[0].copy(),
                                  sim._params, sim._mixer_inv, sim.layout.adr, d.qpos, d.qvel,
                                  d.ctrl, observer, u.model.opt.timestep,
                                  u.config.physics.gravity, saturated, fd, rot, d.sensordata,
