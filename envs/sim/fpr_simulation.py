@@ -46,6 +46,7 @@ class FprSimulation(CableSimulation):
         self._q_idx, self._v_idx = reduced_indices(self.model)
         self._tool_force_adr = int(
             self.model.sensor_adr[self.model.sensor(self.fpr_names.tool_force).id])
+        self._tip_site = int(self.model.site(self.fpr_names.end_effector).id)
 
     def _set_configuration(
         self, quad_positions: FloatArray | None, load_position: FloatArray | None,
@@ -78,6 +79,21 @@ class FprSimulation(CableSimulation):
     def tool_force(self) -> float:
         """Normal contact force on the tool's tip (N), from its touch sensor."""
         return float(self.data.sensordata[self._tool_force_adr])
+
+    def external_wrench(self) -> FloatArray:
+        """True force (N, world) and torque (N m, world, about the platform centre) (6,).
+
+        The applied wrench on the platform (``xfrc_applied``: the scenario's disturbance)
+        plus the tool's contact force, normal to the horizontal plate, at the tip.
+        """
+        d, body = self.data, self._load_body
+        wrench = d.xfrc_applied[body].copy()
+        force = float(d.sensordata[self._tool_force_adr])
+        if force > 0.0:
+            arm = d.site_xpos[self._tip_site] - d.xpos[body]
+            wrench[2] += force
+            wrench[3:] += np.cross(arm, (0.0, 0.0, force))
+        return wrench
 
     def physical_state(self) -> dict[str, FloatArray]:
         """The true state: :meth:`CableSimulation.physical_state` plus ``leg_angle``.

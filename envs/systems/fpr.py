@@ -170,16 +170,7 @@ class FprEnv(CableTeamEnv):
         The scenario's disturbance on the platform, and the tool's contact force (normal
         to the horizontal plate, at the tip).
         """
-        d = self.sim.data
-        body = self.sim._load_body
-        wrench = d.xfrc_applied[body].copy()
-        force = self.sim.tool_force()
-        if force > 0.0:
-            arm = d.site_xpos[self.model.site(self.sim.fpr_names.end_effector).id] - d.xpos[body]
-            contact = np.array([0.0, 0.0, force])
-            wrench[:3] += contact
-            wrench[3:] += np.cross(arm, contact)
-        return wrench
+        return self.sim.external_wrench()
 
     def _info(self, scalars: list[float]) -> dict[str, Any]:
         info = super()._info(scalars)
