@@ -192,3 +192,24 @@ def test_impedance_needs_the_measurement_time() -> None:
     thrust = controller.compute({**meas, "time": np.array(0.0)}, ref)
     # At rest at the reference with no estimate yet: the static thrusts of eq. 9.
     np.testing.assert_allclose(thrust, MODEL.static_thrusts(q), atol=1e-9)
+
+
+@pytest.mark.unit
+def test_virtual_camera_noise_has_the_seed_statistics() -> None:
+    """Each agent's view of the platform: Gaussian 2 cm per axis, 2 deg per rotation axis."""
+    from multilift.controllers.decentralized import SEED_CAMERA, DecentralizedController
+
+    ctrl = DecentralizedController(FprImpedance.from_config(MODEL, 18.0), "fpr",
+                                   camera=SEED_CAMERA, seed=3)
+    q, _, _ = reduced_state(HOME, np.zeros(9))
+    num = 4000
+    meas = {"load_pos": np.tile(q[:3], (num, 1)), "load_quat": np.tile(q[3:7], (num, 1))}
+    views = ctrl._own_measurements(meas, 3)
+    err = views["load_pos"] - q[:3]
+    np.testing.assert_allclose(err.std(axis=(0, 1)), 0.02, rtol=0.05)
+    rel = views["load_quat"]  # the true attitude is the identity: rel is the noise itself
+    angle = 2.0 * np.arcsin(np.clip(np.linalg.norm(rel[..., 1:], axis=-1), 0.0, 1.0))
+    axis_comp = angle[..., None] * rel[..., 1:] / np.maximum(
+        np.linalg.norm(rel[..., 1:], axis=-1, keepdims=True), 1e-12)
+    np.testing.assert_allclose(np.rad2deg(axis_comp.std(axis=(0, 1))), 2.0, rtol=0.05)
+    assert not np.allclose(views["load_pos"][:, 0], views["load_pos"][:, 1])  # per agent
