@@ -17,10 +17,6 @@ import gymnasium as gym
 from ray.rllib.env.multi_agent_env import MultiAgentEnv
 from ray.rllib.env.wrappers.pettingzoo_env import ParallelPettingZooEnv
 
-#: Tune's name of the multilift env of each multi-agent system.
-ENV_NAMES = {"ACTS": "multilift_ACTS_team", "FlyCrane": "multilift_FlyCrane_team"}
-
-
 class TeamMultiAgentEnv(ParallelPettingZooEnv):
     """RLlib's PettingZoo wrapper over :func:`multilift.envs.parallel_env`, mended.
 
@@ -58,6 +54,6 @@ def register_team_env(system: str) -> str:
     """Register the multilift env of ``system`` with Tune; return its name."""
     from ray.tune.registry import register_env
 
-    name = ENV_NAMES[system]
+    name = f"multilift_{system}_team"
     register_env(name, make_team_env)
     return name
