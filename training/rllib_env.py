@@ -17,6 +17,7 @@ import gymnasium as gym
 from ray.rllib.env.multi_agent_env import MultiAgentEnv
 from ray.rllib.env.wrappers.pettingzoo_env import ParallelPettingZooEnv
 
+
 class TeamMultiAgentEnv(ParallelPettingZooEnv):
     """RLlib's PettingZoo wrapper over :func:`multilift.envs.parallel_env`, mended.
 
