@@ -27,17 +27,20 @@ WORKER_ENV = {"NUMBA_NUM_THREADS": "1", "OMP_NUM_THREADS": "1", "MKL_NUM_THREADS
               "MULTILIFT_THREADS": "1,1"}
 
 
-def import_ray() -> Any:
-    """The ``ray`` module, or a clear error saying how to install it.
+def import_ray(rllib: bool = False) -> Any:
+    """The ``ray`` module (RLlib loaded too if asked), or an error saying what to install.
 
     Raises:
-        RuntimeError: if Ray is not installed.
+        RuntimeError: if Ray, or RLlib and its dependencies, are not installed.
     """
     try:
         import ray
+
+        if rllib:
+            import ray.rllib  # noqa: F401  (needs dm-tree, lz4, ormsgpack, torch)
     except ImportError as err:
-        raise RuntimeError("Ray is not installed: pip install 'multilift[distributed]' "
-                           "(Ray Tune and RLlib)") from err
+        raise RuntimeError(f"{err}: pip install 'multilift[distributed]' (Ray Tune and "
+                           "RLlib)") from err
     return ray
 
 

@@ -74,7 +74,7 @@ def load_rllib_policy(checkpoint: str | Path, policy_of: Mapping[str, str]) -> R
     """
     from multilift.evaluation.ray_session import import_ray
 
-    import_ray()
+    import_ray(rllib=True)
     from ray.rllib.core.rl_module.rl_module import RLModule
 
     path = (Path(checkpoint) / MODULES_IN_CHECKPOINT).resolve()  # RLlib takes URIs

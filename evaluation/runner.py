@@ -341,6 +341,10 @@ def run_benchmark(
     )
     if not jobs and not run_experiments:
         raise ValueError("nothing to run: the filters select no (controller, scenario) pair")
+    if ray_address is not None:  # before the output folder is touched
+        from multilift.evaluation.ray_session import import_ray
+
+        import_ray()
     out = writable_folder(out_dir, "--out")
     journal = RunJournal(out, resume=resume)
     name = run.name if run is not None else ""

@@ -52,3 +52,4 @@ def test_cli_list_wrench_tune(capsys):
 def test_cli_reports_bad_input(capsys):
     assert main(["bench", "--scenarios", "acts/nope", "--seeds", "1"]) == 2
     assert "acts/nope" in capsys.readouterr().err
+

@@ -194,8 +194,10 @@ def train_rllib(path: str | Path, resume: bool = False, address: str | None = No
     """
     from tqdm import tqdm
 
+    from multilift.evaluation.ray_session import import_ray
     from multilift.training.sb3 import load_train_config
 
+    import_ray(rllib=True)
     cfg = load_train_config(path, RLlibTrainConfig)
     check_config(cfg)
     out = Path(cfg.out_dir)

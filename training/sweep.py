@@ -36,7 +36,7 @@ import yaml
 from pydantic import Field, ValidationError
 
 from multilift.configs.schema import StrictModel, validation_error_to_value_error
-from multilift.evaluation.ray_session import LOCAL, ray_session
+from multilift.evaluation.ray_session import LOCAL, import_ray, ray_session
 from multilift.evaluation.results_io import atomic_write
 from multilift.training.learning_curve import EVAL_COLUMNS
 
@@ -168,6 +168,7 @@ def run_sweep(path: str | Path, address: str | None = None, resume: bool = False
         ValueError: for an invalid sweep, or ``--resume`` with no sweep to restore.
         RuntimeError: if Ray is missing, unreachable, or a trial failed.
     """
+    import_ray()
     sweep, base = load_sweep(path)
     out = Path(sweep.out_dir).resolve()
     experiment = out / EXPERIMENT
