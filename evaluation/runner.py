@@ -27,7 +27,7 @@ previous results as they were.
 from __future__ import annotations
 
 import json
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from contextlib import closing
 from importlib import resources
 from pathlib import Path
@@ -354,6 +354,7 @@ def run_benchmark(
     results: list[EpisodeResult | None] = [
         None if v else journal.finished.get(k) for k, v in zip(keys, videos, strict=True)]
     pending = [i for i, r in enumerate(results) if r is None]
+    finished: Iterator[tuple[int, EpisodeResult, list[np.ndarray] | None]]
     if ray_address is None:
         finished = ((i, *fly_job(jobs[i], run, videos[i])) for i in pending)
     else:

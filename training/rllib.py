@@ -111,7 +111,7 @@ def agent_policies(cfg: RLlibTrainConfig) -> dict[str, str]:
     from multilift.training.rllib_env import make_team_env
 
     env = make_team_env(env_config(cfg))
-    agents = list(env.possible_agents)
+    agents = [str(a) for a in env.possible_agents]
     env.close()
     return {a: ("shared" if cfg.policies == "shared" else a) for a in agents}
 

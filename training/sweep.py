@@ -192,7 +192,7 @@ def run_sweep(path: str | Path, address: str | None = None, resume: bool = False
                                           verbose=1 if progress else 0))
         grid = tuner.fit()
     rows = []
-    for result in grid:
+    for result in (grid[i] for i in range(len(grid))):
         if result.error is not None:
             raise RuntimeError(f"a trial of sweep {path} failed: {result.error}")
         changes = {k: result.config[f"p{i}"] for i, k in enumerate(keys)}
