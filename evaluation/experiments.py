@@ -12,7 +12,8 @@
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import closing
 from typing import Any
 
 import numpy as np
@@ -56,94 +57,142 @@ def _failure_index(
     return len(err) - 1 if result.metrics["crashed"] else None
 
 
+def dynamic_limit_row(theta: float, seed: int = 0) -> dict[str, Any]:
+    """One row of ``acts/dynamic-limit``: the first failing peak load acceleration.
+
+    Args:
+        theta: Cable angle of the symmetric configuration (deg).
+        seed: Episode seed.
+    """
+    fail_acc, last_ok, ok_gamma, fail_gamma = None, None, None, None
+    for acc in DYNAMIC_ACCELERATIONS:
+        freq = np.sqrt(acc / DYNAMIC_AMPLITUDE_M) / (2 * np.pi)
+        scenario = {
+            "base": "dynamic-limit",
+            "name": f"acts/dynamic-limit-{theta:g}deg-{acc:g}",
+            "task": {
+                "center": _symmetric(theta),
+                "amplitude": [DYNAMIC_AMPLITUDE_M] + [0.0] * 8,
+                "frequency_hz": [float(freq)] + [0.0] * 8,
+                # Start at an extreme, at rest: only the acceleration steps at t = 0.
+                "phase_deg": [90.0] + [0.0] * 8,
+            },
+        }
+        res = run_episode("acts", "backstepping", scenario, seed)
+        idx = _failure_index(res)
+        if idx is not None:
+            fail_acc = acc
+            # Was the reference still inside the wrench set where control was lost?
+            gamma = np.asarray(res.recorder.capacity_margin[: idx + 1])
+            fail_gamma = float(np.nanmin(gamma))
+            break
+        last_ok, ok_gamma = acc, res.metrics["min_capacity_margin"]
+    return {
+        "theta_deg": theta, "max_ok_acceleration_m_s2": last_ok,
+        "min_gamma_ok_run_n": ok_gamma if last_ok is not None else None,
+        "fail_acceleration_m_s2": fail_acc,
+        "min_gamma_before_failure_n": fail_gamma if fail_acc is not None else None,
+        "seed_fail_range_m_s2": "0.8-1.1",
+    }
+
+
 def dynamic_limit(seed: int = 0, progress: bool = False) -> list[dict[str, Any]]:
     """Peak load acceleration at which backstepping first fails, per configuration."""
-    rows = []
-    for theta in tqdm(DYNAMIC_THETAS_DEG, desc="dynamic-limit", disable=not progress):
-        fail_acc, last_ok, ok_gamma, fail_gamma = None, None, None, None
-        for acc in DYNAMIC_ACCELERATIONS:
-            freq = np.sqrt(acc / DYNAMIC_AMPLITUDE_M) / (2 * np.pi)
-            scenario = {
-                "base": "dynamic-limit",
-                "name": f"acts/dynamic-limit-{theta:g}deg-{acc:g}",
-                "task": {
-                    "center": _symmetric(theta),
-                    "amplitude": [DYNAMIC_AMPLITUDE_M] + [0.0] * 8,
-                    "frequency_hz": [float(freq)] + [0.0] * 8,
-                    # Start at an extreme, at rest: only the acceleration steps at t = 0.
-                    "phase_deg": [90.0] + [0.0] * 8,
-                },
-            }
-            res = run_episode("acts", "backstepping", scenario, seed)
-            idx = _failure_index(res)
-            if idx is not None:
-                fail_acc = acc
-                # Was the reference still inside the wrench set where control was lost?
-                gamma = np.asarray(res.recorder.capacity_margin[: idx + 1])
-                fail_gamma = float(np.nanmin(gamma))
-                break
-            last_ok, ok_gamma = acc, res.metrics["min_capacity_margin"]
-        rows.append({
-            "theta_deg": theta, "max_ok_acceleration_m_s2": last_ok,
-            "min_gamma_ok_run_n": ok_gamma if last_ok is not None else None,
-            "fail_acceleration_m_s2": fail_acc,
-            "min_gamma_before_failure_n": fail_gamma if fail_acc is not None else None,
-            "seed_fail_range_m_s2": "0.8-1.1",
-        })
-    return rows
+    return [dynamic_limit_row(theta, seed) for theta in
+            tqdm(DYNAMIC_THETAS_DEG, desc="dynamic-limit", disable=not progress)]
+
+
+def wrench_limit_row(mass: float, seed: int = 0) -> dict[str, Any]:
+    """One row of ``acts/wrench-limit``: theta_crash beside theta(gamma = 0) and the seed.
+
+    Args:
+        mass: Load mass (kg).
+        seed: Episode seed.
+    """
+    from multilift.configs.schema import load_system_config
+    from multilift.envs.models.wrench import symmetric_theta_at_zero_margin
+
+    scenario = {
+        "base": "hover",
+        "name": f"acts/wrench-limit-{mass:g}kg",
+        "control_rate_hz": 100,
+        "payload_mass": mass,
+        "task": {
+            "kind": "quintic", "duration_s": RAMP_TIME_S + 2.0,
+            "center": _symmetric(RAMP_START_DEG), "goal": _symmetric(RAMP_END_DEG),
+            "move_time_s": RAMP_TIME_S, "start_time_s": 1.0,
+            "initial_noise": [0.0] * 9,
+        },
+    }
+    res = run_episode("acts", "backstepping", scenario, seed)
+    idx = _failure_index(res, LOSS_POSITION_M, LOSS_ANGLE_DEG)
+    theta_ref = np.rad2deg(np.asarray(res.recorder.reference)[:, 4])
+    theta_crash = float(theta_ref[idx]) if idx is not None else None
+    cfg = load_system_config("acts", load={"mass": mass})
+    theta_zero = symmetric_theta_at_zero_margin(cfg)
+    return {
+        "mass_kg": mass,
+        "theta_crash_deg": theta_crash,
+        "theta_gamma_zero_deg": theta_zero,
+        "error_deg": None if theta_crash is None or theta_zero is None
+        else theta_zero - theta_crash,
+        "seed_theta_crash_deg": SEED_THETA_CRASH_DEG[mass],
+        "seed_theta_gamma_zero_deg": SEED_THETA_ZERO_DEG[mass],
+    }
 
 
 def wrench_limit(seed: int = 0, progress: bool = False) -> list[dict[str, Any]]:
     """theta_crash in flight beside theta(gamma = 0) and the seed's table, per load."""
-    from multilift.configs.schema import load_system_config
-    from multilift.envs.models.wrench import symmetric_theta_at_zero_margin
-
-    rows = []
-    for mass in tqdm(WRENCH_LOADS_KG, desc="wrench-limit", disable=not progress):
-        scenario = {
-            "base": "hover",
-            "name": f"acts/wrench-limit-{mass:g}kg",
-            "control_rate_hz": 100,
-            "payload_mass": mass,
-            "task": {
-                "kind": "quintic", "duration_s": RAMP_TIME_S + 2.0,
-                "center": _symmetric(RAMP_START_DEG), "goal": _symmetric(RAMP_END_DEG),
-                "move_time_s": RAMP_TIME_S, "start_time_s": 1.0,
-                "initial_noise": [0.0] * 9,
-            },
-        }
-        res = run_episode("acts", "backstepping", scenario, seed)
-        idx = _failure_index(res, LOSS_POSITION_M, LOSS_ANGLE_DEG)
-        theta_ref = np.rad2deg(np.asarray(res.recorder.reference)[:, 4])
-        theta_crash = float(theta_ref[idx]) if idx is not None else None
-        cfg = load_system_config("acts", load={"mass": mass})
-        theta_zero = symmetric_theta_at_zero_margin(cfg)
-        rows.append({
-            "mass_kg": mass,
-            "theta_crash_deg": theta_crash,
-            "theta_gamma_zero_deg": theta_zero,
-            "error_deg": None if theta_crash is None or theta_zero is None
-            else theta_zero - theta_crash,
-            "seed_theta_crash_deg": SEED_THETA_CRASH_DEG[mass],
-            "seed_theta_gamma_zero_deg": SEED_THETA_ZERO_DEG[mass],
-        })
-    return rows
+    return [wrench_limit_row(mass, seed) for mass in
+            tqdm(WRENCH_LOADS_KG, desc="wrench-limit", disable=not progress)]
 
 
-EXPERIMENTS = {"acts/dynamic-limit": dynamic_limit, "acts/wrench-limit": wrench_limit}
+#: Each experiment: the function of one of its rows, and the value of each row.
+EXPERIMENTS: dict[str, tuple[Callable[[float], dict[str, Any]], tuple[float, ...]]] = {
+    "acts/dynamic-limit": (dynamic_limit_row, DYNAMIC_THETAS_DEG),
+    "acts/wrench-limit": (wrench_limit_row, WRENCH_LOADS_KG),
+}
 
 
 def run_experiments(
-    names: Sequence[str], systems: Sequence[str] | None, progress: bool
+    names: Sequence[str], systems: Sequence[str] | None, progress: bool,
+    ray_address: str | None = None,
 ) -> dict[str, Any]:
-    """Run the named experiments (filtered by system)."""
-    out = {}
+    """Run the named experiments (filtered by system), row by row.
+
+    Args:
+        names: Experiment names (keys of :data:`EXPERIMENTS`).
+        systems: Only the experiments of these systems (``None``: all).
+        progress: Show a progress bar over the rows.
+        ray_address: Fly each row as a Ray task
+            (:func:`~multilift.evaluation.ray_bench.ray_imap`); ``None`` flies them here.
+            The rows are the same either way.
+    """
+    selected = []
     for name in names:
         if systems and name.partition("/")[0] not in systems:
             continue
         if name not in EXPERIMENTS:
             raise ValueError(f"experiment {name!r} unknown; known: {sorted(EXPERIMENTS)}")
-        out[name] = EXPERIMENTS[name](progress=progress)
+        selected.append(name)
+    calls = [(name, EXPERIMENTS[name][0], value) for name in selected
+             for value in EXPERIMENTS[name][1]]
+    rows: list[dict[str, Any] | None] = [None] * len(calls)
+    if ray_address is None:
+        done: Iterator[tuple[int, dict[str, Any]]] = (
+            (i, fn(value)) for i, (_, fn, value) in enumerate(calls))
+    else:
+        from multilift.evaluation.ray_bench import ray_imap
+
+        done = ray_imap([(fn, (value,)) for _, fn, value in calls], ray_address)
+    with closing(done), tqdm(total=len(calls), desc="experiments",
+                             disable=not progress) as bar:
+        for i, row in done:
+            rows[i] = row
+            bar.update()
+    out: dict[str, Any] = {name: [] for name in selected}
+    for (name, _, _), row in zip(calls, rows, strict=True):
+        out[name].append(row)
     return out
 
 

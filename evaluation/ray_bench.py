@@ -2,9 +2,11 @@
 
 Each run (system, controller, scenario, seed) is one Ray task of one CPU that calls the
 same :func:`~multilift.evaluation.runner.fly_job` as the local runner, so a run's numbers
-do not depend on where it flew. :func:`ray_runs` yields the runs as their tasks finish;
-the runner journals each at once (``runs.jsonl``, so ``--resume`` works after an
-interruption) and writes the files in the plan's order, as the local runner does.
+do not depend on where it flew; so is each row of the limit experiments
+(:func:`~multilift.evaluation.experiments.run_experiments`), through :func:`ray_imap`.
+:func:`ray_runs` yields the runs as their tasks finish; the runner journals each at once
+(``runs.jsonl``, so ``--resume`` works after an interruption) and writes the files in
+the plan's order, as the local runner does.
 
 On a cluster every node needs multilift installed (the same version), and a ``--policy``
 path must be readable on every node (a shared file system).
@@ -12,7 +14,8 @@ path must be readable on every node (a shared file system).
 
 from __future__ import annotations
 
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import closing
 from functools import cache
 from typing import Any
 
@@ -39,11 +42,50 @@ def _fly(job: Any, policy_path: str | None,
     return fly_job(job, run, video)
 
 
+def ray_imap(calls: Sequence[tuple[Callable[..., Any], tuple[Any, ...]]], address: str,
+             num_cpus: int | None = None) -> Iterator[tuple[int, Any]]:
+    """Call each ``fn(*args)`` as a Ray task of one CPU; yield ``(index, result)``.
+
+    Results come as their tasks finish, ``index`` being the call's position in ``calls``.
+    Tasks not yet finished when the iteration stops (an interruption, a failure) are
+    cancelled.
+
+    Args:
+        calls: ``(fn, args)`` pairs; ``fn`` must be importable on the workers.
+        address: ``"local"`` or a cluster address (:func:`ray_session`).
+        num_cpus: CPUs of a local instance (default: every core).
+
+    Raises:
+        RuntimeError: if a task failed (its error is chained) or Ray is unreachable.
+    """
+    if not calls:
+        return
+    with ray_session(address, num_cpus) as ray:
+        tasks: dict[Callable[..., Any], Any] = {}
+        refs = {}
+        for i, (fn, args) in enumerate(calls):
+            task = tasks.setdefault(fn, ray.remote(num_cpus=1)(fn))
+            refs[task.remote(*args)] = i
+        try:
+            while refs:
+                ready, _ = ray.wait(list(refs), num_returns=1)
+                i = refs.pop(ready[0])
+                try:
+                    result = ray.get(ready[0])
+                except ray.exceptions.RayTaskError as err:
+                    fn, args = calls[i]
+                    raise RuntimeError(f"{fn.__name__}{args} failed on Ray: "
+                                       f"{err.cause!r}") from err
+                yield i, result
+        finally:
+            for ref in refs:
+                ray.cancel(ref)
+
+
 def ray_runs(jobs: Sequence[tuple[Any, bool]], policy_path: str | None, address: str,
-             indices: Sequence[int] | None = None,
-             num_cpus: int | None = None,
+             indices: Sequence[int] | None = None, num_cpus: int | None = None,
              ) -> Iterator[tuple[int, EpisodeResult, list[np.ndarray] | None]]:
-    """Fly runs as Ray tasks; yield ``(index, result, frames)`` as each task finishes.
+    """Fly benchmark runs as Ray tasks; yield ``(index, result, frames)`` as each finishes.
 
     Args:
         jobs: ``(job, video)`` pairs, a job being (system, controller, scenario, seed).
@@ -53,24 +95,10 @@ def ray_runs(jobs: Sequence[tuple[Any, bool]], policy_path: str | None, address:
         num_cpus: CPUs of a local instance (default: every core).
 
     Raises:
-        RuntimeError: if a task failed (its error is chained) or Ray is unreachable.
+        RuntimeError: if a run failed (its error is chained) or Ray is unreachable.
     """
     index = list(range(len(jobs))) if indices is None else list(indices)
-    if not jobs:
-        return
-    with ray_session(address, num_cpus) as ray:
-        task = ray.remote(num_cpus=1)(_fly)
-        refs = {task.remote(job, policy_path, video): (i, job)
-                for i, (job, video) in zip(index, jobs, strict=True)}
-        try:
-            while refs:
-                ready, _ = ray.wait(list(refs), num_returns=1)
-                i, job = refs.pop(ready[0])
-                try:
-                    result, frames = ray.get(ready[0])
-                except ray.exceptions.RayTaskError as err:
-                    raise RuntimeError(f"run {job} failed on Ray: {err.cause!r}") from err
-                yield i, result, frames
-        finally:
-            for ref in refs:  # interrupted or failed: drop the runs not yet finished
-                ray.cancel(ref)
+    calls = [(_fly, (job, policy_path, video)) for job, video in jobs]
+    with closing(ray_imap(calls, address, num_cpus)) as finished:
+        for i, (result, frames) in finished:
+            yield index[i], result, frames

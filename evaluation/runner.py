@@ -304,7 +304,8 @@ def run_benchmark(
         ray_address: Fly the runs as Ray tasks (``multilift bench --ray``): ``"local"``
             starts a local Ray instance, anything else is a cluster address (``auto``,
             ``HOST:PORT``, ``ray://HOST:PORT``); ``None`` flies them here, one by one.
-            Both write the same files with the same numbers; the experiments run here.
+            Both write the same files with the same numbers; each row of the
+            experiments is a Ray task too.
 
     Raises:
         ValueError: for unknown names, a bad policy or an output folder that is a file or
@@ -375,7 +376,7 @@ def run_benchmark(
     done = [r for r in results if r is not None]
     assert len(done) == len(jobs)
     exp_results = (
-        exp.run_experiments(suite.get("experiments", []), systems, progress)
+        exp.run_experiments(suite.get("experiments", []), systems, progress, ray_address)
         if run_experiments else {}
     )
     doc = {

@@ -71,6 +71,21 @@ def test_interrupted_ray_bench_resumes_flying_only_the_rest(local_ray, local_res
     assert doc["runs"] == local["runs"]
 
 
+def test_experiment_rows_on_ray_are_the_rows_flown_here(local_ray, monkeypatch):
+    from multilift.evaluation import experiments as exp
+
+    # Two of the six loads of the wrench-limit experiment (each row is one Ray task).
+    monkeypatch.setitem(exp.EXPERIMENTS, "acts/wrench-limit",
+                        (exp.wrench_limit_row, (1.15, 2.15)))
+    here = exp.run_experiments(["acts/wrench-limit"], None, progress=False)
+    there = exp.run_experiments(["acts/wrench-limit"], None, progress=False,
+                                ray_address="local")
+    assert there == here
+    rows = here["acts/wrench-limit"]
+    assert [r["mass_kg"] for r in rows] == [1.15, 2.15]
+    assert rows[0]["theta_crash_deg"] > rows[1]["theta_crash_deg"]  # heavier: lower limit
+
+
 @pytest.fixture()
 def no_ray():
     """No Ray running (the module's shared one is stopped: the tests below start their own)."""
