@@ -6,7 +6,9 @@ costs one Python call however many substeps it holds. Per substep and quadrotor:
 
 1. the action level gives a desired thrust vector f_d (world frame, N):
    ``thrust_vector``: f_d = command; ``acceleration``: f_d = m (u - g) - f_hat + f_bias;
-   ``velocity``: u = k_R (v* - v) (Fly-Crane seed, eq. (6)), then as ``acceleration``.
+   ``velocity``: u = k_R (v* - v) (Fly-Crane seed, eq. (6)), then as ``acceleration``;
+   ``velocity`` with a yaw-rate command (bearing formations, 4 numbers: v* and r*) as
+   ``velocity``, the heading then tracked as a rate (step 3).
    f_hat is the onboard momentum observer's estimate of the external force (cable
    pull, wind): r = K_o (m v - m v_0 - int (f + m g + r) dt) (first-order observer, as
    in the FPR seed's momentum-based wrench observer); f_bias is an additive low-level
@@ -14,7 +16,10 @@ costs one Python call however many substeps it holds. Per substep and quadrotor:
 2. f_d is clipped to the thrust cone (tilt <= max_tilt, f_min <= |f_d| <= f_bar).
 3. ``rigid_body``: a geometric SO(3) attitude controller (Lee, Leok, McClamroch 2010)
    with yaw held at 0: R_d from b3 = f_d/|f_d|, e_R = vee(R_d^T R - R^T R_d)/2,
-   tau = -k_att_p e_R - k_att_d w + w x J w (attitude gains, not the velocity gain k_R),
+   tau = -k_att_p e_R - k_att_d w + w x J w (attitude gains, not the velocity gain k_R);
+   with a yaw-rate command r*, R_d keeps the present heading (b2 from b3 x r1, so e_R has
+   no yaw part) and the yaw damping acts on w_z - r* (a rate loop on yaw, as a PX4 rate
+   setpoint; w_z equals the yaw rate up to the tilt),
    f = f_d . R e3, then the rotor thrusts
    A^{-1} [f, tau] clipped to [f_min/4, f_bar/4], the yaw torque scaled down first
    where it alone would exceed the rotor limits (yaw has the lowest priority, as in
@@ -32,6 +37,8 @@ from multilift.envs.sim.mujoco_capi import as_void_pointer, mj_step
 
 LEVELS = ("thrust_vector", "acceleration", "velocity", "rotor")
 LEVEL_CODE = {name: code for code, name in enumerate(LEVELS)}
+#: Code of the ``velocity`` level with a yaw-rate command (command rows v*, r*: 4 numbers).
+VELOCITY_YAW_RATE = len(LEVELS)
 
 # Rows of the per-quadrotor parameter table passed to the kernel.
 # P_ATT_KP*/P_ATT_KD*: the attitude loop's proportional gain on e_R (N m) and derivative
@@ -79,6 +86,7 @@ def _clip_thrust(fd: np.ndarray, fmin: float, fmax: float, tilt_cos: float) -> b
 def attitude_rotor_thrusts(
     fd: np.ndarray, qpos: np.ndarray, qa: int, qvel: np.ndarray, va: int, p: np.ndarray,
     mixer_inv: np.ndarray, ctrl: np.ndarray, ca: int, rot: np.ndarray,
+    hold_heading: bool = False, yaw_rate: float = 0.0,
 ) -> tuple[float, bool]:
     """Geometric attitude control and rotor allocation for one quadrotor (no heap allocation).
 
@@ -93,6 +101,9 @@ def attitude_rotor_thrusts(
         ctrl: ``MjData.ctrl``; the four rotor thrusts (N) are written at ``ca``.
         ca: ctrl address of rotor 0.
         rot: (3, 3) scratch array for the body rotation.
+        hold_heading: Keep the present heading in R_d (rate control of yaw) instead of
+            yaw 0.
+        yaw_rate: Commanded yaw rate r* (rad/s) of the yaw damping, with ``hold_heading``.
 
     Returns:
         The total thrust the rotors apply (N, after the rotor limits) and whether a
@@ -108,10 +119,18 @@ def attitude_rotor_thrusts(
         b3x, b3y, b3z = fd[0] / norm, fd[1] / norm, fd[2] / norm
     else:
         b3x, b3y, b3z = 0.0, 0.0, 1.0
-    # b2 = b3 x e_x / |.| (yaw 0): singular only for a horizontal thrust, which the tilt
-    # limit excludes; b1 = b2 x b3.
-    inv = 1.0 / np.sqrt(b3z * b3z + b3y * b3y)
-    b2x, b2y, b2z = 0.0, b3z * inv, -b3y * inv
+    if hold_heading:
+        # b2 = b3 x r1 / |.|: the present heading (r1 is never along b3 within the tilt
+        # limit, as r3 stays near b3).
+        b2x, b2y, b2z = b3y * r1z - b3z * r1y, b3z * r1x - b3x * r1z, b3x * r1y - b3y * r1x
+        inv = 1.0 / np.sqrt(b2x * b2x + b2y * b2y + b2z * b2z)
+        b2x, b2y, b2z = b2x * inv, b2y * inv, b2z * inv
+    else:
+        # b2 = b3 x e_x / |.| (yaw 0): singular only for a horizontal thrust, which the tilt
+        # limit excludes.
+        inv = 1.0 / np.sqrt(b3z * b3z + b3y * b3y)
+        b2x, b2y, b2z = 0.0, b3z * inv, -b3y * inv
+    # b1 = b2 x b3.
     b1x, b1y, b1z = b2y * b3z - b2z * b3y, b2z * b3x - b2x * b3z, b2x * b3y - b2y * b3x
     # e_R = vee(R_d^T R - R^T R_d) / 2 with (R_d^T R)_ab = b_a . r_b.
     e0 = 0.5 * ((b3x * r2x + b3y * r2y + b3z * r2z) - (b2x * r3x + b2y * r3y + b2z * r3z))
@@ -122,7 +141,7 @@ def attitude_rotor_thrusts(
     thrust = max(fd[0] * r3x + fd[1] * r3y + fd[2] * r3z, 0.0)
     tau0 = -p[P_ATT_KP0] * e0 - p[P_ATT_KD0] * w0 + (w1 * jw2 - w2 * jw1)
     tau1 = -p[P_ATT_KP1] * e1 - p[P_ATT_KD1] * w1 + (w2 * jw0 - w0 * jw2)
-    tau2 = -p[P_ATT_KP2] * e2 - p[P_ATT_KD2] * w2 + (w0 * jw1 - w1 * jw0)
+    tau2 = -p[P_ATT_KP2] * e2 - p[P_ATT_KD2] * (w2 - yaw_rate) + (w0 * jw1 - w1 * jw0)
     lo = p[P_FMIN] / 4.0
     hi = p[P_FMAX] / 4.0
     # Yaw has the lowest priority (as PX4's mixer): thrust and roll/pitch torques first,
@@ -182,7 +201,7 @@ def onboard_step(
             fd[a] = command[i, a]
         else:
             u = command[i, a]
-            if level == 2:
+            if level == 2 or level == VELOCITY_YAW_RATE:
                 u = p[P_KVEL] * (command[i, a] - qvel[va + a])  # Fly-Crane seed, eq. (6)
             elif abs(u) > p[P_AMAX]:  # the acceleration level's documented range
                 u = p[P_AMAX] if u > 0 else -p[P_AMAX]
@@ -193,7 +212,9 @@ def onboard_step(
     if _clip_thrust(fd, p[P_FMIN], p[P_FMAX], p[P_TILT_COS]):
         saturated[i] = True
     if rigid:
-        _, sat = attitude_rotor_thrusts(fd, qpos, qa, qvel, va, p, mixer_inv, ctrl, ca, rot)
+        yaw_cmd = level == VELOCITY_YAW_RATE
+        _, sat = attitude_rotor_thrusts(fd, qpos, qa, qvel, va, p, mixer_inv, ctrl, ca, rot,
+                                        yaw_cmd, command[i, 3] if yaw_cmd else 0.0)
         if sat:
             saturated[i] = True
     else:
@@ -223,9 +244,10 @@ def run_substeps(
         model_ptr: ``MjModel._address``.
         data_ptr: ``MjData._address``.
         n_substeps: Physics steps to run.
-        level: Action level code (:data:`LEVEL_CODE`).
+        level: Action level code (:data:`LEVEL_CODE`, or :data:`VELOCITY_YAW_RATE`).
         rigid: True for ``rigid_body``, False for ``ideal_thrust``.
-        command: Physical command (n, 3), or (n, 4) rotor thrusts for ``rotor``.
+        command: Physical command (n, 3), or (n, 4): rotor thrusts for ``rotor``, v* and
+            the yaw rate r* (rad/s) for :data:`VELOCITY_YAW_RATE`.
         bias: Additive low-level disturbance force (n, 3), N.
         params: Per-quadrotor parameters (n, N_PARAMS).
         mixer_inv: Inverse allocation matrix (4, 4).
