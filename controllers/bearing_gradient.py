@@ -14,12 +14,23 @@ with P(x) = I - x x^T, g_ij = R_i beta_ij and the measured bearings in agent i's
     w_i = k_w  sum_{(i,j)} e3 . (beta*_ij x beta_ij).                                (b)
 
 (R_i P(beta) = P(g) R_i.) Term (a) for an incoming edge (k, i) is computed by agent k in its
-frame and sent to agent i (one-hop communication), as in Schiano et al. Without distances
-the 1/d_ij weights are set to 1 (the bearing-only law of Zhao and Zelazo 2016). Both forms
-keep the centroid and the scale: sum_i v_i = 0 and sum_i p_i . v_i = sum p_ij . (...) = 0,
-because every edge term is orthogonal to p_ij and enters with opposite signs at i and j.
+frame and sent to agent i (one-hop communication), as in Schiano et al. Both forms keep the
+centroid and the scale: sum_i v_i = 0 and sum_i p_i . v_i = sum p_ij . (...) = 0, because
+every edge term is orthogonal to p_ij and enters with opposite signs at i and j.
 
-This is a standalone class (the registry's controller interface is for the cable systems).
+With the ranges d_ij, (a)-(b) is exactly -k grad J (tested against B^T (beta - beta*)), so J
+decreases along the flow. Without them (the 1/d_ij weights set to 1, the bearing-only law
+of Zhao and Zelazo 2016) it is no gradient on a directed graph: measured on the sparse
+``previous_two`` graph, the bearing error fell to 0.04 and then grew again. That graph is
+also minimally rigid and badly conditioned (the smallest non-zero singular value of B,
+relative to the largest, 0.006-0.05 at n = 4-8 against 0.2-0.35 for the complete graph),
+so even the true gradient crawls there (rate k sigma_min^2). The env therefore gives each
+agent its ranges, :class:`BearingGradient` uses the gradient law, and the shipped graphs
+are ``cyclic`` with three neighbours (or complete).
+
+:class:`BearingGradient` is the registered baseline (``bearing-gradient``): it reads the
+env's measurement (bearings seen, ranges, own yaw and position) and reference (desired
+bearings, manoeuvre) and adds the manoeuvre's kernel velocities (seed, eq. 3).
 """
 
 from __future__ import annotations
@@ -27,7 +38,11 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from ..envs.models.bearing import check_edges
+from multilift.configs.formation_schema import FormationConfig
+from multilift.configs.schema import StrictModel
+from multilift.controllers.base import Controller, Measurement
+from multilift.envs.models.bearing import check_edges, kernel_velocities
+from multilift.envs.models.formation import FormationModel, FormationReference
 
 FloatArray = NDArray[np.float64]
 _E3 = np.array([0.0, 0.0, 1.0])
@@ -93,9 +108,9 @@ class BearingGradientController:
         weight = np.ones(m)
         if distances is not None:
             dist = np.asarray(distances, dtype=float)
-            if dist.shape != (m,) or not np.all(dist > 0):
-                raise ValueError(f"distances must be ({m},) positive, got {dist!r}")
-            weight = 1.0 / dist
+            if dist.shape != (m,) or not np.all(dist >= 0):
+                raise ValueError(f"distances must be ({m},) >= 0, got {dist!r}")
+            weight = np.where(dist > 0, 1.0 / np.maximum(dist, 1e-12), 0.0)  # 0: not seen
         # Edge term in the observer's frame: P(beta_ij) beta*_ij / d_ij (eq. a).
         term = beta_d - beta * np.sum(beta * beta_d, axis=1, keepdims=True)
         term *= weight[:, None]
@@ -121,3 +136,61 @@ class BearingGradientController:
             vel = np.stack([c * vel[:, 0] + s * vel[:, 1], -s * vel[:, 0] + c * vel[:, 1],
                             vel[:, 2]], axis=1)
         return np.concatenate([vel, yaw_rate[:, None]], axis=1)
+
+
+class BearingGradientGains(StrictModel):
+    """Gains of :class:`BearingGradient` (defaults in ``configs/controllers/bearing.yaml``).
+
+    Attributes:
+        gain_velocity: k_v of eq. (a), 1/s (with ranges).
+        gain_yaw: k_w of eq. (b), rad/s per unit bearing error.
+        use_ranges: Weight the edge terms by 1/d_ij (the gradient) or by 1 (bearing only).
+    """
+
+    gain_velocity: float
+    gain_yaw: float
+    use_ranges: bool = True
+
+
+class BearingGradient(Controller):
+    """The registered ``bearing-gradient`` baseline: eq. (a)-(b) plus the manoeuvre.
+
+    Outputs (n, 4): v* (world frame, m/s, norm at most ``max_speed``) and the yaw rate
+    (rad/s) of the ``velocity`` level. Bearings not seen (outside the camera's field of
+    view) drop out of the sums.
+
+    Args:
+        model: The formation's nominal model.
+        gains: The gains.
+    """
+
+    action_level = "velocity"
+
+    def __init__(self, model: FormationModel, gains: BearingGradientGains) -> None:
+        self.model, self.gains = model, gains
+        self.law = BearingGradientController(
+            model.n, model.edges, gains.gain_velocity, gains.gain_yaw,
+            max_speed=model.max_speed, max_yaw_rate=model.max_yaw_rate)
+
+    @classmethod
+    def from_config(cls, cfg: FormationConfig, gains: dict | None = None) -> BearingGradient:
+        """Build from a formation config and gain overrides (else the shipped gains)."""
+        from multilift.controllers.formation_gains import resolve_gains
+
+        return cls(FormationModel.from_config(cfg),
+                   resolve_gains("bearing-gradient", BearingGradientGains, gains))
+
+    def compute(self, measurement: Measurement, reference: FormationReference) -> FloatArray:
+        """Commands (n, 4) from the measured bearings, ranges and yaws, and the reference."""
+        seen = np.asarray(measurement["visible"], dtype=bool)
+        ranges = np.asarray(measurement["ranges"], dtype=float) * seen
+        beta = np.asarray(measurement["bearings"], dtype=float)
+        beta_d = np.where(seen[:, None], reference.bearings, 0.0)  # unseen: no term
+        u = self.law.compute(beta, beta_d, measurement["yaw"],
+                             ranges if self.gains.use_ranges else None)
+        u += kernel_velocities(measurement["quad_pos"], reference.center, reference.velocity,
+                               reference.yaw_rate, reference.scale_rate)
+        speed = np.linalg.norm(u[:, :3], axis=1, keepdims=True)
+        u[:, :3] *= np.minimum(1.0, self.model.max_speed / np.maximum(speed, 1e-12))
+        u[:, 3] = np.clip(u[:, 3], -self.model.max_yaw_rate, self.model.max_yaw_rate)
+        return u

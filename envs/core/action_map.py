@@ -9,6 +9,7 @@ stays inside the quadrotor's limits and the whole range is reachable:
 | thrust_vector | 3 (N)         | static thrust f_i (cable share) | x, y +-f_bar; z f_min..f_bar |
 | acceleration  | 3 (m/s^2)     | 0                               | +-a_max                   |
 | velocity      | 3 (m/s)       | 0                               | +-v_max                   |
+| velocity + yaw rate | 4 (m/s, rad/s) | 0                          | +-v_max, +-r_max          |
 | rotor         | 4 (N)         | |f_i| / 4 each                  | f_min/4..f_bar/4          |
 
 ``action_scale`` (0 < s <= 1) shrinks the reachable range around the trim (a = 1 gives
@@ -38,17 +39,23 @@ class ActionMap:
         trim_thrust: Static thrust vectors (n, 3), N, that hold the home configuration;
             used by ``thrust_vector`` and ``rotor`` (``None``: each quadrotor's own weight).
         action_scale: Fraction of the range around the trim that a = +-1 reaches.
+        yaw_rate_limit: At ``velocity``, adds a fourth number per quadrotor, the yaw-rate
+            command in +-``yaw_rate_limit`` (rad/s) (bearing formations); ``None``: none.
     """
 
     def __init__(self, level: str, quad: QuadrotorConfig, n: int,
-                 trim_thrust: FloatArray | None = None, action_scale: float = 1.0) -> None:
+                 trim_thrust: FloatArray | None = None, action_scale: float = 1.0,
+                 yaw_rate_limit: float | None = None) -> None:
         if level not in ACTION_LEVELS:
             raise ValueError(f"action_level={level!r} must be one of {ACTION_LEVELS}")
         if not (isinstance(action_scale, (int, float)) and not isinstance(action_scale, bool)
                 and 0.0 < action_scale <= 1.0):
             raise ValueError(f"action_scale={action_scale!r} must be a number in (0, 1]")
+        if yaw_rate_limit is not None and (level != "velocity" or not yaw_rate_limit > 0):
+            raise ValueError(f"yaw_rate_limit={yaw_rate_limit!r} needs level='velocity' and a "
+                             "positive rate (rad/s)")
         self.level, self.n = level, n
-        self.width = 4 if level == "rotor" else 3
+        self.width = 4 if level == "rotor" or yaw_rate_limit is not None else 3
         if trim_thrust is None:
             trim_thrust = np.tile([0.0, 0.0, quad.mass * 9.81], (n, 1))
         f = np.asarray(trim_thrust, dtype=float).reshape(n, 3)
@@ -62,7 +69,8 @@ class ActionMap:
             low, high = ones * quad.min_thrust / 4.0, ones * quad.max_thrust / 4.0
         else:
             bound = quad.max_acceleration if level == "acceleration" else quad.max_velocity
-            trim, low, high = 0.0 * ones, -bound * ones, bound * ones
+            bounds = [bound] * 3 + ([] if yaw_rate_limit is None else [yaw_rate_limit])
+            trim, low, high = 0.0 * ones, -ones * bounds, ones * bounds
         trim = np.clip(trim, low, high)
         #: Command at a = 0 (n, width); gains of the positive and negative half-ranges.
         self.trim = trim

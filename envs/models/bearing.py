@@ -253,6 +253,77 @@ def previous_two_graph(n: int) -> IntArray:
     return np.array(pairs, dtype=np.int64)
 
 
+def cyclic_graph(n: int, neighbours: int = 3) -> IntArray:
+    """Agent i sees agents i + 1, ..., i + ``neighbours`` (mod n): n * neighbours edges.
+
+    Every agent measures the same number of bearings (a uniform layout for per-agent
+    observations); with ``neighbours`` = n - 1 it is the complete graph.
+    """
+    if n < 2 or not 1 <= neighbours < n:
+        raise ValueError(f"cyclic graph needs n >= 2 and 1 <= neighbours < n, got n = {n}, "
+                         f"neighbours = {neighbours}")
+    return np.array([(i, (i + s) % n) for i in range(n) for s in range(1, neighbours + 1)],
+                    dtype=np.int64)
+
+
+def nearest_graph(positions: ArrayLike, neighbours: int = 2) -> IntArray:
+    """Agent i sees its ``neighbours`` nearest agents (positions (n, 3), m; ties by index)."""
+    p = np.asarray(positions, dtype=float)
+    n = p.shape[0]
+    if not 1 <= neighbours < n:
+        raise ValueError(f"nearest graph needs 1 <= neighbours < n = {n}, got {neighbours}")
+    dist = np.linalg.norm(p[:, None] - p[None], axis=-1) + np.diag(np.full(n, np.inf))
+    order = np.argsort(dist, axis=1, kind="stable")[:, :neighbours]
+    return np.array([(i, int(j)) for i in range(n) for j in sorted(order[i])], dtype=np.int64)
+
+
+def facing_yaws(positions: ArrayLike, edges: ArrayLike) -> FloatArray:
+    """Yaws (n,), rad, that turn each agent's body x to the mean direction of those it sees.
+
+    An agent that sees nobody keeps yaw 0.
+    """
+    p = np.asarray(positions, dtype=float)
+    e = check_edges(edges, p.shape[0])
+    g, _ = _edge_geometry(p, e)
+    mean = np.zeros((p.shape[0], 3))
+    np.add.at(mean, e[:, 0], g)
+    return np.arctan2(mean[:, 1], mean[:, 0])
+
+
+def in_field_of_view(bearing: ArrayLike, half_angle: float | None) -> NDArray[np.bool_]:
+    """Whether bearings (..., 3) lie in the camera cone of ``half_angle`` (rad) about body x.
+
+    ``None`` is an omnidirectional sensor (everything is seen).
+    """
+    b = np.asarray(bearing, dtype=float)
+    if half_angle is None:
+        return np.ones(b.shape[:-1], dtype=bool)
+    return b[..., 0] >= np.cos(half_angle) * np.linalg.norm(b, axis=-1)
+
+
+def kernel_velocities(positions: ArrayLike, center: ArrayLike, velocity: ArrayLike,
+                      yaw_rate: float, scale_rate: float) -> FloatArray:
+    """Agent velocities (n, 4) of a manoeuvre in the kernel of B (seed, eq. 3).
+
+    p_i_dot = v_F + psi_dot_F e3 x (p_i - c) + (s_dot / s) (p_i - c) (m/s) and
+    psi_i_dot = psi_dot_F (rad/s): a translation, a rotation about z through c and a
+    scaling about c, none of which changes a bearing.
+
+    Args:
+        positions: Agent positions (n, 3), m.
+        center: The formation's centre c (3,), m.
+        velocity: v_F (3,), m/s.
+        yaw_rate: psi_dot_F, rad/s.
+        scale_rate: s_dot / s, 1/s.
+    """
+    rel = np.asarray(positions, dtype=float) - np.asarray(center, dtype=float)
+    out = np.empty((rel.shape[0], 4))
+    out[:, :3] = np.asarray(velocity, dtype=float) + yaw_rate * np.cross(_E3, rel) \
+        + scale_rate * rel
+    out[:, 3] = yaw_rate
+    return out
+
+
 def generic_formation(n: int, rng: np.random.Generator, scale_m: float = 2.0,
                       min_separation_m: float = 0.5) -> tuple[FloatArray, FloatArray]:
     """Random generic positions (n, 3) in a cube of side ``scale_m`` and yaws (n,) in (-pi, pi].
@@ -268,7 +339,8 @@ def generic_formation(n: int, rng: np.random.Generator, scale_m: float = 2.0,
                      f"{scale_m} m cube")
 
 
-_GRAPHS = {"complete": complete_graph, "previous_two": previous_two_graph}
+_GRAPHS = {"complete": complete_graph, "previous_two": previous_two_graph,
+           "cyclic": cyclic_graph}
 
 
 def rigid_graph(n: int, kind: str = "previous_two", seed: int = 0,
@@ -277,7 +349,7 @@ def rigid_graph(n: int, kind: str = "previous_two", seed: int = 0,
 
     Args:
         n: number of agents (>= 2).
-        kind: ``"complete"`` or ``"previous_two"``.
+        kind: ``"complete"``, ``"previous_two"`` or ``"cyclic"`` (three neighbours).
         seed: seed of the generic formations used for the check.
         trials: number of random formations that must all be rigid.
 
@@ -303,9 +375,19 @@ def bearing_error(measured: ArrayLike, desired: ArrayLike) -> float:
     return float(np.sqrt(np.sum(diff * diff)))
 
 
+def rms_bearing_error(measured: ArrayLike, desired: ArrayLike) -> float:
+    """RMS bearing error per edge sqrt(mean_ij |beta_ij - beta*_ij|^2) (about rad).
+
+    Comparable across graphs of different sizes (the env's and the metrics' error).
+    """
+    diff = np.asarray(measured, dtype=float) - np.asarray(desired, dtype=float)
+    return float(np.sqrt(np.sum(diff * diff) / max(diff.shape[0], 1)))
+
+
 __all__ = [
     "TRIVIAL_KERNEL_DIM", "assert_bearing_rigid", "bearing_error", "bearings", "check_edges",
-    "complete_graph", "edge_distances", "generic_formation", "is_bearing_rigid",
-    "kernel_dimension", "non_rigidity_reason", "previous_two_graph", "rigid_graph",
-    "rigidity_matrix", "trivial_motions",
+    "complete_graph", "cyclic_graph", "edge_distances", "facing_yaws", "generic_formation",
+    "in_field_of_view", "is_bearing_rigid", "kernel_dimension", "kernel_velocities",
+    "nearest_graph", "non_rigidity_reason", "previous_two_graph", "rigid_graph",
+    "rigidity_matrix", "rms_bearing_error", "trivial_motions",
 ]

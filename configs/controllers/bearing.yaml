@@ -1,0 +1,19 @@
+# Gains of the bearing-formation baselines (the only place their defaults live).
+#
+# bearing-gradient (Schiano et al. 2016): v_i = k_v sum (+-) R P(beta) beta* / d,
+# w_i = k_w sum e3 . (beta* x beta), saturated at quadrotor.max_velocity per agent.
+bearing-gradient:
+  gain_velocity: 1.0    # 1/s
+  gain_yaw: 1.0         # rad/s per unit bearing error
+  use_ranges: true      # the gradient (1/d_ij weights); false: bearing-only law
+# bearing-mpc (seed: O = O_beta + O_M + O_u, eqs. 5-8), OSQP on the QP of the bearing
+# kinematics linearised at each step, horizon N_p steps of the control period.
+bearing-mpc:
+  horizon: 10
+  q_bearing: 75.0       # Q_beta
+  q_manoeuvre: 25.0     # Q_M
+  q_input: 5.0          # Q_u
+  terminal_weight: 3750.0   # Q_beta at k = N_p ("high terminal gain"): 50 Q_beta
+  centralized: false    # true: one QP over every agent's inputs
+  slack_weight: 10000.0 # penalty of the soft field-of-view and collision constraints
+  neighbour_radius_m: 3.0   # collision constraints with agents closer than this

@@ -1,0 +1,277 @@
+"""Model predictive control of a bearing formation (seed: Erskine et al., ICRA 2021), OSQP.
+
+Objective (seed, eqs. 5-8), over the horizon k = 1..N_p of the control period dt:
+
+    O = O_beta + O_M + O_u,
+    O_beta = sum_k Q_beta |beta_hat(k) - beta*|^2   (Q_beta at k = N_p: the high terminal
+                                                     weight ``terminal_weight``),
+    O_M    = sum_k Q_M |u(k-1) - u_M|^2              (u_M: the manoeuvre's kernel velocities,
+                                                     seed eq. 3; zero before the manoeuvre),
+    O_u    = sum_k Q_u |u(k-1) - u(k-2)|^2           (u(-1): the last command applied),
+
+with Q_beta = 75, Q_M = 25, Q_u = 5 (``configs/controllers/bearing.yaml``). The seed names
+the three objectives and their weights but not e_M and e_u; the two choices above keep
+them distinct (O_M the manoeuvre, O_u the input's smoothness). Inputs u = (v*, r*)
+(m/s, rad/s) of the ``velocity`` level; the prediction is the bearing kinematics
+beta_dot = B(q) q_dot linearised at the present state (B of
+:mod:`multilift.envs.models.bearing`, a constant-Jacobian prediction re-linearised each
+step), so the problem is a QP:
+
+- input constraints: |v*_a| <= v_max per axis, |r*| <= r_max;
+- field of view: e_x . beta_hat_ij(k) >= cos(alpha) for every edge seen now (its
+  observer's camera cone, linear in u), soft with weight ``slack_weight``;
+- collisions: n_ij . (p_hat_i(k) - p_hat_j(k)) >= d_safe for agents closer than
+  ``neighbour_radius_m`` (n_ij the present unit direction: a separating half-space, linear
+  in u), and the same from each obstacle's axis (clearance >= d_safe / 2), soft.
+
+Decentralized (default): each agent optimises only its own inputs (4 N_p variables) over
+the edges it takes part in, assuming that its neighbours follow the plans they sent at the
+previous step (one-hop communication, a Jacobi iteration of distributed MPC). Centralized
+(``centralized: true``): one QP over every agent's inputs (4 n N_p variables).
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+import osqp
+import scipy.sparse as sp
+from numpy.typing import NDArray
+from pydantic import Field
+
+from multilift.configs.formation_schema import FormationConfig
+from multilift.configs.schema import StrictModel
+from multilift.controllers.base import Controller, Measurement
+from multilift.envs.models.bearing import kernel_velocities
+from multilift.envs.models.formation import FormationModel, FormationReference
+
+FloatArray = NDArray[np.float64]
+_E3 = np.array([0.0, 0.0, 1.0])
+
+
+class BearingMPCGains(StrictModel):
+    """Weights and options of :class:`BearingMPC` (defaults in ``bearing.yaml``).
+
+    Attributes:
+        horizon: N_p, steps of the control period.
+        q_bearing: Q_beta.
+        q_manoeuvre: Q_M, per (m/s)^2.
+        q_input: Q_u, per (m/s)^2.
+        terminal_weight: Weight of the bearing error at k = N_p.
+        centralized: One QP over all agents instead of one per agent.
+        slack_weight: Linear and quadratic penalty of the soft constraints' slack.
+        neighbour_radius_m: Agents closer than this get a collision constraint, m.
+    """
+
+    horizon: int = Field(ge=1, le=50)
+    q_bearing: float = Field(gt=0)
+    q_manoeuvre: float = Field(ge=0)
+    q_input: float = Field(ge=0)
+    terminal_weight: float = Field(gt=0)
+    centralized: bool = False
+    slack_weight: float = Field(gt=0)
+    neighbour_radius_m: float = Field(gt=0)
+
+
+def _edge_jacobians(model: FormationModel, beta: FloatArray, ranges: FloatArray,
+                    yaws: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Blocks of B per edge: d beta / d u_observer (m, 3, 4) and d beta / d u_target (m, 3, 4).
+
+    From the measured bearing and range: R_i^T P(g) / d = P(beta) R_i^T / d.
+    """
+    m = model.m
+    obs = model.edges[:, 0]
+    c, s = np.cos(yaws[obs]), np.sin(yaws[obs])
+    rot_t = np.zeros((m, 3, 3))  # R_i^T
+    rot_t[:, 0, 0], rot_t[:, 0, 1], rot_t[:, 1, 0], rot_t[:, 1, 1] = c, s, -s, c
+    rot_t[:, 2, 2] = 1.0
+    proj = np.eye(3)[None] - beta[:, :, None] * beta[:, None, :]
+    inv_d = np.where(ranges > 0, 1.0 / np.maximum(ranges, 1e-9), 0.0)
+    block = np.einsum("kab,kbc->kac", proj, rot_t) * inv_d[:, None, None]
+    d_obs = np.zeros((m, 3, 4))
+    d_obs[:, :, :3] = -block
+    d_obs[:, :, 3] = -np.cross(_E3, beta)
+    d_tgt = np.zeros((m, 3, 4))
+    d_tgt[:, :, :3] = block
+    return d_obs, d_tgt
+
+
+class BearingMPC(Controller):
+    """The registered ``bearing-mpc`` baseline; outputs (n, 4): v* (m/s) and r* (rad/s).
+
+    Args:
+        model: The formation's nominal model (graph, goal, field of view, obstacles,
+            limits, control period).
+        gains: The weights and options.
+    """
+
+    action_level = "velocity"
+
+    def __init__(self, model: FormationModel, gains: BearingMPCGains) -> None:
+        self.model, self.gains = model, gains
+        n_p = gains.horizon
+        # Cumulative sums: p_hat(k) = p + dt sum_{l<k} u(l): row k-1 of the lower triangle.
+        self._cum = np.tril(np.ones((n_p, n_p)))
+        self._weights = np.full(n_p, gains.q_bearing)
+        self._weights[-1] = gains.terminal_weight
+        diff = np.eye(n_p) - np.eye(n_p, k=-1)  # u(k) - u(k-1)
+        self._smooth = diff.T @ diff
+        self.solve_times: list[float] = []
+        self.reset()
+
+    @classmethod
+    def from_config(cls, cfg: FormationConfig,
+                    gains: Mapping[str, Any] | None = None) -> BearingMPC:
+        """Build from a formation config and gain overrides (else the shipped gains)."""
+        from multilift.controllers.formation_gains import resolve_gains
+
+        return cls(FormationModel.from_config(cfg),
+                   resolve_gains("bearing-mpc", BearingMPCGains, gains))
+
+    def reset(self) -> None:
+        """Forget the plans and the last command."""
+        self._plans = np.zeros((self.model.n, self.gains.horizon, 4))
+        self._last = np.zeros((self.model.n, 4))
+        self.solve_times = []
+        self.failures = 0
+
+    def compute(self, measurement: Measurement, reference: FormationReference) -> FloatArray:
+        """Commands (n, 4): the first input of each agent's plan (its QP's solution)."""
+        model = self.model
+        seen = np.asarray(measurement["visible"], dtype=bool)
+        beta = np.asarray(measurement["bearings"], dtype=float)
+        ranges = np.asarray(measurement["ranges"], dtype=float) * seen
+        yaws = np.asarray(measurement["yaw"], dtype=float)
+        pos = np.asarray(measurement["quad_pos"], dtype=float)
+        jac = _edge_jacobians(model, beta, ranges, yaws)
+        u_m = kernel_velocities(pos, reference.center, reference.velocity, reference.yaw_rate,
+                                reference.scale_rate)
+        groups = [np.arange(model.n)] if self.gains.centralized else [
+            np.array([i]) for i in range(model.n)]
+        plans = self._plans.copy()
+        for agents in groups:
+            start = time.perf_counter()
+            plans[agents] = self._solve(agents, beta, seen, jac, pos, u_m, reference.bearings)
+            self.solve_times.append(time.perf_counter() - start)
+        # Shifted plans are what the neighbours assume next step.
+        self._plans = np.concatenate([plans[:, 1:], plans[:, -1:]], axis=1)
+        self._last = plans[:, 0].copy()
+        return plans[:, 0].copy()
+
+    # ------------------------------------------------------------------ the QP
+    def _solve(self, agents: NDArray[np.int64], beta: FloatArray, seen: NDArray[np.bool_],
+               jac: tuple[FloatArray, FloatArray], pos: FloatArray, u_m: FloatArray,
+               beta_d: FloatArray) -> FloatArray:
+        """Plans (len(agents), N_p, 4) of the QP over ``agents``' inputs."""
+        model, g = self.model, self.gains
+        n_p, dt, na = g.horizon, model.dt, agents.size
+        nv = 4 * n_p * na
+        index = {int(a): k for k, a in enumerate(agents)}
+        d_obs, d_tgt = jac
+        edges = model.edges
+        mine = np.array([e for e in range(model.m) if seen[e] and (
+            int(edges[e, 0]) in index or int(edges[e, 1]) in index)], dtype=np.int64)
+        # Prediction of the edges' bearings: beta_hat(k) = const(k) + M(k) U, U stacked
+        # agent-major then step then input: column 4 (n_p a + l) + c.
+        p_mat = np.zeros((nv, nv))
+        q_vec = np.zeros(nv)
+        rows_a: list[FloatArray] = []
+        lows: list[float] = []
+        cum = self._cum
+        w3 = np.repeat(self._weights, 3)  # per row of a stacked (N_p 3) prediction
+        for e in mine:
+            i, j = int(edges[e, 0]), int(edges[e, 1])
+            lin = np.zeros((3 * n_p, nv))  # rows: step k, bearing component
+            const = np.repeat(beta[e][None], n_p, axis=0)
+            for agent, blk in ((i, d_obs[e]), (j, d_tgt[e])):
+                if agent in index:
+                    a = index[agent]
+                    lin[:, 4 * n_p * a: 4 * n_p * (a + 1)] += dt * np.kron(cum, blk)
+                else:  # a neighbour following its last plan
+                    const += dt * (cum @ self._plans[agent]) @ blk.T
+            p_mat += lin.T @ (w3[:, None] * lin)
+            q_vec += lin.T @ (w3 * (const - beta_d[e]).ravel())
+            if model.fov_half_angle is not None:  # observer's camera: e_x . beta_hat >= cos
+                rows_a.extend(lin[0::3])
+                lows.extend(np.cos(model.fov_half_angle) - const[:, 0])
+        # Manoeuvre and smoothness of each agent's own inputs.
+        for agent, a in index.items():
+            sl = slice(4 * n_p * a, 4 * n_p * (a + 1))
+            block = g.q_manoeuvre * np.eye(4 * n_p) + g.q_input * np.kron(self._smooth,
+                                                                         np.eye(4))
+            p_mat[sl, sl] += block
+            q_vec[sl] -= g.q_manoeuvre * np.tile(u_m[agent], n_p)
+            q_vec[4 * n_p * a: 4 * n_p * a + 4] -= g.q_input * self._last[agent]  # u(-1)
+        self._collision_rows(agents, index, pos, rows_a, lows)
+        return self._osqp(p_mat, q_vec, rows_a, lows, na)
+
+    def _position_rows(self, agent: int, index: dict[int, int], k: int,
+                       nv: int) -> tuple[FloatArray, FloatArray]:
+        """p_hat_agent(k+1) = const + rows @ U: (3,) and (3, nv)."""
+        n_p, dt = self.gains.horizon, self.model.dt
+        rows = np.zeros((3, nv))
+        if agent in index:
+            a = index[agent]
+            for l_ in range(k + 1):
+                rows[:, 4 * (n_p * a + l_): 4 * (n_p * a + l_) + 3] = dt * np.eye(3)
+            return np.zeros(3), rows
+        return dt * self._plans[agent, :k + 1, :3].sum(axis=0), rows
+
+    def _collision_rows(self, agents: NDArray[np.int64], index: dict[int, int],
+                        pos: FloatArray, rows_a: list[FloatArray], lows: list[float]) -> None:
+        """Separating half-spaces to close agents and obstacles, appended to the rows."""
+        model, g = self.model, self.gains
+        n_p, nv = g.horizon, 4 * g.horizon * agents.size
+        pairs = {(min(i, j), max(i, j)) for i in index for j in range(model.n) if j != i
+                 and np.linalg.norm(pos[i] - pos[j]) < g.neighbour_radius_m}
+        for i, j in sorted(pairs):
+            normal = (pos[i] - pos[j]) / max(np.linalg.norm(pos[i] - pos[j]), 1e-9)
+            for k in range(n_p):
+                ci, ri = self._position_rows(i, index, k, nv)
+                cj, rj = self._position_rows(j, index, k, nv)
+                rows_a.append(normal @ (ri - rj))
+                lows.append(model.safety_distance - normal @ (pos[i] + ci - pos[j] - cj))
+        for agent in index:
+            for c, r in zip(model.obstacle_centers, model.obstacle_radii, strict=True):
+                rel = pos[agent, :2] - c
+                dist = np.linalg.norm(rel)
+                if dist - r > g.neighbour_radius_m:
+                    continue
+                normal = np.array([*(rel / max(dist, 1e-9)), 0.0])
+                for k in range(n_p):
+                    ci, ri = self._position_rows(agent, index, k, nv)
+                    rows_a.append(normal @ ri)
+                    lows.append(r + model.safety_distance / 2 - normal @ (pos[agent] + ci
+                                                                        - [*c, 0.0]))
+
+    def _osqp(self, p_mat: FloatArray, q_vec: FloatArray, rows_a: list[FloatArray],
+              lows: list[float], na: int) -> FloatArray:
+        """Solve with input bounds and the soft rows (one slack each); plans (na, N_p, 4)."""
+        model, g = self.model, self.gains
+        nv, ns = p_mat.shape[0], len(rows_a)
+        bound = np.tile([model.max_speed] * 3 + [model.max_yaw_rate], nv // 4)
+        # Dense assembly (small: a few hundred columns), one conversion to CSC.
+        p_full = np.zeros((nv + ns, nv + ns))
+        p_full[:nv, :nv] = p_mat + 1e-6 * np.eye(nv)
+        p_full[nv:, nv:] = g.slack_weight * np.eye(ns)
+        q_full = np.concatenate([q_vec, np.full(ns, g.slack_weight)])
+        a_full = np.zeros((nv + 2 * ns, nv + ns))
+        a_full[:nv, :nv] = np.eye(nv)
+        if ns:
+            a_full[nv:nv + ns, :nv] = np.array(rows_a)
+            a_full[nv:, nv:] = np.vstack([np.eye(ns), np.eye(ns)])
+        low = np.concatenate([-bound, np.array(lows), np.zeros(ns)])
+        high = np.concatenate([bound, np.full(2 * ns, np.inf)])
+        solver = osqp.OSQP()
+        solver.setup(sp.csc_matrix(np.triu(p_full)), q_full, sp.csc_matrix(a_full), low, high,
+                     verbose=False,
+                     eps_abs=1e-4, eps_rel=1e-4, max_iter=4000, polishing=False)
+        res = solver.solve()
+        x = res.x
+        if x is None or not np.all(np.isfinite(x[:nv])):
+            self.failures += 1
+            return np.zeros((na, g.horizon, 4))
+        return np.clip(x[:nv], -bound, bound).reshape(na, g.horizon, 4)

@@ -1,0 +1,164 @@
+"""MuJoCo simulation of a bearing formation: n free quadrotors, no load, optional obstacles.
+
+The scene reuses the cable systems' quadrotor (:func:`~multilift.envs.sim.builder.add_quadrotor`:
+four thrust motors with drag torque on named rotor sites, the collision hull) and their
+compiled onboard loops (:func:`~multilift.envs.sim.onboard.run_substeps` at the
+``velocity`` level with a yaw-rate command: u = k_R (v* - v) and a rate loop on yaw, then
+the geometric attitude loop and the mixer at the physics rate, and ``mj_step``, one
+compiled call per control period). Obstacles are vertical cylinders ``obstacle{k}``;
+crash sensors (MuJoCo ``contact`` sensors) ``crash/quad{i}/floor``,
+``crash/quad{i}/quad{k}`` and ``crash/quad{i}/obstacle{k}``.
+"""
+
+from __future__ import annotations
+
+import mujoco
+import numpy as np
+from numpy.typing import NDArray
+
+from multilift.configs.formation_schema import FormationConfig
+from multilift.envs.sim import onboard
+from multilift.envs.sim.builder import SceneNames, add_quadrotor, mixer_matrix
+from multilift.envs.sim.simulation import quadrotor_params
+
+FloatArray = NDArray[np.float64]
+
+
+def _crash_pairs(names: SceneNames, n_obstacles: int) -> list[tuple[str, str, str]]:
+    """(sensor, geom, geom): quadrotor-floor, quadrotor-quadrotor, quadrotor-obstacle."""
+    hull = [f"{names.quad(i)}/hull" for i in range(names.n)]
+    pairs = [(f"crash/{names.quad(i)}/floor", hull[i], "floor") for i in range(names.n)]
+    pairs += [(f"crash/{names.quad(i)}/{names.quad(k)}", hull[i], hull[k])
+              for i in range(names.n) for k in range(i + 1, names.n)]
+    pairs += [(f"crash/{names.quad(i)}/obstacle{k}", hull[i], f"obstacle{k}")
+              for i in range(names.n) for k in range(n_obstacles)]
+    return pairs
+
+
+def build_formation_spec(cfg: FormationConfig, positions: FloatArray) -> tuple[mujoco.MjSpec,
+                                                                               SceneNames]:
+    """The scene of ``cfg`` with the agents at ``positions`` (n, 3), m."""
+    names = SceneNames(cfg.n_agents, 0)
+    spec = mujoco.MjSpec()
+    spec.modelname = cfg.name.replace("/", "_")
+    spec.option.timestep = 1.0 / cfg.physics.rate_hz
+    spec.option.gravity = [0.0, 0.0, -cfg.physics.gravity]
+    spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    spec.memory = 1 << 20
+    spec.visual.global_.offwidth = 640
+    spec.visual.global_.offheight = 480
+    world = spec.worldbody
+    world.add_geom(name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[40, 40, 0.1],
+                   rgba=[0.55, 0.6, 0.65, 1], contype=1 | 2, conaffinity=1 | 2)
+    world.add_light(pos=[0, 0, 10], dir=[0, 0, -1], diffuse=[0.8, 0.8, 0.8])
+    center = np.asarray(positions).mean(axis=0)
+    world.add_camera(name="track", pos=list(center + [6.0, -6.0, 5.0]),
+                     xyaxes=[0.707, 0.707, 0, -0.4, 0.4, 0.82])
+    for k, obs in enumerate(cfg.obstacles):
+        world.add_geom(name=f"obstacle{k}", type=mujoco.mjtGeom.mjGEOM_CYLINDER,
+                       pos=[obs.center[0], obs.center[1], obs.height / 2],
+                       size=[obs.radius, obs.height / 2, 0], rgba=[0.6, 0.3, 0.3, 1],
+                       contype=2, conaffinity=1)
+    for i in range(cfg.n_agents):
+        add_quadrotor(spec, names, i, cfg.quadrotor, positions[i], "rigid_body")
+    for name, geom1, geom2 in _crash_pairs(names, len(cfg.obstacles)):
+        spec.add_sensor(name=name, type=mujoco.mjtSensor.mjSENS_CONTACT,
+                        objtype=mujoco.mjtObj.mjOBJ_GEOM, objname=geom1,
+                        reftype=mujoco.mjtObj.mjOBJ_GEOM, refname=geom2, intprm=[1, 0, 1])
+    return spec, names
+
+
+class FormationSimulation:
+    """The MuJoCo scene of a formation and one control period of its onboard loops.
+
+    Args:
+        cfg: The formation config.
+        positions: Positions (n, 3) the scene is built at, m.
+    """
+
+    def __init__(self, cfg: FormationConfig, positions: FloatArray) -> None:
+        ratio = cfg.physics.rate_hz / cfg.control_rate_hz
+        if abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
+            raise ValueError(f"control_rate_hz={cfg.control_rate_hz} must divide physics."
+                             f"rate_hz={cfg.physics.rate_hz} (allowed: rate_hz/k, k >= 1)")
+        self.cfg, self.n = cfg, cfg.n_agents
+        self.n_substeps = int(round(ratio))
+        spec, self.names = build_formation_spec(cfg, np.asarray(positions, dtype=float))
+        self.model = spec.compile()
+        self.data = mujoco.MjData(self.model)
+        m = self.model
+        self._params = quadrotor_params(cfg.quadrotor, self.n)
+        self._mixer_inv = np.linalg.inv(mixer_matrix(cfg.quadrotor))
+        self._adr = np.zeros((self.n, 3), dtype=np.int64)
+        for i in range(self.n):
+            jid = m.joint(f"quad{i}/root").id
+            self._adr[i] = (m.jnt_qposadr[jid], m.jnt_dofadr[jid],
+                            m.actuator(self.names.rotor(i, 0)).id)
+        self._body = np.array([m.body(f"quad{i}").id for i in range(self.n)])
+        pairs = _crash_pairs(self.names, len(cfg.obstacles))
+        self._crash_adr = np.array([m.sensor_adr[m.sensor(s).id] for s, _, _ in pairs])
+        self._crash_kind = np.array([0] * self.n + [1] * (self.n * (self.n - 1) // 2)
+                                    + [2] * (self.n * len(cfg.obstacles)))
+        self._command = np.zeros((self.n, 4))
+        self._observer = np.zeros((self.n, 9))
+        self._bias = np.zeros((self.n, 3))
+        self.saturated = np.zeros(self.n, dtype=np.bool_)
+
+    @property
+    def timestep(self) -> float:
+        """Physics timestep, s."""
+        return float(self.model.opt.timestep)
+
+    @property
+    def dt(self) -> float:
+        """Control period, s."""
+        return self.timestep * self.n_substeps
+
+    def reset(self, positions: FloatArray, yaws: FloatArray) -> None:
+        """Put the agents at ``positions`` (n, 3), m, level with ``yaws`` (n,), rad, at rest."""
+        mujoco.mj_resetData(self.model, self.data)
+        d = self.data
+        for i in range(self.n):
+            qa = self._adr[i, 0]
+            d.qpos[qa: qa + 3] = positions[i]
+            d.qpos[qa + 3: qa + 7] = [np.cos(yaws[i] / 2), 0.0, 0.0, np.sin(yaws[i] / 2)]
+        self._observer[:] = 0.0
+        self._command[:] = 0.0
+        self.saturated[:] = False
+        mujoco.mj_forward(self.model, d)
+
+    def step(self, command: FloatArray) -> None:
+        """Hold ``command`` (n, 4): v* (m/s, world frame) and yaw rate (rad/s), one period."""
+        self._command[:] = command
+        self.saturated[:] = False
+        d = self.data
+        onboard.run_substeps(
+            self.model._address, d._address, self.n_substeps, onboard.VELOCITY_YAW_RATE, True,
+            self._command, self._bias, self._params, self._mixer_inv, self._adr, d.qpos,
+            d.qvel, d.ctrl, self._observer, self.timestep, self.cfg.physics.gravity,
+            self.saturated)
+
+    def physical_state(self) -> dict[str, FloatArray]:
+        """The true state, SI, world frame (the contract's keys of a system without a load).
+
+        ``time``, ``quad_pos`` (n, 3), ``quad_vel`` (n, 3), ``quad_quat`` (n, 4, w x y z),
+        ``quad_omega`` (n, 3, body frame), ``thrust`` (n, 3, world-frame rotor force) and
+        ``yaw`` (n,), rad. Fresh copies.
+        """
+        d = self.data
+        qa, va, ca = self._adr[:, 0], self._adr[:, 1], self._adr[:, 2]
+        pos = d.qpos[qa[:, None] + np.arange(3)]
+        quat = d.qpos[qa[:, None] + 3 + np.arange(4)]
+        vel = d.qvel[va[:, None] + np.arange(3)]
+        omega = d.qvel[va[:, None] + 3 + np.arange(3)]
+        rotor = d.actuator_force[ca[:, None] + np.arange(4)].sum(axis=1)
+        axis = d.xmat[self._body].reshape(self.n, 3, 3)[:, :, 2]
+        w, x, y, z = quat.T
+        yaw = np.arctan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
+        return {"time": np.array(d.time), "quad_pos": pos, "quad_vel": vel, "quad_quat": quat,
+                "quad_omega": omega, "thrust": rotor[:, None] * axis, "yaw": yaw}
+
+    def contacts(self) -> tuple[bool, bool, bool]:
+        """Crash contacts now: (quadrotor-floor, quadrotor-quadrotor, quadrotor-obstacle)."""
+        found = self.data.sensordata[self._crash_adr] > 0
+        return tuple(bool(np.any(found[self._crash_kind == k])) for k in range(3))

@@ -1,0 +1,427 @@
+"""Bearing formation of n quadrotors: ``multilift/BearingFormation-v0`` (system ``formation``).
+
+There is no load and no link, so the env is not a :class:`CableTeamEnv` (whose step kernel
+computes load coordinates, cable tensions and capacity margins): it builds the scene from
+the same quadrotor (:mod:`multilift.envs.sim.formation_sim`), flies it through the same
+compiled onboard loops, maps actions with the same :class:`ActionMap`, and does its own
+post-step (bearings, field of view, reward) in numpy over the team.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from numpy.typing import NDArray
+
+from multilift.configs.formation_schema import FormationConfig, load_formation_config
+from multilift.envs.core.action_map import ActionMap
+from multilift.envs.core.arguments import (
+    check_choice,
+    check_number,
+    check_render_size,
+    check_weights,
+)
+from multilift.envs.models import bearing as bm
+from multilift.envs.models.formation import (
+    FormationModel,
+    FormationReference,
+    kernel_projection_error,
+)
+from multilift.envs.models.rotations import wrap_angle
+from multilift.envs.sim.formation_sim import FormationSimulation
+from multilift.envs.sim.view import SceneView
+
+FloatArray = NDArray[np.float64]
+
+DEFAULT_REWARD_WEIGHTS = {"alive": 0.2, "bearing": 0.5, "manoeuvre": 0.2, "effort": 0.1}
+DEFAULT_REWARD_WIDTHS = {"bearing": 0.1, "manoeuvre_m_s": 0.2, "effort": 1.0}
+#: Entries of an agent's observation before its bearing slots, and per slot.
+OWN_WIDTH, SLOT_WIDTH = 13, 8
+_SCALE_RATE_SCALE = 0.2  # 1/s: the config's bound on the manoeuvre's scale rate
+
+
+class BearingFormationEnv(gym.Env):
+    """n quadrotors that reach a bearing formation, then steer it, from their own bearings.
+
+    ## Description
+    Each agent i has the state q_i = [p_i, psi_i]. A directed sensing graph (config
+    ``graph``) says whom it sees; it measures the bearings beta_ij = R_i^T p_ij / d_ij in
+    its own frame (yaw-only R_i: the onboard attitude loop levels the camera), with noise
+    (``sensing.bearing_noise_deg``), and ranges d_ij (``sensing.range_noise_m``); with a
+    camera field of view (``sensing.fov_half_angle_deg``, a cone about body x) a bearing
+    outside the cone is not seen. Obstacles (vertical cylinders) are optional. The graph
+    must make the desired formation infinitesimally bearing rigid, else the constructor
+    refuses it, saying why. The task: reach the desired bearings, then follow the
+    manoeuvre command (``task.manoeuvre``: translation velocity, yaw rate about z, scale
+    rate: the kernel of the bearing kinematics, seed eq. 3).
+
+    ## Action Space
+    ``Box(-1, 1, (4 n,))``, agent-major: per quadrotor the ``velocity`` level's reference
+    velocity v* (world frame, +-``quadrotor.max_velocity`` m/s per axis) and a yaw-rate
+    command (+-``max_yaw_rate_deg_s``), tracked onboard at the physics rate
+    (u = k_R (v* - v), a rate loop on yaw, the geometric attitude loop). Zero is hover.
+
+    ## Observation Space
+    n blocks of ``13 + 8 K`` float32 entries (K: the most bearings one agent measures),
+    block i holding only agent i's own state and its own bearings: velocity / v_max (3),
+    cos and sin of its yaw (2), position relative to the formation's reference point /
+    ``task.max_distance_m`` (3), the manoeuvre command (v_F / v_max, psi_dot_F / r_max,
+    (s_dot/s) / 0.2), then per measured edge slot: the measured bearing (3, zeros when not
+    seen), the desired bearing (3), seen (1), range / (2 max_distance) (1); unused slots
+    are zeros. ``agent_observation(obs, i)`` gives block i.
+
+    ## Rewards
+    In [0, 1], 0 only on a crash, terms in ``info``: ``reward_alive`` (weight),
+    ``reward_bearing`` w exp(-(e_beta / w_beta)^2) (e_beta the RMS bearing error per edge of
+    the true state), ``reward_manoeuvre`` w exp(-(e_M / w_M)^2) (e_M the RMS per agent of
+    the team's kernel motion minus the manoeuvre), ``reward_effort``
+    w exp(-(|a|^2 / n) / w_a).
+
+    ## Starting State
+    ``task.start``: ``random`` (agents uniform in a cube of side ``start_spread_m`` about
+    the desired centre, at least ``start_min_separation_m`` apart, yaws within
+    +-``start_yaw_spread_deg``) or ``perturbed`` (the desired formation moved by up to
+    ``start_spread_m`` per axis), at rest and level.
+
+    ## Episode End
+    Terminated on a crash (``info["termination"]``: ``crash:quad_quad``,
+    ``crash:quad_ground``, ``crash:quad_obstacle``), when an agent is farther than
+    ``task.max_distance_m`` from the reference point (``tracking_error``) or the state is
+    not finite (``diverged``); truncated at ``task.duration_s`` (``time_limit``).
+
+    ## Arguments
+    ``config`` (path, dict merged over ``configs/formation.yaml``, or a
+    :class:`FormationConfig`), ``scenario`` (``formation/<name>`` or a dict), ``n_agents``,
+    ``control_rate_hz``, ``action_level`` (``velocity`` only), ``fidelity``
+    (``rigid_body`` only: yaw needs the attitude loop), ``reward_weights``,
+    ``reward_widths``, ``render_mode``, ``render_size``.
+
+    ## Version History
+    v0: first version.
+    """
+
+    metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 30}
+    system = "formation"
+    default_action_level = "velocity"
+
+    def __init__(
+        self,
+        config: str | Mapping[str, Any] | FormationConfig | None = None,
+        scenario: str | Mapping[str, Any] | None = None,
+        n_agents: int | None = None,
+        control_rate_hz: float | None = None,
+        action_level: str = "velocity",
+        fidelity: str = "rigid_body",
+        reward_weights: Mapping[str, float] | None = None,
+        reward_widths: Mapping[str, float] | None = None,
+        render_mode: str | None = None,
+        render_size: tuple[int, int] = (480, 640),
+    ) -> None:
+        super().__init__()
+        check_choice("action_level", action_level, ("velocity",))
+        check_choice("fidelity", fidelity, ("rigid_body",))
+        check_choice("render_mode", render_mode, self.metadata["render_modes"], allow_none=True)
+        rate = check_number("control_rate_hz", control_rate_hz)
+        if n_agents is not None and (isinstance(n_agents, bool)
+                                     or not isinstance(n_agents, (int, np.integer))):
+            raise TypeError(f"n_agents must be an int, got {n_agents!r}")
+        cfg = load_formation_config(config, scenario)
+        over: dict[str, Any] = {}
+        if n_agents is not None:
+            over["n_agents"] = int(n_agents)
+        if rate is not None:
+            over["control_rate_hz"] = rate
+        if over:
+            cfg = load_formation_config({**cfg.model_dump(), **over})
+        self.config = cfg
+        self.action_level, self.fidelity = action_level, fidelity
+        self.formation = FormationModel.from_config(cfg)
+        self.n = cfg.n_agents
+        self._reward_weights = check_weights(reward_weights, DEFAULT_REWARD_WEIGHTS,
+                                             "reward_weights", allow_zero=True)
+        self._reward_widths = check_weights(reward_widths, DEFAULT_REWARD_WIDTHS,
+                                            "reward_widths", allow_zero=False)
+        self.sim = FormationSimulation(cfg, self.formation.desired_positions)
+        self.action_map = ActionMap("velocity", cfg.quadrotor, self.n,
+                                    yaw_rate_limit=self.formation.max_yaw_rate)
+        self.action_space = gym.spaces.Box(-1.0, 1.0, (self.action_map.size,), np.float32)
+        self._slots = self._edge_slots()
+        self.agent_width = OWN_WIDTH + SLOT_WIDTH * self._slots.shape[1]
+        bound = np.full(self.agent_width, 1.0, dtype=np.float32)
+        bound[:3] = 10.0  # velocity / v_max: the onboard loop may overshoot the command
+        bound[5:8] = 1.0
+        self.agent_observation_space = gym.spaces.Box(-bound, bound, dtype=np.float32)
+        self.observation_space = gym.spaces.Box(np.tile(-bound, self.n), np.tile(bound, self.n),
+                                                dtype=np.float32)
+        self.render_mode = render_mode
+        self._render_size = check_render_size(render_size, (480, 640))
+        self._view = SceneView(self.sim, render_mode, self._render_size)
+        self._noise = np.deg2rad(cfg.sensing.bearing_noise_deg), cfg.sensing.range_noise_m
+        self._origin = self.formation.desired_positions.mean(axis=0)
+        self._command = np.zeros((self.n, 4))
+        self._ended = False
+
+    # ------------------------------------------------------------------ set-up
+    def _edge_slots(self) -> NDArray[np.int64]:
+        """Per agent, the indices of its measured edges padded with -1 (n, K)."""
+        model = self.formation
+        slots = np.full((self.n, max(model.max_out_degree, 1)), -1, dtype=np.int64)
+        for i in range(self.n):
+            out = model.out_edges(i)
+            slots[i, :out.size] = out
+        return slots
+
+    @property
+    def dt(self) -> float:
+        """Control period, s."""
+        return self.sim.dt
+
+    @property
+    def model(self) -> Any:
+        """The MuJoCo ``MjModel``."""
+        return self.sim.model
+
+    @property
+    def data(self) -> Any:
+        """The MuJoCo ``MjData``."""
+        return self.sim.data
+
+    @property
+    def reward_widths(self) -> dict[str, float]:
+        """The reward kernels' widths (a copy)."""
+        return dict(self._reward_widths)
+
+    @property
+    def scenario(self) -> FormationConfig:
+        """The resolved config (it holds the scenario: ``name``, ``controller_gains``)."""
+        return self.config
+
+    def nominal_config(self) -> FormationConfig:
+        """The controllers' config (the truth: the formation seeds have no model error)."""
+        return self.config
+
+    # ------------------------------------------------------------------ episode
+    def _start(self) -> tuple[FloatArray, FloatArray]:
+        task, rng, model = self.config.task, self.np_random, self.formation
+        spread, yaw_spread = task.start_spread_m, np.deg2rad(task.start_yaw_spread_deg)
+        center = np.array(self.config.desired.center)
+        for _ in range(1000):
+            if task.start == "random":
+                pos = center + rng.uniform(-spread / 2, spread / 2, size=(self.n, 3))
+                yaws = rng.uniform(-yaw_spread, yaw_spread, size=self.n)
+            else:
+                pos = model.desired_positions + rng.uniform(-spread, spread, size=(self.n, 3))
+                yaws = model.desired_yaws + rng.uniform(-yaw_spread, yaw_spread, size=self.n)
+            pos[:, 2] = np.maximum(pos[:, 2], 4 * self.config.quadrotor.radius)
+            gaps = np.linalg.norm(pos[:, None] - pos[None], axis=-1) + np.eye(self.n) * 1e9
+            clear = _obstacle_clearance(pos, model)
+            if gaps.min() >= task.start_min_separation_m and clear.min() > model.safety_distance:
+                return pos, wrap_angle(yaws)
+        raise ValueError(f"cannot place {self.n} agents {task.start_min_separation_m} m apart "
+                         f"(task.start_spread_m = {spread}); widen the start")
+
+    def reset(self, *, seed: int | None = None,
+              options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict[str, Any]]:
+        """Start an episode: agents placed by ``task.start``, at rest and level."""
+        super().reset(seed=seed)
+        pos, yaws = self._start()
+        self.sim.reset(pos, yaws)
+        self._origin = pos.mean(axis=0)
+        self._command[:] = 0.0
+        self._ended = False
+        self._sense()
+        return self._observe(), self._info(np.zeros(self.action_map.size))
+
+    def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        """Hold one normalised action for one control period."""
+        a = np.asarray(action, dtype=float)
+        if a.shape != (self.action_map.size,):
+            raise ValueError(f"action shape {a.shape} must be ({self.action_map.size},) for "
+                             f"{self.n} quadrotors (v*, yaw rate each)")
+        if not np.all(np.isfinite(a)):
+            raise ValueError("action contains NaN or inf; allowed range is [-1, 1]")
+        if self._ended:
+            gym.logger.warn("step() called after the episode ended; call reset() first")
+        clipped = np.clip(a, -1.0, 1.0)
+        self._command = self.action_map.to_physical(clipped)
+        self.sim.step(self._command)
+        self._sense()
+        info = self._info(clipped, bool(np.any(clipped != a)))
+        terminated = info["termination"] not in (None, "time_limit")
+        truncated = info["termination"] == "time_limit"
+        self._ended = terminated or truncated
+        if self.render_mode == "human":
+            self.render()
+        return self._observe(), info["reward"], terminated, truncated, info
+
+    # ------------------------------------------------------------------ sensing
+    def _sense(self) -> None:
+        """True state and bearings, then what each agent measures (noise, field of view)."""
+        st = self.sim.physical_state()
+        self._state = st
+        model = self.formation
+        finite = np.all(np.isfinite(st["quad_pos"]))
+        self._finite = bool(finite)
+        pos = st["quad_pos"] if finite else np.nan_to_num(st["quad_pos"])
+        try:
+            self._true_bearings = bm.bearings(pos, st["yaw"], model.edges)
+        except ValueError:  # coincident agents: a crash already
+            self._true_bearings = model.desired_bearings * 0.0
+        self._true_ranges = np.linalg.norm(pos[model.edges[:, 1]] - pos[model.edges[:, 0]],
+                                           axis=1)
+        sigma, range_sigma = self._noise
+        beta = self._true_bearings.copy()
+        if sigma > 0:
+            beta += sigma * self.np_random.standard_normal(beta.shape)
+            beta /= np.linalg.norm(beta, axis=1, keepdims=True)
+        ranges = self._true_ranges.copy()
+        if range_sigma > 0:
+            ranges = np.maximum(ranges + range_sigma * self.np_random.standard_normal(
+                ranges.shape), 0.0)
+        self._visible = bm.in_field_of_view(beta, model.fov_half_angle)
+        self._bearings = np.where(self._visible[:, None], beta, 0.0)
+        self._ranges = np.where(self._visible, ranges, 0.0)
+
+    def _manoeuvre(self, time: float) -> tuple[FloatArray, float, float]:
+        man = self.config.task.manoeuvre
+        if man is None or time < man.start_time_s - 1e-9:
+            return np.zeros(3), 0.0, 0.0
+        return np.array(man.velocity), float(np.deg2rad(man.yaw_rate_deg_s)), man.scale_rate
+
+    def reference_point(self, time: float | None = None) -> FloatArray:
+        """The formation's reference point (m): the start centroid moved by the manoeuvre."""
+        t = float(self.sim.data.time) if time is None else time
+        man = self.config.task.manoeuvre
+        if man is None:
+            return self._origin.copy()
+        return self._origin + np.array(man.velocity) * max(0.0, t - man.start_time_s)
+
+    def reference(self) -> FormationReference:
+        """The broadcast reference now: desired bearings, manoeuvre, the team's centre."""
+        t = float(self.sim.data.time)
+        vel, yaw_rate, scale_rate = self._manoeuvre(t)
+        return FormationReference(t, self.formation.desired_bearings.copy(), vel, yaw_rate,
+                                  scale_rate, self._state["quad_pos"].mean(axis=0))
+
+    def physical_state(self) -> dict[str, FloatArray]:
+        """True state, SI, world frame: ``time``, ``quad_pos``, ``quad_vel``, ``quad_quat``,
+        ``quad_omega``, ``thrust`` and ``yaw`` (n,), rad; ``bearings`` (m, 3) and
+        ``ranges`` (m,) of the true state."""
+        out = {k: np.array(v, copy=True) for k, v in self._state.items()}
+        out["bearings"], out["ranges"] = self._true_bearings.copy(), self._true_ranges.copy()
+        return out
+
+    def measurement(self) -> dict[str, FloatArray]:
+        """What the agents measure now: ``bearings`` (m, 3, zeros where not seen),
+        ``visible`` (m,), ``ranges`` (m,), m, and each agent's own ``quad_pos``,
+        ``quad_vel`` and ``yaw`` (onboard estimates, taken as exact), ``time``."""
+        st = self._state
+        return {"time": np.array(st["time"]), "bearings": self._bearings.copy(),
+                "visible": self._visible.copy(), "ranges": self._ranges.copy(),
+                "quad_pos": st["quad_pos"].copy(), "quad_vel": st["quad_vel"].copy(),
+                "yaw": st["yaw"].copy()}
+
+    def bearing_error(self) -> float:
+        """RMS bearing error per edge of the true state (dimensionless, about rad)."""
+        return bm.rms_bearing_error(self._true_bearings, self.formation.desired_bearings)
+
+    # ------------------------------------------------------------------ outputs
+    def _observe(self) -> np.ndarray:
+        st, model, cfg = self._state, self.formation, self.config
+        vmax, rmax = cfg.quadrotor.max_velocity, model.max_yaw_rate
+        vel_f, yaw_rate_f, scale_f = self._manoeuvre(float(st["time"]))
+        out = np.zeros((self.n, self.agent_width))
+        out[:, 0:3] = st["quad_vel"] / vmax
+        out[:, 3], out[:, 4] = np.cos(st["yaw"]), np.sin(st["yaw"])
+        out[:, 5:8] = (st["quad_pos"] - self.reference_point()) / cfg.task.max_distance_m
+        out[:, 8:11] = vel_f / vmax
+        out[:, 11], out[:, 12] = yaw_rate_f / rmax, scale_f / _SCALE_RATE_SCALE
+        span = 2.0 * cfg.task.max_distance_m
+        for s in range(self._slots.shape[1]):
+            k = self._slots[:, s]
+            has = k >= 0
+            kk = np.where(has, k, 0)
+            base = OWN_WIDTH + SLOT_WIDTH * s
+            out[:, base:base + 3] = self._bearings[kk] * has[:, None]
+            out[:, base + 3:base + 6] = model.desired_bearings[kk] * has[:, None]
+            out[:, base + 6] = (self._visible[kk] & has).astype(float)
+            out[:, base + 7] = self._ranges[kk] / span * has
+        low, high = self.agent_observation_space.low, self.agent_observation_space.high
+        return np.clip(out, low, high).astype(np.float32).ravel()
+
+    def agent_observation(self, obs: np.ndarray, agent: int) -> np.ndarray:
+        """Agent ``agent``'s block of a team observation (its own state and bearings)."""
+        return np.asarray(obs).reshape(self.n, self.agent_width)[agent]
+
+    def _termination(self) -> str | None:
+        floor, quad, obstacle = self.sim.contacts()
+        if not self._finite:
+            return "diverged"
+        if quad:
+            return "crash:quad_quad"
+        if floor:
+            return "crash:quad_ground"
+        if obstacle:
+            return "crash:quad_obstacle"
+        far = np.linalg.norm(self._state["quad_pos"] - self.reference_point(), axis=1)
+        if far.max() > self.config.task.max_distance_m:
+            return "tracking_error"
+        if float(self._state["time"]) >= self.config.task.duration_s - 1e-9:
+            return "time_limit"
+        return None
+
+    def _info(self, action: np.ndarray, clipped: bool = False) -> dict[str, Any]:
+        st, model = self._state, self.formation
+        err = self.bearing_error()
+        e_m = kernel_projection_error(st["quad_pos"], st["quad_vel"], st["quad_omega"][:, 2],
+                                      self.reference()) if self._finite else np.inf
+        pos = st["quad_pos"]
+        gaps = np.linalg.norm(pos[:, None] - pos[None], axis=-1) + np.diag(np.full(self.n,
+                                                                                  np.inf))
+        true_in = bm.in_field_of_view(self._true_bearings, model.fov_half_angle)
+        reason = self._termination()
+        crashed = reason is not None and reason != "time_limit"
+        w, wd = self._reward_weights, self._reward_widths
+        effort = float(np.sum(action * action)) / self.n
+        terms = {"reward_alive": w["alive"],
+                 "reward_bearing": w["bearing"] * np.exp(-(err / wd["bearing"]) ** 2),
+                 "reward_manoeuvre": w["manoeuvre"] * np.exp(-(e_m / wd["manoeuvre_m_s"]) ** 2),
+                 "reward_effort": w["effort"] * np.exp(-effort / wd["effort"])}
+        if crashed:
+            terms = dict.fromkeys(terms, 0.0)
+        return {
+            "time": float(st["time"]),
+            "bearing_error": err,
+            "manoeuvre_error": e_m,
+            "out_of_view": int(np.sum(~true_in)),
+            "visible": self._visible.copy(),
+            "min_distance_m": float(gaps.min()),
+            "min_obstacle_clearance_m": float(_obstacle_clearance(pos, model).min()),
+            "command": self._command.copy(),
+            "thrust": st["thrust"].copy(),
+            "saturated": bool(clipped or np.any(self.sim.saturated)),
+            "action_clipped": clipped,
+            "termination": reason,
+            **{k: float(v) for k, v in terms.items()},
+            "reward": float(sum(terms.values())),
+        }
+
+    # ------------------------------------------------------------------ rendering
+    def render(self) -> np.ndarray | None:
+        """Render a frame (``rgb_array``) or update the viewer (``human``)."""
+        return self._view.render()
+
+    def close(self) -> None:
+        """Release the renderer and viewer."""
+        self._view.close()
+
+
+def _obstacle_clearance(positions: FloatArray, model: FormationModel) -> FloatArray:
+    """Each agent's distance to the nearest obstacle surface (n,), m (inf without any)."""
+    if model.obstacle_radii.size == 0:
+        return np.full(positions.shape[0], np.inf)
+    d = np.linalg.norm(positions[:, None, :2] - model.obstacle_centers[None], axis=-1)
+    return (d - model.obstacle_radii[None]).min(axis=1)
