@@ -23,6 +23,13 @@ def _cmd_list(args: argparse.Namespace) -> int:
     for system in ("acts", "flycrane"):
         for name in scenario_names(system):
             print(f"  {name:26s} {load_scenario(name, system).description}")
+    from multilift.configs.formation_schema import (
+        formation_scenario_names,
+        load_formation_config,
+    )
+
+    for name in formation_scenario_names():
+        print(f"  {name:26s} {load_formation_config(scenario=name).description}")
     return 0
 
 

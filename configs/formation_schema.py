@@ -175,6 +175,7 @@ class FormationConfig(StrictModel):
         safety_distance_m: Centre distance two agents (or an agent and an obstacle's
             surface) should keep, m; the MPC's collision constraint and the
             ``min_distance_m`` verdict use it.
+        min_altitude_m: Lowest altitude the MPC plans for (the floor as a constraint), m.
         physics: Physics rate and gravity (the cable fields are unused).
         quadrotor: The quadrotor (limits, velocity gain k_R of the ``velocity`` level).
         graph: The sensing graph.
@@ -191,6 +192,7 @@ class FormationConfig(StrictModel):
     control_rate_hz: float = Field(20.0, gt=0)
     max_yaw_rate_deg_s: float = Field(90.0, gt=0, le=720)
     safety_distance_m: float = Field(0.6, gt=0)
+    min_altitude_m: float = Field(0.6, gt=0)
     physics: PhysicsConfig = PhysicsConfig()
     quadrotor: QuadrotorConfig = QuadrotorConfig()
     graph: GraphConfig = GraphConfig()

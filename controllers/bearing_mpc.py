@@ -19,10 +19,13 @@ step), so the problem is a QP:
 
 - input constraints: |v*_a| <= v_max per axis, |r*| <= r_max;
 - field of view: e_x . beta_hat_ij(k) >= cos(alpha) for every edge seen now (its
-  observer's camera cone, linear in u), soft with weight ``slack_weight``;
+  observer's camera cone narrowed by ``fov_margin_deg``, at most by half the gap between
+  the goal's widest bearing and the cone's edge; linear in u), soft with weight
+  ``slack_weight``;
 - collisions: n_ij . (p_hat_i(k) - p_hat_j(k)) >= d_safe for agents closer than
   ``neighbour_radius_m`` (n_ij the present unit direction: a separating half-space, linear
-  in u), and the same from each obstacle's axis (clearance >= d_safe / 2), soft.
+  in u), the same from each obstacle's axis (clearance >= d_safe / 2), and the floor
+  (p_hat_z(k) >= ``min_altitude_m``), soft.
 
 Decentralized (default): each agent optimises only its own inputs (4 N_p variables) over
 the edges it takes part in, assuming that its neighbours follow the plans they sent at the
@@ -64,6 +67,8 @@ class BearingMPCGains(StrictModel):
         centralized: One QP over all agents instead of one per agent.
         slack_weight: Linear and quadratic penalty of the soft constraints' slack.
         neighbour_radius_m: Agents closer than this get a collision constraint, m.
+        fov_margin_deg: The planned cone is this much narrower than the camera's, deg (for
+            the linearisation and the noise).
     """
 
     horizon: int = Field(ge=1, le=50)
@@ -74,6 +79,12 @@ class BearingMPCGains(StrictModel):
     centralized: bool = False
     slack_weight: float = Field(gt=0)
     neighbour_radius_m: float = Field(gt=0)
+    fov_margin_deg: float = Field(ge=0, le=30)
+
+    @property
+    def fov_margin(self) -> float:
+        """``fov_margin_deg`` in rad."""
+        return float(np.deg2rad(self.fov_margin_deg))
 
 
 def _edge_jacobians(model: FormationModel, beta: FloatArray, ranges: FloatArray,
@@ -119,6 +130,13 @@ class BearingMPC(Controller):
         self._weights[-1] = gains.terminal_weight
         diff = np.eye(n_p) - np.eye(n_p, k=-1)  # u(k) - u(k-1)
         self._smooth = diff.T @ diff
+        self._cos_fov = None
+        if model.fov_half_angle is not None:
+            # Plan inside the narrowed cone, but never narrower than halfway between the
+            # goal's widest bearing and the camera's edge (the goal must stay feasible).
+            widest = float(np.max(np.arccos(np.clip(model.desired_bearings[:, 0], -1, 1))))
+            margin = min(gains.fov_margin, 0.5 * (model.fov_half_angle - widest))
+            self._cos_fov = float(np.cos(model.fov_half_angle - margin))
         self.solve_times: list[float] = []
         self.reset()
 
@@ -196,7 +214,7 @@ class BearingMPC(Controller):
             q_vec += lin.T @ (w3 * (const - beta_d[e]).ravel())
             if model.fov_half_angle is not None:  # observer's camera: e_x . beta_hat >= cos
                 rows_a.extend(lin[0::3])
-                lows.extend(np.cos(model.fov_half_angle) - const[:, 0])
+                lows.extend(self._cos_fov - const[:, 0])
         # Manoeuvre and smoothness of each agent's own inputs.
         for agent, a in index.items():
             sl = slice(4 * n_p * a, 4 * n_p * (a + 1))
@@ -235,6 +253,10 @@ class BearingMPC(Controller):
                 rows_a.append(normal @ (ri - rj))
                 lows.append(model.safety_distance - normal @ (pos[i] + ci - pos[j] - cj))
         for agent in index:
+            for k in range(n_p):  # the floor
+                ci, ri = self._position_rows(agent, index, k, nv)
+                rows_a.append(ri[2])
+                lows.append(model.min_altitude - pos[agent, 2] - ci[2])
             for c, r in zip(model.obstacle_centers, model.obstacle_radii, strict=True):
                 rel = pos[agent, :2] - c
                 dist = np.linalg.norm(rel)

@@ -22,14 +22,15 @@ class ControllerSpec:
         system: The system it flies (``acts``).
         action_level: The env action level it outputs.
         description: One line for ``multilift list``.
-        build: ``build(nominal_config, gain_overrides) -> Controller``.
+        build: ``build(nominal_config, gain_overrides) -> Controller`` (a
+            :class:`SystemConfig`, or a :class:`FormationConfig` for ``formation``).
     """
 
     name: str
     system: str
     action_level: str
     description: str
-    build: Callable[[SystemConfig, Mapping[str, Any] | None], Controller]
+    build: Callable[[Any, Mapping[str, Any] | None], Controller]
 
 
 def _acts_backstepping(cfg: SystemConfig, gains: Mapping[str, Any] | None) -> Controller:
@@ -44,6 +45,18 @@ def _flycrane_robust(cfg: SystemConfig, gains: Mapping[str, Any] | None) -> Cont
     from multilift.envs.models.flycrane import FlyCraneModel
 
     return FlyCraneRobustController.from_config(FlyCraneModel.from_config(cfg), gains)
+
+
+def _bearing_gradient(cfg: Any, gains: Mapping[str, Any] | None) -> Controller:
+    from multilift.controllers.bearing_gradient import BearingGradient
+
+    return BearingGradient.from_config(cfg, gains)
+
+
+def _bearing_mpc(cfg: Any, gains: Mapping[str, Any] | None) -> Controller:
+    from multilift.controllers.bearing_mpc import BearingMPC
+
+    return BearingMPC.from_config(cfg, gains)
 
 
 def _decentralized(base: Callable[[SystemConfig, Mapping[str, Any] | None], Controller],
@@ -92,6 +105,15 @@ CONTROLLERS: dict[str, ControllerSpec] = {
             "robust-kinematic-nc", "flycrane", "velocity",
             "one robust kinematic controller per quadrotor, desired states (NC)",
             _decentralized(_flycrane_robust, "flycrane", False),
+        ),
+        ControllerSpec(
+            "bearing-gradient", "formation", "velocity",
+            "bearing-rigidity gradient, v* and yaw rate (Schiano et al. 2016)",
+            _bearing_gradient,
+        ),
+        ControllerSpec(
+            "bearing-mpc", "formation", "velocity",
+            "bearing formation MPC on OSQP, decentralized (Erskine et al. 2021)", _bearing_mpc,
         ),
     )
 }

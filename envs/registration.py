@@ -14,6 +14,7 @@ ENV_IDS: dict[str, tuple[str, str | None]] = {
         "multilift.envs.systems.flycrane:FlyCraneEnv",
         "multilift.envs.systems.flycrane:make_vector_env",
     ),
+    "multilift/BearingFormation-v0": ("multilift.envs.systems.formation:BearingFormationEnv", None),
 }
 
 

@@ -24,7 +24,8 @@ from multilift.envs.wrappers.residual import ResidualWrapper, baseline_action
 #: The file a training run writes beside its model.
 RUN_RECORD = "run.json"
 #: Gymnasium id of each system name of the CLI.
-SYSTEM_IDS = {"acts": "multilift/ACTS-v0", "flycrane": "multilift/FlyCrane-v0"}
+SYSTEM_IDS = {"acts": "multilift/ACTS-v0", "flycrane": "multilift/FlyCrane-v0",
+              "formation": "multilift/BearingFormation-v0"}
 
 
 class Policy(Protocol):

@@ -36,6 +36,7 @@ from tqdm import tqdm
 from multilift.controllers.registry import get_controller_spec
 from multilift.envs.registration import ENV_IDS
 from multilift.envs.wrappers.residual import ResidualWrapper
+from multilift.evaluation.formation_metrics import FormationRecorder
 from multilift.evaluation.metrics import RunRecorder
 from multilift.evaluation.policies import SYSTEM_IDS, ControllerPolicy, Policy, PolicyRun
 from multilift.evaluation.provenance import git_revision, package_versions
@@ -54,11 +55,16 @@ DIAGNOSTICS = {
     "acts": {"compute_capacity_margin": True},
     "flycrane": {"compute_capacity_margin": True, "compute_hinf": True},
 }
-#: Metrics shown in summary.md (all are in results.json).
+#: Metrics shown in summary.md (all are in results.json), per system; a system's own
+#: table, in that order.
 SUMMARY_METRICS = (
     "rms_position_error_m", "max_position_error_m", "rms_attitude_error_deg",
     "rms_angle_error_deg", "min_capacity_margin", "thrust_saturation_fraction",
     "min_tension_n", "hinf_ratio_max", "success",
+)
+FORMATION_SUMMARY_METRICS = (
+    "convergence_time_s", "final_bearing_error", "fov_violations", "min_distance_m",
+    "effort", "success",
 )
 
 
@@ -83,9 +89,12 @@ def fly_episode(env: gym.Env, policy: Policy, seed: int,
     A residual wrapper's periods are recorded one by one, also when its policy repeats.
     """
     u = env.unwrapped
-    rec = RunRecorder(
-        angle_mask=u.angle_mask, rigid_load=u.truth.d == 6, coordinate_names=u.coordinate_names
-    )
+    rec: Any
+    if u.system == "formation":
+        rec = FormationRecorder.for_env(u)
+    else:
+        rec = RunRecorder(angle_mask=u.angle_mask, rigid_load=u.truth.d == 6,
+                          coordinate_names=u.coordinate_names)
     per_period = isinstance(env, ResidualWrapper)
     if per_period:
         env.on_period = rec.record
@@ -353,19 +362,32 @@ def _mean_std(values: list[Any]) -> str:
     return f"{arr.mean():.4g} ± {arr.std():.2g}"
 
 
-def summary_markdown(results: list[EpisodeResult], experiments: dict[str, Any]) -> str:
-    """Mean +- std of the main metrics per (controller, scenario), then experiments."""
-    lines = ["# multilift benchmark", ""]
+def _table(results: list[EpisodeResult], metrics: Sequence[str]) -> list[str]:
+    """Markdown rows: mean +- std of ``metrics`` per (controller, scenario)."""
     groups: dict[tuple[str, str], list[EpisodeResult]] = {}
     for r in results:
         groups.setdefault((r.controller, r.scenario), []).append(r)
-    header = ["controller", "scenario", "seeds", *SUMMARY_METRICS]
-    lines += ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    header = ["controller", "scenario", "seeds", *metrics]
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     for (ctrl, scen), runs in groups.items():
         cells = [ctrl, scen, str(len(runs))]
-        for key in SUMMARY_METRICS:
+        for key in metrics:
             cells.append(_mean_std([r.metrics.get(key) for r in runs]))
         lines.append("| " + " | ".join(cells) + " |")
+    return lines
+
+
+def summary_markdown(results: list[EpisodeResult], experiments: dict[str, Any]) -> str:
+    """Mean +- std of the main metrics per (controller, scenario), then experiments."""
+    lines = ["# multilift benchmark", ""]
+    cable = [r for r in results if r.system != "formation"]
+    formation = [r for r in results if r.system == "formation"]
+    if cable or not formation:
+        lines += _table(cable, SUMMARY_METRICS)
+    if formation:
+        if cable:
+            lines += ["", "## Bearing formations", ""]
+        lines += _table(formation, FORMATION_SUMMARY_METRICS)
     from multilift.evaluation.experiments import experiments_markdown
 
     lines += ["", *experiments_markdown(experiments)]

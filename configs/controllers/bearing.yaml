@@ -15,5 +15,6 @@ bearing-mpc:
   q_input: 5.0          # Q_u
   terminal_weight: 3750.0   # Q_beta at k = N_p ("high terminal gain"): 50 Q_beta
   centralized: false    # true: one QP over every agent's inputs
-  slack_weight: 10000.0 # penalty of the soft field-of-view and collision constraints
+  slack_weight: 10000.0    # penalty of the soft field-of-view and collision constraints
+  fov_margin_deg: 5.0   # plan inside a cone this much narrower than the camera's
   neighbour_radius_m: 3.0   # collision constraints with agents closer than this

@@ -3,3 +3,59 @@
 converge-n4:
   description: "4 agents, complete graph, random start: reach the desired bearings"
   n_agents: 4
+converge-n6:
+  description: "6 agents, cyclic graph (3 neighbours each), random start"
+  n_agents: 6
+converge-n8:
+  description: "8 agents, cyclic graph (3 neighbours each), random start"
+  n_agents: 8
+  desired: {size_m: 4.0}
+  task: {start_spread_m: 4.0}
+manoeuvre:
+  description: "6 agents converge, then translate 0.3 m/s, turn 10 deg/s and grow 2 %/s from 12 s"
+  n_agents: 6
+  task:
+    duration_s: 30.0
+    manoeuvre: {start_time_s: 12.0, velocity: [0.3, 0.0, 0.0], yaw_rate_deg_s: 10.0, scale_rate: 0.02}
+obstacle:
+  description: "5 agents on a ring facing inwards, 75 deg camera cones, then through a pillar's path"
+  n_agents: 5
+  graph: {kind: complete}
+  # A ring of radius 1.5 m, heights staggered: seen from each agent the others lie 18 and
+  # 54 deg off the direction to the centre, inside a 75 deg cone.
+  desired:
+    positions:
+      - [1.5, 0.0, 2.5]
+      - [0.4635, 1.4266, 2.9]
+      - [-1.2135, 0.8817, 2.3]
+      - [-1.2135, -0.8817, 2.8]
+      - [0.4635, -1.4266, 2.2]
+    face_neighbours: true
+  sensing: {fov_half_angle_deg: 75.0}
+  obstacles:
+    - {center: [5.0, 1.4], radius: 0.3}
+  task:
+    start: perturbed
+    start_spread_m: 1.0
+    start_yaw_spread_deg: 30.0
+    start_min_separation_m: 0.8
+    duration_s: 35.0
+    manoeuvre: {start_time_s: 10.0, velocity: [0.4, 0.0, 0.0]}
+fov:
+  description: "5 agents, each seeing the next two, to a ring facing inwards from a random start, 75 deg camera cones"
+  n_agents: 5
+  graph: {kind: cyclic, neighbours: 2}
+  desired:
+    positions:
+      - [1.5, 0.0, 2.5]
+      - [0.4635, 1.4266, 2.9]
+      - [-1.2135, 0.8817, 2.3]
+      - [-1.2135, -0.8817, 2.8]
+      - [0.4635, -1.4266, 2.2]
+    face_neighbours: true
+  sensing: {fov_half_angle_deg: 75.0}
+  task:
+    start: random
+    start_spread_m: 4.0
+    start_yaw_spread_deg: 10.0
+    duration_s: 20.0

@@ -66,6 +66,7 @@ class FormationModel:
         obstacle_centers: Obstacle axes (k, 2), m.
         obstacle_radii: Obstacle radii (k,), m.
         safety_distance: Distance to keep between agents and from obstacle surfaces, m.
+        min_altitude: Lowest altitude to plan for, m.
         max_speed: Largest commanded speed per axis (``quadrotor.max_velocity``), m/s.
         max_yaw_rate: Largest commanded yaw rate, rad/s.
         dt: Control period, s.
@@ -80,6 +81,7 @@ class FormationModel:
     obstacle_centers: FloatArray
     obstacle_radii: FloatArray
     safety_distance: float
+    min_altitude: float
     max_speed: float
     max_yaw_rate: float
     dt: float
@@ -116,7 +118,8 @@ class FormationModel:
             desired_bearings=beta, fov_half_angle=half,
             obstacle_centers=np.array([o.center for o in obs], dtype=float).reshape(-1, 2),
             obstacle_radii=np.array([o.radius for o in obs], dtype=float),
-            safety_distance=cfg.safety_distance_m, max_speed=cfg.quadrotor.max_velocity,
+            safety_distance=cfg.safety_distance_m, min_altitude=cfg.min_altitude_m,
+            max_speed=cfg.quadrotor.max_velocity,
             max_yaw_rate=float(np.deg2rad(cfg.max_yaw_rate_deg_s)),
             dt=1.0 / cfg.control_rate_hz,
         )

@@ -41,6 +41,7 @@ DEFAULT_REWARD_WIDTHS = {"bearing": 0.1, "manoeuvre_m_s": 0.2, "effort": 1.0}
 #: Entries of an agent's observation before its bearing slots, and per slot.
 OWN_WIDTH, SLOT_WIDTH = 13, 8
 _SCALE_RATE_SCALE = 0.2  # 1/s: the config's bound on the manoeuvre's scale rate
+_START_FOV_MARGIN = np.deg2rad(3.0)  # rad: starts see every neighbour this far inside the cone
 
 
 class BearingFormationEnv(gym.Env):
@@ -84,7 +85,10 @@ class BearingFormationEnv(gym.Env):
     ``task.start``: ``random`` (agents uniform in a cube of side ``start_spread_m`` about
     the desired centre, at least ``start_min_separation_m`` apart, yaws within
     +-``start_yaw_spread_deg``) or ``perturbed`` (the desired formation moved by up to
-    ``start_spread_m`` per axis), at rest and level.
+    ``start_spread_m`` per axis, yaws within +-``start_yaw_spread_deg`` of the desired
+    ones); with ``desired.face_neighbours`` the yaws are within that spread of facing the
+    neighbours at the drawn positions. At rest and level; drawn again until clear of the
+    obstacles and, with a field of view, with every sensing edge 3 deg inside the cone.
 
     ## Episode End
     Terminated on a crash (``info["termination"]``: ``crash:quad_quad``,
@@ -211,17 +215,24 @@ class BearingFormationEnv(gym.Env):
         for _ in range(1000):
             if task.start == "random":
                 pos = center + rng.uniform(-spread / 2, spread / 2, size=(self.n, 3))
-                yaws = rng.uniform(-yaw_spread, yaw_spread, size=self.n)
+                yaws = np.zeros(self.n)
             else:
                 pos = model.desired_positions + rng.uniform(-spread, spread, size=(self.n, 3))
-                yaws = model.desired_yaws + rng.uniform(-yaw_spread, yaw_spread, size=self.n)
+                yaws = model.desired_yaws
+            if self.config.desired.face_neighbours:
+                yaws = bm.facing_yaws(pos, model.edges)
+            yaws = yaws + rng.uniform(-yaw_spread, yaw_spread, size=self.n)
             pos[:, 2] = np.maximum(pos[:, 2], 4 * self.config.quadrotor.radius)
             gaps = np.linalg.norm(pos[:, None] - pos[None], axis=-1) + np.eye(self.n) * 1e9
             clear = _obstacle_clearance(pos, model)
-            if gaps.min() >= task.start_min_separation_m and clear.min() > model.safety_distance:
+            seen = bm.in_field_of_view(bm.bearings(pos, yaws, model.edges), None if (
+                model.fov_half_angle is None) else model.fov_half_angle - _START_FOV_MARGIN)
+            if (gaps.min() >= task.start_min_separation_m and seen.all()
+                    and clear.min() > model.safety_distance):
                 return pos, wrap_angle(yaws)
-        raise ValueError(f"cannot place {self.n} agents {task.start_min_separation_m} m apart "
-                         f"(task.start_spread_m = {spread}); widen the start")
+        raise ValueError(f"cannot place {self.n} agents {task.start_min_separation_m} m apart, "
+                         "clear of the obstacles and seeing their neighbours (task.start_"
+                         f"spread_m = {spread}); change the start")
 
     def reset(self, *, seed: int | None = None,
               options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict[str, Any]]:

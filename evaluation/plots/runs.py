@@ -66,6 +66,25 @@ def plot_error_histograms(results: list[Any], path: Path) -> Path:
     return path
 
 
+def plot_bearing_errors(results: list[Any], path: Path) -> Path:
+    """RMS bearing error per edge against time, first seed of each (controller, scenario)."""
+    fig, ax = plt.subplots(figsize=(8, 4.5))
+    seen = set()
+    for r in results:
+        key = (r.controller, r.scenario)
+        if key in seen:
+            continue
+        seen.add(key)
+        ax.semilogy(r.recorder.time, r.recorder.bearing_error, label=f"{key[0]} / {key[1]}")
+    if results:
+        ax.axhline(results[0].recorder.threshold, color="k", lw=0.8, ls="--",
+                   label="convergence threshold")
+    ax.set_xlabel("time (s)")
+    ax.set_ylabel("RMS bearing error per edge")
+    ax.legend(fontsize=7)
+    return _save(fig, path)
+
+
 def _save(fig: Any, path: Path) -> Path:
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
@@ -228,6 +247,10 @@ def plot_runs(results: list[Any], out_dir: Path) -> list[Path]:
     """
     paths = []
     seen = set()
+    formation = [r for r in results if r.system == "formation"]
+    results = [r for r in results if r.system != "formation"]
+    if formation:
+        paths.append(plot_bearing_errors(formation, out_dir / "formation_bearing_error.png"))
     for r in results:
         key = (r.controller, r.scenario)
         if key in seen:
