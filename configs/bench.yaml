@@ -26,6 +26,16 @@ runs:
   - system: flycrane
     controllers: [robust-kinematic, robust-kinematic-decentralized]
     scenarios: [flycrane/agent-noise, flycrane/comm-loss]
+  # Bearing formations: the gradient controller of Schiano et al. against the seed's MPC.
+  - system: formation
+    controllers: [bearing-gradient, bearing-mpc]
+    scenarios:
+      - formation/converge-n4
+      - formation/converge-n6
+      - formation/converge-n8
+      - formation/manoeuvre
+      - formation/obstacle
+      - formation/fov
 experiments:
   - acts/dynamic-limit
   - acts/wrench-limit

@@ -291,7 +291,7 @@ class BearingMPC(Controller):
         solver.setup(sp.csc_matrix(np.triu(p_full)), q_full, sp.csc_matrix(a_full), low, high,
                      verbose=False,
                      eps_abs=1e-4, eps_rel=1e-4, max_iter=4000, polishing=False)
-        res = solver.solve()
+        res = solver.solve(raise_error=False)
         x = res.x
         if x is None or not np.all(np.isfinite(x[:nv])):
             self.failures += 1

@@ -12,6 +12,10 @@ from multilift.envs.systems.flycrane import FlyCraneEnv
 
 pytestmark = pytest.mark.integration
 
+#: Systems with a load (their local views gather from the load team's observation);
+#: the bearing formation has its own tests (tests/test_formation_env.py).
+LOAD_SYSTEMS = sorted(k for k, s in SYSTEMS.items() if s.local == "load")
+
 LEVELS = ("thrust_vector", "acceleration", "velocity", "rotor")
 SINGLE = {"ACTS": ACTSEnv, "FlyCrane": FlyCraneEnv}
 PREFIX = {"ACTS": "acts", "FlyCrane": "flycrane"}
@@ -33,7 +37,7 @@ def assert_same_state(a, b):
         np.testing.assert_array_equal(a[key], b[key], err_msg=key)
 
 
-@pytest.mark.parametrize("name", sorted(SYSTEMS))
+@pytest.mark.parametrize("name", LOAD_SYSTEMS)
 @pytest.mark.parametrize("level", LEVELS)
 def test_pettingzoo_api_and_seed(name, level):
     parallel_api_test(parallel_env(name, action_level=level), num_cycles=300)
@@ -41,7 +45,7 @@ def test_pettingzoo_api_and_seed(name, level):
                                             reward_mix=0.5), num_cycles=300)
 
 
-@pytest.mark.parametrize("name", sorted(SYSTEMS))
+@pytest.mark.parametrize("name", LOAD_SYSTEMS)
 def test_agents_spaces_state_and_bounds(name):
     env = parallel_env(name, communication=COMM)
     assert env.possible_agents == ["quad_0", "quad_1", "quad_2"] and env.agents == []
@@ -69,7 +73,7 @@ def test_agents_spaces_state_and_bounds(name):
         env.step({a: np.zeros(4) for a in env.possible_agents})
 
 
-@pytest.mark.parametrize("name", sorted(SYSTEMS))
+@pytest.mark.parametrize("name", LOAD_SYSTEMS)
 def test_same_physics_as_the_single_env(name):
     scen = short(name, duration=0.5, noise=True)
     single = SINGLE[name](scenario=scen, action_level="acceleration")

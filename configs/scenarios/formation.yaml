@@ -12,11 +12,12 @@ converge-n8:
   desired: {size_m: 4.0}
   task: {start_spread_m: 4.0}
 manoeuvre:
-  description: "6 agents converge, then translate 0.3 m/s, turn 10 deg/s and grow 2 %/s from 12 s"
+  description: "6 agents converge, then translate 0.3 m/s, turn 10 deg/s and grow 1 %/s from 12 s"
   n_agents: 6
+  desired: {center: [0.0, 0.0, 3.5]}
   task:
     duration_s: 30.0
-    manoeuvre: {start_time_s: 12.0, velocity: [0.3, 0.0, 0.0], yaw_rate_deg_s: 10.0, scale_rate: 0.02}
+    manoeuvre: {start_time_s: 12.0, velocity: [0.3, 0.0, 0.0], yaw_rate_deg_s: 10.0, scale_rate: 0.01}
 obstacle:
   description: "5 agents on a ring facing inwards, 75 deg camera cones, then through a pillar's path"
   n_agents: 5

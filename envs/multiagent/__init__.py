@@ -16,7 +16,8 @@ from multilift.envs.multiagent.vector import CableTeamParallelVectorEnv
 
 
 def parallel_env(name: str, **kwargs: Any) -> CableTeamParallelEnv:
-    """The PettingZoo ``ParallelEnv`` of system ``name`` (``"ACTS"``, ``"FlyCrane"``).
+    """The PettingZoo ``ParallelEnv`` of system ``name`` (``"ACTS"``, ``"FlyCrane"``,
+    ``"BearingFormation"``).
 
     Args:
         name: A key of :data:`SYSTEMS`.
@@ -34,8 +35,14 @@ def parallel_vec_env(name: str, num_envs: int, **kwargs: Any) -> CableTeamParall
         name: A key of :data:`SYSTEMS`.
         num_envs: Number of copies.
         **kwargs: As :func:`parallel_env` (no rendering), plus ``autoreset_mode``.
+
+    Raises:
+        ValueError: for a system without the compiled batch (``BearingFormation``).
     """
     system = get_system(name)
+    if system.local == "own_blocks":
+        raise ValueError(f"{name} has no batched form (its post-step is numpy, not the "
+                         "compiled step kernel); use parallel_env")
     return CableTeamParallelVectorEnv(system.env_class(), system, num_envs, **kwargs)
 
 

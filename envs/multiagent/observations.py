@@ -16,6 +16,10 @@ For agent i (L load coordinates, c coordinates per agent, its own c_i):
 - with communication, the other agents' states as received (position relative to the
   load, velocity and, for rigid bodies, thrust axis), senders in the order i+1, ..., i-1
   (mod n), so that the layout is the same for every agent (parameter sharing).
+
+A system without a load (bearing formations) lays its team observation out as one block
+per agent, already local (its own state and its own bearings): :class:`OwnBlocks` only
+reshapes it.
 """
 
 from __future__ import annotations
@@ -111,3 +115,42 @@ class LocalObservation:
             raise ValueError("neighbours' states need what the agents received (held)")
         others = held[:, self.receivers, self.senders].reshape(local.shape[0], self.n, -1)
         return np.concatenate([local, others.astype(np.float32)], axis=2)
+
+
+class OwnBlocks:
+    """Local observations of a team observation made of n equal per-agent blocks.
+
+    The interface of :class:`LocalObservation` (no communication: each agent observes only
+    its own block).
+
+    Args:
+        env: The single-agent env (``n``, ``agent_observation_space``).
+        neighbours: Must be false.
+
+    Raises:
+        ValueError: if ``neighbours`` is asked for.
+    """
+
+    def __init__(self, env: Any, neighbours: bool = False) -> None:
+        if neighbours:
+            raise ValueError(f"{type(env).__name__}: each agent observes only its own state "
+                             "and bearings; communication (neighbours) is not offered")
+        self.n, self.neighbours = env.n, False
+        space = env.agent_observation_space
+        self.low = np.tile(space.low, (self.n, 1)).astype(np.float32)
+        self.high = np.tile(space.high, (self.n, 1)).astype(np.float32)
+        self.size = self.low.shape[1]
+
+    @property
+    def state_width(self) -> int:
+        """No broadcast state."""
+        return 0
+
+    def agent_states(self, team_obs: NDArray[np.float32]) -> NDArray[np.float64]:
+        """Nothing is broadcast (N, n, 0)."""
+        return np.zeros((team_obs.shape[0], self.n, 0))
+
+    def __call__(self, team_obs: NDArray[np.float32],
+                 held: NDArray[np.float64] | None = None) -> NDArray[np.float32]:
+        """Local observations (N, n, d): the blocks of team observations (N, n d)."""
+        return team_obs.reshape(team_obs.shape[0], self.n, self.size).copy()

@@ -62,7 +62,7 @@ class CableTeamParallelEnv(ParallelEnv):
         self.render_mode = render_mode
         self.metadata = {**self.metadata, "name": f"multilift_{self.env.system}_v0"}
         self.team = TeamAdapter([self.env], system, communication, reward_mix)
-        n = self.env.truth.n
+        n = self.env.action_map.n
         self.possible_agents = [f"quad_{i}" for i in range(n)]
         self.agents: list[str] = []
         self._observation_spaces = {a: self.team.agent_observation_space
@@ -128,7 +128,7 @@ class CableTeamParallelEnv(ParallelEnv):
         obs, reward, terminated, truncated, info = self.env.step(joint)
         self._team_obs[0] = obs
         local = self.team.observe(self._team_obs, self._rows, np.zeros(0, dtype=np.int64))
-        rewards = self.team.rewards(np.array([reward]), joint.reshape(1, self.env.truth.n, -1),
+        rewards = self.team.rewards(np.array([reward]), joint.reshape(1, self.team.n, -1),
                                     np.array([terminated]))[0]
         agents = self.possible_agents
         out = (self._dicts(local), {a: float(rewards[i]) for i, a in enumerate(agents)},

@@ -21,7 +21,7 @@ from numpy.typing import NDArray
 
 from multilift.envs.models.communication import CommunicationChannel, check_communication
 from multilift.envs.models.faults import comm_lost
-from multilift.envs.multiagent.observations import LocalObservation
+from multilift.envs.multiagent.observations import LocalObservation, OwnBlocks
 from multilift.envs.multiagent.registry import MultiAgentSystem
 from multilift.envs.multiagent.rewards import agent_rewards, check_reward_mix
 
@@ -39,14 +39,15 @@ class TeamAdapter:
     def __init__(self, envs: list[Any], system: MultiAgentSystem, communication: Any = None,
                  reward_mix: float = 0.0) -> None:
         first = envs[0]
-        self.envs, self.num, self.n = envs, len(envs), first.truth.n
+        self.envs, self.num, self.n = envs, len(envs), first.action_map.n
         self.width = first.action_map.width
         self.communication = check_communication(communication)
         self.reward_mix = check_reward_mix(reward_mix)
         self._effort_width = first.reward_widths["effort"]
-        self.local = LocalObservation(first, system.load_coordinates,
-                                      system.coordinates_per_agent,
-                                      self.communication["neighbours"])
+        self.local: LocalObservation | OwnBlocks = (
+            OwnBlocks(first, self.communication["neighbours"]) if system.local == "own_blocks"
+            else LocalObservation(first, system.load_coordinates, system.coordinates_per_agent,
+                                  self.communication["neighbours"]))
         self.channel = (CommunicationChannel(self.num, self.n, self.local.state_width,
                                              self.communication["delay_steps"],
                                              self.communication["drop_rate"])
@@ -58,7 +59,7 @@ class TeamAdapter:
 
     def draw_drops(self, rows: NDArray[np.int64]) -> None:
         """Draw the coming period's message losses of copies ``rows`` (before their step)."""
-        faults = self.envs[0].scenario.faults
+        faults = () if self.channel is None else self.envs[0].scenario.faults
         if self.channel is None or (self.channel.drop_rate == 0.0 and not faults):
             self._draws = None
             return
