@@ -202,18 +202,23 @@ class BearingMPC(Controller):
         w3 = np.repeat(self._weights, 3)  # per row of a stacked (N_p 3) prediction
         for e in mine:
             i, j = int(edges[e, 0]), int(edges[e, 1])
-            lin = np.zeros((3 * n_p, nv))  # rows: step k, bearing component
             const = np.repeat(beta[e][None], n_p, axis=0)
+            parts = []  # (agent slot, its block of the prediction (3 N_p, 4 N_p))
             for agent, blk in ((i, d_obs[e]), (j, d_tgt[e])):
                 if agent in index:
-                    a = index[agent]
-                    lin[:, 4 * n_p * a: 4 * n_p * (a + 1)] += dt * np.kron(cum, blk)
+                    parts.append((index[agent], dt * np.kron(cum, blk)))
                 else:  # a neighbour following its last plan
                     const += dt * (cum @ self._plans[agent]) @ blk.T
-            p_mat += lin.T @ (w3[:, None] * lin)
-            q_vec += lin.T @ (w3 * (const - beta_d[e]).ravel())
+            resid = w3 * (const - beta_d[e]).ravel()
+            fov_rows = np.zeros((n_p, nv))
+            for a, lin_a in parts:
+                sa = slice(4 * n_p * a, 4 * n_p * (a + 1))
+                q_vec[sa] += lin_a.T @ resid
+                fov_rows[:, sa] = lin_a[0::3]
+                for b, lin_b in parts:
+                    p_mat[sa, 4 * n_p * b: 4 * n_p * (b + 1)] += lin_a.T @ (w3[:, None] * lin_b)
             if model.fov_half_angle is not None:  # observer's camera: e_x . beta_hat >= cos
-                rows_a.extend(lin[0::3])
+                rows_a.extend(fov_rows)
                 lows.extend(self._cos_fov - const[:, 0])
         # Manoeuvre and smoothness of each agent's own inputs.
         for agent, a in index.items():
@@ -224,75 +229,77 @@ class BearingMPC(Controller):
             q_vec[sl] -= g.q_manoeuvre * np.tile(u_m[agent], n_p)
             q_vec[4 * n_p * a: 4 * n_p * a + 4] -= g.q_input * self._last[agent]  # u(-1)
         self._collision_rows(agents, index, pos, rows_a, lows)
-        return self._osqp(p_mat, q_vec, rows_a, lows, na)
+        return self._osqp(p_mat, q_vec, rows_a, lows, self._plans[agents].ravel())
 
-    def _position_rows(self, agent: int, index: dict[int, int], k: int,
-                       nv: int) -> tuple[FloatArray, FloatArray]:
-        """p_hat_agent(k+1) = const + rows @ U: (3,) and (3, nv)."""
+    def _displacement(self, agent: int, index: dict[int, int], direction: FloatArray,
+                      nv: int) -> tuple[FloatArray, FloatArray]:
+        """direction . (p_hat_agent(k+1) - p_agent) = const + rows @ U: (N_p,), (N_p, nv).
+
+        The agent's own inputs if it is optimised, else its last plan (a constant).
+        """
         n_p, dt = self.gains.horizon, self.model.dt
-        rows = np.zeros((3, nv))
+        rows = np.zeros((n_p, nv))
         if agent in index:
             a = index[agent]
-            for l_ in range(k + 1):
-                rows[:, 4 * (n_p * a + l_): 4 * (n_p * a + l_) + 3] = dt * np.eye(3)
-            return np.zeros(3), rows
-        return dt * self._plans[agent, :k + 1, :3].sum(axis=0), rows
+            rows[:, 4 * n_p * a: 4 * n_p * (a + 1)] = dt * np.kron(self._cum,
+                                                                 [*direction, 0.0])
+            return np.zeros(n_p), rows
+        return dt * self._cum @ (self._plans[agent, :, :3] @ direction), rows
 
     def _collision_rows(self, agents: NDArray[np.int64], index: dict[int, int],
                         pos: FloatArray, rows_a: list[FloatArray], lows: list[float]) -> None:
-        """Separating half-spaces to close agents and obstacles, appended to the rows."""
+        """Separating half-spaces to close agents, obstacles and the floor (appended)."""
         model, g = self.model, self.gains
-        n_p, nv = g.horizon, 4 * g.horizon * agents.size
+        nv = 4 * g.horizon * agents.size
         pairs = {(min(i, j), max(i, j)) for i in index for j in range(model.n) if j != i
                  and np.linalg.norm(pos[i] - pos[j]) < g.neighbour_radius_m}
         for i, j in sorted(pairs):
             normal = (pos[i] - pos[j]) / max(np.linalg.norm(pos[i] - pos[j]), 1e-9)
-            for k in range(n_p):
-                ci, ri = self._position_rows(i, index, k, nv)
-                cj, rj = self._position_rows(j, index, k, nv)
-                rows_a.append(normal @ (ri - rj))
-                lows.append(model.safety_distance - normal @ (pos[i] + ci - pos[j] - cj))
+            ci, ri = self._displacement(i, index, normal, nv)
+            cj, rj = self._displacement(j, index, normal, nv)
+            rows_a.extend(ri - rj)
+            lows.extend(model.safety_distance - normal @ (pos[i] - pos[j]) - ci + cj)
+        up = np.array([0.0, 0.0, 1.0])
+        reach = model.max_speed * model.dt * g.horizon  # the most a plan descends
         for agent in index:
-            for k in range(n_p):  # the floor
-                ci, ri = self._position_rows(agent, index, k, nv)
-                rows_a.append(ri[2])
-                lows.append(model.min_altitude - pos[agent, 2] - ci[2])
+            if pos[agent, 2] - reach < model.min_altitude:  # the floor, when reachable
+                c0, rows = self._displacement(agent, index, up, nv)
+                rows_a.extend(rows)
+                lows.extend(model.min_altitude - pos[agent, 2] - c0)
             for c, r in zip(model.obstacle_centers, model.obstacle_radii, strict=True):
                 rel = pos[agent, :2] - c
                 dist = np.linalg.norm(rel)
                 if dist - r > g.neighbour_radius_m:
                     continue
                 normal = np.array([*(rel / max(dist, 1e-9)), 0.0])
-                for k in range(n_p):
-                    ci, ri = self._position_rows(agent, index, k, nv)
-                    rows_a.append(normal @ ri)
-                    lows.append(r + model.safety_distance / 2 - normal @ (pos[agent] + ci
-                                                                        - [*c, 0.0]))
+                c0, rows = self._displacement(agent, index, normal, nv)
+                rows_a.extend(rows)
+                lows.extend(r + model.safety_distance / 2 - dist - c0)
 
     def _osqp(self, p_mat: FloatArray, q_vec: FloatArray, rows_a: list[FloatArray],
-              lows: list[float], na: int) -> FloatArray:
-        """Solve with input bounds and the soft rows (one slack each); plans (na, N_p, 4)."""
+              lows: list[float], guess: FloatArray) -> FloatArray:
+        """Solve with input bounds and the soft rows (one slack each); plans (na, N_p, 4).
+
+        Warm-started at ``guess``, the shifted plans of the previous step.
+        """
         model, g = self.model, self.gains
         nv, ns = p_mat.shape[0], len(rows_a)
         bound = np.tile([model.max_speed] * 3 + [model.max_yaw_rate], nv // 4)
-        # Dense assembly (small: a few hundred columns), one conversion to CSC.
-        p_full = np.zeros((nv + ns, nv + ns))
-        p_full[:nv, :nv] = p_mat + 1e-6 * np.eye(nv)
-        p_full[nv:, nv:] = g.slack_weight * np.eye(ns)
         q_full = np.concatenate([q_vec, np.full(ns, g.slack_weight)])
-        a_full = np.zeros((nv + 2 * ns, nv + ns))
-        a_full[:nv, :nv] = np.eye(nv)
-        if ns:
-            a_full[nv:nv + ns, :nv] = np.array(rows_a)
-            a_full[nv:, nv:] = np.vstack([np.eye(ns), np.eye(ns)])
         low = np.concatenate([-bound, np.array(lows), np.zeros(ns)])
         high = np.concatenate([bound, np.full(2 * ns, np.inf)])
+        p_top = sp.csc_matrix(np.triu(p_mat + 1e-6 * np.eye(nv)))
+        soft = sp.csc_matrix(np.array(rows_a).reshape(ns, nv))
+        eye_v, eye_s = sp.identity(nv, format="csc"), sp.identity(ns, format="csc")
+        p_full = sp.block_diag([p_top, g.slack_weight * eye_s], format="csc")
+        a_full = sp.bmat([[eye_v, None], [soft, eye_s], [None, eye_s]], format="csc")
         solver = osqp.OSQP()
-        solver.setup(sp.csc_matrix(np.triu(p_full)), q_full, sp.csc_matrix(a_full), low, high,
-                     verbose=False,
+        solver.setup(p_full, q_full, a_full, low, high, verbose=False,
                      eps_abs=1e-4, eps_rel=1e-4, max_iter=4000, polishing=False)
+        solver.warm_start(x=np.concatenate([guess, np.zeros(ns)]))
         res = solver.solve(raise_error=False)
         x = res.x
+        na = nv // (4 * g.horizon)
         if x is None or not np.all(np.isfinite(x[:nv])):
             self.failures += 1
             return np.zeros((na, g.horizon, 4))

@@ -17,4 +17,6 @@ bearing-mpc:
   centralized: false    # true: one QP over every agent's inputs
   slack_weight: 10000.0    # penalty of the soft field-of-view and collision constraints
   fov_margin_deg: 5.0   # plan inside a cone this much narrower than the camera's
-  neighbour_radius_m: 3.0   # collision constraints with agents closer than this
+  # Collision constraints with agents closer than this: the safety distance plus what two
+  # plans can close in a horizon (2 x 1 m/s x sqrt(3) x 0.5 s = 1.7 m), rounded up.
+  neighbour_radius_m: 2.5
