@@ -233,7 +233,7 @@ class BearingMPC(Controller):
 
     def _displacement(self, agent: int, index: dict[int, int], direction: FloatArray,
                       nv: int) -> tuple[FloatArray, FloatArray]:
-        """direction . (p_hat_agent(k+1) - p_agent) = const + rows @ U: (N_p,), (N_p, nv).
+        """Direction . (p_hat_agent(k+1) - p_agent) = const + rows @ U: (N_p,), (N_p, nv).
 
         The agent's own inputs if it is optimised, else its last plan (a constant).
         """

@@ -15,7 +15,8 @@ from multilift.evaluation.runner import run_episode
 THRESHOLD = 0.05
 
 
-def _reference(model, center=np.zeros(3), velocity=np.zeros(3), yaw_rate=0.0, scale=0.0):
+def _reference(model, center=(0.0, 0.0, 0.0), velocity=(0.0, 0.0, 0.0), yaw_rate=0.0,
+               scale=0.0):
     return FormationReference(0.0, model.desired_bearings, np.asarray(velocity, float),
                               yaw_rate, scale, np.asarray(center, float))
 

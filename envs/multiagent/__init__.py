@@ -16,8 +16,9 @@ from multilift.envs.multiagent.vector import CableTeamParallelVectorEnv
 
 
 def parallel_env(name: str, **kwargs: Any) -> CableTeamParallelEnv:
-    """The PettingZoo ``ParallelEnv`` of system ``name`` (``"ACTS"``, ``"FlyCrane"``,
-    ``"BearingFormation"``).
+    """The PettingZoo ``ParallelEnv`` of system ``name``.
+
+    ``"ACTS"``, ``"FlyCrane"`` or ``"BearingFormation"``.
 
     Args:
         name: A key of :data:`SYSTEMS`.

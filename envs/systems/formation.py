@@ -318,17 +318,22 @@ class BearingFormationEnv(gym.Env):
                                   scale_rate, self._state["quad_pos"].mean(axis=0))
 
     def physical_state(self) -> dict[str, FloatArray]:
-        """True state, SI, world frame: ``time``, ``quad_pos``, ``quad_vel``, ``quad_quat``,
-        ``quad_omega``, ``thrust`` and ``yaw`` (n,), rad; ``bearings`` (m, 3) and
-        ``ranges`` (m,) of the true state."""
+        """True state, SI units, world frame (the keys of a system without a load).
+
+        ``time``, ``quad_pos``, ``quad_vel``, ``quad_quat``, ``quad_omega``, ``thrust`` and
+        ``yaw`` (n,), rad; ``bearings`` (m, 3) and ``ranges`` (m,) of the true state.
+        """
         out = {k: np.array(v, copy=True) for k, v in self._state.items()}
         out["bearings"], out["ranges"] = self._true_bearings.copy(), self._true_ranges.copy()
         return out
 
     def measurement(self) -> dict[str, FloatArray]:
-        """What the agents measure now: ``bearings`` (m, 3, zeros where not seen),
-        ``visible`` (m,), ``ranges`` (m,), m, and each agent's own ``quad_pos``,
-        ``quad_vel`` and ``yaw`` (onboard estimates, taken as exact), ``time``."""
+        """What the agents measure now (noise and field of view applied).
+
+        ``bearings`` (m, 3, zeros where not seen), ``visible`` (m,), ``ranges`` (m,), m,
+        and each agent's own ``quad_pos``, ``quad_vel`` and ``yaw`` (onboard estimates,
+        taken as exact), ``time``.
+        """
         st = self._state
         return {"time": np.array(st["time"]), "bearings": self._bearings.copy(),
                 "visible": self._visible.copy(), "ranges": self._ranges.copy(),
