@@ -37,8 +37,8 @@ obstacle:
     - {center: [5.0, 1.4], radius: 0.3}
   task:
     start: perturbed
-    start_spread_m: 1.0
-    start_yaw_spread_deg: 30.0
+    start_spread_m: 0.6
+    start_yaw_spread_deg: 20.0
     start_min_separation_m: 0.8
     duration_s: 35.0
     manoeuvre: {start_time_s: 10.0, velocity: [0.4, 0.0, 0.0]}
