@@ -24,7 +24,7 @@ step), so the problem is a QP:
   ``slack_weight``;
 - collisions: n_ij . (p_hat_i(k) - p_hat_j(k)) >= d_safe for agents closer than
   ``neighbour_radius_m`` (n_ij the present unit direction: a separating half-space, linear
-  in u), the same from each obstacle's axis (clearance >= d_safe / 2), and the floor
+  in u; d_safe plus ``collision_margin_m``), the same from each obstacle's axis (clearance >= d_safe / 2), and the floor
   (p_hat_z(k) >= ``min_altitude_m``), soft.
 
 Decentralized (default): each agent optimises only its own inputs (4 N_p variables) over
@@ -69,6 +69,8 @@ class BearingMPCGains(StrictModel):
         neighbour_radius_m: Agents closer than this get a collision constraint, m.
         fov_margin_deg: The planned cone is this much narrower than the camera's, deg (for
             the linearisation and the noise).
+        collision_margin_m: Planned distance between agents beyond ``safety_distance_m``,
+            m (the half-spaces are linearised at the present positions).
     """
 
     horizon: int = Field(ge=1, le=50)
@@ -80,6 +82,7 @@ class BearingMPCGains(StrictModel):
     slack_weight: float = Field(gt=0)
     neighbour_radius_m: float = Field(gt=0)
     fov_margin_deg: float = Field(ge=0, le=30)
+    collision_margin_m: float = Field(ge=0, le=1)
 
     @property
     def fov_margin(self) -> float:
@@ -258,7 +261,8 @@ class BearingMPC(Controller):
             ci, ri = self._displacement(i, index, normal, nv)
             cj, rj = self._displacement(j, index, normal, nv)
             rows_a.extend(ri - rj)
-            lows.extend(model.safety_distance - normal @ (pos[i] - pos[j]) - ci + cj)
+            lows.extend(model.safety_distance + g.collision_margin_m
+                        - normal @ (pos[i] - pos[j]) - ci + cj)
         up = np.array([0.0, 0.0, 1.0])
         reach = model.max_speed * model.dt * g.horizon  # the most a plan descends
         for agent in index:

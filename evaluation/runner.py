@@ -64,7 +64,7 @@ SUMMARY_METRICS = (
 )
 FORMATION_SUMMARY_METRICS = (
     "convergence_time_s", "final_bearing_error", "fov_violations", "min_distance_m",
-    "effort", "success",
+    "effort", "success", "crashed",
 )
 
 
