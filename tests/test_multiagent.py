@@ -9,6 +9,7 @@ from multilift.envs import parallel_env, parallel_vec_env
 from multilift.envs.multiagent import SYSTEMS
 from multilift.envs.systems.acts import ACTSEnv
 from multilift.envs.systems.flycrane import FlyCraneEnv
+from multilift.envs.systems.fpr import FprEnv
 
 pytestmark = pytest.mark.integration
 
@@ -17,8 +18,8 @@ pytestmark = pytest.mark.integration
 LOAD_SYSTEMS = sorted(k for k, s in SYSTEMS.items() if s.local == "load")
 
 LEVELS = ("thrust_vector", "acceleration", "velocity", "rotor")
-SINGLE = {"ACTS": ACTSEnv, "FlyCrane": FlyCraneEnv}
-PREFIX = {"ACTS": "acts", "FlyCrane": "flycrane"}
+SINGLE = {"ACTS": ACTSEnv, "FlyCrane": FlyCraneEnv, "FPR": FprEnv}
+PREFIX = {"ACTS": "acts", "FlyCrane": "flycrane", "FPR": "fpr"}
 COMM = {"neighbours": True, "delay_steps": 2, "drop_rate": 0.3}
 
 
@@ -225,5 +226,5 @@ def test_invalid_options_are_named():
         parallel_env("ACTS", communication={"drop_rate": 2})
     with pytest.raises(ValueError, match="unknown"):
         parallel_env("ACTS", communication={"latency": 1})
-    with pytest.raises(ValueError, match="FPR"):
-        parallel_env("FPR")
+    with pytest.raises(ValueError, match="NoSuchTeam"):
+        parallel_env("NoSuchTeam")

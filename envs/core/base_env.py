@@ -1,9 +1,11 @@
 """Shared Gymnasium env over a :class:`~multilift.envs.sim.simulation.CableSimulation`.
 
-A system env (ACTS, Fly-Crane) subclasses :class:`CableTeamEnv` and supplies its
+A system env (ACTS, Fly-Crane, FPR) subclasses :class:`CableTeamEnv` and supplies its
 coordinates through a few hooks: the home configuration, the positions a configuration
 puts the bodies at, and the coordinates of a measured state (through the nominal model).
-Everything else — scenario, action mapping, noise, reward terms, termination, ``info``,
+A system that is not a cable team (the FPR's legs) also replaces its config loader, its
+true model and its simulation class (:meth:`_load_config`, :meth:`_truth_model`,
+:attr:`simulation_class`) and the trim (:meth:`_static_thrusts`). Everything else — scenario, action mapping, noise, reward terms, termination, ``info``,
 rendering — lives here once.
 """
 
@@ -104,17 +106,10 @@ class CableTeamEnv(gym.Env):
         payload_mass = check_number("payload_mass", payload_mass)
         cable_length = check_number("cable_length", cable_length)
         self.scenario = load_scenario(scenario, self.system)
-        cfg = load_system_config(self.system, config)
         mass = payload_mass if payload_mass is not None else self.scenario.payload_mass
-        if mass is not None:
-            try:
-                cfg = load_system_config(self.system, cfg, load={"mass": float(mass)})
-            except ValueError as err:
-                raise ValueError(f"payload_mass={mass!r}: {err}") from None
-        if cable_length is not None:
-            cfg = with_cable_length(cfg, float(cable_length))
+        cfg = self._load_config(config, mass, cable_length)
         self.config = cfg
-        self.truth = CableSystemModel.from_config(cfg)
+        self.truth = self._truth_model(cfg)
         rate = control_rate_hz if control_rate_hz is not None else self.scenario.control_rate_hz
         self.action_level = action_level or self.default_action_level
         self.fidelity = fidelity
@@ -134,7 +129,7 @@ class CableTeamEnv(gym.Env):
         self.trajectory = make_trajectory(self.scenario.task, self.home, self.angle_mask)
         quad_pos, load_pos, load_quat = self._positions_from_coordinates(self.home, cfg)
         meas = self.scenario.measurement
-        self.sim = CableSimulation(
+        self.sim = self.simulation_class(
             cfg, quad_pos, load_pos, load_quat, fidelity=fidelity,
             action_level=self.action_level, control_rate_hz=rate,
             meas_rate_hz=meas.rate_hz, meas_latency_s=meas.latency_s,
@@ -165,6 +160,29 @@ class CableTeamEnv(gym.Env):
         self.attach_kernel(sk.StepKernel([self]), 0)
 
     # ------------------------------------------------------------------ hooks
+    #: The simulation class (the FPR's tree has its own).
+    simulation_class: type[CableSimulation] = CableSimulation
+
+    def _load_config(self, config: Any, payload_mass: float | None,
+                     cable_length: float | None) -> Any:
+        """The system config of the ``config`` argument, with the overrides.
+
+        The scenario's ``system_config``, then the payload mass and cable length.
+        """
+        cfg = load_system_config(self.system, config, **self.scenario.system_config)
+        if payload_mass is not None:
+            try:
+                cfg = load_system_config(self.system, cfg, load={"mass": float(payload_mass)})
+            except ValueError as err:
+                raise ValueError(f"payload_mass={payload_mass!r}: {err}") from None
+        if cable_length is not None:
+            cfg = with_cable_length(cfg, float(cable_length))
+        return cfg
+
+    def _truth_model(self, cfg: Any) -> Any:
+        """The true system's model (n, m, d, statics; the capacity margin's model)."""
+        return CableSystemModel.from_config(cfg)
+
     @abstractmethod
     def _home_coordinates(self, cfg: SystemConfig) -> FloatArray:
         """Controller coordinates of the config's home (SI, radians)."""
@@ -423,7 +441,7 @@ class CableTeamEnv(gym.Env):
             return
         self.sim.bias_force[:] = dist.low_level_force_n
         self.sim.set_external_forces(np.tile(dist.quad_force_n, (self.truth.n, 1)),
-                                     dist.load_force_n)
+                                     dist.load_force_n, dist.load_torque_n_m)
         self._disturbance_on = True
 
     @property

@@ -39,10 +39,12 @@ class MultiAgentSystem:
 
 
 #: Multi-agent systems by name: ACTS X = [x_p, (phi_i, theta_i) per cable]; Fly-Crane
-#: q = [p_L, eta_L, alpha_i per cable pair]; bearing formation: own state and bearings.
+#: q = [p_L, eta_L, alpha_i per cable pair]; FPR x = [p, eta, theta_i per leg]; bearing
+#: formation: own state and bearings.
 SYSTEMS: dict[str, MultiAgentSystem] = {
     "ACTS": MultiAgentSystem("multilift.envs.systems.acts:ACTSEnv", 3, 2),
     "FlyCrane": MultiAgentSystem("multilift.envs.systems.flycrane:FlyCraneEnv", 6, 1),
+    "FPR": MultiAgentSystem("multilift.envs.systems.fpr:FprEnv", 6, 1),
     "BearingFormation": MultiAgentSystem("multilift.envs.systems.formation:BearingFormationEnv",
                                          local="own_blocks"),
 }

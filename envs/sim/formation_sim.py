@@ -103,6 +103,8 @@ class FormationSimulation:
         self._observer = np.zeros((self.n, 9))
         self._bias = np.zeros((self.n, 3))
         self.saturated = np.zeros(self.n, dtype=np.bool_)
+        # Free-flying: the onboard loops read qpos and qvel (no onboard sensor addresses).
+        self._onboard_sensors = np.full((self.n, 4), -1, dtype=np.int64)
 
     @property
     def timestep(self) -> float:
@@ -136,7 +138,7 @@ class FormationSimulation:
             self.model._address, d._address, self.n_substeps, onboard.VELOCITY_YAW_RATE, True,
             self._command, self._bias, self._params, self._mixer_inv, self._adr, d.qpos,
             d.qvel, d.ctrl, self._observer, self.timestep, self.cfg.physics.gravity,
-            self.saturated)
+            self.saturated, d.sensordata, self._onboard_sensors)
 
     def physical_state(self) -> dict[str, FloatArray]:
         """The true state, SI, world frame (the contract's keys of a system without a load).
