@@ -2,6 +2,8 @@
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from multilift.controllers.bearing_gradient import BearingGradientController
 from multilift.envs.models import bearing as bm
@@ -212,3 +214,44 @@ def test_closed_loop_converges_from_random_states(n, seed):
 def test_closed_loop_converges_with_distance_weights(n):
     steps, err = _fly(n, 3, use_distances=True, max_steps=8000)
     assert steps is not None, f"bearing error {err:.2e} after {8000 * DT_S} s"
+
+
+# --- formation helpers ----------------------------------------------------------------------
+
+@settings(max_examples=40, deadline=None)
+@given(n=st.integers(3, 10), seed=st.integers(0, 10_000),
+       motion=st.lists(st.floats(-2, 2), min_size=5, max_size=5))
+def test_manoeuvres_lie_in_the_kernel_of_the_bearing_kinematics(n, seed, motion):
+    p, psi = _state(n, seed)
+    center = p.mean(axis=0) + np.array(motion[:3]) * 0.1
+    qdot = bm.kernel_velocities(p, center, motion[:3], motion[3], motion[4] * 0.1)
+    np.testing.assert_allclose(bm.rigidity_matrix(p, psi, bm.complete_graph(n)) @ qdot.ravel(),
+                               0.0, atol=1e-9)
+
+
+@pytest.mark.parametrize("n", [4, 6, 9])
+def test_cyclic_and_nearest_graphs(n):
+    edges = bm.cyclic_graph(n, 3)
+    assert len(edges) == 3 * n and np.all(np.bincount(edges[:, 0]) == 3)
+    np.testing.assert_array_equal(bm.cyclic_graph(n, n - 1)[:, 1] % n,
+                                  bm.cyclic_graph(n, n - 1)[:, 1])
+    p, psi = _state(n, 11)
+    assert bm.is_bearing_rigid(p, psi, edges)
+    near = bm.nearest_graph(p, 2)
+    dist = np.linalg.norm(p[:, None] - p[None], axis=-1) + np.eye(n) * 1e9
+    for i in range(n):
+        assert set(near[near[:, 0] == i, 1]) == set(np.argsort(dist[i])[:2])
+    with pytest.raises(ValueError, match="neighbours"):
+        bm.cyclic_graph(n, n)
+
+
+def test_facing_yaws_centre_the_camera_and_the_cone_test():
+    p = np.array([[0.0, 0.0, 0.0], [1.0, 1.0, 0.0], [1.0, -1.0, 0.0]])
+    edges = [(0, 1), (0, 2), (1, 0), (2, 0)]
+    yaws = bm.facing_yaws(p, edges)
+    assert yaws[0] == pytest.approx(0.0)
+    beta = bm.bearings(p, yaws, edges)
+    np.testing.assert_allclose(np.degrees(np.arccos(beta[:2, 0])), 45.0)
+    assert bm.in_field_of_view(beta, np.radians(46)).all()
+    assert not bm.in_field_of_view(beta[:2], np.radians(44)).any()
+    assert bm.in_field_of_view(-beta, None).all()
