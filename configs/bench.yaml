@@ -42,6 +42,7 @@ runs:
       - formation/manoeuvre
       - formation/obstacle
       - formation/fov
+      - formation/fov-turn
 experiments:
   - acts/dynamic-limit
   - acts/wrench-limit

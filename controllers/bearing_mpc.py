@@ -153,7 +153,11 @@ class BearingMPC(Controller):
                    resolve_gains("bearing-mpc", BearingMPCGains, gains))
 
     def reset(self) -> None:
-        """Forget the plans and the last command."""
+        """Forget the plans, the last command, the solve times and the failure count.
+
+        ``failures`` counts QPs OSQP did not solve to its tolerance (a finite last iterate
+        is still used; otherwise the agents hover).
+        """
         self._plans = np.zeros((self.model.n, self.gains.horizon, 4))
         self._last = np.zeros((self.model.n, 4))
         self.solve_times = []
@@ -304,7 +308,8 @@ class BearingMPC(Controller):
         res = solver.solve(raise_error=False)
         x = res.x
         na = nv // (4 * g.horizon)
+        if res.info.status not in ("solved", "solved inaccurate"):
+            self.failures += 1  # the last iterate is still used when it is finite
         if x is None or not np.all(np.isfinite(x[:nv])):
-            self.failures += 1
             return np.zeros((na, g.horizon, 4))
         return np.clip(x[:nv], -bound, bound).reshape(na, g.horizon, 4)

@@ -25,7 +25,7 @@ obstacle:
   # A ring of radius 1.5 m, heights staggered: seen from each agent the others lie 18 and
   # 54 deg off the direction to the centre, inside a 75 deg cone.
   desired:
-    positions:
+    positions: &ring
       - [1.5, 0.0, 2.5]
       - [0.4635, 1.4266, 2.9]
       - [-1.2135, 0.8817, 2.3]
@@ -47,16 +47,24 @@ fov:
   n_agents: 5
   graph: {kind: cyclic, neighbours: 2}
   desired:
-    positions:
-      - [1.5, 0.0, 2.5]
-      - [0.4635, 1.4266, 2.9]
-      - [-1.2135, 0.8817, 2.3]
-      - [-1.2135, -0.8817, 2.8]
-      - [0.4635, -1.4266, 2.2]
+    positions: *ring
     face_neighbours: true
   sensing: {fov_half_angle_deg: 75.0}
   task:
     start: random
     start_spread_m: 4.0
     start_yaw_spread_deg: 10.0
+    duration_s: 20.0
+fov-turn:
+  description: "The fov ring with 90 deg cones, each seeing the next three, from starts up to 40 deg off facing them"
+  n_agents: 5
+  graph: {kind: cyclic, neighbours: 3}
+  desired:
+    positions: *ring
+    face_neighbours: true
+  sensing: {fov_half_angle_deg: 90.0}
+  task:
+    start: random
+    start_spread_m: 4.0
+    start_yaw_spread_deg: 40.0
     duration_s: 20.0
