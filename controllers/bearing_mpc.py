@@ -24,8 +24,8 @@ step), so the problem is a QP:
   ``slack_weight``;
 - collisions: n_ij . (p_hat_i(k) - p_hat_j(k)) >= d_safe for agents closer than
   ``neighbour_radius_m`` (n_ij the present unit direction: a separating half-space, linear
-  in u; d_safe plus ``collision_margin_m``), the same from each obstacle's axis (clearance >= d_safe / 2), and the floor
-  (p_hat_z(k) >= ``min_altitude_m``), soft.
+  in u; d_safe plus ``collision_margin_m``), the same from each obstacle's axis
+  (clearance >= d_safe / 2), and the floor (p_hat_z(k) >= ``min_altitude_m``), soft.
 
 Decentralized (default): each agent optimises only its own inputs (4 N_p variables) over
 the edges it takes part in, assuming that its neighbours follow the plans they sent at the
