@@ -180,7 +180,9 @@ class BearingGradient(Controller):
         return cls(FormationModel.from_config(cfg),
                    resolve_gains("bearing-gradient", BearingGradientGains, gains))
 
-    def compute(self, measurement: Measurement, reference: FormationReference) -> FloatArray:
+    def compute(  # type: ignore[override]  # a formation's reference, not a trajectory's
+        self, measurement: Measurement, reference: FormationReference
+    ) -> FloatArray:
         """Commands (n, 4) from the measured bearings, ranges and yaws, and the reference."""
         seen = np.asarray(measurement["visible"], dtype=bool)
         ranges = np.asarray(measurement["ranges"], dtype=float) * seen

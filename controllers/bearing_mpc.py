@@ -163,7 +163,9 @@ class BearingMPC(Controller):
         self.solve_times = []
         self.failures = 0
 
-    def compute(self, measurement: Measurement, reference: FormationReference) -> FloatArray:
+    def compute(  # type: ignore[override]  # a formation's reference, not a trajectory's
+        self, measurement: Measurement, reference: FormationReference
+    ) -> FloatArray:
         """Commands (n, 4): the first input of each agent's plan (its QP's solution)."""
         model = self.model
         seen = np.asarray(measurement["visible"], dtype=bool)

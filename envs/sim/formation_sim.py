@@ -163,4 +163,5 @@ class FormationSimulation:
     def contacts(self) -> tuple[bool, bool, bool]:
         """Crash contacts now: (quadrotor-floor, quadrotor-quadrotor, quadrotor-obstacle)."""
         found = self.data.sensordata[self._crash_adr] > 0
-        return tuple(bool(np.any(found[self._crash_kind == k])) for k in range(3))
+        floor, quad, obstacle = (bool(np.any(found[self._crash_kind == k])) for k in range(3))
+        return floor, quad, obstacle
