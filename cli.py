@@ -21,9 +21,13 @@ def _cmd_list(args: argparse.Namespace) -> int:
     for spec in CONTROLLERS.values():
         print(f"  {spec.name:18s} {spec.system:9s} {spec.action_level:14s} {spec.description}")
     print("Scenarios:")
+    from multilift.configs.formation_schema import load_formation_config
+
     for system in SYSTEM_IDS:
         for name in scenario_names(system):
-            print(f"  {name:26s} {load_scenario(name, system).description}")
+            description = (load_formation_config(scenario=name).description
+                           if system == "formation" else load_scenario(name, system).description)
+            print(f"  {name:26s} {description}")
     return 0
 
 

@@ -32,6 +32,17 @@ runs:
   - system: fpr
     controllers: [impedance, decentralized-c, decentralized-nc]
     scenarios: [fpr/hover, fpr/track, fpr/teleop, fpr/external-wrench, fpr/contact]
+  # Bearing formations: the gradient controller of Schiano et al. against the seed's MPC.
+  - system: formation
+    controllers: [bearing-gradient, bearing-mpc]
+    scenarios:
+      - formation/converge-n4
+      - formation/converge-n6
+      - formation/converge-n8
+      - formation/manoeuvre
+      - formation/obstacle
+      - formation/fov
+      - formation/fov-turn
 experiments:
   - acts/dynamic-limit
   - acts/wrench-limit

@@ -18,6 +18,7 @@ ENV_IDS: dict[str, tuple[str, str | None]] = {
         "multilift.envs.systems.fpr:FprEnv",
         "multilift.envs.systems.fpr:make_vector_env",
     ),
+    "multilift/BearingFormation-v0": ("multilift.envs.systems.formation:BearingFormationEnv", None),
 }
 
 

@@ -1,0 +1,317 @@
+"""Model predictive control of a bearing formation (seed: Erskine et al., ICRA 2021), OSQP.
+
+Objective (seed, eqs. 5-8), over the horizon k = 1..N_p of the control period dt:
+
+    O = O_beta + O_M + O_u,
+    O_beta = sum_k Q_beta |beta_hat(k) - beta*|^2   (Q_beta at k = N_p: the high terminal
+                                                     weight ``terminal_weight``),
+    O_M    = sum_k Q_M |u(k-1) - u_M|^2              (u_M: the manoeuvre's kernel velocities,
+                                                     seed eq. 3; zero before the manoeuvre),
+    O_u    = sum_k Q_u |u(k-1) - u(k-2)|^2           (u(-1): the last command applied),
+
+with Q_beta = 75, Q_M = 25, Q_u = 5 (``configs/controllers/bearing.yaml``). The seed names
+the three objectives and their weights but not e_M and e_u; the two choices above keep
+them distinct (O_M the manoeuvre, O_u the input's smoothness). Inputs u = (v*, r*)
+(m/s, rad/s) of the ``velocity`` level; the prediction is the bearing kinematics
+beta_dot = B(q) q_dot linearised at the present state (B of
+:mod:`multilift.envs.models.bearing`, a constant-Jacobian prediction re-linearised each
+step), so the problem is a QP:
+
+- input constraints: |v*_a| <= v_max per axis, |r*| <= r_max;
+- field of view: e_x . beta_hat_ij(k) >= cos(alpha) for every edge seen now (its
+  observer's camera cone narrowed by ``fov_margin_deg``, at most by half the gap between
+  the goal's widest bearing and the cone's edge; linear in u), soft with weight
+  ``slack_weight``;
+- collisions: n_ij . (p_hat_i(k) - p_hat_j(k)) >= d_safe for agents closer than
+  ``neighbour_radius_m`` (n_ij the present unit direction: a separating half-space, linear
+  in u; d_safe plus ``collision_margin_m``), the same from each obstacle's axis
+  (clearance >= d_safe / 2), and the floor (p_hat_z(k) >= ``min_altitude_m``), soft.
+
+Decentralized (default): each agent optimises only its own inputs (4 N_p variables) over
+the edges it takes part in, assuming that its neighbours follow the plans they sent at the
+previous step (one-hop communication, a Jacobi iteration of distributed MPC). Centralized
+(``centralized: true``): one QP over every agent's inputs (4 n N_p variables).
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+import osqp
+import scipy.sparse as sp
+from numpy.typing import NDArray
+from pydantic import Field
+
+from multilift.configs.formation_schema import FormationConfig
+from multilift.configs.schema import StrictModel
+from multilift.controllers.base import Controller, Measurement
+from multilift.envs.models.bearing import kernel_velocities
+from multilift.envs.models.formation import FormationModel, FormationReference
+
+FloatArray = NDArray[np.float64]
+_E3 = np.array([0.0, 0.0, 1.0])
+
+
+class BearingMPCGains(StrictModel):
+    """Weights and options of :class:`BearingMPC` (defaults in ``bearing.yaml``).
+
+    Attributes:
+        horizon: N_p, steps of the control period.
+        q_bearing: Q_beta.
+        q_manoeuvre: Q_M, per (m/s)^2.
+        q_input: Q_u, per (m/s)^2.
+        terminal_weight: Weight of the bearing error at k = N_p.
+        centralized: One QP over all agents instead of one per agent.
+        slack_weight: Linear and quadratic penalty of the soft constraints' slack.
+        neighbour_radius_m: Agents closer than this get a collision constraint, m.
+        fov_margin_deg: The planned cone is this much narrower than the camera's, deg (for
+            the linearisation and the noise).
+        collision_margin_m: Planned distance between agents beyond ``safety_distance_m``,
+            m (the half-spaces are linearised at the present positions).
+    """
+
+    horizon: int = Field(ge=1, le=50)
+    q_bearing: float = Field(gt=0)
+    q_manoeuvre: float = Field(ge=0)
+    q_input: float = Field(ge=0)
+    terminal_weight: float = Field(gt=0)
+    centralized: bool = False
+    slack_weight: float = Field(gt=0)
+    neighbour_radius_m: float = Field(gt=0)
+    fov_margin_deg: float = Field(ge=0, le=30)
+    collision_margin_m: float = Field(ge=0, le=1)
+
+    @property
+    def fov_margin(self) -> float:
+        """``fov_margin_deg`` in rad."""
+        return float(np.deg2rad(self.fov_margin_deg))
+
+
+def _edge_jacobians(model: FormationModel, beta: FloatArray, ranges: FloatArray,
+                    yaws: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Blocks of B per edge: d beta / d u_observer (m, 3, 4) and d beta / d u_target (m, 3, 4).
+
+    From the measured bearing and range: R_i^T P(g) / d = P(beta) R_i^T / d.
+    """
+    m = model.m
+    obs = model.edges[:, 0]
+    c, s = np.cos(yaws[obs]), np.sin(yaws[obs])
+    rot_t = np.zeros((m, 3, 3))  # R_i^T
+    rot_t[:, 0, 0], rot_t[:, 0, 1], rot_t[:, 1, 0], rot_t[:, 1, 1] = c, s, -s, c
+    rot_t[:, 2, 2] = 1.0
+    proj = np.eye(3)[None] - beta[:, :, None] * beta[:, None, :]
+    inv_d = np.where(ranges > 0, 1.0 / np.maximum(ranges, 1e-9), 0.0)
+    block = np.einsum("kab,kbc->kac", proj, rot_t) * inv_d[:, None, None]
+    d_obs = np.zeros((m, 3, 4))
+    d_obs[:, :, :3] = -block
+    d_obs[:, :, 3] = -np.cross(_E3, beta)
+    d_tgt = np.zeros((m, 3, 4))
+    d_tgt[:, :, :3] = block
+    return d_obs, d_tgt
+
+
+class BearingMPC(Controller):
+    """The registered ``bearing-mpc`` baseline; outputs (n, 4): v* (m/s) and r* (rad/s).
+
+    Args:
+        model: The formation's nominal model (graph, goal, field of view, obstacles,
+            limits, control period).
+        gains: The weights and options.
+    """
+
+    action_level = "velocity"
+
+    def __init__(self, model: FormationModel, gains: BearingMPCGains) -> None:
+        self.model, self.gains = model, gains
+        n_p = gains.horizon
+        # Cumulative sums: p_hat(k) = p + dt sum_{l<k} u(l): row k-1 of the lower triangle.
+        self._cum = np.tril(np.ones((n_p, n_p)))
+        self._weights = np.full(n_p, gains.q_bearing)
+        self._weights[-1] = gains.terminal_weight
+        diff = np.eye(n_p) - np.eye(n_p, k=-1)  # u(k) - u(k-1)
+        self._smooth = diff.T @ diff
+        self._cos_fov = None
+        if model.fov_half_angle is not None:
+            # Plan inside the narrowed cone, but never narrower than halfway between the
+            # goal's widest bearing and the camera's edge (the goal must stay feasible).
+            widest = float(np.max(np.arccos(np.clip(model.desired_bearings[:, 0], -1, 1))))
+            margin = min(gains.fov_margin, 0.5 * (model.fov_half_angle - widest))
+            self._cos_fov = float(np.cos(model.fov_half_angle - margin))
+        self.solve_times: list[float] = []
+        self.reset()
+
+    @classmethod
+    def from_config(cls, cfg: FormationConfig,
+                    gains: Mapping[str, Any] | None = None) -> BearingMPC:
+        """Build from a formation config and gain overrides (else the shipped gains)."""
+        from multilift.controllers.formation_gains import resolve_gains
+
+        return cls(FormationModel.from_config(cfg),
+                   resolve_gains("bearing-mpc", BearingMPCGains, gains))
+
+    def reset(self) -> None:
+        """Forget the plans, the last command, the solve times and the failure count.
+
+        ``failures`` counts QPs OSQP did not solve to its tolerance (a finite last iterate
+        is still used; otherwise the agents hover).
+        """
+        self._plans = np.zeros((self.model.n, self.gains.horizon, 4))
+        self._last = np.zeros((self.model.n, 4))
+        self.solve_times = []
+        self.failures = 0
+
+    def compute(  # type: ignore[override]  # a formation's reference, not a trajectory's
+        self, measurement: Measurement, reference: FormationReference
+    ) -> FloatArray:
+        """Commands (n, 4): the first input of each agent's plan (its QP's solution)."""
+        model = self.model
+        seen = np.asarray(measurement["visible"], dtype=bool)
+        beta = np.asarray(measurement["bearings"], dtype=float)
+        ranges = np.asarray(measurement["ranges"], dtype=float) * seen
+        yaws = np.asarray(measurement["yaw"], dtype=float)
+        pos = np.asarray(measurement["quad_pos"], dtype=float)
+        jac = _edge_jacobians(model, beta, ranges, yaws)
+        u_m = kernel_velocities(pos, reference.center, reference.velocity, reference.yaw_rate,
+                                reference.scale_rate)
+        groups = [np.arange(model.n)] if self.gains.centralized else [
+            np.array([i]) for i in range(model.n)]
+        plans = self._plans.copy()
+        for agents in groups:
+            start = time.perf_counter()
+            plans[agents] = self._solve(agents, beta, seen, jac, pos, u_m, reference.bearings)
+            self.solve_times.append(time.perf_counter() - start)
+        # Shifted plans are what the neighbours assume next step.
+        self._plans = np.concatenate([plans[:, 1:], plans[:, -1:]], axis=1)
+        self._last = plans[:, 0].copy()
+        return plans[:, 0].copy()
+
+    # ------------------------------------------------------------------ the QP
+    def _solve(self, agents: NDArray[np.int64], beta: FloatArray, seen: NDArray[np.bool_],
+               jac: tuple[FloatArray, FloatArray], pos: FloatArray, u_m: FloatArray,
+               beta_d: FloatArray) -> FloatArray:
+        """Plans (len(agents), N_p, 4) of the QP over ``agents``' inputs."""
+        model, g = self.model, self.gains
+        n_p, dt, na = g.horizon, model.dt, agents.size
+        nv = 4 * n_p * na
+        index = {int(a): k for k, a in enumerate(agents)}
+        d_obs, d_tgt = jac
+        edges = model.edges
+        mine = np.array([e for e in range(model.m) if seen[e] and (
+            int(edges[e, 0]) in index or int(edges[e, 1]) in index)], dtype=np.int64)
+        # Prediction of the edges' bearings: beta_hat(k) = const(k) + M(k) U, U stacked
+        # agent-major then step then input: column 4 (n_p a + l) + c.
+        p_mat = np.zeros((nv, nv))
+        q_vec = np.zeros(nv)
+        rows_a: list[FloatArray] = []
+        lows: list[float] = []
+        cum = self._cum
+        w3 = np.repeat(self._weights, 3)  # per row of a stacked (N_p 3) prediction
+        for e in mine:
+            i, j = int(edges[e, 0]), int(edges[e, 1])
+            const = np.repeat(beta[e][None], n_p, axis=0)
+            parts = []  # (agent slot, its block of the prediction (3 N_p, 4 N_p))
+            for agent, blk in ((i, d_obs[e]), (j, d_tgt[e])):
+                if agent in index:
+                    parts.append((index[agent], dt * np.kron(cum, blk)))
+                else:  # a neighbour following its last plan
+                    const += dt * (cum @ self._plans[agent]) @ blk.T
+            resid = w3 * (const - beta_d[e]).ravel()
+            fov_rows = np.zeros((n_p, nv))
+            for a, lin_a in parts:
+                sa = slice(4 * n_p * a, 4 * n_p * (a + 1))
+                q_vec[sa] += lin_a.T @ resid
+                fov_rows[:, sa] = lin_a[0::3]
+                for b, lin_b in parts:
+                    p_mat[sa, 4 * n_p * b: 4 * n_p * (b + 1)] += lin_a.T @ (w3[:, None] * lin_b)
+            if model.fov_half_angle is not None:  # observer's camera: e_x . beta_hat >= cos
+                rows_a.extend(fov_rows)
+                lows.extend(self._cos_fov - const[:, 0])
+        # Manoeuvre and smoothness of each agent's own inputs.
+        for agent, a in index.items():
+            sl = slice(4 * n_p * a, 4 * n_p * (a + 1))
+            block = g.q_manoeuvre * np.eye(4 * n_p) + g.q_input * np.kron(self._smooth,
+                                                                         np.eye(4))
+            p_mat[sl, sl] += block
+            q_vec[sl] -= g.q_manoeuvre * np.tile(u_m[agent], n_p)
+            q_vec[4 * n_p * a: 4 * n_p * a + 4] -= g.q_input * self._last[agent]  # u(-1)
+        self._collision_rows(agents, index, pos, rows_a, lows)
+        return self._osqp(p_mat, q_vec, rows_a, lows, self._plans[agents].ravel())
+
+    def _displacement(self, agent: int, index: dict[int, int], direction: FloatArray,
+                      nv: int) -> tuple[FloatArray, FloatArray]:
+        """Direction . (p_hat_agent(k+1) - p_agent) = const + rows @ U: (N_p,), (N_p, nv).
+
+        The agent's own inputs if it is optimised, else its last plan (a constant).
+        """
+        n_p, dt = self.gains.horizon, self.model.dt
+        rows = np.zeros((n_p, nv))
+        if agent in index:
+            a = index[agent]
+            rows[:, 4 * n_p * a: 4 * n_p * (a + 1)] = dt * np.kron(self._cum,
+                                                                 [*direction, 0.0])
+            return np.zeros(n_p), rows
+        return dt * self._cum @ (self._plans[agent, :, :3] @ direction), rows
+
+    def _collision_rows(self, agents: NDArray[np.int64], index: dict[int, int],
+                        pos: FloatArray, rows_a: list[FloatArray], lows: list[float]) -> None:
+        """Separating half-spaces to close agents, obstacles and the floor (appended)."""
+        model, g = self.model, self.gains
+        nv = 4 * g.horizon * agents.size
+        pairs = {(min(i, j), max(i, j)) for i in index for j in range(model.n) if j != i
+                 and np.linalg.norm(pos[i] - pos[j]) < g.neighbour_radius_m}
+        for i, j in sorted(pairs):
+            normal = (pos[i] - pos[j]) / max(np.linalg.norm(pos[i] - pos[j]), 1e-9)
+            ci, ri = self._displacement(i, index, normal, nv)
+            cj, rj = self._displacement(j, index, normal, nv)
+            rows_a.extend(ri - rj)
+            lows.extend(model.safety_distance + g.collision_margin_m
+                        - normal @ (pos[i] - pos[j]) - ci + cj)
+        up = np.array([0.0, 0.0, 1.0])
+        reach = model.max_speed * model.dt * g.horizon  # the most a plan descends
+        for agent in index:
+            if pos[agent, 2] - reach < model.min_altitude:  # the floor, when reachable
+                c0, rows = self._displacement(agent, index, up, nv)
+                rows_a.extend(rows)
+                lows.extend(model.min_altitude - pos[agent, 2] - c0)
+            for c, r in zip(model.obstacle_centers, model.obstacle_radii, strict=True):
+                rel = pos[agent, :2] - c
+                dist = np.linalg.norm(rel)
+                if dist - r > g.neighbour_radius_m:
+                    continue
+                normal = np.array([*(rel / max(dist, 1e-9)), 0.0])
+                c0, rows = self._displacement(agent, index, normal, nv)
+                rows_a.extend(rows)
+                lows.extend(r + model.safety_distance / 2 - dist - c0)
+
+    def _osqp(self, p_mat: FloatArray, q_vec: FloatArray, rows_a: list[FloatArray],
+              lows: list[float], guess: FloatArray) -> FloatArray:
+        """Solve with input bounds and the soft rows (one slack each); plans (na, N_p, 4).
+
+        Warm-started at ``guess``, the shifted plans of the previous step.
+        """
+        model, g = self.model, self.gains
+        nv, ns = p_mat.shape[0], len(rows_a)
+        bound = np.tile([model.max_speed] * 3 + [model.max_yaw_rate], nv // 4)
+        q_full = np.concatenate([q_vec, np.full(ns, g.slack_weight)])
+        low = np.concatenate([-bound, np.array(lows), np.zeros(ns)])
+        high = np.concatenate([bound, np.full(2 * ns, np.inf)])
+        p_top = sp.csc_matrix(np.triu(p_mat + 1e-6 * np.eye(nv)))
+        soft = sp.csc_matrix(np.array(rows_a).reshape(ns, nv))
+        eye_v, eye_s = sp.identity(nv, format="csc"), sp.identity(ns, format="csc")
+        p_full = sp.block_diag([p_top, g.slack_weight * eye_s], format="csc")
+        a_full = sp.bmat([[eye_v, None], [soft, eye_s], [None, eye_s]], format="csc")
+        solver = osqp.OSQP()
+        solver.setup(p_full, q_full, a_full, low, high, verbose=False,
+                     eps_abs=1e-4, eps_rel=1e-4, max_iter=4000, polishing=False)
+        solver.warm_start(x=np.concatenate([guess, np.zeros(ns)]))
+        res = solver.solve(raise_error=False)
+        x = res.x
+        na = nv // (4 * g.horizon)
+        if res.info.status not in ("solved", "solved inaccurate"):
+            self.failures += 1  # the last iterate is still used when it is finite
+        if x is None or not np.all(np.isfinite(x[:nv])):
+            return np.zeros((na, g.horizon, 4))
+        return np.clip(x[:nv], -bound, bound).reshape(na, g.horizon, 4)
