@@ -1,4 +1,4 @@
-"""The ``multilift`` command line: list, bench, wrench, tune, train."""
+"""The ``multilift`` command line: list, bench, wrench, tune, train, sweep."""
 
 from __future__ import annotations
 
@@ -18,16 +18,20 @@ def _cmd_list(args: argparse.Namespace) -> int:
     for env_id in ENV_IDS:
         print(f"  {env_id}")
     print("Controllers:")
+    width = max(len(name) for name in CONTROLLERS)
     for spec in CONTROLLERS.values():
-        print(f"  {spec.name:18s} {spec.system:9s} {spec.action_level:14s} {spec.description}")
+        print(f"  {spec.name:{width}s}  {spec.system:9s} {spec.action_level:14s} "
+              f"{spec.description}")
     print("Scenarios:")
     from multilift.configs.formation_schema import load_formation_config
 
-    for system in SYSTEM_IDS:
-        for name in scenario_names(system):
+    names = {system: scenario_names(system) for system in SYSTEM_IDS}
+    width = max(len(name) for system_names in names.values() for name in system_names)
+    for system, system_names in names.items():
+        for name in system_names:
             description = (load_formation_config(scenario=name).description
                            if system == "formation" else load_scenario(name, system).description)
-            print(f"  {name:26s} {description}")
+            print(f"  {name:{width}s}  {description}")
     return 0
 
 
