@@ -260,7 +260,10 @@ def test_cli_ctrl_c_exits_130_without_a_traceback(tmp_path) -> None:
         [sys.executable, "-m", "multilift.cli", "bench", "--systems", "acts", "--controllers",
          "backstepping", "--scenarios", "acts/hover", "--seeds", "50", "--out",
          str(tmp_path / "out")],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env, cwd=tmp_path)
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, env=env, cwd=tmp_path,
+        # A shell's background job inherits SIGINT ignored, and Python then never raises
+        # KeyboardInterrupt: give the child the default disposition, as a terminal would.
+        preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     try:
         deadline = time.monotonic() + 120
         journal = tmp_path / "out" / "runs.jsonl"
