@@ -19,6 +19,7 @@ from numpy.typing import NDArray
 
 from multilift.configs.schema import SystemConfig, load_system_config, with_cable_length
 from multilift.envs.core import step_kernel as sk
+from multilift.envs.analytic.simulation import AnalyticSimulation
 from multilift.envs.core.action_map import ACTION_LEVELS, ActionMap
 from multilift.envs.core.arguments import (
     check_bool,
@@ -41,7 +42,6 @@ from multilift.envs.models.cable_system import CableSystemModel
 from multilift.envs.models.reference import Reference
 from multilift.envs.models.rotations import quats_to_rots
 from multilift.envs.sim import readout
-from multilift.envs.sim.builder import FIDELITIES
 from multilift.envs.sim.simulation import CableSimulation, ContactEvents
 from multilift.envs.sim.view import SceneView
 
@@ -97,7 +97,7 @@ class CableTeamEnv(gym.Env):
         render_size: tuple[int, int] = (480, 640),
     ) -> None:
         super().__init__()
-        check_choice("fidelity", fidelity, FIDELITIES)
+        check_choice("fidelity", fidelity, sk.FIDELITIES)
         check_choice("render_mode", render_mode, self.metadata["render_modes"], allow_none=True)
         check_choice("action_level", action_level, tuple(ACTION_LEVELS), allow_none=True)
         control_rate_hz = check_number("control_rate_hz", control_rate_hz)
@@ -134,11 +134,17 @@ class CableTeamEnv(gym.Env):
         self.trajectory = make_trajectory(self.scenario.task, self.home, self.angle_mask)
         quad_pos, load_pos, load_quat = self._positions_from_coordinates(self.home, cfg)
         meas = self.scenario.measurement
-        self.sim = CableSimulation(
-            cfg, quad_pos, load_pos, load_quat, fidelity=fidelity,
-            action_level=self.action_level, control_rate_hz=rate,
-            meas_rate_hz=meas.rate_hz, meas_latency_s=meas.latency_s,
-        )
+        if fidelity == "analytic":
+            self._check_analytic(render_mode)
+            self.sim: CableSimulation | AnalyticSimulation = AnalyticSimulation(
+                cfg, quad_pos, load_pos, load_quat, action_level=self.action_level,
+                control_rate_hz=rate)
+        else:
+            self.sim = CableSimulation(
+                cfg, quad_pos, load_pos, load_quat, fidelity=fidelity,
+                action_level=self.action_level, control_rate_hz=rate,
+                meas_rate_hz=meas.rate_hz, meas_latency_s=meas.latency_s,
+            )
         self.action_map = ActionMap(self.action_level, cfg.quadrotor, cfg.n_quadrotors,
                                     trim_thrust=self._static_thrusts(quad_pos, load_pos,
                                                                      load_quat),
@@ -148,9 +154,12 @@ class CableTeamEnv(gym.Env):
         self.observation_space = gym.spaces.Box(low.astype(np.float32), high.astype(np.float32),
                                                 dtype=np.float32)
         self.render_mode = render_mode
-        self._render_size = check_render_size(render_size, (
-            int(self.sim.model.vis.global_.offheight), int(self.sim.model.vis.global_.offwidth)))
-        self._view = SceneView(self.sim, render_mode, self._render_size)
+        self._view = None
+        if fidelity != "analytic":
+            self._render_size = check_render_size(render_size, (
+                int(self.sim.model.vis.global_.offheight),
+                int(self.sim.model.vis.global_.offwidth)))
+            self._view = SceneView(self.sim, render_mode, self._render_size)
         self._disturbance_on = False
         self.faults = FaultSchedule(self)  # agent faults of the scenario (motor gears)
         self._constant_reference = bool(getattr(self.trajectory, "constant", False))
@@ -163,6 +172,19 @@ class CableTeamEnv(gym.Env):
             raise ValueError("scenario.randomization.motor_time_constant_scale needs "
                              "quadrotor.motor_time_constant > 0 (rotors without lag)")
         self.attach_kernel(sk.StepKernel([self]), 0)
+
+    def _check_analytic(self, render_mode: str | None) -> None:
+        """Refuse what the analytic backend does not model (it has no MuJoCo scene)."""
+        meas, why = self.scenario.measurement, None
+        if meas.rate_hz is not None or meas.latency_s > 0:
+            why = "scenario.measurement.rate_hz and latency_s (mocap sensors)"
+        elif self.scenario.randomization.active:
+            why = "scenario.randomization (per-copy MjModel parameters)"
+        elif render_mode is not None:
+            why = f"render_mode={render_mode!r} (a MuJoCo scene)"
+        if why is not None:
+            raise ValueError(f"fidelity='analytic' does not model {why}: use fidelity="
+                             "'rigid_body' or 'ideal_thrust'")
 
     # ------------------------------------------------------------------ hooks
     @abstractmethod
@@ -235,12 +257,18 @@ class CableTeamEnv(gym.Env):
     # ------------------------------------------------------------------ Gymnasium API
     @property
     def model(self) -> Any:
-        """The MuJoCo ``MjModel``."""
+        """The MuJoCo ``MjModel`` (none at ``fidelity="analytic"``: AttributeError)."""
+        if self.fidelity == "analytic":
+            raise AttributeError("fidelity='analytic' has no MuJoCo model; its state is "
+                                 "physical_state()")
         return self.sim.model
 
     @property
     def data(self) -> Any:
-        """The MuJoCo ``MjData``."""
+        """The MuJoCo ``MjData`` (none at ``fidelity="analytic"``: AttributeError)."""
+        if self.fidelity == "analytic":
+            raise AttributeError("fidelity='analytic' has no MuJoCo data; its state is "
+                                 "physical_state()")
         return self.sim.data
 
     @property
@@ -380,7 +408,7 @@ class CableTeamEnv(gym.Env):
         self.faults.apply()
         ref = None
         if not self._constant_reference:
-            time = self.sim.data.time
+            time = self.sim.time
             for _ in range(kern.n_substeps):  # the clock as MuJoCo advances it
                 time += self._timestep
             ref = self.trajectory(time)
@@ -419,7 +447,7 @@ class CableTeamEnv(gym.Env):
 
     def _apply_disturbances(self) -> None:
         dist = self._episode_disturbance
-        if self._disturbance_on or self.sim.data.time < dist.start_time_s - 1e-12:
+        if self._disturbance_on or self.sim.time < dist.start_time_s - 1e-12:
             return
         self.sim.bias_force[:] = dist.low_level_force_n
         self.sim.set_external_forces(np.tile(dist.quad_force_n, (self.truth.n, 1)),
@@ -503,8 +531,11 @@ class CableTeamEnv(gym.Env):
     # ------------------------------------------------------------------ rendering
     def render(self) -> np.ndarray | None:
         """Render a frame (``rgb_array``) or update the viewer (``human``)."""
+        if self._view is None:
+            raise RuntimeError("fidelity='analytic' has no MuJoCo scene to render")
         return self._view.render()
 
     def close(self) -> None:
         """Release the renderer and viewer."""
-        self._view.close()
+        if self._view is not None:
+            self._view.close()

@@ -32,9 +32,12 @@ class FaultSchedule:
                                  f"(0..{n - 1})")
             if f.kind in ("motor", "sensor") and f.quadrotor is None:
                 raise ValueError(f"a {f.kind} fault needs the quadrotor it hits")
-        model = env.sim.model
-        names = [model.actuator(j).name for j in range(model.nu)]
-        #: Actuator indices of each quadrotor.
+        if self.motor and env.fidelity == "analytic":
+            raise ValueError("motor faults scale MuJoCo actuator gears: use fidelity="
+                             "'rigid_body' or 'ideal_thrust' (the analytic backend has none)")
+        names = ([] if not self.motor else
+                 [env.sim.model.actuator(j).name for j in range(env.sim.model.nu)])
+        #: Actuator indices of each quadrotor (with motor faults).
         self.actuators = [np.array([j for j, a in enumerate(names) if a.startswith(f"quad{i}/")],
                                    dtype=np.int64) for i in range(n)]
         self._gear: FloatArray | None = None
@@ -54,7 +57,7 @@ class FaultSchedule:
         if not self.motor or self._gear is None:
             return
         scale = np.ones_like(self._scale)
-        time = float(self.env.sim.data.time)
+        time = self.env.sim.time
         for f in self.motor:
             if active(f, time):
                 scale[f.quadrotor] *= f.thrust_scale

@@ -29,24 +29,37 @@ import numba as nb
 import numpy as np
 from numpy.typing import NDArray
 
+from multilift.envs.analytic import period as analytic_period
 from multilift.envs.core import kernel_rows as kr
 from multilift.envs.core.batch_threads import BatchScheduler
 from multilift.envs.models.rotations import quat_to_rot, wrap_angle
 from multilift.envs.models.wrench.system import pack_model, packed_margin
 from multilift.envs.sim import mujoco_capi, onboard, readout
+from multilift.envs.sim.builder import MUJOCO_FIDELITIES
 from multilift.envs.sim.mujoco_capi import as_void_pointer
 
 FloatArray = NDArray[np.float64]
 
+#: The env's fidelities: MuJoCo's, and the taut-cable model of :mod:`multilift.envs.analytic`.
+FIDELITIES = MUJOCO_FIDELITIES + ("analytic",)
 #: Systems whose coordinates the kernel computes.
 SYSTEM_CODE = {"acts": 0, "flycrane": 1}
+
+
+def has_thrust_axes(fidelity: str) -> bool:
+    """Whether quadrotors of ``fidelity`` have an attitude (observed as thrust axes).
+
+    ``rigid_body`` quadrotors have their body's; ``analytic`` ones the zero-yaw attitude of
+    their thrust vector (the one the onboard loop would hold); ``ideal_thrust`` none.
+    """
+    return fidelity != "ideal_thrust"
 
 #: Columns of the per-copy ``scalars`` output.
 (S_POSITION_ERROR, S_ANGLE_ERROR, S_REWARD_ALIVE, S_REWARD_POSITION, S_REWARD_ANGLE,
  S_REWARD_EFFORT, S_REWARD, S_TOO_FAR, S_DIVERGED, S_QUAD_QUAD, S_QUAD_GROUND, S_LOAD_GROUND,
  S_CRASHED, S_TRUNCATED, S_ACTION_CLIPPED, S_SATURATED, S_REWARD_POSITION_COARSE,
- S_CAPACITY_MARGIN, S_REWARD_CAPACITY_MARGIN) = range(19)
-N_SCALARS = 19
+ S_CAPACITY_MARGIN, S_REWARD_CAPACITY_MARGIN, S_SLACK) = range(20)
+N_SCALARS = 20
 #: Reward terms: their weights (``weights``) and kernel widths (``widths``), in order.
 REWARD_TERMS = ("alive", "position", "position_coarse", "angle", "effort", "capacity_margin")
 REWARD_WIDTHS = ("position_m", "position_coarse_m", "angle_rad", "effort", "capacity_margin_n")
@@ -71,21 +84,23 @@ _ARRAYS = ("field_ptrs", "sizes", "actions", "act_gain_up", "act_gain_down", "co
            "load_adr", "tension_adr", "meas_idx", "crash_adr", "noise", "noise_amplitude",
            "model_params", "angle_mask", "ref", "weights", "state", "meas", "coords", "obs",
            "scalars", "status", "consts", "act_trim", "widths", "obs_scale", "obs_low",
-           "obs_high", "integral", "wrench_f", "wrench_i")
+           "obs_high", "integral", "wrench_f", "wrench_i", "analytic_x", "analytic_p")
 (D_FIELD_PTRS, D_SIZES, D_ACTIONS, D_ACT_GAIN_UP, D_ACT_GAIN_DOWN, D_COMMAND, D_BIAS, D_PARAMS,
  D_MIXER_INV, D_OBSERVER, D_SATURATED, D_ADR, D_QUAD_BODY, D_QUAD_ORIGIN, D_LOAD_ADR,
  D_TENSION_ADR, D_MEAS_IDX, D_CRASH_ADR, D_NOISE, D_NOISE_AMPLITUDE, D_MODEL_PARAMS,
  D_ANGLE_MASK, D_REF,
  D_WEIGHTS, D_STATE, D_MEAS, D_COORDS, D_OBS, D_SCALARS, D_STATUS,
  D_CONSTS, D_ACT_TRIM, D_WIDTHS, D_OBS_SCALE, D_OBS_LOW, D_OBS_HIGH,
- D_INTEGRAL, D_WRENCH_F, D_WRENCH_I) = range(len(_ARRAYS))
+ D_INTEGRAL, D_WRENCH_F, D_WRENCH_I, D_ANALYTIC_X, D_ANALYTIC_P) = range(len(_ARRAYS))
 _INTS = ("num", "n", "m", "k", "width", "level", "rigid", "ideal",
          "system", "row_size", "obs_size", "n_warnings", "warn_qpos", "warn_qvel", "warn_qacc",
-         "margin", "n_wrench_f", "n_wrench_i", "obs_margin")
+         "margin", "n_wrench_f", "n_wrench_i", "obs_margin", "analytic", "axes", "x_size",
+         "p_size")
 (D_NUM, D_N, D_M, D_K, D_WIDTH, D_LEVEL, D_RIGID, D_IDEAL,
  D_SYSTEM, D_ROW_SIZE, D_OBS_SIZE, D_N_WARNINGS, D_WARN_QPOS, D_WARN_QVEL,
  D_WARN_QACC, D_MARGIN, D_N_WRENCH_F, D_N_WRENCH_I,
- D_OBS_MARGIN) = range(len(_ARRAYS), len(_ARRAYS) + len(_INTS))
+ D_OBS_MARGIN, D_ANALYTIC, D_AXES, D_X_SIZE,
+ D_P_SIZE) = range(len(_ARRAYS), len(_ARRAYS) + len(_INTS))
 #: Arrays that are not float64.
 _DTYPES = {name: np.dtype(np.int64) for name in (
     "field_ptrs", "sizes", "adr", "quad_body", "load_adr", "tension_adr", "meas_idx",
@@ -94,7 +109,8 @@ _DTYPES.update(saturated=np.dtype(np.bool_), angle_mask=np.dtype(np.bool_),
                obs=np.dtype(np.float32))
 #: The per-copy arrays (row e belongs to copy e): what a copy of an env carries over.
 ROW_ARRAYS = ("actions", "command", "bias", "observer", "saturated", "noise", "ref", "state",
-              "meas", "coords", "obs", "scalars", "status", "integral", "noise_amplitude")
+              "meas", "coords", "obs", "scalars", "status", "integral", "noise_amplitude",
+              "analytic_x")
 #: Entries of ``consts``: physics timestep (s), gravity (m/s^2), tracking-error limit (m),
 #: episode duration (s), integral update rate dt/tau (0: no integral observation).
 C_TIMESTEP, C_GRAVITY, C_MAX_ERROR, C_DURATION, C_INTEGRAL_RATE = range(5)
@@ -214,16 +230,16 @@ def _margin_outputs(desc: np.ndarray, sc: np.ndarray, ob: np.ndarray, st: np.nda
             ob[o] = min(max(value * scale[o], low[o]), high[o])
 
 
-@nb.njit(**_JIT)
-def _step_copy(e: int, desc: np.ndarray, n_substeps: int) -> int:
-    """One control period (``n_substeps`` physics steps) and post-step of copy e.
+@nb.njit(inline="always", **_JIT)
+def _mujoco_period(e: int, desc: np.ndarray, n_substeps: int, st: np.ndarray,
+                   me: np.ndarray, sc: np.ndarray) -> float:
+    """MuJoCo backends: run copy e's period, read its state and measurement, set its flags.
 
-    The arrays and constants are those :class:`StepKernel` documents, found through the
-    descriptor ``desc`` (their addresses). Returns the copy's status.
+    Divergence: a non-finite state, or MuJoCo found one during the period (it then warns
+    and resets the data). Crash contacts: the scene's contact sensors. Returns the time.
     """
-    num, n, m, k = desc[D_NUM], desc[D_N], desc[D_M], desc[D_K]
-    width, size, obs_size = desc[D_WIDTH], desc[D_ROW_SIZE], desc[D_OBS_SIZE]
-    rigid, ideal, system = desc[D_RIGID] != 0, desc[D_IDEAL] != 0, desc[D_SYSTEM]
+    num, n, m = desc[D_NUM], desc[D_N], desc[D_M]
+    rigid = desc[D_RIGID] != 0
     ptr = _i64(desc, D_FIELD_PTRS, (num, _N_PTRS))[e]
     sizes = _i64(desc, D_SIZES, (6,))
     qpos = nb.carray(as_void_pointer(ptr[1]), (sizes[0],), np.float64)
@@ -234,6 +250,76 @@ def _step_copy(e: int, desc: np.ndarray, n_substeps: int) -> int:
     xmat = nb.carray(as_void_pointer(ptr[6]), (sizes[5],), np.float64)
     adr = _i64(desc, D_ADR, (n, 3))
     consts = _f64(desc, D_CONSTS, (N_CONSTS,))
+    unstable = _instability_count(desc, ptr)
+    if n_substeps > 0:
+        onboard.run_substeps(
+            ptr[_P_MODEL], ptr[0], n_substeps, desc[D_LEVEL], rigid,
+            _f64(desc, D_COMMAND, (num, n, desc[D_WIDTH]))[e],
+            _f64(desc, D_BIAS, (num, n, 3))[e], _f64(desc, D_PARAMS, (n, onboard.N_PARAMS)),
+            _f64(desc, D_MIXER_INV, (4, 4)), adr, qpos, qvel, ctrl,
+            _f64(desc, D_OBSERVER, (num, n, 9))[e], consts[C_TIMESTEP], consts[C_GRAVITY],
+            _bool(desc, D_SATURATED, (num, n))[e],
+        )
+    time = mujoco_capi.read_clock(ptr[_P_MODEL], ptr[0])
+    readout.read_true_state(
+        time, qpos, qvel, sensordata, actuator_force, xmat, rigid, adr,
+        _i64(desc, D_QUAD_BODY, (n,)), _f64(desc, D_QUAD_ORIGIN, (n, 3)),
+        _i64(desc, D_LOAD_ADR, (2,)), _i64(desc, D_TENSION_ADR, (m,)), st,
+    )
+    if desc[D_IDEAL] == 0:
+        readout.read_measured_state(time, sensordata, _i64(desc, D_MEAS_IDX, (n + 1, 13)), m,
+                                    me)
+    finite = True
+    for j in range(qpos.shape[0]):
+        finite = finite and np.isfinite(qpos[j])
+    sc[S_DIVERGED] = 1.0 if not finite or _instability_count(desc, ptr) > unstable else 0.0
+    _crash_contacts(sc, sensordata, _i64(desc, D_CRASH_ADR, (n + n * (n - 1) // 2 + 1,)), n)
+    sc[S_SLACK] = 0.0  # a MuJoCo cable goes slack and flies on
+    return time
+
+
+@nb.njit(inline="always", **_JIT)
+def _analytic_period(e: int, desc: np.ndarray, n_substeps: int, st: np.ndarray,
+                     sc: np.ndarray) -> float:
+    """Analytic backend: run copy e's period, read its state row, set its flags.
+
+    Divergence: a non-finite state or a singular constraint solve. Slack: a tension
+    below zero during the period. Crash contacts: by geometry. Returns the time.
+    """
+    num, n, m = desc[D_NUM], desc[D_N], desc[D_M]
+    x = _f64(desc, D_ANALYTIC_X, (num, desc[D_X_SIZE]))[e]
+    p = _f64(desc, D_ANALYTIC_P, (desc[D_P_SIZE],))
+    consts = _f64(desc, D_CONSTS, (N_CONSTS,))
+    ok, least = analytic_period.run_period(
+        x, p, n, m, n_substeps, desc[D_LEVEL], _f64(desc, D_COMMAND, (num, n, 3))[e],
+        _f64(desc, D_BIAS, (num, n, 3))[e], _f64(desc, D_PARAMS, (n, onboard.N_PARAMS)),
+        _f64(desc, D_MIXER_INV, (4, 4)), _i64(desc, D_ADR, (n, 3)),
+        _f64(desc, D_OBSERVER, (num, n, 9))[e], consts[C_TIMESTEP], consts[C_GRAVITY],
+        _bool(desc, D_SATURATED, (num, n))[e])
+    analytic_period.read_state(x, n, m, st)
+    finite = ok
+    for j in range(x.shape[0]):
+        finite = finite and np.isfinite(x[j])
+    sc[S_DIVERGED] = 0.0 if finite else 1.0
+    sc[S_SLACK] = 1.0 if finite and least < 0.0 else 0.0
+    quad_ground, quad_quad, load_ground = analytic_period.contact_flags(x, p, n, m)
+    sc[S_QUAD_GROUND] = 1.0 if quad_ground else 0.0
+    sc[S_QUAD_QUAD] = 1.0 if quad_quad else 0.0
+    sc[S_LOAD_GROUND] = 1.0 if load_ground else 0.0
+    return x[0]
+
+
+@nb.njit(**_JIT)
+def _step_copy(e: int, desc: np.ndarray, n_substeps: int) -> int:
+    """One control period (``n_substeps`` physics steps) and post-step of copy e.
+
+    The arrays and constants are those :class:`StepKernel` documents, found through the
+    descriptor ``desc`` (their addresses). Returns the copy's status.
+    """
+    num, n, m, k = desc[D_NUM], desc[D_N], desc[D_M], desc[D_K]
+    width, size, obs_size = desc[D_WIDTH], desc[D_ROW_SIZE], desc[D_OBS_SIZE]
+    ideal, system = desc[D_IDEAL] != 0, desc[D_SYSTEM]
+    consts = _f64(desc, D_CONSTS, (N_CONSTS,))
     saturated = _bool(desc, D_SATURATED, (num, n))[e]
     status = _i64(desc, D_STATUS, (num,))
     a = _f64(desc, D_ACTIONS, (num, n * width))[e]
@@ -241,7 +327,6 @@ def _step_copy(e: int, desc: np.ndarray, n_substeps: int) -> int:
     if not finite:
         status[e] = STATUS_BAD_ACTION
         return STATUS_BAD_ACTION
-    unstable = _instability_count(desc, ptr)
     if n_substeps > 0:
         command = _f64(desc, D_COMMAND, (num, n, width))[e]
         trim = _f64(desc, D_ACT_TRIM, (n, width))
@@ -251,32 +336,23 @@ def _step_copy(e: int, desc: np.ndarray, n_substeps: int) -> int:
                 c = min(max(a[i * width + w], -1.0), 1.0)
                 command[i, w] = trim[i, w] + (c * up[i, w] if c >= 0.0 else c * down[i, w])
             saturated[i] = False
-        onboard.run_substeps(
-            ptr[_P_MODEL], ptr[0], n_substeps, desc[D_LEVEL], rigid, command,
-            _f64(desc, D_BIAS, (num, n, 3))[e], _f64(desc, D_PARAMS, (n, onboard.N_PARAMS)),
-            _f64(desc, D_MIXER_INV, (4, 4)), adr, qpos, qvel, ctrl,
-            _f64(desc, D_OBSERVER, (num, n, 9))[e], consts[C_TIMESTEP], consts[C_GRAVITY],
-            saturated,
-        )
-    time = mujoco_capi.read_clock(ptr[_P_MODEL], ptr[0])
     st = _f64(desc, D_STATE, (num, size))[e]
     me = _f64(desc, D_MEAS, (num, size))[e]
-    readout.read_true_state(
-        time, qpos, qvel, sensordata, actuator_force, xmat, rigid, adr,
-        _i64(desc, D_QUAD_BODY, (n,)), _f64(desc, D_QUAD_ORIGIN, (n, 3)),
-        _i64(desc, D_LOAD_ADR, (2,)), _i64(desc, D_TENSION_ADR, (m,)), st,
-    )
-    if ideal:
+    sc = _f64(desc, D_SCALARS, (num, N_SCALARS))[e]
+    analytic = desc[D_ANALYTIC] != 0
+    if analytic:
+        time = _analytic_period(e, desc, n_substeps, st, sc)
+    else:
+        time = _mujoco_period(e, desc, n_substeps, st, me, sc)
+    if ideal or analytic:  # the measurement is the true state (plus noise)
         measured = readout.row_offsets(n, m)[readout.K_TENSION]  # end of the measured keys
         for j in range(measured):
             me[j] = st[j]
         for j in range(measured, size):
             me[j] = 0.0
-    else:
-        readout.read_measured_state(time, sensordata, _i64(desc, D_MEAS_IDX, (n + 1, 13)), m,
-                                    me)
+    if not ideal:
         kr.add_noise(me, _f64(desc, D_NOISE, (num, n + 1, NOISE_WIDTH))[e],
-                   _f64(desc, D_NOISE_AMPLITUDE, (num, 3))[e], n, m)
+                     _f64(desc, D_NOISE_AMPLITUDE, (num, 3))[e], n, m)
     coords = _f64(desc, D_COORDS, (num, 4, k))[e]
     model_params = _f64(desc, D_MODEL_PARAMS, (6, 3))
     q_meas, qd_meas, q_true = coords[0], coords[1], coords[2]
@@ -295,24 +371,15 @@ def _step_copy(e: int, desc: np.ndarray, n_substeps: int) -> int:
     for c in range(3):  # low-passed measured load position error (a leaky integral)
         integral[c] = 0.0 if n_substeps == 0 else integral[c] + rate * (
             r[0, c] - q_meas[c] - integral[c])
-    kr.observe(ob, r, q_meas, qd_meas, me, angle_mask, n, m, rigid, integral, rate > 0.0,
-             _f64(desc, D_OBS_SCALE, (obs_size,)), _f64(desc, D_OBS_LOW, (obs_size,)),
-             _f64(desc, D_OBS_HIGH, (obs_size,)))
-    sc = _f64(desc, D_SCALARS, (num, N_SCALARS))[e]
+    kr.observe(ob, r, q_meas, qd_meas, me, angle_mask, n, m, desc[D_AXES] != 0, integral,
+               rate > 0.0, _f64(desc, D_OBS_SCALE, (obs_size,)),
+               _f64(desc, D_OBS_LOW, (obs_size,)), _f64(desc, D_OBS_HIGH, (obs_size,)))
     weights = _f64(desc, D_WEIGHTS, (len(REWARD_TERMS),))
     widths_m = _f64(desc, D_WIDTHS, (len(REWARD_WIDTHS),))
     _margin_outputs(desc, sc, ob, st, r[2, :3], n, m, obs_size, weights[5], widths_m[4])
     _score(sc, r, q_true, st, angle_mask, weights, widths_m, effort, n, m, consts[C_MAX_ERROR])
-    # Divergence: a non-finite state, or MuJoCo found one during the period (it then
-    # warns and resets the data). Crash contacts: the scene's contact sensors.
-    finite = True
-    for j in range(qpos.shape[0]):
-        finite = finite and np.isfinite(qpos[j])
-    diverged = not finite or _instability_count(desc, ptr) > unstable
-    _crash_contacts(sc, sensordata, _i64(desc, D_CRASH_ADR, (n + n * (n - 1) // 2 + 1,)), n)
-    crashed = (diverged or sc[S_TOO_FAR] > 0 or sc[S_QUAD_QUAD] > 0 or sc[S_QUAD_GROUND] > 0
-               or sc[S_LOAD_GROUND] > 0)
-    sc[S_DIVERGED] = 1.0 if diverged else 0.0
+    crashed = (sc[S_DIVERGED] > 0 or sc[S_TOO_FAR] > 0 or sc[S_QUAD_QUAD] > 0
+               or sc[S_QUAD_GROUND] > 0 or sc[S_LOAD_GROUND] > 0 or sc[S_SLACK] > 0)
     sc[S_CRASHED] = 1.0 if crashed else 0.0
     if crashed:  # a crashed step earns nothing: staying in flight always pays more
         for j in (S_REWARD_POSITION, S_REWARD_POSITION_COARSE, S_REWARD_ANGLE, S_REWARD_EFFORT,
@@ -377,13 +444,25 @@ class StepKernel:
         s0, lay = sims[0], sims[0].layout
         self.num = num = len(envs)
         self.n, self.m, k = s0.n, s0.m, first.angle_mask.size
-        if s0.data.warning.number.strides != (8,):
-            raise RuntimeError("unexpected MjWarningStat layout in this MuJoCo version")
-        self.field_ptrs = np.array(
-            [[sim.data._address] + [getattr(sim.data, f).ctypes.data for f in FIELDS]
-             + [sim.data.warning.number.ctypes.data, sim.model._address] for sim in sims],
-            dtype=np.int64)
-        self.sizes = np.array([getattr(s0.data, f).size for f in FIELDS], dtype=np.int64)
+        #: The analytic backend (a state vector per copy) or MuJoCo (an MjData per copy).
+        self.analytic = analytic = first.fidelity == "analytic"
+        if analytic:
+            self.field_ptrs = np.zeros((num, _N_PTRS), dtype=np.int64)
+            self.sizes = np.zeros(6, dtype=np.int64)
+            self.analytic_x = np.zeros((num, s0.x.size))
+            for e, sim in enumerate(sims):  # the simulations' state vectors become rows
+                self.analytic_x[e] = sim.x
+                sim.x = self.analytic_x[e]
+            self.analytic_p = np.ascontiguousarray(s0.constants, dtype=float)
+        else:
+            if s0.data.warning.number.strides != (8,):
+                raise RuntimeError("unexpected MjWarningStat layout in this MuJoCo version")
+            self.field_ptrs = np.array(
+                [[sim.data._address] + [getattr(sim.data, f).ctypes.data for f in FIELDS]
+                 + [sim.data.warning.number.ctypes.data, sim.model._address] for sim in sims],
+                dtype=np.int64)
+            self.sizes = np.array([getattr(s0.data, f).size for f in FIELDS], dtype=np.int64)
+            self.analytic_x, self.analytic_p = np.zeros((num, 1)), np.zeros(1)
         self.command = np.zeros((num,) + s0._command.shape)
         self.bias = np.zeros((num, self.n, 3))
         self.observer = np.zeros((num, self.n, 9))
@@ -442,19 +521,23 @@ class StepKernel:
                 "width": self.command.shape[2], "level": s0._level_code,
                 "rigid": int(lay.rigid), "ideal": int(self.ideal),
                 "system": SYSTEM_CODE[first.system], "row_size": lay.row_size,
-                "obs_size": self.obs.shape[1], "n_warnings": len(s0.data.warning),
+                "obs_size": self.obs.shape[1],
+                "n_warnings": 0 if analytic else len(s0.data.warning),
                 "warn_qpos": int(mujoco.mjtWarning.mjWARN_BADQPOS),
                 "warn_qvel": int(mujoco.mjtWarning.mjWARN_BADQVEL),
                 "warn_qacc": int(mujoco.mjtWarning.mjWARN_BADQACC),
                 "margin": int(self.margin), "n_wrench_f": self.wrench_f.size,
-                "n_wrench_i": self.wrench_i.size, "obs_margin": int(self.obs_margin)}
+                "n_wrench_i": self.wrench_i.size, "obs_margin": int(self.obs_margin),
+                "analytic": int(analytic), "axes": int(has_thrust_axes(first.fidelity)),
+                "x_size": self.analytic_x.shape[1], "p_size": self.analytic_p.size}
         self._arrays = arrays  # the descriptor holds their addresses: keep them alive
         self.desc = np.array([arr.ctypes.data for arr in arrays] + [ints[k] for k in _INTS],
                              dtype=np.int64)
         # What the addresses and constants came from, checked by run(): each copy's
         # simulation, its MjModel, MjData (also kept alive: the kernel points into it) and
         # a live view of its options; and the timestep the kernel's constants hold.
-        self._bound = [(sim, sim.model, sim.data, sim.model.opt) for sim in sims]
+        self._bound = [] if analytic else [(sim, sim.model, sim.data, sim.model.opt)
+                                           for sim in sims]
         self._timestep = float(s0.timestep)
 
     def __reduce__(self) -> Any:
@@ -491,7 +574,7 @@ class StepKernel:
                 ``model.opt.timestep`` changed, since the kernel was built.
         """
         steps = self.n_substeps if n_substeps is None else n_substeps
-        bound = (self._bound if rows.shape[0] == self.num else
+        bound = (self._bound if rows.shape[0] == self.num or self.analytic else
                  [self._bound[e] for e in rows.tolist()])
         for sim, model, data, opt in bound:  # ~0.1 us a copy; 0.3-0.4 us for one env
             if sim.data is not data or sim.model is not model or opt.timestep != self._timestep:

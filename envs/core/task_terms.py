@@ -31,15 +31,16 @@ DEFAULT_REWARD_WIDTHS = {"position_m": 0.05, "position_coarse_m": 0.3, "angle_ra
 #: Observation scale of position errors (1/m): 10 maps 10 cm to 1.
 POSITION_ERROR_SCALE = 10.0
 #: Why an episode ended, from the kernel's flags (``info["termination"]``).
-CRASH_REASONS = ((sk.S_DIVERGED, "diverged"), (sk.S_QUAD_QUAD, "crash:quad_quad"),
-                 (sk.S_QUAD_GROUND, "crash:quad_ground"), (sk.S_LOAD_GROUND, "crash:load_ground"),
-                 (sk.S_TOO_FAR, "tracking_error"))
+CRASH_REASONS = ((sk.S_DIVERGED, "diverged"), (sk.S_SLACK, "slack"),
+                 (sk.S_QUAD_QUAD, "crash:quad_quad"), (sk.S_QUAD_GROUND, "crash:quad_ground"),
+                 (sk.S_LOAD_GROUND, "crash:load_ground"), (sk.S_TOO_FAR, "tracking_error"))
 
 
 def termination_reason(scalars: Any) -> str | None:
     """Why a step ended its episode, from one row of the kernel's ``scalars``.
 
-    ``crash:<contact>``, ``diverged``, ``tracking_error`` or ``time_limit``; ``None`` while
+    ``crash:<contact>``, ``diverged``, ``slack`` (analytic backend: a cable would go
+    slack), ``tracking_error`` or ``time_limit``; ``None`` while
     the episode goes on.
     """
     if scalars[sk.S_CRASHED] > 0:
@@ -59,7 +60,8 @@ def observation_scaling(angle_mask: NDArray[np.bool_], config: SystemConfig, fid
     termination distance ``max_error`` (m; twice, for measurement noise), angle errors
     (rad) by pi, quadrotor positions relative to the load by the longest cable plus
     anchor radius (bounded by 1.5: taut cables stretch a little), thrust axes (rigid
-    bodies) by 1; rates and the reference acceleration are in SI units, unbounded. With
+    bodies and analytic quadrotors, :func:`~multilift.envs.core.step_kernel.has_thrust_axes`)
+    by 1; rates and the reference acceleration are in SI units, unbounded. With
     ``integral`` the low-passed position error follows; with ``capacity_margin`` gamma
     and the cable tensions over f_bar.
     """
@@ -71,7 +73,7 @@ def observation_scaling(angle_mask: NDArray[np.bool_], config: SystemConfig, fid
     inf_k, inf_n = np.full(k, np.inf), np.full(3 * n, np.inf)
     scale = [err_scale, np.ones(2 * k), np.full(3 * n, 1.0 / reach), np.ones(3 * n + 3)]
     bound = [err_bound, inf_k, inf_k, np.full(3 * n, 1.5), inf_n, np.full(3, np.inf)]
-    if fidelity == "rigid_body":
+    if sk.has_thrust_axes(fidelity):
         scale.append(np.ones(3 * n))
         bound.append(np.ones(3 * n))
     if integral:

@@ -25,6 +25,8 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from multilift.envs.core.step_kernel import has_thrust_axes
+
 IntArray = NDArray[np.int64]
 
 
@@ -44,10 +46,10 @@ class LocalObservation:
         if load_coordinates + n * coordinates_per_agent != k:
             raise ValueError(f"{load_coordinates} load + {n} x {coordinates_per_agent} agent "
                              f"coordinates do not make the env's {k}")
-        rigid = env.fidelity == "rigid_body"
+        axes = has_thrust_axes(env.fidelity)
         rel, vel, load_vel = 3 * k, 3 * k + 3 * n, 3 * k + 6 * n
         axis = load_vel + 3
-        integral = axis + (3 * n if rigid else 0)
+        integral = axis + (3 * n if axes else 0)
         self.n, self.neighbours = n, neighbours
         xyz = np.arange(3)
         gather, minus_rows, states = [], [], []
@@ -60,7 +62,7 @@ class LocalObservation:
             minus_rows = list(range(len(rows), len(rows) + 3))
             rows += list(load_vel + xyz)  # minus its own velocity: v_L - v_i
             state = list(rel + 3 * i + xyz) + list(vel + 3 * i + xyz)
-            if rigid:
+            if axes:
                 rows += list(axis + 3 * i + xyz)
                 state += list(axis + 3 * i + xyz)
             if env.integral_time_constant_s is not None:

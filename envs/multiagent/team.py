@@ -69,7 +69,7 @@ class TeamAdapter:
                               for e in rows.tolist()]) if rows.size else np.zeros(
                 (0, self.n, self.n))
         for r, e in enumerate(rows.tolist()):  # scenario comm faults: links lost
-            draws[r, comm_lost(faults, self.n, float(self.envs[e].sim.data.time))] = -1.0
+            draws[r, comm_lost(faults, self.n, self.envs[e].sim.time)] = -1.0
         self._draws = draws
 
     def observe(self, team_obs: NDArray[np.float32], stepped: NDArray[np.int64] | None,

@@ -37,7 +37,8 @@ import numpy as np
 
 from multilift.configs.schema import QuadrotorConfig, SystemConfig
 
-FIDELITIES = ("rigid_body", "ideal_thrust")
+#: The fidelities with a MuJoCo scene (the env adds ``analytic``, which has none).
+MUJOCO_FIDELITIES = ("rigid_body", "ideal_thrust")
 _MEAS_KINDS = {
     "pos": mujoco.mjtSensor.mjSENS_FRAMEPOS,
     "quat": mujoco.mjtSensor.mjSENS_FRAMEQUAT,
@@ -240,8 +241,8 @@ def build_spec(
             samples every physics step.
         meas_latency_s: Latency of the measurement sensors, s.
     """
-    if fidelity not in FIDELITIES:
-        raise ValueError(f"fidelity={fidelity!r} must be one of {FIDELITIES}")
+    if fidelity not in MUJOCO_FIDELITIES:
+        raise ValueError(f"fidelity={fidelity!r} must be one of {MUJOCO_FIDELITIES}")
     names = SceneNames(cfg.n_quadrotors, cfg.m_cables)
     spec = mujoco.MjSpec()
     spec.modelname = cfg.name

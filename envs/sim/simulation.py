@@ -60,6 +60,28 @@ class StateLayout:
         return int(readout.row_offsets(self.n, self.m)[-1])
 
 
+
+def onboard_params(cfg: SystemConfig) -> FloatArray:
+    """The onboard loops' per-quadrotor parameter table (n, ``onboard.N_PARAMS``)."""
+    q = cfg.quadrotor
+    p = np.zeros((cfg.n_quadrotors, onboard.N_PARAMS))
+    inertia = np.array(q.inertia)
+    w, zeta = q.attitude_frequency, q.attitude_damping
+    p[:, onboard.P_MASS] = q.mass
+    p[:, onboard.P_FMIN] = q.min_thrust
+    p[:, onboard.P_FMAX] = q.max_thrust
+    p[:, onboard.P_TILT_COS] = np.cos(np.deg2rad(q.max_tilt_deg))
+    p[:, onboard.P_KVEL] = q.velocity_gain
+    p[:, onboard.P_KOBS] = q.observer_gain
+    p[:, onboard.P_AMAX] = q.max_acceleration
+    # Attitude gains (not the velocity gain k_R): k_att_p = J w^2, k_att_d = 2 zeta w J,
+    # a second-order attitude error response.
+    p[:, onboard.P_ATT_KP0: onboard.P_ATT_KP0 + 3] = inertia * w**2
+    p[:, onboard.P_ATT_KD0: onboard.P_ATT_KD0 + 3] = 2.0 * zeta * w * inertia
+    p[:, onboard.P_J0: onboard.P_J0 + 3] = inertia
+    return p
+
+
 class CableSimulation:
     """MuJoCo simulation of n quadrotors, m cables and a load, built from a config.
 
@@ -115,7 +137,7 @@ class CableSimulation:
         self.model = spec.compile()
         self.data = mujoco.MjData(self.model)
         self._level_code = onboard.LEVEL_CODE[action_level]
-        self._params = self._param_table()
+        self._params = onboard_params(cfg)
         self._mixer_inv = np.linalg.inv(mixer_matrix(cfg.quadrotor))
         self._index_model()
         self._observer = np.zeros((self.n, 9))
@@ -125,25 +147,6 @@ class CableSimulation:
         self.reset()
 
     # ------------------------------------------------------------------ set-up
-    def _param_table(self) -> FloatArray:
-        q = self.cfg.quadrotor
-        p = np.zeros((self.n, onboard.N_PARAMS))
-        inertia = np.array(q.inertia)
-        w, zeta = q.attitude_frequency, q.attitude_damping
-        p[:, onboard.P_MASS] = q.mass
-        p[:, onboard.P_FMIN] = q.min_thrust
-        p[:, onboard.P_FMAX] = q.max_thrust
-        p[:, onboard.P_TILT_COS] = np.cos(np.deg2rad(q.max_tilt_deg))
-        p[:, onboard.P_KVEL] = q.velocity_gain
-        p[:, onboard.P_KOBS] = q.observer_gain
-        p[:, onboard.P_AMAX] = q.max_acceleration
-        # Attitude gains (not the velocity gain k_R): k_att_p = J w^2, k_att_d = 2 zeta w J,
-        # a second-order attitude error response.
-        p[:, onboard.P_ATT_KP0: onboard.P_ATT_KP0 + 3] = inertia * w**2
-        p[:, onboard.P_ATT_KD0: onboard.P_ATT_KD0 + 3] = 2.0 * zeta * w * inertia
-        p[:, onboard.P_J0: onboard.P_J0 + 3] = inertia
-        return p
-
     def _index_model(self) -> None:
         m, names = self.model, self.names
         rigid = self.fidelity == "rigid_body"
@@ -217,6 +220,11 @@ class CableSimulation:
     def dt(self) -> float:
         """Control period (s)."""
         return self.timestep * self.n_substeps
+
+    @property
+    def time(self) -> float:
+        """Simulated time (s)."""
+        return float(self.data.time)
 
     @property
     def quad_dof_addresses(self) -> NDArray[np.int64]:

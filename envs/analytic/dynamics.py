@@ -1,0 +1,294 @@
+"""Taut-cable dynamics of n point-mass quadrotors and a load, compiled, one substep a call.
+
+The ACTS seed's dynamic model ("Dynamics of Platform and Quadrotor", the DGM its IDM
+inverts), with the tensions solved from the cable constraints at every step instead of
+read from a simulator:
+
+- quadrotor i:  m_i xdd_i = f_i + f_ext,i + m_i g - sum_{j on i} t_j u_j
+- load:         m_p xdd_p = sum_j t_j u_j + m_p g + f_ext,p      (W t + m_p g + w_e)
+- rigid load:   I wd = sum_j b_j x (R^T t_j u_j) - w x I w        (body frame, principal I)
+- cable j:      phi_j = (|r_j|^2 - L_j^2) / 2 = 0,  r_j = x_i - x_p - R b_j,  u_j = r_j / |r_j|
+
+With generalised velocities nu = [v_1 .. v_n, v_p, w], mass matrix M and constraint
+Jacobian G (phi_dot = G nu; row j holds r_j at quadrotor i, -r_j at the load and
+-s_j = -(b_j x R^T r_j) at w), the multipliers lambda solve
+
+    G M^-1 G^T lambda = -c - G M^-1 f - 2 w_c phi_dot - w_c^2 phi
+
+(c_j = |r_dot_j|^2 - r_j . (w_w x (w_w x R b_j)), the velocity-product terms of phi_dd_j;
+f the applied forces): Baumgarte's drift stabilisation, critically damped at the rate
+w_c = 1 / physics.cable_timeconst, the time constant of the MuJoCo cable limit (its
+solref), so both backends pull a stretched cable back alike. The tension is
+t_j = -lambda_j |r_j| (>= 0 while the cable pulls); the constraint force on the bodies is
+G^T lambda.
+
+Integrator: semi-implicit (symplectic) Euler at the physics rate, v += h a, then x += h v
+and q = q (x) exp(h w / 2) with the new velocities. It is what MuJoCo's integrators reduce
+to here (no joint damping), so the sim-to-sim comparison measures the cable models rather
+than two integrators; it is symplectic (energy error bounded, no secular drift: tested),
+and the onboard loops, which run once per physics step, hold their command over the
+step, so RK4 would buy accuracy the inputs do not have at 4 times the cost.
+
+State vector of one copy (SI units, world frame unless said), see :func:`x_offsets`::
+
+    time | quad_pos 3n | quad_vel 3n | load_pos 3 | load_vel 3 | load_quat 4 (w x y z) |
+    load_omega 3 (body) | thrust 3n (applied) | tension m | quad_force 3n | load_force 3
+
+Constants (:func:`p_offsets`, one vector shared by the copies)::
+
+    rigid | gravity | w_c | load_mass | load_inertia 3 | quad_mass n | length m |
+    anchor 3m (load frame) | cable_quad m | quad_radius | load_radius | load_thickness
+"""
+
+from __future__ import annotations
+
+import numba as nb
+import numpy as np
+
+_JIT = {"cache": True, "error_model": "numpy"}
+#: Scratch rows per cable of :func:`substep`: r, r_dot, R b, s = b x R^T r.
+N_SCRATCH = 4
+
+
+@nb.njit(inline="always", **_JIT)
+def x_offsets(n: int, m: int) -> tuple[int, int, int, int, int, int, int, int, int, int,
+                                        int, int]:
+    """Start of each block of the state vector, then its size.
+
+    Order: time, quad_pos, quad_vel, load_pos, load_vel, load_quat, load_omega, thrust,
+    tension, quad_force, load_force, size.
+    """
+    qp = 1
+    qv = qp + 3 * n
+    lp = qv + 3 * n
+    thrust = lp + 13
+    tension = thrust + 3 * n
+    qf = tension + m
+    lf = qf + 3 * n
+    return 0, qp, qv, lp, lp + 3, lp + 6, lp + 10, thrust, tension, qf, lf, lf + 3
+
+
+@nb.njit(inline="always", **_JIT)
+def p_offsets(n: int, m: int) -> tuple[int, int, int, int, int, int, int, int, int, int,
+                                        int, int, int]:
+    """Start of each block of the constants vector, then its size.
+
+    Order: rigid, gravity, w_c, load_mass, load_inertia, quad_mass, length, anchor,
+    cable_quad, quad_radius, load_radius, load_thickness, size.
+    """
+    inertia = 4
+    quad_mass = inertia + 3
+    length = quad_mass + n
+    anchor = length + m
+    cable_quad = anchor + 3 * m
+    radius = cable_quad + m
+    return (0, 1, 2, 3, inertia, quad_mass, length, anchor, cable_quad, radius, radius + 1,
+            radius + 2, radius + 3)
+
+
+@nb.njit(inline="always", **_JIT)
+def _solve_spd(a: np.ndarray, b: np.ndarray, k: int) -> bool:
+    """Solve a x = b in place (b becomes x) by Cholesky; a (k, k) SPD is overwritten."""
+    for j in range(k):
+        d = a[j, j]
+        for c in range(j):
+            d -= a[j, c] * a[j, c]
+        if not d > 0.0:
+            return False
+        d = np.sqrt(d)
+        a[j, j] = d
+        for i in range(j + 1, k):
+            s = a[i, j]
+            for c in range(j):
+                s -= a[i, c] * a[j, c]
+            a[i, j] = s / d
+    for i in range(k):  # L y = b
+        s = b[i]
+        for c in range(i):
+            s -= a[i, c] * b[c]
+        b[i] = s / a[i, i]
+    for i in range(k - 1, -1, -1):  # L^T x = y
+        s = b[i]
+        for c in range(i + 1, k):
+            s -= a[c, i] * b[c]
+        b[i] = s / a[i, i]
+    return True
+
+
+@nb.njit(inline="always", **_JIT)
+def _rot(x: np.ndarray, o: int, out: np.ndarray) -> None:
+    """Rotation matrix of the unit quaternion x[o: o + 4] (w x y z) into out (3, 3)."""
+    w, a, b, c = x[o], x[o + 1], x[o + 2], x[o + 3]
+    out[0, 0], out[0, 1], out[0, 2] = 1 - 2 * (b * b + c * c), 2 * (a * b - w * c), 2 * (
+        a * c + w * b)
+    out[1, 0], out[1, 1], out[1, 2] = 2 * (a * b + w * c), 1 - 2 * (a * a + c * c), 2 * (
+        b * c - w * a)
+    out[2, 0], out[2, 1], out[2, 2] = 2 * (a * c - w * b), 2 * (b * c + w * a), 1 - 2 * (
+        a * a + b * b)
+
+
+@nb.njit(**_JIT)
+def accelerations(x: np.ndarray, p: np.ndarray, n: int, m: int, acc: np.ndarray,
+                  scratch: np.ndarray, a_mat: np.ndarray, lam: np.ndarray,
+                  rot: np.ndarray) -> bool:
+    """Accelerations of every body and the cable tensions (written to x) at state x.
+
+    Args:
+        x: State vector of one copy (see the module docstring); its tension block is
+            written, N.
+        p: Constants vector.
+        n: Number of quadrotors.
+        m: Number of cables.
+        acc: Output (n + 2, 3): quadrotor accelerations, load acceleration (m/s^2) and
+            load angular acceleration (body frame, rad/s^2; 0 for a point mass).
+        scratch: Scratch (N_SCRATCH, m, 3).
+        a_mat: Scratch (m, m).
+        lam: Scratch (m,): the multipliers.
+        rot: Scratch (3, 3): the load rotation.
+
+    Returns:
+        False where G M^-1 G^T is singular (cables concurrent or coplanar), else True.
+    """
+    (_, o_qp, o_qv, o_lp, o_lv, o_lq, o_lw, o_thr, o_ten, o_qf, o_lf, _) = x_offsets(n, m)
+    (_, p_g, p_wc, p_ml, p_il, p_mq, p_len, p_anc, p_cq, _, _, _, _) = p_offsets(n, m)
+    rigid = p[0] != 0.0
+    g, wc, ml = p[p_g], p[p_wc], p[p_ml]
+    r, rd, bw, s = scratch[0], scratch[1], scratch[2], scratch[3]
+    ix, iy, iz = p[p_il], p[p_il + 1], p[p_il + 2]
+    w0, w1, w2 = x[o_lw], x[o_lw + 1], x[o_lw + 2]
+    if rigid:
+        _rot(x, o_lq, rot)
+    else:
+        for a in range(3):
+            for b in range(3):
+                rot[a, b] = 1.0 if a == b else 0.0
+    # World angular velocity w_w = R w.
+    ww0 = rot[0, 0] * w0 + rot[0, 1] * w1 + rot[0, 2] * w2
+    ww1 = rot[1, 0] * w0 + rot[1, 1] * w1 + rot[1, 2] * w2
+    ww2 = rot[2, 0] * w0 + rot[2, 1] * w1 + rot[2, 2] * w2
+    # Unconstrained accelerations: applied forces and gravity (and w x I w).
+    for i in range(n):
+        mi = p[p_mq + i]
+        for a in range(3):
+            acc[i, a] = (x[o_thr + 3 * i + a] + x[o_qf + 3 * i + a]) / mi
+        acc[i, 2] -= g
+    for a in range(3):
+        acc[n, a] = x[o_lf + a] / ml
+    acc[n, 2] -= g
+    if rigid:
+        acc[n + 1, 0] = -(w1 * iz * w2 - w2 * iy * w1) / ix
+        acc[n + 1, 1] = -(w2 * ix * w0 - w0 * iz * w2) / iy
+        acc[n + 1, 2] = -(w0 * iy * w1 - w1 * ix * w0) / iz
+    else:
+        for a in range(3):
+            acc[n + 1, a] = 0.0
+    for j in range(m):
+        i = int(p[p_cq + j])
+        b0, b1, b2 = p[p_anc + 3 * j], p[p_anc + 3 * j + 1], p[p_anc + 3 * j + 2]
+        for a in range(3):
+            bw[j, a] = rot[a, 0] * b0 + rot[a, 1] * b1 + rot[a, 2] * b2
+        # d/dt (R b) = w_w x R b
+        vb0 = ww1 * bw[j, 2] - ww2 * bw[j, 1]
+        vb1 = ww2 * bw[j, 0] - ww0 * bw[j, 2]
+        vb2 = ww0 * bw[j, 1] - ww1 * bw[j, 0]
+        for a in range(3):
+            r[j, a] = x[o_qp + 3 * i + a] - x[o_lp + a] - bw[j, a]
+        rd[j, 0] = x[o_qv + 3 * i] - x[o_lv] - vb0
+        rd[j, 1] = x[o_qv + 3 * i + 1] - x[o_lv + 1] - vb1
+        rd[j, 2] = x[o_qv + 3 * i + 2] - x[o_lv + 2] - vb2
+        # s_j = b_j x (R^T r_j), body frame.
+        rt0 = rot[0, 0] * r[j, 0] + rot[1, 0] * r[j, 1] + rot[2, 0] * r[j, 2]
+        rt1 = rot[0, 1] * r[j, 0] + rot[1, 1] * r[j, 1] + rot[2, 1] * r[j, 2]
+        rt2 = rot[0, 2] * r[j, 0] + rot[1, 2] * r[j, 1] + rot[2, 2] * r[j, 2]
+        s[j, 0], s[j, 1], s[j, 2] = b1 * rt2 - b2 * rt1, b2 * rt0 - b0 * rt2, b0 * rt1 - b1 * rt0
+        # rhs: -c - G a_0 - 2 w_c phi_dot - w_c^2 phi
+        r2, rd2, rr, ra, cen = 0.0, 0.0, 0.0, 0.0, 0.0
+        # w_w x (w_w x R b) = w_w (w_w . R b) - |w_w|^2 R b
+        wb = ww0 * bw[j, 0] + ww1 * bw[j, 1] + ww2 * bw[j, 2]
+        wsq = ww0 * ww0 + ww1 * ww1 + ww2 * ww2
+        for a in range(3):
+            ww_a = ww0 if a == 0 else (ww1 if a == 1 else ww2)
+            r2 += r[j, a] * r[j, a]
+            rd2 += rd[j, a] * rd[j, a]
+            rr += r[j, a] * rd[j, a]
+            ra += r[j, a] * (acc[i, a] - acc[n, a])
+            cen += r[j, a] * (ww_a * wb - wsq * bw[j, a])
+        ra -= s[j, 0] * acc[n + 1, 0] + s[j, 1] * acc[n + 1, 1] + s[j, 2] * acc[n + 1, 2]
+        length = p[p_len + j]
+        phi = 0.5 * (r2 - length * length)
+        lam[j] = -(rd2 - cen) - ra - 2.0 * wc * rr - wc * wc * phi
+    # A = G M^-1 G^T
+    for j in range(m):
+        i = int(p[p_cq + j])
+        for k in range(j + 1):
+            rr = r[j, 0] * r[k, 0] + r[j, 1] * r[k, 1] + r[j, 2] * r[k, 2]
+            v = rr / ml
+            if int(p[p_cq + k]) == i:
+                v += rr / p[p_mq + i]
+            if rigid:
+                v += s[j, 0] * s[k, 0] / ix + s[j, 1] * s[k, 1] / iy + s[j, 2] * s[k, 2] / iz
+            a_mat[j, k] = v
+            a_mat[k, j] = v
+    if not _solve_spd(a_mat, lam, m):
+        return False
+    for j in range(m):
+        i = int(p[p_cq + j])
+        norm = np.sqrt(r[j, 0] ** 2 + r[j, 1] ** 2 + r[j, 2] ** 2)
+        x[o_ten + j] = -lam[j] * norm
+        mi = p[p_mq + i]
+        for a in range(3):
+            acc[i, a] += r[j, a] * lam[j] / mi
+            acc[n, a] -= r[j, a] * lam[j] / ml
+        if rigid:
+            acc[n + 1, 0] -= s[j, 0] * lam[j] / ix
+            acc[n + 1, 1] -= s[j, 1] * lam[j] / iy
+            acc[n + 1, 2] -= s[j, 2] * lam[j] / iz
+    return True
+
+
+@nb.njit(inline="always", **_JIT)
+def integrate(x: np.ndarray, p: np.ndarray, n: int, m: int, acc: np.ndarray,
+              h: float) -> None:
+    """One semi-implicit Euler step of length h (s): velocities first, then positions."""
+    (_, o_qp, o_qv, o_lp, o_lv, o_lq, o_lw, _, _, _, _, _) = x_offsets(n, m)
+    for i in range(n):
+        for a in range(3):
+            x[o_qv + 3 * i + a] += h * acc[i, a]
+            x[o_qp + 3 * i + a] += h * x[o_qv + 3 * i + a]
+    for a in range(3):
+        x[o_lv + a] += h * acc[n, a]
+        x[o_lp + a] += h * x[o_lv + a]
+    if p[0] != 0.0:
+        for a in range(3):
+            x[o_lw + a] += h * acc[n + 1, a]
+        # q <- q (x) exp(h w / 2), w in the body frame (as MuJoCo integrates a free joint).
+        w0, w1, w2 = x[o_lw], x[o_lw + 1], x[o_lw + 2]
+        speed = np.sqrt(w0 * w0 + w1 * w1 + w2 * w2)
+        if speed > 0.0:
+            half = 0.5 * h * speed
+            sn = np.sin(half) / speed
+            dw, dx, dy, dz = np.cos(half), sn * w0, sn * w1, sn * w2
+            qw, qx, qy, qz = x[o_lq], x[o_lq + 1], x[o_lq + 2], x[o_lq + 3]
+            nw = qw * dw - qx * dx - qy * dy - qz * dz
+            nx = qw * dx + qx * dw + qy * dz - qz * dy
+            ny = qw * dy - qx * dz + qy * dw + qz * dx
+            nz = qw * dz + qx * dy - qy * dx + qz * dw
+            inv = 1.0 / np.sqrt(nw * nw + nx * nx + ny * ny + nz * nz)
+            x[o_lq], x[o_lq + 1], x[o_lq + 2], x[o_lq + 3] = (nw * inv, nx * inv, ny * inv,
+                                                              nz * inv)
+    x[0] += h
+
+
+def energy(x: np.ndarray, p: np.ndarray, n: int, m: int) -> float:
+    """Total mechanical energy (J) of a state: kinetic plus gravitational potential."""
+    o_qp, o_qv, o_lp, o_lv, _, o_lw = x_offsets(n, m)[1:7]
+    po = p_offsets(n, m)
+    g, mq = p[po[1]], p[po[5]: po[5] + n]
+    qv = x[o_qv: o_qv + 3 * n].reshape(n, 3)
+    qp = x[o_qp: o_qp + 3 * n].reshape(n, 3)
+    kinetic = 0.5 * float(mq @ np.sum(qv * qv, axis=1))
+    kinetic += 0.5 * p[po[3]] * float(x[o_lv: o_lv + 3] @ x[o_lv: o_lv + 3])
+    w = x[o_lw: o_lw + 3]
+    kinetic += 0.5 * float(np.sum(p[po[4]: po[4] + 3] * w * w))
+    potential = g * (float(mq @ qp[:, 2]) + p[po[3]] * x[o_lp + 2])
+    return kinetic + potential

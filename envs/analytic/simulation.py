@@ -1,0 +1,186 @@
+"""The analytic simulation object: a cable system's taut-cable model, no MuJoCo scene.
+
+:class:`AnalyticSimulation` has the accessors of
+:class:`~multilift.envs.sim.simulation.CableSimulation` that the env and its step kernel
+use (``reset``, ``physical_state``, external forces, the onboard loops' arrays), over one
+state vector (:mod:`multilift.envs.analytic.dynamics`) instead of an MjData. The step
+kernel steps it (:func:`multilift.envs.analytic.period.run_period`); a batch points every
+copy's vector at a row of one array.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from numpy.typing import NDArray
+
+from multilift.configs.schema import SystemConfig
+from multilift.envs.analytic.dynamics import p_offsets, x_offsets
+from multilift.envs.analytic.period import read_state, run_period
+from multilift.envs.sim import onboard, readout
+from multilift.envs.sim.simulation import StateLayout, onboard_params
+
+FloatArray = NDArray[np.float64]
+
+
+def constants(cfg: SystemConfig) -> FloatArray:
+    """The constants vector of a config (see :mod:`multilift.envs.analytic.dynamics`)."""
+    n, m = cfg.n_quadrotors, cfg.m_cables
+    (_, p_g, p_wc, p_ml, p_il, p_mq, p_len, p_anc, p_cq, p_r, p_lr, p_lt,
+     size) = p_offsets(n, m)
+    p = np.zeros(size)
+    p[0] = 1.0 if cfg.load_dof == 6 else 0.0
+    p[p_g], p[p_wc] = cfg.physics.gravity, 1.0 / cfg.physics.cable_timeconst
+    p[p_ml], p[p_il: p_il + 3] = cfg.load.mass, cfg.load.inertia
+    p[p_mq: p_mq + n] = cfg.quadrotor.mass
+    p[p_len: p_len + m] = [c.length for c in cfg.cables]
+    p[p_anc: p_anc + 3 * m] = np.ravel([c.anchor for c in cfg.cables])
+    p[p_cq: p_cq + m] = [c.quadrotor for c in cfg.cables]
+    p[p_r], p[p_lr] = cfg.quadrotor.radius, cfg.load.radius
+    p[p_lt] = getattr(cfg.load, "thickness", 0.0)
+    return p
+
+
+class AnalyticSimulation:
+    """Taut-cable simulation of n point-mass quadrotors, m cables and a load.
+
+    Args:
+        cfg: The system config (the same one that builds the MuJoCo scene).
+        quad_positions: Initial quadrotor positions (n, 3), m.
+        load_position: Initial load position (3,), m.
+        load_quat: Initial load orientation (4,), w x y z.
+        action_level: ``thrust_vector``, ``acceleration`` or ``velocity`` (quadrotors have
+            no rotors here).
+        control_rate_hz: Rate of control periods; must divide the physics rate.
+    """
+
+    fidelity = "analytic"
+
+    def __init__(self, cfg: SystemConfig, quad_positions: FloatArray, load_position: FloatArray,
+                 load_quat: FloatArray, action_level: str = "thrust_vector",
+                 control_rate_hz: float = 100.0) -> None:
+        if action_level not in onboard.LEVEL_CODE or action_level == "rotor":
+            raise ValueError(f"action_level={action_level!r} with fidelity='analytic' must be "
+                             "one of ('thrust_vector', 'acceleration', 'velocity')")
+        if not (np.isfinite(control_rate_hz) and control_rate_hz > 0):
+            raise ValueError(f"control_rate_hz={control_rate_hz} must be a positive rate (Hz) "
+                             f"dividing physics.rate_hz={cfg.physics.rate_hz}")
+        ratio = cfg.physics.rate_hz / control_rate_hz
+        if abs(ratio - round(ratio)) > 1e-9 or round(ratio) < 1:
+            raise ValueError(
+                f"control_rate_hz={control_rate_hz} must divide physics.rate_hz="
+                f"{cfg.physics.rate_hz} (allowed: {cfg.physics.rate_hz}/k for integer k >= 1)")
+        self.cfg = cfg
+        self.action_level = action_level
+        self.n_substeps = int(round(ratio))
+        self.n, self.m = n, m = cfg.n_quadrotors, cfg.m_cables
+        self._level_code = onboard.LEVEL_CODE[action_level]
+        self._params = onboard_params(cfg)
+        self._mixer_inv = np.zeros((4, 4))  # no rotors
+        self.constants = constants(cfg)
+        off = x_offsets(n, m)
+        #: The state vector (the batch's kernel points it at a row of its own array).
+        self.x = np.zeros(off[-1])
+        adr = np.stack([off[1] + 3 * np.arange(n), off[2] + 3 * np.arange(n),
+                        off[7] + 3 * np.arange(n)], axis=1).astype(np.int64)
+        zeros_n = np.zeros(n, dtype=np.int64)
+        self.layout = StateLayout(
+            n=n, m=m, rigid=False, adr=adr, quad_body=zeros_n, quad_origin=np.zeros((n, 3)),
+            load_adr=np.zeros(2, dtype=np.int64), tension_adr=np.zeros(m, dtype=np.int64),
+            meas_idx=np.zeros((n + 1, 13), dtype=np.int64),
+            crash_adr=np.zeros(n + n * (n - 1) // 2 + 1, dtype=np.int64))
+        self._observer = np.zeros((n, 9))
+        self._command = np.zeros((n, 3))
+        self.bias_force = np.zeros((n, 3))
+        self.saturated = np.zeros(n, dtype=np.bool_)
+        self._row = np.zeros(self.layout.row_size)
+        self._initial = (np.asarray(quad_positions, dtype=float).copy(),
+                         np.asarray(load_position, dtype=float).copy(),
+                         np.asarray(load_quat, dtype=float).copy())
+        self.reset()
+
+    @property
+    def timestep(self) -> float:
+        """Physics timestep (s)."""
+        return 1.0 / self.cfg.physics.rate_hz
+
+    @property
+    def dt(self) -> float:
+        """Control period (s)."""
+        return self.timestep * self.n_substeps
+
+    @property
+    def time(self) -> float:
+        """Simulated time (s)."""
+        return float(self.x[0])
+
+    @property
+    def last_command(self) -> FloatArray:
+        """The physical command held during the last period (n, 3)."""
+        return self._command.copy()
+
+    def reset(
+        self,
+        quad_positions: FloatArray | None = None,
+        load_position: FloatArray | None = None,
+        load_quat: FloatArray | None = None,
+        quad_quats: FloatArray | None = None,
+        quad_velocities: FloatArray | None = None,
+        load_velocity: FloatArray | None = None,
+        rotor_thrusts: FloatArray | None = None,
+        external_forces: FloatArray | None = None,
+    ) -> None:
+        """Reset to the built configuration, or to the given one, at rest unless told.
+
+        As :meth:`CableSimulation.reset`; ``quad_quats`` and ``rotor_thrusts`` do not apply
+        (point masses without rotors). ``external_forces`` (n, 3), N, starts the momentum
+        observers at that estimate and each quadrotor's applied thrust at
+        m g e_z - external_forces (it was hovering), else at m g e_z.
+        """
+        n, m, x = self.n, self.m, self.x
+        off = x_offsets(n, m)
+        qp, lp, lq = self._initial
+        x[:] = 0.0
+        x[off[1]: off[1] + 3 * n] = np.ravel(qp if quad_positions is None else quad_positions)
+        x[off[3]: off[3] + 3] = lp if load_position is None else load_position
+        x[off[5]: off[5] + 4] = lq if load_quat is None else load_quat
+        if quad_velocities is not None:
+            x[off[2]: off[2] + 3 * n] = np.ravel(quad_velocities)
+        if load_velocity is not None:
+            x[off[4]: off[4] + 3] = load_velocity
+        weight = np.array([0.0, 0.0, self.cfg.quadrotor.mass * self.cfg.physics.gravity])
+        pull = np.zeros((n, 3)) if external_forces is None else np.asarray(external_forces)
+        x[off[7]: off[7] + 3 * n] = np.ravel(weight - pull)
+        self.bias_force[:] = 0.0
+        self.saturated[:] = False
+        self._observer[:] = 0.0
+        self._observer[:, 0:3] = self.cfg.quadrotor.mass * x[off[2]: off[2] + 3 * n].reshape(n, 3)
+        k_obs = self.cfg.quadrotor.observer_gain
+        if external_forces is not None and k_obs > 0:  # as CableSimulation.reset
+            self._observer[:, 6:9] = external_forces
+            self._observer[:, 3:6] = -np.asarray(external_forces) / k_obs
+        self.forward()
+
+    def forward(self) -> None:
+        """Solve the tensions of the present state (as ``mj_forward`` fills the sensors)."""
+        run_period(self.x, self.constants, self.n, self.m, 0, self._level_code, self._command,
+                   self.bias_force, self._params, self._mixer_inv, self.layout.adr,
+                   self._observer, self.timestep, self.cfg.physics.gravity, self.saturated)
+
+    def set_external_forces(
+        self, quad_forces: FloatArray | None = None, load_force: FloatArray | None = None
+    ) -> None:
+        """Apply constant world-frame forces (N) at the quadrotors' and load's centres."""
+        off = x_offsets(self.n, self.m)
+        if quad_forces is not None:
+            self.x[off[9]: off[9] + 3 * self.n] = np.ravel(quad_forces)
+        if load_force is not None:
+            self.x[off[10]: off[10] + 3] = load_force
+
+    def physical_state(self) -> dict[str, FloatArray]:
+        """The true state, SI units, world frame (the keys of ``CableSimulation``'s).
+
+        ``quad_quat`` is the zero-yaw attitude of each thrust vector, ``quad_omega`` 0;
+        ``load_quat`` stays (1, 0, 0, 0) and ``load_omega`` 0 for a point-mass load.
+        """
+        read_state(self.x, self.n, self.m, self._row)
+        return readout.split_row(self._row, self.n, self.m)
