@@ -106,7 +106,7 @@ class CableTeamEnv(gym.Env):
         self.scenario = load_scenario(scenario, self.system)
         cfg = load_system_config(self.system, config)
         mass = payload_mass if payload_mass is not None else self.scenario.payload_mass
-        if mass is not None:
+        if mass is not None and mass != cfg.load.mass:
             try:
                 cfg = load_system_config(self.system, cfg, load={"mass": float(mass)})
             except ValueError as err:

@@ -61,8 +61,10 @@ class CableTeamVectorEnv(VectorEnv):
         self.metadata = {**self.metadata, "autoreset_mode": mode}
         env_kwargs.pop("render_mode", None)
         env_kwargs.setdefault("compute_capacity_margin", False)
-        self.envs = [env_cls(**env_kwargs) for _ in range(num_envs)]
-        first = self.envs[0]
+        first = env_cls(**env_kwargs)
+        # The copies take the first one's resolved config and scenario (no file read each).
+        copy_kwargs = {**env_kwargs, "config": first.config, "scenario": first.scenario}
+        self.envs = [first] + [env_cls(**copy_kwargs) for _ in range(num_envs - 1)]
         self.num_envs = num_envs
         self.single_action_space = first.action_space
         self.single_observation_space = first.observation_space

@@ -1,0 +1,23 @@
+# PPO from scratch on the analytic backend (fidelity=analytic: taut-cable model, point-mass
+# quadrotors), the task of acts_hover.yaml; evaluated on MuJoCo rigid_body for the transfer
+# table (`python benchmarks/transfer.py`). `multilift train
+# configs/train/acts_hover_analytic.yaml` reproduces training/policies/acts-hover-analytic-ppo.
+env_id: multilift/ACTS-v0
+env_kwargs: {scenario: acts/hover, action_level: velocity, fidelity: analytic}
+algorithm: PPO
+algorithm_kwargs:
+  n_steps: 512
+  batch_size: 2048
+  n_epochs: 10
+  learning_rate: 3.0e-4
+  gamma: 0.99
+  gae_lambda: 0.95
+  # Exploration of 0.03 in normalised units (6 cm/s), as acts_hover.yaml.
+  policy_kwargs: {log_std_init: -3.5, net_arch: [128, 128]}
+total_timesteps: 2000000
+n_envs: 16
+seed: 0
+checkpoint_every: 200000
+eval_every: 200000
+eval_seeds: [1000, 1001, 1002, 1003, 1004]
+out_dir: training/policies/acts-hover-analytic-ppo
