@@ -114,9 +114,9 @@ class CableTeamVectorEnv(VectorEnv):
                 time = time + first.sim.timestep
             ref = first.trajectory(time)
             kern.ref[:, 0], kern.ref[:, 1], kern.ref[:, 2] = ref.pos, ref.vel, ref.acc
-        if not kern.ideal:
-            for e, env in enumerate(envs):
-                env.draw_noise(kern.noise[e])
+        if not kern.ideal:  # not for copies that reset instead: a single env draws none
+            for e in np.flatnonzero(~self._done):
+                envs[e].draw_noise(kern.noise[e])
         if kern.run(kern.all_rows) == sk.STATUS_SINGULAR:
             bad = np.flatnonzero(kern.status == sk.STATUS_SINGULAR).tolist()
             raise ValueError(f"copies {bad}: the measured state has no coordinates (singular "

@@ -1,0 +1,249 @@
+"""The analytic backend (``fidelity="analytic"``): statics, energy, MuJoCo agreement, slack,
+batch equals single, and the API a user meets."""
+
+import copy
+import pickle
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.utils.env_checker import check_env
+
+import multilift  # noqa: F401  (registers the ids)
+from multilift.configs.schema import load_system_config
+from multilift.envs.analytic.dynamics import energy, x_offsets
+from multilift.envs.analytic.period import run_period
+from multilift.envs.analytic.simulation import AnalyticSimulation
+from multilift.envs.models.rotations import quats_to_rots
+
+IDS = {"acts": "multilift/ACTS-v0", "flycrane": "multilift/FlyCrane-v0"}
+LEVELS = {"acts": "thrust_vector", "flycrane": "velocity"}
+STILL = {"kind": "hover", "duration_s": 30.0}
+
+
+def _make(system, fidelity="analytic", **kwargs):
+    kwargs.setdefault("action_level", LEVELS[system])
+    return gym.make(IDS[system], fidelity=fidelity, **kwargs)
+
+
+@pytest.mark.parametrize("system", ["acts", "flycrane"])
+def test_tensions_at_trim_are_the_static_tensions(system):
+    """At rest under the trim thrusts, the constraint solve gives the model's statics."""
+    env = _make(system)
+    _, info = env.reset(seed=4)  # a perturbed start, held by its own static thrusts
+    u = env.unwrapped
+    st = u.physical_state()
+    rot = quats_to_rots(st["load_quat"])
+    dirs = u.truth.cable_directions(st["quad_pos"], st["load_pos"], rot)
+    static = u.truth.static_tensions(dirs, rot)
+    np.testing.assert_allclose(info["cable_tension"], static, rtol=1e-9, atol=1e-9)
+    assert np.all(static > 0)
+
+
+@pytest.mark.parametrize("system", ["acts", "flycrane"])
+def test_trim_action_holds_the_home_configuration(system):
+    """With no start perturbation the zero (trim) action keeps everything still for 1 s."""
+    noise = [0.0] * 9  # ACTS X and Fly-Crane q both have 9 coordinates
+    env = _make(system, scenario={"base": "hover", "task": {**STILL, "initial_noise": noise}})
+    _, info0 = env.reset(seed=0)
+    start = env.unwrapped.physical_state()
+    for _ in range(100):
+        _, _, terminated, _, info = env.step(np.zeros(env.action_space.shape, np.float32))
+        assert not terminated
+    end = env.unwrapped.physical_state()
+    for key in ("quad_pos", "load_pos"):
+        np.testing.assert_allclose(end[key], start[key], atol=1e-9)
+    np.testing.assert_allclose(info["cable_tension"], info0["cable_tension"], rtol=1e-6)
+
+
+def _spinning(system):
+    """The home configuration in free fall, spinning rigidly about the vertical at 3 rad/s."""
+    cfg = load_system_config(system)
+    env = _make(system)
+    u = env.unwrapped
+    quad_pos, load_pos, load_quat = u._positions_from_coordinates(u.home, cfg)
+    sim = AnalyticSimulation(cfg, quad_pos, load_pos, load_quat)
+    w = np.array([0.0, 0.0, 3.0])
+    centre = load_pos  # the team is symmetric about the vertical through the load
+    sim.reset(quad_pos, load_pos, load_quat,
+              quad_velocities=np.cross(w, quad_pos - centre), load_velocity=np.zeros(3))
+    o_lw = x_offsets(sim.n, sim.m)[6]
+    if cfg.load_dof == 6:
+        sim.x[o_lw: o_lw + 3] = quats_to_rots(load_quat).T @ w
+    return sim
+
+
+@pytest.mark.parametrize("system", ["acts", "flycrane"])
+def test_energy_is_conserved_without_thrust_work(system):
+    """Zero thrust, gravity on: the constraint forces do no work, so E stays constant.
+
+    Up to one closed form: in uniform gravity semi-implicit Euler (v += h a, then x += h v)
+    loses exactly M g^2 h t / 2 (M the total mass: internal forces cancel, so the centre of
+    mass falls as one point integrated that way; its shadow energy E - h M g v_z / 2 is the
+    conserved one). What is left, the energy of the spinning team held by its cables, is
+    conserved, with a bounded, oscillating error (symplectic; Baumgarte's correction takes
+    a little): stated drift below 5e-3 of the kinetic energy over 2 s of free fall
+    (measured: ACTS 3.4e-4, Fly-Crane 2.1e-3).
+    """
+    sim = _spinning(system)
+    n, m = sim.n, sim.m
+    e0 = energy(sim.x, sim.constants, n, m)
+    no_gravity = sim.constants.copy()
+    no_gravity[1] = 0.0
+    kinetic = energy(sim.x, no_gravity, n, m)
+    zeros = np.zeros((n, 3))
+    total_mass = n * sim.cfg.quadrotor.mass + sim.cfg.load.mass
+    g, h = sim.cfg.physics.gravity, sim.timestep
+    drift = []
+    for k in range(1, 21):  # 20 periods of 60 steps: 2 s
+        ok, least = run_period(sim.x, sim.constants, n, m, 60, 0, zeros, zeros, sim._params,
+                               sim._mixer_inv, sim.layout.adr, sim._observer, sim.timestep,
+                               sim.cfg.physics.gravity, sim.saturated)
+        assert ok and least > 0  # the spin keeps every cable taut
+        free_fall_loss = total_mass * g * g * h * (60 * k * h) / 2.0
+        drift.append(energy(sim.x, sim.constants, n, m) - e0 + free_fall_loss)
+    o_lp = x_offsets(n, m)[3]
+    assert sim.x[o_lp + 2] < 1.0 - 0.45 * 9.81 * 2.0**2  # it fell freely for 2 s
+    assert kinetic > 1.0  # J: the spin
+    print(f"energy drift / kinetic energy: {np.max(np.abs(drift)) / kinetic:.2e}")
+    assert np.max(np.abs(drift)) < 5e-3 * kinetic
+
+
+def _replay(system, steps=100, seed=3):
+    """Both backends from the same seed (same start) under the same smooth actions."""
+    envs = {f: _make(system, f, scenario={"base": "hover", "task": STILL})
+            for f in ("ideal_thrust", "analytic")}
+    for env in envs.values():
+        env.reset(seed=seed)
+    size = envs["analytic"].action_space.shape[0]
+    phase = np.arange(size)
+    gap = {"pos": 0.0, "tension": 0.0}
+    for k in range(steps):
+        t = 0.01 * k
+        action = (0.05 * np.sin(2 * np.pi * 0.7 * t + phase)).astype(np.float32)
+        out = {f: env.step(action) for f, env in envs.items()}
+        assert not any(o[2] or o[3] for o in out.values()), k
+        a, b = (envs[f].unwrapped.physical_state() for f in ("analytic", "ideal_thrust"))
+        gap["pos"] = max(gap["pos"], np.abs(a["load_pos"] - b["load_pos"]).max(),
+                         np.abs(a["quad_pos"] - b["quad_pos"]).max())
+        gap["tension"] = max(gap["tension"],
+                             np.abs(a["cable_tension"] - b["cable_tension"]).max())
+    return gap
+
+
+@pytest.mark.parametrize("system", ["acts", "flycrane"])
+def test_sim_to_sim_against_mujoco_ideal_thrust(system):
+    """1 s of flight: every body within 1 mm of MuJoCo's ``ideal_thrust`` (measured 0.02-0.1 mm).
+
+    The two differ only in the cable: MuJoCo's is a soft constraint (solref time constant
+    5 ms, solimp 0.99-0.999) that stretches by a fraction of a millimetre under load, the
+    analytic one is exact up to Baumgarte's correction at the same rate; 1 mm is the
+    issue's aim and 10 times what the soft cable's stretch accounts for.
+    """
+    gap = _replay(system)
+    assert gap["pos"] < 1e-3
+    assert gap["tension"] < 0.05  # N, of tensions of 0.3-3 N
+
+
+def test_unloading_a_cable_ends_the_episode_as_slack():
+    """Quadrotor 0 cuts its thrust: it falls faster than the load and its cable goes slack."""
+    env = _make("acts", scenario={"base": "hover", "task": STILL})
+    env.reset(seed=0)
+    action = np.zeros(9, np.float32)
+    action[0:3] = [0.0, 0.0, -1.0]  # thrust z at its minimum (0 N)
+    _, reward, terminated, truncated, info = env.step(action)
+    assert terminated and not truncated
+    assert info["termination"] == "slack"
+    assert reward == 0.0
+    mujoco_env = _make("acts", "ideal_thrust", scenario={"base": "hover", "task": STILL})
+    mujoco_env.reset(seed=0)
+    info = mujoco_env.step(action)[4]
+    assert info["cable_tension"][0] < 1e-6  # MuJoCo's cable went slack too
+
+
+def test_trim_does_not_end_as_slack():
+    env = _make("acts")
+    env.reset(seed=0)
+    info = env.step(np.zeros(9, np.float32))[4]
+    assert info["termination"] is None
+
+
+@pytest.mark.parametrize(("system", "fidelity"), [("acts", "analytic"),
+                                                 ("flycrane", "analytic"),
+                                                 ("acts", "ideal_thrust")])
+def test_batch_equals_single_bit_for_bit(system, fidelity):
+    """make_vec copies with seeds s + i equal single envs, through an autoreset.
+
+    With measurement noise: a copy that resets at a step draws no noise for it, as a
+    single env would not (the MuJoCo batch too).
+    """
+    kwargs = {"scenario": {"base": "hover", "task": {"kind": "hover", "duration_s": 0.2},
+                           "measurement": {"position_noise_m": 0.002,
+                                           "velocity_noise_m_s": 0.01}},
+              "action_level": LEVELS[system]}
+    num = 3
+    venv = gym.make_vec(IDS[system], num_envs=num, vectorization_mode="vector_entry_point",
+                        fidelity=fidelity, **kwargs)
+    singles = [_make(system, fidelity, **kwargs) for _ in range(num)]
+    obs_v, _ = venv.reset(seed=11)
+    obs_s = [env.reset(seed=11 + i)[0] for i, env in enumerate(singles)]
+    np.testing.assert_array_equal(obs_v, np.stack(obs_s))
+    rng = np.random.default_rng(0)
+    done = np.zeros(num, dtype=bool)
+    resets = 0
+    for _ in range(30):  # 0.3 s: every copy ends at 0.2 s and is reset the next step
+        actions = (0.03 * rng.standard_normal((num,) + singles[0].action_space.shape)).astype(
+            np.float32)
+        obs_v, rew_v, term_v, trunc_v, _ = venv.step(actions)
+        for e, env in enumerate(singles):
+            if done[e]:
+                obs, rew, term, trunc = env.reset()[0], 0.0, False, False
+                resets += 1
+            else:
+                obs, rew, term, trunc, _ = env.step(actions[e])
+            np.testing.assert_array_equal(obs_v[e], obs)
+            assert rew_v[e] == rew and term_v[e] == term and trunc_v[e] == trunc
+            done[e] = term or trunc
+    assert resets >= num  # every copy went through an autoreset
+
+
+def test_spaces_are_those_of_rigid_body():
+    """A policy moves between backends unchanged: same observation and action spaces."""
+    for system in ("acts", "flycrane"):
+        a, r = _make(system), _make(system, "rigid_body")
+        assert a.observation_space == r.observation_space
+        assert a.action_space == r.action_space
+
+
+def test_gymnasium_check_env_and_copies():
+    env = _make("acts")
+    check_env(env.unwrapped, skip_render_check=True)
+    env.reset(seed=1)
+    twin = copy.deepcopy(env.unwrapped)
+    again = pickle.loads(pickle.dumps(env.unwrapped))
+    action = np.full(9, 0.01, np.float32)
+    outs = [e.step(action)[0] for e in (env.unwrapped, twin, again)]
+    np.testing.assert_array_equal(outs[0], outs[1])
+    np.testing.assert_array_equal(outs[0], outs[2])
+
+
+@pytest.mark.parametrize(("kwargs", "match"), [
+    ({"fidelity": "analytc"}, "fidelity"),
+    ({"render_mode": "rgb_array"}, "render_mode"),
+    ({"action_level": "rotor"}, "rotor"),
+    ({"scenario": "acts/trig-50hz-noise"}, "rate_hz"),
+    ({"scenario": {"base": "hover", "randomization": {"payload_mass_scale": [0.9, 1.1]}}},
+     "randomization"),
+])
+def test_what_the_analytic_backend_refuses(kwargs, match):
+    kwargs = {"fidelity": "analytic", **kwargs}
+    with pytest.raises(ValueError, match=match):
+        gym.make("multilift/ACTS-v0", **kwargs)
+
+
+def test_no_mujoco_model_or_render():
+    env = _make("acts").unwrapped
+    with pytest.raises(AttributeError, match="analytic"):
+        _ = env.model
+    with pytest.raises(RuntimeError, match="analytic"):
+        env.render()
