@@ -32,12 +32,14 @@ step, so RK4 would buy accuracy the inputs do not have at 4 times the cost.
 State vector of one copy (SI units, world frame unless said), see :func:`x_offsets`::
 
     time | quad_pos 3n | quad_vel 3n | load_pos 3 | load_vel 3 | load_quat 4 (w x y z) |
-    load_omega 3 (body) | thrust 3n (applied) | tension m | quad_force 3n | load_force 3
+    load_omega 3 (body) | thrust 3n (applied) | tension m | quad_force 3n | load_force 3 |
+    attitude 6n (per quadrotor: thrust axis, its rate; with the attitude lag)
 
 Constants (:func:`p_offsets`, one vector shared by the copies)::
 
     rigid | gravity | w_c | load_mass | load_inertia 3 | quad_mass n | length m |
-    anchor 3m (load frame) | cable_quad m | quad_radius | load_radius | load_thickness
+    anchor 3m (load frame) | cable_quad m | quad_radius | load_radius | load_thickness |
+    attitude_lag (0 or 1)
 """
 
 from __future__ import annotations
@@ -52,11 +54,11 @@ N_SCRATCH = 4
 
 @nb.njit(inline="always", **_JIT)
 def x_offsets(n: int, m: int) -> tuple[int, int, int, int, int, int, int, int, int, int,
-                                        int, int]:
+                                        int, int, int]:
     """Start of each block of the state vector, then its size.
 
     Order: time, quad_pos, quad_vel, load_pos, load_vel, load_quat, load_omega, thrust,
-    tension, quad_force, load_force, size.
+    tension, quad_force, load_force, attitude, size.
     """
     qp = 1
     qv = qp + 3 * n
@@ -65,16 +67,16 @@ def x_offsets(n: int, m: int) -> tuple[int, int, int, int, int, int, int, int, i
     tension = thrust + 3 * n
     qf = tension + m
     lf = qf + 3 * n
-    return 0, qp, qv, lp, lp + 3, lp + 6, lp + 10, thrust, tension, qf, lf, lf + 3
+    return 0, qp, qv, lp, lp + 3, lp + 6, lp + 10, thrust, tension, qf, lf, lf + 3, lf + 3 + 6 * n
 
 
 @nb.njit(inline="always", **_JIT)
 def p_offsets(n: int, m: int) -> tuple[int, int, int, int, int, int, int, int, int, int,
-                                        int, int, int]:
+                                        int, int, int, int]:
     """Start of each block of the constants vector, then its size.
 
     Order: rigid, gravity, w_c, load_mass, load_inertia, quad_mass, length, anchor,
-    cable_quad, quad_radius, load_radius, load_thickness, size.
+    cable_quad, quad_radius, load_radius, load_thickness, attitude_lag, size.
     """
     inertia = 4
     quad_mass = inertia + 3
@@ -83,7 +85,7 @@ def p_offsets(n: int, m: int) -> tuple[int, int, int, int, int, int, int, int, i
     cable_quad = anchor + 3 * m
     radius = cable_quad + m
     return (0, 1, 2, 3, inertia, quad_mass, length, anchor, cable_quad, radius, radius + 1,
-            radius + 2, radius + 3)
+            radius + 2, radius + 3, radius + 4)
 
 
 @nb.njit(inline="always", **_JIT)
@@ -149,8 +151,8 @@ def accelerations(x: np.ndarray, p: np.ndarray, n: int, m: int, acc: np.ndarray,
     Returns:
         False where G M^-1 G^T is singular (cables concurrent or coplanar), else True.
     """
-    (_, o_qp, o_qv, o_lp, o_lv, o_lq, o_lw, o_thr, o_ten, o_qf, o_lf, _) = x_offsets(n, m)
-    (_, p_g, p_wc, p_ml, p_il, p_mq, p_len, p_anc, p_cq, _, _, _, _) = p_offsets(n, m)
+    (_, o_qp, o_qv, o_lp, o_lv, o_lq, o_lw, o_thr, o_ten, o_qf, o_lf, _, _) = x_offsets(n, m)
+    (_, p_g, p_wc, p_ml, p_il, p_mq, p_len, p_anc, p_cq, _, _, _, _, _) = p_offsets(n, m)
     rigid = p[0] != 0.0
     g, wc, ml = p[p_g], p[p_wc], p[p_ml]
     r, rd, bw, s = scratch[0], scratch[1], scratch[2], scratch[3]
@@ -250,7 +252,7 @@ def accelerations(x: np.ndarray, p: np.ndarray, n: int, m: int, acc: np.ndarray,
 def integrate(x: np.ndarray, p: np.ndarray, n: int, m: int, acc: np.ndarray,
               h: float) -> None:
     """One semi-implicit Euler step of length h (s): velocities first, then positions."""
-    (_, o_qp, o_qv, o_lp, o_lv, o_lq, o_lw, _, _, _, _, _) = x_offsets(n, m)
+    (_, o_qp, o_qv, o_lp, o_lv, o_lq, o_lw, _, _, _, _, _, _) = x_offsets(n, m)
     for i in range(n):
         for a in range(3):
             x[o_qv + 3 * i + a] += h * acc[i, a]

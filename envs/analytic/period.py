@@ -43,7 +43,7 @@ def run_period(x: np.ndarray, p: np.ndarray, n: int, m: int, n_substeps: int, le
         bias: Low-level disturbance force (n, 3), N.
         params: Per-quadrotor onboard parameters (n, N_PARAMS).
         mixer_inv: Unused here (no rotors); passed to the shared onboard step.
-        adr: Per-quadrotor offsets into x (n, 3): position, velocity, thrust.
+        adr: Per-quadrotor offsets into x (n, 3): attitude, velocity, thrust.
         observer: Momentum-observer state (n, 9).
         h: Physics timestep, s.
         gravity: Gravity magnitude, m/s^2.
@@ -58,12 +58,13 @@ def run_period(x: np.ndarray, p: np.ndarray, n: int, m: int, n_substeps: int, le
     a_mat, lam, rot = np.empty((m, m)), np.empty(m), np.empty((3, 3))
     fd = np.empty(3)
     o_ten = x_offsets(n, m)[8]
+    lag = p[p_offsets(n, m)[12]] != 0.0
     ok, least = True, np.inf
     for step in range(max(n_substeps, 1)):
         if n_substeps > 0:
             for i in range(n):
                 onboard.onboard_step(i, level, False, command, bias, params, mixer_inv, adr,
-                                     x, x, x, observer, h, gravity, saturated, fd, rot)
+                                     x, x, x, observer, h, gravity, saturated, fd, rot, lag)
         ok = accelerations(x, p, n, m, acc, scratch, a_mat, lam, rot) and ok
         for j in range(m):
             least = min(least, x[o_ten + j])
@@ -114,7 +115,7 @@ def read_state(x: np.ndarray, n: int, m: int, row: np.ndarray) -> None:
 
     Quadrotor attitudes are the zero-yaw attitudes of their thrust vectors, body rates 0.
     """
-    (_, o_qp, o_qv, o_lp, _, _, _, o_thr, o_ten, _, _, _) = x_offsets(n, m)
+    (_, o_qp, o_qv, o_lp, _, _, _, o_thr, o_ten, _, _, _, _) = x_offsets(n, m)
     (_, r_qp, r_qv, r_qq, r_qw, r_lp, _, _, _, r_ten, r_thr, _) = readout.row_offsets(n, m)
     row[0] = x[0]
     for c in range(3 * n):
@@ -139,7 +140,7 @@ def contact_flags(x: np.ndarray, p: np.ndarray, n: int, m: int) -> tuple[bool, b
     ``quadrotor.radius``; the load a sphere of ``load.radius`` (point mass) or a box of
     half-sizes (radius, radius, thickness) (rigid body); the floor is z = 0.
     """
-    (_, o_qp, _, o_lp, _, o_lq, _, _, _, _, _, _) = x_offsets(n, m)
+    (_, o_qp, _, o_lp, _, o_lq, _, _, _, _, _, _, _) = x_offsets(n, m)
     po = p_offsets(n, m)
     radius, load_radius, thickness = p[po[9]], p[po[10]], p[po[11]]
     quad_ground, quad_quad = False, False

@@ -22,10 +22,10 @@ from multilift.envs.sim.simulation import StateLayout, onboard_params
 FloatArray = NDArray[np.float64]
 
 
-def constants(cfg: SystemConfig) -> FloatArray:
+def constants(cfg: SystemConfig, attitude_lag: bool = False) -> FloatArray:
     """The constants vector of a config (see :mod:`multilift.envs.analytic.dynamics`)."""
     n, m = cfg.n_quadrotors, cfg.m_cables
-    (_, p_g, p_wc, p_ml, p_il, p_mq, p_len, p_anc, p_cq, p_r, p_lr, p_lt,
+    (_, p_g, p_wc, p_ml, p_il, p_mq, p_len, p_anc, p_cq, p_r, p_lr, p_lt, p_lag,
      size) = p_offsets(n, m)
     p = np.zeros(size)
     p[0] = 1.0 if cfg.load_dof == 6 else 0.0
@@ -37,6 +37,7 @@ def constants(cfg: SystemConfig) -> FloatArray:
     p[p_cq: p_cq + m] = [c.quadrotor for c in cfg.cables]
     p[p_r], p[p_lr] = cfg.quadrotor.radius, cfg.load.radius
     p[p_lt] = getattr(cfg.load, "thickness", 0.0)
+    p[p_lag] = 1.0 if attitude_lag else 0.0
     return p
 
 
@@ -51,13 +52,16 @@ class AnalyticSimulation:
         action_level: ``thrust_vector``, ``acceleration`` or ``velocity`` (quadrotors have
             no rotors here).
         control_rate_hz: Rate of control periods; must divide the physics rate.
+        attitude_lag: The thrust axis follows the commanded one as the onboard attitude
+            loop would (:func:`~multilift.envs.sim.onboard.thrust_axis_lag`); False: the
+            thrust vector acts at once, as ``ideal_thrust`` has it.
     """
 
     fidelity = "analytic"
 
     def __init__(self, cfg: SystemConfig, quad_positions: FloatArray, load_position: FloatArray,
                  load_quat: FloatArray, action_level: str = "thrust_vector",
-                 control_rate_hz: float = 100.0) -> None:
+                 control_rate_hz: float = 100.0, attitude_lag: bool = False) -> None:
         if action_level not in onboard.LEVEL_CODE or action_level == "rotor":
             raise ValueError(f"action_level={action_level!r} with fidelity='analytic' must be "
                              "one of ('thrust_vector', 'acceleration', 'velocity')")
@@ -76,11 +80,12 @@ class AnalyticSimulation:
         self._level_code = onboard.LEVEL_CODE[action_level]
         self._params = onboard_params(cfg)
         self._mixer_inv = np.zeros((4, 4))  # no rotors
-        self.constants = constants(cfg)
+        self.attitude_lag = bool(attitude_lag)
+        self.constants = constants(cfg, self.attitude_lag)
         off = x_offsets(n, m)
         #: The state vector (the batch's kernel points it at a row of its own array).
         self.x = np.zeros(off[-1])
-        adr = np.stack([off[1] + 3 * np.arange(n), off[2] + 3 * np.arange(n),
+        adr = np.stack([off[11] + 6 * np.arange(n), off[2] + 3 * np.arange(n),
                         off[7] + 3 * np.arange(n)], axis=1).astype(np.int64)
         zeros_n = np.zeros(n, dtype=np.int64)
         self.layout = StateLayout(
@@ -149,7 +154,10 @@ class AnalyticSimulation:
             x[off[4]: off[4] + 3] = load_velocity
         weight = np.array([0.0, 0.0, self.cfg.quadrotor.mass * self.cfg.physics.gravity])
         pull = np.zeros((n, 3)) if external_forces is None else np.asarray(external_forces)
-        x[off[7]: off[7] + 3 * n] = np.ravel(weight - pull)
+        thrust = weight - pull
+        x[off[7]: off[7] + 3 * n] = np.ravel(thrust)
+        attitude = x[off[11]: off[11] + 6 * n].reshape(n, 6)  # axis along the thrust, at rest
+        attitude[:, :3] = thrust / np.linalg.norm(thrust, axis=1, keepdims=True)
         self.bias_force[:] = 0.0
         self.saturated[:] = False
         self._observer[:] = 0.0

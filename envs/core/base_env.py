@@ -93,6 +93,7 @@ class CableTeamEnv(gym.Env):
         integral_time_constant_s: float | None = None,
         compute_capacity_margin: bool = False,
         observe_capacity_margin: bool = False,
+        attitude_lag: bool = False,
         render_mode: str | None = None,
         render_size: tuple[int, int] = (480, 640),
     ) -> None:
@@ -129,6 +130,10 @@ class CableTeamEnv(gym.Env):
         self.observe_capacity_margin = check_bool("observe_capacity_margin",
                                                   observe_capacity_margin)
         self._check_margin_options()
+        self.attitude_lag = check_bool("attitude_lag", attitude_lag)
+        if self.attitude_lag and fidelity != "analytic":
+            raise ValueError("attitude_lag=True is for fidelity='analytic' (rigid_body "
+                             "quadrotors have their attitude loop, ideal_thrust none)")
         self.max_tracking_error = self.scenario.task.max_position_error_m
         self.home = self._home_coordinates(cfg)
         self.trajectory = make_trajectory(self.scenario.task, self.home, self.angle_mask)
@@ -138,7 +143,7 @@ class CableTeamEnv(gym.Env):
             self._check_analytic(render_mode)
             self.sim: CableSimulation | AnalyticSimulation = AnalyticSimulation(
                 cfg, quad_pos, load_pos, load_quat, action_level=self.action_level,
-                control_rate_hz=rate)
+                control_rate_hz=rate, attitude_lag=self.attitude_lag)
         else:
             self.sim = CableSimulation(
                 cfg, quad_pos, load_pos, load_quat, fidelity=fidelity,

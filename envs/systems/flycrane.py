@@ -118,6 +118,9 @@ class FlyCraneEnv(CableTeamEnv):
         """See the class docstring; ``compute_hinf`` adds the eq. (11) terms to ``info``."""
         if not isinstance(compute_hinf, (bool, np.bool_)):
             raise TypeError(f"compute_hinf={compute_hinf!r} must be a bool")
+        if compute_hinf and kwargs.get("fidelity") == "analytic":
+            raise ValueError("compute_hinf=True reads MuJoCo's accelerations (qacc): use "
+                             "fidelity='rigid_body' or 'ideal_thrust'")
         self.compute_hinf = bool(compute_hinf)
         super().__init__(**kwargs)
 

@@ -1,0 +1,81 @@
+"""Transfer: a policy trained on the analytic backend, flown on every backend.
+
+    python benchmarks/transfer.py [RUN_DIR] [--seeds 100 101 ...]
+
+Reads the run (default ``training/policies/acts-hover-analytic-ppo``, trained by
+``multilift train configs/train/acts_hover_analytic.yaml``: PPO on ``fidelity="analytic"``)
+and flies it, unchanged, on the held-out seeds of its scenario through the benchmark's
+episode loop (:func:`multilift.evaluation.runner.fly_episode`) on ``analytic`` (what it
+learned in) and MuJoCo ``rigid_body`` (rotors and the onboard attitude loop), beside the
+backstepping baseline on ``rigid_body``. (Not on ``ideal_thrust``: its observation has no
+thrust axes, so the policy's input does not fit it; analytic quadrotors report the attitude
+of their thrust vector, as rigid bodies do.) Prints the learning curve and the table (markdown) with the
+ratio of each RMS error to the analytic one (the issue's bound: rigid_body at most 1.5x).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from multilift.evaluation.policies import load_policy_run
+from multilift.evaluation.runner import fly_episode, run_episode
+from multilift.training.sb3 import read_learning_curve
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from _machine import describe  # noqa: E402
+
+ROOT = Path(__file__).resolve().parents[1]
+DEFAULT_RUN = ROOT / "training" / "policies" / "acts-hover-analytic-ppo"
+FIDELITIES = ("analytic", "rigid_body")
+
+
+def _stats(metrics: list[dict]) -> tuple[float, float, float, int]:
+    rms = np.array([m["rms_position_error_m"] for m in metrics]) * 1000
+    return float(rms.mean()), float(rms.std()), float(rms.max()), sum(
+        bool(m["crashed"]) for m in metrics)
+
+
+def main(argv: list[str]) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("run", nargs="?", default=str(DEFAULT_RUN))
+    parser.add_argument("--seeds", type=int, nargs="+", default=list(range(100, 110)))
+    args = parser.parse_args(argv)
+    run_dir = Path(args.run)
+    record = json.loads((run_dir / "run.json").read_text())
+    run = load_policy_run(run_dir)
+    print(f"# {run_dir.name}: {record['trained_timesteps']:,} steps on "
+          f"{run.env_kwargs.get('fidelity')}, {record['wall_time_s'] / 60:.1f} min; "
+          f"{describe()}\n")
+    print("| steps | wall (min) | RMS load error (mm) | worst seed (mm) |\n|--:|--:|--:|--:|")
+    for r in read_learning_curve(run_dir):
+        print(f"| {r['timesteps']:,.0f} | {r['wall_time_s'] / 60:.1f} | "
+              f"{r['rms_position_error_m'] * 1000:.1f} | "
+              f"{r['max_rms_position_error_m'] * 1000:.1f} |")
+    start = time.perf_counter()
+    rows = {}
+    for fidelity in FIDELITIES:
+        rows[f"{run.name} on {fidelity}"] = [
+            fly_episode(run.make_env(None, fidelity=fidelity), run.policy, s).metrics()
+            for s in args.seeds]
+    rows["backstepping on rigid_body"] = [
+        run_episode(run.system, "backstepping", run.scenario, s).metrics for s in args.seeds]
+    print(f"\nheld-out seeds {args.seeds[0]}..{args.seeds[-1]}, scenario {run.scenario} "
+          f"({time.perf_counter() - start:.0f} s)\n")
+    print("| controller, backend | RMS load error, mean ± std over seeds (mm) | worst seed "
+          "(mm) | / analytic | crashes |\n|---|---|--:|--:|--:|")
+    reference = _stats(rows[f"{run.name} on analytic"])[0]
+    for name, metrics in rows.items():
+        mean, std, worst, crashes = _stats(metrics)
+        print(f"| {name} | {mean:.2f} ± {std:.2g} | {worst:.2f} | {mean / reference:.2f} | "
+              f"{crashes}/{len(metrics)} |")
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])
