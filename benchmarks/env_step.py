@@ -32,10 +32,18 @@ against ``mujoco.batch.Batch(model, N, nthread, persistent=True).step(nstep=6)``
 threads, same thread count), the batch taking every copy's ``qpos``, ``qvel``, ``ctrl``,
 ``qacc_warmstart`` and ``time`` before each chunk (untimed), copy-steps/s = N x calls/s.
 
+A third table (``--backend-sizes``) puts the backends' batches side by side:
+``make_vec(..., fidelity=F)`` for the analytic taut-cable backend and the MuJoCo
+fidelities at each N, interleaved repeat by repeat, in env (copy) steps/s, drone-steps/s
+and simulated seconds per wall second (copy-steps/s x the 10 ms control period). MuJoCo
+batches are timed up to ``--mujoco-max-n`` copies (each copy is an MjModel and an MjData
+with a 1 MiB arena: 8,192 of them hold about 9 GB).
+
 Usage::
 
     python benchmarks/env_step.py [--systems acts flycrane] [--steps 2000] [--repeats 5]
         [--chunk 50] [--margin off on] [--batch-sizes 8 64]
+        [--backend-sizes 64 1024 8192 16384] [--mujoco-max-n 1024]
 """
 
 from __future__ import annotations
@@ -255,12 +263,52 @@ def bench_batch(system: str, fidelity: str, nbatch: int, steps: int, repeats: in
             "us": 1e6 / env_rate}
 
 
+def bench_backends(system: str, sizes: list[int], fidelities: list[str], mujoco_max_n: int,
+                   repeats: int, copy_steps: int) -> dict[tuple[str, int], dict[str, float]]:
+    """Batches of each fidelity at each N, hovering, interleaved repeat by repeat.
+
+    Each timing runs ``copy_steps / N`` (at least 20) vector steps after a warm-up.
+    """
+    env_id, level = SYSTEMS[system]
+    venvs = {}
+    for n in sizes:
+        for fidelity in fidelities:
+            if fidelity != "analytic" and n > mujoco_max_n:
+                continue
+            venv = gym.make_vec(env_id, num_envs=n, vectorization_mode="vector_entry_point",
+                                fidelity=fidelity, action_level=level,
+                                control_rate_hz=CONTROL_RATE_HZ, scenario=LONG_HOVER)
+            first = venv.unwrapped.envs[0]
+            actions = np.tile(hover_action(first), (n, 1))
+            venv.reset(seed=0)
+            for _ in range(10):
+                venv.step(actions)
+            venvs[(fidelity, n)] = (venv, actions, first)
+    rates: dict[tuple[str, int], list[float]] = {key: [] for key in venvs}
+    for _ in range(repeats):
+        for (fidelity, n), (venv, actions, _) in venvs.items():
+            steps = max(copy_steps // n, 20)
+            t0 = time.perf_counter()
+            for _ in range(steps):
+                _, _, terminated, truncated, _ = venv.step(actions)
+            rates[(fidelity, n)].append(n * steps / (time.perf_counter() - t0))
+            if np.any(terminated) or np.any(truncated):
+                raise RuntimeError(f"a copy's episode ended during the benchmark ({system})")
+    out = {}
+    for key, (venv, _, first) in venvs.items():
+        rate = statistics.median(rates[key])
+        out[key] = {"env": rate, "drones": rate * first.truth.n, "sim": rate * first.dt}
+        venv.close()
+    return out
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n", 1)[0])
     parser.add_argument("--systems", nargs="+", choices=sorted(SYSTEMS),
                         default=["acts", "flycrane"])
-    parser.add_argument("--fidelities", nargs="+", choices=["rigid_body", "ideal_thrust"],
-                        default=["rigid_body", "ideal_thrust"])
+    parser.add_argument("--fidelities", nargs="*", choices=["rigid_body", "ideal_thrust"],
+                        default=["rigid_body", "ideal_thrust"],
+                        help="MuJoCo fidelities of the env/raw tables")
     parser.add_argument("--margin", nargs="+", choices=["off", "on"], default=["off", "on"],
                         help="compute_capacity_margin settings to time")
     parser.add_argument("--steps", type=int, default=2000, help="env steps per repeat")
@@ -272,6 +320,14 @@ def main() -> None:
                         help="batch sizes of the second table (none: skip it)")
     parser.add_argument("--batch-steps", type=int, default=400,
                         help="vector-env steps per repeat for N = 8 (scaled down as 8/N)")
+    parser.add_argument("--backend-sizes", type=int, nargs="*", default=[],
+                        help="batch sizes of the backends table (none: skip it)")
+    parser.add_argument("--backend-fidelities", nargs="+",
+                        default=["analytic", "rigid_body", "ideal_thrust"])
+    parser.add_argument("--mujoco-max-n", type=int, default=1024,
+                        help="largest MuJoCo batch of the backends table")
+    parser.add_argument("--backend-copy-steps", type=int, default=400_000,
+                        help="copy-steps per timing of the backends table")
     args = parser.parse_args()
     if args.steps < 1 or args.repeats < 1 or args.chunk < 1:
         parser.error("--steps, --repeats and --chunk must be positive")
@@ -281,6 +337,16 @@ def main() -> None:
         f"multilift {multilift.__version__}, mujoco {mujoco.__version__}, "
         f"python {platform.python_version()}, {platform.machine()}"
     )
+    if args.fidelities:
+        print_env_raw(args)
+    if args.backend_sizes:
+        print_backends(args)
+    if args.batch_sizes:
+        print_batches(args)
+
+
+def print_env_raw(args: argparse.Namespace) -> None:
+    """The single-env tables: env steps against raw ``mj_step`` (and the margin's cost)."""
     print(
         f"{CONTROL_RATE_HZ:g} Hz control (6 substeps at 600 Hz), fixed hover action; "
         f"medians of {args.repeats} x {args.steps} steps, interleaved in chunks of "
@@ -323,8 +389,10 @@ def main() -> None:
                 off, on = results[(system, fidelity, "off")], results[(system, fidelity, "on")]
                 print(f"| {system} | {fidelity} | {off['ratio']:.3f} | {on['ratio']:.3f} | "
                       f"{off['us']:.0f} | {on['us']:.0f} | {on['us'] - off['us']:+.0f} |")
-    if not args.batch_sizes:
-        return
+
+
+def print_batches(args: argparse.Namespace) -> None:
+    """The batch table: the compiled vector env against ``mujoco.batch.Batch``."""
     nthread = numba.config.NUMBA_NUM_THREADS
     print(f"\nBatched: make_vec(vector_entry_point) vs mujoco.batch.Batch, {nthread} threads "
           f"each (numba layer {numba.config.THREADING_LAYER}, OMP_WAIT_POLICY="
@@ -343,6 +411,23 @@ def main() -> None:
                 print(f"| {system} | {r['level']} | {fidelity} | {nbatch} | {r['env']:.0f} | "
                       f"{r['us']:.1f} | {r['raw']:.0f} | {r['ratio']:.3f} | "
                       f"{r['drones']:.0f} |", flush=True)
+
+
+def print_backends(args: argparse.Namespace) -> None:
+    """The backends table: analytic beside MuJoCo batches, same N, same hover."""
+    print(f"\nBackends side by side: make_vec(vector_entry_point), numba "
+          f"{numba.config.NUMBA_NUM_THREADS} threads; medians of {args.repeats}\n")
+    print("| system | fidelity | N | env (copy) steps/s | drone-steps/s | simulated s per wall s "
+          "| / rigid_body at N |")
+    print("|---|---|--:|--:|--:|--:|--:|")
+    for system in args.systems:
+        r = bench_backends(system, args.backend_sizes, args.backend_fidelities,
+                           args.mujoco_max_n, args.repeats, args.backend_copy_steps)
+        for (fidelity, n), row in r.items():
+            base = r.get(("rigid_body", n))
+            ratio = f"{row['sim'] / base['sim']:.1f}" if base else "-"
+            print(f"| {system} | {fidelity} | {n:,} | {row['env']:,.0f} | {row['drones']:,.0f} | "
+                  f"{row['sim']:,.0f} | {ratio} |", flush=True)
 
 
 if __name__ == "__main__":

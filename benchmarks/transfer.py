@@ -3,14 +3,16 @@
     python benchmarks/transfer.py [RUN_DIR] [--seeds 100 101 ...]
 
 Reads the run (default ``training/policies/acts-hover-analytic-ppo``, trained by
-``multilift train configs/train/acts_hover_analytic.yaml``: PPO on ``fidelity="analytic"``)
+``multilift train configs/train/acts_hover_analytic.yaml``: PPO on
+``fidelity="analytic"``)
 and flies it, unchanged, on the held-out seeds of its scenario through the benchmark's
 episode loop (:func:`multilift.evaluation.runner.fly_episode`) on ``analytic`` (what it
 learned in) and MuJoCo ``rigid_body`` (rotors and the onboard attitude loop), beside the
 backstepping baseline on ``rigid_body``. (Not on ``ideal_thrust``: its observation has no
 thrust axes, so the policy's input does not fit it; analytic quadrotors report the attitude
-of their thrust vector, as rigid bodies do.) Prints the learning curve and the table (markdown) with the
-ratio of each RMS error to the analytic one (the issue's bound: rigid_body at most 1.5x).
+of their thrust vector, as rigid bodies do.) Prints the learning curve and the table
+(markdown) with the ratio of each RMS error to the analytic one (the issue's bound:
+rigid_body at most 1.5x).
 """
 
 from __future__ import annotations

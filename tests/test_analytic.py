@@ -109,10 +109,11 @@ def test_energy_is_conserved_without_thrust_work(system):
     assert np.max(np.abs(drift)) < 5e-3 * kinetic
 
 
-def _replay(system, steps=100, seed=3):
+def _replay(system, mujoco="ideal_thrust", steps=100, seed=3, **analytic_kwargs):
     """Both backends from the same seed (same start) under the same smooth actions."""
-    envs = {f: _make(system, f, scenario={"base": "hover", "task": STILL})
-            for f in ("ideal_thrust", "analytic")}
+    envs = {"analytic": _make(system, scenario={"base": "hover", "task": STILL},
+                              **analytic_kwargs),
+            mujoco: _make(system, mujoco, scenario={"base": "hover", "task": STILL})}
     for env in envs.values():
         env.reset(seed=seed)
     size = envs["analytic"].action_space.shape[0]
@@ -123,7 +124,7 @@ def _replay(system, steps=100, seed=3):
         action = (0.05 * np.sin(2 * np.pi * 0.7 * t + phase)).astype(np.float32)
         out = {f: env.step(action) for f, env in envs.items()}
         assert not any(o[2] or o[3] for o in out.values()), k
-        a, b = (envs[f].unwrapped.physical_state() for f in ("analytic", "ideal_thrust"))
+        a, b = (envs[f].unwrapped.physical_state() for f in ("analytic", mujoco))
         gap["pos"] = max(gap["pos"], np.abs(a["load_pos"] - b["load_pos"]).max(),
                          np.abs(a["quad_pos"] - b["quad_pos"]).max())
         gap["tension"] = max(gap["tension"],
@@ -143,6 +144,21 @@ def test_sim_to_sim_against_mujoco_ideal_thrust(system):
     gap = _replay(system)
     assert gap["pos"] < 1e-3
     assert gap["tension"] < 0.05  # N, of tensions of 0.3-3 N
+
+
+@pytest.mark.parametrize("system", ["acts", "flycrane"])
+def test_attitude_lag_tracks_rigid_body(system):
+    """With ``attitude_lag=True`` the point masses follow MuJoCo's rotor-and-attitude-loop
+    quadrotors within 2 mm over 1 s (measured: ACTS 0.56 mm, Fly-Crane 0.97 mm; without
+    the lag 32 and 4.4 mm): the lag is the attitude loop's linear response, so what is
+    left is its nonlinearity and the rotors' allocation."""
+    gap = _replay(system, "rigid_body", attitude_lag=True)
+    assert gap["pos"] < 2e-3
+
+
+def test_attitude_lag_needs_the_analytic_backend():
+    with pytest.raises(ValueError, match="attitude_lag"):
+        gym.make("multilift/ACTS-v0", fidelity="rigid_body", attitude_lag=True)
 
 
 def test_unloading_a_cable_ends_the_episode_as_slack():

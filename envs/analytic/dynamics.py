@@ -129,6 +129,77 @@ def _rot(x: np.ndarray, o: int, out: np.ndarray) -> None:
         a * a + b * b)
 
 
+@nb.njit(inline="always", **_JIT)
+def _free_accelerations(x: np.ndarray, p: np.ndarray, n: int, m: int, acc: np.ndarray,
+                        rot: np.ndarray) -> None:
+    """Accelerations without the cables: applied forces, gravity and -w x I w; the rotation."""
+    (_, _, _, _, _, o_lq, o_lw, o_thr, _, o_qf, o_lf, _, _) = x_offsets(n, m)
+    (_, p_g, _, p_ml, p_il, p_mq, _, _, _, _, _, _, _, _) = p_offsets(n, m)
+    g, ml = p[p_g], p[p_ml]
+    for i in range(n):
+        mi = p[p_mq + i]
+        for a in range(3):
+            acc[i, a] = (x[o_thr + 3 * i + a] + x[o_qf + 3 * i + a]) / mi
+        acc[i, 2] -= g
+    for a in range(3):
+        acc[n, a] = x[o_lf + a] / ml
+        acc[n + 1, a] = 0.0
+    acc[n, 2] -= g
+    for a in range(3):
+        for b in range(3):
+            rot[a, b] = 1.0 if a == b else 0.0
+    if p[0] != 0.0:
+        _rot(x, o_lq, rot)
+        ix, iy, iz = p[p_il], p[p_il + 1], p[p_il + 2]
+        w0, w1, w2 = x[o_lw], x[o_lw + 1], x[o_lw + 2]
+        acc[n + 1, 0] = -(w1 * iz * w2 - w2 * iy * w1) / ix
+        acc[n + 1, 1] = -(w2 * ix * w0 - w0 * iz * w2) / iy
+        acc[n + 1, 2] = -(w0 * iy * w1 - w1 * ix * w0) / iz
+
+
+@nb.njit(inline="always", **_JIT)
+def _cable_row(x: np.ndarray, p: np.ndarray, n: int, m: int, j: int, acc: np.ndarray,
+               scratch: np.ndarray, rot: np.ndarray) -> float:
+    """Cable j's r, r_dot, R b and s rows (into scratch) and its right-hand side.
+
+    The right-hand side is -c_j - G_j a_0 - 2 w_c phi_dot_j - w_c^2 phi_j, with a_0 the
+    free accelerations in ``acc``.
+    """
+    (_, o_qp, o_qv, o_lp, o_lv, _, o_lw, _, _, _, _, _, _) = x_offsets(n, m)
+    (_, _, p_wc, _, _, _, p_len, p_anc, p_cq, _, _, _, _, _) = p_offsets(n, m)
+    r, rd, bw, s = scratch[0], scratch[1], scratch[2], scratch[3]
+    i = int(p[p_cq + j])
+    w0, w1, w2 = x[o_lw], x[o_lw + 1], x[o_lw + 2]
+    ww = (rot[0, 0] * w0 + rot[0, 1] * w1 + rot[0, 2] * w2,  # world angular velocity R w
+          rot[1, 0] * w0 + rot[1, 1] * w1 + rot[1, 2] * w2,
+          rot[2, 0] * w0 + rot[2, 1] * w1 + rot[2, 2] * w2)
+    b0, b1, b2 = p[p_anc + 3 * j], p[p_anc + 3 * j + 1], p[p_anc + 3 * j + 2]
+    for a in range(3):
+        bw[j, a] = rot[a, 0] * b0 + rot[a, 1] * b1 + rot[a, 2] * b2
+    wb = ww[0] * bw[j, 0] + ww[1] * bw[j, 1] + ww[2] * bw[j, 2]
+    wsq = ww[0] * ww[0] + ww[1] * ww[1] + ww[2] * ww[2]
+    r2, rd2, rr, ra, cen = 0.0, 0.0, 0.0, 0.0, 0.0
+    for a in range(3):
+        a1, a2 = (a + 1) % 3, (a + 2) % 3
+        vb = ww[a1] * bw[j, a2] - ww[a2] * bw[j, a1]  # d/dt (R b) = w_w x R b
+        r[j, a] = x[o_qp + 3 * i + a] - x[o_lp + a] - bw[j, a]
+        rd[j, a] = x[o_qv + 3 * i + a] - x[o_lv + a] - vb
+        r2 += r[j, a] * r[j, a]
+        rd2 += rd[j, a] * rd[j, a]
+        rr += r[j, a] * rd[j, a]
+        ra += r[j, a] * (acc[i, a] - acc[n, a])
+        cen += r[j, a] * (ww[a] * wb - wsq * bw[j, a])  # r . w_w x (w_w x R b)
+    # s_j = b_j x (R^T r_j), body frame.
+    rt0 = rot[0, 0] * r[j, 0] + rot[1, 0] * r[j, 1] + rot[2, 0] * r[j, 2]
+    rt1 = rot[0, 1] * r[j, 0] + rot[1, 1] * r[j, 1] + rot[2, 1] * r[j, 2]
+    rt2 = rot[0, 2] * r[j, 0] + rot[1, 2] * r[j, 1] + rot[2, 2] * r[j, 2]
+    s[j, 0], s[j, 1], s[j, 2] = b1 * rt2 - b2 * rt1, b2 * rt0 - b0 * rt2, b0 * rt1 - b1 * rt0
+    ra -= s[j, 0] * acc[n + 1, 0] + s[j, 1] * acc[n + 1, 1] + s[j, 2] * acc[n + 1, 2]
+    wc, length = p[p_wc], p[p_len + j]
+    phi = 0.5 * (r2 - length * length)
+    return -(rd2 - cen) - ra - 2.0 * wc * rr - wc * wc * phi
+
+
 @nb.njit(**_JIT)
 def accelerations(x: np.ndarray, p: np.ndarray, n: int, m: int, acc: np.ndarray,
                   scratch: np.ndarray, a_mat: np.ndarray, lam: np.ndarray,
@@ -151,95 +222,30 @@ def accelerations(x: np.ndarray, p: np.ndarray, n: int, m: int, acc: np.ndarray,
     Returns:
         False where G M^-1 G^T is singular (cables concurrent or coplanar), else True.
     """
-    (_, o_qp, o_qv, o_lp, o_lv, o_lq, o_lw, o_thr, o_ten, o_qf, o_lf, _, _) = x_offsets(n, m)
-    (_, p_g, p_wc, p_ml, p_il, p_mq, p_len, p_anc, p_cq, _, _, _, _, _) = p_offsets(n, m)
+    o_ten = x_offsets(n, m)[8]
+    (_, _, _, p_ml, p_il, p_mq, _, _, p_cq, _, _, _, _, _) = p_offsets(n, m)
     rigid = p[0] != 0.0
-    g, wc, ml = p[p_g], p[p_wc], p[p_ml]
-    r, rd, bw, s = scratch[0], scratch[1], scratch[2], scratch[3]
-    ix, iy, iz = p[p_il], p[p_il + 1], p[p_il + 2]
-    w0, w1, w2 = x[o_lw], x[o_lw + 1], x[o_lw + 2]
-    if rigid:
-        _rot(x, o_lq, rot)
-    else:
-        for a in range(3):
-            for b in range(3):
-                rot[a, b] = 1.0 if a == b else 0.0
-    # World angular velocity w_w = R w.
-    ww0 = rot[0, 0] * w0 + rot[0, 1] * w1 + rot[0, 2] * w2
-    ww1 = rot[1, 0] * w0 + rot[1, 1] * w1 + rot[1, 2] * w2
-    ww2 = rot[2, 0] * w0 + rot[2, 1] * w1 + rot[2, 2] * w2
-    # Unconstrained accelerations: applied forces and gravity (and w x I w).
-    for i in range(n):
-        mi = p[p_mq + i]
-        for a in range(3):
-            acc[i, a] = (x[o_thr + 3 * i + a] + x[o_qf + 3 * i + a]) / mi
-        acc[i, 2] -= g
-    for a in range(3):
-        acc[n, a] = x[o_lf + a] / ml
-    acc[n, 2] -= g
-    if rigid:
-        acc[n + 1, 0] = -(w1 * iz * w2 - w2 * iy * w1) / ix
-        acc[n + 1, 1] = -(w2 * ix * w0 - w0 * iz * w2) / iy
-        acc[n + 1, 2] = -(w0 * iy * w1 - w1 * ix * w0) / iz
-    else:
-        for a in range(3):
-            acc[n + 1, a] = 0.0
+    ml, ix, iy, iz = p[p_ml], p[p_il], p[p_il + 1], p[p_il + 2]
+    r, s = scratch[0], scratch[3]
+    _free_accelerations(x, p, n, m, acc, rot)
     for j in range(m):
-        i = int(p[p_cq + j])
-        b0, b1, b2 = p[p_anc + 3 * j], p[p_anc + 3 * j + 1], p[p_anc + 3 * j + 2]
-        for a in range(3):
-            bw[j, a] = rot[a, 0] * b0 + rot[a, 1] * b1 + rot[a, 2] * b2
-        # d/dt (R b) = w_w x R b
-        vb0 = ww1 * bw[j, 2] - ww2 * bw[j, 1]
-        vb1 = ww2 * bw[j, 0] - ww0 * bw[j, 2]
-        vb2 = ww0 * bw[j, 1] - ww1 * bw[j, 0]
-        for a in range(3):
-            r[j, a] = x[o_qp + 3 * i + a] - x[o_lp + a] - bw[j, a]
-        rd[j, 0] = x[o_qv + 3 * i] - x[o_lv] - vb0
-        rd[j, 1] = x[o_qv + 3 * i + 1] - x[o_lv + 1] - vb1
-        rd[j, 2] = x[o_qv + 3 * i + 2] - x[o_lv + 2] - vb2
-        # s_j = b_j x (R^T r_j), body frame.
-        rt0 = rot[0, 0] * r[j, 0] + rot[1, 0] * r[j, 1] + rot[2, 0] * r[j, 2]
-        rt1 = rot[0, 1] * r[j, 0] + rot[1, 1] * r[j, 1] + rot[2, 1] * r[j, 2]
-        rt2 = rot[0, 2] * r[j, 0] + rot[1, 2] * r[j, 1] + rot[2, 2] * r[j, 2]
-        s[j, 0], s[j, 1], s[j, 2] = b1 * rt2 - b2 * rt1, b2 * rt0 - b0 * rt2, b0 * rt1 - b1 * rt0
-        # rhs: -c - G a_0 - 2 w_c phi_dot - w_c^2 phi
-        r2, rd2, rr, ra, cen = 0.0, 0.0, 0.0, 0.0, 0.0
-        # w_w x (w_w x R b) = w_w (w_w . R b) - |w_w|^2 R b
-        wb = ww0 * bw[j, 0] + ww1 * bw[j, 1] + ww2 * bw[j, 2]
-        wsq = ww0 * ww0 + ww1 * ww1 + ww2 * ww2
-        for a in range(3):
-            ww_a = ww0 if a == 0 else (ww1 if a == 1 else ww2)
-            r2 += r[j, a] * r[j, a]
-            rd2 += rd[j, a] * rd[j, a]
-            rr += r[j, a] * rd[j, a]
-            ra += r[j, a] * (acc[i, a] - acc[n, a])
-            cen += r[j, a] * (ww_a * wb - wsq * bw[j, a])
-        ra -= s[j, 0] * acc[n + 1, 0] + s[j, 1] * acc[n + 1, 1] + s[j, 2] * acc[n + 1, 2]
-        length = p[p_len + j]
-        phi = 0.5 * (r2 - length * length)
-        lam[j] = -(rd2 - cen) - ra - 2.0 * wc * rr - wc * wc * phi
-    # A = G M^-1 G^T
-    for j in range(m):
+        lam[j] = _cable_row(x, p, n, m, j, acc, scratch, rot)
+    for j in range(m):  # A = G M^-1 G^T
         i = int(p[p_cq + j])
         for k in range(j + 1):
             rr = r[j, 0] * r[k, 0] + r[j, 1] * r[k, 1] + r[j, 2] * r[k, 2]
-            v = rr / ml
-            if int(p[p_cq + k]) == i:
-                v += rr / p[p_mq + i]
+            v = rr / ml + (rr / p[p_mq + i] if int(p[p_cq + k]) == i else 0.0)
             if rigid:
                 v += s[j, 0] * s[k, 0] / ix + s[j, 1] * s[k, 1] / iy + s[j, 2] * s[k, 2] / iz
             a_mat[j, k] = v
             a_mat[k, j] = v
     if not _solve_spd(a_mat, lam, m):
         return False
-    for j in range(m):
+    for j in range(m):  # t_j = -lambda_j |r_j|; the constraint forces G^T lambda
         i = int(p[p_cq + j])
-        norm = np.sqrt(r[j, 0] ** 2 + r[j, 1] ** 2 + r[j, 2] ** 2)
-        x[o_ten + j] = -lam[j] * norm
-        mi = p[p_mq + i]
+        x[o_ten + j] = -lam[j] * np.sqrt(r[j, 0] ** 2 + r[j, 1] ** 2 + r[j, 2] ** 2)
         for a in range(3):
-            acc[i, a] += r[j, a] * lam[j] / mi
+            acc[i, a] += r[j, a] * lam[j] / p[p_mq + i]
             acc[n, a] -= r[j, a] * lam[j] / ml
         if rigid:
             acc[n + 1, 0] -= s[j, 0] * lam[j] / ix

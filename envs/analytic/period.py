@@ -60,7 +60,7 @@ def run_period(x: np.ndarray, p: np.ndarray, n: int, m: int, n_substeps: int, le
     o_ten = x_offsets(n, m)[8]
     lag = p[p_offsets(n, m)[12]] != 0.0
     ok, least = True, np.inf
-    for step in range(max(n_substeps, 1)):
+    for _ in range(max(n_substeps, 1)):
         if n_substeps > 0:
             for i in range(n):
                 onboard.onboard_step(i, level, False, command, bias, params, mixer_inv, adr,

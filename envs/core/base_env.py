@@ -18,8 +18,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from multilift.configs.schema import SystemConfig, load_system_config, with_cable_length
-from multilift.envs.core import step_kernel as sk
 from multilift.envs.analytic.simulation import AnalyticSimulation
+from multilift.envs.core import step_kernel as sk
 from multilift.envs.core.action_map import ACTION_LEVELS, ActionMap
 from multilift.envs.core.arguments import (
     check_bool,

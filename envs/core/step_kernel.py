@@ -309,6 +309,20 @@ def _analytic_period(e: int, desc: np.ndarray, n_substeps: int, st: np.ndarray,
     return x[0]
 
 
+@nb.njit(inline="always", **_JIT)
+def _map_action(desc: np.ndarray, a: np.ndarray, command: np.ndarray,
+                saturated: np.ndarray) -> None:
+    """ActionMap.to_physical of the clipped action into ``command``; clear the flags."""
+    n, width = desc[D_N], desc[D_WIDTH]
+    trim = _f64(desc, D_ACT_TRIM, (n, width))
+    up, down = _f64(desc, D_ACT_GAIN_UP, (n, width)), _f64(desc, D_ACT_GAIN_DOWN, (n, width))
+    for i in range(n):
+        for w in range(width):
+            c = min(max(a[i * width + w], -1.0), 1.0)
+            command[i, w] = trim[i, w] + (c * up[i, w] if c >= 0.0 else c * down[i, w])
+        saturated[i] = False
+
+
 @nb.njit(**_JIT)
 def _step_copy(e: int, desc: np.ndarray, n_substeps: int) -> int:
     """One control period (``n_substeps`` physics steps) and post-step of copy e.
@@ -328,14 +342,7 @@ def _step_copy(e: int, desc: np.ndarray, n_substeps: int) -> int:
         status[e] = STATUS_BAD_ACTION
         return STATUS_BAD_ACTION
     if n_substeps > 0:
-        command = _f64(desc, D_COMMAND, (num, n, width))[e]
-        trim = _f64(desc, D_ACT_TRIM, (n, width))
-        up, down = _f64(desc, D_ACT_GAIN_UP, (n, width)), _f64(desc, D_ACT_GAIN_DOWN, (n, width))
-        for i in range(n):  # ActionMap.to_physical of the clipped action
-            for w in range(width):
-                c = min(max(a[i * width + w], -1.0), 1.0)
-                command[i, w] = trim[i, w] + (c * up[i, w] if c >= 0.0 else c * down[i, w])
-            saturated[i] = False
+        _map_action(desc, a, _f64(desc, D_COMMAND, (num, n, width))[e], saturated)
     st = _f64(desc, D_STATE, (num, size))[e]
     me = _f64(desc, D_MEAS, (num, size))[e]
     sc = _f64(desc, D_SCALARS, (num, N_SCALARS))[e]

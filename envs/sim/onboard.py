@@ -237,15 +237,22 @@ def onboard_step(
             thrust_axis_lag(fd, qpos, qa, p, dt)
         for a in range(3):
             ctrl[ca + a] = fd[a]
-    kobs = p[P_KOBS]
+    _observe_momentum(observer[i], p, fd, qvel, va, dt, gravity)
+
+
+@nb.njit(cache=True, inline="always")
+def _observe_momentum(obs: np.ndarray, p: np.ndarray, fd: np.ndarray, qvel: np.ndarray,
+                      va: int, dt: float, gravity: float) -> None:
+    """Momentum observer of one quadrotor: r = K_o (m v - m v_0 - int(f + m g + r) dt).
+
+    ``obs`` (9,) holds m v_0, the integral and the estimate r; fd is the applied thrust.
+    """
+    kobs, mass = p[P_KOBS], p[P_MASS]
     if kobs > 0.0:
-        # Momentum observer: r = K_o (m v - m v_0 - int(f + m g + r) dt).
-        observer[i, 5] -= mass * gravity * dt
+        obs[5] -= mass * gravity * dt
         for a in range(3):
-            observer[i, 3 + a] += (fd[a] + observer[i, 6 + a]) * dt
-            observer[i, 6 + a] = kobs * (
-                mass * qvel[va + a] - observer[i, a] - observer[i, 3 + a]
-            )
+            obs[3 + a] += (fd[a] + obs[6 + a]) * dt
+            obs[6 + a] = kobs * (mass * qvel[va + a] - obs[a] - obs[3 + a])
 
 
 @nb.njit(cache=True)
