@@ -15,9 +15,12 @@ For each batch size N (``--sizes``) it times ``--steps`` env steps after a warm-
 prints env (copy) steps/s = N x calls/s and drone-steps/s. With ``--multilift-python``
 (multilift's venv python) it starts ``benchmarks/_multilift_probe.py`` there and
 alternates, repeat by repeat, between the peer and multilift (ACTS-v0 single env
-through ``gym.make`` and ``vector_entry_point`` batches, rigid_body and ideal_thrust,
-hover), never both at once, so both see the same machine load; medians over
-``--repeats``. Note what one step is: a multilift step is a 100 Hz control period of 6
+through ``gym.make`` and ``vector_entry_point`` batches, rigid_body, ideal_thrust and the
+analytic taut-cable backend, hover), never both at once, so both see the same machine
+load; medians over ``--repeats``. MuJoCo fidelities are timed up to ``--mujoco-max-n``
+copies (a copy is an MjModel and an MjData with a 1 MiB arena), the analytic one at every
+size. The last column, simulated drone-seconds per wall second, counts each quadrotor:
+what "ahead of the peer per drone" compares. Note what one step is: a multilift step is a 100 Hz control period of 6
 physics substeps (600 Hz) for a team of 3 quadrotors, cables and load; a rotorpy step
 is one 100 Hz RK4 step of one quadrotor; a crazyflow step one 500 Hz step of one.
 
@@ -26,7 +29,7 @@ Usage (see benchmarks/README.md for making the venvs)::
     /tmp/peer-rotorpy/bin/python benchmarks/peer.py --peer rotorpy \\
         --multilift-python .venv/bin/python
     /tmp/peer-crazyflow/bin/python benchmarks/peer.py --peer crazyflow \\
-        --multilift-python .venv/bin/python
+        --multilift-python .venv/bin/python --sizes 64 1024 8192 16384
 """
 
 from __future__ import annotations
@@ -159,7 +162,10 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--multilift-python", default=None,
                         help="multilift's venv python, to time ACTS-v0 alternately")
-    parser.add_argument("--fidelities", nargs="+", default=["rigid_body", "ideal_thrust"])
+    parser.add_argument("--fidelities", nargs="+",
+                        default=["rigid_body", "ideal_thrust", "analytic"])
+    parser.add_argument("--mujoco-max-n", type=int, default=1024,
+                        help="largest N at which MuJoCo fidelities are timed")
     args = parser.parse_args()
     print(describe())
     peers = {n: PEERS[args.peer](n) for n in args.sizes}
@@ -175,6 +181,8 @@ def main() -> None:
             rates.setdefault((first.name, "-", n), []).append(time_peer(peer, n, args.steps))
             if probe is not None:
                 for fid in args.fidelities:
+                    if fid != "analytic" and n > args.mujoco_max_n:
+                        continue
                     ml_steps = max(args.steps, 1000 // n) if n > 1 else 4 * args.steps
                     r = probe.run(fid, n, ml_steps)
                     rates.setdefault(("multilift ACTS-v0", fid, n), []).append(
@@ -185,8 +193,9 @@ def main() -> None:
     both = ", peer and multilift alternating" if probe is not None else ""
     print(f"\nmedians of {args.repeats} repeats{both}\n")
     print("| simulator | fidelity | N copies | drones per copy | physics per env step | "
-          "env (copy) steps/s | drone-steps/s | simulated s per wall s (per copy x N) |")
-    print("|---|---|--:|--:|---|--:|--:|--:|")
+          "env (copy) steps/s | drone-steps/s | simulated s per wall s (per copy x N) | "
+          "simulated drone-s per wall s |")
+    print("|---|---|--:|--:|---|--:|--:|--:|--:|")
     order = sorted(rates.items(),
                    key=lambda kv: (kv[0][2], kv[0][0].startswith("multilift"), kv[0][1]))
     for (sim, fid, n), values in order:
@@ -198,8 +207,8 @@ def main() -> None:
         else:
             drones, physics = first.drones_per_copy, first.physics
             sim_s = rate * (0.01 if first.name == "rotorpy" else 0.002)
-        print(f"| {sim} | {fid} | {n} | {drones} | {physics} | {rate:,.0f} | "
-              f"{rate * drones:,.0f} | {sim_s:,.1f} |")
+        print(f"| {sim} | {fid} | {n:,} | {drones} | {physics} | {rate:,.0f} | "
+              f"{rate * drones:,.0f} | {sim_s:,.1f} | {sim_s * drones:,.0f} |")
 
 
 if __name__ == "__main__":

@@ -63,8 +63,11 @@ def main(argv: list[str]) -> None:
     start = time.perf_counter()
     rows = {}
     for fidelity in FIDELITIES:
+        backend = {"fidelity": fidelity}
+        if fidelity != "analytic":  # MuJoCo quadrotors bring their own attitude dynamics
+            backend["attitude_lag"] = False
         rows[f"{run.name} on {fidelity}"] = [
-            fly_episode(run.make_env(None, fidelity=fidelity), run.policy, s).metrics()
+            fly_episode(run.make_env(None, **backend), run.policy, s).metrics()
             for s in args.seeds]
     rows["backstepping on rigid_body"] = [
         run_episode(run.system, "backstepping", run.scenario, s).metrics for s in args.seeds]
