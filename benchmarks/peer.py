@@ -20,9 +20,10 @@ analytic taut-cable backend, hover), never both at once, so both see the same ma
 load; medians over ``--repeats``. MuJoCo fidelities are timed up to ``--mujoco-max-n``
 copies (a copy is an MjModel and an MjData with a 1 MiB arena), the analytic one at every
 size. The last column, simulated drone-seconds per wall second, counts each quadrotor:
-what "ahead of the peer per drone" compares. Note what one step is: a multilift step is a 100 Hz control period of 6
-physics substeps (600 Hz) for a team of 3 quadrotors, cables and load; a rotorpy step
-is one 100 Hz RK4 step of one quadrotor; a crazyflow step one 500 Hz step of one.
+what "ahead of the peer per drone" compares. Note what one step is: a multilift step is a
+100 Hz control period of 6 physics substeps (600 Hz) for a team of 3 quadrotors, cables
+and load; a rotorpy step is one 100 Hz RK4 step of one quadrotor; a crazyflow step one
+500 Hz step of one.
 
 Usage (see benchmarks/README.md for making the venvs)::
 

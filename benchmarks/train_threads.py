@@ -1,10 +1,13 @@
 """PPO steps/s with the shipped training config, by thread setting and background load.
 
     python benchmarks/train_threads.py [--timesteps 65536] [--repeats 3]
+        [--configs configs/train/acts_hover.yaml configs/train/acts_hover_analytic.yaml]
 
 Each measurement is a fresh process (thread pools are fixed at import) that trains
-``configs/train/acts_hover.yaml``'s PPO (same env and algorithm arguments, fewer steps)
-and reports env steps per second of ``model.learn``. Settings compared:
+a config's PPO (default ``configs/train/acts_hover.yaml``; same env and algorithm
+arguments, fewer steps) and reports env steps per second of ``model.learn``; several
+``--configs`` (e.g. the MuJoCo and the analytic backend) are interleaved. Settings
+compared:
 
 - ``plan``: the thread plan ``multilift train`` applies (``training/threads.py``) over the
   compiled batch (``BatchedVecEnv``);
@@ -64,14 +67,15 @@ def busy(n: int) -> list[subprocess.Popen]:
     return [subprocess.Popen([sys.executable, "-c", "while True: pass"]) for _ in range(n)]
 
 
-def measure(setting: str, timesteps: int, load: int) -> dict[str, float]:
+def measure(setting: str, timesteps: int, load: int, config: Path = CONFIG
+            ) -> dict[str, float]:
     """Steps/s of one fresh training process under ``load`` busy processes."""
     env = {k: v for k, v in os.environ.items()
            if k not in ("OMP_NUM_THREADS", "NUMBA_NUM_THREADS", "MKL_NUM_THREADS")}
     hogs = busy(load)
     try:
         out = subprocess.run([sys.executable, "-c", CHILD, setting, str(timesteps),
-                              str(CONFIG)], capture_output=True, text=True, env=env,
+                              str(config)], capture_output=True, text=True, env=env,
                              check=True, timeout=3600)
     finally:
         for h in hogs:
@@ -85,19 +89,23 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--settings", nargs="+", default=["plan", "default", "dummy"])
     parser.add_argument("--loads", type=int, nargs="+", default=[0, 1])
+    parser.add_argument("--configs", type=Path, nargs="+", default=[CONFIG])
     args = parser.parse_args()
-    results: dict[tuple[str, int], list[dict[str, float]]] = {}
+    results: dict[tuple[str, str, int], list[dict[str, float]]] = {}
     for _ in range(args.repeats):
         for load in args.loads:
-            for setting in args.settings:
-                results.setdefault((setting, load), []).append(
-                    measure(setting, args.timesteps, load))
-    print(f"PPO (configs/train/acts_hover.yaml), {args.timesteps} timed steps, "
-          f"{os.cpu_count()} cores, median of {args.repeats}, {time.strftime('%Y-%m-%d')}")
-    print("| setting | competing processes | numba threads | torch threads | PPO steps/s |")
-    print("|---|--:|--:|--:|--:|")
-    for (setting, load), runs in results.items():
-        print(f"| {setting} | {load} | {runs[0]['numba']:.0f} | {runs[0]['torch']:.0f} | "
+            for config in args.configs:
+                for setting in args.settings:
+                    results.setdefault((config.name, setting, load), []).append(
+                        measure(setting, args.timesteps, load, config))
+    print(f"PPO, {args.timesteps} timed steps, {os.cpu_count()} cores, median of "
+          f"{args.repeats}, {time.strftime('%Y-%m-%d')}")
+    print("| config | setting | competing processes | numba threads | torch threads | "
+          "PPO steps/s |")
+    print("|---|---|--:|--:|--:|--:|")
+    for (name, setting, load), runs in results.items():
+        print(f"| {name} | {setting} | {load} | {runs[0]['numba']:.0f} | "
+              f"{runs[0]['torch']:.0f} | "
               f"{statistics.median(r['steps_per_s'] for r in runs):,.0f} |")
 
 

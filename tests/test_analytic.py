@@ -8,12 +8,17 @@ import gymnasium as gym
 import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from pettingzoo.test import parallel_api_test, parallel_seed_test
 
 import multilift  # noqa: F401  (registers the ids)
 from multilift.configs.schema import load_system_config
-from multilift.envs.analytic.dynamics import energy, x_offsets
+from multilift.envs import parallel_env
+from multilift.envs.analytic.dynamics import N_SCRATCH, accelerations, energy, x_offsets
 from multilift.envs.analytic.period import run_period
 from multilift.envs.analytic.simulation import AnalyticSimulation
+from multilift.envs.models.acts import ACTSModel
 from multilift.envs.models.rotations import quats_to_rots
 
 IDS = {"acts": "multilift/ACTS-v0", "flycrane": "multilift/FlyCrane-v0"}
@@ -38,6 +43,41 @@ def test_tensions_at_trim_are_the_static_tensions(system):
     static = u.truth.static_tensions(dirs, rot)
     np.testing.assert_allclose(info["cable_tension"], static, rtol=1e-9, atol=1e-9)
     assert np.all(static > 0)
+
+
+@settings(max_examples=40, deadline=None)
+@given(angles=st.lists(st.floats(0.35, 1.0), min_size=3, max_size=3),
+       azimuth=st.floats(-0.3, 0.3), rates=st.lists(st.floats(-0.5, 0.5), min_size=9,
+                                                    max_size=9),
+       thrust=st.lists(st.floats(-4.0, 4.0), min_size=9, max_size=9))
+def test_accelerations_are_the_seed_dgm(angles, azimuth, rates, thrust):
+    """On the constraint manifold the solve gives the ACTS seed's DGM, D^-1 (f - G).
+
+    Any cable angles (20-57 deg from the vertical), rates and thrusts (trim plus up to
+    4 N per axis): the load and quadrotor accelerations equal ``ACTSModel.forward_dynamics``
+    (and J^-1 Xdd + c for the quadrotors), the tensions ``ACTSModel.tensions``.
+    """
+    cfg = load_system_config("acts")
+    model = ACTSModel.from_config(cfg)
+    X = np.concatenate([[0.0, 0.0, 1.5], np.ravel([[azimuth + 2.0944 * i, angles[i]]
+                                                     for i in range(3)])])
+    X_dot = np.asarray(rates)
+    quad_pos = model.quad_positions(X)
+    quad_vel = (model.jacobian_inverse(X) @ X_dot).reshape(3, 3)
+    f = np.tile([0.0, 0.0, 14.0], 3) + np.asarray(thrust)
+    sim = AnalyticSimulation(cfg, quad_pos, X[:3], np.array([1.0, 0, 0, 0]))
+    sim.reset(quad_pos, X[:3], quad_velocities=quad_vel, load_velocity=X_dot[:3])
+    o = x_offsets(3, 3)
+    sim.x[o[7]: o[7] + 9] = f
+    acc = np.empty((5, 3))
+    assert accelerations(sim.x, sim.constants, 3, 3, acc, np.empty((N_SCRATCH, 3, 3)),
+                         np.empty((3, 3)), np.empty(3), np.empty((3, 3)))
+    X_ddot = model.forward_dynamics(X, X_dot, f.reshape(3, 3))
+    np.testing.assert_allclose(acc[3], X_ddot[:3], rtol=1e-7, atol=1e-7)
+    quad_acc = model.jacobian_inverse(X) @ X_ddot + model.c(X, X_dot)
+    np.testing.assert_allclose(acc[:3].ravel(), quad_acc, rtol=1e-7, atol=1e-7)
+    np.testing.assert_allclose(sim.x[o[8]: o[8] + 3], model.tensions(X, X_ddot), rtol=1e-7,
+                               atol=1e-7)
 
 
 @pytest.mark.parametrize("system", ["acts", "flycrane"])
@@ -221,6 +261,13 @@ def test_batch_equals_single_bit_for_bit(system, fidelity):
             assert rew_v[e] == rew and term_v[e] == term and trunc_v[e] == trunc
             done[e] = term or trunc
     assert resets >= num  # every copy went through an autoreset
+
+
+@pytest.mark.parametrize("name", ["ACTS", "FlyCrane"])
+def test_pettingzoo_api_and_seed_on_the_analytic_backend(name):
+    kwargs = {"fidelity": "analytic", "action_level": "velocity"}
+    parallel_api_test(parallel_env(name, **kwargs), num_cycles=100)
+    parallel_seed_test(lambda: parallel_env(name, **kwargs), num_cycles=100)
 
 
 def test_spaces_are_those_of_rigid_body():

@@ -96,10 +96,8 @@ def test_same_physics_as_the_single_env(name):
 @pytest.mark.parametrize("mode", [AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP])
 def test_batched_equals_single_parallel_envs(mode):
     num, name = 3, "ACTS"
-    # The single-agent batch draws a noise sample for a copy it resets at NEXT_STEP (that
-    # step's physics is thrown away), so noise would desync the reset episodes there.
-    noise = mode == AutoresetMode.SAME_STEP
-    kwargs = {"scenario": short(name, noise=noise), "communication": COMM, "reward_mix": 0.4}
+    # With noise: a copy that the batch resets at NEXT_STEP draws none for that step.
+    kwargs = {"scenario": short(name, noise=True), "communication": COMM, "reward_mix": 0.4}
     vec = parallel_vec_env(name, num, autoreset_mode=mode, **kwargs)
     singles = [parallel_env(name, **kwargs) for _ in range(num)]
     obs, _ = vec.reset(seed=5)

@@ -27,7 +27,11 @@ class ACTSEnv(CableTeamEnv):
     (hover, trigonometric, quintic or waypoints, from the scenario). Cables are MuJoCo
     tendons that pull and never push; each quadrotor has rotors and an onboard SO(3)
     attitude loop at the 600 Hz physics rate (``fidelity="rigid_body"``), or the thrust
-    vector is applied at its centre (``fidelity="ideal_thrust"``).
+    vector is applied at its centre (``fidelity="ideal_thrust"``). ``fidelity="analytic"``
+    steps the seed's taut-cable dynamic model without MuJoCo (:mod:`multilift.envs.analytic`:
+    point-mass quadrotors, tensions solved from the cable constraints; with
+    ``attitude_lag=True`` the thrust axis lags as the attitude loop's does), for batches of
+    thousands of copies; same spaces as ``rigid_body``.
 
     ## Action Space
     ``Box(-1, 1, (3 n,))`` (``(4 n,)`` at ``rotor``), per quadrotor, mapped by
@@ -76,7 +80,9 @@ class ACTSEnv(CableTeamEnv):
     task's ``max_position_error_m`` (2 m by default). ``truncated`` when the task's
     ``duration_s`` of simulated time is reached. ``info["termination"]`` says which:
     ``crash:quad_quad``, ``crash:quad_ground``, ``crash:load_ground``, ``diverged``,
-    ``tracking_error`` or ``time_limit``.
+    ``tracking_error`` or ``time_limit``; at ``fidelity="analytic"`` also ``slack``: a
+    cable's tension would turn negative (the model holds taut cables only), and the
+    contacts are found by geometry (hull spheres, the floor at z = 0).
 
     ## Info
     ``cable_tension`` (3,) N, ``thrust`` (3, 3) N, ``saturated`` (any clipping of the
@@ -91,8 +97,9 @@ class ACTSEnv(CableTeamEnv):
     ``action_level``, ``fidelity``, ``control_rate_hz`` (must divide 600),
     ``payload_mass`` (kg), ``cable_length`` (m), ``reward_weights``, ``reward_widths``,
     ``action_scale`` (0 < s <= 1), ``integral_time_constant_s`` (s or None),
-    ``compute_capacity_margin``, ``observe_capacity_margin``, ``render_mode``
-    (``rgb_array`` or ``human``).
+    ``compute_capacity_margin``, ``observe_capacity_margin``, ``attitude_lag`` (analytic
+    only), ``render_mode`` (``rgb_array`` or ``human``; not at ``analytic``, which also
+    refuses mocap rates and latency, ``scenario.randomization`` and motor faults).
 
     ## Version History
     - v0: first release.

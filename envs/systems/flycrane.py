@@ -59,7 +59,7 @@ class FlyCraneEnv(CableTeamEnv):
     ``terminated`` on a crash (contacts between quadrotors or with the ground, the
     platform on the ground, divergence, farther than the task's ``max_position_error_m``
     from the reference); ``truncated`` at the task's ``duration_s``;
-    ``info["termination"]`` says which, as ACTS-v0.
+    ``info["termination"]`` says which, as ACTS-v0 (``slack`` at ``fidelity="analytic"``).
 
     ## Info
     As ACTS-v0, plus ``eq_norm`` (||e_q||), ``w_norm`` (||w|| of eq. (11) with the true
@@ -73,7 +73,8 @@ class FlyCraneEnv(CableTeamEnv):
 
     ## Arguments
     As ACTS-v0, with ``config`` merged over ``configs/flycrane.yaml`` and scenarios
-    ``flycrane/<name>`` (default ``flycrane/hover``).
+    ``flycrane/<name>`` (default ``flycrane/hover``); ``compute_hinf`` reads MuJoCo's
+    accelerations, so not at ``fidelity="analytic"``.
 
     ## Version History
     - v0: first release.
