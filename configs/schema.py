@@ -477,8 +477,6 @@ def load_system_config(
         ValueError: on unknown keys or out-of-range values, naming the field.
     """
     if isinstance(config, SystemConfig):
-        if not overrides:
-            return config  # validated and immutable
         data = config.model_dump()
     else:
         data = packaged_config(default)

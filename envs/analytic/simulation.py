@@ -36,7 +36,7 @@ def constants(cfg: SystemConfig, attitude_lag: bool = False) -> FloatArray:
     p[p_anc: p_anc + 3 * m] = np.ravel([c.anchor for c in cfg.cables])
     p[p_cq: p_cq + m] = [c.quadrotor for c in cfg.cables]
     p[p_r], p[p_lr] = cfg.quadrotor.radius, cfg.load.radius
-    p[p_lt] = getattr(cfg.load, "thickness", 0.0)
+    p[p_lt] = cfg.load.thickness
     p[p_lag] = 1.0 if attitude_lag else 0.0
     return p
 

@@ -4,7 +4,9 @@ For each copy of a system (one for a single env, N for the batched fast path) th
 kernel clips and maps the normalised action to a physical command
 (:class:`~multilift.envs.core.action_map.ActionMap`'s affine map), runs the control period
 through :func:`~multilift.envs.sim.onboard.run_substeps` (onboard loops and
-``mj_step``), reads the true state and the measurement into rows
+``mj_step``; at ``fidelity="analytic"`` through
+:func:`~multilift.envs.analytic.period.run_period`, the taut-cable model, with the slack
+flag), reads the true state and the measurement into rows
 (:mod:`~multilift.envs.sim.readout`), adds the measurement noise drawn by the env,
 computes the controller coordinates of both
 (:mod:`~multilift.envs.models.compiled_coordinates`), and writes the observation, the
