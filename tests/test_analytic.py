@@ -13,12 +13,13 @@ from hypothesis import strategies as st
 from pettingzoo.test import parallel_api_test, parallel_seed_test
 
 import multilift  # noqa: F401  (registers the ids)
-from multilift.configs.schema import load_system_config
+from multilift.configs.schema import SystemConfig, load_system_config
 from multilift.envs import parallel_env
 from multilift.envs.analytic.dynamics import N_SCRATCH, accelerations, energy, x_offsets
 from multilift.envs.analytic.period import run_period
 from multilift.envs.analytic.simulation import AnalyticSimulation
 from multilift.envs.models.acts import ACTSModel
+from multilift.envs.models.cable_system import CableSystemModel
 from multilift.envs.models.rotations import quats_to_rots
 
 IDS = {"acts": "multilift/ACTS-v0", "flycrane": "multilift/FlyCrane-v0"}
@@ -43,6 +44,43 @@ def test_tensions_at_trim_are_the_static_tensions(system):
     static = u.truth.static_tensions(dirs, rot)
     np.testing.assert_allclose(info["cable_tension"], static, rtol=1e-9, atol=1e-9)
     assert np.all(static > 0)
+
+
+def test_any_team_the_config_describes_holds_at_its_statics():
+    """Four quadrotors, eight cables in pairs, a rigid square plate (m = 8 > d = 6): under
+    the statics' minimum-norm tensions the constraint solve returns them, and nothing moves."""
+    data = load_system_config("flycrane").model_dump()
+    corners = np.array([[1, 1], [-1, 1], [-1, -1], [1, -1]]) * 0.3
+    data["n_quadrotors"] = 4
+    data["cables"] = [{"quadrotor": i, "length": 1.2,
+                       "anchor": [*corners[(i + k) % 4], 0.0]} for i in range(4) for k in (0, 1)]
+    quad_pos = np.array([[*(corners[i] + corners[(i + 1) % 4]), 1.0]
+                         for i in range(4)]) + [0.0, 0.0, 1.0]
+    data["home"] = {"kind": "positions", "load_position": [0.0, 0.0, 1.0],
+                    "quad_positions": quad_pos.tolist()}
+    cfg = SystemConfig.model_validate(data)
+    model = CableSystemModel.from_config(cfg)
+    # Lengths from the configuration itself, so every cable is exactly taut.
+    lengths = np.linalg.norm(model.cable_vectors(quad_pos, np.array([0.0, 0.0, 1.0])), axis=1)
+    for cable, length in zip(data["cables"], lengths, strict=True):
+        cable["length"] = float(length)
+    cfg = SystemConfig.model_validate(data)
+    model = CableSystemModel.from_config(cfg)
+    u = model.cable_directions(quad_pos, np.array([0.0, 0.0, 1.0]), np.eye(3))
+    tensions = model.static_tensions(u, np.eye(3))
+    thrust = model.thrust_vectors(tensions, u)
+    sim = AnalyticSimulation(cfg, quad_pos, np.array([0.0, 0.0, 1.0]), np.array([1.0, 0, 0, 0]))
+    weight = np.array([0.0, 0.0, cfg.quadrotor.mass * cfg.physics.gravity])
+    sim.reset(external_forces=weight - thrust)
+    np.testing.assert_allclose(sim.physical_state()["cable_tension"], tensions, rtol=1e-9,
+                               atol=1e-9)
+    start = sim.physical_state()
+    zeros = np.zeros((4, 3))
+    run_period(sim.x, sim.constants, 4, 8, 600, 0, thrust, zeros, sim._params, sim._mixer_inv,
+               sim.layout.adr, sim._observer, sim.timestep, cfg.physics.gravity, sim.saturated)
+    end = sim.physical_state()
+    for key in ("quad_pos", "load_pos", "load_quat"):
+        np.testing.assert_allclose(end[key], start[key], atol=1e-9)
 
 
 @settings(max_examples=40, deadline=None)
