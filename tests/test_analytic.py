@@ -187,11 +187,12 @@ def test_energy_is_conserved_without_thrust_work(system):
     assert np.max(np.abs(drift)) < 5e-3 * kinetic
 
 
-def _replay(system, mujoco="ideal_thrust", steps=100, seed=3, **analytic_kwargs):
+def _replay(system, mujoco="ideal_thrust", steps=100, seed=3, disturbance=None,
+            **analytic_kwargs):
     """Both backends from the same seed (same start) under the same smooth actions."""
-    envs = {"analytic": _make(system, scenario={"base": "hover", "task": STILL},
-                              **analytic_kwargs),
-            mujoco: _make(system, mujoco, scenario={"base": "hover", "task": STILL})}
+    scenario = {"base": "hover", "task": STILL, "disturbance": disturbance or {}}
+    envs = {"analytic": _make(system, scenario=scenario, **analytic_kwargs),
+            mujoco: _make(system, mujoco, scenario=scenario)}
     for env in envs.values():
         env.reset(seed=seed)
     size = envs["analytic"].action_space.shape[0]
@@ -207,6 +208,7 @@ def _replay(system, mujoco="ideal_thrust", steps=100, seed=3, **analytic_kwargs)
                          np.abs(a["quad_pos"] - b["quad_pos"]).max())
         gap["tension"] = max(gap["tension"],
                              np.abs(a["cable_tension"] - b["cable_tension"]).max())
+    gap["final"] = np.concatenate([a["load_pos"], a["load_quat"]])
     return gap
 
 
@@ -222,6 +224,20 @@ def test_sim_to_sim_against_mujoco_ideal_thrust(system):
     gap = _replay(system)
     assert gap["pos"] < 1e-3
     assert gap["tension"] < 0.05  # N, of tensions of 0.3-3 N
+
+
+def test_sim_to_sim_under_external_forces_and_torque():
+    """Disturbances from 0.3 s (wind on the quadrotors, a force and a torque on the
+    platform) act alike on both backends: within 1 mm over 1 s (measured 0.02 mm), while
+    they move the platform by millimetres and a tenth of a degree."""
+    gap = _replay("flycrane", disturbance={
+        "quad_force_n": [0.3, -0.2, 0.0], "load_force_n": [0.0, 0.4, -0.3],
+        "load_torque_n_m": [0.0, 0.0, 0.5], "low_level_force_n": [0.1, 0.0, 0.0],
+        "start_time_s": 0.3})
+    assert gap["pos"] < 1e-3
+    calm = _replay("flycrane")
+    assert np.abs(gap["final"][:3] - calm["final"][:3]).max() > 3e-3  # m (measured 6 mm)
+    assert np.abs(gap["final"][3:] - calm["final"][3:]).max() > 5e-4  # quaternion (1.7e-3)
 
 
 @pytest.mark.parametrize("system", ["acts", "flycrane"])

@@ -26,12 +26,8 @@ import pytest
 from pydantic import ValidationError
 
 import multilift
-from multilift.configs.fpr_schema import (
-    FprConfig,
-    FprLegConfig,
-    FprPlatformConfig,
-    FprQuadrotorConfig,
-)
+from multilift.configs.fpr_schema import FprConfig, FprLegConfig, FprPlatformConfig
+from multilift.configs.schema import QuadrotorConfig
 from multilift.envs.models.fpr import NQ, NV, FprModel
 from multilift.envs.sim.fpr_builder import FprNames, build_fpr_model, home_qpos, reduced_indices
 
@@ -39,7 +35,7 @@ pytestmark = pytest.mark.unit
 
 CFG = FprConfig()
 #: The same robot with point-mass quadrotors (see the module docstring).
-CFG_POINT = FprConfig(quadrotor=FprQuadrotorConfig(inertia=(1e-10, 1e-10, 1e-10)))
+CFG_POINT = FprConfig(quadrotor=QuadrotorConfig(inertia=(1e-10, 1e-10, 1e-10)))
 NAMES = FprNames()
 SEEDS = range(12)
 TOL = 1e-7
@@ -266,3 +262,17 @@ def test_acceleration_solves_eq9(robot):
     np.testing.assert_allclose(fpr.mass_matrix(q) @ acc + fpr.bias(q, nu), tau, atol=1e-10)
     with pytest.raises(ValueError):
         fpr.mass_matrix(q[:9])
+
+
+def test_dynamics_terms_equal_the_separate_terms() -> None:
+    fpr = FprModel.from_config(CFG)
+    rng = np.random.default_rng(4)
+    q = np.concatenate([rng.uniform(-1, 1, 3), [1.0, 0.0, 0.0, 0.0], rng.uniform(0.2, 1.2, 3)])
+    q[3:7] = rng.normal(size=4)
+    q[3:7] /= np.linalg.norm(q[3:7])
+    nu = rng.uniform(-2, 2, NV)
+    mass, cor, grav, jac = fpr.dynamics_terms(q, nu)
+    np.testing.assert_allclose(jac, fpr.jacobian(q), rtol=0, atol=1e-12)
+    np.testing.assert_allclose(mass, fpr.mass_matrix(q), rtol=0, atol=1e-12)
+    np.testing.assert_allclose(cor, fpr.coriolis(q, nu), rtol=0, atol=1e-12)
+    np.testing.assert_allclose(grav, fpr.gravity_vector(q), rtol=0, atol=1e-12)

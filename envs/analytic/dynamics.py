@@ -6,7 +6,8 @@ read from a simulator:
 
 - quadrotor i:  m_i xdd_i = f_i + f_ext,i + m_i g - sum_{j on i} t_j u_j
 - load:         m_p xdd_p = sum_j t_j u_j + m_p g + f_ext,p      (W t + m_p g + w_e)
-- rigid load:   I wd = sum_j b_j x (R^T t_j u_j) - w x I w        (body frame, principal I)
+- rigid load:   I wd = sum_j b_j x (R^T t_j u_j) + R^T tau_ext - w x I w  (body frame,
+  principal I)
 - cable j:      phi_j = (|r_j|^2 - L_j^2) / 2 = 0,  r_j = x_i - x_p - R b_j,  u_j = r_j / |r_j|
 
 With generalised velocities nu = [v_1 .. v_n, v_p, w], mass matrix M and constraint
@@ -33,7 +34,8 @@ State vector of one copy (SI units, world frame unless said), see :func:`x_offse
 
     time | quad_pos 3n | quad_vel 3n | load_pos 3 | load_vel 3 | load_quat 4 (w x y z) |
     load_omega 3 (body) | thrust 3n (applied) | tension m | quad_force 3n | load_force 3 |
-    attitude 6n (per quadrotor: thrust axis, its rate; with the attitude lag)
+    load_torque 3 (external, world frame) | attitude 6n (per quadrotor: thrust axis, its
+    rate; with the attitude lag)
 
 Constants (:func:`p_offsets`, one vector shared by the copies)::
 
@@ -54,11 +56,11 @@ N_SCRATCH = 4
 
 @nb.njit(inline="always", **_JIT)
 def x_offsets(n: int, m: int) -> tuple[int, int, int, int, int, int, int, int, int, int,
-                                        int, int, int]:
+                                        int, int, int, int]:
     """Start of each block of the state vector, then its size.
 
     Order: time, quad_pos, quad_vel, load_pos, load_vel, load_quat, load_omega, thrust,
-    tension, quad_force, load_force, attitude, size.
+    tension, quad_force, load_force, load_torque, attitude, size.
     """
     qp = 1
     qv = qp + 3 * n
@@ -67,7 +69,8 @@ def x_offsets(n: int, m: int) -> tuple[int, int, int, int, int, int, int, int, i
     tension = thrust + 3 * n
     qf = tension + m
     lf = qf + 3 * n
-    return 0, qp, qv, lp, lp + 3, lp + 6, lp + 10, thrust, tension, qf, lf, lf + 3, lf + 3 + 6 * n
+    return (0, qp, qv, lp, lp + 3, lp + 6, lp + 10, thrust, tension, qf, lf, lf + 3, lf + 6,
+            lf + 6 + 6 * n)
 
 
 @nb.njit(inline="always", **_JIT)
@@ -132,8 +135,8 @@ def _rot(x: np.ndarray, o: int, out: np.ndarray) -> None:
 @nb.njit(inline="always", **_JIT)
 def _free_accelerations(x: np.ndarray, p: np.ndarray, n: int, m: int, acc: np.ndarray,
                         rot: np.ndarray) -> None:
-    """Accelerations without the cables: applied forces, gravity and -w x I w; the rotation."""
-    (_, _, _, _, _, o_lq, o_lw, o_thr, _, o_qf, o_lf, _, _) = x_offsets(n, m)
+    """Accelerations without the cables: applied forces, torque, gravity, -w x I w; rotation."""
+    (_, _, _, _, _, o_lq, o_lw, o_thr, _, o_qf, o_lf, o_lt, _, _) = x_offsets(n, m)
     (_, p_g, _, p_ml, p_il, p_mq, _, _, _, _, _, _, _, _) = p_offsets(n, m)
     g, ml = p[p_g], p[p_ml]
     for i in range(n):
@@ -152,9 +155,13 @@ def _free_accelerations(x: np.ndarray, p: np.ndarray, n: int, m: int, acc: np.nd
         _rot(x, o_lq, rot)
         ix, iy, iz = p[p_il], p[p_il + 1], p[p_il + 2]
         w0, w1, w2 = x[o_lw], x[o_lw + 1], x[o_lw + 2]
-        acc[n + 1, 0] = -(w1 * iz * w2 - w2 * iy * w1) / ix
-        acc[n + 1, 1] = -(w2 * ix * w0 - w0 * iz * w2) / iy
-        acc[n + 1, 2] = -(w0 * iy * w1 - w1 * ix * w0) / iz
+        t0, t1, t2 = x[o_lt], x[o_lt + 1], x[o_lt + 2]  # R^T tau_ext: body-frame torque
+        acc[n + 1, 0] = (rot[0, 0] * t0 + rot[1, 0] * t1 + rot[2, 0] * t2
+                         - (w1 * iz * w2 - w2 * iy * w1)) / ix
+        acc[n + 1, 1] = (rot[0, 1] * t0 + rot[1, 1] * t1 + rot[2, 1] * t2
+                         - (w2 * ix * w0 - w0 * iz * w2)) / iy
+        acc[n + 1, 2] = (rot[0, 2] * t0 + rot[1, 2] * t1 + rot[2, 2] * t2
+                         - (w0 * iy * w1 - w1 * ix * w0)) / iz
 
 
 @nb.njit(inline="always", **_JIT)
@@ -165,7 +172,7 @@ def _cable_row(x: np.ndarray, p: np.ndarray, n: int, m: int, j: int, acc: np.nda
     The right-hand side is -c_j - G_j a_0 - 2 w_c phi_dot_j - w_c^2 phi_j, with a_0 the
     free accelerations in ``acc``.
     """
-    (_, o_qp, o_qv, o_lp, o_lv, _, o_lw, _, _, _, _, _, _) = x_offsets(n, m)
+    (_, o_qp, o_qv, o_lp, o_lv, _, o_lw, _, _, _, _, _, _, _) = x_offsets(n, m)
     (_, _, p_wc, _, _, _, p_len, p_anc, p_cq, _, _, _, _, _) = p_offsets(n, m)
     r, rd, bw, s = scratch[0], scratch[1], scratch[2], scratch[3]
     i = int(p[p_cq + j])
@@ -258,7 +265,7 @@ def accelerations(x: np.ndarray, p: np.ndarray, n: int, m: int, acc: np.ndarray,
 def integrate(x: np.ndarray, p: np.ndarray, n: int, m: int, acc: np.ndarray,
               h: float) -> None:
     """One semi-implicit Euler step of length h (s): velocities first, then positions."""
-    (_, o_qp, o_qv, o_lp, o_lv, o_lq, o_lw, _, _, _, _, _, _) = x_offsets(n, m)
+    (_, o_qp, o_qv, o_lp, o_lv, o_lq, o_lw, _, _, _, _, _, _, _) = x_offsets(n, m)
     for i in range(n):
         for a in range(3):
             x[o_qv + 3 * i + a] += h * acc[i, a]

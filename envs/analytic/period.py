@@ -57,6 +57,7 @@ def run_period(x: np.ndarray, p: np.ndarray, n: int, m: int, n_substeps: int, le
     scratch = np.empty((N_SCRATCH, m, 3))
     a_mat, lam, rot = np.empty((m, m)), np.empty(m), np.empty((3, 3))
     fd = np.empty(3)
+    own_state = np.full((n, 4), -1, dtype=np.int64)  # the shared onboard step reads x
     o_ten = x_offsets(n, m)[8]
     lag = p[p_offsets(n, m)[12]] != 0.0
     ok, least = True, np.inf
@@ -64,7 +65,8 @@ def run_period(x: np.ndarray, p: np.ndarray, n: int, m: int, n_substeps: int, le
         if n_substeps > 0:
             for i in range(n):
                 onboard.onboard_step(i, level, False, command, bias, params, mixer_inv, adr,
-                                     x, x, x, observer, h, gravity, saturated, fd, rot, lag)
+                                     x, x, x, observer, h, gravity, saturated, fd, rot, x,
+                                     own_state, lag)
         ok = accelerations(x, p, n, m, acc, scratch, a_mat, lam, rot) and ok
         for j in range(m):
             least = min(least, x[o_ten + j])
@@ -115,7 +117,7 @@ def read_state(x: np.ndarray, n: int, m: int, row: np.ndarray) -> None:
 
     Quadrotor attitudes are the zero-yaw attitudes of their thrust vectors, body rates 0.
     """
-    (_, o_qp, o_qv, o_lp, _, _, _, o_thr, o_ten, _, _, _, _) = x_offsets(n, m)
+    (_, o_qp, o_qv, o_lp, _, _, _, o_thr, o_ten, _, _, _, _, _) = x_offsets(n, m)
     (_, r_qp, r_qv, r_qq, r_qw, r_lp, _, _, _, r_ten, r_thr, _) = readout.row_offsets(n, m)
     row[0] = x[0]
     for c in range(3 * n):
@@ -140,7 +142,7 @@ def contact_flags(x: np.ndarray, p: np.ndarray, n: int, m: int) -> tuple[bool, b
     ``quadrotor.radius``; the load a sphere of ``load.radius`` (point mass) or a box of
     half-sizes (radius, radius, thickness) (rigid body); the floor is z = 0.
     """
-    (_, o_qp, _, o_lp, _, o_lq, _, _, _, _, _, _, _) = x_offsets(n, m)
+    (_, o_qp, _, o_lp, _, o_lq, _, _, _, _, _, _, _, _) = x_offsets(n, m)
     po = p_offsets(n, m)
     radius, load_radius, thickness = p[po[9]], p[po[10]], p[po[11]]
     quad_ground, quad_quad = False, False

@@ -85,14 +85,15 @@ class AnalyticSimulation:
         off = x_offsets(n, m)
         #: The state vector (the batch's kernel points it at a row of its own array).
         self.x = np.zeros(off[-1])
-        adr = np.stack([off[11] + 6 * np.arange(n), off[2] + 3 * np.arange(n),
+        adr = np.stack([off[12] + 6 * np.arange(n), off[2] + 3 * np.arange(n),
                         off[7] + 3 * np.arange(n)], axis=1).astype(np.int64)
         zeros_n = np.zeros(n, dtype=np.int64)
         self.layout = StateLayout(
             n=n, m=m, rigid=False, adr=adr, quad_body=zeros_n, quad_origin=np.zeros((n, 3)),
             load_adr=np.zeros(2, dtype=np.int64), tension_adr=np.zeros(m, dtype=np.int64),
             meas_idx=np.zeros((n + 1, 13), dtype=np.int64),
-            crash_adr=np.zeros(n + n * (n - 1) // 2 + 1, dtype=np.int64))
+            crash_adr=np.zeros(n + n * (n - 1) // 2 + 1, dtype=np.int64),
+            quad_sensors=np.full((n, 4), -1, dtype=np.int64))
         self._observer = np.zeros((n, 9))
         self._command = np.zeros((n, 3))
         self.bias_force = np.zeros((n, 3))
@@ -156,7 +157,7 @@ class AnalyticSimulation:
         pull = np.zeros((n, 3)) if external_forces is None else np.asarray(external_forces)
         thrust = weight - pull
         x[off[7]: off[7] + 3 * n] = np.ravel(thrust)
-        attitude = x[off[11]: off[11] + 6 * n].reshape(n, 6)  # axis along the thrust, at rest
+        attitude = x[off[12]: off[12] + 6 * n].reshape(n, 6)  # axis along the thrust, at rest
         attitude[:, :3] = thrust / np.linalg.norm(thrust, axis=1, keepdims=True)
         self.bias_force[:] = 0.0
         self.saturated[:] = False
@@ -175,14 +176,20 @@ class AnalyticSimulation:
                    self._observer, self.timestep, self.cfg.physics.gravity, self.saturated)
 
     def set_external_forces(
-        self, quad_forces: FloatArray | None = None, load_force: FloatArray | None = None
+        self, quad_forces: FloatArray | None = None, load_force: FloatArray | None = None,
+        load_torque: FloatArray | None = None,
     ) -> None:
-        """Apply constant world-frame forces (N) at the quadrotors' and load's centres."""
+        """Apply constant world-frame forces (N) at the quadrotors' and load's centres.
+
+        ``load_torque`` (N m, world frame) is a torque on the load (a rigid one).
+        """
         off = x_offsets(self.n, self.m)
         if quad_forces is not None:
             self.x[off[9]: off[9] + 3 * self.n] = np.ravel(quad_forces)
         if load_force is not None:
             self.x[off[10]: off[10] + 3] = load_force
+        if load_torque is not None:
+            self.x[off[11]: off[11] + 3] = load_torque
 
     def physical_state(self) -> dict[str, FloatArray]:
         """The true state, SI units, world frame (the keys of ``CableSimulation``'s).

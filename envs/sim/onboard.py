@@ -23,6 +23,13 @@ costs one Python call however many substeps it holds. Per substep and quadrotor:
    follows f_d/|f_d| as the attitude loop's linear response does (same gains), and the
    thrust is (f_d . b) b.
 4. ``mj_step``.
+
+A quadrotor on a free joint is read from ``qpos``/``qvel``. One on a ball joint (the
+FPR's legs) is read from its onboard sensors (``sens``: world position, orientation and
+linear velocity, body rates), which MuJoCo computes in the position and velocity stages:
+then each substep runs ``mj_step2`` after the onboard loops and ``mj_step1`` after it, so
+the sensors always hold the present state (``mj_step1`` + ``mj_step2`` is ``mj_step``; the
+period starts after ``mj_forward`` or the previous period's ``mj_step1``).
 """
 
 from __future__ import annotations
@@ -31,7 +38,7 @@ import numba as nb
 import numpy as np
 
 from multilift.envs.models.rotations import quat_to_rot
-from multilift.envs.sim.mujoco_capi import as_void_pointer, mj_step
+from multilift.envs.sim.mujoco_capi import as_void_pointer, mj_step, mj_step1, mj_step2
 
 LEVELS = ("thrust_vector", "acceleration", "velocity", "rotor")
 LEVEL_CODE = {name: code for code, name in enumerate(LEVELS)}
@@ -80,17 +87,19 @@ def _clip_thrust(fd: np.ndarray, fmin: float, fmax: float, tilt_cos: float) -> b
 
 @nb.njit(cache=True, inline="always")
 def attitude_rotor_thrusts(
-    fd: np.ndarray, qpos: np.ndarray, qa: int, qvel: np.ndarray, va: int, p: np.ndarray,
+    fd: np.ndarray, quat: np.ndarray, qa: int, rates: np.ndarray, wa: int, p: np.ndarray,
     mixer_inv: np.ndarray, ctrl: np.ndarray, ca: int, rot: np.ndarray,
 ) -> tuple[float, bool]:
     """Geometric attitude control and rotor allocation for one quadrotor (no heap allocation).
 
     Args:
         fd: Desired thrust vector, world frame (3,), N (already in the thrust cone).
-        qpos: ``MjData.qpos``; the body quaternion (w x y z) is at ``qa + 3``.
-        qa: qpos address of the quadrotor's free joint.
-        qvel: ``MjData.qvel``; the body-frame angular velocity is at ``va + 3``.
-        va: qvel address of the free joint.
+        quat: Array holding the body's world quaternion (w x y z) at ``qa`` (``qpos``, or
+            ``sensordata`` for a ball-mounted quadrotor).
+        qa: Its address there.
+        rates: Array holding the body-frame angular velocity at ``wa`` (``qvel`` or
+            ``sensordata``).
+        wa: Its address there.
         p: Parameter row (N_PARAMS,).
         mixer_inv: Inverse allocation matrix (4, 4).
         ctrl: ``MjData.ctrl``; the four rotor thrusts (N) are written at ``ca``.
@@ -102,7 +111,7 @@ def attitude_rotor_thrusts(
         rotor saturated (yaw torque cut included).
     """
     # Columns r1, r2, r3 of the body rotation R.
-    quat_to_rot(qpos[qa + 3], qpos[qa + 4], qpos[qa + 5], qpos[qa + 6], rot)
+    quat_to_rot(quat[qa], quat[qa + 1], quat[qa + 2], quat[qa + 3], rot)
     r1x, r1y, r1z = rot[0, 0], rot[1, 0], rot[2, 0]
     r2x, r2y, r2z = rot[0, 1], rot[1, 1], rot[2, 1]
     r3x, r3y, r3z = rot[0, 2], rot[1, 2], rot[2, 2]
@@ -120,7 +129,7 @@ def attitude_rotor_thrusts(
     e0 = 0.5 * ((b3x * r2x + b3y * r2y + b3z * r2z) - (b2x * r3x + b2y * r3y + b2z * r3z))
     e1 = 0.5 * ((b1x * r3x + b1y * r3y + b1z * r3z) - (b3x * r1x + b3y * r1y + b3z * r1z))
     e2 = 0.5 * ((b2x * r1x + b2y * r1y + b2z * r1z) - (b1x * r2x + b1y * r2y + b1z * r2z))
-    w0, w1, w2 = qvel[va + 3], qvel[va + 4], qvel[va + 5]
+    w0, w1, w2 = rates[wa], rates[wa + 1], rates[wa + 2]
     jw0, jw1, jw2 = p[P_J0] * w0, p[P_J1] * w1, p[P_J2] * w2
     thrust = max(fd[0] * r3x + fd[1] * r3y + fd[2] * r3z, 0.0)
     tau0 = -p[P_ATT_KP0] * e0 - p[P_ATT_KD0] * w0 + (w1 * jw2 - w2 * jw1)
@@ -189,11 +198,27 @@ def thrust_axis_lag(fd: np.ndarray, state: np.ndarray, o: int, p: np.ndarray,
 
 
 @nb.njit(cache=True, inline="always")
+def state_source(
+    i: int, adr: np.ndarray, qpos: np.ndarray, qvel: np.ndarray, sensordata: np.ndarray,
+    sens: np.ndarray,
+) -> tuple[np.ndarray, int, np.ndarray, int, int]:
+    """Where quadrotor i's state lives: its free joint, or its onboard sensors (ball joint).
+
+    Returns the array and address of its world quaternion, the array holding its world
+    linear velocity and body rates, and their addresses.
+    """
+    if sens[i, 0] >= 0:
+        return sensordata, sens[i, 1], sensordata, sens[i, 2], sens[i, 3]
+    return qpos, adr[i, 0] + 3, qvel, adr[i, 1], adr[i, 1] + 3
+
+
+@nb.njit(cache=True, inline="always")
 def onboard_step(
     i: int, level: int, rigid: bool, command: np.ndarray, bias: np.ndarray,
     params: np.ndarray, mixer_inv: np.ndarray, adr: np.ndarray, qpos: np.ndarray,
     qvel: np.ndarray, ctrl: np.ndarray, observer: np.ndarray, dt: float, gravity: float,
-    saturated: np.ndarray, fd: np.ndarray, rot: np.ndarray, lag: bool = False,
+    saturated: np.ndarray, fd: np.ndarray, rot: np.ndarray, sensordata: np.ndarray,
+    sens: np.ndarray, lag: bool = False,
 ) -> None:
     """One physics step of quadrotor i's onboard loops: writes its ``ctrl`` entries.
 
@@ -202,7 +227,8 @@ def onboard_step(
     axis state held in ``qpos`` at quadrotor i's qpos address.
     """
     p = params[i]
-    qa, va, ca = adr[i, 0], adr[i, 1], adr[i, 2]
+    ca = adr[i, 2]
+    quat, q_at, vel, v_at, w_at = state_source(i, adr, qpos, qvel, sensordata, sens)
     mass = p[P_MASS]
     if level == 3:  # rotor thrusts, straight to the actuators
         lo, hi = p[P_FMIN] / 4.0, p[P_FMAX] / 4.0
@@ -219,7 +245,7 @@ def onboard_step(
         else:
             u = command[i, a]
             if level == 2:
-                u = p[P_KVEL] * (command[i, a] - qvel[va + a])  # Fly-Crane seed, eq. (6)
+                u = p[P_KVEL] * (command[i, a] - vel[v_at + a])  # Fly-Crane seed, eq. (6)
             elif abs(u) > p[P_AMAX]:  # the acceleration level's documented range
                 u = p[P_AMAX] if u > 0 else -p[P_AMAX]
                 saturated[i] = True
@@ -229,30 +255,31 @@ def onboard_step(
     if _clip_thrust(fd, p[P_FMIN], p[P_FMAX], p[P_TILT_COS]):
         saturated[i] = True
     if rigid:
-        _, sat = attitude_rotor_thrusts(fd, qpos, qa, qvel, va, p, mixer_inv, ctrl, ca, rot)
+        _, sat = attitude_rotor_thrusts(fd, quat, q_at, vel, w_at, p, mixer_inv, ctrl, ca, rot)
         if sat:
             saturated[i] = True
     else:
         if lag:
-            thrust_axis_lag(fd, qpos, qa, p, dt)
+            thrust_axis_lag(fd, qpos, adr[i, 0], p, dt)
         for a in range(3):
             ctrl[ca + a] = fd[a]
-    _observe_momentum(observer[i], p, fd, qvel, va, dt, gravity)
+    _observe_momentum(observer[i], p, fd, vel, v_at, dt, gravity)
 
 
 @nb.njit(cache=True, inline="always")
-def _observe_momentum(obs: np.ndarray, p: np.ndarray, fd: np.ndarray, qvel: np.ndarray,
-                      va: int, dt: float, gravity: float) -> None:
+def _observe_momentum(obs: np.ndarray, p: np.ndarray, fd: np.ndarray, vel: np.ndarray,
+                      v_at: int, dt: float, gravity: float) -> None:
     """Momentum observer of one quadrotor: r = K_o (m v - m v_0 - int(f + m g + r) dt).
 
-    ``obs`` (9,) holds m v_0, the integral and the estimate r; fd is the applied thrust.
+    ``obs`` (9,) holds m v_0, the integral and the estimate r; fd is the applied thrust,
+    the world linear velocity is ``vel[v_at: v_at + 3]``.
     """
     kobs, mass = p[P_KOBS], p[P_MASS]
     if kobs > 0.0:
         obs[5] -= mass * gravity * dt
         for a in range(3):
             obs[3 + a] += (fd[a] + obs[6 + a]) * dt
-            obs[6 + a] = kobs * (mass * qvel[va + a] - obs[a] - obs[3 + a])
+            obs[6 + a] = kobs * (mass * vel[v_at + a] - obs[a] - obs[3 + a])
 
 
 @nb.njit(cache=True)
@@ -261,6 +288,7 @@ def run_substeps(
     command: np.ndarray, bias: np.ndarray, params: np.ndarray, mixer_inv: np.ndarray,
     adr: np.ndarray, qpos: np.ndarray, qvel: np.ndarray, ctrl: np.ndarray,
     observer: np.ndarray, dt: float, gravity: float, saturated: np.ndarray,
+    sensordata: np.ndarray, sens: np.ndarray,
 ) -> None:
     """Run ``n_substeps`` physics steps with the onboard loops of every quadrotor.
 
@@ -282,13 +310,24 @@ def run_substeps(
         dt: Physics timestep, s.
         gravity: Gravity magnitude, m/s^2.
         saturated: Per-quadrotor flags (n,), set when any limit clipped a command.
+        sensordata: ``MjData.sensordata``.
+        sens: Per-quadrotor sensordata addresses (n, 4) of the onboard sensors (position,
+            quaternion, linear velocity, gyro) of ball-mounted quadrotors; -1 for a free
+            joint (read from qpos and qvel).
     """
     fd, rot = np.empty(3), np.empty((3, 3))
+    sensed = False
+    for i in range(command.shape[0]):
+        sensed = sensed or sens[i, 0] >= 0
     for _ in range(n_substeps):
         for i in range(command.shape[0]):
             onboard_step(i, level, rigid, command, bias, params, mixer_inv, adr, qpos, qvel,
-                         ctrl, observer, dt, gravity, saturated, fd, rot)
-        mj_step(model_ptr, data_ptr)
+                         ctrl, observer, dt, gravity, saturated, fd, rot, sensordata, sens)
+        if sensed:  # integrate, then bring the sensors to the new state
+            mj_step2(model_ptr, data_ptr)
+            mj_step1(model_ptr, data_ptr)
+        else:
+            mj_step(model_ptr, data_ptr)
 
 
 @nb.njit(cache=True, parallel=True)
@@ -296,7 +335,7 @@ def run_substeps_batch(
     model_ptr: int, data_ptrs: np.ndarray, field_ptrs: np.ndarray, sizes: np.ndarray,
     n_substeps: int, level: int, rigid: bool, command: np.ndarray, bias: np.ndarray,
     params: np.ndarray, mixer_inv: np.ndarray, adr: np.ndarray, observer: np.ndarray,
-    dt: float, gravity: float, saturated: np.ndarray,
+    dt: float, gravity: float, saturated: np.ndarray, sens: np.ndarray,
 ) -> None:
     """:func:`run_substeps` for a batch of MjData of one model, in parallel threads.
 
@@ -308,8 +347,8 @@ def run_substeps_batch(
     Args:
         model_ptr: ``MjModel._address`` (shared, read-only).
         data_ptrs: ``MjData._address`` of each copy (N,).
-        field_ptrs: Addresses of each copy's qpos, qvel and ctrl arrays (N, 3).
-        sizes: nq, nv, nu.
+        field_ptrs: Addresses of each copy's qpos, qvel, ctrl and sensordata arrays (N, 4).
+        sizes: nq, nv, nu, nsensordata.
         n_substeps: As in :func:`run_substeps`.
         level: As in :func:`run_substeps`.
         rigid: As in :func:`run_substeps`.
@@ -322,11 +361,13 @@ def run_substeps_batch(
         dt: Physics timestep, s.
         gravity: Gravity magnitude, m/s^2.
         saturated: Per-copy, per-quadrotor flags (N, n).
+        sens: As in :func:`run_substeps`.
     """
     for e in nb.prange(data_ptrs.shape[0]):
         qpos = nb.carray(as_void_pointer(field_ptrs[e, 0]), (sizes[0],), np.float64)
         qvel = nb.carray(as_void_pointer(field_ptrs[e, 1]), (sizes[1],), np.float64)
         ctrl = nb.carray(as_void_pointer(field_ptrs[e, 2]), (sizes[2],), np.float64)
+        sensordata = nb.carray(as_void_pointer(field_ptrs[e, 3]), (sizes[3],), np.float64)
         run_substeps(model_ptr, data_ptrs[e], n_substeps, level, rigid, command[e], bias[e],
                      params, mixer_inv, adr, qpos, qvel, ctrl, observer[e], dt, gravity,
-                     saturated[e])
+                     saturated[e], sensordata, sens)
