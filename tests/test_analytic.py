@@ -358,6 +358,11 @@ def test_what_the_analytic_backend_refuses(kwargs, match):
         gym.make("multilift/ACTS-v0", **kwargs)
 
 
+def test_the_fpr_is_not_a_cable_team():
+    with pytest.raises(ValueError, match="kinematic tree"):
+        gym.make("multilift/FPR-v0", fidelity="analytic")
+
+
 def test_no_mujoco_model_or_render():
     env = _make("acts").unwrapped
     with pytest.raises(AttributeError, match="analytic"):
