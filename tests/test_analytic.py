@@ -21,6 +21,7 @@ from multilift.envs.analytic.simulation import AnalyticSimulation
 from multilift.envs.models.acts import ACTSModel
 from multilift.envs.models.cable_system import CableSystemModel
 from multilift.envs.models.rotations import quats_to_rots
+from multilift.evaluation.runner import run_episode
 
 IDS = {"acts": "multilift/ACTS-v0", "flycrane": "multilift/FlyCrane-v0"}
 LEVELS = {"acts": "thrust_vector", "flycrane": "velocity"}
@@ -253,6 +254,22 @@ def test_attitude_lag_tracks_rigid_body(system):
 def test_attitude_lag_needs_the_analytic_backend():
     with pytest.raises(ValueError, match="attitude_lag"):
         gym.make("multilift/ACTS-v0", fidelity="rigid_body", attitude_lag=True)
+
+
+@pytest.mark.parametrize(("system", "controller", "scenario"), [
+    ("acts", "backstepping", "acts/trig-50hz"), ("flycrane", "robust-kinematic", "flycrane/hover")])
+def test_baselines_fly_the_analytic_backend_as_ideal_thrust(system, controller, scenario):
+    """Closed loop, whole episodes: the baselines' RMS load error on the analytic backend
+    is MuJoCo ideal_thrust's within 1 % (measured: 0.234 and 0.234 mm on the ACTS
+    trajectory, 7.827 and 7.828 mm on the Fly-Crane hover)."""
+    extra = {"compute_hinf": False} if system == "flycrane" else {}
+    rms = {f: run_episode(system, controller, scenario, 0,
+                          env_kwargs={"fidelity": f, **extra}).metrics
+           for f in ("analytic", "ideal_thrust")}
+    assert not rms["analytic"]["crashed"]
+    a, b = (rms[f]["rms_position_error_m"] for f in ("analytic", "ideal_thrust"))
+    assert a < 1e-2
+    assert abs(a - b) < 0.01 * b
 
 
 def test_unloading_a_cable_ends_the_episode_as_slack():
