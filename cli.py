@@ -1,4 +1,4 @@
-"""The ``multilift`` command line: list, bench, wrench, tune, train."""
+"""The ``multilift`` command line: list, bench, wrench, tune, train, sweep."""
 
 from __future__ import annotations
 
@@ -18,12 +18,20 @@ def _cmd_list(args: argparse.Namespace) -> int:
     for env_id in ENV_IDS:
         print(f"  {env_id}")
     print("Controllers:")
+    width = max(len(name) for name in CONTROLLERS)
     for spec in CONTROLLERS.values():
-        print(f"  {spec.name:18s} {spec.system:9s} {spec.action_level:14s} {spec.description}")
+        print(f"  {spec.name:{width}s}  {spec.system:9s} {spec.action_level:14s} "
+              f"{spec.description}")
     print("Scenarios:")
-    for system in SYSTEM_IDS:
-        for name in scenario_names(system):
-            print(f"  {name:26s} {load_scenario(name, system).description}")
+    from multilift.configs.formation_schema import load_formation_config
+
+    names = {system: scenario_names(system) for system in SYSTEM_IDS}
+    width = max(len(name) for system_names in names.values() for name in system_names)
+    for system, system_names in names.items():
+        for name in system_names:
+            description = (load_formation_config(scenario=name).description
+                           if system == "formation" else load_scenario(name, system).description)
+            print(f"  {name:{width}s}  {description}")
     return 0
 
 
@@ -36,7 +44,7 @@ def _cmd_bench(args: argparse.Namespace) -> int:
         out_dir=args.out, systems=args.systems, controllers=args.controllers,
         scenarios=args.scenarios, seeds=seeds, policy_path=args.policy,
         video=args.video, experiments=False if args.no_experiments else None,
-        resume=args.resume,
+        resume=args.resume, ray_address=args.ray,
     )
     from pathlib import Path
 
@@ -75,10 +83,30 @@ def _cmd_tune(args: argparse.Namespace) -> int:
 
 
 def _cmd_train(args: argparse.Namespace) -> int:
-    from multilift.training.sb3 import train_from_config
+    if args.backend == "rllib":
+        if args.multi_agent:
+            raise ValueError("--multi-agent is the stable-baselines3 path's flag; "
+                             "--backend rllib always trains the multi_agent block")
+        from multilift.training.rllib import train_rllib
 
-    path = train_from_config(args.config, resume=args.resume, multi_agent=args.multi_agent)
+        path = train_rllib(args.config, resume=args.resume, address=args.ray)
+    else:
+        if args.ray is not None:
+            raise ValueError("--ray needs --backend rllib (stable-baselines3 trains here)")
+        from multilift.training.sb3 import train_from_config
+
+        path = train_from_config(args.config, resume=args.resume, multi_agent=args.multi_agent)
     print(f"model saved to {path}")
+    return 0
+
+
+def _cmd_sweep(args: argparse.Namespace) -> int:
+    from multilift.training.sweep import run_sweep
+
+    rows = run_sweep(args.config, address=args.ray, resume=args.resume)
+    for r in rows:
+        print(f"{r['metrics']}  {r['changes']}  {r['run']}")
+    print(f"{len(rows)} trials, best first, in sweep.json and sweep.csv")
     return 0
 
 
@@ -121,6 +149,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--resume", action="store_true",
                    help="reuse the runs an interrupted bench in --out finished (runs.jsonl) "
                         "and fly only the others")
+    p.add_argument("--ray", nargs="?", const="local", metavar="ADDRESS",
+                   help="fly the runs as Ray tasks: on a local Ray instance, or on the "
+                        "cluster at ADDRESS (auto, HOST:PORT, ray://HOST:PORT); needs "
+                        "multilift[distributed]")
     p.set_defaults(func=_cmd_bench)
 
     p = sub.add_parser("wrench", help="capacity margin over a configuration sweep")
@@ -139,14 +171,31 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--json", action="store_true", help="machine-readable output")
     p.set_defaults(func=_cmd_tune)
 
-    p = sub.add_parser("train", help="train a stable-baselines3 policy from a YAML config")
+    p = sub.add_parser("train", help="train a policy from a YAML config (stable-baselines3 "
+                                      "or RLlib)")
     p.add_argument("config", help="training config (YAML), e.g. configs/train/acts_hover.yaml")
+    p.add_argument("--backend", choices=["sb3", "rllib"], default="sb3",
+                   help="sb3: stable-baselines3 here (default); rllib: RLlib PPO on the "
+                        "multi-agent env, on Ray (needs multilift[distributed])")
+    p.add_argument("--ray", metavar="ADDRESS",
+                   help="with --backend rllib: the Ray cluster to run on (auto, HOST:PORT, "
+                        "ray://HOST:PORT); default: a local Ray instance")
     p.add_argument("--resume", action="store_true",
                    help="continue from the run's last checkpoint")
     p.add_argument("--multi-agent", action="store_true",
                    help="train the config's multi_agent block: one policy shared by the "
                         "quadrotors, each on its own local observation")
     p.set_defaults(func=_cmd_train)
+
+    p = sub.add_parser("sweep", help="a grid of training runs (hyperparameters, domain "
+                                      "randomisation) on Ray Tune")
+    p.add_argument("config", help="sweep config (YAML), e.g. configs/sweeps/acts_hover_dr.yaml")
+    p.add_argument("--ray", metavar="ADDRESS",
+                   help="the Ray cluster to run on (auto, HOST:PORT, ray://HOST:PORT); "
+                        "default: a local Ray instance")
+    p.add_argument("--resume", action="store_true",
+                   help="restore the interrupted sweep in its out_dir")
+    p.set_defaults(func=_cmd_sweep)
     return parser
 
 

@@ -22,14 +22,15 @@ class ControllerSpec:
         system: The system it flies (``acts``).
         action_level: The env action level it outputs.
         description: One line for ``multilift list``.
-        build: ``build(nominal_config, gain_overrides) -> Controller``.
+        build: ``build(nominal_config, gain_overrides) -> Controller`` (a
+            :class:`SystemConfig`, or a :class:`FormationConfig` for ``formation``).
     """
 
     name: str
     system: str
     action_level: str
     description: str
-    build: Callable[[SystemConfig, Mapping[str, Any] | None], Controller]
+    build: Callable[[Any, Mapping[str, Any] | None], Controller]
 
 
 def _acts_backstepping(cfg: SystemConfig, gains: Mapping[str, Any] | None) -> Controller:
@@ -51,6 +52,18 @@ def _fpr_impedance(cfg: Any, gains: Mapping[str, Any] | None) -> Controller:
     from multilift.envs.models.fpr import FprModel
 
     return FprImpedance.from_config(FprModel.from_config(cfg), cfg.quadrotor.max_thrust, gains)
+
+
+def _bearing_gradient(cfg: Any, gains: Mapping[str, Any] | None) -> Controller:
+    from multilift.controllers.bearing_gradient import BearingGradient
+
+    return BearingGradient.from_config(cfg, gains)
+
+
+def _bearing_mpc(cfg: Any, gains: Mapping[str, Any] | None) -> Controller:
+    from multilift.controllers.bearing_mpc import BearingMPC
+
+    return BearingMPC.from_config(cfg, gains)
 
 
 def _decentralized(base: Callable[[SystemConfig, Mapping[str, Any] | None], Controller],
@@ -123,6 +136,15 @@ CONTROLLERS: dict[str, ControllerSpec] = {
             "decentralized-nc", "fpr", "thrust_vector",
             "FPR NC-controller: impedance per quadrotor, others' desired states, camera",
             _decentralized(_fpr_impedance, "fpr", False, camera=True),
+        ),
+        ControllerSpec(
+            "bearing-gradient", "formation", "velocity",
+            "bearing-rigidity gradient, v* and yaw rate (Schiano et al. 2016)",
+            _bearing_gradient,
+        ),
+        ControllerSpec(
+            "bearing-mpc", "formation", "velocity",
+            "bearing formation MPC on OSQP, decentralized (Erskine et al. 2021)", _bearing_mpc,
         ),
     )
 }

@@ -15,6 +15,10 @@ output folder:
   keyed by (system, controller, scenario, seed), and flies only the others; a line that
   is cut off or whose time series is missing counts as not finished.
 
+``ray_address`` (``multilift bench --ray [ADDRESS]``) flies the runs as Ray tasks
+(:mod:`multilift.evaluation.ray_bench`), on a local instance or a cluster; the files and
+their numbers are the same, and the journal is written as each task finishes.
+
 Each output file is written to a temporary file and renamed over the old one, only after
 every run has finished: a bench that fails, is interrupted or selects nothing leaves the
 previous results as they were.
@@ -23,7 +27,8 @@ previous results as they were.
 from __future__ import annotations
 
 import json
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
+from contextlib import closing
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -36,6 +41,7 @@ from tqdm import tqdm
 from multilift.controllers.registry import get_controller_spec
 from multilift.envs.registration import ENV_IDS
 from multilift.envs.wrappers.residual import ResidualWrapper
+from multilift.evaluation.formation_metrics import FormationRecorder
 from multilift.evaluation.metrics import RunRecorder
 from multilift.evaluation.policies import SYSTEM_IDS, ControllerPolicy, Policy, PolicyRun
 from multilift.evaluation.provenance import git_revision, package_versions
@@ -55,12 +61,17 @@ DIAGNOSTICS = {
     "flycrane": {"compute_capacity_margin": True, "compute_hinf": True},
     "fpr": {},
 }
-#: Metrics shown in summary.md (all are in results.json).
+#: Metrics shown in summary.md (all are in results.json), per system; a system's own
+#: table, in that order.
 SUMMARY_METRICS = (
     "rms_position_error_m", "max_position_error_m", "rms_attitude_error_deg",
     "rms_angle_error_deg", "min_capacity_margin", "thrust_saturation_fraction",
     "min_tension_n", "hinf_ratio_max", "wrench_estimation_error", "rms_contact_force_error_n",
     "success",
+)
+FORMATION_SUMMARY_METRICS = (
+    "convergence_time_s", "final_bearing_error", "fov_violations", "min_distance_m",
+    "effort", "success", "crashed",
 )
 
 
@@ -85,9 +96,12 @@ def fly_episode(env: gym.Env, policy: Policy, seed: int,
     A residual wrapper's periods are recorded one by one, also when its policy repeats.
     """
     u = env.unwrapped
-    rec = RunRecorder(
-        angle_mask=u.angle_mask, rigid_load=u.truth.d == 6, coordinate_names=u.coordinate_names
-    )
+    rec: Any
+    if u.system == "formation":
+        rec = FormationRecorder.for_env(u)
+    else:
+        rec = RunRecorder(angle_mask=u.angle_mask, rigid_load=u.truth.d == 6,
+                          coordinate_names=u.coordinate_names)
     per_period = isinstance(env, ResidualWrapper)
     if per_period:
         env.on_period = rec.record
@@ -160,6 +174,34 @@ def run_policy_episode(run: PolicyRun, scenario: str | dict[str, Any] | None, se
     name = env.unwrapped.scenario.name
     rec = fly_episode(env, run.policy, seed, frames)
     return EpisodeResult(run.system, run.name, name, seed, rec.metrics(), rec)
+
+
+#: One benchmark run: (system, baseline or None for the policy, scenario, seed).
+Job = tuple[str, str | None, str | dict[str, Any], int]
+
+
+def fly_job(job: Job, run: PolicyRun | None, video: bool
+            ) -> tuple[EpisodeResult, list[np.ndarray] | None]:
+    """Fly one run of the benchmark and measure it (here, or inside a Ray task).
+
+    Args:
+        job: (system, controller, scenario, seed); controller ``None`` flies ``run``.
+        run: The trained policy of the bench, if any.
+        video: Also return its rendered frames.
+
+    Returns:
+        The result (metrics as plain JSON values) and the frames (``None`` without video).
+    """
+    system, ctrl, scen, seed = job
+    frames: list[np.ndarray] | None = [] if video else None
+    if ctrl is None:
+        if run is None:
+            raise ValueError("a policy run needs the policy (--policy)")
+        res = run_policy_episode(run, scen, seed, frames=frames)
+    else:
+        res = run_episode(system, ctrl, scen, seed, frames=frames)
+    res.metrics = json.loads(json.dumps(res.metrics, default=json_default))
+    return res, frames
 
 
 def _check_names(suite: dict[str, Any], systems: Sequence[str] | None,
@@ -247,6 +289,7 @@ def run_benchmark(
     experiments: bool | None = None,
     progress: bool = True,
     resume: bool = False,
+    ray_address: str | None = None,
 ) -> dict[str, Any]:
     """Run the suite and write results.json, results.csv, summary.md and plots.
 
@@ -267,6 +310,11 @@ def run_benchmark(
         resume: Reuse the runs that ``runs.jsonl`` in ``out_dir`` says finished (an
             interrupted bench) and fly only the others; without it the journal starts
             afresh. Runs that record a video are flown again.
+        ray_address: Fly the runs as Ray tasks (``multilift bench --ray``): ``"local"``
+            starts a local Ray instance, anything else is a cluster address (``auto``,
+            ``HOST:PORT``, ``ray://HOST:PORT``); ``None`` flies them here, one by one.
+            Both write the same files with the same numbers; each row of the
+            experiments is a Ray task too.
 
     Raises:
         ValueError: for unknown names, a bad policy or an output folder that is a file or
@@ -294,7 +342,7 @@ def run_benchmark(
         plan_scenarios = list(scenarios) if scenarios else [run.scenario]
         systems = [run.system]
     plan = plan_runs(suite, systems, controllers, plan_scenarios)
-    jobs: list[tuple[str, str | None, str | dict[str, Any], int]] = [
+    jobs: list[Job] = [
         (s, c, sc, seed) for (s, c, sc) in plan for seed in seed_list]
     if run is not None:
         jobs += [(run.system, None, sc, seed) for sc in plan_scenarios or () for seed in seed_list]
@@ -303,33 +351,46 @@ def run_benchmark(
     )
     if not jobs and not run_experiments:
         raise ValueError("nothing to run: the filters select no (controller, scenario) pair")
+    if ray_address is not None:  # before the output folder is touched
+        from multilift.evaluation.ray_session import import_ray
+
+        import_ray()
     out = writable_folder(out_dir, "--out")
     journal = RunJournal(out, resume=resume)
-    results: list[EpisodeResult] = []
-    for system, ctrl, scen, seed in tqdm(jobs, desc="bench", disable=not progress):
-        key = run_key(system, ctrl if ctrl is not None else run.name if run else "", scen, seed)
-        frames: list[np.ndarray] | None = [] if video and seed == seed_list[0] else None
-        done = journal.finished.get(key)
-        if done is not None and frames is None:
-            results.append(done)
-            continue
-        if ctrl is None:
-            assert run is not None
-            res = run_policy_episode(run, scen, seed, frames=frames)
-        else:
-            res = run_episode(system, ctrl, scen, seed, frames=frames)
-        res.metrics = json.loads(json.dumps(res.metrics, default=json_default))
-        journal.add(key, res)
-        results.append(res)
-        if frames:
-            plots.write_video(frames, out / "videos", res)
+    name = run.name if run is not None else ""
+    keys = [run_key(s, c if c is not None else name, sc, seed) for s, c, sc, seed in jobs]
+    videos = [video and seed == seed_list[0] for *_, seed in jobs]
+    # A journaled run is reused unless it must record a video.
+    results: list[EpisodeResult | None] = [
+        None if v else journal.finished.get(k) for k, v in zip(keys, videos, strict=True)]
+    pending = [i for i, r in enumerate(results) if r is None]
+    finished: Iterator[tuple[int, EpisodeResult, list[np.ndarray] | None]]
+    if ray_address is None:
+        finished = ((i, *fly_job(jobs[i], run, videos[i])) for i in pending)
+    else:
+        from multilift.evaluation.ray_bench import ray_runs
+
+        path = None if policy_path is None else str(Path(policy_path).resolve())
+        finished = ray_runs([(jobs[i], videos[i]) for i in pending], path, ray_address,
+                            indices=pending)
+    # closing: an interruption ends the runs in flight (and a Ray session) at once.
+    with closing(finished), tqdm(total=len(jobs), initial=len(jobs) - len(pending),
+                                 desc="bench", disable=not progress) as bar:
+        for i, res, frames in finished:
+            journal.add(keys[i], res)
+            results[i] = res
+            if frames:
+                plots.write_video(frames, out / "videos", res)
+            bar.update()
+    done = [r for r in results if r is not None]
+    assert len(done) == len(jobs)
     exp_results = (
-        exp.run_experiments(suite.get("experiments", []), systems, progress)
+        exp.run_experiments(suite.get("experiments", []), systems, progress, ray_address)
         if run_experiments else {}
     )
     doc = {
         "schema": 1,
-        "runs": [r.row() for r in results],
+        "runs": [r.row() for r in done],
         "experiments": exp_results,
         "config": {"suite": suite, "seeds": seed_list, "policy": policy_path,
                    "policy_record": None if run is None else {
@@ -338,9 +399,9 @@ def run_benchmark(
         "git": git_revision(),
     }
     atomic_write(out / "results.json", json.dumps(doc, indent=2, default=json_default))
-    write_csv(out / "results.csv", results)
-    atomic_write(out / "summary.md", summary_markdown(results, exp_results))
-    plots.plot_runs(results, out / "plots")
+    write_csv(out / "results.csv", done)
+    atomic_write(out / "summary.md", summary_markdown(done, exp_results))
+    plots.plot_runs(done, out / "plots")
     if exp_results:
         plots.plot_experiments(exp_results, out / "plots")
     return doc
@@ -356,19 +417,32 @@ def _mean_std(values: list[Any]) -> str:
     return f"{arr.mean():.4g} ± {arr.std():.2g}"
 
 
-def summary_markdown(results: list[EpisodeResult], experiments: dict[str, Any]) -> str:
-    """Mean +- std of the main metrics per (controller, scenario), then experiments."""
-    lines = ["# multilift benchmark", ""]
+def _table(results: list[EpisodeResult], metrics: Sequence[str]) -> list[str]:
+    """Markdown rows: mean +- std of ``metrics`` per (controller, scenario)."""
     groups: dict[tuple[str, str], list[EpisodeResult]] = {}
     for r in results:
         groups.setdefault((r.controller, r.scenario), []).append(r)
-    header = ["controller", "scenario", "seeds", *SUMMARY_METRICS]
-    lines += ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    header = ["controller", "scenario", "seeds", *metrics]
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     for (ctrl, scen), runs in groups.items():
         cells = [ctrl, scen, str(len(runs))]
-        for key in SUMMARY_METRICS:
+        for key in metrics:
             cells.append(_mean_std([r.metrics.get(key) for r in runs]))
         lines.append("| " + " | ".join(cells) + " |")
+    return lines
+
+
+def summary_markdown(results: list[EpisodeResult], experiments: dict[str, Any]) -> str:
+    """Mean +- std of the main metrics per (controller, scenario), then experiments."""
+    lines = ["# multilift benchmark", ""]
+    cable = [r for r in results if r.system != "formation"]
+    formation = [r for r in results if r.system == "formation"]
+    if cable or not formation:
+        lines += _table(cable, SUMMARY_METRICS)
+    if formation:
+        if cable:
+            lines += ["", "## Bearing formations", ""]
+        lines += _table(formation, FORMATION_SUMMARY_METRICS)
     from multilift.evaluation.experiments import experiments_markdown
 
     lines += ["", *experiments_markdown(experiments)]

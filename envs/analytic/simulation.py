@@ -17,7 +17,7 @@ from multilift.configs.schema import SystemConfig
 from multilift.envs.analytic.dynamics import p_offsets, x_offsets
 from multilift.envs.analytic.period import read_state, run_period
 from multilift.envs.sim import onboard, readout
-from multilift.envs.sim.simulation import StateLayout, onboard_params
+from multilift.envs.sim.simulation import StateLayout, quadrotor_params
 
 FloatArray = NDArray[np.float64]
 
@@ -78,7 +78,7 @@ class AnalyticSimulation:
         self.n_substeps = int(round(ratio))
         self.n, self.m = n, m = cfg.n_quadrotors, cfg.m_cables
         self._level_code = onboard.LEVEL_CODE[action_level]
-        self._params = onboard_params(cfg)
+        self._params = quadrotor_params(cfg.quadrotor, n)
         self._mixer_inv = np.zeros((4, 4))  # no rotors
         self.attitude_lag = bool(attitude_lag)
         self.constants = constants(cfg, self.attitude_lag)
