@@ -121,6 +121,9 @@ def test_every_package_module_is_parsed():
     ("multilift.controllers", ("mujoco", "multilift.envs.sim", "multilift.envs.core",
                                "multilift.envs.systems"), True),
     ("multilift.envs.models", ("mujoco",), True),
+    # The analytic backend sits beside the MuJoCo layer, under the env core.
+    ("multilift.envs.analytic", ("multilift.envs.core", "multilift.envs.systems",
+                                 "multilift.evaluation", "multilift.training"), True),
     ("multilift.configs.schema", ("multilift",), False),
     ("multilift.evaluation", ("multilift.training",), True),
 ])
