@@ -35,7 +35,7 @@ import numpy as np
 
 from multilift.configs.fpr_schema import FprConfig
 from multilift.envs.sim.builder import (
-    FIDELITIES,
+    MUJOCO_FIDELITIES,
     WORLD_SITE,
     SceneNames,
     add_measurement_sensors,
@@ -106,8 +106,8 @@ def build_fpr_spec(cfg: FprConfig, fidelity: str = "rigid_body",
         meas_rate_hz: Mocap sampling rate (Hz); ``None`` samples every physics step.
         meas_latency_s: Mocap latency (s).
     """
-    if fidelity not in FIDELITIES:
-        raise ValueError(f"fidelity={fidelity!r} must be one of {FIDELITIES}")
+    if fidelity not in MUJOCO_FIDELITIES:
+        raise ValueError(f"fidelity={fidelity!r} must be one of {MUJOCO_FIDELITIES}")
     names, scene = FprNames(), FprNames.scene()
     spec = mujoco.MjSpec()
     spec.modelname = cfg.name
