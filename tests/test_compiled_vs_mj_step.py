@@ -19,7 +19,7 @@ import numpy as np
 import pytest
 
 import multilift  # noqa: F401
-from multilift.envs.sim import onboard, readout
+from multilift.envs.flight import control, state_row
 
 #: Disturbances from t = 0 (xfrc_applied and the low-level bias) and a delayed, sampled
 #: mocap (sensor histories), so that every part of MjData the step touches is exercised.
@@ -29,7 +29,7 @@ SCENARIO = {"base": "hover",
             "measurement": {"rate_hz": 120.0, "latency_s": 0.005}}
 SYSTEMS = ("multilift/ACTS-v0", "multilift/FlyCrane-v0")
 CASES = [(env_id, fidelity, level) for env_id in SYSTEMS
-         for fidelity in ("rigid_body", "ideal_thrust") for level in onboard.LEVELS
+         for fidelity in ("rigid_body", "ideal_thrust") for level in control.LEVELS
          if not (level == "rotor" and fidelity == "ideal_thrust")]
 #: MjData fields that must match bit for bit after each control period.
 FIELDS = ("qpos", "qvel", "act", "ctrl", "qacc", "qacc_warmstart", "sensordata",
@@ -50,7 +50,7 @@ def reference_period(u, e, d, observer, saturated):
     saturated[:] = False
     for _ in range(sim.n_substeps):
         for i in range(sim.n):
-            onboard.onboard_step(i, sim._level_code, sim.fidelity == "rigid_body", command, bias,
+            control.onboard_step(i, sim._level_code, sim.fidelity == "rigid_body", command, bias,
                                  sim._params, sim._mixer_inv, sim.layout.adr, d.qpos, d.qvel,
                                  d.ctrl, observer, u.model.opt.timestep,
                                  u.config.physics.gravity, saturated, fd, rot, d.sensordata,
@@ -101,8 +101,8 @@ def numpy_state(u, d):
 
 def assert_state_row_matches(u, e, d, taut=True):
     kern = u._kernel
-    row = readout.split_row(kern.state[e], u.sim.n, u.sim.m)
-    assert set(row) == set(readout.STATE_KEYS)
+    row = state_row.split_row(kern.state[e], u.sim.n, u.sim.m)
+    assert set(row) == set(state_row.STATE_KEYS)
     for key, value in u.physical_state().items():  # the simulation's reader, same arrays
         np.testing.assert_array_equal(value, row[key], err_msg=key)
     expected = numpy_state(u, d)

@@ -19,13 +19,13 @@ from gymnasium.utils.env_checker import check_env as gym_check_env
 from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
 import multilift  # noqa: F401  (registers the ids)
-from multilift.envs.sim import onboard
+from multilift.envs.flight import control
 
 pytestmark = pytest.mark.integration
 
 ENV_ID = "multilift/FPR-v0"
-COMBOS = [("rigid_body", level) for level in onboard.LEVELS] + [
-    ("ideal_thrust", level) for level in onboard.LEVELS[:3]]
+COMBOS = [("rigid_body", level) for level in control.LEVELS] + [
+    ("ideal_thrust", level) for level in control.LEVELS[:3]]
 
 
 @pytest.mark.parametrize(("fidelity", "level"), COMBOS)
@@ -118,7 +118,7 @@ def test_compiled_step_equals_plain_mj_step(fidelity: str, level: str) -> None:
     for _ in range(sim.n_substeps):
         mujoco.mj_forward(u.model, d)  # the sensors of the present state
         for i in range(3):
-            onboard.onboard_step(i, sim._level_code, fidelity == "rigid_body", command,
+            control.onboard_step(i, sim._level_code, fidelity == "rigid_body", command,
                                  kern.bias[0].copy(),
                                  sim._params, sim._mixer_inv, sim.layout.adr, d.qpos, d.qvel,
                                  d.ctrl, observer, u.model.opt.timestep,

@@ -121,9 +121,13 @@ def test_every_package_module_is_parsed():
     ("multilift.controllers", ("mujoco", "multilift.envs.sim", "multilift.envs.core",
                                "multilift.envs.systems"), True),
     ("multilift.envs.models", ("mujoco",), True),
-    # The analytic backend sits beside the MuJoCo layer, under the env core.
-    ("multilift.envs.analytic", ("multilift.envs.core", "multilift.envs.systems",
-                                 "multilift.evaluation", "multilift.training"), True),
+    # The analytic backend sits beside the MuJoCo layer, under the env core, and never
+    # steps (nor imports) MuJoCo: the flight control and state row it shares are in flight/.
+    ("multilift.envs.analytic", ("mujoco", "multilift.envs.sim", "multilift.envs.core",
+                                 "multilift.envs.systems", "multilift.evaluation",
+                                 "multilift.training"), True),
+    ("multilift.envs.flight", ("mujoco", "multilift.envs.sim", "multilift.envs.core",
+                               "multilift.envs.analytic"), True),
     ("multilift.configs.schema", ("multilift",), False),
     ("multilift.evaluation", ("multilift.training",), True),
 ])
@@ -180,6 +184,11 @@ def _loaded_after(code: str) -> str:
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
                          env=env, check=True, cwd=ROOT.parent)
     return out.stdout.strip().splitlines()[-1]
+
+
+def test_the_analytic_backend_runs_without_loading_mujoco():
+    loaded = _loaded_after("import multilift.envs.analytic.simulation")
+    assert "mujoco" not in loaded and "numba" in loaded, loaded
 
 
 def test_import_multilift_loads_neither_mujoco_nor_torch_nor_ray():

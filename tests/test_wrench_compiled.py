@@ -17,7 +17,7 @@ from scipy.optimize import lsq_linear
 from wrench_cases import AZ, acts_model, coupled_space_3d, flycrane_like, random_case
 
 import multilift  # noqa: F401
-from multilift.envs.core import step_kernel as sk
+from multilift.envs.core import kernel_layout as kl
 from multilift.envs.models.cable_system import CableSystemModel
 from multilift.envs.models.rotations import quats_to_rots
 from multilift.envs.models.wrench import (
@@ -220,5 +220,5 @@ def test_kernel_margin_column_is_nan_when_off():
     env = _env("acts")
     env.reset(seed=0)
     env.step(np.zeros(env.action_space.shape))
-    assert np.isnan(env._kernel.scalars[0, sk.S_CAPACITY_MARGIN])
+    assert np.isnan(env._kernel.scalars[0, kl.S_CAPACITY_MARGIN])
     assert isinstance(env.truth, CableSystemModel)

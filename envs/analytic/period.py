@@ -3,7 +3,7 @@
 Compiled, called per copy by :mod:`multilift.envs.core.step_kernel` (the same per-copy
 step as the MuJoCo backends, so the action map, measurement, coordinates, observation and
 reward are one implementation). Per physics substep: the onboard loops of every
-quadrotor (:func:`multilift.envs.sim.onboard.onboard_step`, the ``ideal_thrust`` branch:
+quadrotor (:func:`multilift.envs.flight.control.onboard_step`, the ``ideal_thrust`` branch:
 the thrust vector acts at the centre of mass), then one step of
 :mod:`multilift.envs.analytic.dynamics`.
 """
@@ -20,7 +20,7 @@ from multilift.envs.analytic.dynamics import (
     p_offsets,
     x_offsets,
 )
-from multilift.envs.sim import onboard, readout
+from multilift.envs.flight import control, state_row
 
 _JIT = {"cache": True, "error_model": "numpy"}
 
@@ -38,7 +38,7 @@ def run_period(x: np.ndarray, p: np.ndarray, n: int, m: int, n_substeps: int, le
         n: Number of quadrotors.
         m: Number of cables.
         n_substeps: Physics steps to run.
-        level: Action level code (:data:`multilift.envs.sim.onboard.LEVEL_CODE`).
+        level: Action level code (:data:`multilift.envs.flight.control.LEVEL_CODE`).
         command: Physical command (n, 3).
         bias: Low-level disturbance force (n, 3), N.
         params: Per-quadrotor onboard parameters (n, N_PARAMS).
@@ -64,7 +64,7 @@ def run_period(x: np.ndarray, p: np.ndarray, n: int, m: int, n_substeps: int, le
     for _ in range(max(n_substeps, 1)):
         if n_substeps > 0:
             for i in range(n):
-                onboard.onboard_step(i, level, False, command, bias, params, mixer_inv, adr,
+                control.onboard_step(i, level, False, command, bias, params, mixer_inv, adr,
                                      x, x, x, observer, h, gravity, saturated, fd, rot, x,
                                      own_state, lag)
         ok = accelerations(x, p, n, m, acc, scratch, a_mat, lam, rot) and ok
@@ -113,12 +113,12 @@ def _thrust_axis_quat(f0: float, f1: float, f2: float, row: np.ndarray, o: int) 
 
 @nb.njit(**_JIT)
 def read_state(x: np.ndarray, n: int, m: int, row: np.ndarray) -> None:
-    """Write the state row (:mod:`multilift.envs.sim.readout`'s layout) of a state vector.
+    """Write the state row (:mod:`multilift.envs.flight.state_row`'s layout) of a state vector.
 
     Quadrotor attitudes are the zero-yaw attitudes of their thrust vectors, body rates 0.
     """
     (_, o_qp, o_qv, o_lp, _, _, _, o_thr, o_ten, _, _, _, _, _) = x_offsets(n, m)
-    (_, r_qp, r_qv, r_qq, r_qw, r_lp, _, _, _, r_ten, r_thr, _) = readout.row_offsets(n, m)
+    (_, r_qp, r_qv, r_qq, r_qw, r_lp, _, _, _, r_ten, r_thr, _) = state_row.row_offsets(n, m)
     row[0] = x[0]
     for c in range(3 * n):
         row[r_qp + c] = x[o_qp + c]

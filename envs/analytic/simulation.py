@@ -16,8 +16,9 @@ from numpy.typing import NDArray
 from multilift.configs.schema import SystemConfig
 from multilift.envs.analytic.dynamics import p_offsets, x_offsets
 from multilift.envs.analytic.period import read_state, run_period
-from multilift.envs.sim import onboard, readout
-from multilift.envs.sim.simulation import StateLayout, quadrotor_params
+from multilift.envs.flight import control, state_row
+from multilift.envs.flight.control import quadrotor_params
+from multilift.envs.flight.state_row import StateLayout
 
 FloatArray = NDArray[np.float64]
 
@@ -53,7 +54,7 @@ class AnalyticSimulation:
             no rotors here).
         control_rate_hz: Rate of control periods; must divide the physics rate.
         attitude_lag: The thrust axis follows the commanded one as the onboard attitude
-            loop would (:func:`~multilift.envs.sim.onboard.thrust_axis_lag`); False: the
+            loop would (:func:`~multilift.envs.flight.control.thrust_axis_lag`); False: the
             thrust vector acts at once, as ``ideal_thrust`` has it.
     """
 
@@ -62,7 +63,7 @@ class AnalyticSimulation:
     def __init__(self, cfg: SystemConfig, quad_positions: FloatArray, load_position: FloatArray,
                  load_quat: FloatArray, action_level: str = "thrust_vector",
                  control_rate_hz: float = 100.0, attitude_lag: bool = False) -> None:
-        if action_level not in onboard.LEVEL_CODE or action_level == "rotor":
+        if action_level not in control.LEVEL_CODE or action_level == "rotor":
             raise ValueError(f"action_level={action_level!r} with fidelity='analytic' must be "
                              "one of ('thrust_vector', 'acceleration', 'velocity')")
         if not (np.isfinite(control_rate_hz) and control_rate_hz > 0):
@@ -77,7 +78,7 @@ class AnalyticSimulation:
         self.action_level = action_level
         self.n_substeps = int(round(ratio))
         self.n, self.m = n, m = cfg.n_quadrotors, cfg.m_cables
-        self._level_code = onboard.LEVEL_CODE[action_level]
+        self._level_code = control.LEVEL_CODE[action_level]
         self._params = quadrotor_params(cfg.quadrotor, n)
         self._mixer_inv = np.zeros((4, 4))  # no rotors
         self.attitude_lag = bool(attitude_lag)
@@ -198,4 +199,4 @@ class AnalyticSimulation:
         ``load_quat`` stays (1, 0, 0, 0) and ``load_omega`` 0 for a point-mass load.
         """
         read_state(self.x, self.n, self.m, self._row)
-        return readout.split_row(self._row, self.n, self.m)
+        return state_row.split_row(self._row, self.n, self.m)

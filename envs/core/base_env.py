@@ -23,6 +23,7 @@ from numpy.typing import NDArray
 
 from multilift.configs.schema import SystemConfig, load_system_config, with_cable_length
 from multilift.envs.analytic.simulation import AnalyticSimulation
+from multilift.envs.core import kernel_layout as kl
 from multilift.envs.core import step_kernel as sk
 from multilift.envs.core.action_map import ACTION_LEVELS, ActionMap
 from multilift.envs.core.arguments import (
@@ -42,10 +43,10 @@ from multilift.envs.core.task_terms import (
     termination_reason,
 )
 from multilift.envs.core.trajectories import make_trajectory
+from multilift.envs.flight import state_row
 from multilift.envs.models.cable_system import CableSystemModel
 from multilift.envs.models.reference import Reference
 from multilift.envs.models.rotations import quats_to_rots
-from multilift.envs.sim import readout
 from multilift.envs.sim.simulation import CableSimulation, ContactEvents
 from multilift.envs.sim.view import SceneView
 
@@ -257,7 +258,7 @@ class CableTeamEnv(gym.Env):
         kernel, row = state.pop("_kernel"), state.pop("_k")
         del state["_rows"]
         state["_kernel_rows"] = {name: getattr(kernel, name)[row].copy()
-                                 for name in sk.ROW_ARRAYS}
+                                 for name in kl.ROW_ARRAYS}
         return state
 
     def __setstate__(self, state: dict[str, Any]) -> None:
@@ -278,8 +279,8 @@ class CableTeamEnv(gym.Env):
         self._kernel, self._k = kernel, row
         self._rows = np.array([row], dtype=np.int64)
         n, m = self.truth.n, self.truth.m
-        self.tension_slice = readout.key_slice(n, m, "cable_tension")  # in a state row
-        self._thrust_slice = readout.key_slice(n, m, "thrust")
+        self.tension_slice = state_row.key_slice(n, m, "cable_tension")  # in a state row
+        self._thrust_slice = state_row.key_slice(n, m, "thrust")
 
     # ------------------------------------------------------------------ Gymnasium API
     @property
@@ -326,8 +327,8 @@ class CableTeamEnv(gym.Env):
 
         The pose and velocity keys of :meth:`physical_state`, fresh copies.
         """
-        return readout.split_row(self._kernel.meas[self._k], self.truth.n, self.truth.m,
-                                 readout.MEASURED_KEYS)
+        return state_row.split_row(self._kernel.meas[self._k], self.truth.n, self.truth.m,
+                                 state_row.MEASURED_KEYS)
 
     def reference(self) -> Reference:
         """The reference at the present time."""
@@ -385,7 +386,7 @@ class CableTeamEnv(gym.Env):
         if not kern.ideal:
             self.draw_noise(kern.noise[e])
         status = kern.run(self._rows, n_substeps)
-        if status == sk.STATUS_SINGULAR:
+        if status == kl.STATUS_SINGULAR:
             raise ValueError(
                 "the measured state has no coordinates (a vertical ACTS cable or a Fly-Crane "
                 "quadrotor on the line of its anchors): the kinematic Jacobian is singular"
@@ -439,7 +440,7 @@ class CableTeamEnv(gym.Env):
             for _ in range(kern.n_substeps):  # the clock as MuJoCo advances it
                 time += self._timestep
             ref = self.trajectory(time)
-        if self._sense(ref) == sk.STATUS_BAD_ACTION:
+        if self._sense(ref) == kl.STATUS_BAD_ACTION:
             raise ValueError("action contains NaN or inf; allowed range is [-1, 1]")
         scalars = kern.scalars[e].tolist()
         info = self._info(scalars)
@@ -447,8 +448,8 @@ class CableTeamEnv(gym.Env):
             self._ended, self._termination = True, info["termination"]
         if self.render_mode == "human":
             self.render()
-        return (kern.obs[e].copy(), scalars[sk.S_REWARD], scalars[sk.S_CRASHED] > 0,
-                scalars[sk.S_TRUNCATED] > 0, info)
+        return (kern.obs[e].copy(), scalars[kl.S_REWARD], scalars[kl.S_CRASHED] > 0,
+                scalars[kl.S_TRUNCATED] > 0, info)
 
     def _draw_physical_scales(self) -> SystemConfig:
         """Draw this episode's physical parameters (``scenario.randomization``).
@@ -491,36 +492,36 @@ class CableTeamEnv(gym.Env):
     def tracking_errors(self) -> dict[str, float]:
         """True tracking errors now: load position (m) and coordinate angles (rad)."""
         scalars = self._kernel.scalars[self._k]
-        return {"position_error_m": float(scalars[sk.S_POSITION_ERROR]),
-                "angle_error_rad": float(scalars[sk.S_ANGLE_ERROR])}
+        return {"position_error_m": float(scalars[kl.S_POSITION_ERROR]),
+                "angle_error_rad": float(scalars[kl.S_ANGLE_ERROR])}
 
     def _info(self, scalars: list[float]) -> dict[str, Any]:
         kern, e = self._kernel, self._k
         state = kern.state[e]
-        clipped = scalars[sk.S_ACTION_CLIPPED] > 0
+        clipped = scalars[kl.S_ACTION_CLIPPED] > 0
         info: dict[str, Any] = {
             "time": float(state[0]),
             "cable_tension": state[self.tension_slice].copy(),
             "thrust": state[self._thrust_slice].reshape(self.truth.n, 3).copy(),
-            "saturated": clipped or scalars[sk.S_SATURATED] > 0,
+            "saturated": clipped or scalars[kl.S_SATURATED] > 0,
             "saturated_per_quad": kern.saturated[e].copy(),
             "action_clipped": clipped,
-            "contacts": ContactEvents(quad_quad=scalars[sk.S_QUAD_QUAD] > 0,
-                                      quad_ground=scalars[sk.S_QUAD_GROUND] > 0,
-                                      load_ground=scalars[sk.S_LOAD_GROUND] > 0),
-            "position_error_m": scalars[sk.S_POSITION_ERROR],
-            "angle_error_rad": scalars[sk.S_ANGLE_ERROR],
-            "reward_alive": scalars[sk.S_REWARD_ALIVE],
-            "reward_position": scalars[sk.S_REWARD_POSITION],
-            "reward_position_coarse": scalars[sk.S_REWARD_POSITION_COARSE],
-            "reward_angle": scalars[sk.S_REWARD_ANGLE],
-            "reward_effort": scalars[sk.S_REWARD_EFFORT],
+            "contacts": ContactEvents(quad_quad=scalars[kl.S_QUAD_QUAD] > 0,
+                                      quad_ground=scalars[kl.S_QUAD_GROUND] > 0,
+                                      load_ground=scalars[kl.S_LOAD_GROUND] > 0),
+            "position_error_m": scalars[kl.S_POSITION_ERROR],
+            "angle_error_rad": scalars[kl.S_ANGLE_ERROR],
+            "reward_alive": scalars[kl.S_REWARD_ALIVE],
+            "reward_position": scalars[kl.S_REWARD_POSITION],
+            "reward_position_coarse": scalars[kl.S_REWARD_POSITION_COARSE],
+            "reward_angle": scalars[kl.S_REWARD_ANGLE],
+            "reward_effort": scalars[kl.S_REWARD_EFFORT],
         }
         info["termination"] = termination_reason(scalars)
         if self.compute_capacity_margin:
-            gamma = scalars[sk.S_CAPACITY_MARGIN]  # computed in the compiled step
+            gamma = scalars[kl.S_CAPACITY_MARGIN]  # computed in the compiled step
             info["capacity_margin"] = self.capacity_margin() if np.isnan(gamma) else gamma
-            info["reward_capacity_margin"] = scalars[sk.S_REWARD_CAPACITY_MARGIN]
+            info["reward_capacity_margin"] = scalars[kl.S_REWARD_CAPACITY_MARGIN]
         return info
 
     def _check_margin_options(self) -> None:
@@ -545,7 +546,7 @@ class CableTeamEnv(gym.Env):
         from multilift.envs.models.wrench import system_capacity_margin
 
         if state is None:
-            state = readout.split_row(self._kernel.state[self._k], self.truth.n, self.truth.m,
+            state = state_row.split_row(self._kernel.state[self._k], self.truth.n, self.truth.m,
                                       ("quad_pos", "load_pos", "load_quat"))
         rot = quats_to_rots(state["load_quat"]) if self.truth.d == 6 else None
         return float(

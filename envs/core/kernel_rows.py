@@ -10,9 +10,9 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
+from multilift.envs.flight import state_row
 from multilift.envs.models.compiled_coordinates import acts_coordinates, flycrane_coordinates
 from multilift.envs.models.rotations import quat_to_rot, wrap_angle
-from multilift.envs.sim import readout
 
 _JIT = {"cache": True, "error_model": "numpy"}
 
@@ -21,7 +21,7 @@ _JIT = {"cache": True, "error_model": "numpy"}
 def add_noise(row: np.ndarray, noise: np.ndarray, amplitude: np.ndarray, n: int,
                m: int) -> None:
     """Uniform noise on positions and velocities, a uniform-angle rotation on attitudes."""
-    (_, o_qp, o_qv, o_qq, _, o_lp, o_lv, o_lq, _, _, _, _) = readout.row_offsets(n, m)
+    (_, o_qp, o_qv, o_qq, _, o_lp, o_lv, o_lq, _, _, _, _) = state_row.row_offsets(n, m)
     for b in range(n + 1):
         o_p, o_v, o_q = (o_qp + 3 * b, o_qv + 3 * b, o_qq + 4 * b) if b < n else (
             o_lp, o_lv, o_lq)
@@ -48,7 +48,7 @@ def add_noise(row: np.ndarray, noise: np.ndarray, amplitude: np.ndarray, n: int,
 def row_coordinates(system: int, row: np.ndarray, n: int, m: int, model_params: np.ndarray,
                  q: np.ndarray, q_dot: np.ndarray) -> bool:
     """The system's controller coordinates of a state or measurement row."""
-    (_, o_qp, o_qv, o_qq, _, o_lp, o_lv, o_lq, o_lw, _, _, _) = readout.row_offsets(n, m)
+    (_, o_qp, o_qv, o_qq, _, o_lp, o_lv, o_lq, o_lw, _, _, _) = state_row.row_offsets(n, m)
     quad_pos = row[o_qp: o_qp + 3 * n].reshape((n, 3))
     quad_vel = row[o_qv: o_qv + 3 * n].reshape((n, 3))
     if system == 0:
@@ -86,7 +86,7 @@ def observe(ob: np.ndarray, ref: np.ndarray, q: np.ndarray, q_dot: np.ndarray,
     optionally the low-passed load position error; each entry times ``scale``, then
     clipped to [``low``, ``high``].
     """
-    (_, o_qp, o_qv, o_qq, _, o_lp, o_lv, _, _, _, _, _) = readout.row_offsets(n, m)
+    (_, o_qp, o_qv, o_qq, _, o_lp, o_lv, _, _, _, _, _) = state_row.row_offsets(n, m)
     k = angle_mask.shape[0]
     for j in range(k):
         err = ref[0, j] - q[j]

@@ -11,6 +11,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from multilift.envs.core import kernel_layout as kl
 from multilift.envs.core import step_kernel as sk
 
 FloatArray = NDArray[np.float64]
@@ -30,9 +31,9 @@ DEFAULT_REWARD_WIDTHS = {"position_m": 0.05, "position_coarse_m": 0.3, "angle_ra
 #: Observation scale of position errors (1/m): 10 maps 10 cm to 1.
 POSITION_ERROR_SCALE = 10.0
 #: Why an episode ended, from the kernel's flags (``info["termination"]``).
-CRASH_REASONS = ((sk.S_DIVERGED, "diverged"), (sk.S_SLACK, "slack"),
-                 (sk.S_QUAD_QUAD, "crash:quad_quad"), (sk.S_QUAD_GROUND, "crash:quad_ground"),
-                 (sk.S_LOAD_GROUND, "crash:load_ground"), (sk.S_TOO_FAR, "tracking_error"))
+CRASH_REASONS = ((kl.S_DIVERGED, "diverged"), (kl.S_SLACK, "slack"),
+                 (kl.S_QUAD_QUAD, "crash:quad_quad"), (kl.S_QUAD_GROUND, "crash:quad_ground"),
+                 (kl.S_LOAD_GROUND, "crash:load_ground"), (kl.S_TOO_FAR, "tracking_error"))
 
 
 def termination_reason(scalars: Any) -> str | None:
@@ -42,11 +43,11 @@ def termination_reason(scalars: Any) -> str | None:
     slack), ``tracking_error`` or ``time_limit``; ``None`` while
     the episode goes on.
     """
-    if scalars[sk.S_CRASHED] > 0:
+    if scalars[kl.S_CRASHED] > 0:
         for column, reason in CRASH_REASONS:
             if scalars[column] > 0:
                 return reason
-    return "time_limit" if scalars[sk.S_TRUNCATED] > 0 else None
+    return "time_limit" if scalars[kl.S_TRUNCATED] > 0 else None
 
 
 def observation_scaling(angle_mask: NDArray[np.bool_], config: Any, fidelity: str,

@@ -29,6 +29,7 @@ import numpy as np
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
+from multilift.envs.core import kernel_layout as kl
 from multilift.envs.core import step_kernel as sk
 from multilift.envs.core.base_env import CableTeamEnv
 from multilift.envs.core.task_terms import termination_reason
@@ -117,8 +118,8 @@ class CableTeamVectorEnv(VectorEnv):
         if not kern.ideal:  # not for copies that reset instead: a single env draws none
             for e in np.flatnonzero(~self._done):
                 envs[e].draw_noise(kern.noise[e])
-        if kern.run(kern.all_rows) == sk.STATUS_SINGULAR:
-            bad = np.flatnonzero(kern.status == sk.STATUS_SINGULAR).tolist()
+        if kern.run(kern.all_rows) == kl.STATUS_SINGULAR:
+            bad = np.flatnonzero(kern.status == kl.STATUS_SINGULAR).tolist()
             raise ValueError(f"copies {bad}: the measured state has no coordinates (singular "
                              "kinematic Jacobian)")
         obs, rewards, terminated, truncated, info = self._post_step()
@@ -137,28 +138,28 @@ class CableTeamVectorEnv(VectorEnv):
         kern = self._kernel
         sc = kern.scalars
         info = {
-            "time": kern.state[:, 0].copy(), "position_error_m": sc[:, sk.S_POSITION_ERROR].copy(),
-            "angle_error_rad": sc[:, sk.S_ANGLE_ERROR].copy(),
+            "time": kern.state[:, 0].copy(), "position_error_m": sc[:, kl.S_POSITION_ERROR].copy(),
+            "angle_error_rad": sc[:, kl.S_ANGLE_ERROR].copy(),
             "cable_tension": kern.state[:, self.envs[0].tension_slice].copy(),
-            "saturated": (sc[:, sk.S_SATURATED] > 0) | (sc[:, sk.S_ACTION_CLIPPED] > 0),
-            "reward_alive": sc[:, sk.S_REWARD_ALIVE].copy(),
-            "reward_position": sc[:, sk.S_REWARD_POSITION].copy(),
-            "reward_position_coarse": sc[:, sk.S_REWARD_POSITION_COARSE].copy(),
-            "reward_angle": sc[:, sk.S_REWARD_ANGLE].copy(),
-            "reward_effort": sc[:, sk.S_REWARD_EFFORT].copy(),
+            "saturated": (sc[:, kl.S_SATURATED] > 0) | (sc[:, kl.S_ACTION_CLIPPED] > 0),
+            "reward_alive": sc[:, kl.S_REWARD_ALIVE].copy(),
+            "reward_position": sc[:, kl.S_REWARD_POSITION].copy(),
+            "reward_position_coarse": sc[:, kl.S_REWARD_POSITION_COARSE].copy(),
+            "reward_angle": sc[:, kl.S_REWARD_ANGLE].copy(),
+            "reward_effort": sc[:, kl.S_REWARD_EFFORT].copy(),
         }
         if kern.margin:
-            gamma = sc[:, sk.S_CAPACITY_MARGIN].copy()
+            gamma = sc[:, kl.S_CAPACITY_MARGIN].copy()
             for e in np.flatnonzero(np.isnan(gamma)):  # the support-function method
                 gamma[e] = self.envs[e].capacity_margin()
             info["capacity_margin"] = gamma
-            info["reward_capacity_margin"] = sc[:, sk.S_REWARD_CAPACITY_MARGIN].copy()
-        terminated, truncated = sc[:, sk.S_CRASHED] > 0, sc[:, sk.S_TRUNCATED] > 0
+            info["reward_capacity_margin"] = sc[:, kl.S_REWARD_CAPACITY_MARGIN].copy()
+        terminated, truncated = sc[:, kl.S_CRASHED] > 0, sc[:, kl.S_TRUNCATED] > 0
         reasons = np.full(self.num_envs, None, dtype=object)
         for e in np.flatnonzero(terminated | truncated):
             reasons[e] = termination_reason(sc[e])
         info["termination"] = reasons
-        return kern.obs.copy(), sc[:, sk.S_REWARD].copy(), terminated, truncated, info
+        return kern.obs.copy(), sc[:, kl.S_REWARD].copy(), terminated, truncated, info
 
     def _autoreset(
         self, obs: np.ndarray, rewards: np.ndarray, terminated: np.ndarray,

@@ -1,4 +1,4 @@
-"""MuJoCo layer: scene building (MjSpec), compiled onboard loops, the simulation object."""
+"""MuJoCo layer: scene building (MjSpec), the compiled substep loop, the simulation object."""
 
 import os
 

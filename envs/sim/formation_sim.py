@@ -17,9 +17,10 @@ import numpy as np
 from numpy.typing import NDArray
 
 from multilift.configs.formation_schema import FormationConfig
+from multilift.envs.flight import control
+from multilift.envs.flight.control import quadrotor_params
 from multilift.envs.sim import onboard
 from multilift.envs.sim.builder import SceneNames, add_quadrotor, mixer_matrix
-from multilift.envs.sim.simulation import quadrotor_params
 
 FloatArray = NDArray[np.float64]
 
@@ -135,7 +136,7 @@ class FormationSimulation:
         self.saturated[:] = False
         d = self.data
         onboard.run_substeps(
-            self.model._address, d._address, self.n_substeps, onboard.VELOCITY_YAW_RATE, True,
+            self.model._address, d._address, self.n_substeps, control.VELOCITY_YAW_RATE, True,
             self._command, self._bias, self._params, self._mixer_inv, self._adr, d.qpos,
             d.qvel, d.ctrl, self._observer, self.timestep, self.cfg.physics.gravity,
             self.saturated, d.sensordata, self._onboard_sensors)

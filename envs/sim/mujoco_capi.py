@@ -1,6 +1,6 @@
 """MuJoCo's C API called from numba: the library, its functions, and raw pointers.
 
-The compiled step (:mod:`multilift.envs.sim.onboard`, :mod:`multilift.envs.core.step_kernel`)
+The compiled step (:mod:`multilift.envs.sim.onboard`, :mod:`multilift.envs.core.period_mujoco`)
 calls ``mj_step`` (or its halves ``mj_step1``/``mj_step2``) and
 ``mj_getState`` on the raw ``MjModel``/``MjData`` pointers of the
 installed ``mujoco`` package, so that one env step is one Python call. This module is the

@@ -14,33 +14,14 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
-from multilift.configs.schema import QuadrotorConfig, SystemConfig
-from multilift.envs.sim import onboard, readout
+from multilift.configs.schema import SystemConfig
+from multilift.envs.flight import control, state_row
+from multilift.envs.flight.control import quadrotor_params
+from multilift.envs.flight.state_row import StateLayout
+from multilift.envs.sim import onboard
 from multilift.envs.sim.builder import ONBOARD_KINDS, SceneNames, build_spec, mixer_matrix
 
 FloatArray = NDArray[np.float64]
-
-
-def quadrotor_params(q: QuadrotorConfig, n: int) -> FloatArray:
-    """The onboard loops' parameter table (n, ``onboard.N_PARAMS``) of n copies of ``q``.
-
-    Mass, thrust limits, tilt, the velocity and observer gains, and the attitude gains
-    k_att_p = J w^2, k_att_d = 2 zeta w J (a second-order attitude error response).
-    """
-    p = np.zeros((n, onboard.N_PARAMS))
-    inertia = np.array(q.inertia)
-    w, zeta = q.attitude_frequency, q.attitude_damping
-    p[:, onboard.P_MASS] = q.mass
-    p[:, onboard.P_FMIN] = q.min_thrust
-    p[:, onboard.P_FMAX] = q.max_thrust
-    p[:, onboard.P_TILT_COS] = np.cos(np.deg2rad(q.max_tilt_deg))
-    p[:, onboard.P_KVEL] = q.velocity_gain
-    p[:, onboard.P_KOBS] = q.observer_gain
-    p[:, onboard.P_AMAX] = q.max_acceleration
-    p[:, onboard.P_ATT_KP0: onboard.P_ATT_KP0 + 3] = inertia * w**2
-    p[:, onboard.P_ATT_KD0: onboard.P_ATT_KD0 + 3] = 2.0 * zeta * w * inertia
-    p[:, onboard.P_J0: onboard.P_J0 + 3] = inertia
-    return p
 
 
 @dataclass(frozen=True)
@@ -55,33 +36,6 @@ class ContactEvents:
     def any(self) -> bool:
         """True if any crash contact is present."""
         return self.quad_quad or self.quad_ground or self.load_ground
-
-
-@dataclass(frozen=True)
-class StateLayout:
-    """Where each quantity of :meth:`CableSimulation.physical_state` lives in MjData.
-
-    The compiled readers of :mod:`~multilift.envs.sim.readout` take these tables; the
-    env's step kernel reads every copy of a batch with the same ones (one model).
-    """
-
-    n: int
-    m: int
-    rigid: bool
-    adr: NDArray[np.int64]  # (n, 3): each quadrotor's qpos, qvel and ctrl start
-    quad_body: NDArray[np.int64]  # (n,) body ids
-    quad_origin: FloatArray  # (n, 3) body positions of slide-joint quads, 0 for free joints
-    load_adr: NDArray[np.int64]  # (2,) the load's free joint qpos and qvel addresses
-    tension_adr: NDArray[np.int64]  # (m,) into sensordata
-    meas_idx: NDArray[np.int64]  # (n + 1, 13) into sensordata: pos, quat, linvel, angvel
-    crash_adr: NDArray[np.int64]  # into sensordata: n quad-floor, n(n-1)/2 quad-quad, load-floor
-    # (n, 4) into sensordata: onboard pos, quat, linvel, gyro of ball-mounted quads, else -1
-    quad_sensors: NDArray[np.int64]
-
-    @property
-    def row_size(self) -> int:
-        """Length of a state row."""
-        return int(readout.row_offsets(self.n, self.m)[-1])
 
 
 class CableSimulation:
@@ -117,8 +71,8 @@ class CableSimulation:
         meas_rate_hz: float | None = None,
         meas_latency_s: float = 0.0,
     ) -> None:
-        if action_level not in onboard.LEVEL_CODE:
-            raise ValueError(f"action_level={action_level!r} must be one of {onboard.LEVELS}")
+        if action_level not in control.LEVEL_CODE:
+            raise ValueError(f"action_level={action_level!r} must be one of {control.LEVELS}")
         if action_level == "rotor" and fidelity != "rigid_body":
             raise ValueError("action_level='rotor' needs fidelity='rigid_body'")
         if not (np.isfinite(control_rate_hz) and control_rate_hz > 0):
@@ -143,7 +97,7 @@ class CableSimulation:
         )
         self.model = spec.compile()
         self.data = mujoco.MjData(self.model)
-        self._level_code = onboard.LEVEL_CODE[action_level]
+        self._level_code = control.LEVEL_CODE[action_level]
         self._params = quadrotor_params(cfg.quadrotor, self.n)
         self._mixer_inv = np.linalg.inv(mixer_matrix(cfg.quadrotor))
         self._index_model()
@@ -389,19 +343,19 @@ class CableSimulation:
         ``cable_tension`` (m,). Every array is a fresh copy.
         """
         d, lay = self.data, self.layout
-        readout.read_true_state(
+        state_row.read_true_state(
             d.time, d.qpos, d.qvel, d.sensordata, d.actuator_force, d.xmat.reshape(-1),
             lay.rigid, lay.adr, lay.quad_body, lay.quad_origin, lay.load_adr,
             lay.tension_adr, self._row, lay.quad_sensors,
         )
-        return readout.split_row(self._row, self.n, self.m)
+        return state_row.split_row(self._row, self.n, self.m)
 
     def measured_state(self) -> dict[str, FloatArray]:
         """What the mocap sensors report (sampled, delayed; no noise).
 
         The pose and velocity keys of :meth:`physical_state`.
         """
-        readout.read_measured_state(
+        state_row.read_measured_state(
             self.data.time, self.data.sensordata, self.layout.meas_idx, self.m, self._row
         )
-        return readout.split_row(self._row, self.n, self.m, readout.MEASURED_KEYS)
+        return state_row.split_row(self._row, self.n, self.m, state_row.MEASURED_KEYS)

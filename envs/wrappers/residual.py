@@ -29,8 +29,8 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from multilift.controllers.base import Controller
 from multilift.controllers.registry import get_controller_spec
 from multilift.envs.core.vector_env import CableTeamVectorEnv
+from multilift.envs.flight import state_row
 from multilift.envs.models.reference import Reference
-from multilift.envs.sim import readout
 
 
 def make_baseline(controller: str | Controller, env: Any,
@@ -162,7 +162,7 @@ class ResidualVectorEnv(VectorEnv):
     def baseline_actions(self) -> np.ndarray:
         """The baseline's normalised actions (N, A), float32, for every copy's measurement."""
         kern = self.venv._kernel
-        meas = readout.split_row(kern.meas, self._n, self._m, readout.MEASURED_KEYS)
+        meas = state_row.split_row(kern.meas, self._n, self._m, state_row.MEASURED_KEYS)
         ref = Reference(kern.state[:, 0].copy(), kern.ref[:, 0].copy(), kern.ref[:, 1].copy(),
                         kern.ref[:, 2].copy())
         command = self.controller.compute(meas, ref)

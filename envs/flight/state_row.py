@@ -1,8 +1,9 @@
 """The named state as one flat row, read from MjData arrays by compiled code.
 
-:meth:`CableSimulation.physical_state` and the env's step kernel read the true state
-(and the mocap measurement) with these functions, so there is one reader. A row holds,
-in this order (n quadrotors, m cables; SI units, world frame unless said)::
+:meth:`~multilift.envs.sim.simulation.CableSimulation.physical_state`, the analytic
+backend and the env's step kernel read the true state (and the mocap measurement) with
+these functions, so there is one reader. A row holds, in this order (n quadrotors, m
+cables; SI units, world frame unless said)::
 
     time (1) | quad_pos (3n) | quad_vel (3n) | quad_quat (4n, w x y z) |
     quad_omega (3n, body) | load_pos (3) | load_vel (3) | load_quat (4) |
@@ -12,6 +13,8 @@ A measurement row has the same layout; it leaves ``cable_tension`` and ``thrust`
 """
 
 from __future__ import annotations
+
+from dataclasses import dataclass
 
 import numba as nb
 import numpy as np
@@ -179,3 +182,30 @@ def read_measured_state(
             row[o_w + a] = rot[0, a] * wx + rot[1, a] * wy + rot[2, a] * wz
     for k in range(o_ten, size):
         row[k] = 0.0
+
+
+@dataclass(frozen=True)
+class StateLayout:
+    """Where each quantity of a state row lives in MjData (or the analytic state vector).
+
+    The compiled readers of this module take these tables; the
+    env's step kernel reads every copy of a batch with the same ones (one model).
+    """
+
+    n: int
+    m: int
+    rigid: bool
+    adr: NDArray[np.int64]  # (n, 3): each quadrotor's qpos, qvel and ctrl start
+    quad_body: NDArray[np.int64]  # (n,) body ids
+    quad_origin: FloatArray  # (n, 3) body positions of slide-joint quads, 0 for free joints
+    load_adr: NDArray[np.int64]  # (2,) the load's free joint qpos and qvel addresses
+    tension_adr: NDArray[np.int64]  # (m,) into sensordata
+    meas_idx: NDArray[np.int64]  # (n + 1, 13) into sensordata: pos, quat, linvel, angvel
+    crash_adr: NDArray[np.int64]  # into sensordata: n quad-floor, n(n-1)/2 quad-quad, load-floor
+    # (n, 4) into sensordata: onboard pos, quat, linvel, gyro of ball-mounted quads, else -1
+    quad_sensors: NDArray[np.int64]
+
+    @property
+    def row_size(self) -> int:
+        """Length of a state row."""
+        return int(row_offsets(self.n, self.m)[-1])
