@@ -54,7 +54,7 @@ import numpy as np
 from mujoco.batch import Batch
 
 from multilift.configs.schema import SystemConfig, packaged_config
-from multilift.envs.core.base_env import trim_quaternion
+from multilift.envs.core.env_episode import trim_quaternion
 from multilift.envs.models.cable_system import CableSystemModel
 from multilift.envs.sim import onboard
 from multilift.envs.sim.simulation import CableSimulation

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from multilift.configs.schema import load_system_config
-from multilift.envs.core.base_env import trim_quaternion
+from multilift.envs.core.env_episode import trim_quaternion
 from multilift.envs.models.acts import ACTSModel
 from multilift.envs.sim.simulation import CableSimulation
 

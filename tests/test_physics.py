@@ -19,7 +19,7 @@ import pytest
 
 import multilift  # noqa: F401  (registers the ids)
 from multilift.configs.schema import load_system_config
-from multilift.envs.core.base_env import trim_quaternion
+from multilift.envs.core.env_episode import trim_quaternion
 from multilift.envs.models.acts import ACTSModel
 from multilift.envs.models.cable_system import CableSystemModel
 from multilift.envs.sim.builder import mixer_matrix

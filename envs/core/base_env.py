@@ -8,7 +8,10 @@ true model and its simulation class (:meth:`_load_config`, :meth:`_truth_model`,
 :attr:`simulation_class`) and the trim (:meth:`_static_thrusts`). ``fidelity="analytic"``
 swaps the MuJoCo simulation for :class:`~multilift.envs.analytic.simulation.AnalyticSimulation`
 (cable teams only). Everything else — scenario, action mapping, noise, reward terms,
-termination, ``info``, rendering — lives here once.
+termination, ``info``, rendering — lives in the env core once: this module builds the env
+(arguments, simulation, spaces, step kernel) and holds its hooks and accessors;
+:mod:`~multilift.envs.core.env_episode` its reset and the episode's draws, and
+:mod:`~multilift.envs.core.env_step` its step and ``info``.
 """
 
 from __future__ import annotations
@@ -33,39 +36,26 @@ from multilift.envs.core.arguments import (
     check_render_size,
     check_weights,
 )
+from multilift.envs.core.env_episode import EpisodeMixin
+from multilift.envs.core.env_step import StepMixin
 from multilift.envs.core.faults import FaultSchedule
-from multilift.envs.core.randomization import draw_disturbance, draw_physical
 from multilift.envs.core.scenario import ScenarioConfig, load_scenario
 from multilift.envs.core.task_terms import (
     DEFAULT_REWARD_WEIGHTS,
     DEFAULT_REWARD_WIDTHS,
     observation_scaling,
-    termination_reason,
 )
 from multilift.envs.core.trajectories import make_trajectory
 from multilift.envs.flight import state_row
 from multilift.envs.models.cable_system import CableSystemModel
 from multilift.envs.models.reference import Reference
 from multilift.envs.models.rotations import quats_to_rots
-from multilift.envs.sim.simulation import CableSimulation, ContactEvents
+from multilift.envs.sim.simulation import CableSimulation
 from multilift.envs.sim.view import SceneView
 
 FloatArray = NDArray[np.float64]
 
-def trim_quaternion(direction: FloatArray) -> FloatArray:
-    """Quaternion (w x y z) with zero yaw whose body z axis points along ``direction``."""
-    b3 = np.asarray(direction, dtype=float) / np.linalg.norm(direction)
-    b2 = np.array([0.0, b3[2], -b3[1]])
-    b2 /= np.linalg.norm(b2)
-    b1 = np.cross(b2, b3)
-    import mujoco
-
-    quat = np.empty(4)
-    mujoco.mju_mat2Quat(quat, np.stack([b1, b2, b3], axis=1).reshape(-1))
-    return quat
-
-
-class CableTeamEnv(gym.Env):
+class CableTeamEnv(EpisodeMixin, StepMixin, gym.Env):
     """Base Gymnasium env of a quadrotor team carrying a load on cables.
 
     Subclasses document Description, Observation, Action, Rewards, Starting State,
@@ -215,6 +205,18 @@ class CableTeamEnv(gym.Env):
         """The true system's model (n, m, d, statics; the capacity margin's model)."""
         return CableSystemModel.from_config(cfg)
 
+    def _static_thrusts(
+        self, quad_pos: FloatArray, load_pos: FloatArray, load_quat: FloatArray
+    ) -> FloatArray:
+        """Thrust vectors (n, 3), N, that hold the configuration at rest (trim)."""
+        rot = quats_to_rots(load_quat)
+        u = self.truth.cable_directions(quad_pos, load_pos, rot)
+        try:
+            tensions = self.truth.static_tensions(u, rot)
+        except ValueError:
+            tensions = np.zeros(self.truth.m)
+        return self.truth.thrust_vectors(tensions, u)
+
     @abstractmethod
     def _home_coordinates(self, cfg: SystemConfig) -> FloatArray:
         """Controller coordinates of the config's home (SI, radians)."""
@@ -328,7 +330,7 @@ class CableTeamEnv(gym.Env):
         The pose and velocity keys of :meth:`physical_state`, fresh copies.
         """
         return state_row.split_row(self._kernel.meas[self._k], self.truth.n, self.truth.m,
-                                 state_row.MEASURED_KEYS)
+                                   state_row.MEASURED_KEYS)
 
     def reference(self) -> Reference:
         """The reference at the present time."""
@@ -339,222 +341,6 @@ class CableTeamEnv(gym.Env):
     def true_coordinates(self) -> FloatArray:
         """Controller coordinates of the true state now (computed once per step)."""
         return self._kernel.coords[self._k, 2].copy()
-
-    def reset(
-        self, *, seed: int | None = None, options: dict[str, Any] | None = None
-    ) -> tuple[np.ndarray, dict[str, Any]]:
-        """Start an episode near the reference's start, at rest, in trim attitude."""
-        super().reset(seed=seed)
-        ref0 = self.trajectory(0.0)
-        noise = self._initial_noise()
-        q0 = ref0.pos + self.np_random.uniform(-noise, noise)
-        geometry = self._draw_physical_scales()
-        quad_pos, load_pos, load_quat = self._positions_from_coordinates(q0, geometry)
-        thrust = self._static_thrusts(quad_pos, load_pos, load_quat)
-        quats = (np.stack([trim_quaternion(f) for f in thrust])
-                 if self.fidelity == "rigid_body" else None)
-        weight = self.config.quadrotor.mass * self.config.physics.gravity
-        self.sim.reset(quad_pos, load_pos, load_quat, quad_quats=quats,
-                       rotor_thrusts=np.linalg.norm(thrust, axis=1) / 4.0,
-                       external_forces=np.array([0.0, 0.0, weight]) - thrust)
-        self._disturbance_on = False
-        self._episode_disturbance = draw_disturbance(self.scenario.disturbance, self.np_random)
-        self.faults.reset()
-        self._ended = False
-        kern, e = self._kernel, self._k
-        kern.actions[e] = 0.0
-        self._sense(ref0, n_substeps=0)
-        return kern.obs[e].copy(), self._info(kern.scalars[e].tolist())
-
-    @property
-    def ideal_sensing(self) -> bool:
-        """True when the scenario measures the true state (no rate, latency or noise)."""
-        m = self.scenario.measurement
-        return (m.rate_hz is None and m.latency_s == 0 and m.position_noise_m == 0
-                and m.angle_noise_deg == 0 and m.velocity_noise_m_s == 0)
-
-    def _sense(self, ref: Reference | None, n_substeps: int | None = None) -> int:
-        """Run the kernel for this copy: step (or only read, ``n_substeps=0``) and sense.
-
-        ``ref`` is the reference at the end of the period (``None``: keep the last one, for
-        a constant trajectory). Returns the status.
-        """
-        kern, e = self._kernel, self._k
-        if ref is not None:
-            rows = kern.ref[e]
-            rows[0], rows[1], rows[2] = ref.pos, ref.vel, ref.acc
-        if not kern.ideal:
-            self.draw_noise(kern.noise[e])
-        status = kern.run(self._rows, n_substeps)
-        if status == kl.STATUS_SINGULAR:
-            raise ValueError(
-                "the measured state has no coordinates (a vertical ACTS cable or a Fly-Crane "
-                "quadrotor on the line of its anchors): the kinematic Jacobian is singular"
-            )
-        return status
-
-    def draw_noise(self, out: FloatArray) -> None:
-        """Draw one measurement's noise (n + 1, NOISE_WIDTH) from the env's generator."""
-        self.np_random.random(out=out)
-        out[:, 6:9] = self.np_random.standard_normal((out.shape[0], 3))
-
-    def _initial_noise(self) -> FloatArray:
-        task = self.scenario.task
-        if task.initial_noise is not None:
-            values = np.asarray(task.initial_noise, dtype=float)
-            if values.shape != self.home.shape:
-                raise ValueError(f"task.initial_noise needs {self.home.size} values")
-            return np.where(self.angle_mask, np.deg2rad(values), values)
-        return np.where(self.angle_mask, np.deg2rad(2.0), 0.02)
-
-    def _static_thrusts(
-        self, quad_pos: FloatArray, load_pos: FloatArray, load_quat: FloatArray
-    ) -> FloatArray:
-        """Thrust vectors (n, 3), N, that hold the configuration at rest (trim)."""
-        rot = quats_to_rots(load_quat)
-        u = self.truth.cable_directions(quad_pos, load_pos, rot)
-        try:
-            tensions = self.truth.static_tensions(u, rot)
-        except ValueError:
-            tensions = np.zeros(self.truth.m)
-        return self.truth.thrust_vectors(tensions, u)
-
-    def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
-        """Apply one normalised action for one control period."""
-        kern, e = self._kernel, self._k
-        if self._ended:
-            gym.logger.warn("step() called after the episode ended "
-                            f"({self._termination}); call reset() first")
-        if np.shape(action) != kern.actions.shape[1:]:
-            raise ValueError(
-                f"action shape {np.shape(action)} must be ({self.action_map.size},) for "
-                f"{self.truth.n} quadrotors at action_level={self.action_level!r}"
-            )
-        kern.actions[e] = action
-        if not self._disturbance_on:
-            self._apply_disturbances()
-        self.faults.apply()
-        ref = None
-        if not self._constant_reference:
-            time = self.sim.time
-            for _ in range(kern.n_substeps):  # the clock as MuJoCo advances it
-                time += self._timestep
-            ref = self.trajectory(time)
-        if self._sense(ref) == kl.STATUS_BAD_ACTION:
-            raise ValueError("action contains NaN or inf; allowed range is [-1, 1]")
-        scalars = kern.scalars[e].tolist()
-        info = self._info(scalars)
-        if info["termination"] is not None:
-            self._ended, self._termination = True, info["termination"]
-        if self.render_mode == "human":
-            self.render()
-        return (kern.obs[e].copy(), scalars[kl.S_REWARD], scalars[kl.S_CRASHED] > 0,
-                scalars[kl.S_TRUNCATED] > 0, info)
-
-    def _draw_physical_scales(self) -> SystemConfig:
-        """Draw this episode's physical parameters (``scenario.randomization``).
-
-        Sets them in the simulation (its own MjModel) and the measurement-noise row of the
-        kernel; returns the config whose geometry the episode starts from (the drawn
-        cable lengths), the env's own config when they are not randomised.
-        """
-        rnd = self.scenario.randomization
-        if not rnd.active:
-            return self.config
-        draw = draw_physical(rnd, self.np_random, self.truth.n)
-        self.sim.set_physical_scales(
-            payload_mass=draw.payload_mass, quad_mass=draw.quad_mass, thrust=draw.thrust,
-            cable_length=draw.cable_length, motor_time_constant=draw.motor_time_constant)
-        self._kernel.noise_amplitude[self._k] = self._noise_amplitude * draw.noise
-        if draw.cable_length == 1.0:
-            return self.config
-        data = self.config.model_dump()
-        for cable in data["cables"]:
-            cable["length"] *= draw.cable_length
-        return SystemConfig.model_validate(data)
-
-    def _apply_disturbances(self) -> None:
-        dist = self._episode_disturbance
-        if self._disturbance_on or self.sim.time < dist.start_time_s - 1e-12:
-            return
-        self.sim.bias_force[:] = dist.low_level_force_n
-        self.sim.set_external_forces(np.tile(dist.quad_force_n, (self.truth.n, 1)),
-                                     dist.load_force_n, dist.load_torque_n_m)
-        self._disturbance_on = True
-
-    @property
-    def episode_disturbance(self) -> dict[str, Any]:
-        """The disturbance of the present episode (drawn at reset where randomised)."""
-        return {key: value.copy() if isinstance(value, np.ndarray) else value
-                for key, value in self._episode_disturbance._asdict().items()}
-
-    # ------------------------------------------------------------------ info
-    def tracking_errors(self) -> dict[str, float]:
-        """True tracking errors now: load position (m) and coordinate angles (rad)."""
-        scalars = self._kernel.scalars[self._k]
-        return {"position_error_m": float(scalars[kl.S_POSITION_ERROR]),
-                "angle_error_rad": float(scalars[kl.S_ANGLE_ERROR])}
-
-    def _info(self, scalars: list[float]) -> dict[str, Any]:
-        kern, e = self._kernel, self._k
-        state = kern.state[e]
-        clipped = scalars[kl.S_ACTION_CLIPPED] > 0
-        info: dict[str, Any] = {
-            "time": float(state[0]),
-            "cable_tension": state[self.tension_slice].copy(),
-            "thrust": state[self._thrust_slice].reshape(self.truth.n, 3).copy(),
-            "saturated": clipped or scalars[kl.S_SATURATED] > 0,
-            "saturated_per_quad": kern.saturated[e].copy(),
-            "action_clipped": clipped,
-            "contacts": ContactEvents(quad_quad=scalars[kl.S_QUAD_QUAD] > 0,
-                                      quad_ground=scalars[kl.S_QUAD_GROUND] > 0,
-                                      load_ground=scalars[kl.S_LOAD_GROUND] > 0),
-            "position_error_m": scalars[kl.S_POSITION_ERROR],
-            "angle_error_rad": scalars[kl.S_ANGLE_ERROR],
-            "reward_alive": scalars[kl.S_REWARD_ALIVE],
-            "reward_position": scalars[kl.S_REWARD_POSITION],
-            "reward_position_coarse": scalars[kl.S_REWARD_POSITION_COARSE],
-            "reward_angle": scalars[kl.S_REWARD_ANGLE],
-            "reward_effort": scalars[kl.S_REWARD_EFFORT],
-        }
-        info["termination"] = termination_reason(scalars)
-        if self.compute_capacity_margin:
-            gamma = scalars[kl.S_CAPACITY_MARGIN]  # computed in the compiled step
-            info["capacity_margin"] = self.capacity_margin() if np.isnan(gamma) else gamma
-            info["reward_capacity_margin"] = scalars[kl.S_REWARD_CAPACITY_MARGIN]
-        return info
-
-    def _check_margin_options(self) -> None:
-        """Refuse margin observations or rewards without the margin or the compiled method."""
-        weight = self._reward_weights["capacity_margin"]
-        if not (self.observe_capacity_margin or weight > 0):
-            return
-        if not self.compute_capacity_margin:
-            raise ValueError("observe_capacity_margin=True and reward_weights['capacity_margin']"
-                             " > 0 need compute_capacity_margin=True")
-        if self.truth.coupled and self.truth.m != self.truth.d:
-            raise ValueError("the capacity margin of coupled tensions with m != d (support-"
-                             "function method) is not compiled: it cannot be observed or "
-                             "rewarded")
-
-    def capacity_margin(self, state: Mapping[str, FloatArray] | None = None) -> float:
-        """Capacity margin gamma (N) of the true configuration, at the reference acceleration.
-
-        Through the numpy API (the same compiled code as the step's
-        ``info["capacity_margin"]``), for the present state or a given one.
-        """
-        from multilift.envs.models.wrench import system_capacity_margin
-
-        if state is None:
-            state = state_row.split_row(self._kernel.state[self._k], self.truth.n, self.truth.m,
-                                      ("quad_pos", "load_pos", "load_quat"))
-        rot = quats_to_rots(state["load_quat"]) if self.truth.d == 6 else None
-        return float(
-            system_capacity_margin(
-                self.truth, state["quad_pos"], state["load_pos"], load_rot=rot,
-                load_acc=self._kernel.ref[self._k, 2, :3],
-            )
-        )
 
     # ------------------------------------------------------------------ rendering
     def render(self) -> np.ndarray | None:
