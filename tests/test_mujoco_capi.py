@@ -11,6 +11,7 @@ import pytest
 from multilift.envs.sim import mujoco_capi
 from multilift.envs.sim.mujoco_capi import (
     CACHE_STAMP_NAME,
+    default_cache_stamp,
     find_mujoco_library,
     invalidate_stale_numba_cache,
     numba_cache_dirs,
@@ -112,6 +113,21 @@ def test_stale_cache_is_deleted_and_a_matching_one_kept(tmp_path):
     assert not list(pkg.rglob("*.tmp"))
 
 
+def test_an_edited_module_invalidates_the_cache(tmp_path):
+    """A kernel that inlined another module's function must not outlive that module's
+    edit (numba itself only checks the kernel's own file): the stamp hashes every module."""
+    pkg = _fake_package(tmp_path)
+    (pkg / "sub" / "mod.py").write_text("import numba\ndef f(): return 1\n")
+    assert invalidate_stale_numba_cache(pkg) == []  # first stamp (nothing cached yet)
+    ours = _cache_files(pkg / "__pycache__")
+    assert invalidate_stale_numba_cache(pkg) == []  # same sources: kept
+    (pkg / "data" / "notes.py").write_text("import numba\n")  # not a package: not ours
+    (pkg / "plain.py").write_text("x = 1\n")  # no compiled code
+    assert invalidate_stale_numba_cache(pkg) == []
+    (pkg / "sub" / "mod.py").write_text("import numba\ndef f(): return 2\n")
+    assert sorted(invalidate_stale_numba_cache(pkg)) == sorted(str(p) for p in ours)
+
+
 @pytest.mark.parametrize("where", ["NUMBA_CACHE_DIR", "user-wide"])
 def test_cache_outside_the_tree_is_found(tmp_path, monkeypatch, where):
     """With NUMBA_CACHE_DIR, or in a read-only install (numba then uses the user-wide
@@ -176,7 +192,8 @@ def test_read_only_folder_is_skipped(tmp_path):
 
 def test_import_stamped_this_package_cache():
     """Importing the module ran the check: the writable cache folders carry its stamp."""
-    stamp = f"mujoco {mujoco.__version__}\nnumba {nb.__version__}\n"
+    stamp = default_cache_stamp()
+    assert stamp.startswith(f"mujoco {mujoco.__version__}\nnumba {nb.__version__}\nsources ")
     folder = os.path.join(os.path.dirname(mujoco_capi.__file__), "__pycache__")
     if not os.access(folder, os.W_OK):
         pytest.skip("installed read-only")

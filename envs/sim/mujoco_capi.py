@@ -6,9 +6,10 @@ calls ``mj_step`` (or its halves ``mj_step1``/``mj_step2``) and
 installed ``mujoco`` package, so that one env step is one Python call. This module is the
 only place that knows how: it loads the package's shared library, declares the functions
 by symbol name (so numba can cache the kernels), and turns integer addresses into
-pointers. On import it also drops the package's numba cache when another MuJoCo (or
-numba) wrote it (:func:`invalidate_stale_numba_cache`): numba's cache does not key on
-the library that the compiled kernels call into.
+pointers. On import it also drops the package's numba cache when another MuJoCo, numba
+or version of the package's sources wrote it (:func:`invalidate_stale_numba_cache`):
+numba's cache keys neither on the library that the compiled kernels call into nor on the
+modules whose functions they inline.
 """
 
 from __future__ import annotations
@@ -32,7 +33,7 @@ _LIBRARY_NAMES = {
     "darwin": ("libmujoco.{version}.dylib", "libmujoco*.dylib"),
     "win32": ("mujoco.dll", "mujoco*.dll"),
 }
-#: Name of the file that records which MuJoCo and numba built a folder's numba cache.
+#: Name of the file that records which MuJoCo, numba and sources built a folder's cache.
 CACHE_STAMP_NAME = "multilift-numba-abi.txt"
 # As imported (not resolved): numba names the cache folders after the modules' paths.
 _PACKAGE_DIR = Path(os.path.abspath(__file__)).parents[2]
@@ -118,9 +119,31 @@ def numba_cache_dirs(package_dir: str | os.PathLike[str] | None = None) -> list[
     return [d for d in out if d.is_dir()]
 
 
+def default_cache_stamp(package_dir: str | os.PathLike[str] | None = None) -> str:
+    """The stamp a valid cache carries: MuJoCo's and numba's versions, and the sources.
+
+    numba keys a cached function on its own file's timestamp only, so a kernel that
+    inlined a function of another module kept serving the old code after that module
+    changed. The SHA-1 of every module of the package that uses numba closes that hole:
+    any edit of compiled code invalidates the whole cache (an installed package never
+    changes, so there it costs nothing after the first compilation).
+    """
+    digest = hashlib.sha1()
+    root = Path(package_dir) if package_dir else _PACKAGE_DIR
+    for folder in sorted(_source_dirs(root)):
+        for module in sorted(folder.glob("*.py")):
+            try:
+                source = module.read_bytes()
+            except OSError:
+                continue
+            if b"numba" in source:  # only compiled code can be inlined into a kernel
+                digest.update(module.relative_to(root).as_posix().encode() + source)
+    return f"mujoco {mujoco.__version__}\nnumba {nb.__version__}\nsources {digest.hexdigest()}\n"
+
+
 def invalidate_stale_numba_cache(package_dir: str | os.PathLike[str] | None = None,
                                  stamp: str | None = None) -> list[str]:
-    """Delete the package's numba cache files that another MuJoCo or numba compiled.
+    """Delete the package's numba cache files that other versions or sources compiled.
 
     The compiled kernels bake in MuJoCo's enum values, struct layouts and symbols, which
     numba's cache does not key on. Each cache folder keeps a stamp file
@@ -130,12 +153,12 @@ def invalidate_stale_numba_cache(package_dir: str | os.PathLike[str] | None = No
 
     Args:
         package_dir: The package's root folder (default: this package's).
-        stamp: What the stamp must say (default: the running MuJoCo and numba versions).
+        stamp: What the stamp must say (default: :func:`default_cache_stamp`).
 
     Returns:
         The deleted files.
     """
-    stamp = f"mujoco {mujoco.__version__}\nnumba {nb.__version__}\n" if stamp is None else stamp
+    stamp = default_cache_stamp(package_dir) if stamp is None else stamp
     removed = []
     for folder in numba_cache_dirs(package_dir):
         marker = folder / CACHE_STAMP_NAME
