@@ -284,6 +284,25 @@ def _add_load(spec: mujoco.MjSpec, cfg: SystemConfig, position: np.ndarray,
         body.add_site(name=f"load/anchor{j}", pos=list(cable.anchor), size=[0.01, 0, 0])
 
 
+def new_spec(name: str, rate_hz: float, gravity: float) -> mujoco.MjSpec:
+    """An empty scene with the settings every multilift scene shares.
+
+    Args:
+        name: Model name.
+        rate_hz: Physics rate, Hz (the timestep is its inverse).
+        gravity: Gravitational acceleration, m/s^2 (along -z).
+    """
+    spec = mujoco.MjSpec()
+    spec.modelname = name
+    spec.option.timestep = 1.0 / rate_hz
+    spec.memory = 1 << 20  # 1 MiB arena: plenty for these scenes, and cache-friendly in batches
+    spec.option.gravity = [0.0, 0.0, -gravity]
+    spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
+    spec.visual.global_.offwidth = 640
+    spec.visual.global_.offheight = 480
+    return spec
+
+
 def build_spec(
     cfg: SystemConfig,
     quad_positions: np.ndarray,
@@ -308,14 +327,7 @@ def build_spec(
     if fidelity not in MUJOCO_FIDELITIES:
         raise ValueError(f"fidelity={fidelity!r} must be one of {MUJOCO_FIDELITIES}")
     names = SceneNames(cfg.n_quadrotors, cfg.m_cables)
-    spec = mujoco.MjSpec()
-    spec.modelname = cfg.name
-    spec.option.timestep = 1.0 / cfg.physics.rate_hz
-    spec.memory = 1 << 20  # 1 MiB arena: plenty for these scenes, and cache-friendly in batches
-    spec.option.gravity = [0.0, 0.0, -cfg.physics.gravity]
-    spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
-    spec.visual.global_.offwidth = 640
-    spec.visual.global_.offheight = 480
+    spec = new_spec(cfg.name, cfg.physics.rate_hz, cfg.physics.gravity)
     spec.stat.extent = 3.0
     spec.stat.center = list(load_position)
     world = spec.worldbody

@@ -18,7 +18,7 @@ from numpy.typing import NDArray
 
 from multilift.configs.formation_schema import FormationConfig
 from multilift.envs.sim import onboard
-from multilift.envs.sim.builder import SceneNames, add_quadrotor, mixer_matrix
+from multilift.envs.sim.builder import SceneNames, add_quadrotor, mixer_matrix, new_spec
 from multilift.envs.sim.simulation import quadrotor_params
 
 FloatArray = NDArray[np.float64]
@@ -39,14 +39,7 @@ def build_formation_spec(cfg: FormationConfig, positions: FloatArray) -> tuple[m
                                                                                SceneNames]:
     """The scene of ``cfg`` with the agents at ``positions`` (n, 3), m."""
     names = SceneNames(cfg.n_agents, 0)
-    spec = mujoco.MjSpec()
-    spec.modelname = cfg.name.replace("/", "_")
-    spec.option.timestep = 1.0 / cfg.physics.rate_hz
-    spec.option.gravity = [0.0, 0.0, -cfg.physics.gravity]
-    spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
-    spec.memory = 1 << 20
-    spec.visual.global_.offwidth = 640
-    spec.visual.global_.offheight = 480
+    spec = new_spec(cfg.name.replace("/", "_"), cfg.physics.rate_hz, cfg.physics.gravity)
     world = spec.worldbody
     world.add_geom(name="floor", type=mujoco.mjtGeom.mjGEOM_PLANE, size=[40, 40, 0.1],
                    rgba=[0.55, 0.6, 0.65, 1], contype=1 | 2, conaffinity=1 | 2)

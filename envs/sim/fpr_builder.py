@@ -40,6 +40,7 @@ from multilift.envs.sim.builder import (
     SceneNames,
     add_measurement_sensors,
     add_quadrotor,
+    new_spec,
 )
 
 _COLLIDE = (1, 1 | 2)
@@ -109,15 +110,8 @@ def build_fpr_spec(cfg: FprConfig, fidelity: str = "rigid_body",
     if fidelity not in MUJOCO_FIDELITIES:
         raise ValueError(f"fidelity={fidelity!r} must be one of {MUJOCO_FIDELITIES}")
     names, scene = FprNames(), FprNames.scene()
-    spec = mujoco.MjSpec()
-    spec.modelname = cfg.name
+    spec = new_spec(cfg.name, cfg.physics.rate_hz, cfg.physics.gravity)
     spec.compiler.degree = False  # angles (joint ranges) in radians
-    spec.option.timestep = 1.0 / cfg.physics.rate_hz
-    spec.option.gravity = [0.0, 0.0, -cfg.physics.gravity]
-    spec.option.integrator = mujoco.mjtIntegrator.mjINT_IMPLICITFAST
-    spec.memory = 1 << 20
-    spec.visual.global_.offwidth = 640
-    spec.visual.global_.offheight = 480
     spec.stat.extent = 3.0
     spec.stat.center = list(cfg.home_position)
     world = spec.worldbody
