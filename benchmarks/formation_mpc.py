@@ -2,12 +2,14 @@
 
 For each team size n (``--sizes``, default 4, 8, 10) the MPC flies the env from a random
 start (``formation/converge-n4`` with ``n_agents = n``, the default cyclic graph with three
-neighbours, 20 Hz control, horizon 10) for ``--steps`` control periods, decentralized and
-centralized in turn on the same seed. Each QP's wall time (assembly of the linearised
-problem, OSQP set-up and solve; ``BearingMPC.solve_times``) is recorded. The table gives
-the median and 95th percentile of one agent's QP (decentralized: the time each agent's
-computer spends per step, 4 N_p = 40 variables plus one slack per soft constraint) and of
-the one centralized QP (4 n N_p variables), against the 50 ms of a 20 Hz loop.
+neighbours, 20 Hz control, horizon 10) for ``--steps`` control periods, decentralized,
+centralized in the sparse form and centralized in the condensed form in turn, on the same
+seed, in one process. Each QP's wall time (assembly of the linearised problem, OSQP set-up
+and solve; ``BearingMPC.solve_times``) is recorded. The table gives the median and 95th
+percentile of one agent's QP (decentralized: the time each agent's computer spends per
+step, 4 N_p = 40 variables plus one slack per soft constraint) and of the one centralized
+QP (sparse: 8 n N_p inputs and states; condensed: 4 n N_p inputs), against the 50 ms of a
+20 Hz loop.
 
 Run with one thread: ``OMP_NUM_THREADS=1 python benchmarks/formation_mpc.py``.
 """
@@ -30,12 +32,19 @@ from _machine import describe  # noqa: E402
 PERIOD_MS = 50.0  # 20 Hz
 
 
-def solve_times(n: int, centralized: bool, steps: int, seed: int) -> tuple[list[float], int]:
-    """QP wall times (s) over ``steps`` control periods, and the QP size (variables)."""
+#: The QPs compared: (label, gain overrides, variables per agent and step).
+FORMS = (("one agent's", {"centralized": False}, 4),
+         ("centralized, sparse", {"centralized": True, "qp_form": "sparse"}, 8),
+         ("centralized, condensed", {"centralized": True, "qp_form": "condensed"}, 4))
+
+
+def solve_times(n: int, gains: dict[str, object], steps: int,
+                seed: int) -> tuple[list[float], int]:
+    """QP wall times (s) over ``steps`` control periods, and the horizon N_p."""
     env = BearingFormationEnv(scenario="formation/converge-n4", config={
         "n_agents": n, "desired": {"size_m": 1.5 + 0.35 * n},
         "task": {"start_spread_m": 1.5 + 0.35 * n}})
-    ctrl = BearingMPC.from_config(env.config, {"centralized": centralized})
+    ctrl = BearingMPC.from_config(env.config, gains)
     env.reset(seed=seed)
     ctrl.reset()
     for _ in range(steps):
@@ -44,8 +53,7 @@ def solve_times(n: int, centralized: bool, steps: int, seed: int) -> tuple[list[
             np.clip(env.action_map.to_normalized(command), -1, 1))
         if terminated or truncated:
             break
-    size = 4 * ctrl.gains.horizon * (n if centralized else 1)
-    return ctrl.solve_times, size
+    return ctrl.solve_times, ctrl.gains.horizon
 
 
 def main() -> None:
@@ -60,13 +68,14 @@ def main() -> None:
           f"in series: median (ms) | fits {PERIOD_MS:.0f} ms |")
     print("|---|---|---|---|---|---|---|---|")
     for n in (int(s) for s in args.sizes.split(",")):
-        for centralized in (False, True):
-            times, size = solve_times(n, centralized, args.steps, args.seed)
+        for kind, gains, per_step in FORMS:
+            times, horizon = solve_times(n, gains, args.steps, args.seed)
             ms = 1e3 * np.asarray(times)
+            centralized = bool(gains["centralized"])
+            size = per_step * horizon * (n if centralized else 1)
             per_qp = 1 if centralized else n
             step = ms[: ms.size // per_qp * per_qp].reshape(-1, per_qp).sum(axis=1)
             p95 = float(np.percentile(ms, 95))
-            kind = "centralized" if centralized else "one agent's"
             print(f"| {n} | {kind} | {size} (+ slacks) | {ms.size} | {np.median(ms):.2f} | "
                   f"{p95:.2f} | {np.median(step):.2f} | {'yes' if p95 < PERIOD_MS else 'no'} |")
 

@@ -29,15 +29,18 @@ step), so the problem is a QP:
 
 Decentralized (default): each agent optimises only its own inputs (4 N_p variables) over
 the edges it takes part in, assuming that its neighbours follow the plans they sent at the
-previous step (one-hop communication, a Jacobi iteration of distributed MPC). Centralized
-(``centralized: true``): one QP over every agent's inputs (4 n N_p variables).
+previous step (one-hop communication, a Jacobi iteration of distributed MPC), the condensed
+QP above. Centralized (``centralized: true``): one QP over every agent's inputs, by default
+in the sparse form of :mod:`multilift.controllers.bearing_sparse_qp` (inputs and states,
+8 n N_p variables, block-banded); ``qp_form: condensed`` solves the same problem over the
+4 n N_p inputs alone (dense, slower from n of about 4 on).
 """
 
 from __future__ import annotations
 
 import time
-from collections.abc import Mapping
-from typing import Any
+from collections.abc import Iterable, Mapping
+from typing import Any, Literal
 
 import numpy as np
 import osqp
@@ -47,6 +50,7 @@ from pydantic import Field
 
 from multilift.configs.formation_schema import FormationConfig
 from multilift.configs.schema import StrictModel
+from multilift.controllers import bearing_sparse_qp as sqp
 from multilift.controllers.base import Controller, Measurement
 from multilift.envs.models.bearing import kernel_velocities
 from multilift.envs.models.formation import FormationModel, FormationReference
@@ -65,6 +69,9 @@ class BearingMPCGains(StrictModel):
         q_input: Q_u, per (m/s)^2.
         terminal_weight: Weight of the bearing error at k = N_p.
         centralized: One QP over all agents instead of one per agent.
+        qp_form: The centralized QP's form: ``sparse`` (states as variables,
+            block-banded, :mod:`multilift.controllers.bearing_sparse_qp`) or ``condensed``
+            (inputs only, dense; kept to compare).
         slack_weight: Linear and quadratic penalty of the soft constraints' slack.
         neighbour_radius_m: Agents closer than this get a collision constraint, m.
         fov_margin_deg: The planned cone is this much narrower than the camera's, deg (for
@@ -79,6 +86,7 @@ class BearingMPCGains(StrictModel):
     q_input: float = Field(ge=0)
     terminal_weight: float = Field(gt=0)
     centralized: bool = False
+    qp_form: Literal["sparse", "condensed"]
     slack_weight: float = Field(gt=0)
     neighbour_radius_m: float = Field(gt=0)
     fov_margin_deg: float = Field(ge=0, le=30)
@@ -176,12 +184,14 @@ class BearingMPC(Controller):
         jac = _edge_jacobians(model, beta, ranges, yaws)
         u_m = kernel_velocities(pos, reference.center, reference.velocity, reference.yaw_rate,
                                 reference.scale_rate)
+        plans = self._plans.copy()
+        sparse = self.gains.centralized and self.gains.qp_form == "sparse"
         groups = [np.arange(model.n)] if self.gains.centralized else [
             np.array([i]) for i in range(model.n)]
-        plans = self._plans.copy()
         for agents in groups:
             start = time.perf_counter()
-            plans[agents] = self._solve(agents, beta, seen, jac, pos, u_m, reference.bearings)
+            plans[agents] = self._solve_sparse(beta, seen, jac, pos, u_m, reference.bearings) \
+                if sparse else self._solve(agents, beta, seen, jac, pos, u_m, reference.bearings)
             self.solve_times.append(time.perf_counter() - start)
         # Shifted plans are what the neighbours assume next step.
         self._plans = np.concatenate([plans[:, 1:], plans[:, -1:]], axis=1)
@@ -255,36 +265,78 @@ class BearingMPC(Controller):
             return np.zeros(n_p), rows
         return dt * self._cum @ (self._plans[agent, :, :3] @ direction), rows
 
-    def _collision_rows(self, agents: NDArray[np.int64], index: dict[int, int],
-                        pos: FloatArray, rows_a: list[FloatArray], lows: list[float]) -> None:
-        """Separating half-spaces to close agents, obstacles and the floor (appended)."""
+    def _separations(self, agents: Iterable[int], pos: FloatArray
+                     ) -> tuple[list[tuple[int, int, FloatArray, float]],
+                                list[tuple[int, FloatArray, float]]]:
+        """Separating half-spaces, linearised at the present positions.
+
+        Returns:
+            Pairs (i, j, n, low): n . (x_i(k) - x_j(k)) >= low for close agents, and
+            singles (i, n, low): n . x_i(k) >= low for the floor and close obstacles (x the
+            displacement from the present position, m).
+        """
         model, g = self.model, self.gains
-        nv = 4 * g.horizon * agents.size
-        pairs = {(min(i, j), max(i, j)) for i in index for j in range(model.n) if j != i
-                 and np.linalg.norm(pos[i] - pos[j]) < g.neighbour_radius_m}
-        for i, j in sorted(pairs):
+        agents = list(agents)
+        pairs = []
+        for i, j in sorted({(min(i, j), max(i, j)) for i in agents for j in range(model.n)
+                            if j != i and np.linalg.norm(pos[i] - pos[j])
+                            < g.neighbour_radius_m}):
             normal = (pos[i] - pos[j]) / max(np.linalg.norm(pos[i] - pos[j]), 1e-9)
-            ci, ri = self._displacement(i, index, normal, nv)
-            cj, rj = self._displacement(j, index, normal, nv)
-            rows_a.extend(ri - rj)
-            lows.extend(model.safety_distance + g.collision_margin_m
-                        - normal @ (pos[i] - pos[j]) - ci + cj)
-        up = np.array([0.0, 0.0, 1.0])
+            pairs.append((i, j, normal, model.safety_distance + g.collision_margin_m
+                          - float(normal @ (pos[i] - pos[j]))))
+        singles = []
         reach = model.max_speed * model.dt * g.horizon  # the most a plan descends
-        for agent in index:
+        for agent in agents:
             if pos[agent, 2] - reach < model.min_altitude:  # the floor, when reachable
-                c0, rows = self._displacement(agent, index, up, nv)
-                rows_a.extend(rows)
-                lows.extend(model.min_altitude - pos[agent, 2] - c0)
+                singles.append((agent, _E3, model.min_altitude - pos[agent, 2]))
             for c, r in zip(model.obstacle_centers, model.obstacle_radii, strict=True):
                 rel = pos[agent, :2] - c
                 dist = np.linalg.norm(rel)
                 if dist - r > g.neighbour_radius_m:
                     continue
                 normal = np.array([*(rel / max(dist, 1e-9)), 0.0])
-                c0, rows = self._displacement(agent, index, normal, nv)
-                rows_a.extend(rows)
-                lows.extend(r + model.safety_distance / 2 - dist - c0)
+                singles.append((agent, normal, r + model.safety_distance / 2 - dist))
+        return pairs, singles
+
+    def _collision_rows(self, agents: NDArray[np.int64], index: dict[int, int],
+                        pos: FloatArray, rows_a: list[FloatArray], lows: list[float]) -> None:
+        """The separating half-spaces as rows of the condensed QP (appended)."""
+        nv = 4 * self.gains.horizon * agents.size
+        pairs, singles = self._separations(index, pos)
+        for i, j, normal, low in pairs:
+            ci, ri = self._displacement(i, index, normal, nv)
+            cj, rj = self._displacement(j, index, normal, nv)
+            rows_a.extend(ri - rj)
+            lows.extend(low - ci + cj)
+        for agent, normal, low in singles:
+            c0, rows = self._displacement(agent, index, normal, nv)
+            rows_a.extend(rows)
+            lows.extend(low - c0)
+
+    def _solve_sparse(self, beta: FloatArray, seen: NDArray[np.bool_],
+                      jac: tuple[FloatArray, FloatArray], pos: FloatArray, u_m: FloatArray,
+                      beta_d: FloatArray) -> FloatArray:
+        """Plans (n, N_p, 4) of the centralized QP in its sparse form (states as variables)."""
+        model, g = self.model, self.gains
+        layout = sqp.SparseLayout(model.n, g.horizon)
+        prob = sqp.SparseProblem(layout)
+        sqp.add_bearing_terms(prob, model.edges, np.flatnonzero(seen), jac, beta, beta_d,
+                              self._weights, self._cos_fov)
+        sqp.add_input_terms(prob, g.q_manoeuvre, g.q_input, u_m, self._last)
+        pairs, singles = self._separations(range(model.n), pos)
+        for rows in (pairs, singles):
+            if rows:
+                cols = list(zip(*rows, strict=True))
+                sqp.add_position_rows(prob, np.array(cols[0]), np.array(cols[1]) if len(
+                    cols) == 4 else None, np.array(cols[-2]), np.array(cols[-1]))
+        bound = np.array([model.max_speed] * 3 + [model.max_yaw_rate])
+        problem = sqp.assemble(prob, model.dt, bound, g.slack_weight)
+        guess = np.zeros(problem[2].shape[1])
+        guess[:layout.size] = sqp.warm_start(layout, self._plans, model.dt)
+        x = self._run_osqp(*problem, guess)
+        if x is None:
+            return np.zeros((model.n, g.horizon, 4))
+        return np.clip(sqp.inputs(layout, x[:layout.size]), -bound, bound)
 
     def _osqp(self, p_mat: FloatArray, q_vec: FloatArray, rows_a: list[FloatArray],
               lows: list[float], guess: FloatArray) -> FloatArray:
@@ -303,15 +355,26 @@ class BearingMPC(Controller):
         eye_v, eye_s = sp.identity(nv, format="csc"), sp.identity(ns, format="csc")
         p_full = sp.block_diag([p_top, g.slack_weight * eye_s], format="csc")
         a_full = sp.bmat([[eye_v, None], [soft, eye_s], [None, eye_s]], format="csc")
+        x = self._run_osqp(p_full, q_full, a_full, low, high,
+                           np.concatenate([guess, np.zeros(ns)]))
+        na = nv // (4 * g.horizon)
+        if x is None:
+            return np.zeros((na, g.horizon, 4))
+        return np.clip(x[:nv], -bound, bound).reshape(na, g.horizon, 4)
+
+    def _run_osqp(self, p_full: sp.csc_matrix, q_full: FloatArray, a_full: sp.csc_matrix,
+                  low: FloatArray, high: FloatArray, guess: FloatArray) -> FloatArray | None:
+        """OSQP's solution warm-started at ``guess``, or None if it is not finite.
+
+        A QP not solved to the tolerance counts in ``failures`` (its last iterate is used).
+        """
         solver = osqp.OSQP()
         solver.setup(p_full, q_full, a_full, low, high, verbose=False,
                      eps_abs=1e-4, eps_rel=1e-4, max_iter=4000, polishing=False)
-        solver.warm_start(x=np.concatenate([guess, np.zeros(ns)]))
+        solver.warm_start(x=guess)
         res = solver.solve(raise_error=False)
-        x = res.x
-        na = nv // (4 * g.horizon)
         if res.info.status not in ("solved", "solved inaccurate"):
-            self.failures += 1  # the last iterate is still used when it is finite
-        if x is None or not np.all(np.isfinite(x[:nv])):
-            return np.zeros((na, g.horizon, 4))
-        return np.clip(x[:nv], -bound, bound).reshape(na, g.horizon, 4)
+            self.failures += 1
+        if res.x is None or not np.all(np.isfinite(res.x)):
+            return None
+        return res.x

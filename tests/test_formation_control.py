@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+from multilift.controllers import bearing_sparse_qp as sqp
 from multilift.controllers.bearing_gradient import BearingGradient
 from multilift.controllers.bearing_mpc import BearingMPC
 from multilift.controllers.registry import get_controller_spec
@@ -78,10 +79,42 @@ def test_mpc_respects_input_bounds_and_lowers_the_predicted_error():
 
 
 @pytest.mark.unit
+@pytest.mark.parametrize("scenario", ["formation/fov-turn", "formation/obstacle"])
+def test_sparse_and_condensed_centralized_qps_agree(scenario):
+    """The same problem in two forms (cone, collision and obstacle rows included)."""
+    env = BearingFormationEnv(scenario=scenario)
+    forms = [BearingMPC.from_config(env.config, {"centralized": True, "qp_form": form})
+             for form in ("sparse", "condensed")]
+    env.reset(seed=0)
+    for _ in range(5):
+        meas, ref = env.measurement(), env.reference()
+        sparse, condensed = (ctrl.compute(meas, ref) for ctrl in forms)
+        np.testing.assert_allclose(sparse, condensed, atol=5e-3)
+        env.step(np.clip(env.action_map.to_normalized(sparse), -1, 1))
+    assert max(np.abs(sparse).max(), np.abs(condensed).max()) > 0.05
+    assert forms[0].failures == forms[1].failures == 0
+
+
+@pytest.mark.unit
+def test_sparse_layout_dynamics_and_warm_start():
+    layout = sqp.SparseLayout(n=3, horizon=4)
+    plans = np.random.default_rng(0).normal(size=(3, 4, 4))
+    z = sqp.warm_start(layout, plans, dt=0.05)
+    np.testing.assert_allclose(sqp.dynamics(layout, 0.05) @ z, 0.0, atol=1e-12)
+    np.testing.assert_array_equal(sqp.inputs(layout, z), plans)
+    assert sorted(np.concatenate([layout.u(k, a, c).ravel() for k in range(4) for a in
+                                  range(3) for c in range(4)] + [layout.x(k, a, c).ravel()
+                                  for k in range(4) for a in range(3) for c in range(4)])
+                  ) == list(range(layout.size))
+
+
+@pytest.mark.unit
 def test_mpc_gains_are_checked_by_name():
     env = BearingFormationEnv(scenario="formation/converge-n4")
     with pytest.raises(ValueError, match="horizon"):
         BearingMPC.from_config(env.config, {"horizon": 0})
+    with pytest.raises(ValueError, match="qp_form"):
+        BearingMPC.from_config(env.config, {"qp_form": "dense"})
     with pytest.raises(ValueError, match="q_beta"):
         BearingMPC.from_config(env.config, {"q_beta": 75})
     assert get_controller_spec("bearing-mpc").system == "formation"
@@ -135,3 +168,20 @@ def test_the_mpc_avoids_the_pillar_the_gradient_flies_into():
     assert grad["termination"] == "crash:quad_obstacle"
     _, mpc = _fly("bearing-mpc", "formation/obstacle", 0, stop_at_convergence=False)
     assert mpc["termination"] == "time_limit" and mpc["bearing_error"] < THRESHOLD
+
+
+@pytest.mark.slow
+def test_in_fov_turn_the_gradient_loses_bearings_the_mpc_keeps_them():
+    grad = run_episode("formation", "bearing-gradient", "formation/fov-turn", 0).metrics
+    assert grad["fov_violations"] > 10
+    mpc = run_episode("formation", "bearing-mpc", "formation/fov-turn", 0).metrics
+    assert mpc["fov_violations"] == 0 and not mpc["crashed"]
+
+
+@pytest.mark.slow
+@pytest.mark.xfail(strict=True, reason="fov-turn's seed 0 starts in the goal ring's mirror "
+                   "order: converging while keeping the view needs agents to pass each "
+                   "other, beyond a local MPC (README, bearing formations)")
+def test_the_mpc_converges_in_fov_turn_keeping_the_view():
+    _, info = _fly("bearing-mpc", "formation/fov-turn", 0)
+    assert info["bearing_error"] < THRESHOLD
