@@ -61,8 +61,10 @@ class CableTeamVectorEnv(VectorEnv):
         self.metadata = {**self.metadata, "autoreset_mode": mode}
         env_kwargs.pop("render_mode", None)
         env_kwargs.setdefault("compute_capacity_margin", False)
-        self.envs = [env_cls(**env_kwargs) for _ in range(num_envs)]
-        first = self.envs[0]
+        first = env_cls(**env_kwargs)
+        # The copies take the first one's resolved config and scenario (no file read each).
+        copy_kwargs = {**env_kwargs, "config": first.config, "scenario": first.scenario}
+        self.envs = [first] + [env_cls(**copy_kwargs) for _ in range(num_envs - 1)]
         self.num_envs = num_envs
         self.single_action_space = first.action_space
         self.single_observation_space = first.observation_space
@@ -112,9 +114,9 @@ class CableTeamVectorEnv(VectorEnv):
                 time = time + first.sim.timestep
             ref = first.trajectory(time)
             kern.ref[:, 0], kern.ref[:, 1], kern.ref[:, 2] = ref.pos, ref.vel, ref.acc
-        if not kern.ideal:
-            for e, env in enumerate(envs):
-                env.draw_noise(kern.noise[e])
+        if not kern.ideal:  # not for copies that reset instead: a single env draws none
+            for e in np.flatnonzero(~self._done):
+                envs[e].draw_noise(kern.noise[e])
         if kern.run(kern.all_rows) == sk.STATUS_SINGULAR:
             bad = np.flatnonzero(kern.status == sk.STATUS_SINGULAR).tolist()
             raise ValueError(f"copies {bad}: the measured state has no coordinates (singular "

@@ -24,6 +24,9 @@ costs one Python call however many substeps it holds. Per substep and quadrotor:
    A^{-1} [f, tau] clipped to [f_min/4, f_bar/4], the yaw torque scaled down first
    where it alone would exceed the rotor limits (yaw has the lowest priority, as in
    PX4's mixer). ``ideal_thrust``: f_d goes straight to the world-frame force actuators.
+   The analytic backend's attitude lag (:func:`thrust_axis_lag`): the thrust axis b
+   follows f_d/|f_d| as the attitude loop's linear response does (same gains), and the
+   thrust is (f_d . b) b.
 4. ``mj_step``.
 
 A quadrotor on a free joint is read from ``qpos``/``qvel``. One on a ball joint (the
@@ -183,6 +186,37 @@ def attitude_rotor_thrusts(
 
 
 @nb.njit(cache=True, inline="always")
+def thrust_axis_lag(fd: np.ndarray, state: np.ndarray, o: int, p: np.ndarray,
+                    dt: float) -> None:
+    """Lag the thrust axis of a point-mass quadrotor; fd becomes the applied thrust.
+
+    The axis b (unit) and its rate, ``state[o: o + 3]`` and ``state[o + 3: o + 6]``, follow
+    b_d = fd / |fd| as the geometric attitude loop's small-angle response does, with its
+    gains: b_dd = w^2 (b_d - b) - 2 zeta w b_dot (w^2 = k_att_p / J, 2 zeta w = k_att_d / J,
+    roll axis), one semi-implicit Euler step of dt (s); b is renormalised and its rate kept
+    tangent. As the rotors of a tilted airframe do, the thrust is (fd . b) b, never < 0.
+    """
+    norm = np.sqrt(fd[0] ** 2 + fd[1] ** 2 + fd[2] ** 2)
+    w2, c = p[P_ATT_KP0] / p[P_J0], p[P_ATT_KD0] / p[P_J0]
+    for a in range(3):
+        target = fd[a] / norm if norm > 1e-9 else state[o + a]
+        state[o + 3 + a] += dt * (w2 * (target - state[o + a]) - c * state[o + 3 + a])
+        state[o + a] += dt * state[o + 3 + a]
+    size = np.sqrt(state[o] ** 2 + state[o + 1] ** 2 + state[o + 2] ** 2)
+    radial = 0.0
+    for a in range(3):
+        state[o + a] /= size
+        radial += state[o + 3 + a] * state[o + a]
+    along = 0.0
+    for a in range(3):
+        state[o + 3 + a] -= radial * state[o + a]
+        along += fd[a] * state[o + a]
+    along = max(along, 0.0)
+    for a in range(3):
+        fd[a] = along * state[o + a]
+
+
+@nb.njit(cache=True, inline="always")
 def state_source(
     i: int, adr: np.ndarray, qpos: np.ndarray, qvel: np.ndarray, sensordata: np.ndarray,
     sens: np.ndarray,
@@ -203,11 +237,13 @@ def onboard_step(
     params: np.ndarray, mixer_inv: np.ndarray, adr: np.ndarray, qpos: np.ndarray,
     qvel: np.ndarray, ctrl: np.ndarray, observer: np.ndarray, dt: float, gravity: float,
     saturated: np.ndarray, fd: np.ndarray, rot: np.ndarray, sensordata: np.ndarray,
-    sens: np.ndarray,
+    sens: np.ndarray, lag: bool = False,
 ) -> None:
     """One physics step of quadrotor i's onboard loops: writes its ``ctrl`` entries.
 
-    ``fd`` (3,) and ``rot`` (3, 3) are scratch arrays. Arguments are those of :func:`run_substeps`.
+    ``fd`` (3,) and ``rot`` (3, 3) are scratch arrays. Arguments are those of
+    :func:`run_substeps`; ``lag`` (point masses only) applies :func:`thrust_axis_lag` to the
+    axis state held in ``qpos`` at quadrotor i's qpos address.
     """
     p = params[i]
     ca = adr[i, 2]
@@ -244,17 +280,27 @@ def onboard_step(
         if sat:
             saturated[i] = True
     else:
+        if lag:
+            thrust_axis_lag(fd, qpos, adr[i, 0], p, dt)
         for a in range(3):
             ctrl[ca + a] = fd[a]
-    kobs = p[P_KOBS]
+    _observe_momentum(observer[i], p, fd, vel, v_at, dt, gravity)
+
+
+@nb.njit(cache=True, inline="always")
+def _observe_momentum(obs: np.ndarray, p: np.ndarray, fd: np.ndarray, vel: np.ndarray,
+                      v_at: int, dt: float, gravity: float) -> None:
+    """Momentum observer of one quadrotor: r = K_o (m v - m v_0 - int(f + m g + r) dt).
+
+    ``obs`` (9,) holds m v_0, the integral and the estimate r; fd is the applied thrust,
+    the world linear velocity is ``vel[v_at: v_at + 3]``.
+    """
+    kobs, mass = p[P_KOBS], p[P_MASS]
     if kobs > 0.0:
-        # Momentum observer: r = K_o (m v - m v_0 - int(f + m g + r) dt).
-        observer[i, 5] -= mass * gravity * dt
+        obs[5] -= mass * gravity * dt
         for a in range(3):
-            observer[i, 3 + a] += (fd[a] + observer[i, 6 + a]) * dt
-            observer[i, 6 + a] = kobs * (
-                mass * vel[v_at + a] - observer[i, a] - observer[i, 3 + a]
-            )
+            obs[3 + a] += (fd[a] + obs[6 + a]) * dt
+            obs[6 + a] = kobs * (mass * vel[v_at + a] - obs[a] - obs[3 + a])
 
 
 @nb.njit(cache=True)

@@ -247,6 +247,11 @@ class CableSimulation:
         return self.timestep * self.n_substeps
 
     @property
+    def time(self) -> float:
+        """Simulated time (s)."""
+        return float(self.data.time)
+
+    @property
     def quad_dof_addresses(self) -> NDArray[np.int64]:
         """First dof (qvel) address of each quadrotor's translation (n,)."""
         return self._adr[:, 1].copy()
