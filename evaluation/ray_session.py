@@ -33,14 +33,17 @@ def import_ray(rllib: bool = False) -> Any:
     Raises:
         RuntimeError: if Ray, or RLlib and its dependencies, are not installed.
     """
+    hint = "pip install 'multilift[distributed]' (Ray Tune and RLlib)"
     try:
         import ray
 
         if rllib:
             import ray.rllib  # noqa: F401  (needs dm-tree, lz4, ormsgpack, torch)
     except ImportError as err:
-        raise RuntimeError(f"{err}: pip install 'multilift[distributed]' (Ray Tune and "
-                           "RLlib)") from err
+        raise RuntimeError(f"{err}: {hint}") from err
+    if getattr(ray, "__file__", None) is None:  # a folder named ray (Ray's /tmp/ray), no Ray
+        raise RuntimeError(f"'ray' found only as the folder {list(ray.__path__)}, not the "
+                           f"package: {hint}")
     return ray
 
 
