@@ -49,6 +49,8 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
+from multilift.envs.models.rotations import quat_to_rot
+
 _JIT = {"cache": True, "error_model": "numpy"}
 #: Scratch rows per cable of :func:`substep`: r, r_dot, R b, s = b x R^T r.
 N_SCRATCH = 4
@@ -121,18 +123,6 @@ def _solve_spd(a: np.ndarray, b: np.ndarray, k: int) -> bool:
 
 
 @nb.njit(inline="always", **_JIT)
-def _rot(x: np.ndarray, o: int, out: np.ndarray) -> None:
-    """Rotation matrix of the unit quaternion x[o: o + 4] (w x y z) into out (3, 3)."""
-    w, a, b, c = x[o], x[o + 1], x[o + 2], x[o + 3]
-    out[0, 0], out[0, 1], out[0, 2] = 1 - 2 * (b * b + c * c), 2 * (a * b - w * c), 2 * (
-        a * c + w * b)
-    out[1, 0], out[1, 1], out[1, 2] = 2 * (a * b + w * c), 1 - 2 * (a * a + c * c), 2 * (
-        b * c - w * a)
-    out[2, 0], out[2, 1], out[2, 2] = 2 * (a * c - w * b), 2 * (b * c + w * a), 1 - 2 * (
-        a * a + b * b)
-
-
-@nb.njit(inline="always", **_JIT)
 def _free_accelerations(x: np.ndarray, p: np.ndarray, n: int, m: int, acc: np.ndarray,
                         rot: np.ndarray) -> None:
     """Accelerations without the cables: applied forces, torque, gravity, -w x I w; rotation."""
@@ -152,7 +142,7 @@ def _free_accelerations(x: np.ndarray, p: np.ndarray, n: int, m: int, acc: np.nd
         for b in range(3):
             rot[a, b] = 1.0 if a == b else 0.0
     if p[0] != 0.0:
-        _rot(x, o_lq, rot)
+        quat_to_rot(x[o_lq], x[o_lq + 1], x[o_lq + 2], x[o_lq + 3], rot)
         ix, iy, iz = p[p_il], p[p_il + 1], p[p_il + 2]
         w0, w1, w2 = x[o_lw], x[o_lw + 1], x[o_lw + 2]
         t0, t1, t2 = x[o_lt], x[o_lt + 1], x[o_lt + 2]  # R^T tau_ext: body-frame torque
