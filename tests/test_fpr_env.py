@@ -4,7 +4,8 @@ Covers: Gymnasium's and stable-baselines3's checkers at every action level and b
 fidelities; seeded determinism; ``physical_state()`` (``leg_angle`` added) against
 MuJoCo's own named accessors of the same MjData; the compiled step on ball-mounted
 quadrotors against a period run with plain ``mujoco.mj_step`` (bit for bit); the trim
-(a zero action holds the home configuration); arguments the FPR refuses, by name.
+(a zero action holds the home configuration); the external wrench with the tool's
+contact (against ``np.cross``); arguments the FPR refuses, by name.
 """
 
 from __future__ import annotations
@@ -187,3 +188,22 @@ def test_configs_that_start_in_contact_are_refused() -> None:
         load_fpr_config({"home_position": [0.0, 0.0, 0.2]})
     cfg = load_fpr_config({"leg": {"length": 0.8}})
     assert cfg.leg.length == 0.8 and cfg.platform.mass == 0.30
+
+
+def test_external_wrench_adds_the_tool_contact_at_the_tip() -> None:
+    """The wrench in ``info`` is xfrc_applied plus (0, 0, f) at the tip, bit for bit."""
+    env = gym.make(ENV_ID, scenario="fpr/contact", config={"surface": {"enabled": True}})
+    env.reset(seed=1)
+    sim = env.unwrapped.sim
+    d, body, rng = sim.data, sim._load_body, np.random.default_rng(0)
+    for _ in range(50):  # contact states written into the MjData (no stepping)
+        d.xpos[body], d.site_xpos[sim._tip_site] = rng.normal(size=3), rng.normal(size=3)
+        d.xfrc_applied[body] = rng.normal(size=6)
+        force = float(abs(rng.normal()))
+        d.sensordata[sim._tool_force_adr] = force
+        expected = d.xfrc_applied[body].copy()
+        expected[2] += force
+        expected[3:] += np.cross(d.site_xpos[sim._tip_site] - d.xpos[body], (0.0, 0.0, force))
+        assert sim.tool_force() == force
+        assert sim.external_wrench().tobytes() == expected.tobytes()
+        assert sim.external_wrench(force).tobytes() == expected.tobytes()

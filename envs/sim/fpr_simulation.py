@@ -44,6 +44,7 @@ class FprSimulation(CableSimulation):
     def _index_model(self) -> None:
         super()._index_model()
         self._q_idx, self._v_idx = reduced_indices(self.model)
+        self._leg_qadr = self._q_idx[7:].copy()
         self._tool_force_adr = int(
             self.model.sensor_adr[self.model.sensor(self.fpr_names.tool_force).id])
         self._tip_site = int(self.model.site(self.fpr_names.end_effector).id)
@@ -74,25 +75,31 @@ class FprSimulation(CableSimulation):
 
     def leg_angles(self) -> FloatArray:
         """The hinges' angles (3,), rad: each leg's elevation above the platform plane."""
-        return self.data.qpos[self._q_idx[7:]].copy()
+        return self.data.qpos[self._leg_qadr]  # an index array: a copy
 
     def tool_force(self) -> float:
         """Normal contact force on the tool's tip (N), from its touch sensor."""
         return float(self.data.sensordata[self._tool_force_adr])
 
-    def external_wrench(self) -> FloatArray:
+    def external_wrench(self, tool_force: float | None = None) -> FloatArray:
         """True force (N, world) and torque (N m, world, about the platform centre) (6,).
 
         The applied wrench on the platform (``xfrc_applied``: the scenario's disturbance)
         plus the tool's contact force, normal to the horizontal plate, at the tip.
+
+        Args:
+            tool_force: :meth:`tool_force` if already read this step (N); None reads it.
         """
         d, body = self.data, self._load_body
         wrench = d.xfrc_applied[body].copy()
-        force = float(d.sensordata[self._tool_force_adr])
+        force = self.tool_force() if tool_force is None else tool_force
         if force > 0.0:
-            arm = d.site_xpos[self._tip_site] - d.xpos[body]
+            ax, ay, az = (d.site_xpos[self._tip_site] - d.xpos[body]).tolist()
+            # arm x (0, 0, force), in np.cross's order of operations (same bits, ~20x faster)
             wrench[2] += force
-            wrench[3:] += np.cross(arm, (0.0, 0.0, force))
+            wrench[3] += ay * force - az * 0.0
+            wrench[4] += az * 0.0 - ax * force
+            wrench[5] += ax * 0.0 - ay * 0.0
         return wrench
 
     def physical_state(self) -> dict[str, FloatArray]:

@@ -174,9 +174,10 @@ class FprEnv(CableTeamEnv):
 
     def _info(self, scalars: list[float]) -> dict[str, Any]:
         info = super()._info(scalars)
-        info["leg_angle"] = self.sim.leg_angles()
-        info["tool_force"] = self.sim.tool_force()
-        info["external_wrench"] = self.external_wrench()
+        sim = self.sim
+        info["leg_angle"] = sim.leg_angles()
+        info["tool_force"] = force = sim.tool_force()
+        info["external_wrench"] = sim.external_wrench(force)
         return info
 
 
