@@ -53,7 +53,8 @@ import numba
 import numpy as np
 from mujoco.batch import Batch
 
-from multilift.configs.schema import SystemConfig, packaged_config
+from multilift.configs.files import packaged_config
+from multilift.configs.schema import SystemConfig
 from multilift.envs.core.env_episode import trim_quaternion
 from multilift.envs.models.cable_system import CableSystemModel
 from multilift.envs.sim import onboard

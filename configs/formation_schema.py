@@ -26,15 +26,13 @@ from typing import Any, Literal
 import yaml
 from pydantic import Field, ValidationError, model_validator
 
-from multilift.configs.schema import (
-    PhysicsConfig,
-    QuadrotorConfig,
-    StrictModel,
-    _deep_merge,
+from multilift.configs.files import (
+    deep_merge,
     packaged_config,
     read_yaml,
     validation_error_to_value_error,
 )
+from multilift.configs.schema import PhysicsConfig, QuadrotorConfig, StrictModel
 
 Vec3 = tuple[float, float, float]
 #: Team sizes a formation config accepts.
@@ -266,7 +264,7 @@ def load_formation_config(
         if system != "formation" or short not in table:
             raise ValueError(f"scenario={scenario!r} is unknown; known for formation: "
                              f"{formation_scenario_names()}")
-        data = _deep_merge(data, {"name": scenario, **table[short]})
+        data = deep_merge(data, {"name": scenario, **table[short]})
     elif isinstance(scenario, Mapping):
         frag = dict(scenario)
         base = frag.pop("base", None)
@@ -275,12 +273,12 @@ def load_formation_config(
             if short not in table:
                 raise ValueError(f"scenario.base={base!r} is unknown; known: "
                                  f"{formation_scenario_names()}")
-            data = _deep_merge(data, {"name": f"formation/{short}", **table[short]})
-        data = _deep_merge(data, {"name": "formation/custom", **frag})
+            data = deep_merge(data, {"name": f"formation/{short}", **table[short]})
+        data = deep_merge(data, {"name": "formation/custom", **frag})
     elif scenario is not None:
         raise TypeError(f"scenario must be a name or a dict, got {scenario!r}")
     if isinstance(config, Mapping):
-        data = _deep_merge(data, config)
+        data = deep_merge(data, config)
     elif config is not None and not isinstance(config, (str, Path)):
         raise TypeError(f"config must be a path, a dict or a FormationConfig, got {config!r}")
     try:

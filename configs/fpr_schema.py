@@ -37,15 +37,8 @@ from typing import Any
 
 from pydantic import Field, ValidationError, model_validator
 
-from multilift.configs.schema import (
-    START_CLEARANCE_M,
-    PhysicsConfig,
-    QuadrotorConfig,
-    StrictModel,
-    _deep_merge,
-    read_yaml,
-    validation_error_to_value_error,
-)
+from multilift.configs.files import deep_merge, read_yaml, validation_error_to_value_error
+from multilift.configs.schema import START_CLEARANCE_M, PhysicsConfig, QuadrotorConfig, StrictModel
 
 Vec3 = tuple[float, float, float]
 
@@ -224,7 +217,7 @@ def load_fpr_config(config: str | Path | Mapping[str, Any] | FprConfig | None = 
     else:
         raise TypeError(f"config must be a path, a dict or an FprConfig, got {config!r}")
     for key, value in overrides.items():
-        data = _deep_merge(data, {key: value})
+        data = deep_merge(data, {key: value})
     try:
         return FprConfig.model_validate(data)
     except ValidationError as err:

@@ -13,19 +13,23 @@ Unknown keys raise ``ValueError`` naming the key (pydantic ``extra="forbid"``).
 
 from __future__ import annotations
 
-import copy
 import itertools
 import math
 import types
 import typing
 from collections.abc import Mapping
-from importlib import resources
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
 import numpy as np
-import yaml
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+
+from multilift.configs.files import (
+    deep_merge,
+    packaged_config,
+    read_yaml,
+    validation_error_to_value_error,
+)
 
 Vec3 = tuple[float, float, float]
 #: Plausible cable lengths (m) and masses (kg): outside them a config is a typo.
@@ -408,58 +412,6 @@ def check_start_geometry(cfg: SystemConfig) -> None:
                          "touches it (raise home.load_position)")
 
 
-def _deep_merge(base: dict[str, Any], update: Mapping[str, Any]) -> dict[str, Any]:
-    out = copy.deepcopy(base)
-    for key, value in update.items():
-        if isinstance(value, Mapping) and isinstance(out.get(key), dict):
-            out[key] = _deep_merge(out[key], value)
-        else:
-            out[key] = copy.deepcopy(value)
-    return out
-
-
-def read_yaml(path: str | Path) -> dict[str, Any]:
-    """Read a YAML mapping from a file path.
-
-    Raises:
-        ValueError: for a missing or unreadable file, invalid YAML or no mapping, naming
-            the file.
-    """
-    try:
-        with open(path, encoding="utf-8") as fh:
-            data = yaml.safe_load(fh)
-    except OSError as err:
-        raise ValueError(f"config file {path}: {err.strerror or err}") from None
-    except yaml.YAMLError as err:
-        mark = getattr(err, "problem_mark", None)
-        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
-        raise ValueError(f"config file {path} is not valid YAML{where}: "
-                         f"{getattr(err, 'problem', None) or err}") from None
-    if not isinstance(data, dict):
-        raise ValueError(f"config file {path} must hold a mapping")
-    return data
-
-
-def packaged_config(name: str) -> dict[str, Any]:
-    """Read a config shipped with the package (``configs/<name>.yaml``) as a dict."""
-    ref = resources.files("multilift.configs").joinpath(f"{name}.yaml")
-    if not ref.is_file():
-        raise ValueError(f"no shipped config named {name!r}")
-    data = yaml.safe_load(ref.read_text(encoding="utf-8"))
-    assert isinstance(data, dict)
-    return data
-
-
-def validation_error_to_value_error(err: ValidationError, what: str) -> ValueError:
-    """Turn a pydantic error into a ``ValueError`` naming each offending field."""
-    parts = []
-    for e in err.errors():
-        loc = ".".join(str(p) for p in e["loc"])
-        msg = e["msg"].removeprefix("Value error, ")
-        parts.append(f"{loc}: {msg}" if loc else msg)
-    return ValueError(f"invalid {what}: " + "; ".join(parts))
-
-
 def load_system_config(
     default: str,
     config: str | Path | Mapping[str, Any] | SystemConfig | None = None,
@@ -483,11 +435,11 @@ def load_system_config(
         if isinstance(config, (str, Path)):
             data = read_yaml(config)
         elif isinstance(config, Mapping):
-            data = _deep_merge(data, config)
+            data = deep_merge(data, config)
         elif config is not None:
             raise TypeError(f"config must be a path, a dict or a SystemConfig, got {config!r}")
     for key, value in overrides.items():
-        data = _deep_merge(data, {key: value})
+        data = deep_merge(data, {key: value})
     try:
         return SystemConfig.model_validate(data)
     except ValidationError as err:

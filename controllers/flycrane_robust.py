@@ -24,7 +24,8 @@ import yaml
 from numpy.typing import ArrayLike, NDArray
 from pydantic import PositiveFloat, ValidationError
 
-from multilift.configs.schema import StrictModel, validation_error_to_value_error
+from multilift.configs.files import validation_error_to_value_error
+from multilift.configs.schema import StrictModel
 from multilift.controllers.base import (
     Controller,
     Measurement,

@@ -9,7 +9,7 @@ from typing import Any, TypeVar
 import yaml
 from pydantic import BaseModel, ValidationError
 
-from multilift.configs.schema import validation_error_to_value_error
+from multilift.configs.files import validation_error_to_value_error
 
 GainsT = TypeVar("GainsT", bound=BaseModel)
 

@@ -104,7 +104,7 @@ def test_config_defaults_and_validation():
 
 
 def test_fpr_schema_is_a_leaf():
-    """``configs/fpr_schema.py`` imports nothing of the package but ``configs.schema``."""
+    """``configs/fpr_schema.py`` imports nothing of the package but the config layer."""
     path = Path(multilift.__file__).parent / "configs" / "fpr_schema.py"
     found = set()
     for node in ast.walk(ast.parse(path.read_text())):
@@ -113,7 +113,7 @@ def test_fpr_schema_is_a_leaf():
         elif isinstance(node, ast.ImportFrom):
             found.add("." * node.level + (node.module or ""))
     ours = {name for name in found if name.startswith(("multilift", "."))}
-    assert ours == {"multilift.configs.schema"}
+    assert ours == {"multilift.configs.schema", "multilift.configs.files"}
 
 
 # --- builder and kinematics -------------------------------------------------------------

@@ -128,7 +128,11 @@ def test_every_package_module_is_parsed():
                                  "multilift.training"), True),
     ("multilift.envs.flight", ("mujoco", "multilift.envs.sim", "multilift.envs.core",
                                "multilift.envs.analytic"), True),
-    ("multilift.configs.schema", ("multilift",), False),
+    # The config layer is a leaf: its modules import only each other (files.py nothing);
+    # direct imports (the parent package's __init__ registers the envs).
+    ("multilift.configs", ("multilift.envs", "multilift.controllers", "multilift.evaluation",
+                           "multilift.training", "multilift.cli"), False),
+    ("multilift.configs.files", ("multilift",), False),
     ("multilift.evaluation", ("multilift.training",), True),
 ])
 def test_layering(prefix, forbidden, transitive):

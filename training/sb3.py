@@ -38,7 +38,8 @@ from typing import Any, Literal
 import yaml
 from pydantic import Field, ValidationError
 
-from multilift.configs.schema import StrictModel, validation_error_to_value_error
+from multilift.configs.files import validation_error_to_value_error
+from multilift.configs.schema import StrictModel
 from multilift.evaluation.results_io import atomic_write
 from multilift.training.multiagent import MultiAgentConfig, check_multi_agent
 from multilift.training.threads import ThreadPlan, apply_thread_plan, plan_threads

@@ -35,7 +35,8 @@ from typing import Any, Literal
 import yaml
 from pydantic import Field, ValidationError
 
-from multilift.configs.schema import StrictModel, validation_error_to_value_error
+from multilift.configs.files import validation_error_to_value_error
+from multilift.configs.schema import StrictModel
 from multilift.evaluation.ray_session import LOCAL, import_ray, ray_session
 from multilift.evaluation.results_io import atomic_write
 from multilift.training.learning_curve import EVAL_COLUMNS

@@ -18,7 +18,8 @@ from typing import Any, Literal
 import yaml
 from pydantic import Field, ValidationError, model_validator
 
-from multilift.configs.schema import StrictModel, _deep_merge, validation_error_to_value_error
+from multilift.configs.files import deep_merge, validation_error_to_value_error
+from multilift.configs.schema import StrictModel
 
 Vector = tuple[float, ...]
 
@@ -315,7 +316,7 @@ def load_scenario(
             base_short = str(base).partition("/")[2] or str(base)
             if base_short not in table:
                 raise ValueError(f"scenario.base={base!r} is unknown for {system}")
-            data = _deep_merge(table[base_short], data)
+            data = deep_merge(table[base_short], data)
         data.setdefault("name", f"{system}/custom")
     else:
         raise TypeError(f"scenario must be a name, a dict or a ScenarioConfig, got {scenario!r}")
