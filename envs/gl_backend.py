@@ -55,6 +55,22 @@ def configure_headless_gl() -> str | None:
     return None
 
 
+def has_display() -> bool:
+    """Whether this process can open a window (``render_mode="human"``).
+
+    On Linux that needs an X11 or Wayland display (``DISPLAY`` or ``WAYLAND_DISPLAY``);
+    macOS and Windows always have one.
+    """
+    if platform.system() != "Linux":
+        return True
+    return bool(os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))
+
+
+def available_render_modes() -> list[str]:
+    """The render modes this process can honour: ``rgb_array``, and ``human`` with a display."""
+    return ["rgb_array", "human"] if has_display() else ["rgb_array"]
+
+
 def _known_problem(mujoco: Any) -> str | None:
     """Why the backend mujoco chose at import cannot work here, where that is known.
 
@@ -63,8 +79,7 @@ def _known_problem(mujoco: Any) -> str | None:
     """
     context = getattr(mujoco, "GLContext", None)
     module = getattr(context, "__module__", "") or ""
-    if (platform.system() == "Linux" and module.endswith("glfw")
-            and not (os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY"))):
+    if platform.system() == "Linux" and module.endswith("glfw") and not has_display():
         found = [lib for _, lib in _HEADLESS_BACKENDS if ctypes.util.find_library(lib)]
         late = (f"; lib{found[0]} is installed, but mujoco was imported before multilift "
                 "could choose it" if found and not os.environ.get("MUJOCO_GL") else "")

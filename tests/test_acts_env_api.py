@@ -17,6 +17,7 @@ from gymnasium.utils.env_checker import check_env as gym_check_env
 from stable_baselines3.common.env_checker import check_env as sb3_check_env
 
 import multilift  # noqa: F401  (registers the ids)
+from multilift.envs.core.termination import termination_code
 
 pytestmark = pytest.mark.integration
 
@@ -187,7 +188,8 @@ def test_crash_terminates_without_truncation(fidelity: str) -> None:
         if terminated or truncated:
             break
     assert terminated and not truncated
-    assert info["contacts"].load_ground or info["contacts"].quad_ground
+    assert info["contact_load_ground"] or info["contact_quad_ground"]
+    assert info["termination_code"] == termination_code(info["termination"]) > 1
     assert info["reward_alive"] == 0.0
     assert env.unwrapped.data.time < env.unwrapped.scenario.task.duration_s
 

@@ -67,7 +67,7 @@ def test_agents_spaces_state_and_bounds(name):
             {a: 0.1 * rng.uniform(-1, 1, 3) for a in env.agents})
         assert all(env.observation_space(a).contains(o) for a, o in obs.items())
         assert len(set(rew.values())) == 1  # shared team reward by default
-        assert infos["quad_2"]["termination"] is None
+        assert infos["quad_2"]["termination_code"] == 0
     with pytest.raises(ValueError, match="missing"):
         env.step({"quad_0": np.zeros(3)})
     with pytest.raises(ValueError, match="shape"):
@@ -93,7 +93,9 @@ def test_same_physics_as_the_single_env(name):
         np.testing.assert_array_equal(obs_s, multi.state())
         assert all(r == r_s for r in r_m.values())
         assert term_m["quad_1"] == term and trunc_m["quad_0"] == trunc
-        assert info_m["quad_0"]["termination"] == info["termination"]
+        assert info_m["quad_0"]["termination_code"] == info["termination_code"]
+        assert "termination" not in info_m["quad_0"]
+        assert all(np.asarray(v).dtype.kind in "biuf" for v in info_m["quad_0"].values())
         ended = term or trunc
     assert info["termination"] == "time_limit" and multi.agents == []
 

@@ -134,8 +134,10 @@ def test_crash_sensors_match_mujoco_contacts(fidelity):
         expected = (any(p <= quads and len(p) == 2 for p in pairs),
                     any(floor in p and p & quads for p in pairs),
                     any(p == {floor, load} for p in pairs))
-        c = info["contacts"]
-        assert (c.quad_quad, c.quad_ground, c.load_ground) == expected
+        flags = (info["contact_quad_quad"], info["contact_quad_ground"],
+                 info["contact_load_ground"])
+        c = u.contact_events()
+        assert flags == (c.quad_quad, c.quad_ground, c.load_ground) == expected
         seen = seen or any(expected)
         if terminated:
             break

@@ -59,6 +59,33 @@ def test_autoreset_next_step():
     assert truncated_seen
 
 
+@pytest.mark.parametrize("mode", ["next_step", "NEXT_STEP", "SameStep", "same_step"])
+def test_crashes_counted_from_info_equal_terminations(mode):
+    """Each crash appears once in info["termination"] and once in terminated: the reset
+    step's info (NEXT_STEP) describes the new episode, not one more step of the dead one."""
+    n = 4
+    venv = gym.make_vec("multilift/ACTS-v0", num_envs=n, vectorization_mode="vector_entry_point",
+                        scenario="acts/hover", action_level="velocity", autoreset_mode=mode)
+    venv.reset(seed=3)
+    rng = np.random.default_rng(0)
+    crashes_info = crashes_terminated = resets_checked = 0
+    previous_done = np.zeros(n, dtype=bool)
+    for _ in range(120):
+        obs, _, term, trunc, info = venv.step(rng.uniform(-1, 1, (n, 9)))
+        reasons = info["termination"]
+        crashes_info += sum(1 for r in reasons if r is not None and r.startswith("crash"))
+        crashes_terminated += int(term.sum())
+        if venv.unwrapped.metadata["autoreset_mode"].value == "NextStep":
+            for e in np.flatnonzero(previous_done):
+                assert reasons[e] is None and info["time"][e] == 0.0
+                resets_checked += 1
+            previous_done = term | trunc
+    assert crashes_terminated > 0
+    assert crashes_info == crashes_terminated
+    if "next" in mode.lower():
+        assert resets_checked > 0
+
+
 def test_bad_actions_raise():
     venv = gym.make_vec("multilift/ACTS-v0", num_envs=2, vectorization_mode="vector_entry_point")
     venv.reset(seed=0)

@@ -3,8 +3,8 @@
 ``step`` checks the action, applies the disturbances and faults due, runs the compiled
 step kernel for the env's copy (:meth:`_sense`) and assembles the Gymnasium return from
 the kernel's scalars: the reward terms, termination and truncation, and the ``info``
-dict with the physical quantities (tensions, thrusts, saturation, contacts, errors, the
-capacity margin).
+dict with the physical quantities (tensions, thrusts, saturation, contact flags, errors,
+the capacity margin): numbers and fixed-shape arrays only, and the termination's name.
 """
 
 from __future__ import annotations
@@ -18,6 +18,7 @@ from numpy.typing import NDArray
 
 from multilift.envs.core import kernel_layout as kl
 from multilift.envs.core.task_terms import termination_reason
+from multilift.envs.core.termination import termination_code
 from multilift.envs.flight import state_row
 from multilift.envs.models.reference import Reference
 from multilift.envs.models.rotations import quats_to_rots
@@ -92,6 +93,17 @@ class StepMixin:
             )
         return status
 
+    def contact_events(self) -> ContactEvents:
+        """The crash contacts found at the end of the last control period (or the reset).
+
+        The same flags as ``info["contact_quad_quad"]``, ``["contact_quad_ground"]`` and
+        ``["contact_load_ground"]``, as one object.
+        """
+        scalars = self._kernel.scalars[self._k]
+        return ContactEvents(quad_quad=bool(scalars[kl.S_QUAD_QUAD] > 0),
+                             quad_ground=bool(scalars[kl.S_QUAD_GROUND] > 0),
+                             load_ground=bool(scalars[kl.S_LOAD_GROUND] > 0))
+
     def tracking_errors(self) -> dict[str, float]:
         """True tracking errors now: load position (m) and coordinate angles (rad)."""
         scalars = self._kernel.scalars[self._k]
@@ -109,9 +121,9 @@ class StepMixin:
             "saturated": clipped or scalars[kl.S_SATURATED] > 0,
             "saturated_per_quad": kern.saturated[e].copy(),
             "action_clipped": clipped,
-            "contacts": ContactEvents(quad_quad=scalars[kl.S_QUAD_QUAD] > 0,
-                                      quad_ground=scalars[kl.S_QUAD_GROUND] > 0,
-                                      load_ground=scalars[kl.S_LOAD_GROUND] > 0),
+            "contact_quad_quad": scalars[kl.S_QUAD_QUAD] > 0,
+            "contact_quad_ground": scalars[kl.S_QUAD_GROUND] > 0,
+            "contact_load_ground": scalars[kl.S_LOAD_GROUND] > 0,
             "position_error_m": scalars[kl.S_POSITION_ERROR],
             "angle_error_rad": scalars[kl.S_ANGLE_ERROR],
             "reward_alive": scalars[kl.S_REWARD_ALIVE],
@@ -121,6 +133,7 @@ class StepMixin:
             "reward_effort": scalars[kl.S_REWARD_EFFORT],
         }
         info["termination"] = termination_reason(scalars)
+        info["termination_code"] = termination_code(info["termination"])
         if self.compute_capacity_margin:
             gamma = scalars[kl.S_CAPACITY_MARGIN]  # computed in the compiled step
             info["capacity_margin"] = self.capacity_margin() if np.isnan(gamma) else gamma

@@ -11,7 +11,10 @@ thread, through the same compiled per-copy code as a single env
 equal those of N single envs bit for bit (tested).
 
 Autoreset follows Gymnasium's ``NEXT_STEP`` mode by default: the step after a copy ended
-resets it (its action is ignored) and returns its first observation. With
+resets it (its action is ignored, its physics not stepped) and returns its first
+observation, with reward 0 and an ``info`` row that describes the new episode's start
+(``time`` 0, ``termination`` ``None``); the ended episode's last ``info`` is the one of the
+step that ended it. With
 ``autoreset_mode=AutoresetMode.SAME_STEP`` a copy that ends is reset in the same step; its
 last observation is in ``info["final_obs"]`` (rows where ``info["_final_obs"]``) and the
 returned row is the new episode's first (what stable-baselines3 expects). ``info`` holds arrays
@@ -33,6 +36,23 @@ from multilift.envs.core import kernel_layout as kl
 from multilift.envs.core import step_kernel as sk
 from multilift.envs.core.base_env import CableTeamEnv
 from multilift.envs.core.task_terms import termination_reason
+from multilift.envs.core.termination import termination_code
+
+_AUTORESET_MODES = {"nextstep": AutoresetMode.NEXT_STEP, "samestep": AutoresetMode.SAME_STEP}
+
+
+def parse_autoreset_mode(mode: AutoresetMode | str) -> AutoresetMode:
+    """Gymnasium's autoreset mode from its enum or any spelling of its name.
+
+    ``AutoresetMode.NEXT_STEP``, ``"NEXT_STEP"``, ``"next_step"`` and ``"NextStep"`` (the
+    enum's value) all name the same mode; ``DISABLED`` is refused (the batch always resets).
+    """
+    key = mode.value if isinstance(mode, AutoresetMode) else str(mode)
+    parsed = _AUTORESET_MODES.get(key.replace("_", "").lower())
+    if parsed is None:
+        raise ValueError(f"autoreset_mode={mode!r} must be NEXT_STEP or SAME_STEP (the "
+                         "AutoresetMode enum, or its name in any case, e.g. 'same_step')")
+    return parsed
 
 
 class CableTeamVectorEnv(VectorEnv):
@@ -56,9 +76,7 @@ class CableTeamVectorEnv(VectorEnv):
         if (isinstance(num_envs, (bool, np.bool_)) or not isinstance(num_envs, (int, np.integer))
                 or num_envs < 1):
             raise ValueError(f"num_envs={num_envs!r} must be an int >= 1")
-        mode = AutoresetMode(autoreset_mode)
-        if mode == AutoresetMode.DISABLED:
-            raise ValueError("autoreset_mode must be NEXT_STEP or SAME_STEP")
+        mode = parse_autoreset_mode(autoreset_mode)
         self.metadata = {**self.metadata, "autoreset_mode": mode}
         env_kwargs.pop("render_mode", None)
         env_kwargs.setdefault("compute_capacity_margin", False)
@@ -93,7 +111,7 @@ class CableTeamVectorEnv(VectorEnv):
         self, actions: np.ndarray
     ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
         """Step every copy one control period (copies that ended last step reset)."""
-        envs, first = self.envs, self.envs[0]
+        first = self.envs[0]
         a = np.asarray(actions, dtype=float)
         if a.shape != (self.num_envs, first.action_map.size):
             raise ValueError(
@@ -103,6 +121,37 @@ class CableTeamVectorEnv(VectorEnv):
             raise ValueError("actions contain NaN or inf; allowed range is [-1, 1]")
         kern = self._kernel
         kern.actions[:] = a
+        # NEXT_STEP: the copies that ended last step reset instead of stepping.
+        resetting = self._done.copy()
+        live = np.flatnonzero(~resetting)
+        self._prepare_period(live)
+        rows = kern.all_rows if live.size == self.num_envs else live
+        if rows.size and kern.run(rows) == kl.STATUS_SINGULAR:
+            bad = [int(e) for e in rows if kern.status[e] == kl.STATUS_SINGULAR]
+            raise ValueError(f"copies {bad}: the measured state has no coordinates (singular "
+                             "kinematic Jacobian)")
+        if self.metadata["autoreset_mode"] == AutoresetMode.SAME_STEP:
+            obs, rewards, terminated, truncated, info = self._post_step()
+            ended = terminated | truncated
+            if ended.any():
+                info["final_obs"], info["_final_obs"] = obs.copy(), ended
+                for e in np.flatnonzero(ended):
+                    obs[e] = self.envs[e].reset()[0]
+            return obs, rewards, terminated, truncated, info
+        for e in np.flatnonzero(resetting):  # re-senses the copy's kernel row
+            self.envs[e].reset()
+        # Every row of info now describes the step's observation: a reset row its new
+        # episode's start (as a single env's reset info), not the dead episode.
+        obs, rewards, terminated, truncated, info = self._post_step()
+        rewards[resetting], terminated[resetting], truncated[resetting] = 0.0, False, False
+        info["termination"][resetting] = None
+        info["termination_code"][resetting] = 0
+        self._done = terminated | truncated
+        return obs, rewards, terminated, truncated, info
+
+    def _prepare_period(self, live: np.ndarray) -> None:
+        """The period's disturbances, faults, reference and noise draws of copies ``live``."""
+        envs, first, kern = self.envs, self.envs[0], self._kernel
         if self._has_disturbance:
             for env in envs:
                 env._apply_disturbances()
@@ -116,23 +165,8 @@ class CableTeamVectorEnv(VectorEnv):
             ref = first.trajectory(time)
             kern.ref[:, 0], kern.ref[:, 1], kern.ref[:, 2] = ref.pos, ref.vel, ref.acc
         if not kern.ideal:  # not for copies that reset instead: a single env draws none
-            for e in np.flatnonzero(~self._done):
+            for e in live:
                 envs[e].draw_noise(kern.noise[e])
-        if kern.run(kern.all_rows) == kl.STATUS_SINGULAR:
-            bad = np.flatnonzero(kern.status == kl.STATUS_SINGULAR).tolist()
-            raise ValueError(f"copies {bad}: the measured state has no coordinates (singular "
-                             "kinematic Jacobian)")
-        obs, rewards, terminated, truncated, info = self._post_step()
-        if self.metadata["autoreset_mode"] == AutoresetMode.SAME_STEP:
-            ended = terminated | truncated
-            if ended.any():
-                info["final_obs"], info["_final_obs"] = obs.copy(), ended
-                for e in np.flatnonzero(ended):
-                    obs[e] = self.envs[e].reset()[0]
-            return obs, rewards, terminated, truncated, info
-        obs, rewards, terminated, truncated = self._autoreset(obs, rewards, terminated,
-                                                              truncated)
-        return obs, rewards, terminated, truncated, info
 
     def _post_step(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
         kern = self._kernel
@@ -159,17 +193,9 @@ class CableTeamVectorEnv(VectorEnv):
         for e in np.flatnonzero(terminated | truncated):
             reasons[e] = termination_reason(sc[e])
         info["termination"] = reasons
+        info["termination_code"] = np.array([termination_code(r) for r in reasons],
+                                            dtype=np.int64)
         return kern.obs.copy(), sc[:, kl.S_REWARD].copy(), terminated, truncated, info
-
-    def _autoreset(
-        self, obs: np.ndarray, rewards: np.ndarray, terminated: np.ndarray,
-        truncated: np.ndarray,
-    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-        for e in np.flatnonzero(self._done):
-            obs[e] = self.envs[e].reset()[0]
-            rewards[e], terminated[e], truncated[e] = 0.0, False, False
-        self._done = terminated | truncated
-        return obs, rewards, terminated, truncated
 
     def close_extras(self, **kwargs: Any) -> None:
         """Close every copy."""

@@ -10,31 +10,40 @@ from __future__ import annotations
 
 from typing import Any
 
+from multilift.envs.multiagent.episode import with_max_cycles
 from multilift.envs.multiagent.parallel import CableTeamParallelEnv
 from multilift.envs.multiagent.registry import SYSTEMS, get_system
 from multilift.envs.multiagent.vector import CableTeamParallelVectorEnv
 
 
-def parallel_env(name: str, **kwargs: Any) -> CableTeamParallelEnv:
+def parallel_env(name: str, max_cycles: int | None = None,
+                 **kwargs: Any) -> CableTeamParallelEnv:
     """The PettingZoo ``ParallelEnv`` of system ``name``.
 
-    ``"ACTS"``, ``"FlyCrane"`` or ``"BearingFormation"``.
+    ``"ACTS"``, ``"FlyCrane"``, ``"FPR"`` or ``"BearingFormation"``.
 
     Args:
         name: A key of :data:`SYSTEMS`.
+        max_cycles: Episode length in control periods (PettingZoo's convention): every
+            agent truncates after that many steps (``info["termination"] ==
+            "time_limit"``); ``None`` keeps the scenario's ``task.duration_s``.
         **kwargs: The single env's keyword arguments, plus ``communication``,
             ``reward_mix`` and ``render_mode``.
     """
     system = get_system(name)
-    return CableTeamParallelEnv(system.env_class(), system, **kwargs)
+    env_cls = system.env_class()
+    return CableTeamParallelEnv(env_cls, system,
+                                **with_max_cycles(env_cls.system, kwargs, max_cycles))
 
 
-def parallel_vec_env(name: str, num_envs: int, **kwargs: Any) -> CableTeamParallelVectorEnv:
+def parallel_vec_env(name: str, num_envs: int, max_cycles: int | None = None,
+                     **kwargs: Any) -> CableTeamParallelVectorEnv:
     """N teams of system ``name`` stepped as one batch (arrays ``[num_envs, n_agents, ...]``).
 
     Args:
         name: A key of :data:`SYSTEMS`.
         num_envs: Number of copies.
+        max_cycles: As :func:`parallel_env`.
         **kwargs: As :func:`parallel_env` (no rendering), plus ``autoreset_mode``.
 
     Raises:
@@ -44,7 +53,9 @@ def parallel_vec_env(name: str, num_envs: int, **kwargs: Any) -> CableTeamParall
     if system.local == "own_blocks":
         raise ValueError(f"{name} has no batched form (its post-step is numpy, not the "
                          "compiled step kernel); use parallel_env")
-    return CableTeamParallelVectorEnv(system.env_class(), system, num_envs, **kwargs)
+    env_cls = system.env_class()
+    return CableTeamParallelVectorEnv(env_cls, system, num_envs,
+                                      **with_max_cycles(env_cls.system, kwargs, max_cycles))
 
 
 __all__ = ["SYSTEMS", "CableTeamParallelEnv", "CableTeamParallelVectorEnv", "parallel_env",

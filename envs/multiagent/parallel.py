@@ -13,8 +13,14 @@ import gymnasium as gym
 import numpy as np
 from pettingzoo import ParallelEnv
 
+from multilift.envs.gl_backend import available_render_modes
 from multilift.envs.multiagent.registry import MultiAgentSystem
 from multilift.envs.multiagent.team import TeamAdapter
+
+
+def numeric_info(info: dict[str, Any]) -> dict[str, Any]:
+    """An agent's ``info``: the team's, less the termination's name (its code stays)."""
+    return {key: value for key, value in info.items() if key != "termination"}
 
 
 class CableTeamParallelEnv(ParallelEnv):
@@ -39,16 +45,23 @@ class CableTeamParallelEnv(ParallelEnv):
     ``(1 - beta) r_team + beta exp(-|a_i|^2 / w_a)`` (its own effort kernel, 0 on a crash).
 
     ## Episode End
-    All agents terminate (a crash) or truncate (the task's duration) together, and
-    ``agents`` becomes empty; ``infos[agent]`` is the team's ``info`` (with
-    ``info["termination"]``).
+    All agents terminate (a crash) or truncate (the task's duration, or ``max_cycles``)
+    together, and ``agents`` becomes empty.
+
+    ## Info
+    ``infos[agent]`` is the team's ``info`` with numbers and fixed-shape numeric arrays
+    only, so that TorchRL, BenchMARL and RLlib can batch it: why the episode ended is
+    ``info["termination_code"]`` (:data:`~multilift.envs.core.termination.TERMINATION_CODES`;
+    the single env's ``info["termination"]`` name is left out), the crash contacts are
+    flags (``contact_*``).
 
     Args:
         env_cls: The single-agent env class.
         system: The system's coordinate split.
         communication: ``{"neighbours": True, "delay_steps": k, "drop_rate": p}`` or None.
         reward_mix: beta in [0, 1].
-        render_mode: ``rgb_array`` or ``human`` (as the single env).
+        render_mode: ``rgb_array``, or ``human`` where there is a display (as the single
+            env); ``metadata["render_modes"]`` lists the modes this process can honour.
         **env_kwargs: Keyword arguments of the single env.
     """
 
@@ -60,7 +73,8 @@ class CableTeamParallelEnv(ParallelEnv):
                  **env_kwargs: Any) -> None:
         self.env = env_cls(render_mode=render_mode, **env_kwargs)
         self.render_mode = render_mode
-        self.metadata = {**self.metadata, "name": f"multilift_{self.env.system}_v0"}
+        self.metadata = {**self.metadata, "name": f"multilift_{self.env.system}_v0",
+                         "render_modes": available_render_modes()}
         self.team = TeamAdapter([self.env], system, communication, reward_mix)
         n = self.env.action_map.n
         self.possible_agents = [f"quad_{i}" for i in range(n)]
@@ -91,7 +105,7 @@ class CableTeamParallelEnv(ParallelEnv):
         self._team_obs[0] = obs
         self.agents = list(self.possible_agents)
         local = self.team.observe(self._team_obs, np.zeros(0, dtype=np.int64), None)
-        return self._dicts(local), {a: dict(info) for a in self.agents}
+        return self._dicts(local), {a: numeric_info(info) for a in self.agents}
 
     def joint_action(self, actions: dict[str, Any]) -> np.ndarray:
         """The single env's action: the agents' actions concatenated in agent order.
@@ -133,7 +147,7 @@ class CableTeamParallelEnv(ParallelEnv):
         agents = self.possible_agents
         out = (self._dicts(local), {a: float(rewards[i]) for i, a in enumerate(agents)},
                dict.fromkeys(agents, bool(terminated)), dict.fromkeys(agents, bool(truncated)),
-               {a: dict(info) for a in agents})
+               {a: numeric_info(info) for a in agents})
         if terminated or truncated:
             self.agents = []
         return out

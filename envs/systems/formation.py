@@ -24,6 +24,7 @@ from multilift.envs.core.arguments import (
     check_render_size,
     check_weights,
 )
+from multilift.envs.core.termination import termination_code
 from multilift.envs.models import bearing as bm
 from multilift.envs.models.formation import (
     FormationModel,
@@ -421,6 +422,7 @@ class BearingFormationEnv(gym.Env):
             "saturated": bool(clipped or np.any(self.sim.saturated)),
             "action_clipped": clipped,
             "termination": reason,
+            "termination_code": termination_code(reason),
             **{k: float(v) for k, v in terms.items()},
             "reward": float(sum(terms.values())),
         }
