@@ -27,7 +27,7 @@ from multilift.envs.models.wrench import (
     support_margin,
     system_capacity_margin,
 )
-from multilift.envs.models.wrench.coupled import cvxpy_set_distance
+from multilift.envs.models.wrench.socp import cvxpy_set_distance
 from multilift.envs.models.wrench.system import pack_model, packed_margin
 from multilift.envs.models.wrench.zonotope import box_distance
 

@@ -24,6 +24,7 @@ This module is the public entry point; the implementation is split into
 :mod:`~multilift.envs.models.wrench.tension_space` (thrust and tension spaces (1), (2)),
 :mod:`~multilift.envs.models.wrench.coupled` (support-function method),
 :mod:`~multilift.envs.models.wrench.square` (exact method for square W, coupled or not),
+:mod:`~multilift.envs.models.wrench.socp` (cvxpy's SOCPs: the descent, T without interior),
 :mod:`~multilift.envs.models.wrench.system` (whole-system margin) and
 :mod:`~multilift.envs.models.wrench.maps` (sweeps over theta, mass, acceleration).
 Singularity detection lives here.

@@ -30,8 +30,8 @@ How it is computed, and why it is exact where it matters:
    only shorten the ray (the supporting hyperplane bounds the next one), and a fixed
    point is a nearest-boundary (KKT) point.
 
-cvxpy (and its bundled Clarabel solver) is imported only when the descent runs; the
-programs are compiled once per cable topology and re-solved with new parameters. When W
+cvxpy (and its bundled Clarabel solver) is imported only when the descent runs; its
+programs are in :mod:`~multilift.envs.models.wrench.socp`. When W
 is square and invertible, :mod:`multilift.envs.models.wrench.square` gives the same
 margin in closed form, much faster; :func:`~multilift.envs.models.wrench.system_capacity_margin`
 uses it there, and the tests check that both methods agree.
@@ -39,18 +39,15 @@ uses it there, and the tests check that both methods agree.
 
 from __future__ import annotations
 
-from functools import lru_cache
-from typing import Any
-
 import numpy as np
 from numpy.typing import ArrayLike
 
 from multilift.envs.models.cable_system import FloatArray
+from multilift.envs.models.wrench.socp import Programs, bound_programs
 from multilift.envs.models.wrench.square import set_distance, space_arrays
 from multilift.envs.models.wrench.tension_space import TensionSpace
 from multilift.envs.models.wrench.zonotope import facet_normals, weight_moments
 
-_SOLVER = "CLARABEL"
 _INSIDE_RTOL = 1e-7  # a distance below this (relative to the wrench scale) counts as inside
 
 
@@ -78,92 +75,8 @@ def _set_distance(W: FloatArray, space: TensionSpace, w: FloatArray) -> tuple[fl
     t = np.empty(space.m)
     dist = float(set_distance(*space_arrays(W, w, space), t))
     if np.isnan(dist):
-        return _bound_programs(W, space, w).distance()
+        return bound_programs(W, space, w).distance()
     return dist, W @ t
-
-
-def cvxpy_set_distance(W: ArrayLike, space: TensionSpace, w: ArrayLike) -> float:
-    """:func:`wrench_set_distance` by cvxpy's SOCP (any T, also without interior)."""
-    if space.is_empty():
-        return float("inf")
-    return _bound_programs(np.asarray(W, float), space, np.asarray(w, float)).distance()[0]
-
-
-class _Programs:
-    """Distance-to-A and ray-to-boundary SOCPs of one cable topology, compiled once.
-
-    W, w, the ray direction, cable directions, apparent weights, thrust limits and
-    t_min are cvxpy parameters (DPP), so a new state only re-solves. Not thread-safe.
-    """
-
-    def __init__(self, cable_quad: tuple[int, ...], n: int, d: int) -> None:
-        import cvxpy as cp
-
-        m = len(cable_quad)
-        self._groups = [np.flatnonzero(np.asarray(cable_quad) == i) for i in range(n)]
-        self._W, self._w, self._e = cp.Parameter((d, m)), cp.Parameter(d), cp.Parameter(d)
-        self._t_min = cp.Parameter(m)
-        self._u = [cp.Parameter((3, len(g))) for g in self._groups]
-        self._a = [cp.Parameter(3) for _ in self._groups]
-        self._fbar = [cp.Parameter(nonneg=True) for _ in self._groups]
-        self._t_dist, t_ray, self._s = cp.Variable(m), cp.Variable(m), cp.Variable()
-        self._dist = cp.Problem(
-            cp.Minimize(cp.norm(self._W @ self._t_dist - self._w)),
-            self._tension_constraints(self._t_dist),
-        )
-        self._hit = self._W @ t_ray == self._w + self._s * self._e
-        self._ray = cp.Problem(cp.Maximize(self._s), [*self._tension_constraints(t_ray), self._hit])
-
-    def _tension_constraints(self, t: Any) -> list[Any]:
-        """T: ``t >= t_min`` and one thrust cone ``||U_i t_i - a_i|| <= f_bar_i`` per quadrotor."""
-        import cvxpy as cp
-
-        cons = [t >= self._t_min]
-        for group, u, a, fbar in zip(self._groups, self._u, self._a, self._fbar, strict=True):
-            cons.append(cp.norm(u @ t[group] - a) <= fbar)
-        return cons
-
-    def bind(self, W: FloatArray, space: TensionSpace, w: FloatArray) -> _Programs:
-        """Set the parameters to one (W, T, w)."""
-        self._W.value, self._w.value, self._t_min.value = W, w, space.t_min
-        for i, group in enumerate(self._groups):
-            self._u[i].value = space.u[group].T
-            self._a[i].value = space.apparent_weight[i]
-            self._fbar[i].value = space.max_thrust[i]
-        return self
-
-    def distance(self) -> tuple[float, FloatArray]:
-        """Distance from w to A (0 inside) and the nearest point of A."""
-        self._dist.solve(solver=_SOLVER)
-        return max(float(self._dist.value), 0.0), self._W.value @ self._t_dist.value
-
-    def ray(self, e: FloatArray) -> tuple[float, FloatArray | None]:
-        """Distance along unit e from w to the boundary, and the unit normal there."""
-        import cvxpy as cp
-
-        self._e.value = e
-        try:
-            self._ray.solve(solver=_SOLVER)
-        except cp.SolverError:
-            return float("inf"), None
-        if self._ray.status != cp.OPTIMAL or self._hit.dual_value is None:
-            return float("inf"), None
-        normal = np.asarray(self._hit.dual_value, dtype=float)
-        size = float(np.linalg.norm(normal))
-        if size == 0.0:
-            return float(self._s.value), None
-        return float(self._s.value), normal * np.sign(normal @ e) / size
-
-
-@lru_cache(maxsize=16)
-def _programs(cable_quad: tuple[int, ...], n: int, d: int) -> _Programs:
-    return _Programs(cable_quad, n, d)
-
-
-def _bound_programs(W: FloatArray, space: TensionSpace, w: FloatArray) -> _Programs:
-    """The compiled programs of this topology, bound to (W, T, w)."""
-    topology = tuple(int(q) for q in space.cable_quad)
-    return _programs(topology, len(space.max_thrust), len(w)).bind(W, space, w)
 
 
 def support_gap(
@@ -186,7 +99,7 @@ def _distinct_best(normals: FloatArray, gap: FloatArray, count: int) -> list[Flo
 
 
 def _descend(
-    programs: _Programs,
+    programs: Programs,
     W: FloatArray,
     space: TensionSpace,
     w: FloatArray,
@@ -283,7 +196,7 @@ def weakest_direction(
     dist, nearest = _set_distance(W, space, w)
     if dist > _INSIDE_RTOL * (1.0 + np.linalg.norm(w)):
         return -dist, (w - nearest) / dist
-    programs = _bound_programs(W, space, w)
+    programs = bound_programs(W, space, w)
     d = len(w)
     facets = facet_normals(W)
     sample = np.random.default_rng(seed).standard_normal((n_samples or 200 * d * d, d))

@@ -35,6 +35,7 @@ import numba as nb
 import numpy as np
 from numpy.typing import ArrayLike
 
+from multilift.envs.models.wrench.socp import cvxpy_set_distance
 from multilift.envs.models.wrench.tension_space import (
     TensionSpace,
     contains_point,
@@ -404,8 +405,6 @@ def square_margin(
     if status == SINGULAR:
         raise np.linalg.LinAlgError("square_margin: W is singular")
     if status == NO_INTERIOR:
-        from multilift.envs.models.wrench.coupled import cvxpy_set_distance
-
         dist = cvxpy_set_distance(W, space, w)
         return -dist if dist > 0 else 0.0
     return float(gamma)
