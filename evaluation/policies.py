@@ -19,7 +19,8 @@ import gymnasium as gym
 import numpy as np
 
 from multilift.controllers.base import Controller
-from multilift.envs.wrappers.residual import ResidualWrapper, baseline_action
+from multilift.envs.wrappers.residual import baseline_action
+from multilift.evaluation.residual import residual_env
 
 #: The file a training run writes beside its model.
 RUN_RECORD = "run.json"
@@ -114,7 +115,7 @@ class PolicyRun:
 
     @property
     def system(self) -> str:
-        """The CLI system name (``acts``, ``flycrane``)."""
+        """The CLI system name (``acts``, ``flycrane``, ``fpr``, ``formation``)."""
         return next(s for s, i in SYSTEM_IDS.items() if i == self.env_id)
 
     @property
@@ -150,7 +151,7 @@ class PolicyRun:
                     f"env's {ours_space.shape} built from its run record ({self.env_id}, "
                     f"{self.env_kwargs}); the record does not match the model")
         if self.residual:
-            env = ResidualWrapper(env, **self.residual)
+            env = residual_env(env, **self.residual)
         return env
 
 

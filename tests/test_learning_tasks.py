@@ -7,8 +7,9 @@ import pytest
 
 import multilift  # noqa: F401
 from multilift.envs.core.action_map import ACTION_LEVELS
-from multilift.envs.wrappers.residual import ResidualVectorEnv, ResidualWrapper
+from multilift.envs.wrappers.residual import ResidualWrapper
 from multilift.evaluation.policies import ControllerPolicy
+from multilift.evaluation.residual import baseline_for, residual_env, residual_vector_env
 from multilift.evaluation.runner import fly_episode, run_episode
 
 pytestmark = pytest.mark.integration
@@ -122,8 +123,8 @@ def test_residual_at_scale_zero_is_the_baseline_bit_for_bit(env_id, controller, 
                        env_kwargs={"compute_capacity_margin": False, "compute_hinf": False}
                        if system == "flycrane" else {"compute_capacity_margin": False})
     level = "velocity" if system == "flycrane" else "thrust_vector"
-    env = ResidualWrapper(gym.make(env_id, scenario=scenario, action_level=level),
-                          controller, scale=0.0)
+    env = residual_env(gym.make(env_id, scenario=scenario, action_level=level), controller,
+                       scale=0.0)
     rng = np.random.default_rng(0)
 
     class Noise:
@@ -140,10 +141,10 @@ def test_batched_residual_equals_single_residuals():
     kwargs = {"scenario": "flycrane/random-disturbance", "action_level": "velocity",
               "integral_time_constant_s": 2.0}
     residual = {"controller": "robust-kinematic", "scale": 0.2, "policy_repeat": 3}
-    venv = ResidualVectorEnv(gym.make_vec(
+    venv = residual_vector_env(gym.make_vec(
         "multilift/FlyCrane-v0", num_envs=3, vectorization_mode="vector_entry_point",
         autoreset_mode=gym.vector.AutoresetMode.SAME_STEP, **kwargs).unwrapped, **residual)
-    singles = [ResidualWrapper(gym.make("multilift/FlyCrane-v0", **kwargs), **residual)
+    singles = [residual_env(gym.make("multilift/FlyCrane-v0", **kwargs), **residual)
                for _ in range(3)]
     obs_b, _ = venv.reset(seed=10)
     obs_s = np.stack([env.reset(seed=10 + i)[0] for i, env in enumerate(singles)])
@@ -172,11 +173,27 @@ def test_random_disturbance_is_drawn_per_episode_from_the_seed():
 
 def test_controller_policy_and_residual_share_the_baseline_action():
     env = gym.make("multilift/ACTS-v0")
-    wrapped = ResidualWrapper(env, "backstepping", scale=0.0)
+    wrapped = residual_env(env, "backstepping", scale=0.0)
     wrapped.reset(seed=0)
     policy = ControllerPolicy(wrapped.controller, env)
     a, _ = policy.predict(None)
     assert a.dtype == np.float32 and a.shape == env.action_space.shape
+
+
+def test_the_residual_wrapper_takes_a_controller_object_at_the_env_level():
+    env = gym.make("multilift/ACTS-v0")
+    with pytest.raises(TypeError, match="controller must be a controller object"):
+        ResidualWrapper(env, "backstepping")
+    velocity = gym.make("multilift/ACTS-v0", action_level="velocity")
+    with pytest.raises(ValueError, match="action_level"):
+        ResidualWrapper(velocity, baseline_for("backstepping", env))
+    ours = ResidualWrapper(env, baseline_for("backstepping", env), scale=0.0)
+    named = residual_env(gym.make("multilift/ACTS-v0"), "backstepping", scale=0.0)
+    ours.reset(seed=3)
+    named.reset(seed=3)
+    action = np.ones(env.action_space.shape, dtype=np.float32)
+    for _ in range(3):
+        np.testing.assert_array_equal(ours.step(action)[0], named.step(action)[0])
 
 
 RANDOM_MASSES = {"base": "hover", "randomization": {

@@ -96,12 +96,12 @@ class TrainingMonitor(BaseCallback):
         """Fly the held-out seeds; log and append the learning curve's row."""
         import gymnasium as gym
 
-        from multilift.envs.wrappers.residual import ResidualWrapper
+        from multilift.evaluation.residual import residual_env
 
         def make_env() -> Any:
             env = gym.make(self.cfg.env_id, **self.cfg.env_kwargs)
             if self.cfg.residual is not None:
-                env = ResidualWrapper(env, **self.cfg.residual.model_dump())
+                env = residual_env(env, **self.cfg.residual.model_dump())
             return env
 
         policy: Any = self.model

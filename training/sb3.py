@@ -7,7 +7,7 @@
   domain randomisation is declared in the scenario (``disturbance.random``,
   ``task.initial_noise``) and drawn from each copy's own seeded generator;
 - ``residual``: fly a baseline plus the policy (``controller``, ``scale``,
-  ``policy_repeat``, ``gains``; :mod:`multilift.envs.wrappers.residual`), or ``null``;
+  ``policy_repeat``, ``gains``; :mod:`multilift.evaluation.residual`), or ``null``;
 - ``algorithm`` (``PPO``, ``SAC`` or ``TD3``), ``policy`` (``MlpPolicy``) and
   ``algorithm_kwargs`` (passed through: ``policy_kwargs``, ``learning_rate``, ``verbose``...);
 - ``total_timesteps``, ``n_envs`` (copy i is seeded ``seed + i``), ``seed``, ``vec_env``
@@ -49,7 +49,7 @@ RUN_RECORD = "run.json"
 
 
 class ResidualConfig(StrictModel):
-    """A residual policy over a baseline (see :mod:`multilift.envs.wrappers.residual`)."""
+    """A residual policy over a baseline (see :mod:`multilift.evaluation.residual`)."""
 
     controller: str
     scale: float = Field(0.1, ge=0, le=2)
@@ -143,11 +143,11 @@ def make_train_env(cfg: TrainConfig) -> Any:
     else:
         import gymnasium as gym
 
-        from multilift.envs.wrappers.residual import ResidualWrapper
+        from multilift.evaluation.residual import residual_env
 
         def make() -> Any:
             env = gym.make(cfg.env_id, **cfg.env_kwargs)
-            return ResidualWrapper(env, **residual) if residual else env
+            return residual_env(env, **residual) if residual else env
 
         vec = DummyVecEnv([make] * cfg.n_envs)
         vec.seed(cfg.seed)

@@ -17,18 +17,19 @@ from gymnasium.vector import AutoresetMode
 from stable_baselines3.common.vec_env.base_vec_env import VecEnv
 
 from multilift.envs.core.vector_env import CableTeamVectorEnv
-from multilift.envs.wrappers.residual import ResidualVectorEnv
+from multilift.evaluation.residual import residual_vector_env
 
 
 class BatchedVecEnv(VecEnv):
     """SB3 VecEnv of ``num_envs`` copies of a multilift env id, stepped as one batch.
 
     Args:
-        env_id: ``multilift/ACTS-v0`` or ``multilift/FlyCrane-v0``.
+        env_id: A multilift id with a batched entry point (``multilift/ACTS-v0``,
+            ``multilift/FlyCrane-v0``, ``multilift/FPR-v0``).
         num_envs: Number of copies.
         seed: Copy i is reset with ``seed + i``.
         residual: Fly a residual policy over a baseline run for all copies at once: the
-            keyword arguments of :class:`~multilift.envs.wrappers.residual.ResidualVectorEnv`
+            keyword arguments of :func:`~multilift.evaluation.residual.residual_vector_env`
             (``controller``, ``scale``, ``policy_repeat``, ``gains``); ``None`` for none.
         **env_kwargs: Env arguments (``scenario``, ``action_level``, ``fidelity``...).
     """
@@ -41,7 +42,7 @@ class BatchedVecEnv(VecEnv):
             raise ValueError(f"{env_id} has no multilift batched entry point")
         self.venv: Any = venv.unwrapped
         if residual is not None:
-            self.venv = ResidualVectorEnv(self.venv, **residual)
+            self.venv = residual_vector_env(self.venv, **residual)
         self._seed = seed
         self._actions: np.ndarray | None = None
         super().__init__(num_envs, self.venv.single_observation_space,

@@ -1,9 +1,10 @@
 """Residual policies: action = baseline action + scale x policy action, at any level.
 
-The baseline is a classical controller (``multilift.controllers``) that sees what a
-robot measures (``measurement()``) and the reference; its physical command is mapped to
-the env's normalised action, the policy's action is added with a ``scale``, and the sum
-is clipped to [-1, 1]:
+The baseline is a controller object (:class:`BaselineController`: a
+:class:`multilift.controllers.base.Controller` is one) that sees what a robot measures
+(``measurement()``) and the reference; its physical command is mapped to the env's
+normalised action, the policy's action is added with a ``scale``, and the sum is clipped
+to [-1, 1]:
 
     a = clip(a_baseline + scale * a_policy, -1, 1)
 
@@ -14,47 +15,69 @@ credit assignment for corrections such as disturbance rejection.
 
 :class:`ResidualWrapper` wraps one Gymnasium env; :class:`ResidualVectorEnv` wraps the
 batched fast path, running the baseline once for all copies (the controllers take a
-batch of measurements in one call).
+batch of measurements in one call). A baseline named in the controllers' registry is
+built above this layer (:mod:`multilift.evaluation.residual`), never here.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable, Mapping
-from typing import Any
+from typing import Any, Protocol, runtime_checkable
 
 import gymnasium as gym
 import numpy as np
 from gymnasium.vector import AutoresetMode, VectorEnv
+from numpy.typing import NDArray
 
-from multilift.controllers.base import Controller
-from multilift.controllers.registry import get_controller_spec
 from multilift.envs.core.vector_env import CableTeamVectorEnv
 from multilift.envs.flight import state_row
 from multilift.envs.models.reference import Reference
 
 
-def make_baseline(controller: str | Controller, env: Any,
-                  gains: Mapping[str, Any] | None = None) -> Controller:
-    """The baseline ``controller`` (a registered name or an instance) for ``env``.
+@runtime_checkable
+class BaselineController(Protocol):
+    """What the residual wrappers call on their baseline.
 
-    A name is built on the env's nominal model with the scenario's gains for it,
-    overridden by ``gains``.
+    Attributes:
+        action_level: The env action level of its command (``thrust_vector``,
+            ``acceleration``, ``velocity``): it must be the env's.
+    """
+
+    action_level: str
+
+    def reset(self) -> None:
+        """Forget any internal state before an episode."""
+        ...
+
+    def compute(self, measurement: Mapping[str, NDArray[np.float64]],
+                reference: Reference) -> NDArray[np.float64]:
+        """The physical command (n, 3) for a measurement (SI, world frame) and reference.
+
+        Batched: measured arrays (N, ...) and reference rows (N, k) give (N, n, 3).
+        """
+        ...
+
+
+def check_baseline(controller: Any, env: Any) -> BaselineController:
+    """``controller``, checked to be a controller object at the env's action level.
 
     Raises:
+        TypeError: if it is not one (a registry name is built by
+            :func:`multilift.evaluation.residual.baseline_for`).
         ValueError: if the controller's action level is not the env's.
     """
-    u = env.unwrapped
-    if isinstance(controller, str):
-        spec = get_controller_spec(controller)
-        merged = {**u.scenario.controller_gains.get(controller, {}), **(gains or {})}
-        controller = spec.build(u.nominal_config(), merged or None)
-    if controller.action_level != u.action_level:
+    if not isinstance(controller, BaselineController):
+        raise TypeError(f"controller must be a controller object with action_level, reset() "
+                        f"and compute(), got {controller!r}; build a registered baseline with "
+                        f"multilift.evaluation.residual.baseline_for(name, env)")
+    level = env.unwrapped.action_level
+    if controller.action_level != level:
         raise ValueError(f"the baseline outputs {controller.action_level!r} but the env's "
-                         f"action_level is {u.action_level!r}")
+                         f"action_level is {level!r}")
     return controller
 
 
-def baseline_action(controller: Controller, env: Any) -> np.ndarray:
+def baseline_action(controller: BaselineController, env: Any) -> np.ndarray:
     """The controller's normalised action (float32, clipped) for the env's measurement."""
     u = env.unwrapped
     command = controller.compute(u.measurement(), u.reference())
@@ -81,19 +104,22 @@ class ResidualWrapper(gym.Wrapper):
 
     Args:
         env: A multilift env.
-        controller: The baseline: a registered name (``backstepping``,
-            ``robust-kinematic``) or a :class:`~multilift.controllers.base.Controller`.
+        controller: The baseline, at the env's action level (a
+            :class:`~multilift.controllers.base.Controller`).
         scale: Weight of the policy's action (0 flies the baseline alone).
         policy_repeat: Control periods per policy action (the baseline acts each one).
-        gains: Gain overrides of a named controller.
+
+    Raises:
+        TypeError: if ``controller`` is not a controller object.
+        ValueError: for a scale outside [0, 2], a policy_repeat outside 1..1000, or a
+            controller at another action level.
     """
 
-    def __init__(self, env: gym.Env, controller: str | Controller = "backstepping",
-                 scale: float = 0.1, policy_repeat: int = 1,
-                 gains: Mapping[str, Any] | None = None) -> None:
+    def __init__(self, env: gym.Env, controller: BaselineController, scale: float = 0.1,
+                 policy_repeat: int = 1) -> None:
         super().__init__(env)
         _check_settings(scale, policy_repeat)
-        self.controller = make_baseline(controller, env, gains)
+        self.controller = check_baseline(controller, env)
         self.scale, self.policy_repeat = float(scale), policy_repeat
         #: Called as ``on_period(env, info)`` after every control period (recorders).
         self.on_period: Callable[[gym.Env, dict[str, Any]], None] | None = None
@@ -133,17 +159,19 @@ class ResidualVectorEnv(VectorEnv):
         controller: As :class:`ResidualWrapper`.
         scale: As :class:`ResidualWrapper`.
         policy_repeat: As :class:`ResidualWrapper`.
-        gains: As :class:`ResidualWrapper`.
+
+    Raises:
+        TypeError: As :class:`ResidualWrapper`.
+        ValueError: As :class:`ResidualWrapper`, and for a venv not in ``SAME_STEP`` mode.
     """
 
-    def __init__(self, venv: CableTeamVectorEnv, controller: str | Controller = "backstepping",
-                 scale: float = 0.1, policy_repeat: int = 1,
-                 gains: Mapping[str, Any] | None = None) -> None:
+    def __init__(self, venv: CableTeamVectorEnv, controller: BaselineController,
+                 scale: float = 0.1, policy_repeat: int = 1) -> None:
         _check_settings(scale, policy_repeat)
         if venv.metadata["autoreset_mode"] != AutoresetMode.SAME_STEP:
             raise ValueError("ResidualVectorEnv needs a vector env in SAME_STEP autoreset mode")
         self.venv = venv
-        self.controller = make_baseline(controller, venv.envs[0], gains)
+        self.controller = check_baseline(controller, venv.envs[0])
         self.scale, self.policy_repeat = float(scale), policy_repeat
         self.num_envs = venv.num_envs
         self.metadata = venv.metadata
