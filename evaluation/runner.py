@@ -136,7 +136,7 @@ def run_episode(
     """Fly one episode of the baseline ``controller`` and measure it.
 
     Args:
-        system: ``acts`` or ``flycrane``.
+        system: A system of the CLI: ``acts``, ``flycrane``, ``fpr`` or ``formation``.
         controller: A registered baseline.
         scenario: Scenario name or dict.
         seed: Episode seed.

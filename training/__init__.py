@@ -1,1 +1,1 @@
-"""Training: stable-baselines3 single-agent runs (multi-agent and residual to come)."""
+"""Training: stable-baselines3 (single-agent, residual, multi-agent), RLlib and Ray Tune sweeps."""
