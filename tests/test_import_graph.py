@@ -117,26 +117,191 @@ def test_every_package_module_is_parsed():
     assert "multilift.envs.registration" in closure("multilift.envs.models.rotations")
 
 
-@pytest.mark.parametrize(("prefix", "forbidden", "transitive"), [
-    ("multilift.controllers", ("mujoco", "multilift.envs.sim", "multilift.envs.core",
-                               "multilift.envs.systems"), True),
-    ("multilift.envs.models", ("mujoco",), True),
-    # The analytic backend sits beside the MuJoCo layer, under the env core, and never
-    # steps (nor imports) MuJoCo: the flight control and state row it shares are in flight/.
-    ("multilift.envs.analytic", ("mujoco", "multilift.envs.sim", "multilift.envs.core",
-                                 "multilift.envs.systems", "multilift.evaluation",
-                                 "multilift.training"), True),
-    ("multilift.envs.flight", ("mujoco", "multilift.envs.sim", "multilift.envs.core",
-                               "multilift.envs.analytic"), True),
-    # The config layer is a leaf: its modules import only each other (files.py nothing);
-    # direct imports (the parent package's __init__ registers the envs).
-    ("multilift.configs", ("multilift.envs", "multilift.controllers", "multilift.evaluation",
-                           "multilift.training", "multilift.cli"), False),
-    ("multilift.configs.files", ("multilift",), False),
-    ("multilift.evaluation", ("multilift.training",), True),
-])
-def test_layering(prefix, forbidden, transitive):
-    assert violations(prefix, forbidden, transitive) == []
+#: The package's layers, lowest first. Each entry is a layer's parts (module prefixes); a
+#: module belongs to the longest part naming it. A module may import the modules of its
+#: own part and of the layers below: never a sibling part of its layer, never upward.
+LAYERS: tuple[tuple[str, ...], ...] = (
+    # Leaves, importing nothing of the package (the ids name their entry points as strings).
+    ("multilift.configs.files", "multilift.envs.gl_backend", "multilift.envs.registration"),
+    ("multilift.configs",),
+    ("multilift.envs.models",),
+    ("multilift.envs.flight",),
+    ("multilift.envs.analytic", "multilift.envs.sim"),
+    ("multilift.envs.core",),
+    ("multilift.envs.systems", "multilift.envs.multiagent", "multilift.envs.wrappers"),
+    ("multilift.envs",),
+    ("multilift.controllers",),
+    ("multilift.evaluation",),
+    ("multilift.training",),
+    ("multilift.cli",),
+    ("multilift",),
+)
+
+#: Parts that see less than all the layers below them: a controller sees the nominal
+#: model and the configs only (as on a real robot), never the simulator or the env core.
+ONLY_FROM: dict[str, tuple[str, ...]] = {
+    "multilift.controllers": ("multilift.configs", "multilift.envs.models"),
+}
+
+#: The one import circle left: runner imports experiments and ray_bench, which import its
+#: run_episode and fly_job. Branch bench29 is restructuring runner.py; the coordinator
+#: removes this exception after merging it.
+KNOWN_CIRCLES = [frozenset({"multilift.evaluation.experiments",
+                            "multilift.evaluation.ray_bench", "multilift.evaluation.runner"})]
+
+
+def _deepest_module(dotted: str, modules: set[str]) -> str | None:
+    """The package module a dotted name lies in (``a.b.f`` -> ``a.b``), None outside."""
+    while dotted and dotted not in modules:
+        dotted = dotted.rpartition(".")[0]
+    return dotted or None
+
+
+def _is_import_module_call(node: ast.AST) -> bool:
+    """``import_module("...")`` or ``__import__("...")`` with a literal name."""
+    return (isinstance(node, ast.Call) and bool(node.args)
+            and isinstance(node.args[0], ast.Constant) and isinstance(node.args[0].value, str)
+            and ((isinstance(node.func, ast.Attribute) and node.func.attr == "import_module")
+                 or (isinstance(node.func, ast.Name)
+                     and node.func.id in ("import_module", "__import__"))))
+
+
+def imported_modules(name: str, source: str, is_package: bool, modules: set[str]) -> set[str]:
+    """The package modules that a module's source imports, anywhere in it.
+
+    Every ``import``/``from ... import`` node (module-level, in functions, under
+    ``TYPE_CHECKING``) and ``import_module("...")`` with a literal name counts, relative
+    imports resolved. The module a name lies in is the target (``from a.b import c``: the
+    module ``a.b.c`` if it is one, else ``a.b``); the parent packages that a name passes
+    through run first but are not counted (each is checked as a module itself).
+    """
+    package = name if is_package else name.rpartition(".")[0]
+    found: set[str | None] = set()
+    for node in ast.walk(ast.parse(source)):
+        if isinstance(node, ast.Import):
+            found.update(_deepest_module(alias.name, modules) for alias in node.names)
+        elif isinstance(node, ast.ImportFrom):
+            base = node.module or ""
+            if node.level:
+                parts = package.split(".")
+                base = ".".join(parts[: len(parts) - node.level + 1] + ([base] if base else []))
+            for alias in node.names:
+                sub = f"{base}.{alias.name}"
+                found.add(sub if sub in modules else _deepest_module(base, modules))
+        elif _is_import_module_call(node):
+            found.add(_deepest_module(node.args[0].value, modules))
+    return {m for m in found if m is not None and m != name}
+
+
+def package_graph() -> dict[str, set[str]]:
+    """Every module of the package -> the package modules it imports."""
+    names = set(MODULES)
+    return {name: imported_modules(name, path.read_text(), path.name == "__init__.py", names)
+            for name, path in MODULES.items()}
+
+
+def part_of(name: str) -> tuple[int, str]:
+    """The layer index and the part (the longest listed prefix) of a module."""
+    return max(((i, part) for i, layer in enumerate(LAYERS) for part in layer
+                if name == part or name.startswith(part + ".")), key=lambda ip: len(ip[1]))
+
+
+def layer_violations(graph: dict[str, set[str]]) -> list[str]:
+    """``module -> target (why)`` for every import that breaks :data:`LAYERS`."""
+    bad = []
+    for name, targets in sorted(graph.items()):
+        layer, part = part_of(name)
+        for target in sorted(targets):
+            t_layer, t_part = part_of(target)
+            if t_part == part:
+                continue
+            if t_layer > layer:
+                bad.append(f"{name} -> {target} (upward: {part} imports {t_part})")
+            elif t_layer == layer:
+                bad.append(f"{name} -> {target} (sideways: {part} imports {t_part})")
+            elif part in ONLY_FROM and not any(t_part == p or t_part.startswith(p + ".")
+                                               for p in ONLY_FROM[part]):
+                bad.append(f"{name} -> {target} ({part} imports only {ONLY_FROM[part]})")
+    return bad
+
+
+def circles(graph: dict[str, set[str]]) -> list[frozenset[str]]:
+    """The import circles: strongly connected sets of two or more modules (Tarjan)."""
+    index: dict[str, int] = {}
+    low: dict[str, int] = {}
+    stack: list[str] = []
+    found = []
+
+    def visit(v: str) -> None:
+        index[v] = low[v] = len(index)
+        stack.append(v)
+        for w in sorted(graph.get(v, ())):
+            if w not in index:
+                visit(w)
+                low[v] = min(low[v], low[w])
+            elif w in stack:
+                low[v] = min(low[v], index[w])
+        if low[v] == index[v]:
+            members = {stack.pop()}
+            while v not in members:
+                members.add(stack.pop())
+            if len(members) > 1:
+                found.append(frozenset(members))
+
+    for v in sorted(graph):
+        if v not in index:
+            visit(v)
+    return sorted(found, key=sorted)
+
+
+def test_every_module_has_a_layer():
+    """A module outside every listed part (a new sub-package) must be placed in LAYERS."""
+    assert [n for n in MODULES if n != "multilift" and part_of(n)[1] == "multilift"] == []
+    assert part_of("multilift.envs.models.wrench.square") == (2, "multilift.envs.models")
+    assert part_of("multilift.envs") == (7, "multilift.envs")
+
+
+def test_no_module_imports_upward_or_sideways():
+    graph = package_graph()
+    assert set(graph) == set(MODULES)
+    assert "multilift.evaluation.runner" in graph["multilift.training.learning_curve"]  # lazy
+    assert "multilift.envs.models.wrench.socp" in graph["multilift.envs.models.wrench.square"]
+    assert layer_violations(graph) == []
+
+
+def test_nothing_imports_in_a_circle():
+    assert circles(package_graph()) == KNOWN_CIRCLES
+
+
+def test_the_checker_catches_back_arrows_and_circles():
+    """Synthetic sources: a lazy relative back-arrow, a sideways one, a too-wide one, a circle."""
+    graph, names = package_graph(), set(MODULES)
+    injected = {
+        "multilift.envs.wrappers.residual":
+            "def f():\n    from ...controllers.registry import get_controller_spec\n",
+        "multilift.envs.analytic.period": "import multilift.envs.sim.simulation as sim\n",
+        "multilift.controllers.base": "from multilift.envs.core import vector_env\n",
+        "multilift.envs.models.wrench.socp": "from . import square\n",
+    }
+    for name, source in injected.items():
+        graph[name] = imported_modules(name, source, False, names)
+    assert layer_violations(graph) == [
+        "multilift.controllers.base -> multilift.envs.core.vector_env (multilift.controllers "
+        "imports only ('multilift.configs', 'multilift.envs.models'))",
+        "multilift.envs.analytic.period -> multilift.envs.sim.simulation (sideways: "
+        "multilift.envs.analytic imports multilift.envs.sim)",
+        "multilift.envs.wrappers.residual -> multilift.controllers.registry (upward: "
+        "multilift.envs.wrappers imports multilift.controllers)",
+    ]
+    assert frozenset({"multilift.envs.models.wrench.socp",
+                      "multilift.envs.models.wrench.square"}) in circles(graph)
+
+
+@pytest.mark.parametrize("prefix", ["multilift.controllers", "multilift.envs.models",
+                                    "multilift.envs.flight", "multilift.envs.analytic"])
+def test_the_model_layers_never_load_mujoco(prefix):
+    """Not even through a package they import (the analytic backend never steps MuJoCo)."""
+    assert violations(prefix, ("mujoco",)) == []
 
 
 def test_schema_is_a_leaf_even_through_its_parents():
