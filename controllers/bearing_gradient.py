@@ -35,6 +35,9 @@ bearings, manoeuvre) and adds the manoeuvre's kernel velocities (seed, eq. 3).
 
 from __future__ import annotations
 
+from collections.abc import Mapping
+from typing import Any
+
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
@@ -173,7 +176,8 @@ class BearingGradient(Controller):
             max_speed=model.max_speed, max_yaw_rate=model.max_yaw_rate)
 
     @classmethod
-    def from_config(cls, cfg: FormationConfig, gains: dict | None = None) -> BearingGradient:
+    def from_config(cls, cfg: FormationConfig,
+                    gains: Mapping[str, Any] | None = None) -> BearingGradient:
         """Build from a formation config and gain overrides (else the shipped gains)."""
         from multilift.controllers.formation_gains import resolve_gains
 

@@ -67,7 +67,7 @@ class CableTeamEnv(EpisodeMixin, StepMixin, gym.Env):
     #: Shipped config and scenario family name.
     system: str = ""
     #: Which controller coordinates are angles (rad inside, deg in configs).
-    angle_mask: FloatArray = np.zeros(0, dtype=bool)
+    angle_mask: NDArray[np.bool_] = np.zeros(0, dtype=bool)
     #: Names of the controller coordinates, for plots.
     coordinate_names: tuple[str, ...] = ()
     #: Default action level.

@@ -26,8 +26,8 @@ class Trajectory(Protocol):
     changes: an env then samples it once per episode.
     """
 
-    def __call__(self, t: float) -> Reference:
-        """The reference at time ``t`` (s)."""
+    def __call__(self, t: float | FloatArray) -> Reference:
+        """The reference at time ``t`` (s), scalar or (N,) for N copies."""
         ...
 
 
@@ -122,7 +122,8 @@ def _vector(values: tuple[float, ...] | None, default: FloatArray, angle_mask: F
     return np.where(angle_mask, np.deg2rad(arr), arr)
 
 
-def make_trajectory(task: TaskConfig, home: FloatArray, angle_mask: FloatArray) -> Trajectory:
+def make_trajectory(task: TaskConfig, home: FloatArray, angle_mask: NDArray[np.bool_]
+                    ) -> Trajectory:
     """Build the trajectory of ``task`` around the system's ``home`` coordinates (SI)."""
     mask = np.asarray(angle_mask, dtype=bool)
     center = _vector(task.center, home, mask, "center")

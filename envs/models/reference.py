@@ -15,14 +15,16 @@ class Reference:
     The coordinates are the ones the system's controller uses (ACTS: X = [x_p, C] with
     cable angles in radians; Fly-Crane: q = [p_L, eta_L, alpha]).
 
+    A batch of N samples (one per copy) has ``time`` (N,) and rows (N, k).
+
     Attributes:
-        time: Time of the sample (s).
-        pos: Desired coordinates (k,).
-        vel: Their first derivative (k,).
-        acc: Their second derivative (k,).
+        time: Time of the sample (s), or (N,).
+        pos: Desired coordinates (k,) or (N, k).
+        vel: Their first derivative (k,) or (N, k).
+        acc: Their second derivative (k,) or (N, k).
     """
 
-    time: float
+    time: float | NDArray[np.float64]
     pos: NDArray[np.float64]
     vel: NDArray[np.float64]
     acc: NDArray[np.float64]

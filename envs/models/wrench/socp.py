@@ -40,6 +40,13 @@ def cvxpy_set_distance(W: ArrayLike, space: TensionSpace, w: ArrayLike) -> float
     return bound_programs(np.asarray(W, float), space, np.asarray(w, float)).distance()[0]
 
 
+def _solved(expr: Any) -> FloatArray:
+    """The value of a cvxpy variable or parameter after a solve, as a float array."""
+    if expr.value is None:
+        raise RuntimeError(f"cvxpy {expr.name()} has no value: its program was not solved")
+    return np.asarray(expr.value, dtype=float)
+
+
 class Programs:
     """Distance-to-A and ray-to-boundary SOCPs of one cable topology, compiled once.
 
@@ -86,7 +93,7 @@ class Programs:
     def distance(self) -> tuple[float, FloatArray]:
         """Distance from w to A (0 inside) and the nearest point of A."""
         self._dist.solve(solver=_SOLVER)
-        return max(float(self._dist.value), 0.0), self._W.value @ self._t_dist.value
+        return max(float(self._dist.value), 0.0), _solved(self._W) @ _solved(self._t_dist)
 
     def ray(self, e: FloatArray) -> tuple[float, FloatArray | None]:
         """Distance along unit e from w to the boundary, and the unit normal there."""
@@ -102,8 +109,8 @@ class Programs:
         normal = np.asarray(self._hit.dual_value, dtype=float)
         size = float(np.linalg.norm(normal))
         if size == 0.0:
-            return float(self._s.value), None
-        return float(self._s.value), normal * np.sign(normal @ e) / size
+            return float(_solved(self._s)), None
+        return float(_solved(self._s)), normal * np.sign(normal @ e) / size
 
 
 @lru_cache(maxsize=16)

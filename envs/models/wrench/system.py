@@ -13,6 +13,8 @@ step the same computation from a state row, with no Python per step.
 
 from __future__ import annotations
 
+from typing import Any
+
 import numba as nb
 import numpy as np
 from numpy.typing import ArrayLike
@@ -30,7 +32,7 @@ from multilift.envs.models.wrench.zonotope import (
 #: Status of :func:`margin_core` when it leaves gamma to the support-function method
 #: (coupled tensions with a non-square or singular W; gamma is then NaN).
 NEEDS_SUPPORT = 3
-_JIT = {"cache": True, "error_model": "numpy"}
+_JIT: dict[str, Any] = {"cache": True, "error_model": "numpy"}
 
 
 @nb.njit(**_JIT)
