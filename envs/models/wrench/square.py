@@ -31,10 +31,13 @@ Everything is compiled with numba (:func:`square_margin_core`); the numpy API
 
 from __future__ import annotations
 
+from typing import Any
+
 import numba as nb
 import numpy as np
 from numpy.typing import ArrayLike
 
+from multilift.envs.models.wrench.socp import cvxpy_set_distance
 from multilift.envs.models.wrench.tension_space import (
     TensionSpace,
     contains_point,
@@ -52,7 +55,7 @@ _MAX_CONDITION = 1e10  # ||W||_F ||W^-1||_F beyond this: W counts as singular
 #: Status of :func:`square_margin_core`: gamma computed; W singular; the barrier method
 #: found no strictly feasible start (T has no interior).
 OK, SINGULAR, NO_INTERIOR = 0, 1, 2
-_JIT = {"cache": True, "error_model": "numpy"}
+_JIT: dict[str, Any] = {"cache": True, "error_model": "numpy"}
 
 
 @nb.njit(**_JIT)
@@ -404,8 +407,6 @@ def square_margin(
     if status == SINGULAR:
         raise np.linalg.LinAlgError("square_margin: W is singular")
     if status == NO_INTERIOR:
-        from multilift.envs.models.wrench.coupled import cvxpy_set_distance
-
         dist = cvxpy_set_distance(W, space, w)
         return -dist if dist > 0 else 0.0
     return float(gamma)
