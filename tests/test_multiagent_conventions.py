@@ -74,7 +74,8 @@ def test_render_test_rgb_array(monkeypatch):
     monkeypatch.delenv("DISPLAY", raising=False)
     monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
     try:
-        render_test(partial(parallel_env, "ACTS", render_size=(48, 64)))
+        render_test(lambda **kw: parallel_to_aec(parallel_env("ACTS", render_size=(48, 64),
+                                                              **kw)))
     except RuntimeError as err:  # no OpenGL backend on this machine
         pytest.skip(str(err))
 
