@@ -1,0 +1,164 @@
+"""Pinned trajectory hashes: each id's seeded rollout, so a change in behaviour is seen.
+
+An id's observations, rewards and ``info`` numerics over a short seeded rollout are
+hashed (values written to 10 significant digits, so that a last-bit difference of
+another CPU rarely matters) and compared with the value pinned here, one per (id,
+action level, fidelity), plus the batched vector env and the multi-agent local views.
+A failure means the env's dynamics, spaces or reward changed: that needs the id's
+version bumped (``-v0`` -> ``-v1``) and a changelog line saying why, then the new hash
+pinned here. A deliberate refactor must leave every hash as it is.
+"""
+
+import hashlib
+
+import gymnasium as gym
+import numpy as np
+import pytest
+
+import multilift  # noqa: F401 - registers the ids
+from multilift.envs import parallel_env, parallel_vec_env
+
+pytestmark = pytest.mark.integration
+
+STEPS = 12
+#: Seeded measurement noise, mocap rate and latency: the noise path is pinned too.
+NOISY = {"measurement": {"rate_hz": 150, "latency_s": 0.005, "position_noise_m": 0.001,
+                         "angle_noise_deg": 1.0, "velocity_noise_m_s": 0.01}}
+#: (id, action level, fidelity) -> pinned hash.
+PINNED = {
+    ("ACTS-v0", "thrust_vector", "rigid_body"): "d4ec1b03b2b2098d",
+    ("ACTS-v0", "thrust_vector", "ideal_thrust"): "8956a8a3faa422d1",
+    ("ACTS-v0", "thrust_vector", "analytic"): "3b91b7f02a679bcb",
+    ("ACTS-v0", "velocity", "rigid_body"): "b4842fc845ce068b",
+    ("ACTS-v0", "velocity", "ideal_thrust"): "b1462c147f91dbb2",
+    ("ACTS-v0", "velocity", "analytic"): "1b9586504900f3c8",
+    ("FlyCrane-v0", "velocity", "rigid_body"): "c5fe5a85178ff831",
+    ("FlyCrane-v0", "velocity", "ideal_thrust"): "4badc6267d58a494",
+    ("FlyCrane-v0", "acceleration", "rigid_body"): "d4724ee65787b25b",
+    ("FlyCrane-v0", "acceleration", "ideal_thrust"): "45c54090c599f1e4",
+    ("FPR-v0", "thrust_vector", "rigid_body"): "e93ebf72b5b0630e",
+    ("FPR-v0", "rotor", "rigid_body"): "fdf9735dbabefc11",
+    ("FPR-v0", "acceleration", "ideal_thrust"): "b860a42b89b8cdab",
+}
+#: Batched and multi-agent rollouts -> pinned hash.
+PINNED_VIEWS = {
+    "vector:ACTS-v0:integral+margin": "ed5e71b7ee7efec5",
+    "parallel:ACTS": "2513ca5fe77843dd",
+    "parallel:ACTS:communication": "dc6fdc397ad1414f",
+    "parallel:FlyCrane:ideal_thrust": "386a2fc27ca1c6d9",
+    "parallel:FPR": "02bf64d058fa97bc",
+    "parallel_vec:FlyCrane": "91a87bc773f0547d",
+}
+#: Info keys whose numbers are hashed (where the env has them).
+INFO_KEYS = ("time", "cable_tension", "thrust", "saturated", "position_error_m",
+             "angle_error_rad", "reward_alive", "reward_position", "reward_position_coarse",
+             "reward_angle", "reward_effort", "capacity_margin", "reward_capacity_margin",
+             "leg_angle", "tool_force", "external_wrench")
+
+
+def _scenario(env_id, fidelity):
+    system = {"ACTS": "acts", "FlyCrane": "flycrane", "FPR": "fpr"}[env_id.split("-")[0]]
+    scen = {"base": "hover", "name": f"{system}/pinned", "task": {"duration_s": 1.0}}
+    if fidelity == "rigid_body":
+        scen.update(NOISY)
+    return scen
+
+
+def _digest(parts):
+    """sha256 of the numbers of ``parts`` written to 10 significant digits."""
+    values = np.concatenate([np.asarray(p, dtype=np.float64).ravel() for p in parts])
+    text = ",".join(f"{v:.9e}" for v in values.tolist())
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
+
+
+def _actions(rng, size, amplitude=0.3):
+    return (amplitude * rng.uniform(-1.0, 1.0, size)).astype(np.float32)
+
+
+def single_rollout(env_id, level, fidelity):
+    """The numbers of a seeded rollout of one env (observations, rewards, info)."""
+    env = gym.make(f"multilift/{env_id}", action_level=level, fidelity=fidelity,
+                   scenario=_scenario(env_id, fidelity))
+    rng = np.random.default_rng(7)
+    obs, info = env.reset(seed=11)
+    parts = [obs]
+    for _ in range(STEPS):
+        obs, reward, terminated, truncated, info = env.step(_actions(rng, env.action_space.shape))
+        parts += [obs, [reward, terminated, truncated]]
+        parts += [np.asarray(info[key], dtype=np.float64) for key in INFO_KEYS if key in info]
+        if terminated or truncated:
+            break
+    env.close()
+    return parts
+
+
+def vector_rollout():
+    """Three batched ACTS copies with the integral and capacity-margin observations."""
+    envs = gym.make_vec("multilift/ACTS-v0", num_envs=3, vectorization_mode="vector_entry_point",
+                        integral_time_constant_s=0.5, compute_capacity_margin=True,
+                        observe_capacity_margin=True, scenario=_scenario("ACTS", "rigid_body"))
+    rng = np.random.default_rng(5)
+    obs, _ = envs.reset(seed=3)
+    parts = [obs]
+    for _ in range(STEPS):
+        obs, reward, terminated, truncated, info = envs.step(
+            _actions(rng, envs.action_space.shape))
+        parts += [obs, reward, terminated, truncated, info["capacity_margin"]]
+    envs.close()
+    return parts
+
+
+def parallel_rollout(name, communication=None, fidelity="rigid_body"):
+    """A PettingZoo env's local observations and rewards over a seeded rollout."""
+    env = parallel_env(name, communication=communication, fidelity=fidelity,
+                       integral_time_constant_s=0.5)
+    rng = np.random.default_rng(9)
+    obs, _ = env.reset(seed=4)
+    parts = [obs[a] for a in env.possible_agents] + [env.state()]
+    for _ in range(STEPS):
+        actions = {a: _actions(rng, env.action_space(a).shape) for a in env.agents}
+        obs, rewards, _, _, _ = env.step(actions)
+        parts += [obs[a] for a in env.agents] + [[rewards[a] for a in env.agents]]
+    env.close()
+    return parts
+
+
+def parallel_vec_rollout(name):
+    """Two batched teams' local observations, rewards and global states."""
+    env = parallel_vec_env(name, 2)
+    rng = np.random.default_rng(2)
+    obs, _ = env.reset(seed=6)
+    parts = [obs, env.state()]
+    for _ in range(STEPS):
+        obs, rewards, _, _, _ = env.step(_actions(rng, (2, env.n_agents, env.act_dim)))
+        parts += [obs, rewards, env.state()]
+    env.close()
+    return parts
+
+
+VIEWS = {
+    "vector:ACTS-v0:integral+margin": vector_rollout,
+    "parallel:ACTS": lambda: parallel_rollout("ACTS"),
+    "parallel:ACTS:communication": lambda: parallel_rollout(
+        "ACTS", {"neighbours": True, "delay_steps": 1, "drop_rate": 0.0}),
+    "parallel:FlyCrane:ideal_thrust": lambda: parallel_rollout("FlyCrane",
+                                                               fidelity="ideal_thrust"),
+    "parallel:FPR": lambda: parallel_rollout("FPR"),
+    "parallel_vec:FlyCrane": lambda: parallel_vec_rollout("FlyCrane"),
+}
+
+_BUMP = ("changed: the env's behaviour differs from the pinned one. If that is intended, "
+         "bump the id's version (-v0 -> -v1), add a changelog line saying why, and pin the "
+         "new hash {new!r} here; a refactor must not change it")
+
+
+@pytest.mark.parametrize("key", sorted(PINNED), ids="/".join)
+def test_trajectory_hash(key):
+    new = _digest(single_rollout(*key))
+    assert new == PINNED[key], f"{'/'.join(key)} " + _BUMP.format(new=new)
+
+
+@pytest.mark.parametrize("key", sorted(PINNED_VIEWS))
+def test_view_hash(key):
+    new = _digest(VIEWS[key]())
+    assert new == PINNED_VIEWS[key], f"{key} " + _BUMP.format(new=new)
