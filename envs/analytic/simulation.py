@@ -16,7 +16,7 @@ from numpy.typing import NDArray
 from multilift.configs.schema import SystemConfig
 from multilift.envs.analytic.dynamics import p_offsets, x_offsets
 from multilift.envs.analytic.period import read_state, run_period
-from multilift.envs.flight import control, state_row
+from multilift.envs.flight import control, shared_rows, state_row
 from multilift.envs.flight.control import quadrotor_params
 from multilift.envs.flight.state_row import StateLayout
 
@@ -84,7 +84,7 @@ class AnalyticSimulation:
         self.attitude_lag = bool(attitude_lag)
         self.constants = constants(cfg, self.attitude_lag)
         off = x_offsets(n, m)
-        #: The state vector (the batch's kernel points it at a row of its own array).
+        #: The state vector (the step kernel binds it to a row of its own array).
         self.x = np.zeros(off[-1])
         adr = np.stack([off[12] + 6 * np.arange(n), off[2] + 3 * np.arange(n),
                         off[7] + 3 * np.arange(n)], axis=1).astype(np.int64)
@@ -124,6 +124,25 @@ class AnalyticSimulation:
     def last_command(self) -> FloatArray:
         """The physical command held during the last period (n, 3)."""
         return self._command.copy()
+
+    #: The arrays shared with the step kernel: its name -> this simulation's attribute
+    #: (:attr:`CableSimulation.KERNEL_ROWS` and the state vector).
+    KERNEL_ROWS = {"command": "_command", "bias": "bias_force", "observer": "_observer",
+                   "saturated": "saturated", "analytic_x": "x"}
+
+    def kernel_rows(self) -> dict[str, NDArray[np.generic]]:
+        """The per-copy arrays the step kernel steps, by its names (:data:`KERNEL_ROWS`).
+
+        As :meth:`CableSimulation.kernel_rows`, and ``analytic_x``: the state vector.
+        """
+        return shared_rows.held_rows(self, self.KERNEL_ROWS)
+
+    def bind_kernel_rows(self, rows: dict[str, NDArray[np.generic]]) -> None:
+        """Hold the step kernel's rows of :meth:`kernel_rows` instead, keeping the values.
+
+        See :func:`~multilift.envs.flight.shared_rows.bind_rows`.
+        """
+        shared_rows.bind_rows(self, self.KERNEL_ROWS, rows)
 
     def reset(
         self,

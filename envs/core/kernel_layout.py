@@ -42,41 +42,93 @@ NOISE_WIDTH = 10
 JIT = {"cache": True, "error_model": "numpy"}
 
 
-# Slots of the descriptor: the addresses of the kernel's arrays, then its constants.
-ARRAYS = ("field_ptrs", "sizes", "actions", "act_gain_up", "act_gain_down", "command", "bias",
-           "params", "mixer_inv", "observer", "saturated", "adr", "quad_body", "quad_origin",
-           "load_adr", "tension_adr", "meas_idx", "crash_adr", "noise", "noise_amplitude",
-           "model_params", "angle_mask", "ref", "weights", "state", "meas", "coords", "obs",
-           "scalars", "status", "consts", "act_trim", "widths", "obs_scale", "obs_low",
-           "obs_high", "integral", "wrench_f", "wrench_i", "quad_sensors", "analytic_x",
-           "analytic_p")
-(D_FIELD_PTRS, D_SIZES, D_ACTIONS, D_ACT_GAIN_UP, D_ACT_GAIN_DOWN, D_COMMAND, D_BIAS, D_PARAMS,
- D_MIXER_INV, D_OBSERVER, D_SATURATED, D_ADR, D_QUAD_BODY, D_QUAD_ORIGIN, D_LOAD_ADR,
- D_TENSION_ADR, D_MEAS_IDX, D_CRASH_ADR, D_NOISE, D_NOISE_AMPLITUDE, D_MODEL_PARAMS,
- D_ANGLE_MASK, D_REF,
- D_WEIGHTS, D_STATE, D_MEAS, D_COORDS, D_OBS, D_SCALARS, D_STATUS,
- D_CONSTS, D_ACT_TRIM, D_WIDTHS, D_OBS_SCALE, D_OBS_LOW, D_OBS_HIGH,
- D_INTEGRAL, D_WRENCH_F, D_WRENCH_I, D_QUAD_SENSORS, D_ANALYTIC_X,
- D_ANALYTIC_P) = range(len(ARRAYS))
-INTS = ("num", "n", "m", "k", "width", "level", "rigid", "ideal",
-         "system", "row_size", "obs_size", "n_warnings", "warn_qpos", "warn_qvel", "warn_qacc",
-         "margin", "n_wrench_f", "n_wrench_i", "obs_margin", "analytic", "axes", "x_size",
-         "p_size")
-(D_NUM, D_N, D_M, D_K, D_WIDTH, D_LEVEL, D_RIGID, D_IDEAL,
- D_SYSTEM, D_ROW_SIZE, D_OBS_SIZE, D_N_WARNINGS, D_WARN_QPOS, D_WARN_QVEL,
- D_WARN_QACC, D_MARGIN, D_N_WRENCH_F, D_N_WRENCH_I,
- D_OBS_MARGIN, D_ANALYTIC, D_AXES, D_X_SIZE,
- D_P_SIZE) = range(len(ARRAYS), len(ARRAYS) + len(INTS))
-#: Arrays that are not float64.
-DTYPES = {name: np.dtype(np.int64) for name in (
-    "field_ptrs", "sizes", "adr", "quad_body", "load_adr", "tension_adr", "meas_idx",
-    "crash_adr", "status", "wrench_i", "quad_sensors")}
-DTYPES.update(saturated=np.dtype(np.bool_), angle_mask=np.dtype(np.bool_),
-               obs=np.dtype(np.float32))
+#: The kernel's arrays, in descriptor order: name, dtype, and whether it has one row per
+#: copy (row e belongs to copy e: what a copy of an env carries over). The ``D_*`` slots
+#: below, :data:`ARRAYS`, :data:`DTYPES` and :data:`ROW_ARRAYS` are derived from it.
+ARRAY_TABLE: tuple[tuple[str, str, bool], ...] = (
+    ("field_ptrs", "int64", False), ("sizes", "int64", False), ("actions", "float64", True),
+    ("act_gain_up", "float64", False), ("act_gain_down", "float64", False),
+    ("command", "float64", True), ("bias", "float64", True), ("params", "float64", False),
+    ("mixer_inv", "float64", False), ("observer", "float64", True),
+    ("saturated", "bool", True), ("adr", "int64", False), ("quad_body", "int64", False),
+    ("quad_origin", "float64", False), ("load_adr", "int64", False),
+    ("tension_adr", "int64", False), ("meas_idx", "int64", False),
+    ("crash_adr", "int64", False), ("noise", "float64", True),
+    ("noise_amplitude", "float64", True), ("model_params", "float64", False),
+    ("angle_mask", "bool", False), ("ref", "float64", True), ("weights", "float64", False),
+    ("state", "float64", True), ("meas", "float64", True), ("coords", "float64", True),
+    ("obs", "float32", True), ("scalars", "float64", True), ("status", "int64", True),
+    ("consts", "float64", False), ("act_trim", "float64", False),
+    ("widths", "float64", False), ("obs_scale", "float64", False),
+    ("obs_low", "float64", False), ("obs_high", "float64", False),
+    ("integral", "float64", True), ("wrench_f", "float64", False),
+    ("wrench_i", "int64", False), ("quad_sensors", "int64", False),
+    ("analytic_x", "float64", True), ("analytic_p", "float64", False),
+)
+#: The kernel's integer constants, in descriptor order after the arrays.
+INTS = ("num", "n", "m", "k", "width", "level", "rigid", "ideal", "system", "row_size",
+        "obs_size", "n_warnings", "warn_qpos", "warn_qvel", "warn_qacc", "margin",
+        "n_wrench_f", "n_wrench_i", "obs_margin", "analytic", "axes", "x_size", "p_size")
+ARRAYS = tuple(name for name, _, _ in ARRAY_TABLE)
+#: The dtype of each array.
+DTYPES = {name: np.dtype(dtype) for name, dtype, _ in ARRAY_TABLE}
 #: The per-copy arrays (row e belongs to copy e): what a copy of an env carries over.
-ROW_ARRAYS = ("actions", "command", "bias", "observer", "saturated", "noise", "ref", "state",
-              "meas", "coords", "obs", "scalars", "status", "integral", "noise_amplitude",
-              "analytic_x")
+ROW_ARRAYS = tuple(name for name, _, per_copy in ARRAY_TABLE if per_copy)
+#: Every slot by name: the arrays', then the constants'.
+SLOTS = {name: slot for slot, name in enumerate(ARRAYS + INTS)}
+
+
+def _slot(name: str) -> int:
+    """The descriptor slot of an array or constant of the tables (KeyError if none)."""
+    return SLOTS[name]
+
+
+# The slots, one constant each (compile-time constants for numba), named D_<NAME>.
+D_FIELD_PTRS, D_SIZES, D_ACTIONS = _slot("field_ptrs"), _slot("sizes"), _slot("actions")
+D_ACT_GAIN_UP, D_ACT_GAIN_DOWN = _slot("act_gain_up"), _slot("act_gain_down")
+D_COMMAND, D_BIAS, D_PARAMS = _slot("command"), _slot("bias"), _slot("params")
+D_MIXER_INV, D_OBSERVER, D_SATURATED = _slot("mixer_inv"), _slot("observer"), _slot("saturated")
+D_ADR, D_QUAD_BODY, D_QUAD_ORIGIN = _slot("adr"), _slot("quad_body"), _slot("quad_origin")
+D_LOAD_ADR, D_TENSION_ADR = _slot("load_adr"), _slot("tension_adr")
+D_MEAS_IDX, D_CRASH_ADR, D_NOISE = _slot("meas_idx"), _slot("crash_adr"), _slot("noise")
+D_NOISE_AMPLITUDE, D_MODEL_PARAMS = _slot("noise_amplitude"), _slot("model_params")
+D_ANGLE_MASK, D_REF, D_WEIGHTS = _slot("angle_mask"), _slot("ref"), _slot("weights")
+D_STATE, D_MEAS, D_COORDS, D_OBS = _slot("state"), _slot("meas"), _slot("coords"), _slot("obs")
+D_SCALARS, D_STATUS, D_CONSTS = _slot("scalars"), _slot("status"), _slot("consts")
+D_ACT_TRIM, D_WIDTHS, D_OBS_SCALE = _slot("act_trim"), _slot("widths"), _slot("obs_scale")
+D_OBS_LOW, D_OBS_HIGH, D_INTEGRAL = _slot("obs_low"), _slot("obs_high"), _slot("integral")
+D_WRENCH_F, D_WRENCH_I = _slot("wrench_f"), _slot("wrench_i")
+D_QUAD_SENSORS, D_ANALYTIC_X = _slot("quad_sensors"), _slot("analytic_x")
+D_ANALYTIC_P = _slot("analytic_p")
+D_NUM, D_N, D_M, D_K, D_WIDTH = _slot("num"), _slot("n"), _slot("m"), _slot("k"), _slot("width")
+D_LEVEL, D_RIGID, D_IDEAL, D_SYSTEM = _slot("level"), _slot("rigid"), _slot("ideal"), _slot(
+    "system")
+D_ROW_SIZE, D_OBS_SIZE, D_N_WARNINGS = _slot("row_size"), _slot("obs_size"), _slot("n_warnings")
+D_WARN_QPOS, D_WARN_QVEL, D_WARN_QACC = _slot("warn_qpos"), _slot("warn_qvel"), _slot(
+    "warn_qacc")
+D_MARGIN, D_N_WRENCH_F, D_N_WRENCH_I = _slot("margin"), _slot("n_wrench_f"), _slot("n_wrench_i")
+D_OBS_MARGIN, D_ANALYTIC, D_AXES = _slot("obs_margin"), _slot("analytic"), _slot("axes")
+D_X_SIZE, D_P_SIZE = _slot("x_size"), _slot("p_size")
+
+
+def descriptor(arrays: dict[str, np.ndarray], ints: dict[str, int]) -> np.ndarray:
+    """The descriptor of the tables' arrays (their addresses) and integer constants.
+
+    Raises:
+        TypeError: An array is missing, not C-contiguous or not of its table dtype.
+        ValueError: The constants are not exactly those of :data:`INTS`.
+    """
+    for name in ARRAYS:
+        arr = arrays[name]
+        if arr.dtype != DTYPES[name] or not arr.flags.c_contiguous:
+            raise TypeError(f"step kernel array {name} must be C-contiguous {DTYPES[name]}, "
+                            f"got {arr.dtype}")
+    if set(ints) != set(INTS):
+        raise ValueError(f"step kernel constants {sorted(set(ints) ^ set(INTS))} are not "
+                         "(only) those of kernel_layout.INTS")
+    return np.array([arrays[name].ctypes.data for name in ARRAYS]
+                    + [int(ints[name]) for name in INTS], dtype=np.int64)
+
 #: Entries of ``consts``: physics timestep (s), gravity (m/s^2), tracking-error limit (m),
 #: episode duration (s), integral update rate dt/tau (0: no integral observation).
 C_TIMESTEP, C_GRAVITY, C_MAX_ERROR, C_DURATION, C_INTEGRAL_RATE = range(5)

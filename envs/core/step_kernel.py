@@ -74,9 +74,7 @@ from multilift.envs.core.kernel_layout import (
     D_WEIGHTS,
     D_WIDTH,
     D_WIDTHS,
-    DTYPES,
     FIELDS,
-    INTS,
     JIT,
     N_CONSTS,
     N_PTRS,
@@ -105,6 +103,7 @@ from multilift.envs.core.kernel_layout import (
     STATUS_OK,
     STATUS_SINGULAR,
     bools,
+    descriptor,
     f64,
     i64,
 )
@@ -255,8 +254,9 @@ def step_copies_parallel(rows: np.ndarray, desc: np.ndarray, n_substeps: int) ->
 class StepKernel:
     """The arrays of N copies of one system env and the compiled call that steps them.
 
-    A single env owns one with N = 1; the batched env builds one over its N copies and
-    points each copy's simulation arrays and rows at it, so every copy's
+    A single env owns one with N = 1; the batched env builds one over its N copies. Each
+    copy's simulation holds its rows of the arrays it shares (its ``kernel_rows()``,
+    handed over by its ``bind_kernel_rows``) and each env reads its rows, so every copy's
     ``measurement()``, ``reference()`` and coordinates stay current. Copy e's inputs are
     row e of :attr:`actions`, :attr:`ref` (the reference at the end of the period:
     position, velocity, acceleration, (3, k)) and :attr:`noise`; its outputs row e of
@@ -282,10 +282,6 @@ class StepKernel:
         if analytic:
             self.field_ptrs = np.zeros((num, N_PTRS), dtype=np.int64)
             self.sizes = np.zeros(6, dtype=np.int64)
-            self.analytic_x = np.zeros((num, s0.x.size))
-            for e, sim in enumerate(sims):  # the simulations' state vectors become rows
-                self.analytic_x[e] = sim.x
-                sim.x = self.analytic_x[e]
             self.analytic_p = np.ascontiguousarray(s0.constants, dtype=float)
         else:
             if s0.data.warning.number.strides != (8,):
@@ -295,16 +291,19 @@ class StepKernel:
                  + [sim.data.warning.number.ctypes.data, sim.model._address] for sim in sims],
                 dtype=np.int64)
             self.sizes = np.array([getattr(s0.data, f).size for f in FIELDS], dtype=np.int64)
-            self.analytic_x, self.analytic_p = np.zeros((num, 1)), np.zeros(1)
-        self.command = np.zeros((num,) + s0._command.shape)
-        self.bias = np.zeros((num, self.n, 3))
-        self.observer = np.zeros((num, self.n, 9))
-        self.saturated = np.zeros((num, self.n), dtype=np.bool_)
-        for e, sim in enumerate(sims):  # the simulations now write into these rows
-            self.command[e], self.observer[e] = sim._command, sim._observer
-            self.bias[e], self.saturated[e] = sim.bias_force, sim.saturated
-            sim._command, sim.bias_force = self.command[e], self.bias[e]
-            sim._observer, sim.saturated = self.observer[e], self.saturated[e]
+            self.analytic_p = np.zeros(1)
+        # The per-copy arrays the simulations hold (kernel_rows) get one row per copy here;
+        # each simulation then holds its row (bind_kernel_rows), values kept.
+        held = s0.kernel_rows()
+
+        def rows_of(name: str) -> np.ndarray:
+            return np.zeros((num,) + held[name].shape, dtype=held[name].dtype)
+
+        self.command, self.bias = rows_of("command"), rows_of("bias")
+        self.observer, self.saturated = rows_of("observer"), rows_of("saturated")
+        self.analytic_x = rows_of("analytic_x") if analytic else np.zeros((num, 1))
+        for e, sim in enumerate(sims):
+            sim.bind_kernel_rows({name: getattr(self, name)[e] for name in held})
         amap = first.action_map
         self.act_trim = np.ascontiguousarray(amap.trim, dtype=float)
         self.act_gain_up, self.act_gain_down = amap.gain_up.copy(), amap.gain_down.copy()
@@ -346,12 +345,7 @@ class StepKernel:
         #: Serial or threaded stepping of the batch (:mod:`~multilift.envs.core.batch_threads`).
         self.scheduler = BatchScheduler()
         self.all_rows = np.arange(num, dtype=np.int64)
-        arrays = [getattr(self, name) for name in ARRAYS]
-        for name, arr in zip(ARRAYS, arrays, strict=True):
-            dtype = DTYPES.get(name, np.float64)
-            if arr.dtype != dtype or not arr.flags.c_contiguous:
-                raise TypeError(f"step kernel array {name} must be C-contiguous {dtype}, got "
-                                f"{arr.dtype}")
+        arrays = {name: getattr(self, name) for name in ARRAYS}
         ints = {"num": num, "n": self.n, "m": self.m, "k": k,
                 "width": self.command.shape[2], "level": s0._level_code,
                 "rigid": int(lay.rigid), "ideal": int(self.ideal),
@@ -366,8 +360,8 @@ class StepKernel:
                 "analytic": int(analytic), "axes": int(has_thrust_axes(first.fidelity)),
                 "x_size": self.analytic_x.shape[1], "p_size": self.analytic_p.size}
         self._arrays = arrays  # the descriptor holds their addresses: keep them alive
-        self.desc = np.array([arr.ctypes.data for arr in arrays] + [ints[k] for k in INTS],
-                             dtype=np.int64)
+        #: The descriptor (:func:`~multilift.envs.core.kernel_layout.descriptor`).
+        self.desc = descriptor(arrays, ints)
         # What the addresses and constants came from, checked by run(): each copy's
         # simulation, its MjModel, MjData (also kept alive: the kernel points into it) and
         # a live view of its options; and the timestep the kernel's constants hold.

@@ -15,7 +15,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from multilift.configs.schema import SystemConfig
-from multilift.envs.flight import control, state_row
+from multilift.envs.flight import control, shared_rows, state_row
 from multilift.envs.flight.control import quadrotor_params
 from multilift.envs.flight.state_row import StateLayout
 from multilift.envs.sim import onboard
@@ -214,6 +214,26 @@ class CableSimulation:
     def last_command(self) -> FloatArray:
         """The physical command held during the last :meth:`step` (n, 3 or 4)."""
         return self._command.copy()
+
+    #: The arrays shared with the step kernel: its name -> this simulation's attribute.
+    KERNEL_ROWS = {"command": "_command", "bias": "bias_force", "observer": "_observer",
+                   "saturated": "saturated"}
+
+    def kernel_rows(self) -> dict[str, NDArray[np.generic]]:
+        """The per-copy arrays the step kernel steps, by its names (:data:`KERNEL_ROWS`).
+
+        ``command`` (n, 3 or 4: the held physical command), ``bias`` (n, 3, N: the
+        low-level force bias), ``observer`` (n, 9: the momentum observers' state),
+        ``saturated`` (n,: thrust limits hit during the period). Live arrays, not copies.
+        """
+        return shared_rows.held_rows(self, self.KERNEL_ROWS)
+
+    def bind_kernel_rows(self, rows: dict[str, NDArray[np.generic]]) -> None:
+        """Hold the step kernel's rows of :meth:`kernel_rows` instead, keeping the values.
+
+        See :func:`~multilift.envs.flight.shared_rows.bind_rows`.
+        """
+        shared_rows.bind_rows(self, self.KERNEL_ROWS, rows)
 
     def reset(
         self,
