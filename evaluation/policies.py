@@ -19,6 +19,7 @@ import gymnasium as gym
 import numpy as np
 
 from multilift.controllers.base import Controller
+from multilift.envs.core.observation_layout import first_difference, layout_record
 from multilift.envs.wrappers.residual import ResidualWrapper, baseline_action
 
 #: The file a training run writes beside its model.
@@ -127,12 +128,15 @@ class PolicyRun:
         """The training env (optionally on another scenario), residual wrapper included.
 
         Raises:
-            ValueError: if the env's spaces differ from the policy's, saying what differs.
+            ValueError: if the env's spaces differ from the policy's, saying what differs,
+                or its observation layout from the one the run recorded (``run.json``'s
+                ``observation_layout``, where present), naming the first differing entry.
         """
         kwargs = {**self.env_kwargs, **extra}
         if scenario is not None:
             kwargs["scenario"] = scenario
         env = gym.make(self.env_id, **kwargs)
+        self._check_layout(env)
         ours = env.observation_space, env.action_space
         if self.multi_agent is not None:
             from multilift.envs.multiagent.rows import TeamRowsWrapper
@@ -152,6 +156,23 @@ class PolicyRun:
         if self.residual:
             env = ResidualWrapper(env, **self.residual)
         return env
+
+    def _check_layout(self, env: gym.Env) -> None:
+        """Refuse an env whose observation entries differ from the recorded ones by name.
+
+        Old run records (without ``observation_layout``) and envs without a named layout
+        are not checked.
+        """
+        recorded, ours = self.record.get("observation_layout"), layout_record(env)
+        if recorded is None or ours is None:
+            return
+        difference = first_difference(recorded, ours)
+        if difference is not None:
+            env.close()
+            raise ValueError(
+                f"policy {self.name}: its observation layout differs from the env's built "
+                f"from its run record ({self.env_id}, {self.env_kwargs}) at {difference}; the "
+                "policy was trained on another observation")
 
 
 def load_policy_run(path: str | Path) -> PolicyRun:

@@ -156,10 +156,12 @@ def make_train_env(cfg: TrainConfig) -> Any:
 
 def run_record(cfg: TrainConfig, plan: ThreadPlan, steps: int, wall_s: float) -> dict[str, Any]:
     """What ``bench --policy`` needs to rebuild the env, and the run's provenance."""
+    from multilift.envs.core.observation_layout import env_layout_record
     from multilift.evaluation.provenance import git_revision, package_versions
 
     return {
         "schema": 1, "env_id": cfg.env_id, "env_kwargs": cfg.env_kwargs,
+        "observation_layout": env_layout_record(cfg.env_id, cfg.env_kwargs),
         "residual": cfg.residual.model_dump() if cfg.residual else None,
         "multi_agent": cfg.multi_agent.model_dump() if cfg.multi_agent else None,
         "algorithm": cfg.algorithm, "model": "model.zip", "trained_timesteps": steps,

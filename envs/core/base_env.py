@@ -39,12 +39,13 @@ from multilift.envs.core.arguments import (
 from multilift.envs.core.env_episode import EpisodeMixin
 from multilift.envs.core.env_step import StepMixin
 from multilift.envs.core.faults import FaultSchedule
-from multilift.envs.core.scenario import ScenarioConfig, load_scenario
-from multilift.envs.core.task_terms import (
-    DEFAULT_REWARD_WEIGHTS,
-    DEFAULT_REWARD_WIDTHS,
-    observation_scaling,
+from multilift.envs.core.observation_layout import (
+    CoordinateBlock,
+    ObservationLayout,
+    cable_team_layout,
 )
+from multilift.envs.core.scenario import ScenarioConfig, load_scenario
+from multilift.envs.core.task_terms import DEFAULT_REWARD_WEIGHTS, DEFAULT_REWARD_WIDTHS
 from multilift.envs.core.trajectories import make_trajectory
 from multilift.envs.flight import state_row
 from multilift.envs.models.cable_system import CableSystemModel
@@ -70,6 +71,9 @@ class CableTeamEnv(EpisodeMixin, StepMixin, gym.Env):
     angle_mask: FloatArray = np.zeros(0, dtype=bool)
     #: Names of the controller coordinates, for plots.
     coordinate_names: tuple[str, ...] = ()
+    #: The controller coordinates as the observation's entries name them: the load's,
+    #: then one block per quadrotor (:mod:`~multilift.envs.core.observation_layout`).
+    observation_coordinates: tuple[CoordinateBlock, ...] = ()
     #: Default action level.
     default_action_level: str = "thrust_vector"
 
@@ -244,15 +248,42 @@ class CableTeamEnv(EpisodeMixin, StepMixin, gym.Env):
         """The reward kernels' widths (a copy; set them with ``reward_widths``)."""
         return dict(self._reward_widths)
 
-    def observation_scaling(self) -> tuple[FloatArray, FloatArray, FloatArray]:
-        """Per-entry scale of the observation and its bounds (low, high), after scaling.
+    def observation_layout(self) -> ObservationLayout:
+        """The observation's named entries (size, scale, bound, unit, owner), in order.
 
-        See :func:`multilift.envs.core.task_terms.observation_scaling`.
+        See :func:`~multilift.envs.core.observation_layout.cable_team_layout`.
+
+        Raises:
+            ValueError: The system's :attr:`observation_coordinates` do not make its
+                :attr:`angle_mask` (which coordinates are angles).
         """
-        return observation_scaling(
-            self.angle_mask, self.config, self.fidelity, self.max_tracking_error,
+        n = self.config.n_quadrotors
+        angles = np.concatenate([np.full(b.width * (n if b.owner == "quadrotor" else 1),
+                                         b.unit == "rad") for b in self.observation_coordinates])
+        if not np.array_equal(angles, self.angle_mask):
+            raise ValueError(f"{type(self).__name__}.observation_coordinates "
+                             f"{self.observation_coordinates} do not make its angle_mask "
+                             f"{self.angle_mask.tolist()}")
+        return cable_team_layout(
+            self.observation_coordinates, self.config, sk.has_thrust_axes(self.fidelity),
+            self.max_tracking_error, self._observation_reach(),
             integral=self.integral_time_constant_s is not None,
             capacity_margin=self.observe_capacity_margin)
+
+    def _observation_reach(self) -> float:
+        """Longest distance from the load's centre to a quadrotor (m): cable plus anchor."""
+        return max(c.length + float(np.linalg.norm(c.anchor)) for c in self.config.cables)
+
+    def observation_scaling(self) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """Per-value scale of the observation and its bounds (low, high), after scaling.
+
+        From :meth:`observation_layout` (:meth:`ObservationLayout.scaling`).
+        """
+        return self.observation_layout().scaling()
+
+    def describe_observation(self) -> str:
+        """The observation's entries as a text table (the docstring's Observation Space)."""
+        return self.observation_layout().describe()
 
     def __getstate__(self) -> dict[str, Any]:
         """Pickle and deep-copy without the step kernel (it holds raw addresses)."""

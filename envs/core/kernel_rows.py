@@ -81,10 +81,11 @@ def observe(ob: np.ndarray, ref: np.ndarray, q: np.ndarray, q_dot: np.ndarray,
              high: np.ndarray) -> None:
     """Write the observation (float32) of a copy's measured coordinates and state.
 
-    Layout: e_q (angles wrapped), e_qdot, qddot_d, quadrotor positions relative to the
-    load, quadrotor velocities, load velocity, for rigid bodies the thrust axes, and
-    optionally the low-passed load position error; each entry times ``scale``, then
-    clipped to [``low``, ``high``].
+    Layout (the named table of :mod:`~multilift.envs.core.observation_layout`, which
+    must follow this order): e_q (angles wrapped), e_qdot, qddot_d, quadrotor positions
+    relative to the load, quadrotor velocities, load velocity, for rigid bodies the
+    thrust axes, and optionally the low-passed load position error; each entry times
+    ``scale``, then clipped to [``low``, ``high``].
     """
     (_, o_qp, o_qv, o_qq, _, o_lp, o_lv, _, _, _, _, _) = state_row.row_offsets(n, m)
     k = angle_mask.shape[0]

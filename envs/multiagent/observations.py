@@ -1,10 +1,11 @@
 """Local observations of each agent, gathered from the team's observation (vectorised).
 
-The single env's observation (:meth:`CableTeamEnv.observation_scaling` gives its scale
-and bounds) is already measured, scaled and clipped by the step kernel; an agent's
-local observation takes from it only what concerns the load and that agent, with the
-same scales and bounds (numpy fancy indexing over the whole batch, no Python per copy).
-For agent i (L load coordinates, c coordinates per agent, its own c_i):
+The single env's observation (its named layout, :meth:`CableTeamEnv.observation_layout`,
+gives the entries, scales, bounds and owners) is already measured, scaled and clipped by
+the step kernel; an agent's local observation takes from it, by name and owner, only
+what concerns the load and that agent, with the same scales and bounds (numpy fancy
+indexing over the whole batch, no Python per copy). For agent i (L load coordinates, c
+coordinates per agent, its own c_i; the layout's owners say which are which):
 
 - the load's terms: e_q, e_qdot and qddot_d of the L load coordinates
   (ACTS: x_p; Fly-Crane: p_L and eta_L; FPR: the platform's p and eta), then the same
@@ -30,58 +31,56 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from multilift.envs.core.step_kernel import has_thrust_axes
-
 IntArray = NDArray[np.int64]
 
 
 class LocalObservation:
     """Index tables that turn team observations (N, D) into local ones (N, n, d).
 
+    Agent i's view takes the team observation's entries by name and owner
+    (:meth:`CableTeamEnv.observation_layout`): every ``load`` entry, its own block of
+    every ``quadrotor`` entry, no ``team`` entry, in the layout's order; an entry
+    ``relative_to`` another loses the agent's block of that one. What it broadcasts is
+    its block of the :data:`BROADCAST` entries the layout has.
+
     Args:
         env: A single-agent ``CableTeamEnv`` (its layout and bounds are read).
-        load_coordinates: Number of leading load coordinates L.
-        coordinates_per_agent: Own coordinates per agent c.
         neighbours: Append the other agents' received states.
     """
 
-    def __init__(self, env: Any, load_coordinates: int, coordinates_per_agent: int,
-                 neighbours: bool = False) -> None:
-        k, n = env.angle_mask.size, env.truth.n
-        if load_coordinates + n * coordinates_per_agent != k:
-            raise ValueError(f"{load_coordinates} load + {n} x {coordinates_per_agent} agent "
-                             f"coordinates do not make the env's {k}")
-        axes = has_thrust_axes(env.fidelity)
-        rel, vel, load_vel = 3 * k, 3 * k + 3 * n, 3 * k + 6 * n
-        axis = load_vel + 3
-        integral = axis + (3 * n if axes else 0)
-        self.n, self.neighbours = n, neighbours
-        xyz = np.arange(3)
-        gather, minus_rows, states = [], [], []
+    #: The entries an agent broadcasts (its own block of each, where the layout has it).
+    BROADCAST = ("quad_position", "quad_velocity", "thrust_axis")
+
+    def __init__(self, env: Any, neighbours: bool = False) -> None:
+        layout = env.observation_layout()
+        n = self.n = layout.n
+        self.neighbours = neighbours
+        gather, minus, states = [], [], []
+        minus_rows: list[int] = []
         for i in range(n):
-            coords = list(range(load_coordinates)) + [
-                load_coordinates + coordinates_per_agent * i + t
-                for t in range(coordinates_per_agent)]
-            rows = [block * k + j for block in range(3) for j in coords]
-            rows += list(rel + 3 * i + xyz) + list(vel + 3 * i + xyz)
-            minus_rows = list(range(len(rows), len(rows) + 3))
-            rows += list(load_vel + xyz)  # minus its own velocity: v_L - v_i
-            state = list(rel + 3 * i + xyz) + list(vel + 3 * i + xyz)
-            if axes:
-                rows += list(axis + 3 * i + xyz)
-                state += list(axis + 3 * i + xyz)
-            if env.integral_time_constant_s is not None:
-                rows += list(integral + xyz)
+            rows: list[int] = []
+            minus_rows, own_minus = [], []
+            for entry in layout.entries:
+                if entry.owner == "team":
+                    continue
+                index = layout.indices(entry.name, i if entry.owner == "quadrotor" else None)
+                if entry.relative_to:  # minus the agent's own block of that entry
+                    minus_rows += range(len(rows), len(rows) + index.size)
+                    own_minus += layout.indices(entry.relative_to, i).tolist()
+                rows += index.tolist()
             gather.append(rows)
-            states.append(state)
+            minus.append(own_minus)
+            states.append(np.concatenate([layout.indices(name, i) for name in self.BROADCAST
+                                          if name in layout]))
         self.gather: IntArray = np.array(gather, dtype=np.int64)  # (n, d0)
-        self.minus_rows = np.array(minus_rows, dtype=np.int64)  # (3,) rows of v_L - v_i
-        self.minus: IntArray = vel + 3 * np.arange(n)[:, None] + xyz  # (n, 3)
+        #: Positions in a local view of the relative entries, and what they lose (n, r).
+        self.minus_rows = np.array(minus_rows, dtype=np.int64)
+        self.minus: IntArray = np.array(minus, dtype=np.int64)
         self.state_index: IntArray = np.array(states, dtype=np.int64)  # (n, s)
         #: Receiver and sender of each appended block (n, n - 1).
         self.senders = (np.arange(n)[:, None] + np.arange(1, n)) % n
         self.receivers = np.repeat(np.arange(n)[:, None], n - 1, axis=1)
-        _, low, high = env.observation_scaling()
+        _, low, high = layout.scaling()
         low_l, high_l = low[self.gather], high[self.gather]
         low_l[:, self.minus_rows], high_l[:, self.minus_rows] = -np.inf, np.inf
         if neighbours:

@@ -1,9 +1,9 @@
-"""Which single-agent env each multi-agent system is built on, and how its coordinates split.
+"""Which single-agent env each multi-agent system is built on, and how its views are made.
 
-Adding a system is one line in :data:`SYSTEMS`: its env class and how many of its
-controller coordinates describe the load (first) and each agent (then, agent by agent);
-a system without a load (bearing formations) names the ``own_blocks`` layout instead: its
-team observation is already one block per agent, the agent's own state and sensing.
+Adding a system is one line in :data:`SYSTEMS`: its env class (whose named observation
+layout says which entries are the load's and which each agent's) and, for a system
+without a load (bearing formations), the ``own_blocks`` layout: its team observation is
+already one block per agent, the agent's own state and sensing.
 """
 
 from __future__ import annotations
@@ -19,17 +19,14 @@ class MultiAgentSystem:
 
     Attributes:
         entry_point: ``module:Class`` of its single-agent env (a ``CableTeamEnv``).
-        load_coordinates: How many leading controller coordinates are the load's.
-        coordinates_per_agent: Coordinates of each agent's own cable(s) or leg, after them.
-        local: How local observations are made: ``load`` (gathered from a load team's
-            observation, :class:`~multilift.envs.multiagent.observations.LocalObservation`)
+        local: How local observations are made: ``load`` (gathered by name from a load
+            team's observation layout,
+            :class:`~multilift.envs.multiagent.observations.LocalObservation`)
             or ``own_blocks`` (block i of the team observation,
             :class:`~multilift.envs.multiagent.observations.OwnBlocks`).
     """
 
     entry_point: str
-    load_coordinates: int = 0
-    coordinates_per_agent: int = 0
     local: str = "load"
 
     def env_class(self) -> Any:
@@ -39,12 +36,12 @@ class MultiAgentSystem:
 
 
 #: Multi-agent systems by name: ACTS X = [x_p, (phi_i, theta_i) per cable]; Fly-Crane
-#: q = [p_L, eta_L, alpha_i per cable pair]; FPR x = [p, eta, theta_i per leg]; bearing
-#: formation: own state and bearings.
+#: q = [p_L, eta_L, alpha_i per cable pair]; FPR x = [p, eta, theta_i per leg] (each env's
+#: ``observation_coordinates``); bearing formation: own state and bearings.
 SYSTEMS: dict[str, MultiAgentSystem] = {
-    "ACTS": MultiAgentSystem("multilift.envs.systems.acts:ACTSEnv", 3, 2),
-    "FlyCrane": MultiAgentSystem("multilift.envs.systems.flycrane:FlyCraneEnv", 6, 1),
-    "FPR": MultiAgentSystem("multilift.envs.systems.fpr:FprEnv", 6, 1),
+    "ACTS": MultiAgentSystem("multilift.envs.systems.acts:ACTSEnv"),
+    "FlyCrane": MultiAgentSystem("multilift.envs.systems.flycrane:FlyCraneEnv"),
+    "FPR": MultiAgentSystem("multilift.envs.systems.fpr:FprEnv"),
     "BearingFormation": MultiAgentSystem("multilift.envs.systems.formation:BearingFormationEnv",
                                          local="own_blocks"),
 }

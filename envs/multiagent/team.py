@@ -31,7 +31,7 @@ class TeamAdapter:
 
     Args:
         envs: The copies (single-agent envs of one system, one set of arguments).
-        system: The system's coordinate split.
+        system: The system (how its local views are made).
         communication: ``{"neighbours": bool, "delay_steps": k, "drop_rate": p}`` or None.
         reward_mix: beta of :mod:`~multilift.envs.multiagent.rewards`.
     """
@@ -46,8 +46,7 @@ class TeamAdapter:
         self._effort_width = first.reward_widths["effort"]
         self.local: LocalObservation | OwnBlocks = (
             OwnBlocks(first, self.communication["neighbours"]) if system.local == "own_blocks"
-            else LocalObservation(first, system.load_coordinates, system.coordinates_per_agent,
-                                  self.communication["neighbours"]))
+            else LocalObservation(first, self.communication["neighbours"]))
         self.channel = (CommunicationChannel(self.num, self.n, self.local.state_width,
                                              self.communication["delay_steps"],
                                              self.communication["drop_rate"])

@@ -11,6 +11,7 @@ from numpy.typing import NDArray
 
 from multilift.configs.schema import ACTSHome, SystemConfig
 from multilift.envs.core.base_env import CableTeamEnv
+from multilift.envs.core.observation_layout import CoordinateBlock
 from multilift.envs.core.vector_env import CableTeamVectorEnv
 from multilift.envs.models.acts import ACTSModel
 
@@ -55,6 +56,10 @@ class ACTSEnv(CableTeamEnv):
     ``integral_time_constant_s``), and with ``observe_capacity_margin=True`` (needs
     ``compute_capacity_margin=True``) the capacity margin gamma and the 3 true cable
     tensions, each over the quadrotor's maximum thrust (gamma bounded by n = 3).
+    Each entry is named (``load_position_error``, ``cable_angle_error``, ...,
+    ``quad_position``, ``thrust_axis``, ``capacity_margin``): the table of the env's
+    entries (offset, size, owner, unit, scale, bound) is
+    ``env.unwrapped.describe_observation()``, as data ``observation_layout()``.
 
     ## Rewards
     In [0, 1] per step, 0 only on a crash (staying in flight always pays), the sum of
@@ -107,6 +112,8 @@ class ACTSEnv(CableTeamEnv):
 
     system = "acts"
     angle_mask = np.array([False] * 3 + [True] * 6)
+    observation_coordinates = (CoordinateBlock("load_position", 3, "m"),
+                               CoordinateBlock("cable_angle", 2, "rad", "quadrotor"))
     coordinate_names = ("x_p", "y_p", "z_p", "phi_1", "theta_1", "phi_2", "theta_2", "phi_3",
                         "theta_3")
     default_action_level = "thrust_vector"

@@ -12,6 +12,7 @@ from numpy.typing import NDArray
 
 from multilift.configs.schema import SystemConfig
 from multilift.envs.core.base_env import CableTeamEnv
+from multilift.envs.core.observation_layout import CoordinateBlock
 from multilift.envs.core.vector_env import CableTeamVectorEnv
 from multilift.envs.models.flycrane import FlyCraneModel, rotation_from_euler
 from multilift.envs.models.rotations import quats_to_rots, rotation_from_quaternion, wrap_angles
@@ -42,6 +43,7 @@ class FlyCraneEnv(CableTeamEnv):
     to the load (9, over cable length plus anchor radius), quadrotor velocities (9), load
     velocity (3), thrust axes (9), optionally the low-passed load position error (3) and
     (``observe_capacity_margin=True``) gamma and the 6 cable tensions over f_bar (7).
+    The named table of the env's entries: ``env.unwrapped.describe_observation()``.
 
     ## Rewards
     As ACTS-v0, in [0, 1] and 0 only on a crash: ``reward_alive``, ``reward_position``
@@ -82,6 +84,9 @@ class FlyCraneEnv(CableTeamEnv):
 
     system = "flycrane"
     angle_mask = np.array([False] * 3 + [True] * 6)
+    observation_coordinates = (CoordinateBlock("load_position", 3, "m"),
+                               CoordinateBlock("load_attitude", 3, "rad"),
+                               CoordinateBlock("pair_angle", 1, "rad", "quadrotor"))
     coordinate_names = ("x_L", "y_L", "z_L", "phi", "theta", "psi", "alpha_1", "alpha_2",
                         "alpha_3")
     default_action_level = "velocity"

@@ -11,7 +11,7 @@ from numpy.typing import NDArray
 
 from multilift.configs.fpr_schema import FprConfig, load_fpr_config
 from multilift.envs.core.base_env import CableTeamEnv
-from multilift.envs.core.task_terms import observation_scaling
+from multilift.envs.core.observation_layout import CoordinateBlock
 from multilift.envs.core.vector_env import CableTeamVectorEnv
 from multilift.envs.models.fpr import FprModel, reduced_state
 from multilift.envs.models.rotations import quats_to_rots, rotation_from_quaternion
@@ -45,6 +45,7 @@ class FprEnv(CableTeamEnv):
     rad), e_xdot (9), xddot_d (9), quadrotor positions relative to the platform (9, over
     platform radius plus leg length), quadrotor velocities (9), platform velocity (3),
     thrust axes (9); optionally the low-passed position error (3).
+    The named table of the env's entries: ``env.unwrapped.describe_observation()``.
 
     ## Rewards
     As ACTS-v0, in [0, 1] and 0 only on a crash: ``reward_alive``, ``reward_position``,
@@ -81,6 +82,9 @@ class FprEnv(CableTeamEnv):
 
     system = "fpr"
     angle_mask = np.array([False] * 3 + [True] * 6)
+    observation_coordinates = (CoordinateBlock("platform_position", 3, "m"),
+                               CoordinateBlock("platform_attitude", 3, "rad"),
+                               CoordinateBlock("leg_angle", 1, "rad", "quadrotor"))
     coordinate_names = ("x", "y", "z", "phi", "theta", "psi", "theta_1", "theta_2", "theta_3")
     default_action_level = "thrust_vector"
     simulation_class = FprSimulation
@@ -125,12 +129,10 @@ class FprEnv(CableTeamEnv):
                                quadrotor={"mass": cfg.quadrotor.mass * err.quad_mass_scale},
                                leg={"length": cfg.leg.length * err.cable_length_scale})
 
-    def observation_scaling(self) -> tuple[FloatArray, FloatArray, FloatArray]:
-        """As the base env's, quadrotor positions over the platform radius plus leg length."""
+    def _observation_reach(self) -> float:
+        """Platform radius plus leg length (m): quadrotor positions are observed over it."""
         cfg = self.config
-        return observation_scaling(self.angle_mask, cfg, self.fidelity, self.max_tracking_error,
-                                   integral=self.integral_time_constant_s is not None,
-                                   reach=cfg.platform.radius + cfg.leg.length)
+        return cfg.platform.radius + cfg.leg.length
 
     def _home_coordinates(self, cfg: FprConfig) -> FloatArray:
         return np.concatenate([cfg.home_position, np.zeros(3),
