@@ -116,3 +116,11 @@ def test_bench_policy_refuses_a_policy_of_another_layout_by_name():
     same = PolicyRun("policy:same", object(), "multilift/ACTS-v0",
                      {"integral_time_constant_s": 0.5}, None, {"observation_layout": trained})
     same.make_env().close()
+
+
+def test_a_system_must_declare_coordinates_that_make_its_angle_mask():
+    class Undeclared(ACTSEnv):
+        observation_coordinates = ()
+
+    with pytest.raises(ValueError, match="observation_coordinates"):
+        Undeclared()

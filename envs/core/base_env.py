@@ -258,12 +258,13 @@ class CableTeamEnv(EpisodeMixin, StepMixin, gym.Env):
                 :attr:`angle_mask` (which coordinates are angles).
         """
         n = self.config.n_quadrotors
-        angles = np.concatenate([np.full(b.width * (n if b.owner == "quadrotor" else 1),
-                                         b.unit == "rad") for b in self.observation_coordinates])
-        if not np.array_equal(angles, self.angle_mask):
+        angles = [np.full(b.width * (n if b.owner == "quadrotor" else 1), b.unit == "rad")
+                  for b in self.observation_coordinates]
+        if not np.array_equal(np.concatenate(angles or [np.zeros(0, bool)]), self.angle_mask):
             raise ValueError(f"{type(self).__name__}.observation_coordinates "
                              f"{self.observation_coordinates} do not make its angle_mask "
-                             f"{self.angle_mask.tolist()}")
+                             f"{self.angle_mask.tolist()} (declare the load's coordinates, "
+                             "then each quadrotor's, as CoordinateBlocks)")
         return cable_team_layout(
             self.observation_coordinates, self.config, sk.has_thrust_axes(self.fidelity),
             self.max_tracking_error, self._observation_reach(),
