@@ -14,6 +14,10 @@ ENV_IDS: dict[str, tuple[str, str | None]] = {
         "multilift.envs.systems.flycrane:FlyCraneEnv",
         "multilift.envs.systems.flycrane:make_vector_env",
     ),
+    "multilift/CableTeam-v0": (
+        "multilift.envs.systems.cableteam:CableTeamSystemEnv",
+        "multilift.envs.systems.cableteam:make_vector_env",
+    ),
     "multilift/FPR-v0": (
         "multilift.envs.systems.fpr:FprEnv",
         "multilift.envs.systems.fpr:make_vector_env",

@@ -272,9 +272,20 @@ class CableTeamEnv(EpisodeMixin, StepMixin, gym.Env):
             getattr(kernel, name)[0] = value
         self.attach_kernel(kernel, 0)
 
+    @property
+    def coordinate_system(self) -> str:
+        """The closed form (a key of ``step_kernel.SYSTEM_CODE``) of this env's coordinates.
+
+        The system's own by default; a cable team names the ACTS's or the plate's.
+        """
+        return self.system
+
     def kernel_model_params(self) -> FloatArray:
-        """The nominal model's constants the step kernel's coordinates need (6, 3)."""
-        return np.zeros((6, 3))
+        """The nominal model's constants the step kernel's coordinates need.
+
+        Shape (:func:`~multilift.envs.core.kernel_layout.model_param_rows` (n), 3).
+        """
+        return np.zeros((kl.model_param_rows(self.config.n_quadrotors), 3))
 
     def attach_kernel(self, kernel: sk.StepKernel, row: int) -> None:
         """Step through ``kernel`` as its copy ``row`` (the batched env attaches its own)."""

@@ -84,6 +84,12 @@ N_CONSTS = 5
 
 
 @nb.njit(inline="always", **JIT)
+def model_param_rows(n: int) -> int:
+    """Rows (of 3) of ``model_params`` for a team of n: the Fly-Crane's 6, or n anchors."""
+    return max(6, n)
+
+
+@nb.njit(inline="always", **JIT)
 def f64(desc: np.ndarray, slot: int, shape: tuple) -> np.ndarray:  # type: ignore[type-arg]
     """The float64 array of shape ``shape`` at the address in descriptor slot ``slot``."""
     return nb.carray(as_void_pointer(desc[slot]), shape, np.float64)

@@ -11,7 +11,11 @@ import numba as nb
 import numpy as np
 
 from multilift.envs.flight import state_row
-from multilift.envs.models.compiled_coordinates import acts_coordinates, flycrane_coordinates
+from multilift.envs.models.compiled_coordinates import (
+    acts_coordinates,
+    flycrane_coordinates,
+    plate_coordinates,
+)
 from multilift.envs.models.rotations import quat_to_rot, wrap_angle
 
 _JIT = {"cache": True, "error_model": "numpy"}
@@ -47,7 +51,11 @@ def add_noise(row: np.ndarray, noise: np.ndarray, amplitude: np.ndarray, n: int,
 @nb.njit(inline="always", **_JIT)
 def row_coordinates(system: int, row: np.ndarray, n: int, m: int, model_params: np.ndarray,
                  q: np.ndarray, q_dot: np.ndarray) -> bool:
-    """The system's controller coordinates of a state or measurement row."""
+    """The system's controller coordinates of a state or measurement row.
+
+    ``system``: 0 the ACTS closed form (any team on a point mass), 1 the Fly-Crane's (and
+    the FPR's), 2 a plate team's (``model_params`` holds its anchors).
+    """
     (_, o_qp, o_qv, o_qq, _, o_lp, o_lv, o_lq, o_lw, _, _, _) = state_row.row_offsets(n, m)
     quad_pos = row[o_qp: o_qp + 3 * n].reshape((n, 3))
     quad_vel = row[o_qv: o_qv + 3 * n].reshape((n, 3))
@@ -56,6 +64,9 @@ def row_coordinates(system: int, row: np.ndarray, n: int, m: int, model_params: 
                                 q, q_dot)
     rot = np.empty((3, 3))
     quat_to_rot(row[o_lq], row[o_lq + 1], row[o_lq + 2], row[o_lq + 3], rot)
+    if system == 2:  # a plate team: the anchors are the model's constants
+        return plate_coordinates(quad_pos, quad_vel, row[o_lp: o_lp + 3], row[o_lv: o_lv + 3],
+                                 rot, row[o_lw: o_lw + 3], model_params, q, q_dot)
     return flycrane_coordinates(quad_pos, quad_vel, row[o_lp: o_lp + 3], row[o_lv: o_lv + 3],
                                 rot, row[o_lw: o_lw + 3], model_params[0:3],
                                 model_params[3:6], q, q_dot)

@@ -107,6 +107,7 @@ from multilift.envs.core.kernel_layout import (
     bools,
     f64,
     i64,
+    model_param_rows,
 )
 from multilift.envs.core.kernel_scores import margin_outputs, score
 from multilift.envs.core.period_analytic import run_analytic_period
@@ -123,7 +124,7 @@ FIDELITIES = MUJOCO_FIDELITIES + ("analytic",)
 #: Systems whose coordinates the kernel computes. The FPR's q = [p, eta, theta] is the
 #: Fly-Crane's closed form with the hinge points as anchors and the radial directions as
 #: the pairs' normals (an elevation above the platform plane).
-SYSTEM_CODE = {"acts": 0, "flycrane": 1, "fpr": 1}
+SYSTEM_CODE = {"acts": 0, "flycrane": 1, "fpr": 1, "plate": 2}
 
 
 def has_thrust_axes(fidelity: str) -> bool:
@@ -187,7 +188,7 @@ def _step_copy(e: int, desc: np.ndarray, n_substeps: int) -> int:
         kr.add_noise(me, f64(desc, D_NOISE, (num, n + 1, NOISE_WIDTH))[e],
                      f64(desc, D_NOISE_AMPLITUDE, (num, 3))[e], n, m)
     coords = f64(desc, D_COORDS, (num, 4, k))[e]
-    model_params = f64(desc, D_MODEL_PARAMS, (6, 3))
+    model_params = f64(desc, D_MODEL_PARAMS, (model_param_rows(n), 3))
     q_meas, qd_meas, q_true = coords[0], coords[1], coords[2]
     ok = kr.row_coordinates(system, me, n, m, model_params, q_meas, qd_meas)
     if ideal:
@@ -319,6 +320,9 @@ class StepKernel:
         self.noise_amplitude = np.tile([meas_cfg.position_noise_m, meas_cfg.velocity_noise_m_s,
                                         np.deg2rad(meas_cfg.angle_noise_deg)], (num, 1))
         self.model_params = np.ascontiguousarray(first.kernel_model_params(), dtype=float)
+        if self.model_params.shape != (model_param_rows(self.n), 3):
+            raise ValueError(f"kernel_model_params() must be ({model_param_rows(self.n)}, 3), "
+                             f"got {self.model_params.shape}")
         self.angle_mask = np.asarray(first.angle_mask, dtype=np.bool_).copy()
         w, widths = first.reward_weights, first.reward_widths
         self.weights = np.array([w[key] for key in REWARD_TERMS])
@@ -355,7 +359,7 @@ class StepKernel:
         ints = {"num": num, "n": self.n, "m": self.m, "k": k,
                 "width": self.command.shape[2], "level": s0._level_code,
                 "rigid": int(lay.rigid), "ideal": int(self.ideal),
-                "system": SYSTEM_CODE[first.system], "row_size": lay.row_size,
+                "system": SYSTEM_CODE[first.coordinate_system], "row_size": lay.row_size,
                 "obs_size": self.obs.shape[1],
                 "n_warnings": 0 if analytic else len(s0.data.warning),
                 "warn_qpos": int(mujoco.mjtWarning.mjWARN_BADQPOS),

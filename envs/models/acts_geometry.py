@@ -37,8 +37,14 @@ def _trailing(value: ArrayLike, shape: tuple[int, ...], name: str) -> FloatArray
 
 
 def _split_angles(C: ArrayLike) -> tuple[FloatArray, FloatArray]:
-    """Split C = [phi_1, theta_1, ...] (..., 6) into phi (..., 3) and theta (..., 3), rad."""
-    angles = _trailing(C, (6,), "C")
+    """Split C = [phi_1, theta_1, ...] (..., 2n) into phi (..., n) and theta (..., n), rad.
+
+    The ACTS has n = 3 (C of 6); a cable team any n.
+    """
+    angles = np.asarray(C, dtype=float)
+    if angles.ndim == 0 or angles.shape[-1] % 2 or angles.shape[-1] == 0:
+        raise ValueError(f"C must have shape (..., 2n): (phi_i, theta_i) per cable, got "
+                         f"{angles.shape}")
     return angles[..., 0::2], angles[..., 1::2]
 
 
@@ -60,7 +66,7 @@ def state_error(X_d: ArrayLike, X: ArrayLike) -> FloatArray:
 class CableFrames(NamedTuple):
     """Each cable's unit vector u_i and its first and second angle derivatives.
 
-    Every field is (..., 3, 3), one row per cable: u, du/dphi, du/dtheta, d2u/dphi2,
+    Every field is (..., n, 3), one row per cable (n = 3 for the ACTS): u, du/dphi, du/dtheta, d2u/dphi2,
     d2u/dtheta2, d2u/dphi dtheta.
     """
 
@@ -73,7 +79,7 @@ class CableFrames(NamedTuple):
 
 
 def cable_frames(C: ArrayLike) -> CableFrames:
-    """:class:`CableFrames` of the cable angles C (..., 6), from one set of sines and cosines."""
+    """:class:`CableFrames` of the cable angles C (..., 2n), from one set of sines, cosines."""
     phi, theta = _split_angles(C)
     cp, sp, ct, st = np.cos(phi), np.sin(phi), np.cos(theta), np.sin(theta)
     zero = np.zeros_like(cp)

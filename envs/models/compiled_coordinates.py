@@ -51,16 +51,25 @@ def acts_coordinates(
                       quad_pos[i, 2] - load_pos[2])
         vx, vy, vz = (quad_vel[i, 0] - load_vel[0], quad_vel[i, 1] - load_vel[1],
                       quad_vel[i, 2] - load_vel[2])
-        horiz2 = rx * rx + ry * ry
-        dist2 = horiz2 + rz * rz
-        horiz = np.sqrt(horiz2)
-        if horiz < SINGULAR_TOL * np.sqrt(dist2):
-            ok = False
-        q[3 + 2 * i] = np.arctan2(ry, rx)
-        q[4 + 2 * i] = np.arctan2(horiz, rz)
-        q_dot[3 + 2 * i] = (rx * vy - ry * vx) / horiz2
-        q_dot[4 + 2 * i] = (rz * (rx * vx + ry * vy) / horiz - horiz * vz) / dist2
+        ok = _cable_angles(rx, ry, rz, vx, vy, vz, q, q_dot, 3 + 2 * i) and ok
     return ok
+
+
+@nb.njit(inline="always", **_JIT)
+def _cable_angles(rx: float, ry: float, rz: float, vx: float, vy: float, vz: float,
+                  q: np.ndarray, q_dot: np.ndarray, o: int) -> bool:
+    """Cable angles (phi, theta) of r = x_i - anchor into q[o: o + 2], rates into q_dot.
+
+    v = r_dot. False if the cable is vertical (sin(theta) = 0: phi undefined).
+    """
+    horiz2 = rx * rx + ry * ry
+    dist2 = horiz2 + rz * rz
+    horiz = np.sqrt(horiz2)
+    q[o] = np.arctan2(ry, rx)
+    q[o + 1] = np.arctan2(horiz, rz)
+    q_dot[o] = (rx * vy - ry * vx) / horiz2
+    q_dot[o + 1] = (rz * (rx * vx + ry * vy) / horiz - horiz * vz) / dist2
+    return not horiz < SINGULAR_TOL * np.sqrt(dist2)
 
 
 @nb.njit(inline="always", **_JIT)
@@ -116,6 +125,15 @@ def flycrane_coordinates(
             ok = False
         q[6 + k] = np.arctan2(up, across)
         q_dot[6 + k] = (across * d2 - up * across_dot) / radius2
+    _load_pose(load_pos, load_vel, rot, omega, q, q_dot)
+    return ok
+
+
+@nb.njit(inline="always", **_JIT)
+def _load_pose(load_pos: np.ndarray, load_vel: np.ndarray, rot: np.ndarray,
+               omega: np.ndarray, q: np.ndarray, q_dot: np.ndarray) -> None:
+    """q[:6] = [p_L, eta_L] (ZYX Euler angles of R_L) and their rates from omega (body)."""
+    wx, wy, wz = omega[0], omega[1], omega[2]
     phi = np.arctan2(rot[2, 1], rot[2, 2])
     theta = np.arctan2(-rot[2, 0], np.hypot(rot[0, 0], rot[1, 0]))
     psi = np.arctan2(rot[1, 0], rot[0, 0])
@@ -128,6 +146,50 @@ def flycrane_coordinates(
     q_dot[3] = wx + yz * np.tan(theta)
     q_dot[4] = wy * cp - wz * sp
     q_dot[5] = yz / np.cos(theta)
+
+
+@nb.njit(inline="always", **_JIT)
+def plate_coordinates(
+    quad_pos: np.ndarray, quad_vel: np.ndarray, load_pos: np.ndarray, load_vel: np.ndarray,
+    rot: np.ndarray, omega: np.ndarray, anchors: np.ndarray, q: np.ndarray,
+    q_dot: np.ndarray,
+) -> bool:
+    """Plate team q = [p_L, eta_L, phi_1, theta_1, ..., theta_n] (6 + 2n,) and q_dot.
+
+    One cable per quadrotor from anchor b_i: the ACTS paper's cable angles of
+    r_i = x_i - p_L - R b_i (world frame, as :func:`acts_coordinates`), with
+    r_dot_i = xdot_i - v_L - R (omega x b_i); eta_L and its rates as
+    :func:`flycrane_coordinates`.
+
+    Args:
+        quad_pos: Quadrotor positions (n, 3), m, world frame.
+        quad_vel: Quadrotor velocities (n, 3), m/s.
+        load_pos: Load position (3,), m.
+        load_vel: Load velocity (3,), m/s.
+        rot: Load rotation (3, 3), load frame to world.
+        omega: Load angular velocity (3,), rad/s, load frame.
+        anchors: Anchor b_i of each cable (n, 3) or more rows (the first n used), m,
+            load frame.
+        q: Output q (6 + 2n,), m and rad.
+        q_dot: Output q_dot (6 + 2n,), m/s and rad/s.
+
+    Returns:
+        False if a cable is vertical (phi_i undefined).
+    """
+    ok = True
+    wx, wy, wz = omega[0], omega[1], omega[2]
+    for i in range(quad_pos.shape[0]):
+        b0, b1, b2 = anchors[i, 0], anchors[i, 1], anchors[i, 2]
+        c0, c1, c2 = wy * b2 - wz * b1, wz * b0 - wx * b2, wx * b1 - wy * b0  # omega x b
+        r = np.empty(3)
+        v = np.empty(3)
+        for a in range(3):
+            r[a] = (quad_pos[i, a] - load_pos[a]
+                    - (rot[a, 0] * b0 + rot[a, 1] * b1 + rot[a, 2] * b2))
+            v[a] = (quad_vel[i, a] - load_vel[a]
+                    - (rot[a, 0] * c0 + rot[a, 1] * c1 + rot[a, 2] * c2))
+        ok = _cable_angles(r[0], r[1], r[2], v[0], v[1], v[2], q, q_dot, 6 + 2 * i) and ok
+    _load_pose(load_pos, load_vel, rot, omega, q, q_dot)
     return ok
 
 
@@ -144,6 +206,21 @@ def acts_coordinates_rows(
     for b in range(quad_pos.shape[0]):
         if not acts_coordinates(quad_pos[b], quad_vel[b], load_pos[b], load_vel[b], q[b],
                                 q_dot[b]) and bad < 0:
+            bad = b
+    return bad
+
+
+@nb.njit(**_JIT)
+def plate_coordinates_rows(
+    quad_pos: np.ndarray, quad_vel: np.ndarray, load_pos: np.ndarray, load_vel: np.ndarray,
+    rot: np.ndarray, omega: np.ndarray, anchors: np.ndarray, q: np.ndarray,
+    q_dot: np.ndarray,
+) -> int:
+    """:func:`plate_coordinates` over B rows; returns the first singular row or -1."""
+    bad = -1
+    for b in range(quad_pos.shape[0]):
+        if not plate_coordinates(quad_pos[b], quad_vel[b], load_pos[b], load_vel[b], rot[b],
+                                 omega[b], anchors, q[b], q_dot[b]) and bad < 0:
             bad = b
     return bad
 
