@@ -57,24 +57,29 @@ def split_options(gains: Mapping[str, Any] | None) -> tuple[dict[str, Any] | Non
 
 
 class ACTSView:
-    """ACTS: quadrotor j's state from the reference's cable angles (x_j = x_p + l_j u_j)."""
+    """ACTS (and any point-load team): quadrotor j from the reference's cable angles.
 
-    tails = {"quad_pos": (3, 3), "quad_vel": (3, 3), "load_pos": (3,), "load_vel": (3,)}
+    x_j = x_p + l_j u_j, for the n cables of the model.
+    """
+
     own_keys = ("quad_pos", "quad_vel")
 
     def __init__(self, model: Any) -> None:
         self.lengths = np.asarray(model.lengths, dtype=float)
+        n = self.lengths.size
+        self.tails = {"quad_pos": (n, 3), "quad_vel": (n, 3), "load_pos": (3,),
+                      "load_vel": (3,)}
 
     def desired(self, meas: dict[str, FloatArray], pos: FloatArray,
                 vel: FloatArray) -> dict[str, FloatArray]:
-        """Quadrotor positions and velocities (N, 3, 3) the reference puts at the load.
+        """Quadrotor positions and velocities (N, n, 3) the reference puts at the load.
 
         Seed (ACTS), loop closure x_j = x_p + l_j u_j and its rate
         xdot_j = xdot_p + l_j (u_phi phidot_j + u_theta thetadot_j).
         """
         frames = cable_frames(pos[:, 3:])
         l_j = self.lengths[:, None]
-        rates = vel[:, 3:].reshape(-1, 3, 2)
+        rates = vel[:, 3:].reshape(-1, self.lengths.size, 2)
         qpos = meas["load_pos"][:, None] + l_j * frames.u
         qvel = meas["load_vel"][:, None] + l_j * (frames.u_phi * rates[..., :1]
                                                  + frames.u_theta * rates[..., 1:])
@@ -135,7 +140,7 @@ class FprView:
         return {"quad_pos": qpos, "quad_vel": qvel}
 
 
-VIEWS = {"acts": ACTSView, "flycrane": FlyCraneView, "fpr": FprView}
+VIEWS = {"acts": ACTSView, "cableteam": ACTSView, "flycrane": FlyCraneView, "fpr": FprView}
 #: The FPR seed's virtual camera: Gaussian noise of 2 cm (each axis) on the relative
 #: position and 2 deg (each axis of the rotation vector) on the relative attitude.
 SEED_CAMERA = {"position_m": 0.02, "angle_deg": 2.0}

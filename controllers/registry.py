@@ -40,6 +40,16 @@ def _acts_backstepping(cfg: SystemConfig, gains: Mapping[str, Any] | None) -> Co
     return ACTSBackstepping.from_config(ACTSModel.from_config(cfg), gains)
 
 
+def _team_backstepping(cfg: SystemConfig, gains: Mapping[str, Any] | None) -> Controller:
+    from multilift.controllers.team_backstepping import TeamBackstepping
+    from multilift.envs.models.cable_team import PointLoadTeamModel
+
+    if cfg.load.type != "point_mass":
+        raise ValueError("no baseline flies a cable team on a plate (load='rigid_body'): "
+                         "the team backstepping needs load='point_mass'")
+    return TeamBackstepping.from_config(PointLoadTeamModel.from_config(cfg), gains)
+
+
 def _flycrane_robust(cfg: SystemConfig, gains: Mapping[str, Any] | None) -> Controller:
     from multilift.controllers.flycrane_robust import FlyCraneRobustController
     from multilift.envs.models.flycrane import FlyCraneModel
@@ -96,6 +106,21 @@ CONTROLLERS: dict[str, ControllerSpec] = {
         ControllerSpec(
             "backstepping", "acts", "thrust_vector",
             "ACTS backstepping on the inverse dynamic model (Erskine et al.)", _acts_backstepping,
+        ),
+        ControllerSpec(
+            "team-backstepping", "cableteam", "thrust_vector",
+            "ACTS backstepping for n quadrotors on a point mass, minimum-norm tensions",
+            _team_backstepping,
+        ),
+        ControllerSpec(
+            "team-backstepping-decentralized", "cableteam", "thrust_vector",
+            "one team backstepping per quadrotor, the others' states communicated",
+            _decentralized(_team_backstepping, "cableteam", True),
+        ),
+        ControllerSpec(
+            "team-backstepping-nc", "cableteam", "thrust_vector",
+            "one team backstepping per quadrotor, the others' desired states (NC)",
+            _decentralized(_team_backstepping, "cableteam", False),
         ),
         ControllerSpec(
             "robust-kinematic", "flycrane", "velocity",

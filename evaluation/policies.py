@@ -27,7 +27,8 @@ RUN_RECORD = "run.json"
 RLLIB_BACKEND = "rllib"
 #: Gymnasium id of each system name of the CLI.
 SYSTEM_IDS = {"acts": "multilift/ACTS-v0", "flycrane": "multilift/FlyCrane-v0",
-              "fpr": "multilift/FPR-v0", "formation": "multilift/BearingFormation-v0"}
+              "fpr": "multilift/FPR-v0", "formation": "multilift/BearingFormation-v0",
+              "cableteam": "multilift/CableTeam-v0"}
 
 
 class Policy(Protocol):

@@ -60,6 +60,7 @@ DIAGNOSTICS = {
     "acts": {"compute_capacity_margin": True},
     "flycrane": {"compute_capacity_margin": True, "compute_hinf": True},
     "fpr": {},
+    "cableteam": {"compute_capacity_margin": True},
 }
 #: Metrics shown in summary.md (all are in results.json), per system; a system's own
 #: table, in that order.

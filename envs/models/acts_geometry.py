@@ -66,8 +66,8 @@ def state_error(X_d: ArrayLike, X: ArrayLike) -> FloatArray:
 class CableFrames(NamedTuple):
     """Each cable's unit vector u_i and its first and second angle derivatives.
 
-    Every field is (..., n, 3), one row per cable (n = 3 for the ACTS): u, du/dphi, du/dtheta, d2u/dphi2,
-    d2u/dtheta2, d2u/dphi dtheta.
+    Every field is (..., n, 3), one row per cable (n = 3 for the ACTS): u, du/dphi,
+    du/dtheta, d2u/dphi2, d2u/dtheta2, d2u/dphi dtheta.
     """
 
     u: FloatArray

@@ -19,7 +19,8 @@ class MultiAgentSystem:
 
     Attributes:
         entry_point: ``module:Class`` of its single-agent env (a ``CableTeamEnv``).
-        load_coordinates: How many leading controller coordinates are the load's.
+        load_coordinates: How many leading controller coordinates are the load's
+            (``None``: all but the agents', see :meth:`load_coordinates_of`).
         coordinates_per_agent: Coordinates of each agent's own cable(s) or leg, after them.
         local: How local observations are made: ``load`` (gathered from a load team's
             observation, :class:`~multilift.envs.multiagent.observations.LocalObservation`)
@@ -28,9 +29,18 @@ class MultiAgentSystem:
     """
 
     entry_point: str
-    load_coordinates: int = 0
+    load_coordinates: int | None = 0
     coordinates_per_agent: int = 0
     local: str = "load"
+
+    def load_coordinates_of(self, env: Any) -> int:
+        """The load's coordinates in ``env``: fixed, or (``None``) those the agents leave.
+
+        A cable team's load has 3 (point mass) or 6 (plate) coordinates.
+        """
+        if self.load_coordinates is not None:
+            return self.load_coordinates
+        return int(env.angle_mask.size - env.action_map.n * self.coordinates_per_agent)
 
     def env_class(self) -> Any:
         """The single-agent env class (imported now)."""
@@ -40,11 +50,13 @@ class MultiAgentSystem:
 
 #: Multi-agent systems by name: ACTS X = [x_p, (phi_i, theta_i) per cable]; Fly-Crane
 #: q = [p_L, eta_L, alpha_i per cable pair]; FPR x = [p, eta, theta_i per leg]; bearing
-#: formation: own state and bearings.
+#: formation: own state and bearings; a cable team [load pose, (phi_i, theta_i) per cable].
 SYSTEMS: dict[str, MultiAgentSystem] = {
     "ACTS": MultiAgentSystem("multilift.envs.systems.acts:ACTSEnv", 3, 2),
     "FlyCrane": MultiAgentSystem("multilift.envs.systems.flycrane:FlyCraneEnv", 6, 1),
     "FPR": MultiAgentSystem("multilift.envs.systems.fpr:FprEnv", 6, 1),
+    "CableTeam": MultiAgentSystem("multilift.envs.systems.cableteam:CableTeamSystemEnv",
+                                  None, 2),
     "BearingFormation": MultiAgentSystem("multilift.envs.systems.formation:BearingFormationEnv",
                                          local="own_blocks"),
 }

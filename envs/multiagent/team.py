@@ -46,8 +46,8 @@ class TeamAdapter:
         self._effort_width = first.reward_widths["effort"]
         self.local: LocalObservation | OwnBlocks = (
             OwnBlocks(first, self.communication["neighbours"]) if system.local == "own_blocks"
-            else LocalObservation(first, system.load_coordinates, system.coordinates_per_agent,
-                                  self.communication["neighbours"]))
+            else LocalObservation(first, system.load_coordinates_of(first),
+                                  system.coordinates_per_agent, self.communication["neighbours"]))
         self.channel = (CommunicationChannel(self.num, self.n, self.local.state_width,
                                              self.communication["delay_steps"],
                                              self.communication["drop_rate"])

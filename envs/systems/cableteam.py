@@ -15,8 +15,9 @@ from multilift.configs.cableteam_schema import (
     load_team_spec,
     team_system_config,
 )
-from multilift.configs.schema import SystemConfig, load_system_config
+from multilift.configs.schema import SystemConfig
 from multilift.envs.core.base_env import CableTeamEnv
+from multilift.envs.core.scenario import load_scenario
 from multilift.envs.core.vector_env import CableTeamVectorEnv
 from multilift.envs.models.cable_team import PlateTeamModel, PointLoadTeamModel
 from multilift.envs.models.rotations import quaternion_from_rotation, quats_to_rots
@@ -93,7 +94,10 @@ class CableTeamSystemEnv(CableTeamEnv):
         """See the class docstring."""
         if isinstance(n_quadrotors, bool) or not isinstance(n_quadrotors, (int, type(None))):
             raise TypeError(f"n_quadrotors={n_quadrotors!r} must be an integer")
-        self.team = load_team_spec(config, n_quadrotors=n_quadrotors, load=load,
+        scenario = load_scenario(kwargs.pop("scenario", None), self.system)
+        # The team: the config, the scenario's system_config, then the keyword arguments.
+        self.team = load_team_spec(load_team_spec(config, **scenario.system_config),
+                                   n_quadrotors=n_quadrotors, load=load,
                                    cable_angle_deg=cable_angle_deg)
         n, plate = self.team.n_quadrotors, self.team.load == "rigid_body"
         load_names = ("x_L", "y_L", "z_L", "phi_L", "theta_L", "psi_L") if plate else (
@@ -101,7 +105,7 @@ class CableTeamSystemEnv(CableTeamEnv):
         self.coordinate_names = load_names + tuple(
             f"{a}_{i + 1}" for i in range(n) for a in ("phi", "theta"))
         self.angle_mask = np.array([False] * 3 + [True] * (len(load_names) - 3 + 2 * n))
-        super().__init__(config=self.team, **kwargs)
+        super().__init__(config=self.team, scenario=scenario, **kwargs)
 
     @property
     def coordinate_system(self) -> str:
@@ -110,12 +114,17 @@ class CableTeamSystemEnv(CableTeamEnv):
 
     def _load_config(self, config: Any, payload_mass: float | None,
                      cable_length: float | None) -> SystemConfig:
-        """The generated system config, the scenario's ``system_config`` merged over it."""
-        spec = load_team_spec(config, load_mass=payload_mass, cable_length=cable_length)
-        cfg = team_system_config(spec)
-        if self.scenario.system_config:
-            cfg = load_system_config(self.system, cfg, **self.scenario.system_config)
-        return cfg
+        """The system config generated from the team spec, with the mass and length set.
+
+        The scenario's ``system_config`` holds team-spec fields here (merged in the
+        constructor, as ``n_quadrotors: 6``).
+        """
+        try:
+            spec = load_team_spec(config, load_mass=payload_mass, cable_length=cable_length)
+        except ValueError as err:
+            raise ValueError(f"payload_mass={payload_mass!r}, cable_length={cable_length!r}: "
+                             f"{err}") from None
+        return team_system_config(spec)
 
     @cached_property
     def nominal_model(self) -> PointLoadTeamModel | PlateTeamModel:
