@@ -26,6 +26,11 @@ runs:
   - system: flycrane
     controllers: [robust-kinematic, robust-kinematic-decentralized]
     scenarios: [flycrane/agent-noise, flycrane/comm-loss]
+  # Cable teams of any size (multilift/CableTeam-v0, four quadrotors on a point mass by
+  # default): the ACTS backstepping on minimum-norm tensions and its decentralized forms.
+  - system: cableteam
+    controllers: [team-backstepping, team-backstepping-decentralized, team-backstepping-nc]
+    scenarios: [cableteam/hover, cableteam/hover-noise, cableteam/hover-n6, cableteam/hover-n8]
   # The Flying Parallel Robot: impedance on the wrench observer (mocap state) beside the
   # decentralized C- and NC-controllers, whose quadrotors see the platform through the
   # seed's virtual camera (2 cm, 2 deg Gaussian noise).

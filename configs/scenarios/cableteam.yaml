@@ -14,3 +14,25 @@ hover-noise:
     position_noise_m: 0.001
     angle_noise_deg: 1.0
     velocity_noise_m_s: 0.01
+# Team sizes and the plate by the scenario's system_config (team-spec fields, under the
+# env's own n_quadrotors / load / cable_angle_deg arguments).
+hover-n2:
+  description: Hold home, a team of two (underactuated across the cables' plane)
+  control_rate_hz: 100
+  task: {kind: hover, duration_s: 10.0}
+  system_config: {n_quadrotors: 2}
+hover-n6:
+  description: Hold home, a team of six
+  control_rate_hz: 100
+  task: {kind: hover, duration_s: 10.0}
+  system_config: {n_quadrotors: 6}
+hover-n8:
+  description: Hold home, a team of eight
+  control_rate_hz: 100
+  task: {kind: hover, duration_s: 10.0}
+  system_config: {n_quadrotors: 8}
+plate-hover:
+  description: Hold home, four quadrotors on a plate (no baseline flies it; for policies)
+  control_rate_hz: 100
+  task: {kind: hover, duration_s: 10.0}
+  system_config: {load: rigid_body}

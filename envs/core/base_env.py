@@ -272,6 +272,10 @@ class CableTeamEnv(EpisodeMixin, StepMixin, gym.Env):
             getattr(kernel, name)[0] = value
         self.attach_kernel(kernel, 0)
 
+    def copy_config(self) -> Any:
+        """The resolved ``config`` argument a batch builds its other copies with."""
+        return self.config
+
     @property
     def coordinate_system(self) -> str:
         """The closed form (a key of ``step_kernel.SYSTEM_CODE``) of this env's coordinates.

@@ -64,7 +64,7 @@ class CableTeamVectorEnv(VectorEnv):
         env_kwargs.setdefault("compute_capacity_margin", False)
         first = env_cls(**env_kwargs)
         # The copies take the first one's resolved config and scenario (no file read each).
-        copy_kwargs = {**env_kwargs, "config": first.config, "scenario": first.scenario}
+        copy_kwargs = {**env_kwargs, "config": first.copy_config(), "scenario": first.scenario}
         self.envs = [first] + [env_cls(**copy_kwargs) for _ in range(num_envs - 1)]
         self.num_envs = num_envs
         self.single_action_space = first.action_space

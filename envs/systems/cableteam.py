@@ -107,6 +107,10 @@ class CableTeamSystemEnv(CableTeamEnv):
         self.angle_mask = np.array([False] * 3 + [True] * (len(load_names) - 3 + 2 * n))
         super().__init__(config=self.team, scenario=scenario, **kwargs)
 
+    def copy_config(self) -> CableTeamSpec:
+        """The team spec (the system config is generated from it)."""
+        return self.team
+
     @property
     def coordinate_system(self) -> str:
         """The ACTS closed form on a point mass (any n), the plate's on a rigid load."""
