@@ -27,7 +27,7 @@ SCENARIO = {"base": "hover",
             "disturbance": {"low_level_force_n": [0.3, -0.2, 0.1], "quad_force_n": [0.1, 0.0, 0.05],
                             "load_force_n": [0.0, 0.2, 0.0], "start_time_s": 0.0},
             "measurement": {"rate_hz": 120.0, "latency_s": 0.005}}
-SYSTEMS = ("multilift/ACTS-v0", "multilift/FlyCrane-v0")
+SYSTEMS = ("multilift/ACTS-v0", "multilift/FlyCrane-v0", "multilift/CableTeam-v0")
 CASES = [(env_id, fidelity, level) for env_id in SYSTEMS
          for fidelity in ("rigid_body", "ideal_thrust") for level in control.LEVELS
          if not (level == "rotor" and fidelity == "ideal_thrust")]

@@ -8,6 +8,7 @@ from pettingzoo.test import parallel_api_test, parallel_seed_test
 from multilift.envs import parallel_env, parallel_vec_env
 from multilift.envs.multiagent import SYSTEMS
 from multilift.envs.systems.acts import ACTSEnv
+from multilift.envs.systems.cableteam import CableTeamSystemEnv
 from multilift.envs.systems.flycrane import FlyCraneEnv
 from multilift.envs.systems.fpr import FprEnv
 
@@ -18,8 +19,9 @@ pytestmark = pytest.mark.integration
 LOAD_SYSTEMS = sorted(k for k, s in SYSTEMS.items() if s.local == "load")
 
 LEVELS = ("thrust_vector", "acceleration", "velocity", "rotor")
-SINGLE = {"ACTS": ACTSEnv, "FlyCrane": FlyCraneEnv, "FPR": FprEnv}
-PREFIX = {"ACTS": "acts", "FlyCrane": "flycrane", "FPR": "fpr"}
+SINGLE = {"ACTS": ACTSEnv, "FlyCrane": FlyCraneEnv, "FPR": FprEnv,
+          "CableTeam": CableTeamSystemEnv}
+PREFIX = {"ACTS": "acts", "FlyCrane": "flycrane", "FPR": "fpr", "CableTeam": "cableteam"}
 COMM = {"neighbours": True, "delay_steps": 2, "drop_rate": 0.3}
 
 
@@ -49,7 +51,8 @@ def test_pettingzoo_api_and_seed(name, level):
 @pytest.mark.parametrize("name", LOAD_SYSTEMS)
 def test_agents_spaces_state_and_bounds(name):
     env = parallel_env(name, communication=COMM)
-    assert env.possible_agents == ["quad_0", "quad_1", "quad_2"] and env.agents == []
+    n = env.env.truth.n  # 3, or the cable team's default 4
+    assert env.possible_agents == [f"quad_{i}" for i in range(n)] and env.agents == []
     obs, infos = env.reset(seed=3)
     assert env.agents == env.possible_agents and set(infos) == set(env.agents)
     for agent in env.agents:
@@ -85,10 +88,10 @@ def test_same_physics_as_the_single_env(name):
     rng = np.random.default_rng(1)
     ended = False
     while not ended:
-        joint = 0.3 * rng.uniform(-1, 1, 9)
+        joint = 0.3 * rng.uniform(-1, 1, 3 * single.truth.n)
         obs_s, r_s, term, trunc, info = single.step(joint)
         _, r_m, term_m, trunc_m, info_m = multi.step(
-            {f"quad_{i}": joint[3 * i: 3 * i + 3] for i in range(3)})
+            {f"quad_{i}": joint[3 * i: 3 * i + 3] for i in range(single.truth.n)})
         assert_same_state(single.physical_state(), multi.env.physical_state())
         np.testing.assert_array_equal(obs_s, multi.state())
         assert all(r == r_s for r in r_m.values())
