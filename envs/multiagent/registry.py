@@ -36,12 +36,14 @@ class MultiAgentSystem:
 
 
 #: Multi-agent systems by name: ACTS X = [x_p, (phi_i, theta_i) per cable]; Fly-Crane
-#: q = [p_L, eta_L, alpha_i per cable pair]; FPR x = [p, eta, theta_i per leg] (each env's
-#: ``observation_coordinates``); bearing formation: own state and bearings.
+#: q = [p_L, eta_L, alpha_i per cable pair]; FPR x = [p, eta, theta_i per leg]; a cable
+#: team [load pose, (phi_i, theta_i) per cable] (each env's ``observation_coordinates``);
+#: bearing formation: own state and bearings.
 SYSTEMS: dict[str, MultiAgentSystem] = {
     "ACTS": MultiAgentSystem("multilift.envs.systems.acts:ACTSEnv"),
     "FlyCrane": MultiAgentSystem("multilift.envs.systems.flycrane:FlyCraneEnv"),
     "FPR": MultiAgentSystem("multilift.envs.systems.fpr:FprEnv"),
+    "CableTeam": MultiAgentSystem("multilift.envs.systems.cableteam:CableTeamSystemEnv"),
     "BearingFormation": MultiAgentSystem("multilift.envs.systems.formation:BearingFormationEnv",
                                          local="own_blocks"),
 }
