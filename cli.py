@@ -4,8 +4,10 @@ from __future__ import annotations
 
 import argparse
 import json
+import shlex
 import sys
 from collections.abc import Sequence
+from typing import Any
 
 
 def _cmd_list(args: argparse.Namespace) -> int:
@@ -36,19 +38,33 @@ def _cmd_list(args: argparse.Namespace) -> int:
 
 
 def _cmd_bench(args: argparse.Namespace) -> int:
+    from multilift.evaluation.policies import PolicySource
     from multilift.evaluation.runner import run_benchmark
 
     seeds = None if args.seeds is None else (args.seeds[0] if len(args.seeds) == 1
                                               else args.seeds)
+    if args.policy is None:
+        given = [f for f, v in (("--checkpoint", args.checkpoint), ("--env-id", args.env_id),
+                                ("--env-kwargs", args.env_kwargs)) if v is not None]
+        if given:
+            raise ValueError(f"{', '.join(given)} choose what --policy flies: give --policy")
+        policy = None
+    else:
+        policy = PolicySource(args.policy, args.checkpoint, args.env_id, args.env_kwargs)
     doc = run_benchmark(
         out_dir=args.out, systems=args.systems, controllers=args.controllers,
-        scenarios=args.scenarios, seeds=seeds, policy_path=args.policy,
+        scenarios=args.scenarios, seeds=seeds, policy_path=policy,
         video=args.video, experiments=False if args.no_experiments else None,
         resume=args.resume, ray_address=args.ray,
     )
     from pathlib import Path
 
     print((Path(args.out) / "summary.md").read_text())
+    flown = doc["config"]["policy_record"]
+    if flown is not None:
+        steps = flown["trained_timesteps"]
+        print(f"policy flown: {flown['model_file']} ("
+              f"{'unknown' if steps is None else steps} training steps)")
     print(f"{len(doc['runs'])} runs written to {args.out}/ (results.json, results.csv, "
           "summary.md, plots/)")
     return 0
@@ -83,21 +99,55 @@ def _cmd_tune(args: argparse.Namespace) -> int:
 
 
 def _cmd_train(args: argparse.Namespace) -> int:
+    options = _train_options(args)
     if args.backend == "rllib":
         if args.multi_agent:
             raise ValueError("--multi-agent is the stable-baselines3 path's flag; "
                              "--backend rllib always trains the multi_agent block")
         from multilift.training.rllib import train_rllib
 
-        path = train_rllib(args.config, resume=args.resume, address=args.ray)
+        path = train_rllib(args.config, resume=args.resume, address=args.ray,
+                           options=options)
     else:
         if args.ray is not None:
             raise ValueError("--ray needs --backend rllib (stable-baselines3 trains here)")
         from multilift.training.sb3 import train_from_config
 
-        path = train_from_config(args.config, resume=args.resume, multi_agent=args.multi_agent)
+        path = train_from_config(args.config, resume=args.resume, multi_agent=args.multi_agent,
+                                 options=options)
     print(f"model saved to {path}")
     return 0
+
+
+def _train_options(args: argparse.Namespace) -> Any:
+    from multilift.training.run_record import RunOptions
+
+    return RunOptions(out=args.out, seed=args.seed, total_timesteps=args.total_timesteps,
+                      into_policies=args.into_policies)
+
+
+def _resume_command(args: argparse.Namespace, run_dir: Any) -> str:
+    """The ``multilift train`` command that continues an interrupted run."""
+    words = ["multilift", "train", args.config]
+    if args.multi_agent:
+        words.append("--multi-agent")
+    words += ["--into-policies"] if args.into_policies else ["--out", str(run_dir)]
+    for flag, value in (("--seed", args.seed), ("--total-timesteps", args.total_timesteps)):
+        if value is not None:
+            words += [flag, str(value)]
+    return shlex.join([*words, "--resume"])
+
+
+def _interrupted_training(args: argparse.Namespace, err: Any) -> None:
+    """Say where an interrupted training run is, what it kept and how to go on."""
+    if err.checkpoint is None:
+        print(f"multilift: interrupted at {err.steps} steps before any checkpoint; the run "
+              f"folder is {err.run_dir}", file=sys.stderr)
+    else:
+        print(f"multilift: interrupted at {err.steps} steps; checkpoint kept: "
+              f"{err.checkpoint} (bench it: multilift bench --policy {err.run_dir})",
+              file=sys.stderr)
+    print(f"multilift: continue with: {_resume_command(args, err.run_dir)}", file=sys.stderr)
 
 
 def _cmd_sweep(args: argparse.Namespace) -> int:
@@ -124,6 +174,26 @@ def _mass_kg(text: str) -> float:
     return value
 
 
+def _int_at_least(text: str, least: int) -> int:
+    try:
+        value = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from None
+    if value < least:
+        raise argparse.ArgumentTypeError(f"{text!r} must be >= {least}")
+    return value
+
+
+def _non_negative_int(text: str) -> int:
+    """An integer >= 0 (argparse type)."""
+    return _int_at_least(text, 0)
+
+
+def _positive_int(text: str) -> int:
+    """An integer >= 1 (argparse type)."""
+    return _int_at_least(text, 1)
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``multilift``."""
     parser = argparse.ArgumentParser(
@@ -141,8 +211,18 @@ def build_parser() -> argparse.ArgumentParser:
                    help="a count of seeds (0..N-1), or an explicit list: --seeds 7 8 9")
     p.add_argument("--out", default="results", help="output folder (default: results)")
     p.add_argument("--policy", metavar="PATH",
-                   help="a trained run (folder or its model.zip): flies its env and scenarios "
-                        "beside the baselines")
+                   help="a trained run (folder: its final model, else its newest checkpoint; "
+                        "or a model or checkpoint file in it): flies its env and scenarios "
+                        "beside the baselines; or, with --env-id, any stable-baselines3 "
+                        "model.zip")
+    p.add_argument("--checkpoint", type=int, metavar="N",
+                   help="with --policy RUN: fly the run's checkpoint after N training steps")
+    p.add_argument("--env-id", metavar="ID",
+                   help="with --policy model.zip trained outside `multilift train` (no "
+                        "run.json): the Gymnasium id to fly it on, e.g. multilift/ACTS-v0")
+    p.add_argument("--env-kwargs", metavar="JSON",
+                   help="with --env-id: the env arguments as a JSON object, e.g. "
+                        """'{"scenario": "acts/hover", "action_level": "velocity"}'""")
     p.add_argument("--video", action="store_true", help="also write videos of seed 0")
     p.add_argument("--no-experiments", action="store_true",
                    help="skip the limit experiments (dynamic limit, wrench limit)")
@@ -180,8 +260,20 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--ray", metavar="ADDRESS",
                    help="with --backend rllib: the Ray cluster to run on (auto, HOST:PORT, "
                         "ray://HOST:PORT); default: a local Ray instance")
+    p.add_argument("--out", metavar="DIR",
+                   help="the run folder (default: the config's out_dir, else a fresh "
+                        "runs/<config name>-<time>/); one that holds a run is refused "
+                        "without --resume")
+    p.add_argument("--seed", type=_non_negative_int, metavar="N",
+                   help="override the config's seed (recorded in run.json)")
+    p.add_argument("--total-timesteps", type=_positive_int, metavar="N",
+                   help="override the config's total_timesteps (recorded in run.json)")
+    p.add_argument("--into-policies", action="store_true",
+                   help="maintainers only: write into the config's policy_dir, the committed "
+                        "run under training/policies/ (empty it first)")
     p.add_argument("--resume", action="store_true",
-                   help="continue from the run's last checkpoint")
+                   help="continue the run in --out (or the config's folder) from its last "
+                        "checkpoint")
     p.add_argument("--multi-agent", action="store_true",
                    help="train the config's multi_agent block: one policy shared by the "
                         "quadrotors, each on its own local observation")
@@ -208,8 +300,13 @@ def main(argv: Sequence[str] | None = None) -> int:
         message = " ".join(str(err).split())  # one line, whatever the error's layout
         print(f"multilift: error: {message}", file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
-        print("multilift: interrupted", file=sys.stderr)
+    except KeyboardInterrupt as err:
+        from multilift.training.run_record import TrainingInterrupted
+
+        if isinstance(err, TrainingInterrupted):
+            _interrupted_training(args, err)
+        else:
+            print("multilift: interrupted", file=sys.stderr)
         return 130
 
 

@@ -5,7 +5,8 @@ deterministic) -> (action, state)`` can be evaluated. :class:`ControllerPolicy` 
 classical controller that interface: it reads the env's measurement and reference (what
 the real robot would have) and returns the normalised action. :class:`PolicyRun` is a
 trained policy with the record of the env it was trained in (``run.json``, written by
-``multilift train``), so that the benchmark rebuilds exactly that env.
+``multilift train``; or, for a model trained elsewhere, the env id and arguments given
+with ``--env-id``), so that the benchmark rebuilds exactly that env.
 """
 
 from __future__ import annotations
@@ -20,9 +21,13 @@ import numpy as np
 
 from multilift.controllers.base import Controller
 from multilift.envs.wrappers.residual import ResidualWrapper, baseline_action
+from multilift.evaluation.run_files import (
+    REQUIRED_KEYS,
+    RUN_RECORD,
+    model_to_fly,
+    record_folder,
+)
 
-#: The file a training run writes beside its model.
-RUN_RECORD = "run.json"
 #: ``run.json``'s ``backend`` of a run trained with RLlib.
 RLLIB_BACKEND = "rllib"
 #: Gymnasium id of each system name of the CLI.
@@ -102,6 +107,8 @@ class PolicyRun:
         multi_agent: The ``multi_agent`` block of a shared policy (its env gives one row
             per agent, :class:`~multilift.envs.multiagent.rows.TeamRowsWrapper`), or
             ``None``.
+        model_file: The model file (or RLlib folder) flown.
+        trained_timesteps: The env steps it was trained for (``None`` if unknown).
     """
 
     name: str
@@ -111,6 +118,8 @@ class PolicyRun:
     residual: dict[str, Any] | None
     record: dict[str, Any]
     multi_agent: dict[str, Any] | None = None
+    model_file: str = ""
+    trained_timesteps: int | None = None
 
     @property
     def system(self) -> str:
@@ -154,48 +163,153 @@ class PolicyRun:
         return env
 
 
-def load_policy_run(path: str | Path) -> PolicyRun:
-    """Load a trained policy: a run folder, or its ``model.zip`` (with ``run.json`` beside).
+@dataclass(frozen=True)
+class PolicySource:
+    """What ``multilift bench --policy`` was given: a run, or a bare model and its env.
 
-    A run of ``multilift train --backend rllib`` (``"backend": "rllib"`` in ``run.json``)
-    loads its RLlib checkpoint (:mod:`multilift.evaluation.rllib_policy`).
+    Attributes:
+        path: A run folder, its ``model.zip``, a checkpoint inside it, or (with
+            ``env_id``) a stable-baselines3 model trained outside ``multilift train``.
+        checkpoint: With a run folder, the env steps of the checkpoint to fly.
+        env_id: The Gymnasium id a model without ``run.json`` is flown on.
+        env_kwargs: Its env arguments, as JSON text (an object).
+    """
+
+    path: str
+    checkpoint: int | None = None
+    env_id: str | None = None
+    env_kwargs: str | None = None
+
+    def load(self) -> PolicyRun:
+        """The policy and its env (:func:`load_policy_run`)."""
+        return load_policy_run(self.path, self.checkpoint, self.env_id, self.env_kwargs)
+
+
+def load_policy_run(path: str | Path, checkpoint: int | None = None, env_id: str | None = None,
+                    env_kwargs: str | None = None) -> PolicyRun:
+    """Load a trained policy and the record of the env to fly it in.
+
+    ``path`` is a run folder (its final model, else its newest checkpoint, or with
+    ``checkpoint`` the one taken after that many env steps:
+    :func:`~multilift.evaluation.run_files.model_to_fly`), a model file with ``run.json``
+    beside it, or a checkpoint file inside a run folder. A run of ``multilift train
+    --backend rllib`` (``"backend": "rllib"`` in ``run.json``) loads its RLlib checkpoint
+    (:mod:`multilift.evaluation.rllib_policy`). A stable-baselines3 model trained
+    elsewhere (no ``run.json``) is flown on ``env_id`` with ``env_kwargs`` (JSON text).
 
     Raises:
-        ValueError: naming the missing or unreadable file.
+        ValueError: naming the missing or unreadable file, the record's missing keys, a
+            checkpoint the run lacks, or a bad ``env_id`` / ``env_kwargs``.
         RuntimeError: if stable-baselines3 is not installed.
     """
     p = Path(path)
-    folder = p if p.is_dir() else p.parent
+    if not p.exists():
+        raise ValueError(f"--policy {str(path)!r}: no such file or folder")
+    if env_id is not None or env_kwargs is not None:
+        return _load_bare_model(p, checkpoint, env_id, env_kwargs)
+    folder = p if p.is_dir() else record_folder(p)
     record_path = folder / RUN_RECORD
-    if record_path.is_file() and _read_record(record_path)[0].get("backend") == RLLIB_BACKEND:
-        return _load_rllib_run(folder, record_path)
-    model_path = folder / "model.zip" if p.is_dir() else p
-    if not model_path.is_file():
-        raise ValueError(f"--policy {str(path)!r}: no model file at {model_path}")
     if not record_path.is_file():
-        raise ValueError(f"--policy {str(path)!r}: no {RUN_RECORD} beside the model; it is "
-                         "written by `multilift train` and says which env to rebuild")
-    record, env_id, env_kwargs = _read_record(record_path)
-    policy = load_sb3_policy(model_path, record.get("algorithm"))
+        where = f"in {p}" if p.is_dir() else f"beside {p} (nor in the run folder above it)"
+        raise ValueError(f"--policy {str(path)!r}: no {RUN_RECORD} {where}; `multilift train` "
+                         "writes it and it says which env to rebuild; for a model trained "
+                         "elsewhere give --env-id ID [--env-kwargs JSON]")
+    record, env_id, kwargs = _read_record(record_path)
+    if record.get("backend") == RLLIB_BACKEND:
+        if checkpoint is not None:
+            raise ValueError("--checkpoint picks a stable-baselines3 checkpoint; an RLlib run "
+                             f"flies its {record.get('model', 'model')}/ folder")
+        return _load_rllib_run(folder, record_path)
+    if p.is_dir():
+        model_path = model_to_fly(folder, checkpoint)
+    elif checkpoint is not None:
+        raise ValueError(f"--checkpoint {checkpoint} picks a checkpoint of a run folder: give "
+                         f"--policy {folder}, not a model file")
+    else:
+        model_path = p
+    model = load_sb3_policy(model_path, record.get("algorithm"))
+    policy: Policy = model
     multi_agent = record.get("multi_agent")
     if multi_agent:
         from multilift.envs.multiagent.rows import SharedTeamPolicy
 
-        policy = SharedTeamPolicy(policy)
-    return PolicyRun(f"policy:{folder.name}", policy, env_id, env_kwargs,
-                     record.get("residual"), record, multi_agent or None)
+        policy = SharedTeamPolicy(model)
+    return PolicyRun(f"policy:{folder.name}", policy, env_id, kwargs, record.get("residual"),
+                     record, multi_agent or None, str(model_path), _steps_of(model))
+
+
+def _steps_of(model: Any) -> int | None:
+    """The env steps a stable-baselines3 model was trained for (saved in its file)."""
+    steps = getattr(model, "num_timesteps", None)
+    return None if steps is None else int(steps)
+
+
+def parse_env_kwargs(text: str | None) -> dict[str, Any]:
+    """``--env-kwargs``: a JSON object of env arguments (``None``: none).
+
+    Raises:
+        ValueError: for text that is not JSON, or JSON that is not an object.
+    """
+    if text is None:
+        return {}
+    try:
+        value = json.loads(text)
+    except json.JSONDecodeError as err:
+        raise ValueError(f"--env-kwargs {text!r} is not valid JSON: {err}") from None
+    if not isinstance(value, dict):
+        raise ValueError(f"--env-kwargs {text!r} must be a JSON object of env arguments, "
+                         """e.g. '{"scenario": "acts/hover", "action_level": "velocity"}'""")
+    return value
+
+
+def _load_bare_model(p: Path, checkpoint: int | None, env_id: str | None,
+                     env_kwargs: str | None) -> PolicyRun:
+    """A stable-baselines3 model without ``run.json``, flown on ``env_id`` (``--env-id``).
+
+    Builds its env once, so that bad env arguments or spaces that do not match the
+    model are refused before anything flies.
+    """
+    if env_id is None:
+        raise ValueError("--env-kwargs needs --env-id: the Gymnasium id to fly the model on")
+    if env_id not in SYSTEM_IDS.values():
+        raise ValueError(f"--env-id {env_id!r} is not a multilift system id; known: "
+                         f"{', '.join(SYSTEM_IDS.values())}")
+    kwargs = parse_env_kwargs(env_kwargs)
+    if checkpoint is not None or p.is_dir():
+        raise ValueError("--env-id flies one model file trained outside `multilift train`; "
+                         f"{p} is a run folder or --checkpoint was given: drop --env-id")
+    if (record_folder(p) / RUN_RECORD).is_file():
+        raise ValueError(f"--policy {p} has a {RUN_RECORD} that names its env; drop --env-id "
+                         "and --env-kwargs")
+    model = load_sb3_policy(p)
+    record = {"env_id": env_id, "env_kwargs": kwargs, "residual": None, "model": str(p)}
+    run = PolicyRun(f"policy:{p.stem}", model, env_id, kwargs, None, record, None, str(p),
+                    _steps_of(model))
+    try:
+        run.make_env().close()
+    except (TypeError, ValueError) as err:
+        raise ValueError(f"--env-id {env_id} --env-kwargs {json.dumps(kwargs)}: {err}") from None
+    return run
 
 
 def _read_record(record_path: Path) -> tuple[dict[str, Any], str, dict[str, Any]]:
     """The run record, its env id and env arguments, or a clear error."""
     try:
         record = json.loads(record_path.read_text())
-        env_id, env_kwargs = record["env_id"], dict(record["env_kwargs"])
-    except (json.JSONDecodeError, KeyError, TypeError) as err:
+    except json.JSONDecodeError as err:
         raise ValueError(f"{record_path} is not a multilift run record: {err}") from None
+    if not isinstance(record, dict):
+        raise ValueError(f"{record_path} is not a multilift run record: not a JSON object")
+    missing = [key for key in REQUIRED_KEYS if key not in record]
+    if missing:
+        raise ValueError(f"{record_path} lacks the run record's required keys "
+                         f"{', '.join(missing)} (the format: multilift.training.run_record)")
+    env_id, env_kwargs = record["env_id"], record["env_kwargs"]
+    if not isinstance(env_kwargs, dict):
+        raise ValueError(f"{record_path}: env_kwargs must be an object, not {env_kwargs!r}")
     if env_id not in SYSTEM_IDS.values():
         raise ValueError(f"{record_path}: env_id {env_id!r} is not a multilift system")
-    return record, env_id, env_kwargs
+    return record, env_id, dict(env_kwargs)
 
 
 def _load_rllib_run(folder: Path, record_path: Path) -> PolicyRun:
@@ -212,9 +326,10 @@ def _load_rllib_run(folder: Path, record_path: Path) -> PolicyRun:
     except (KeyError, TypeError) as err:
         raise ValueError(f"{record_path}: an RLlib run record needs 'policies' and "
                          f"'multi_agent' ({err})") from None
-    policy = load_rllib_policy(folder / record.get("model", "model"), policy_of)
+    model = folder / record.get("model", "model")
+    policy = load_rllib_policy(model, policy_of)
     return PolicyRun(f"policy:{folder.name}", policy, env_id, env_kwargs, None, record,
-                     multi_agent)
+                     multi_agent, str(model), record.get("trained_timesteps"))
 
 
 def load_sb3_policy(path: str | Path, algorithm: str | None = None) -> Policy:

@@ -26,19 +26,17 @@ from multilift.evaluation.results_io import EpisodeResult
 
 
 @cache
-def _policy_run(path: str) -> Any:
-    """The trained policy of a bench, loaded once per worker process."""
-    from multilift.evaluation.policies import load_policy_run
-
-    return load_policy_run(path)
+def _policy_run(source: Any) -> Any:
+    """The trained policy of a bench (a ``PolicySource``), loaded once per worker process."""
+    return source.load()
 
 
-def _fly(job: Any, policy_path: str | None,
+def _fly(job: Any, policy: Any,
          video: bool) -> tuple[EpisodeResult, list[np.ndarray] | None]:
     """The body of a Ray task: one run, flown in the worker."""
     from multilift.evaluation.runner import fly_job
 
-    run = _policy_run(policy_path) if policy_path is not None and job[1] is None else None
+    run = _policy_run(policy) if policy is not None and job[1] is None else None
     return fly_job(job, run, video)
 
 
@@ -82,14 +80,16 @@ def ray_imap(calls: Sequence[tuple[Callable[..., Any], tuple[Any, ...]]], addres
                 ray.cancel(ref)
 
 
-def ray_runs(jobs: Sequence[tuple[Any, bool]], policy_path: str | None, address: str,
+def ray_runs(jobs: Sequence[tuple[Any, bool]], policy: Any, address: str,
              indices: Sequence[int] | None = None, num_cpus: int | None = None,
              ) -> Iterator[tuple[int, EpisodeResult, list[np.ndarray] | None]]:
     """Fly benchmark runs as Ray tasks; yield ``(index, result, frames)`` as each finishes.
 
     Args:
         jobs: ``(job, video)`` pairs, a job being (system, controller, scenario, seed).
-        policy_path: The bench's ``--policy`` (loaded in each worker), or ``None``.
+        policy: The bench's ``--policy``, a
+            :class:`~multilift.evaluation.policies.PolicySource` with an absolute path
+            (loaded in each worker), or ``None``.
         address: ``"local"`` or a cluster address (:func:`ray_session`).
         indices: The index yielded for each job (default: its position).
         num_cpus: CPUs of a local instance (default: every core).
@@ -98,7 +98,7 @@ def ray_runs(jobs: Sequence[tuple[Any, bool]], policy_path: str | None, address:
         RuntimeError: if a run failed (its error is chained) or Ray is unreachable.
     """
     index = list(range(len(jobs))) if indices is None else list(indices)
-    calls = [(_fly, (job, policy_path, video)) for job, video in jobs]
+    calls = [(_fly, (job, policy, video)) for job, video in jobs]
     with closing(ray_imap(calls, address, num_cpus)) as finished:
         for i, (result, frames) in finished:
             yield index[i], result, frames

@@ -29,6 +29,7 @@ from __future__ import annotations
 import json
 from collections.abc import Iterator, Sequence
 from contextlib import closing
+from dataclasses import replace
 from importlib import resources
 from pathlib import Path
 from typing import Any
@@ -43,7 +44,13 @@ from multilift.envs.registration import ENV_IDS
 from multilift.envs.wrappers.residual import ResidualWrapper
 from multilift.evaluation.formation_metrics import FormationRecorder
 from multilift.evaluation.metrics import RunRecorder
-from multilift.evaluation.policies import SYSTEM_IDS, ControllerPolicy, Policy, PolicyRun
+from multilift.evaluation.policies import (
+    SYSTEM_IDS,
+    ControllerPolicy,
+    Policy,
+    PolicyRun,
+    PolicySource,
+)
 from multilift.evaluation.provenance import git_revision, package_versions
 from multilift.evaluation.results_io import (
     EpisodeResult,
@@ -284,7 +291,7 @@ def run_benchmark(
     controllers: Sequence[str] | None = None,
     scenarios: Sequence[str] | None = None,
     seeds: int | Sequence[int] | None = None,
-    policy_path: str | None = None,
+    policy_path: str | PolicySource | None = None,
     video: bool = False,
     experiments: bool | None = None,
     progress: bool = True,
@@ -300,9 +307,12 @@ def run_benchmark(
         scenarios: Scenarios to run; one not in the suite is run with its system's
             controllers.
         seeds: A count of seeds (0..n-1) or an explicit list; ``None`` for the suite's.
-        policy_path: A trained policy (run folder or its ``model.zip``): its env is rebuilt
-            from the run record and it flies the scenarios it was trained on (or
-            ``scenarios``), beside the baselines of its system on the same seeds.
+        policy_path: A trained policy (run folder, its ``model.zip`` or a checkpoint; or a
+            :class:`~multilift.evaluation.policies.PolicySource` with ``--checkpoint``
+            or ``--env-id``): its env is rebuilt from the run record and it flies the
+            scenarios it was trained on (or ``scenarios``), beside the baselines of its
+            system on the same seeds. ``results.json`` names the model file flown and
+            its training steps (``config.policy_record``).
         video: Also write a short video of the first seed of each scenario.
         experiments: Run the suite's experiments (dynamic limit, wrench limit);
             ``None`` runs them only when no filter or policy is given.
@@ -328,10 +338,9 @@ def run_benchmark(
     _check_names(suite, systems, controllers, scenarios)
     run = None
     plan_scenarios: Sequence[str | dict[str, Any]] | None = scenarios
-    if policy_path is not None:
-        from multilift.evaluation.policies import load_policy_run
-
-        run = load_policy_run(policy_path)
+    source = PolicySource(policy_path) if isinstance(policy_path, str) else policy_path
+    if source is not None:
+        run = source.load()
         if systems and run.system not in systems:
             raise ValueError(f"policy {run.name} was trained on {run.system}, not on "
                              f"{', '.join(systems)}")
@@ -370,8 +379,9 @@ def run_benchmark(
     else:
         from multilift.evaluation.ray_bench import ray_runs
 
-        path = None if policy_path is None else str(Path(policy_path).resolve())
-        finished = ray_runs([(jobs[i], videos[i]) for i in pending], path, ray_address,
+        absolute = None if source is None else replace(
+            source, path=str(Path(source.path).resolve()))
+        finished = ray_runs([(jobs[i], videos[i]) for i in pending], absolute, ray_address,
                             indices=pending)
     # closing: an interruption ends the runs in flight (and a Ray session) at once.
     with closing(finished), tqdm(total=len(jobs), initial=len(jobs) - len(pending),
@@ -392,9 +402,9 @@ def run_benchmark(
         "schema": 1,
         "runs": [r.row() for r in done],
         "experiments": exp_results,
-        "config": {"suite": suite, "seeds": seed_list, "policy": policy_path,
-                   "policy_record": None if run is None else {
-                       k: run.record.get(k) for k in ("env_id", "env_kwargs", "residual")}},
+        "config": {"suite": suite, "seeds": seed_list,
+                   "policy": None if source is None else source.path,
+                   "policy_record": None if run is None else _policy_record(run)},
         "versions": package_versions(),
         "git": git_revision(),
     }
@@ -405,6 +415,13 @@ def run_benchmark(
     if exp_results:
         plots.plot_experiments(exp_results, out / "plots")
     return doc
+
+
+def _policy_record(run: PolicyRun) -> dict[str, Any]:
+    """What ``results.json`` says of the policy flown: its env, model file and steps."""
+    return {**{k: run.record.get(k) for k in ("env_id", "env_kwargs", "residual")},
+            "model_file": run.model_file, "trained_timesteps": run.trained_timesteps,
+            "status": run.record.get("status")}
 
 
 def _mean_std(values: list[Any]) -> str:

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import json
+import os
+import shutil
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -13,6 +15,7 @@ from stable_baselines3.common.callbacks import BaseCallback
 from tqdm import tqdm
 
 from multilift.evaluation.results_io import atomic_write
+from multilift.evaluation.run_files import checkpoint_path
 from multilift.training import learning_curve
 
 
@@ -21,9 +24,11 @@ class TrainingMonitor(BaseCallback):
 
     The evaluation flies the deterministic policy through the benchmark's episode loop
     (:func:`multilift.evaluation.runner.fly_episode`) on ``cfg.eval_seeds`` and appends a
-    row to ``eval.csv`` (and to TensorBoard). A checkpoint is ``checkpoints/latest.zip``
-    (plus the replay buffer of off-policy algorithms and ``state.json``), each written to
-    a temporary file and renamed, so an interrupted run resumes from the last one whole.
+    row to ``eval.csv`` (and to TensorBoard). A checkpoint is
+    ``checkpoints/model_<N>_steps.zip`` (kept, so that any one can be benched) and its
+    copy ``checkpoints/latest.zip`` (plus the replay buffer of off-policy algorithms and
+    ``state.json``), each written to a temporary file and renamed, so an interrupted run
+    resumes from the last one whole.
 
     Args:
         cfg: The run's :class:`~multilift.training.sb3.TrainConfig`.
@@ -46,6 +51,9 @@ class TrainingMonitor(BaseCallback):
         self._start = time.perf_counter()
         self._last_eval = self._last_ckpt = 0
         self._eval_env: Any = None
+        #: The newest checkpoint written by this monitor, and its env steps.
+        self.last_checkpoint: Path | None = None
+        self._checkpoint_steps = -1
 
     def _on_training_start(self) -> None:
         done = int(self.model.num_timesteps)
@@ -83,14 +91,31 @@ class TrainingMonitor(BaseCallback):
             self.bar.close()
 
     def checkpoint(self) -> None:
-        """Write ``latest.zip`` (and the replay buffer, and the wall time) atomically."""
-        self._save(self.model, self.ckpt_dir / "latest.zip")
+        """Write ``model_<N>_steps.zip`` and ``latest.zip`` (and the buffer, the wall time)."""
+        steps = int(self.model.num_timesteps)
+        numbered = checkpoint_path(self.ckpt_dir.parent, steps)
+        self._save(self.model, numbered)
+        tmp = self.ckpt_dir / "latest.partial.zip"
+        shutil.copyfile(numbered, tmp)
+        os.replace(tmp, self.ckpt_dir / "latest.zip")
+        self.last_checkpoint, self._checkpoint_steps = numbered, steps
         if hasattr(self.model, "save_replay_buffer"):
             tmp = self.ckpt_dir / "replay_buffer.partial.pkl"
             self.model.save_replay_buffer(tmp)
             tmp.replace(self.ckpt_dir / "replay_buffer.pkl")
         atomic_write(self.ckpt_dir / "state.json", json.dumps(
             {"timesteps": int(self.model.num_timesteps), "wall_time_s": self.wall_s()}))
+
+    def keep_on_interrupt(self) -> Path | None:
+        """After Ctrl-C: checkpoint the present model (unless just done); the file kept.
+
+        A second Ctrl-C while saving leaves the previous checkpoint whole.
+        """
+        if self.bar is not None:
+            self.bar.close()
+        if self._checkpoint_steps != int(self.model.num_timesteps):
+            self.checkpoint()
+        return self.last_checkpoint
 
     def evaluate(self, steps: int) -> dict[str, float]:
         """Fly the held-out seeds; log and append the learning curve's row."""

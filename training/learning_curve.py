@@ -8,11 +8,14 @@ on the run's held-out seeds and appends one row with the benchmark's metrics.
 from __future__ import annotations
 
 import csv
+import io
 from collections.abc import Callable, Sequence
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+
+from multilift.evaluation.results_io import atomic_write
 
 #: Columns of ``eval.csv``, the learning curve.
 EVAL_COLUMNS = ("timesteps", "wall_time_s", "rms_position_error_m", "max_rms_position_error_m",
@@ -51,6 +54,25 @@ def append_row(path: Path, row: dict[str, float]) -> None:
         if new:
             writer.writeheader()
         writer.writerow(row)
+
+
+def drop_rows_after(path: Path, steps: int) -> None:
+    """Drop the rows of ``eval.csv`` past ``steps``, atomically.
+
+    A run resumed from its checkpoint at ``steps`` evaluates those steps again: the curve
+    must not hold them twice.
+    """
+    if not path.is_file():
+        return
+    with open(path, newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    kept = [row for row in rows if float(row["timesteps"]) <= steps]
+    if len(kept) < len(rows):
+        text = io.StringIO()
+        writer = csv.DictWriter(text, fieldnames=EVAL_COLUMNS)
+        writer.writeheader()
+        writer.writerows(kept)
+        atomic_write(path, text.getvalue())
 
 
 def describe(row: dict[str, float], seeds: int) -> str:

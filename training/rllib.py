@@ -15,13 +15,17 @@ the learner updates in this process. Config keys (``configs/train/acts_hover_rll
   ``num_epochs`` ...), ``model`` (``DefaultModelConfig``: ``fcnet_hiddens`` ...);
 - ``num_env_runners``, ``num_envs_per_env_runner``: the sampling workers (one CPU each);
 - ``total_timesteps`` (team env steps), ``seed``, ``checkpoint_every`` and
-  ``eval_every`` (env steps), ``eval_seeds``, ``out_dir``.
+  ``eval_every`` (env steps), ``eval_seeds``, ``out_dir`` and ``policy_dir`` (the run
+  folder, optional, and the committed one: as the SB3 path's, with ``--out``,
+  ``--seed``, ``--total-timesteps`` and ``--into-policies``,
+  :mod:`multilift.training.run_record`).
 
 The run folder is that of the SB3 path: ``model/`` (the final RLlib checkpoint),
-``run.json`` (``"backend": "rllib"``, env id and arguments, the ``multi_agent`` block,
-the policy of each agent, provenance: what ``multilift bench --policy`` rebuilds the env
-and loads the policy from, :mod:`multilift.evaluation.rllib_policy`), ``eval.csv`` (the
-learning curve on held-out seeds) and ``checkpoints/latest/`` with ``state.json``
+``run.json`` (written at the end: ``"backend": "rllib"``, env id and arguments, the
+``multi_agent`` block, the policy of each agent, provenance: what ``multilift bench
+--policy`` rebuilds the env and loads the policy from,
+:mod:`multilift.evaluation.rllib_policy`), ``eval.csv`` (the learning curve on held-out
+seeds) and ``checkpoints/latest/`` with ``state.json``
 (written whole, then renamed), from which ``--resume`` continues.
 """
 
@@ -41,6 +45,14 @@ from multilift.evaluation.ray_session import LOCAL, ray_session
 from multilift.evaluation.results_io import atomic_write
 from multilift.training import learning_curve
 from multilift.training.multiagent import SYSTEM_ENV_IDS, MultiAgentConfig
+from multilift.training.run_record import (
+    RunOptions,
+    apply_options,
+    check_run_folder,
+    invocation,
+    make_run_folder,
+    write_record,
+)
 
 #: ``run.json``'s backend, and the final checkpoint's folder name in the run folder.
 BACKEND, MODEL_DIR = "rllib", "model"
@@ -63,7 +75,8 @@ class RLlibTrainConfig(StrictModel):
     checkpoint_every: int = Field(100_000, gt=0)
     eval_every: int = Field(100_000, gt=0)
     eval_seeds: list[int] = Field(default_factory=lambda: list(range(1000, 1005)))
-    out_dir: str
+    out_dir: str | None = None
+    policy_dir: str | None = None
 
 
 class AgentPolicies:
@@ -176,7 +189,7 @@ def _sampled_steps(result: Mapping[str, Any]) -> int:
 
 
 def train_rllib(path: str | Path, resume: bool = False, address: str | None = None,
-                progress: bool = True) -> Path:
+                progress: bool = True, options: RunOptions | None = None) -> Path:
     """Train (or resume) the RLlib run described by the YAML at ``path``.
 
     Args:
@@ -184,12 +197,14 @@ def train_rllib(path: str | Path, resume: bool = False, address: str | None = No
         resume: Continue from ``checkpoints/latest``.
         address: A Ray cluster address (``None``: a local instance).
         progress: Show a progress bar.
+        options: The command line's run folder and overrides.
 
     Returns:
         The final checkpoint's folder (``out_dir/model``).
 
     Raises:
-        ValueError: for an invalid config or env arguments, or a missing checkpoint.
+        ValueError: for an invalid config, options or env arguments, a run folder that
+            holds a run (without ``resume``), or a missing checkpoint.
         RuntimeError: if Ray is missing or the cluster cannot be reached.
     """
     from tqdm import tqdm
@@ -198,17 +213,16 @@ def train_rllib(path: str | Path, resume: bool = False, address: str | None = No
     from multilift.training.sb3 import load_train_config
 
     import_ray(rllib=True)
-    cfg = load_train_config(path, RLlibTrainConfig)
+    options = options or RunOptions()
+    cfg = apply_options(load_train_config(path, RLlibTrainConfig), options, path, resume)
     check_config(cfg)
     out = Path(cfg.out_dir)
     ckpt_dir, latest = out / "checkpoints", out / "checkpoints" / "latest"
-    if resume and not (latest.is_dir() and (ckpt_dir / "state.json").is_file()):
+    check_run_folder(out, resume, ckpt_dir / "state.json")
+    if resume and not latest.is_dir():
         raise ValueError(f"--resume: no checkpoint at {latest}")
-    try:
-        ckpt_dir.mkdir(parents=True, exist_ok=True)
-    except OSError as err:
-        raise ValueError(f"out_dir {cfg.out_dir!r} cannot be created: {err}") from None
     policy_of = agent_policies(cfg)
+    make_run_folder(out)
     import torch
 
     torch.set_num_threads(1)  # the learner's update is small; the env runners get the cores
@@ -221,8 +235,8 @@ def train_rllib(path: str | Path, resume: bool = False, address: str | None = No
                 state = json.loads((ckpt_dir / "state.json").read_text())
             _train_loop(algo, cfg, policy_of, state, ckpt_dir, progress, tqdm)
             save_checkpoint(algo, out / MODEL_DIR)
-            atomic_write(out / "run.json", json.dumps(run_record(cfg, policy_of, state),
-                                                      indent=2))
+            write_record(out, {**run_record(cfg, policy_of, state),
+                               **invocation("completed", path, options)})
         finally:
             algo.stop()
     return out / MODEL_DIR

@@ -1,6 +1,8 @@
 """Train a stable-baselines3 policy on a multilift env from a YAML config.
 
-``multilift train CONFIG [--resume]``. Config keys (``configs/train/*.yaml`` are examples):
+``multilift train CONFIG [--out DIR] [--seed N] [--total-timesteps N] [--resume]``; the
+options override the config and are recorded in ``run.json``. Config keys
+(``configs/train/*.yaml`` are examples):
 
 - ``env_id`` (``multilift/ACTS-v0``) and ``env_kwargs`` (every env argument: scenario,
   action level, fidelity, reward weights and widths, action scale, integral observation);
@@ -14,21 +16,26 @@
   (``batched``: the compiled batch; ``dummy``: SB3's own);
 - ``checkpoint_every`` and ``eval_every`` (env steps), ``eval_seeds`` (held-out seeds of
   the periodic evaluation, with the benchmark's metrics);
-- ``out_dir``: the run folder;
+- ``out_dir``: the run folder (optional: ``--out``, else a fresh
+  ``runs/<config stem>-<time>/``), and ``policy_dir``: the committed run folder under
+  ``training/policies/`` a shipped config reproduces, written only with
+  ``--into-policies`` (for the project's maintainers); see
+  :mod:`multilift.training.run_record`;
 - ``multi_agent``: a policy shared by the agents of a team (``multilift train --multi-agent``;
   :mod:`multilift.training.multiagent`), or ``null``.
 
-The run folder holds ``model.zip`` (the final policy), ``run.json`` (the record that
-``multilift bench --policy`` rebuilds the env from: env id, every env argument, the
-residual settings, the resolved config, the thread plan, git revision and package
-versions), ``eval.csv`` (the learning curve), ``checkpoints/`` (written atomically, with
-the replay buffer for off-policy algorithms) and ``tb/`` (TensorBoard, when installed).
+The run folder holds ``run.json`` (the record that ``multilift bench --policy`` rebuilds
+the env from, written at the start and completed at the end; its keys:
+:mod:`multilift.training.run_record`), ``checkpoints/`` (each benchable, written
+atomically, with the replay buffer for off-policy algorithms), ``eval.csv`` (the learning
+curve), ``model.zip`` (the final policy) and ``tb/`` (TensorBoard, when installed).
+Ctrl-C keeps the present model as a checkpoint and raises
+:class:`~multilift.training.run_record.TrainingInterrupted`.
 """
 
 from __future__ import annotations
 
 import csv
-import json
 import os
 import time
 import zipfile
@@ -40,12 +47,22 @@ from pydantic import Field, ValidationError
 
 from multilift.configs.files import validation_error_to_value_error
 from multilift.configs.schema import StrictModel
-from multilift.evaluation.results_io import atomic_write
+from multilift.evaluation.run_files import FINAL_MODEL
+from multilift.training import learning_curve
 from multilift.training.multiagent import MultiAgentConfig, check_multi_agent
-from multilift.training.threads import ThreadPlan, apply_thread_plan, plan_threads
+from multilift.training.run_record import (
+    RunOptions,
+    TrainingInterrupted,
+    apply_options,
+    check_run_folder,
+    invocation,
+    make_run_folder,
+    sb3_record,
+    write_record,
+)
+from multilift.training.threads import apply_thread_plan, plan_threads
 
 ALGORITHMS = ("PPO", "SAC", "TD3")
-RUN_RECORD = "run.json"
 
 
 class ResidualConfig(StrictModel):
@@ -73,7 +90,8 @@ class TrainConfig(StrictModel):
     checkpoint_every: int = Field(200_000, gt=0)
     eval_every: int = Field(200_000, gt=0)
     eval_seeds: list[int] = Field(default_factory=lambda: list(range(1000, 1005)))
-    out_dir: str
+    out_dir: str | None = None
+    policy_dir: str | None = None
     multi_agent: MultiAgentConfig | None = None
 
 
@@ -96,7 +114,7 @@ def load_train_config(path: str | Path, schema: type[StrictModel] = TrainConfig)
                          f"{problem}") from None
     if data is None:
         raise ValueError(f"training config {str(path)!r} is empty; it needs at least "
-                         "total_timesteps and out_dir")
+                         "total_timesteps")
     if not isinstance(data, dict):
         raise ValueError(f"training config {str(path)!r} must be a mapping of keys")
     try:
@@ -154,85 +172,93 @@ def make_train_env(cfg: TrainConfig) -> Any:
     return VecMonitor(vec)
 
 
-def run_record(cfg: TrainConfig, plan: ThreadPlan, steps: int, wall_s: float) -> dict[str, Any]:
-    """What ``bench --policy`` needs to rebuild the env, and the run's provenance."""
-    from multilift.evaluation.provenance import git_revision, package_versions
-
-    return {
-        "schema": 1, "env_id": cfg.env_id, "env_kwargs": cfg.env_kwargs,
-        "residual": cfg.residual.model_dump() if cfg.residual else None,
-        "multi_agent": cfg.multi_agent.model_dump() if cfg.multi_agent else None,
-        "algorithm": cfg.algorithm, "model": "model.zip", "trained_timesteps": steps,
-        "wall_time_s": wall_s, "threads": plan.describe(), "config": cfg.model_dump(),
-        "git": git_revision(), "versions": package_versions(),
-    }
-
-
 def train_from_config(path: str | Path, resume: bool = False, progress: bool = True,
-                      multi_agent: bool = False) -> Path:
+                      multi_agent: bool = False, options: RunOptions | None = None) -> Path:
     """Train (or resume) the run described by the YAML at ``path``; return the model path.
 
-    ``multi_agent`` (``--multi-agent``) trains the config's ``multi_agent`` block.
+    Args:
+        path: The training config.
+        resume: Continue the run in the run folder from its last checkpoint (a stale
+            ``model.zip`` is removed: its weights are those of the last checkpoint, and
+            the learning curve's rows after that checkpoint are dropped).
+        progress: Show a progress bar and the run folder.
+        multi_agent: Train the config's ``multi_agent`` block (``--multi-agent``).
+        options: The command line's run folder and overrides (``--out``, ``--seed``,
+            ``--total-timesteps``, ``--into-policies``).
 
     Raises:
-        ValueError: for an invalid config, env arguments, or an unreadable checkpoint.
+        ValueError: for an invalid config, options or env arguments, a run folder that
+            already holds a run (without ``resume``), or an unreadable checkpoint.
+        TrainingInterrupted: on Ctrl-C, once the present model is kept as a checkpoint.
     """
-    cfg = load_train_config(path)
+    options = options or RunOptions()
+    cfg = apply_options(load_train_config(path), options, path, resume)
     check_multi_agent(cfg, multi_agent)
+    out = Path(cfg.out_dir)
+    latest = out / "checkpoints" / "latest.zip"
+    check_run_folder(out, resume, latest)
     plan = plan_threads(cfg.n_envs)
     apply_thread_plan(plan)
     if progress:
-        print(f"multilift train: {plan.describe()}")
+        print(f"multilift train: run folder {out}; {plan.describe()}")
     import stable_baselines3 as sb3
 
     from multilift.training.callbacks import TrainingMonitor
 
-    out = Path(cfg.out_dir)
-    ckpt_dir = out / "checkpoints"
-    try:
-        ckpt_dir.mkdir(parents=True, exist_ok=True)
-    except OSError as err:
-        raise ValueError(f"out_dir {cfg.out_dir!r} cannot be created: {err}") from None
     vec = make_train_env(cfg)
     algo = getattr(sb3, cfg.algorithm)
-    latest = ckpt_dir / "latest.zip"
     try:
-        tb = str(out / "tb") if _has_tensorboard() else None
+        model = _build_model(cfg, algo, vec, out, resume)
+        ckpt_dir = make_run_folder(out)
         if resume:
-            if not latest.exists():
-                raise ValueError(f"--resume: no checkpoint at {latest}")
-            model = load_checkpoint(algo, latest, vec)
-            buffer = ckpt_dir / "replay_buffer.pkl"
-            if buffer.exists() and hasattr(model, "load_replay_buffer"):
-                model.load_replay_buffer(buffer)
-            model.tensorboard_log = tb
-        else:
-            kwargs = {"verbose": 0, "device": "cpu", "seed": cfg.seed, "tensorboard_log": tb,
-                      **cfg.algorithm_kwargs}
-            policy: Any = cfg.policy
-            if cfg.multi_agent is not None:
-                from multilift.training.multiagent import policy_and_kwargs
-
-                policy, kwargs = policy_and_kwargs(cfg, vec.venv, kwargs)
-            try:
-                model = algo(policy, vec, **kwargs)
-            except TypeError as err:
-                raise ValueError(f"algorithm_kwargs rejected by {cfg.algorithm}: {err}") from None
-        remaining = cfg.total_timesteps - model.num_timesteps
+            (out / FINAL_MODEL).unlink(missing_ok=True)
+            learning_curve.drop_rows_after(out / "eval.csv", int(model.num_timesteps))
         monitor = TrainingMonitor(cfg, ckpt_dir, save=_atomic_save, progress=progress,
                                   total=cfg.total_timesteps)
+        write_record(out, sb3_record(cfg, plan, int(model.num_timesteps),
+                                     monitor.previous_wall_s,
+                                     invocation("in_progress", path, options)))
+        remaining = cfg.total_timesteps - model.num_timesteps
         start = time.perf_counter()
         if remaining > 0:
-            model.learn(total_timesteps=remaining, callback=monitor,
-                        reset_num_timesteps=not resume, tb_log_name="run")
+            try:
+                model.learn(total_timesteps=remaining, callback=monitor,
+                            reset_num_timesteps=not resume, tb_log_name="run")
+            except KeyboardInterrupt:
+                kept = monitor.keep_on_interrupt()
+                raise TrainingInterrupted(out, kept, int(model.num_timesteps)) from None
         wall = time.perf_counter() - start + monitor.previous_wall_s
-        model_path = out / "model.zip"
+        model_path = out / FINAL_MODEL
         _atomic_save(model, model_path)
-        atomic_write(out / RUN_RECORD, json.dumps(
-            run_record(cfg, plan, int(model.num_timesteps), wall), indent=2))
+        write_record(out, sb3_record(cfg, plan, int(model.num_timesteps), wall,
+                                     invocation("completed", path, options)))
     finally:
         vec.close()
     return model_path
+
+
+def _build_model(cfg: TrainConfig, algo: Any, vec: Any, out: Path, resume: bool) -> Any:
+    """A new model of the config, or the one of the run's last checkpoint (``resume``)."""
+    ckpt_dir = out / "checkpoints"
+    tb = str(out / "tb") if _has_tensorboard() else None
+    if resume:
+        model = load_checkpoint(algo, ckpt_dir / "latest.zip", vec)
+        buffer = ckpt_dir / "replay_buffer.pkl"
+        if buffer.exists() and hasattr(model, "load_replay_buffer"):
+            model.load_replay_buffer(buffer)
+        model.tensorboard_log = tb
+        return model
+    kwargs = {"verbose": 0, "device": "cpu", "seed": cfg.seed, "tensorboard_log": tb,
+              **cfg.algorithm_kwargs}
+    policy: Any = cfg.policy
+    if cfg.multi_agent is not None:
+        from multilift.training.multiagent import policy_and_kwargs
+
+        policy, kwargs = policy_and_kwargs(cfg, vec.venv, kwargs)
+    try:
+        return algo(policy, vec, **kwargs)
+    except TypeError as err:
+        raise ValueError(f"algorithm_kwargs rejected by {cfg.algorithm}: {err}") from None
 
 
 def read_learning_curve(run_dir: str | Path) -> list[dict[str, float]]:

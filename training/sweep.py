@@ -29,6 +29,7 @@ import csv
 import io
 import itertools
 import json
+import shutil
 from pathlib import Path
 from typing import Any, Literal
 
@@ -144,6 +145,8 @@ def run_trial(params: dict[str, Any], base: dict[str, Any], keys: list[str],
     path = folder / "train.yaml"
     atomic_write(path, yaml.safe_dump(cfg))
     resume = (folder / "run" / "checkpoints" / "state.json").is_file()
+    if not resume:  # a restarted trial that kept no checkpoint starts again
+        shutil.rmtree(folder / "run", ignore_errors=True)
     train_from_config(path, resume=resume, progress=False)
     with open(folder / "run" / "eval.csv", newline="") as fh:
         last = list(csv.DictReader(fh))[-1]

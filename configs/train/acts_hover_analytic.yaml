@@ -23,4 +23,4 @@ seed: 0
 checkpoint_every: 200000
 eval_every: 200000
 eval_seeds: [1000, 1001, 1002, 1003, 1004]
-out_dir: training/policies/acts-hover-analytic-ppo
+policy_dir: training/policies/acts-hover-analytic-ppo  # maintainers only: multilift train --into-policies

@@ -24,4 +24,4 @@ seed: 0
 checkpoint_every: 100000
 eval_every: 100000
 eval_seeds: [1000, 1001, 1002, 1003, 1004]
-out_dir: training/policies/acts-hover-rllib-shared
+policy_dir: training/policies/acts-hover-rllib-shared  # maintainers only: multilift train --into-policies

@@ -29,4 +29,4 @@ seed: 0
 checkpoint_every: 300000
 eval_every: 300000
 eval_seeds: [1000, 1001, 1002, 1003, 1004]
-out_dir: training/policies/acts-hover-shared-ppo
+policy_dir: training/policies/acts-hover-shared-ppo  # maintainers only: multilift train --into-policies

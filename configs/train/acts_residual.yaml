@@ -27,4 +27,4 @@ seed: 0
 checkpoint_every: 100000
 eval_every: 100000
 eval_seeds: [1000, 1001, 1002]
-out_dir: training/policies/acts-residual-ppo
+policy_dir: training/policies/acts-residual-ppo  # maintainers only: multilift train --into-policies

@@ -25,4 +25,4 @@ seed: 0
 checkpoint_every: 250000
 eval_every: 250000
 eval_seeds: [1000, 1001, 1002]
-out_dir: training/policies/acts-track-ppo
+policy_dir: training/policies/acts-track-ppo  # maintainers only: multilift train --into-policies

@@ -30,4 +30,4 @@ seed: 0
 checkpoint_every: 50000
 eval_every: 50000
 eval_seeds: [1000, 1001, 1002, 1003]
-out_dir: training/policies/flycrane-residual-ppo
+policy_dir: training/policies/flycrane-residual-ppo  # maintainers only: multilift train --into-policies
