@@ -228,7 +228,7 @@ def test_truncated_checkpoint_is_a_clear_error(tmp_path):
 
 @pytest.mark.parametrize("text, match", [
     ("", "empty"), ("{{{", "not valid YAML"), ("- a\n- b\n", "mapping"),
-    ("total_timesteps: 10\n", "out_dir"),
+    ("out_dir: x\n", "total_timesteps"),
     ("total_timesteps: 10\nout_dir: x\nalgorithm: DQN\n", "algorithm"),
 ])
 def test_bad_train_configs_say_what_is_wrong(tmp_path, text, match):

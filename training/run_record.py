@@ -1,7 +1,8 @@
 """The run folder of ``multilift train`` and its record, ``run.json``: the format.
 
 **Where a run goes.** ``--out DIR``; else, with ``--into-policies`` (for the project's
-maintainers: it retrains a committed policy), the config's ``policy_dir``; else the
+maintainers: it retrains a committed policy), the config's ``policy_dir`` (relative to
+the repository's root, which is the package's folder); else the
 config's ``out_dir``; else a fresh ``runs/<config stem>-<YYYYmmdd-HHMMSS>/`` in the
 working directory. A folder that is not empty is refused unless ``--resume``.
 
@@ -59,6 +60,8 @@ from multilift.evaluation.run_files import RUN_RECORD
 
 #: Where runs go when neither ``--out`` nor the config's ``out_dir`` names a folder.
 RUNS_FOLDER = "runs"
+#: The repository's root (the package's folder): where a relative ``policy_dir`` lies.
+PACKAGE_ROOT = Path(__file__).resolve().parents[1]
 
 
 @dataclass(frozen=True)
@@ -126,7 +129,7 @@ def run_folder(cfg: Any, options: RunOptions, config_path: str | Path, resume: b
         if not cfg.policy_dir:
             raise ValueError(f"--into-policies: training config {str(config_path)!r} has no "
                              "policy_dir (the committed run folder it reproduces)")
-        return Path(cfg.policy_dir)
+        return PACKAGE_ROOT / cfg.policy_dir  # an absolute policy_dir stays as it is
     if cfg.out_dir:
         return Path(cfg.out_dir)
     stem = Path(config_path).stem
@@ -157,7 +160,8 @@ def check_run_folder(folder: Path, resume: bool, latest: Path) -> None:
         raise ValueError(f"run folder {folder} is a file; give --out a folder")
     if folder.is_dir() and any(folder.iterdir()):
         raise ValueError(f"run folder {folder} is not empty: continue its run with --resume, "
-                         "or train a new run in another folder with --out NEW_FOLDER")
+                         "or train a new run in another folder with --out NEW_FOLDER (or "
+                         "delete its files to train it again)")
 
 
 def make_run_folder(folder: Path) -> Path:
