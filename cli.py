@@ -60,8 +60,8 @@ def _cmd_bench(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     print((Path(args.out) / "summary.md").read_text())
-    flown = doc["config"]["policy_record"]
-    if flown is not None:
+    if policy is not None:
+        flown = doc["config"]["policy_record"]
         steps = flown["trained_timesteps"]
         print(f"policy flown: {flown['model_file']} ("
               f"{'unknown' if steps is None else steps} training steps)")

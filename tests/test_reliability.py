@@ -216,12 +216,12 @@ def test_cli_policy_missing_or_corrupt(capsys, tmp_path) -> None:
     run = tmp_path / "run"
     run.mkdir()
     code, err = cli(capsys, "bench", "--policy", str(run))
-    assert code == 2 and "no model file" in err
+    assert code == 2 and "no run.json" in err
     (run / "model.zip").write_bytes(b"not a zip")
     code, err = cli(capsys, "bench", "--policy", str(run))
     assert code == 2 and "run.json" in err
     (run / "run.json").write_text(json.dumps({"env_id": ACTS, "env_kwargs": {},
-                                              "algorithm": "PPO"}))
+                                              "residual": None, "algorithm": "PPO"}))
     pytest.importorskip("stable_baselines3")
     code, err = cli(capsys, "bench", "--policy", str(run / "model.zip"))
     assert code == 2 and "could not load a policy" in err and len(err.splitlines()) == 1
