@@ -10,6 +10,7 @@ Envs are built once per configuration and kept, so only the stepping is timed.
 
 from __future__ import annotations
 
+import argparse
 import json
 import os
 import sys
@@ -25,6 +26,9 @@ from env_step import LONG_HOVER, SYSTEMS, hover_action  # noqa: E402
 
 
 def main() -> None:
+    argparse.ArgumentParser(
+        description="Answer peer.py's timing requests: one JSON request a line on stdin, "
+                    "one JSON answer a line on stdout.").parse_args()
     envs: dict[tuple, tuple] = {}
     for line in sys.stdin:
         req = json.loads(line)

@@ -10,7 +10,7 @@ writes ``learning_curve.png`` into the run folder. Default: every run under
 
 from __future__ import annotations
 
-import sys
+import argparse
 from pathlib import Path
 
 import matplotlib
@@ -23,9 +23,13 @@ from multilift.training.sb3 import read_learning_curve  # noqa: E402
 ROOT = Path(__file__).resolve().parents[1] / "training" / "policies"
 
 
-def main(argv: list[str]) -> None:
-    runs = [Path(a) for a in argv] or sorted(
-        p for p in ROOT.iterdir() if (p / "eval.csv").exists())
+def main(argv: list[str] | None = None) -> None:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    parser.add_argument("runs", nargs="*", type=Path, metavar="RUN_DIR",
+                        help="training run folders holding eval.csv (default: every run "
+                             "under training/policies/)")
+    args = parser.parse_args(argv)
+    runs = args.runs or sorted(p for p in ROOT.iterdir() if (p / "eval.csv").exists())
     for run in runs:
         rows = read_learning_curve(run)
         print(f"\n{run.name}\n| steps (policy actions) | wall (min) | RMS load error (mm) |"
@@ -50,4 +54,4 @@ def main(argv: list[str]) -> None:
 
 
 if __name__ == "__main__":
-    main(sys.argv[1:])
+    main()
