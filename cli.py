@@ -7,6 +7,8 @@ import json
 import sys
 from collections.abc import Sequence
 
+from multilift.configs.suites import DEFAULT_SUITE, SUITES, load_suite, suite_size
+
 
 def _cmd_list(args: argparse.Namespace) -> int:
     from multilift.controllers.registry import CONTROLLERS
@@ -44,7 +46,7 @@ def _cmd_bench(args: argparse.Namespace) -> int:
         out_dir=args.out, systems=args.systems, controllers=args.controllers,
         scenarios=args.scenarios, seeds=seeds, policy_path=args.policy,
         video=args.video, experiments=False if args.no_experiments else None,
-        resume=args.resume, ray_address=args.ray,
+        resume=args.resume, ray_address=args.ray, suite=args.suite,
     )
     from pathlib import Path
 
@@ -124,6 +126,22 @@ def _mass_kg(text: str) -> float:
     return value
 
 
+def _bench_description() -> str:
+    """``bench --help``'s description: each shipped suite, its seeds and size."""
+    lines = ["Fly the baselines of a shipped suite over its seeds and write results.json, "
+             "results.csv, summary.md (errors in mm and deg, why a run failed) and plots/ "
+             "into --out. Suites:"]
+    for name, file in SUITES.items():
+        suite = load_suite(name)
+        default = ", the default" if name == DEFAULT_SUITE else ""
+        experiments = ", ".join(
+            e if isinstance(e, str) else f"{e['name']} at {', '.join(map(str, e['values']))}"
+            for e in suite.get("experiments", [])) or "none"
+        lines.append(f"{name} (configs/{file}.yaml{default}): {suite_size(suite)} runs, "
+                     f"seeds 0..{int(suite['seeds']) - 1}, experiments: {experiments}.")
+    return " ".join(lines)
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``multilift``."""
     parser = argparse.ArgumentParser(
@@ -133,19 +151,31 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("list", help="systems, controllers and scenarios")
     p.set_defaults(func=_cmd_list)
 
-    p = sub.add_parser("bench", help="run controllers x scenarios x seeds (the main job)")
-    p.add_argument("--systems", nargs="+", help="systems to run (default: all in the suite)")
-    p.add_argument("--controllers", nargs="+", help="controllers to run")
-    p.add_argument("--scenarios", nargs="+", help="scenarios (system/name) to run")
+    p = sub.add_parser("bench", help="run controllers x scenarios x seeds (the main job)",
+                       description=_bench_description())
+    p.add_argument("--suite", default=DEFAULT_SUITE, metavar="NAME",
+                   help=f"the suite to run: {' or '.join(SUITES)} (default: {DEFAULT_SUITE}; "
+                        "see above)")
+    p.add_argument("--systems", nargs="+",
+                   help="systems to run (default: all in the suite)")
+    p.add_argument("--controllers", nargs="+",
+                   help="controllers to run (default: all in the suite)")
+    p.add_argument("--scenarios", nargs="+",
+                   help="scenarios (system/name) to run (default: all in the suite); one "
+                        "not in the suite is flown by the suite's controllers of its system")
     p.add_argument("--seeds", type=int, nargs="+", metavar="N",
-                   help="a count of seeds (0..N-1), or an explicit list: --seeds 7 8 9")
+                   help="a count of seeds (0..N-1), or an explicit list: --seeds 7 8 9 "
+                        "(default: the suite's count, see above)")
     p.add_argument("--out", default="results", help="output folder (default: results)")
     p.add_argument("--policy", metavar="PATH",
                    help="a trained run (folder or its model.zip): flies its env and scenarios "
                         "beside the baselines")
-    p.add_argument("--video", action="store_true", help="also write videos of seed 0")
+    p.add_argument("--video", action="store_true",
+                   help="also write a video of the first seed of each scenario")
     p.add_argument("--no-experiments", action="store_true",
-                   help="skip the limit experiments (dynamic limit, wrench limit)")
+                   help="skip the limit experiments (dynamic limit, wrench limit; they run "
+                        "by default when no --systems, --controllers, --scenarios or "
+                        "--policy filter is given)")
     p.add_argument("--resume", action="store_true",
                    help="reuse the runs an interrupted bench in --out finished (runs.jsonl) "
                         "and fly only the others")
@@ -160,14 +190,19 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--mass", type=_mass_kg, required=True, help="load mass (kg)")
     p.add_argument("--json", action="store_true", help="machine-readable output")
     p.add_argument("--plot", action="store_true", help="draw tension space, wrench set, gamma")
-    p.add_argument("--out", default="results/wrench", help="folder for --plot")
+    p.add_argument("--out", default="results/wrench",
+                   help="folder for --plot (default: %(default)s)")
     p.set_defaults(func=_cmd_wrench)
 
     p = sub.add_parser("tune", help="Fly-Crane H-infinity gain (Theorem 1)")
-    p.add_argument("--delta2", type=float, default=0.055, help="bound (12) on ||dJ^T dJ||")
-    p.add_argument("--iota2", type=float, default=0.078, help="bound (13) on lambda_min(J^T J)")
-    p.add_argument("--rho2", type=float, default=0.01, help="bound (14) on ||Jdot^T Jdot||")
-    p.add_argument("--k-r", dest="k_r", type=float, default=15.0, help="velocity gain k_R")
+    p.add_argument("--delta2", type=float, default=0.055,
+                   help="bound (12) on ||dJ^T dJ|| (default: %(default)s)")
+    p.add_argument("--iota2", type=float, default=0.078,
+                   help="bound (13) on lambda_min(J^T J) (default: %(default)s)")
+    p.add_argument("--rho2", type=float, default=0.01,
+                   help="bound (14) on ||Jdot^T Jdot|| (default: %(default)s)")
+    p.add_argument("--k-r", dest="k_r", type=float, default=15.0,
+                   help="velocity gain k_R (default: %(default)s)")
     p.add_argument("--json", action="store_true", help="machine-readable output")
     p.set_defaults(func=_cmd_tune)
 

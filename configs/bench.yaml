@@ -1,48 +1,34 @@
-# The default benchmark suite: `multilift bench` with no arguments runs all of it.
+# The quick benchmark suite, the default of `multilift bench` and `./run bench`: every
+# system and every baseline of the full suite (configs/bench_full.yaml, `--suite full`) on
+# the papers' headline scenarios, and a part of each limit experiment, in a few minutes on
+# 2 cores. Each run and experiment row is the one the full suite gives for the same
+# (system, controller, scenario, seed) or (experiment, value).
 seeds: 2
 runs:
+  # The ACTS seed's simulation study: 200 Hz, 30 Hz with noise, a 1 % mass error.
   - system: acts
     controllers: [backstepping]
-    scenarios:
-      - acts/hover
-      - acts/trig-200hz
-      - acts/trig-50hz
-      - acts/trig-50hz-noise
-      - acts/trig-30hz-noise
-      - acts/quintic
-      - acts/mass-error
+    scenarios: [acts/trig-200hz, acts/trig-30hz-noise, acts/mass-error]
+  # The Fly-Crane seed's nominal and disturbance experiments.
   - system: flycrane
     controllers: [robust-kinematic]
-    scenarios:
-      - flycrane/nominal
-      - flycrane/cable-error
-      - flycrane/disturbance
-      - flycrane/fast
-  # Decentralized baselines beside the centralized ones, under per-agent noise and
-  # communication loss (NC: the others' desired states).
+    scenarios: [flycrane/nominal, flycrane/disturbance]
+  # Decentralized baselines beside the centralized ones, under per-agent noise.
   - system: acts
     controllers: [backstepping, backstepping-decentralized, backstepping-nc]
-    scenarios: [acts/agent-noise, acts/comm-loss]
+    scenarios: [acts/agent-noise]
   - system: flycrane
-    controllers: [robust-kinematic, robust-kinematic-decentralized]
-    scenarios: [flycrane/agent-noise, flycrane/comm-loss]
-  # The Flying Parallel Robot: impedance on the wrench observer (mocap state) beside the
-  # decentralized C- and NC-controllers, whose quadrotors see the platform through the
-  # seed's virtual camera (2 cm, 2 deg Gaussian noise).
+    controllers: [robust-kinematic-decentralized]
+    scenarios: [flycrane/agent-noise]
+  # The Flying Parallel Robot pushing on a wall: impedance, and the C- and NC-controllers.
   - system: fpr
     controllers: [impedance, decentralized-c, decentralized-nc]
-    scenarios: [fpr/hover, fpr/track, fpr/teleop, fpr/external-wrench, fpr/contact]
+    scenarios: [fpr/contact]
   # Bearing formations: the gradient controller of Schiano et al. against the seed's MPC.
   - system: formation
     controllers: [bearing-gradient, bearing-mpc]
-    scenarios:
-      - formation/converge-n4
-      - formation/converge-n6
-      - formation/converge-n8
-      - formation/manoeuvre
-      - formation/obstacle
-      - formation/fov
-      - formation/fov-turn
+    scenarios: [formation/converge-n4, formation/obstacle]
+# Rows of the limit experiments (the full ladders: `--suite full`).
 experiments:
-  - acts/dynamic-limit
-  - acts/wrench-limit
+  - {name: acts/dynamic-limit, values: [45]}
+  - {name: acts/wrench-limit, values: [1.15, 2.15]}

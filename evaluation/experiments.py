@@ -12,7 +12,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Iterator, Mapping, Sequence
 from contextlib import closing
 from typing import Any
 
@@ -154,29 +154,50 @@ EXPERIMENTS: dict[str, tuple[Callable[[float], dict[str, Any]], tuple[float, ...
 }
 
 
-def run_experiments(
-    names: Sequence[str], systems: Sequence[str] | None, progress: bool,
-    ray_address: str | None = None,
-) -> dict[str, Any]:
-    """Run the named experiments (filtered by system), row by row.
+def experiment_rows(entry: str | Mapping[str, Any]) -> tuple[str, tuple[float, ...]]:
+    """An experiment of a suite and the values of the rows to run.
 
     Args:
-        names: Experiment names (keys of :data:`EXPERIMENTS`).
+        entry: A name (every row of :data:`EXPERIMENTS`), or ``{"name": ..., "values":
+            [...]}``: only those rows (each one of the experiment's own values).
+
+    Raises:
+        ValueError: an unknown name, or a value that is not one of the experiment's.
+    """
+    name = entry if isinstance(entry, str) else str(entry.get("name"))
+    if name not in EXPERIMENTS:
+        raise ValueError(f"experiment {name!r} unknown; known: {sorted(EXPERIMENTS)}")
+    ladder = EXPERIMENTS[name][1]
+    if isinstance(entry, str) or entry.get("values") is None:
+        return name, ladder
+    values = tuple(float(v) for v in entry["values"])
+    wrong = [v for v in values if v not in ladder]
+    if wrong or not values:
+        raise ValueError(f"experiment {name!r}: values {list(values)} must be some of "
+                         f"{list(ladder)}")
+    return name, values
+
+
+def run_experiments(
+    entries: Sequence[str | Mapping[str, Any]], systems: Sequence[str] | None, progress: bool,
+    ray_address: str | None = None,
+) -> dict[str, Any]:
+    """Run the suite's experiments (filtered by system), row by row.
+
+    Args:
+        entries: Experiments as :func:`experiment_rows` reads them: names (keys of
+            :data:`EXPERIMENTS`), or ``{"name", "values"}`` for some of the rows.
         systems: Only the experiments of these systems (``None``: all).
         progress: Show a progress bar over the rows.
         ray_address: Fly each row as a Ray task
             (:func:`~multilift.evaluation.ray_bench.ray_imap`); ``None`` flies them here.
             The rows are the same either way.
     """
-    selected = []
-    for name in names:
-        if systems and name.partition("/")[0] not in systems:
-            continue
-        if name not in EXPERIMENTS:
-            raise ValueError(f"experiment {name!r} unknown; known: {sorted(EXPERIMENTS)}")
-        selected.append(name)
-    calls = [(name, EXPERIMENTS[name][0], value) for name in selected
-             for value in EXPERIMENTS[name][1]]
+    selected = [experiment_rows(entry) for entry in entries]
+    selected = [(name, values) for name, values in selected
+                if not systems or name.partition("/")[0] in systems]
+    calls = [(name, EXPERIMENTS[name][0], value) for name, values in selected
+             for value in values]
     rows: list[dict[str, Any] | None] = [None] * len(calls)
     if ray_address is None:
         done: Iterator[tuple[int, dict[str, Any]]] = (
@@ -190,7 +211,7 @@ def run_experiments(
         for i, row in done:
             rows[i] = row
             bar.update()
-    out: dict[str, Any] = {name: [] for name in selected}
+    out: dict[str, Any] = {name: [] for name, _ in selected}
     for (name, _, _), row in zip(calls, rows, strict=True):
         out[name].append(row)
     return out

@@ -24,6 +24,8 @@ from typing import Any
 
 import numpy as np
 
+from multilift.evaluation.metrics import crash_text
+
 
 @dataclass
 class FormationRecorder:
@@ -45,6 +47,7 @@ class FormationRecorder:
     positions: list[np.ndarray] = field(default_factory=list)
     crashed: bool = False
     crash_time: float | None = None
+    crash_reason: str | None = None
 
     @classmethod
     def for_env(cls, env: Any) -> FormationRecorder:
@@ -68,9 +71,26 @@ class FormationRecorder:
         self.saturated.append(bool(info["saturated"]))
         self.positions.append(env.unwrapped.physical_state()["quad_pos"])
 
-    def mark_crash(self, time: float) -> None:
-        """Note the crash time."""
-        self.crashed, self.crash_time = True, time
+    def mark_crash(self, time: float, reason: str | None = None) -> None:
+        """Note the crash time (s) and its reason (``info["termination"]``)."""
+        self.crashed, self.crash_time, self.crash_reason = True, time, reason
+
+    def failure_reason(self, convergence_time_s: float | None, final: float | None,
+                       min_distance_m: float | None, fov_violations: int) -> str | None:
+        """Why the run is not a success (``None`` if it is): the criteria that failed."""
+        if self.crashed:
+            return crash_text(self.crash_reason, self.crash_time)
+        why = []
+        if convergence_time_s is None or final is None or final >= self.threshold:
+            state = "never converged" if convergence_time_s is None else "diverged again"
+            final_text = "-" if final is None else f"{final:.3g}"
+            why.append(f"{state} (final bearing error {final_text} >= {self.threshold:g})")
+        if min_distance_m is None or min_distance_m < self.safety_distance:
+            dist = "-" if min_distance_m is None else f"{min_distance_m * 1e3:.0f}"
+            why.append(f"agents {dist} mm apart < {self.safety_distance * 1e3:.0f} mm")
+        if fov_violations:
+            why.append(f"{fov_violations} periods out of the field of view")
+        return "; ".join(why) or None
 
     def metrics(self) -> dict[str, Any]:
         """The run's metrics (README.md, "Bearing formations")."""
@@ -103,4 +123,6 @@ class FormationRecorder:
                             and not np.any(oov > 0)),
             "crashed": self.crashed,
             "crash_time_s": self.crash_time,
+            "crash_reason": self.crash_reason,
+            "failure_reason": self.failure_reason(conv, final, min_dist, int(np.sum(oov > 0))),
         }

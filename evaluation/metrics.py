@@ -22,6 +22,12 @@ SLACK_TENSION_N = 1e-3
 BOUND_MARGIN = 0.10
 
 
+def crash_text(reason: str | None, time: float | None) -> str:
+    """``"terminated: <reason> at <time> s"``, the failure reason of a crashed run."""
+    at = "" if time is None else f" at {time:.2f} s"
+    return f"terminated: {reason or 'crash'}{at}"
+
+
 @dataclass
 class RunRecorder:
     """Time series of one episode."""
@@ -58,6 +64,7 @@ class RunRecorder:
     desired_contact_force: list[float] = field(default_factory=list)
     crashed: bool = False
     crash_time: float | None = None
+    crash_reason: str | None = None
     #: When the scenario's first agent fault starts (s), or None without faults.
     fault_time_s: float | None = None
 
@@ -100,9 +107,24 @@ class RunRecorder:
             self.wrench_estimate.append(np.array(info["wrench_estimate"], dtype=float))
             self.desired_contact_force.append(float(info["desired_contact_force_n"]))
 
-    def mark_crash(self, time: float) -> None:
-        """The episode terminated on a crash at ``time`` (s)."""
-        self.crashed, self.crash_time = True, time
+    def mark_crash(self, time: float, reason: str | None = None) -> None:
+        """The episode terminated at ``time`` (s) for ``reason`` (``info["termination"]``)."""
+        self.crashed, self.crash_time, self.crash_reason = True, time, reason
+
+    def failure_reason(self, rms_position_m: float | None) -> str | None:
+        """Why the run is not a success (``None`` if it is): the criterion that failed.
+
+        Args:
+            rms_position_m: The run's RMS load position error (m).
+        """
+        if self.crashed:
+            return crash_text(self.crash_reason, self.crash_time)
+        if rms_position_m is None:
+            return "no load position recorded"
+        if rms_position_m >= SUCCESS_RMS_POSITION_M:
+            return (f"RMS load error {rms_position_m * 1e3:.0f} mm >= "
+                    f"{SUCCESS_RMS_POSITION_M * 1e3:.0f} mm")
+        return None
 
     def metrics(self) -> dict[str, Any]:
         """Reduce the series to the named metrics."""
@@ -148,6 +170,8 @@ class RunRecorder:
                             and rms_pos < SUCCESS_RMS_POSITION_M),
             "crashed": self.crashed,
             "crash_time_s": self.crash_time,
+            "crash_reason": self.crash_reason,
+            "failure_reason": self.failure_reason(rms_pos),
             # Finite-horizon L2 gain sqrt(int |e_q|^2 / int |w|^2), maximised over t >= 1 s
             # (see l2_gain_max), not an H-infinity norm: "hinf_ratio_max" is the historical
             # key, "l2_gain_after_1s" the same value under the name that says what it is.

@@ -6,7 +6,9 @@ output folder:
 - ``results.json``: ``{"schema": 1, "runs": [{"system", "controller", "scenario",
   "seed", "metrics"}], "experiments": {...}, "config": ..., "versions": ..., "git": ...}``;
 - ``results.csv``: one row per run;
-- ``summary.md``: mean +- std per controller and scenario, and the experiments' tables;
+- ``summary.md``: a table per system of mean +- std per controller and scenario, in mm
+  and deg, with why runs failed (:mod:`multilift.evaluation.summary`), and the
+  experiments' tables;
 - ``plots/``: tracking of the load and of the cable coordinates, error histograms;
 - ``videos/`` with ``video=True``;
 - ``runs.jsonl`` and ``runs/``: the journal of finished runs, one line per run appended
@@ -29,15 +31,14 @@ from __future__ import annotations
 import json
 from collections.abc import Iterator, Sequence
 from contextlib import closing
-from importlib import resources
 from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
-import yaml
 from tqdm import tqdm
 
+from multilift.configs.suites import DEFAULT_SUITE, load_suite
 from multilift.controllers.registry import get_controller_spec
 from multilift.envs.registration import ENV_IDS
 from multilift.envs.wrappers.residual import ResidualWrapper
@@ -54,6 +55,7 @@ from multilift.evaluation.results_io import (
     writable_folder,
     write_csv,
 )
+from multilift.evaluation.summary import summary_markdown
 
 #: Analyses the runner asks each system's env for (they cost time, so envs skip them).
 DIAGNOSTICS = {
@@ -61,26 +63,6 @@ DIAGNOSTICS = {
     "flycrane": {"compute_capacity_margin": True, "compute_hinf": True},
     "fpr": {},
 }
-#: Metrics shown in summary.md (all are in results.json), per system; a system's own
-#: table, in that order.
-SUMMARY_METRICS = (
-    "rms_position_error_m", "max_position_error_m", "rms_attitude_error_deg",
-    "rms_angle_error_deg", "min_capacity_margin", "thrust_saturation_fraction",
-    "min_tension_n", "hinf_ratio_max", "wrench_estimation_error", "rms_contact_force_error_n",
-    "success",
-)
-FORMATION_SUMMARY_METRICS = (
-    "convergence_time_s", "final_bearing_error", "fov_violations", "min_distance_m",
-    "effort", "success", "crashed",
-)
-
-
-def default_suite() -> dict[str, Any]:
-    """The shipped default suite (``configs/bench.yaml``)."""
-    ref = resources.files("multilift.configs").joinpath("bench.yaml")
-    return yaml.safe_load(ref.read_text(encoding="utf-8"))
-
-
 def make_env(system: str, scenario: str | dict[str, Any], action_level: str,
              **kwargs: Any) -> gym.Env:
     """Make the env of ``system`` for a scenario at an action level."""
@@ -118,7 +100,7 @@ def fly_episode(env: gym.Env, policy: Policy, seed: int,
             frames.append(env.render())
         step += 1
         if terminated:
-            rec.mark_crash(info["time"])
+            rec.mark_crash(info["time"], info.get("termination"))
         if terminated or truncated:
             break
     env.close()
@@ -290,6 +272,7 @@ def run_benchmark(
     progress: bool = True,
     resume: bool = False,
     ray_address: str | None = None,
+    suite: str = DEFAULT_SUITE,
 ) -> dict[str, Any]:
     """Run the suite and write results.json, results.csv, summary.md and plots.
 
@@ -315,6 +298,9 @@ def run_benchmark(
             ``HOST:PORT``, ``ray://HOST:PORT``); ``None`` flies them here, one by one.
             Both write the same files with the same numbers; each row of the
             experiments is a Ray task too.
+        suite: The shipped suite the runs and filters come from
+            (:data:`~multilift.configs.suites.SUITES`):
+            ``quick`` (the default) or ``full``.
 
     Raises:
         ValueError: for unknown names, a bad policy or an output folder that is a file or
@@ -323,9 +309,9 @@ def run_benchmark(
     from multilift.evaluation import experiments as exp
     from multilift.evaluation import plots
 
-    suite = default_suite()
-    seed_list = _seed_list(seeds, int(suite.get("seeds", 1)))
-    _check_names(suite, systems, controllers, scenarios)
+    plan_suite = load_suite(suite)
+    seed_list = _seed_list(seeds, int(plan_suite.get("seeds", 1)))
+    _check_names(plan_suite, systems, controllers, scenarios)
     run = None
     plan_scenarios: Sequence[str | dict[str, Any]] | None = scenarios
     if policy_path is not None:
@@ -341,7 +327,7 @@ def run_benchmark(
                                  f"fly scenario {name!r}")
         plan_scenarios = list(scenarios) if scenarios else [run.scenario]
         systems = [run.system]
-    plan = plan_runs(suite, systems, controllers, plan_scenarios)
+    plan = plan_runs(plan_suite, systems, controllers, plan_scenarios)
     jobs: list[Job] = [
         (s, c, sc, seed) for (s, c, sc) in plan for seed in seed_list]
     if run is not None:
@@ -351,6 +337,9 @@ def run_benchmark(
     )
     if not jobs and not run_experiments:
         raise ValueError("nothing to run: the filters select no (controller, scenario) pair")
+    if run_experiments:  # refuse a bad experiment entry before anything runs
+        for entry in plan_suite.get("experiments", []):
+            exp.experiment_rows(entry)
     if ray_address is not None:  # before the output folder is touched
         from multilift.evaluation.ray_session import import_ray
 
@@ -385,14 +374,15 @@ def run_benchmark(
     done = [r for r in results if r is not None]
     assert len(done) == len(jobs)
     exp_results = (
-        exp.run_experiments(suite.get("experiments", []), systems, progress, ray_address)
+        exp.run_experiments(plan_suite.get("experiments", []), systems, progress, ray_address)
         if run_experiments else {}
     )
     doc = {
         "schema": 1,
         "runs": [r.row() for r in done],
         "experiments": exp_results,
-        "config": {"suite": suite, "seeds": seed_list, "policy": policy_path,
+        "config": {"suite_name": suite, "suite": plan_suite, "seeds": seed_list,
+                   "policy": policy_path,
                    "policy_record": None if run is None else {
                        k: run.record.get(k) for k in ("env_id", "env_kwargs", "residual")}},
         "versions": package_versions(),
@@ -405,45 +395,3 @@ def run_benchmark(
     if exp_results:
         plots.plot_experiments(exp_results, out / "plots")
     return doc
-
-
-def _mean_std(values: list[Any]) -> str:
-    vals = [float(v) for v in values if v is not None]
-    if not vals:
-        return "-"
-    arr = np.asarray(vals)
-    if arr.size == 1:
-        return f"{arr[0]:.4g}"
-    return f"{arr.mean():.4g} ± {arr.std():.2g}"
-
-
-def _table(results: list[EpisodeResult], metrics: Sequence[str]) -> list[str]:
-    """Markdown rows: mean +- std of ``metrics`` per (controller, scenario)."""
-    groups: dict[tuple[str, str], list[EpisodeResult]] = {}
-    for r in results:
-        groups.setdefault((r.controller, r.scenario), []).append(r)
-    header = ["controller", "scenario", "seeds", *metrics]
-    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-    for (ctrl, scen), runs in groups.items():
-        cells = [ctrl, scen, str(len(runs))]
-        for key in metrics:
-            cells.append(_mean_std([r.metrics.get(key) for r in runs]))
-        lines.append("| " + " | ".join(cells) + " |")
-    return lines
-
-
-def summary_markdown(results: list[EpisodeResult], experiments: dict[str, Any]) -> str:
-    """Mean +- std of the main metrics per (controller, scenario), then experiments."""
-    lines = ["# multilift benchmark", ""]
-    cable = [r for r in results if r.system != "formation"]
-    formation = [r for r in results if r.system == "formation"]
-    if cable or not formation:
-        lines += _table(cable, SUMMARY_METRICS)
-    if formation:
-        if cable:
-            lines += ["", "## Bearing formations", ""]
-        lines += _table(formation, FORMATION_SUMMARY_METRICS)
-    from multilift.evaluation.experiments import experiments_markdown
-
-    lines += ["", *experiments_markdown(experiments)]
-    return "\n".join(lines) + "\n"

@@ -1,0 +1,101 @@
+"""``summary.md`` of a benchmark: a table per system in the README's units, and why runs failed.
+
+Each system gets its own table, one row per (controller, scenario): mean ± std over the
+seeds of the main metrics, converted to the units the README reports (mm for positions and
+distances, deg for angles, % for fractions), the successes out of the runs, and, for the
+runs that did not succeed, why (each run's ``failure_reason``: the termination and its
+time, or the success criterion that failed). Columns empty for every row of a system are
+left out. The experiments' tables follow.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+#: A column of the tables: (metric in results.json, header with its unit, scale from the
+#: metric's unit to the header's).
+Column = tuple[str, str, float]
+
+CABLE_COLUMNS: tuple[Column, ...] = (
+    ("rms_position_error_m", "RMS load error (mm)", 1e3),
+    ("max_position_error_m", "max load error (mm)", 1e3),
+    ("rms_attitude_error_deg", "RMS attitude error (deg)", 1.0),
+    ("rms_angle_error_deg", "RMS angle error (deg)", 1.0),
+    ("min_capacity_margin", "min γ (N)", 1.0),
+    ("thrust_saturation_fraction", "thrust saturated (%)", 100.0),
+    ("min_tension_n", "min tension (N)", 1.0),
+    ("hinf_ratio_max", "L2 gain after 1 s", 1.0),
+    ("wrench_estimation_error", "RMS wrench estimate error (N)", 1.0),
+    ("rms_contact_force_error_n", "RMS contact force error (N)", 1.0),
+)
+FORMATION_COLUMNS: tuple[Column, ...] = (
+    ("convergence_time_s", "convergence time (s)", 1.0),
+    ("final_bearing_error", "final bearing error (rad)", 1.0),
+    ("fov_violations", "periods out of view", 1.0),
+    ("min_distance_m", "min distance (mm)", 1e3),
+    ("effort", "effort (m²/s²)", 1.0),
+)
+#: Each system's section title, in the order of the sections.
+SYSTEM_TITLES = {"acts": "ACTS", "flycrane": "Fly-Crane", "fpr": "Flying Parallel Robot",
+                 "formation": "Bearing formations"}
+
+
+def mean_std(values: Sequence[Any], scale: float = 1.0) -> str:
+    """``mean ± std`` of the values that are not ``None`` (times ``scale``); ``-`` if none."""
+    vals = [float(v) * scale for v in values if v is not None]
+    if not vals:
+        return "-"
+    arr = np.asarray(vals)
+    if arr.size == 1:
+        return f"{arr[0]:.4g}"
+    return f"{arr.mean():.4g} ± {arr.std():.2g}"
+
+
+def failure_text(runs: Sequence[Any]) -> str:
+    """Why the runs that did not succeed failed: ``seed 0, 1: reason; seed 2: other``."""
+    by_reason: dict[str, list[str]] = {}
+    for r in runs:
+        if r.metrics.get("success"):
+            continue
+        reason = r.metrics.get("failure_reason") or "not recorded"
+        by_reason.setdefault(str(reason), []).append(str(r.seed))
+    return "; ".join(f"seed {', '.join(seeds)}: {reason}"
+                     for reason, seeds in by_reason.items()) or "-"
+
+
+def system_table(results: Sequence[Any], columns: Sequence[Column]) -> list[str]:
+    """Markdown rows of one system: a row per (controller, scenario), in order of first run."""
+    groups: dict[tuple[str, str], list[Any]] = {}
+    for r in results:
+        groups.setdefault((r.controller, r.scenario), []).append(r)
+    shown = [c for c in columns
+             if any(r.metrics.get(c[0]) is not None for r in results)]
+    header = ["controller", "scenario", "seeds", *(h for _, h, _ in shown), "success",
+              "why not"]
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    for (ctrl, scen), runs in groups.items():
+        cells = [ctrl, scen, str(len(runs))]
+        cells += [mean_std([r.metrics.get(key) for r in runs], scale) for key, _, scale in shown]
+        ok = sum(bool(r.metrics.get("success")) for r in runs)
+        cells += [f"{ok}/{len(runs)}", failure_text(runs)]
+        lines.append("| " + " | ".join(cells) + " |")
+    return lines
+
+
+def summary_markdown(results: Sequence[Any], experiments: dict[str, Any]) -> str:
+    """The benchmark's ``summary.md``: a table per system, then the experiments."""
+    from multilift.evaluation.experiments import experiments_markdown
+
+    lines = ["# multilift benchmark", ""]
+    systems = sorted({r.system for r in results},
+                     key=lambda s: list(SYSTEM_TITLES).index(s) if s in SYSTEM_TITLES else 99)
+    for system in systems:
+        runs = [r for r in results if r.system == system]
+        columns = FORMATION_COLUMNS if system == "formation" else CABLE_COLUMNS
+        lines += [f"## {SYSTEM_TITLES.get(system, system)}", ""]
+        lines += [*system_table(runs, columns), ""]
+    lines += experiments_markdown(experiments)
+    return "\n".join(lines).rstrip("\n") + "\n"
