@@ -29,6 +29,7 @@ previous results as they were.
 from __future__ import annotations
 
 import json
+import sys
 from collections.abc import Iterator, Sequence
 from contextlib import closing
 from pathlib import Path
@@ -43,6 +44,7 @@ from multilift.controllers.registry import get_controller_spec
 from multilift.envs.registration import ENV_IDS
 from multilift.envs.wrappers.residual import ResidualWrapper
 from multilift.evaluation.formation_metrics import FormationRecorder
+from multilift.evaluation.kernel_warmup import WarmSpec, warm_kernels
 from multilift.evaluation.metrics import RunRecorder
 from multilift.evaluation.policies import SYSTEM_IDS, ControllerPolicy, Policy, PolicyRun
 from multilift.evaluation.provenance import git_revision, package_versions
@@ -184,6 +186,32 @@ def fly_job(job: Job, run: PolicyRun | None, video: bool
         res = run_episode(system, ctrl, scen, seed, frames=frames)
     res.metrics = json.loads(json.dumps(res.metrics, default=json_default))
     return res, frames
+
+
+def _warm_specs(jobs: Sequence[Job]) -> list[WarmSpec]:
+    """What :func:`warm_kernels` needs for the first baseline run of each system in ``jobs``."""
+    specs: dict[str, WarmSpec] = {}
+    for system, ctrl, scen, _ in jobs:
+        if ctrl is not None and system not in specs:
+            specs[system] = (system, SYSTEM_IDS[system], get_controller_spec(ctrl).action_level,
+                             scen, dict(DIAGNOSTICS.get(system, {})))
+    return list(specs.values())
+
+
+def interleave_systems(indices: Sequence[int], systems: Sequence[str]) -> list[int]:
+    """``indices`` reordered to take the systems in turn (each system's own order kept).
+
+    Args:
+        indices: Positions of the jobs to fly.
+        systems: The system of every job (indexed by position).
+    """
+    queues: dict[str, list[int]] = {}
+    for i in indices:
+        queues.setdefault(systems[i], []).append(i)
+    order: list[int] = []
+    for rank in range(max((len(q) for q in queues.values()), default=0)):
+        order += [q[rank] for q in queues.values() if rank < len(q)]
+    return order
 
 
 def _check_names(suite: dict[str, Any], systems: Sequence[str] | None,
@@ -355,6 +383,10 @@ def run_benchmark(
     pending = [i for i, r in enumerate(results) if r is None]
     finished: Iterator[tuple[int, EpisodeResult, list[np.ndarray] | None]]
     if ray_address is None:
+        warm_kernels(_warm_specs([jobs[i] for i in pending]), sys.stderr if progress else None)
+        # The systems in turn, so that the progress bar's mean rate (and ETA) is a fair
+        # mix from the first runs on; results stay in the plan's order.
+        pending = interleave_systems(pending, [job[0] for job in jobs])
         finished = ((i, *fly_job(jobs[i], run, videos[i])) for i in pending)
     else:
         from multilift.evaluation.ray_bench import ray_runs
@@ -364,7 +396,8 @@ def run_benchmark(
                             indices=pending)
     # closing: an interruption ends the runs in flight (and a Ray session) at once.
     with closing(finished), tqdm(total=len(jobs), initial=len(jobs) - len(pending),
-                                 desc="bench", disable=not progress) as bar:
+                                 desc="bench", unit="run", smoothing=0.0,
+                                 disable=not progress) as bar:
         for i, res, frames in finished:
             journal.add(keys[i], res)
             results[i] = res

@@ -32,7 +32,7 @@ def test_tiny_suite_writes_every_file(tmp_path):
     assert "backstepping" in summary and "acts/hover" in summary
     assert (tmp_path / "results.csv").read_text().count("\n") == 3
     plots = sorted(p.name for p in (tmp_path / "plots").iterdir())
-    assert "position_error_histogram.png" in plots
+    assert "position_error_histogram_acts.png" in plots
     assert any(p.startswith("tracking_backstepping") for p in plots)
 
 

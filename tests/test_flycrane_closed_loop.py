@@ -217,6 +217,6 @@ def test_plots_of_the_seed_figures(tmp_path) -> None:
         f"hinf_{stem}.png",
         f"conditions_{stem}.png",
         f"velocity_{stem}.png",
-        "position_error_histogram.png",
+        "position_error_histogram_flycrane.png",
     }
     assert all(p.stat().st_size > 10_000 for p in paths)

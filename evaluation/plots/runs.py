@@ -48,40 +48,85 @@ def plot_tracking(result: Any, path: Path) -> Path:
     return path
 
 
-def plot_error_histograms(results: list[Any], path: Path) -> Path:
-    """Histogram of the load position error per scenario (all seeds pooled)."""
-    groups: dict[str, list[float]] = {}
+#: Most series drawn on one axis: the runs' plots facet by system and scenario to stay below.
+MAX_SERIES_PER_AXIS = 10
+_LINE_STYLES = ("-", "--", ":", "-.")
+
+
+def series_styles(labels: list[str]) -> dict[str, dict[str, Any]]:
+    """A distinct colour and line style per label, the same on every axis of a figure.
+
+    Ten colours (``tab10``), then the next line style with the colours again.
+    """
+    return {label: {"color": f"C{i % 10}", "linestyle": _LINE_STYLES[(i // 10) % 4]}
+            for i, label in enumerate(dict.fromkeys(labels))}
+
+
+def facet_axes(n: int, cols: int = 3, size: tuple[float, float] = (4.2, 3.0)
+               ) -> tuple[Any, list[Any]]:
+    """A figure of ``n`` axes on a grid of ``cols`` columns (the unused cells hidden)."""
+    cols = max(1, min(cols, n))
+    rows = int(np.ceil(n / cols))
+    fig, axes = plt.subplots(rows, cols, figsize=(size[0] * cols, size[1] * rows + 0.6),
+                             squeeze=False)
+    flat = list(axes.ravel())
+    for ax in flat[n:]:
+        ax.axis("off")
+    return fig, flat[:n]
+
+
+def _by_scenario(results: list[Any]) -> dict[str, list[Any]]:
+    """The runs per scenario, in the order of first appearance."""
+    groups: dict[str, list[Any]] = {}
     for r in results:
-        groups.setdefault(f"{r.controller} / {r.scenario}", []).extend(r.recorder.position_error)
-    fig, ax = plt.subplots(figsize=(8, 4.5))
-    for label, errs in groups.items():
-        ax.hist(np.asarray(errs) * 1000, bins=60, histtype="step", label=label, density=True)
-    ax.set_xlabel("load position error (mm)")
-    ax.set_ylabel("density")
-    ax.legend(fontsize=7)
-    fig.tight_layout()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=90)
-    plt.close(fig)
-    return path
+        groups.setdefault(r.scenario, []).append(r)
+    return groups
+
+
+def plot_error_histograms(results: list[Any], path: Path) -> Path:
+    """Histograms of the load position error: an axis per scenario, a series per controller.
+
+    All seeds of a (controller, scenario) are pooled; a controller has the same colour on
+    every axis. Give it the runs of one system (:func:`plot_runs` writes one figure each).
+    """
+    styles = series_styles([r.controller for r in results])
+    groups = _by_scenario(results)
+    fig, axes = facet_axes(len(groups))
+    for ax, (scenario, runs) in zip(axes, groups.items(), strict=True):
+        errs: dict[str, list[float]] = {}
+        for r in runs:
+            errs.setdefault(r.controller, []).extend(r.recorder.position_error)
+        for ctrl, e in errs.items():
+            ax.hist(np.asarray(e) * 1000, bins=60, histtype="step", density=True,
+                    label=ctrl, lw=1.2, **styles[ctrl])
+        ax.set_title(scenario, fontsize=9)
+        ax.set_xlabel("load position error (mm)")
+        ax.set_ylabel("density")
+        ax.legend(fontsize=7)
+    fig.suptitle(f"{results[0].system}: load position error, all seeds" if results else "")
+    return _save(fig, path)
 
 
 def plot_bearing_errors(results: list[Any], path: Path) -> Path:
-    """RMS bearing error per edge against time, first seed of each (controller, scenario)."""
-    fig, ax = plt.subplots(figsize=(8, 4.5))
-    seen = set()
-    for r in results:
-        key = (r.controller, r.scenario)
-        if key in seen:
-            continue
-        seen.add(key)
-        ax.semilogy(r.recorder.time, r.recorder.bearing_error, label=f"{key[0]} / {key[1]}")
-    if results:
-        ax.axhline(results[0].recorder.threshold, color="k", lw=0.8, ls="--",
+    """RMS bearing error per edge against time: an axis per scenario, first seed of each."""
+    styles = series_styles([r.controller for r in results])
+    groups = _by_scenario(results)
+    fig, axes = facet_axes(len(groups))
+    for ax, (scenario, runs) in zip(axes, groups.items(), strict=True):
+        seen = set()
+        for r in runs:
+            if r.controller in seen:
+                continue
+            seen.add(r.controller)
+            ax.semilogy(r.recorder.time, r.recorder.bearing_error, label=r.controller, lw=1.2,
+                        **styles[r.controller])
+        ax.axhline(runs[0].recorder.threshold, color="k", lw=0.8, ls="--",
                    label="convergence threshold")
-    ax.set_xlabel("time (s)")
-    ax.set_ylabel("RMS bearing error per edge")
-    ax.legend(fontsize=7)
+        ax.set_title(scenario, fontsize=9)
+        ax.set_xlabel("time (s)")
+        ax.set_ylabel("RMS bearing error per edge")
+        ax.legend(fontsize=7)
+    fig.suptitle("bearing formations: bearing error, first seed")
     return _save(fig, path)
 
 
@@ -238,7 +283,7 @@ def plot_velocity_tracking(result: Any, path: Path) -> Path:
 
 
 def plot_runs(results: list[Any], out_dir: Path) -> list[Path]:
-    """Plots of the first seed of each (controller, scenario), and histograms.
+    """Plots of the first seed of each (controller, scenario), and histograms per system.
 
     Every run gets its tracking plot; Fly-Crane runs also get the seed's figures:
     errors against gamma ||w|| (:func:`plot_hinf`), conditions (12)-(14)
@@ -265,8 +310,9 @@ def plot_runs(results: list[Any], out_dir: Path) -> list[Path]:
             paths.append(plot_conditions(r, out_dir / f"conditions_{stem}.png"))
         if getattr(rec, "v_ref", None) and len(rec.v_ref) == len(rec.time):
             paths.append(plot_velocity_tracking(r, out_dir / f"velocity_{stem}.png"))
-    if results:
-        paths.append(plot_error_histograms(results, out_dir / "position_error_histogram.png"))
+    for system in dict.fromkeys(r.system for r in results):
+        paths.append(plot_error_histograms([r for r in results if r.system == system],
+                                           out_dir / f"position_error_histogram_{system}.png"))
     return paths
 
 
