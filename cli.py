@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 from collections.abc import Sequence
 
@@ -47,6 +48,7 @@ def _cmd_bench(args: argparse.Namespace) -> int:
         scenarios=args.scenarios, seeds=seeds, policy_path=args.policy,
         video=args.video, experiments=False if args.no_experiments else None,
         resume=args.resume, ray_address=args.ray, suite=args.suite,
+        workers=1 if args.ray is not None else args.workers,
     )
     from pathlib import Path
 
@@ -126,6 +128,21 @@ def _mass_kg(text: str) -> float:
     return value
 
 
+def _cores() -> int:
+    """The CPU cores this process may run on."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # not on Linux
+        return os.cpu_count() or 1
+
+
+def _count(text: str) -> int:
+    """``--workers``: a whole number >= 1 (argparse type)."""
+    if not text.isdigit() or int(text) < 1:
+        raise argparse.ArgumentTypeError(f"{text!r} must be a whole number >= 1")
+    return int(text)
+
+
 def _bench_description() -> str:
     """``bench --help``'s description: each shipped suite, its seeds and size."""
     lines = ["Fly the baselines of a shipped suite over its seeds and write results.json, "
@@ -179,6 +196,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--resume", action="store_true",
                    help="reuse the runs an interrupted bench in --out finished (runs.jsonl) "
                         "and fly only the others")
+    p.add_argument("--workers", type=_count, default=_cores(), metavar="N",
+                   help="local processes flying the runs and experiment rows, with the same "
+                        "numbers as one (default: this machine's cores, %(default)s here)")
     p.add_argument("--ray", nargs="?", const="local", metavar="ADDRESS",
                    help="fly the runs as Ray tasks: on a local Ray instance, or on the "
                         "cluster at ADDRESS (auto, HOST:PORT, ray://HOST:PORT); needs "

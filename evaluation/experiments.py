@@ -180,7 +180,7 @@ def experiment_rows(entry: str | Mapping[str, Any]) -> tuple[str, tuple[float, .
 
 def run_experiments(
     entries: Sequence[str | Mapping[str, Any]], systems: Sequence[str] | None, progress: bool,
-    ray_address: str | None = None,
+    ray_address: str | None = None, workers: int = 1,
 ) -> dict[str, Any]:
     """Run the suite's experiments (filtered by system), row by row.
 
@@ -192,6 +192,8 @@ def run_experiments(
         ray_address: Fly each row as a Ray task
             (:func:`~multilift.evaluation.ray_bench.ray_imap`); ``None`` flies them here.
             The rows are the same either way.
+        workers: Without Ray, run the rows in this many local processes
+            (:func:`~multilift.evaluation.process_pool.pool_imap`); 1: here, one by one.
     """
     selected = [experiment_rows(entry) for entry in entries]
     selected = [(name, values) for name, values in selected
@@ -199,9 +201,13 @@ def run_experiments(
     calls = [(name, EXPERIMENTS[name][0], value) for name, values in selected
              for value in values]
     rows: list[dict[str, Any] | None] = [None] * len(calls)
-    if ray_address is None:
-        done: Iterator[tuple[int, dict[str, Any]]] = (
-            (i, fn(value)) for i, (_, fn, value) in enumerate(calls))
+    done: Iterator[tuple[int, dict[str, Any]]]
+    if ray_address is None and workers > 1:
+        from multilift.evaluation.process_pool import pool_imap
+
+        done = pool_imap([(fn, (value,)) for _, fn, value in calls], workers)
+    elif ray_address is None:
+        done = ((i, fn(value)) for i, (_, fn, value) in enumerate(calls))
     else:
         from multilift.evaluation.ray_bench import ray_imap
 

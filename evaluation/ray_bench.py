@@ -33,9 +33,9 @@ def _policy_run(path: str) -> Any:
     return load_policy_run(path)
 
 
-def _fly(job: Any, policy_path: str | None,
-         video: bool) -> tuple[EpisodeResult, list[np.ndarray] | None]:
-    """The body of a Ray task: one run, flown in the worker."""
+def fly_task(job: Any, policy_path: str | None,
+             video: bool) -> tuple[EpisodeResult, list[np.ndarray] | None]:
+    """The body of a Ray task or a local worker's call: one run, flown in the worker."""
     from multilift.evaluation.runner import fly_job
 
     run = _policy_run(policy_path) if policy_path is not None and job[1] is None else None
@@ -98,7 +98,7 @@ def ray_runs(jobs: Sequence[tuple[Any, bool]], policy_path: str | None, address:
         RuntimeError: if a run failed (its error is chained) or Ray is unreachable.
     """
     index = list(range(len(jobs))) if indices is None else list(indices)
-    calls = [(_fly, (job, policy_path, video)) for job, video in jobs]
+    calls = [(fly_task, (job, policy_path, video)) for job, video in jobs]
     with closing(ray_imap(calls, address, num_cpus)) as finished:
         for i, (result, frames) in finished:
             yield index[i], result, frames

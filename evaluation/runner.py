@@ -198,6 +198,42 @@ def _warm_specs(jobs: Sequence[Job]) -> list[WarmSpec]:
     return list(specs.values())
 
 
+def _fly_pending(jobs: Sequence[Job], pending: Sequence[int], videos: Sequence[bool],
+                 run: PolicyRun | None, policy_path: str | None, ray_address: str | None,
+                 workers: int, progress: bool,
+                 ) -> Iterator[tuple[int, EpisodeResult, list[np.ndarray] | None]]:
+    """The runs ``pending`` (indices of ``jobs``) as they finish: here, in workers or on Ray.
+
+    Here and in workers, the kernels are warmed first and the systems flown in turn, so
+    that the progress bar's mean rate (and ETA) is a fair mix from the first runs on; the
+    results keep the plan's order (their index).
+    """
+    path = None if policy_path is None else str(Path(policy_path).resolve())
+    if ray_address is not None:
+        from multilift.evaluation.ray_bench import ray_runs
+
+        return ray_runs([(jobs[i], videos[i]) for i in pending], path, ray_address,
+                        indices=pending)
+    warm_kernels(_warm_specs([jobs[i] for i in pending]), sys.stderr if progress else None)
+    order = interleave_systems(pending, [job[0] for job in jobs])
+    if workers > 1 and len(order) > 1:
+        return _pool_runs([(jobs[i], videos[i]) for i in order], order, path, workers)
+    return ((i, *fly_job(jobs[i], run, videos[i])) for i in order)
+
+
+def _pool_runs(jobs: Sequence[tuple[Job, bool]], indices: Sequence[int],
+               policy_path: str | None, workers: int,
+               ) -> Iterator[tuple[int, EpisodeResult, list[np.ndarray] | None]]:
+    """Fly ``(job, video)`` pairs in ``workers`` processes; yield ``(index, result, frames)``."""
+    from multilift.evaluation.process_pool import pool_imap
+    from multilift.evaluation.ray_bench import fly_task
+
+    calls = [(fly_task, (job, policy_path, video)) for job, video in jobs]
+    with closing(pool_imap(calls, workers)) as finished:
+        for k, (result, frames) in finished:
+            yield indices[k], result, frames
+
+
 def interleave_systems(indices: Sequence[int], systems: Sequence[str]) -> list[int]:
     """``indices`` reordered to take the systems in turn (each system's own order kept).
 
@@ -301,6 +337,7 @@ def run_benchmark(
     resume: bool = False,
     ray_address: str | None = None,
     suite: str = DEFAULT_SUITE,
+    workers: int = 1,
 ) -> dict[str, Any]:
     """Run the suite and write results.json, results.csv, summary.md and plots.
 
@@ -329,6 +366,9 @@ def run_benchmark(
         suite: The shipped suite the runs and filters come from
             (:data:`~multilift.configs.suites.SUITES`):
             ``quick`` (the default) or ``full``.
+        workers: Fly the runs and experiment rows in this many local processes
+            (:mod:`multilift.evaluation.process_pool`; 1: here, one by one); the
+            numbers are the same. Not with ``ray_address``.
 
     Raises:
         ValueError: for unknown names, a bad policy or an output folder that is a file or
@@ -368,6 +408,9 @@ def run_benchmark(
     if run_experiments:  # refuse a bad experiment entry before anything runs
         for entry in plan_suite.get("experiments", []):
             exp.experiment_rows(entry)
+    if workers < 1 or (workers > 1 and ray_address is not None):
+        raise ValueError(f"--workers {workers}: give a count >= 1, and none with --ray "
+                         "(Ray places the runs itself)")
     if ray_address is not None:  # before the output folder is touched
         from multilift.evaluation.ray_session import import_ray
 
@@ -381,19 +424,8 @@ def run_benchmark(
     results: list[EpisodeResult | None] = [
         None if v else journal.finished.get(k) for k, v in zip(keys, videos, strict=True)]
     pending = [i for i, r in enumerate(results) if r is None]
-    finished: Iterator[tuple[int, EpisodeResult, list[np.ndarray] | None]]
-    if ray_address is None:
-        warm_kernels(_warm_specs([jobs[i] for i in pending]), sys.stderr if progress else None)
-        # The systems in turn, so that the progress bar's mean rate (and ETA) is a fair
-        # mix from the first runs on; results stay in the plan's order.
-        pending = interleave_systems(pending, [job[0] for job in jobs])
-        finished = ((i, *fly_job(jobs[i], run, videos[i])) for i in pending)
-    else:
-        from multilift.evaluation.ray_bench import ray_runs
-
-        path = None if policy_path is None else str(Path(policy_path).resolve())
-        finished = ray_runs([(jobs[i], videos[i]) for i in pending], path, ray_address,
-                            indices=pending)
+    finished = _fly_pending(jobs, pending, videos, run, policy_path, ray_address, workers,
+                            progress)
     # closing: an interruption ends the runs in flight (and a Ray session) at once.
     with closing(finished), tqdm(total=len(jobs), initial=len(jobs) - len(pending),
                                  desc="bench", unit="run", smoothing=0.0,
@@ -407,7 +439,8 @@ def run_benchmark(
     done = [r for r in results if r is not None]
     assert len(done) == len(jobs)
     exp_results = (
-        exp.run_experiments(plan_suite.get("experiments", []), systems, progress, ray_address)
+        exp.run_experiments(plan_suite.get("experiments", []), systems, progress, ray_address,
+                            workers)
         if run_experiments else {}
     )
     doc = {
