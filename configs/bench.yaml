@@ -24,11 +24,16 @@ runs:
   - system: fpr
     controllers: [impedance, decentralized-c, decentralized-nc]
     scenarios: [fpr/contact]
-  # Bearing formations: the gradient controller of Schiano et al. against the seed's MPC.
+  # Bearing formations: the gradient controller of Schiano et al. against the seed's MPC
+  # (the MPC costs 10-25 s of CPU a run: on the base scenario only).
   - system: formation
     controllers: [bearing-gradient, bearing-mpc]
-    scenarios: [formation/converge-n4, formation/obstacle]
-# Rows of the limit experiments (the full ladders: `--suite full`).
+    scenarios: [formation/converge-n4]
+  - system: formation
+    controllers: [bearing-gradient]
+    scenarios: [formation/obstacle, formation/fov]
+# The dynamic limit whole; the wrench limit at the lightest, a middle and the heaviest
+# load (all six: `--suite full`).
 experiments:
-  - {name: acts/dynamic-limit, values: [45]}
-  - {name: acts/wrench-limit, values: [1.15, 2.15]}
+  - acts/dynamic-limit
+  - {name: acts/wrench-limit, values: [1.15, 1.65, 2.15]}
