@@ -5,10 +5,10 @@
 # (system, controller, scenario, seed) or (experiment, value).
 seeds: 2
 runs:
-  # The ACTS seed's simulation study: 200 Hz, 30 Hz with noise, a 1 % mass error.
+  # Hover, and the ACTS seed's simulation study: 200 Hz, 30 Hz with noise, a 1 % mass error.
   - system: acts
     controllers: [backstepping]
-    scenarios: [acts/trig-200hz, acts/trig-30hz-noise, acts/mass-error]
+    scenarios: [acts/hover, acts/trig-200hz, acts/trig-30hz-noise, acts/mass-error]
   # The Fly-Crane seed's nominal and disturbance experiments.
   - system: flycrane
     controllers: [robust-kinematic]
