@@ -39,9 +39,9 @@ def warm_kernels(specs: Sequence[WarmSpec], stream: TextIO | None = sys.stderr) 
         return 0.0
     names = ", ".join(spec[0] for spec in specs)
     if stream is not None:
-        print(f"bench: compiling kernels for {names} (after an install usually about "
-              f"{TYPICAL_COMPILE_S} s on 2 free cores, longer under load; then cached, a few "
-              "seconds)...", file=stream, flush=True)
+        print(f"bench: compiling the kernels of {names} (the first bench after an install: "
+              f"usually about {TYPICAL_COMPILE_S} s on 2 free cores, longer under load; later "
+              "benches load them from the cache in seconds)...", file=stream, flush=True)
     t0, cpu0 = time.perf_counter(), time.process_time()
     for _, env_id, level, scenario, kwargs in specs:
         env = gym.make(env_id, scenario=scenario, action_level=level, **kwargs)
