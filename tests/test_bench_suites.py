@@ -178,3 +178,27 @@ def test_plots_facet_with_few_series_per_axis(monkeypatch, tmp_path) -> None:
         assert len(set(series.values())) == len(series)  # and distinct ones
     styles = run_plots.series_styles([f"c{i}" for i in range(25)])
     assert len({(s["color"], s["linestyle"]) for s in styles.values()}) == 25
+
+
+@pytest.mark.integration
+def test_workers_give_the_same_numbers(tmp_path) -> None:
+    kwargs = {"scenarios": ["acts/hover", "formation/fov"],
+              "controllers": ["backstepping", "bearing-gradient"], "seeds": 2,
+              "progress": False}
+    one = runner.run_benchmark(out_dir=tmp_path / "one", **kwargs)
+    two = runner.run_benchmark(out_dir=tmp_path / "two", workers=2, **kwargs)
+    assert len(one["runs"]) == 4 and one["runs"] == two["runs"]
+    assert (tmp_path / "one" / "summary.md").read_text() == (
+        tmp_path / "two" / "summary.md").read_text()
+    with pytest.raises(ValueError, match="--workers 0"):
+        runner.run_benchmark(out_dir=tmp_path / "bad", workers=0, **kwargs)
+
+
+@pytest.mark.integration
+def test_experiment_rows_in_workers_are_the_rows_here() -> None:
+    from multilift.evaluation.experiments import run_experiments
+
+    entries = [{"name": "acts/dynamic-limit", "values": [45]}]
+    here = run_experiments(entries, None, progress=False)
+    there = run_experiments(entries, None, progress=False, workers=2)
+    assert here == there and len(here["acts/dynamic-limit"]) == 1
