@@ -17,9 +17,9 @@ from typing import Any, TextIO
 import gymnasium as gym
 import numpy as np
 
-#: Wall time (s) the compile usually takes after an install, on 2 free cores (measured:
-#: README, "Two commands"); later benches load the kernels from the on-disk cache.
-TYPICAL_COMPILE_S = 90
+#: Wall time (s) the compile usually takes after an install, on 2 free cores (96 s of CPU,
+#: measured: README, "Two commands"); later benches load the kernels from the on-disk cache.
+TYPICAL_COMPILE_S = 100
 
 #: What one system's warm env needs: (system, Gymnasium id, action level, scenario, kwargs).
 WarmSpec = tuple[str, str, str, Any, dict[str, Any]]

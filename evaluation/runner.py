@@ -214,22 +214,26 @@ def _fly_pending(jobs: Sequence[Job], pending: Sequence[int], videos: Sequence[b
 
         return ray_runs([(jobs[i], videos[i]) for i in pending], path, ray_address,
                         indices=pending)
-    warm_kernels(_warm_specs([jobs[i] for i in pending]), sys.stderr if progress else None)
+    specs = _warm_specs([jobs[i] for i in pending])
+    warm_kernels(specs, sys.stderr if progress else None)
     order = interleave_systems(pending, [job[0] for job in jobs])
     if workers > 1 and len(order) > 1:
-        return _pool_runs([(jobs[i], videos[i]) for i in order], order, path, workers)
+        from multilift.evaluation.process_pool import start_pool
+
+        pool = start_pool(min(workers, len(order)), specs)  # ready before the bar starts
+        return _pool_runs([(jobs[i], videos[i]) for i in order], order, path, pool)
     return ((i, *fly_job(jobs[i], run, videos[i])) for i in order)
 
 
 def _pool_runs(jobs: Sequence[tuple[Job, bool]], indices: Sequence[int],
-               policy_path: str | None, workers: int,
+               policy_path: str | None, pool: Any,
                ) -> Iterator[tuple[int, EpisodeResult, list[np.ndarray] | None]]:
-    """Fly ``(job, video)`` pairs in ``workers`` processes; yield ``(index, result, frames)``."""
+    """Fly ``(job, video)`` pairs in ``pool``'s workers; yield ``(index, result, frames)``."""
     from multilift.evaluation.process_pool import pool_imap
     from multilift.evaluation.ray_bench import fly_task
 
     calls = [(fly_task, (job, policy_path, video)) for job, video in jobs]
-    with closing(pool_imap(calls, workers)) as finished:
+    with closing(pool_imap(calls, len(calls), pool)) as finished:
         for k, (result, frames) in finished:
             yield indices[k], result, frames
 
