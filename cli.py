@@ -4,10 +4,13 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import shlex
 import sys
 from collections.abc import Sequence
 from typing import Any
+
+from multilift.configs.suites import DEFAULT_SUITE, SUITES, load_suite, suite_size
 
 
 def _cmd_list(args: argparse.Namespace) -> int:
@@ -55,7 +58,8 @@ def _cmd_bench(args: argparse.Namespace) -> int:
         out_dir=args.out, systems=args.systems, controllers=args.controllers,
         scenarios=args.scenarios, seeds=seeds, policy_path=policy,
         video=args.video, experiments=False if args.no_experiments else None,
-        resume=args.resume, ray_address=args.ray,
+        resume=args.resume, ray_address=args.ray, suite=args.suite,
+        workers=1 if args.ray is not None else args.workers,
     )
     from pathlib import Path
 
@@ -194,6 +198,37 @@ def _positive_int(text: str) -> int:
     return _int_at_least(text, 1)
 
 
+def _cores() -> int:
+    """The CPU cores this process may run on."""
+    try:
+        return len(os.sched_getaffinity(0))
+    except AttributeError:  # not on Linux
+        return os.cpu_count() or 1
+
+
+def _count(text: str) -> int:
+    """``--workers``: a whole number >= 1 (argparse type)."""
+    if not text.isdigit() or int(text) < 1:
+        raise argparse.ArgumentTypeError(f"{text!r} must be a whole number >= 1")
+    return int(text)
+
+
+def _bench_description() -> str:
+    """``bench --help``'s description: each shipped suite, its seeds and size."""
+    lines = ["Fly the baselines of a shipped suite over its seeds and write results.json, "
+             "results.csv, summary.md (errors in mm and deg, why a run failed) and plots/ "
+             "into --out. Suites:"]
+    for name, file in SUITES.items():
+        suite = load_suite(name)
+        default = ", the default" if name == DEFAULT_SUITE else ""
+        experiments = ", ".join(
+            e if isinstance(e, str) else f"{e['name']} at {', '.join(map(str, e['values']))}"
+            for e in suite.get("experiments", [])) or "none"
+        lines.append(f"{name} (configs/{file}.yaml{default}): {suite_size(suite)} runs, "
+                     f"seeds 0..{int(suite['seeds']) - 1}, experiments: {experiments}.")
+    return " ".join(lines)
+
+
 def build_parser() -> argparse.ArgumentParser:
     """The argument parser of ``multilift``."""
     parser = argparse.ArgumentParser(
@@ -203,12 +238,21 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("list", help="systems, controllers and scenarios")
     p.set_defaults(func=_cmd_list)
 
-    p = sub.add_parser("bench", help="run controllers x scenarios x seeds (the main job)")
-    p.add_argument("--systems", nargs="+", help="systems to run (default: all in the suite)")
-    p.add_argument("--controllers", nargs="+", help="controllers to run")
-    p.add_argument("--scenarios", nargs="+", help="scenarios (system/name) to run")
+    p = sub.add_parser("bench", help="run controllers x scenarios x seeds (the main job)",
+                       description=_bench_description())
+    p.add_argument("--suite", default=DEFAULT_SUITE, metavar="NAME",
+                   help=f"the suite to run: {' or '.join(SUITES)} (default: {DEFAULT_SUITE}; "
+                        "see above)")
+    p.add_argument("--systems", nargs="+",
+                   help="systems to run (default: all in the suite)")
+    p.add_argument("--controllers", nargs="+",
+                   help="controllers to run (default: all in the suite)")
+    p.add_argument("--scenarios", nargs="+",
+                   help="scenarios (system/name) to run (default: all in the suite); one "
+                        "not in the suite is flown by the suite's controllers of its system")
     p.add_argument("--seeds", type=int, nargs="+", metavar="N",
-                   help="a count of seeds (0..N-1), or an explicit list: --seeds 7 8 9")
+                   help="a count of seeds (0..N-1), or an explicit list: --seeds 7 8 9 "
+                        "(default: the suite's count, see above)")
     p.add_argument("--out", default="results", help="output folder (default: results)")
     p.add_argument("--policy", metavar="PATH",
                    help="a trained run (folder: its final model, else its newest checkpoint; "
@@ -223,12 +267,18 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--env-kwargs", metavar="JSON",
                    help="with --env-id: the env arguments as a JSON object, e.g. "
                         """'{"scenario": "acts/hover", "action_level": "velocity"}'""")
-    p.add_argument("--video", action="store_true", help="also write videos of seed 0")
+    p.add_argument("--video", action="store_true",
+                   help="also write a video of the first seed of each scenario")
     p.add_argument("--no-experiments", action="store_true",
-                   help="skip the limit experiments (dynamic limit, wrench limit)")
+                   help="skip the limit experiments (dynamic limit, wrench limit; they run "
+                        "by default when no --systems, --controllers, --scenarios or "
+                        "--policy filter is given)")
     p.add_argument("--resume", action="store_true",
                    help="reuse the runs an interrupted bench in --out finished (runs.jsonl) "
                         "and fly only the others")
+    p.add_argument("--workers", type=_count, default=_cores(), metavar="N",
+                   help="local processes flying the runs and experiment rows, with the same "
+                        "numbers as one (default: this machine's cores, %(default)s here)")
     p.add_argument("--ray", nargs="?", const="local", metavar="ADDRESS",
                    help="fly the runs as Ray tasks: on a local Ray instance, or on the "
                         "cluster at ADDRESS (auto, HOST:PORT, ray://HOST:PORT); needs "
@@ -240,14 +290,19 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--mass", type=_mass_kg, required=True, help="load mass (kg)")
     p.add_argument("--json", action="store_true", help="machine-readable output")
     p.add_argument("--plot", action="store_true", help="draw tension space, wrench set, gamma")
-    p.add_argument("--out", default="results/wrench", help="folder for --plot")
+    p.add_argument("--out", default="results/wrench",
+                   help="folder for --plot (default: %(default)s)")
     p.set_defaults(func=_cmd_wrench)
 
     p = sub.add_parser("tune", help="Fly-Crane H-infinity gain (Theorem 1)")
-    p.add_argument("--delta2", type=float, default=0.055, help="bound (12) on ||dJ^T dJ||")
-    p.add_argument("--iota2", type=float, default=0.078, help="bound (13) on lambda_min(J^T J)")
-    p.add_argument("--rho2", type=float, default=0.01, help="bound (14) on ||Jdot^T Jdot||")
-    p.add_argument("--k-r", dest="k_r", type=float, default=15.0, help="velocity gain k_R")
+    p.add_argument("--delta2", type=float, default=0.055,
+                   help="bound (12) on ||dJ^T dJ|| (default: %(default)s)")
+    p.add_argument("--iota2", type=float, default=0.078,
+                   help="bound (13) on lambda_min(J^T J) (default: %(default)s)")
+    p.add_argument("--rho2", type=float, default=0.01,
+                   help="bound (14) on ||Jdot^T Jdot|| (default: %(default)s)")
+    p.add_argument("--k-r", dest="k_r", type=float, default=15.0,
+                   help="velocity gain k_R (default: %(default)s)")
     p.add_argument("--json", action="store_true", help="machine-readable output")
     p.set_defaults(func=_cmd_tune)
 

@@ -31,9 +31,12 @@ def _policy_run(source: Any) -> Any:
     return source.load()
 
 
-def _fly(job: Any, policy: Any,
-         video: bool) -> tuple[EpisodeResult, list[np.ndarray] | None]:
-    """The body of a Ray task: one run, flown in the worker."""
+def fly_task(job: Any, policy: Any,
+             video: bool) -> tuple[EpisodeResult, list[np.ndarray] | None]:
+    """The body of a Ray task or a local worker's call: one run, flown in the worker.
+
+    ``policy`` is the bench's ``PolicySource`` (loaded once per worker) or ``None``.
+    """
     from multilift.evaluation.runner import fly_job
 
     run = _policy_run(policy) if policy is not None and job[1] is None else None
@@ -98,7 +101,7 @@ def ray_runs(jobs: Sequence[tuple[Any, bool]], policy: Any, address: str,
         RuntimeError: if a run failed (its error is chained) or Ray is unreachable.
     """
     index = list(range(len(jobs))) if indices is None else list(indices)
-    calls = [(_fly, (job, policy, video)) for job, video in jobs]
+    calls = [(fly_task, (job, policy, video)) for job, video in jobs]
     with closing(ray_imap(calls, address, num_cpus)) as finished:
         for i, (result, frames) in finished:
             yield index[i], result, frames

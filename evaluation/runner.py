@@ -6,7 +6,9 @@ output folder:
 - ``results.json``: ``{"schema": 1, "runs": [{"system", "controller", "scenario",
   "seed", "metrics"}], "experiments": {...}, "config": ..., "versions": ..., "git": ...}``;
 - ``results.csv``: one row per run;
-- ``summary.md``: mean +- std per controller and scenario, and the experiments' tables;
+- ``summary.md``: a table per system of mean +- std per controller and scenario, in mm
+  and deg, with why runs failed (:mod:`multilift.evaluation.summary`), and the
+  experiments' tables;
 - ``plots/``: tracking of the load and of the cable coordinates, error histograms;
 - ``videos/`` with ``video=True``;
 - ``runs.jsonl`` and ``runs/``: the journal of finished runs, one line per run appended
@@ -27,22 +29,23 @@ previous results as they were.
 from __future__ import annotations
 
 import json
+import sys
 from collections.abc import Iterator, Sequence
 from contextlib import closing
 from dataclasses import replace
-from importlib import resources
 from pathlib import Path
 from typing import Any
 
 import gymnasium as gym
 import numpy as np
-import yaml
 from tqdm import tqdm
 
+from multilift.configs.suites import DEFAULT_SUITE, load_suite
 from multilift.controllers.registry import get_controller_spec
 from multilift.envs.registration import ENV_IDS
 from multilift.envs.wrappers.residual import ResidualWrapper
 from multilift.evaluation.formation_metrics import FormationRecorder
+from multilift.evaluation.kernel_warmup import WarmSpec, warm_kernels
 from multilift.evaluation.metrics import RunRecorder
 from multilift.evaluation.policies import (
     SYSTEM_IDS,
@@ -61,6 +64,7 @@ from multilift.evaluation.results_io import (
     writable_folder,
     write_csv,
 )
+from multilift.evaluation.summary import summary_markdown
 
 #: Analyses the runner asks each system's env for (they cost time, so envs skip them).
 DIAGNOSTICS = {
@@ -69,26 +73,6 @@ DIAGNOSTICS = {
     "fpr": {},
     "cableteam": {"compute_capacity_margin": True},
 }
-#: Metrics shown in summary.md (all are in results.json), per system; a system's own
-#: table, in that order.
-SUMMARY_METRICS = (
-    "rms_position_error_m", "max_position_error_m", "rms_attitude_error_deg",
-    "rms_angle_error_deg", "min_capacity_margin", "thrust_saturation_fraction",
-    "min_tension_n", "hinf_ratio_max", "wrench_estimation_error", "rms_contact_force_error_n",
-    "success",
-)
-FORMATION_SUMMARY_METRICS = (
-    "convergence_time_s", "final_bearing_error", "fov_violations", "min_distance_m",
-    "effort", "success", "crashed",
-)
-
-
-def default_suite() -> dict[str, Any]:
-    """The shipped default suite (``configs/bench.yaml``)."""
-    ref = resources.files("multilift.configs").joinpath("bench.yaml")
-    return yaml.safe_load(ref.read_text(encoding="utf-8"))
-
-
 def make_env(system: str, scenario: str | dict[str, Any], action_level: str,
              **kwargs: Any) -> gym.Env:
     """Make the env of ``system`` for a scenario at an action level."""
@@ -126,7 +110,7 @@ def fly_episode(env: gym.Env, policy: Policy, seed: int,
             frames.append(env.render())
         step += 1
         if terminated:
-            rec.mark_crash(info["time"])
+            rec.mark_crash(info["time"], info.get("termination"))
         if terminated or truncated:
             break
     env.close()
@@ -210,6 +194,73 @@ def fly_job(job: Job, run: PolicyRun | None, video: bool
         res = run_episode(system, ctrl, scen, seed, frames=frames)
     res.metrics = json.loads(json.dumps(res.metrics, default=json_default))
     return res, frames
+
+
+def _warm_specs(jobs: Sequence[Job]) -> list[WarmSpec]:
+    """What :func:`warm_kernels` needs for the first baseline run of each system in ``jobs``."""
+    specs: dict[str, WarmSpec] = {}
+    for system, ctrl, scen, _ in jobs:
+        if ctrl is not None and system not in specs:
+            specs[system] = (system, SYSTEM_IDS[system], get_controller_spec(ctrl).action_level,
+                             scen, dict(DIAGNOSTICS.get(system, {})))
+    return list(specs.values())
+
+
+def _fly_pending(jobs: Sequence[Job], pending: Sequence[int], videos: Sequence[bool],
+                 run: PolicyRun | None, source: PolicySource | None,
+                 ray_address: str | None, workers: int, progress: bool,
+                 ) -> Iterator[tuple[int, EpisodeResult, list[np.ndarray] | None]]:
+    """The runs ``pending`` (indices of ``jobs``) as they finish: here, in workers or on Ray.
+
+    Here and in workers, the kernels are warmed first and the systems flown in turn, so
+    that the progress bar's mean rate (and ETA) is a fair mix from the first runs on; the
+    results keep the plan's order (their index).
+    """
+    # Workers load the policy themselves, from its absolute path.
+    absolute = None if source is None else replace(source, path=str(Path(source.path).resolve()))
+    if ray_address is not None:
+        from multilift.evaluation.ray_bench import ray_runs
+
+        return ray_runs([(jobs[i], videos[i]) for i in pending], absolute, ray_address,
+                        indices=pending)
+    specs = _warm_specs([jobs[i] for i in pending])
+    warm_kernels(specs, sys.stderr if progress else None)
+    order = interleave_systems(pending, [job[0] for job in jobs])
+    if workers > 1 and len(order) > 1:
+        from multilift.evaluation.process_pool import start_pool
+
+        pool = start_pool(min(workers, len(order)), specs)  # ready before the bar starts
+        return _pool_runs([(jobs[i], videos[i]) for i in order], order, absolute, pool)
+    return ((i, *fly_job(jobs[i], run, videos[i])) for i in order)
+
+
+def _pool_runs(jobs: Sequence[tuple[Job, bool]], indices: Sequence[int],
+               source: PolicySource | None, pool: Any,
+               ) -> Iterator[tuple[int, EpisodeResult, list[np.ndarray] | None]]:
+    """Fly ``(job, video)`` pairs in ``pool``'s workers; yield ``(index, result, frames)``."""
+    from multilift.evaluation.process_pool import pool_imap
+    from multilift.evaluation.ray_bench import fly_task
+
+    calls = [(fly_task, (job, source, video)) for job, video in jobs]
+    with closing(pool_imap(calls, len(calls), pool)) as finished:
+        for k, (result, frames) in finished:
+            yield indices[k], result, frames
+
+
+def interleave_systems(indices: Sequence[int], systems: Sequence[str]) -> list[int]:
+    """``indices`` reordered to take the systems in turn (each system's own order kept).
+
+    Args:
+        indices: Positions of the jobs to fly.
+        systems: The system of every job (indexed by position).
+    """
+    queues: dict[str, list[int]] = {}
+    for i in indices:
+        queues.setdefault(systems[i], []).append(i)
+    order: list[int] = []
+    for rank in range(max((len(q) for q in queues.values()), default=0)):
+        order += [q[rank] for q in queues.values() if rank < len(q)]
+    return order
 
 
 def _check_names(suite: dict[str, Any], systems: Sequence[str] | None,
@@ -298,6 +349,8 @@ def run_benchmark(
     progress: bool = True,
     resume: bool = False,
     ray_address: str | None = None,
+    suite: str = DEFAULT_SUITE,
+    workers: int = 1,
 ) -> dict[str, Any]:
     """Run the suite and write results.json, results.csv, summary.md and plots.
 
@@ -326,6 +379,12 @@ def run_benchmark(
             ``HOST:PORT``, ``ray://HOST:PORT``); ``None`` flies them here, one by one.
             Both write the same files with the same numbers; each row of the
             experiments is a Ray task too.
+        suite: The shipped suite the runs and filters come from
+            (:data:`~multilift.configs.suites.SUITES`):
+            ``quick`` (the default) or ``full``.
+        workers: Fly the runs and experiment rows in this many local processes
+            (:mod:`multilift.evaluation.process_pool`; 1: here, one by one); the
+            numbers are the same. Not with ``ray_address``.
 
     Raises:
         ValueError: for unknown names, a bad policy or an output folder that is a file or
@@ -334,9 +393,9 @@ def run_benchmark(
     from multilift.evaluation import experiments as exp
     from multilift.evaluation import plots
 
-    suite = default_suite()
-    seed_list = _seed_list(seeds, int(suite.get("seeds", 1)))
-    _check_names(suite, systems, controllers, scenarios)
+    plan_suite = load_suite(suite)
+    seed_list = _seed_list(seeds, int(plan_suite.get("seeds", 1)))
+    _check_names(plan_suite, systems, controllers, scenarios)
     run = None
     plan_scenarios: Sequence[str | dict[str, Any]] | None = scenarios
     source = PolicySource(policy_path) if isinstance(policy_path, str) else policy_path
@@ -351,7 +410,7 @@ def run_benchmark(
                                  f"fly scenario {name!r}")
         plan_scenarios = list(scenarios) if scenarios else [run.scenario]
         systems = [run.system]
-    plan = plan_runs(suite, systems, controllers, plan_scenarios)
+    plan = plan_runs(plan_suite, systems, controllers, plan_scenarios)
     jobs: list[Job] = [
         (s, c, sc, seed) for (s, c, sc) in plan for seed in seed_list]
     if run is not None:
@@ -361,6 +420,12 @@ def run_benchmark(
     )
     if not jobs and not run_experiments:
         raise ValueError("nothing to run: the filters select no (controller, scenario) pair")
+    if run_experiments:  # refuse a bad experiment entry before anything runs
+        for entry in plan_suite.get("experiments", []):
+            exp.experiment_rows(entry)
+    if workers < 1 or (workers > 1 and ray_address is not None):
+        raise ValueError(f"--workers {workers}: give a count >= 1, and none with --ray "
+                         "(Ray places the runs itself)")
     if ray_address is not None:  # before the output folder is touched
         from multilift.evaluation.ray_session import import_ray
 
@@ -374,19 +439,12 @@ def run_benchmark(
     results: list[EpisodeResult | None] = [
         None if v else journal.finished.get(k) for k, v in zip(keys, videos, strict=True)]
     pending = [i for i, r in enumerate(results) if r is None]
-    finished: Iterator[tuple[int, EpisodeResult, list[np.ndarray] | None]]
-    if ray_address is None:
-        finished = ((i, *fly_job(jobs[i], run, videos[i])) for i in pending)
-    else:
-        from multilift.evaluation.ray_bench import ray_runs
-
-        absolute = None if source is None else replace(
-            source, path=str(Path(source.path).resolve()))
-        finished = ray_runs([(jobs[i], videos[i]) for i in pending], absolute, ray_address,
-                            indices=pending)
+    finished = _fly_pending(jobs, pending, videos, run, source, ray_address, workers,
+                            progress)
     # closing: an interruption ends the runs in flight (and a Ray session) at once.
     with closing(finished), tqdm(total=len(jobs), initial=len(jobs) - len(pending),
-                                 desc="bench", disable=not progress) as bar:
+                                 desc="bench", unit="run", smoothing=0.0,
+                                 disable=not progress) as bar:
         for i, res, frames in finished:
             journal.add(keys[i], res)
             results[i] = res
@@ -396,14 +454,15 @@ def run_benchmark(
     done = [r for r in results if r is not None]
     assert len(done) == len(jobs)
     exp_results = (
-        exp.run_experiments(suite.get("experiments", []), systems, progress, ray_address)
+        exp.run_experiments(plan_suite.get("experiments", []), systems, progress, ray_address,
+                            workers)
         if run_experiments else {}
     )
     doc = {
         "schema": 1,
         "runs": [r.row() for r in done],
         "experiments": exp_results,
-        "config": {"suite": suite, "seeds": seed_list,
+        "config": {"suite_name": suite, "suite": plan_suite, "seeds": seed_list,
                    "policy": None if source is None else source.path,
                    "policy_record": None if run is None else _policy_record(run)},
         "versions": package_versions(),
@@ -423,45 +482,3 @@ def _policy_record(run: PolicyRun) -> dict[str, Any]:
     return {**{k: run.record.get(k) for k in ("env_id", "env_kwargs", "residual")},
             "model_file": run.model_file, "trained_timesteps": run.trained_timesteps,
             "status": run.record.get("status")}
-
-
-def _mean_std(values: list[Any]) -> str:
-    vals = [float(v) for v in values if v is not None]
-    if not vals:
-        return "-"
-    arr = np.asarray(vals)
-    if arr.size == 1:
-        return f"{arr[0]:.4g}"
-    return f"{arr.mean():.4g} ± {arr.std():.2g}"
-
-
-def _table(results: list[EpisodeResult], metrics: Sequence[str]) -> list[str]:
-    """Markdown rows: mean +- std of ``metrics`` per (controller, scenario)."""
-    groups: dict[tuple[str, str], list[EpisodeResult]] = {}
-    for r in results:
-        groups.setdefault((r.controller, r.scenario), []).append(r)
-    header = ["controller", "scenario", "seeds", *metrics]
-    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
-    for (ctrl, scen), runs in groups.items():
-        cells = [ctrl, scen, str(len(runs))]
-        for key in metrics:
-            cells.append(_mean_std([r.metrics.get(key) for r in runs]))
-        lines.append("| " + " | ".join(cells) + " |")
-    return lines
-
-
-def summary_markdown(results: list[EpisodeResult], experiments: dict[str, Any]) -> str:
-    """Mean +- std of the main metrics per (controller, scenario), then experiments."""
-    lines = ["# multilift benchmark", ""]
-    cable = [r for r in results if r.system != "formation"]
-    formation = [r for r in results if r.system == "formation"]
-    if cable or not formation:
-        lines += _table(cable, SUMMARY_METRICS)
-    if formation:
-        if cable:
-            lines += ["", "## Bearing formations", ""]
-        lines += _table(formation, FORMATION_SUMMARY_METRICS)
-    from multilift.evaluation.experiments import experiments_markdown
-
-    lines += ["", *experiments_markdown(experiments)]
-    return "\n".join(lines) + "\n"
