@@ -27,8 +27,8 @@ import numpy as np
 
 import multilift  # noqa: F401  (registers the ids)
 from multilift.controllers.registry import get_controller_spec
+from multilift.evaluation.episodes import run_episode
 from multilift.evaluation.policies import ControllerPolicy
-from multilift.evaluation.runner import run_episode
 
 ONSET_S = 2.0
 

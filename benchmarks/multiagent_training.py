@@ -6,7 +6,7 @@ Reads the run (default ``training/policies/acts-hover-shared-ppo``, trained by
 ``multilift train --multi-agent configs/train/acts_hover_shared.yaml``): its steps and
 wall time from ``run.json``, its learning curve from ``eval.csv``. Then flies, on the
 held-out seeds of the run's scenario, through the benchmark's episode loop
-(:func:`multilift.evaluation.runner.fly_episode`):
+(:func:`multilift.evaluation.episodes.fly_episode`):
 
 - the shared policy, each quadrotor acting on its own local observation
   (``policy:RUN``, the ``multilift bench --policy`` path);
@@ -30,8 +30,8 @@ from pathlib import Path
 
 import numpy as np
 
+from multilift.evaluation.episodes import DIAGNOSTICS, fly_episode, run_episode
 from multilift.evaluation.policies import load_policy_run
-from multilift.evaluation.runner import DIAGNOSTICS, fly_episode, run_episode
 from multilift.training.sb3 import read_learning_curve
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))

@@ -6,7 +6,7 @@ Reads the run (default ``training/policies/acts-hover-analytic-ppo``, trained by
 ``multilift train configs/train/acts_hover_analytic.yaml``: PPO on
 ``fidelity="analytic"``)
 and flies it, unchanged, on the held-out seeds of its scenario through the benchmark's
-episode loop (:func:`multilift.evaluation.runner.fly_episode`) on ``analytic`` (what it
+episode loop (:func:`multilift.evaluation.episodes.fly_episode`) on ``analytic`` (what it
 learned in) and MuJoCo ``rigid_body`` (rotors and the onboard attitude loop), beside the
 backstepping baseline on ``rigid_body``. (Not on ``ideal_thrust``: its observation has no
 thrust axes, so the policy's input does not fit it; analytic quadrotors report the attitude
@@ -26,8 +26,8 @@ from pathlib import Path
 
 import numpy as np
 
+from multilift.evaluation.episodes import fly_episode, run_episode
 from multilift.evaluation.policies import load_policy_run
-from multilift.evaluation.runner import fly_episode, run_episode
 from multilift.training.sb3 import read_learning_curve
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))

@@ -19,7 +19,7 @@ from typing import Any
 import numpy as np
 from tqdm import tqdm
 
-from multilift.evaluation.runner import run_episode
+from multilift.evaluation.episodes import run_episode
 from multilift.evaluation.seed_tables import ACTS_WRENCH_TABLE
 
 #: Distance (m) from the reference that counts as loss of control.

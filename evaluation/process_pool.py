@@ -2,7 +2,7 @@
 
 Each call runs in one of ``workers`` processes (started fresh, ``spawn``), which load the
 kernels the parent compiled from the on-disk cache; a run's numbers are those it gives
-in the parent (the same :func:`~multilift.evaluation.runner.fly_job`), only the wall time
+in the parent (the same :func:`~multilift.evaluation.episodes.fly_job`), only the wall time
 changes. :func:`start_pool` returns once every worker has imported the package and warmed
 its kernels, so that a progress bar started after it times only the calls.
 :func:`pool_imap` yields results as each call finishes, with the call's index, as

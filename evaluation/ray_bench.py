@@ -1,7 +1,7 @@
 """The benchmark's runs as Ray tasks (``multilift bench --ray [ADDRESS]``).
 
 Each run (system, controller, scenario, seed) is one Ray task of one CPU that calls the
-same :func:`~multilift.evaluation.runner.fly_job` as the local runner, so a run's numbers
+same :func:`~multilift.evaluation.episodes.fly_job` as the local runner, so a run's numbers
 do not depend on where it flew; so is each row of the limit experiments
 (:func:`~multilift.evaluation.experiments.run_experiments`), through :func:`ray_imap`.
 :func:`ray_runs` yields the runs as their tasks finish; the runner journals each at once
@@ -37,7 +37,7 @@ def fly_task(job: Any, policy: Any,
 
     ``policy`` is the bench's ``PolicySource`` (loaded once per worker) or ``None``.
     """
-    from multilift.evaluation.runner import fly_job
+    from multilift.evaluation.episodes import fly_job
 
     run = _policy_run(policy) if policy is not None and job[1] is None else None
     return fly_job(job, run, video)

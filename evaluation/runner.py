@@ -36,21 +36,19 @@ from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
-import gymnasium as gym
 import numpy as np
 from tqdm import tqdm
 
 from multilift.configs.suites import DEFAULT_SUITE, load_suite
 from multilift.controllers.registry import get_controller_spec
-from multilift.envs.registration import ENV_IDS
-from multilift.envs.wrappers.residual import ResidualWrapper
-from multilift.evaluation.formation_metrics import FormationRecorder
+from multilift.evaluation.episodes import (
+    DIAGNOSTICS,
+    Job,
+    fly_job,
+)
 from multilift.evaluation.kernel_warmup import WarmSpec, warm_kernels
-from multilift.evaluation.metrics import RunRecorder
 from multilift.evaluation.policies import (
     SYSTEM_IDS,
-    ControllerPolicy,
-    Policy,
     PolicyRun,
     PolicySource,
 )
@@ -65,135 +63,6 @@ from multilift.evaluation.results_io import (
     write_csv,
 )
 from multilift.evaluation.summary import summary_markdown
-
-#: Analyses the runner asks each system's env for (they cost time, so envs skip them).
-DIAGNOSTICS = {
-    "acts": {"compute_capacity_margin": True},
-    "flycrane": {"compute_capacity_margin": True, "compute_hinf": True},
-    "fpr": {},
-    "cableteam": {"compute_capacity_margin": True},
-}
-def make_env(system: str, scenario: str | dict[str, Any], action_level: str,
-             **kwargs: Any) -> gym.Env:
-    """Make the env of ``system`` for a scenario at an action level."""
-    if system not in SYSTEM_IDS or SYSTEM_IDS[system] not in ENV_IDS:
-        raise ValueError(f"system {system!r} is unknown; known: {sorted(SYSTEM_IDS)}")
-    return gym.make(SYSTEM_IDS[system], scenario=scenario, action_level=action_level, **kwargs)
-
-
-def fly_episode(env: gym.Env, policy: Policy, seed: int,
-                frames: list[np.ndarray] | None = None) -> RunRecorder:
-    """Fly one episode of ``policy`` (deterministic) in ``env`` and record every period.
-
-    A residual wrapper's periods are recorded one by one, also when its policy repeats.
-    """
-    u = env.unwrapped
-    rec: Any
-    if u.system == "formation":
-        rec = FormationRecorder.for_env(u)
-    else:
-        rec = RunRecorder(angle_mask=u.angle_mask, rigid_load=u.truth.d == 6,
-                          coordinate_names=u.coordinate_names)
-    per_period = isinstance(env, ResidualWrapper)
-    if per_period:
-        env.on_period = rec.record
-    obs, _ = env.reset(seed=seed)
-    frame_every = max(1, int(round(1.0 / (30.0 * u.dt))))
-    step = 0
-    while True:
-        action, _ = policy.predict(obs, deterministic=True)
-        extra = policy.diagnostics() if hasattr(policy, "diagnostics") else {}
-        obs, _, terminated, truncated, info = env.step(action)
-        if not per_period:
-            rec.record(env, {**info, **extra} if extra else info)
-        if frames is not None and step % frame_every == 0:
-            frames.append(env.render())
-        step += 1
-        if terminated:
-            rec.mark_crash(info["time"], info.get("termination"))
-        if terminated or truncated:
-            break
-    env.close()
-    return rec
-
-
-def run_episode(
-    system: str,
-    controller: str,
-    scenario: str | dict[str, Any],
-    seed: int,
-    env_kwargs: dict[str, Any] | None = None,
-    frames: list[np.ndarray] | None = None,
-) -> EpisodeResult:
-    """Fly one episode of the baseline ``controller`` and measure it.
-
-    Args:
-        system: A system of the CLI: ``acts``, ``flycrane``, ``fpr`` or ``formation``.
-        controller: A registered baseline.
-        scenario: Scenario name or dict.
-        seed: Episode seed.
-        env_kwargs: Extra env arguments.
-        frames: If given, rendered frames (rgb) are appended at about 30 fps.
-    """
-    spec = get_controller_spec(controller)
-    kwargs = {**DIAGNOSTICS.get(system, {}), **(env_kwargs or {})}
-    if frames is not None:
-        kwargs["render_mode"] = "rgb_array"
-    env = make_env(system, scenario, spec.action_level, **kwargs)
-    u = env.unwrapped
-    gains = u.scenario.controller_gains.get(controller)
-    policy = ControllerPolicy(spec.build(u.nominal_config(), gains), env)
-    policy.reset()
-    name = u.scenario.name
-    rec = fly_episode(env, policy, seed, frames)
-    return EpisodeResult(system, controller, name, seed, rec.metrics(), rec)
-
-
-def run_policy_episode(run: PolicyRun, scenario: str | dict[str, Any] | None, seed: int,
-                       frames: list[np.ndarray] | None = None) -> EpisodeResult:
-    """Fly one episode of a trained policy in the env it was trained in.
-
-    Args:
-        run: The policy and its run record.
-        scenario: Scenario to fly (``None``: the one it was trained on).
-        seed: Episode seed.
-        frames: As :func:`run_episode`.
-    """
-    extra = dict(DIAGNOSTICS.get(run.system, {}))
-    if frames is not None:
-        extra["render_mode"] = "rgb_array"
-    env = run.make_env(scenario, **extra)
-    name = env.unwrapped.scenario.name
-    rec = fly_episode(env, run.policy, seed, frames)
-    return EpisodeResult(run.system, run.name, name, seed, rec.metrics(), rec)
-
-
-#: One benchmark run: (system, baseline or None for the policy, scenario, seed).
-Job = tuple[str, str | None, str | dict[str, Any], int]
-
-
-def fly_job(job: Job, run: PolicyRun | None, video: bool
-            ) -> tuple[EpisodeResult, list[np.ndarray] | None]:
-    """Fly one run of the benchmark and measure it (here, or inside a Ray task).
-
-    Args:
-        job: (system, controller, scenario, seed); controller ``None`` flies ``run``.
-        run: The trained policy of the bench, if any.
-        video: Also return its rendered frames.
-
-    Returns:
-        The result (metrics as plain JSON values) and the frames (``None`` without video).
-    """
-    system, ctrl, scen, seed = job
-    frames: list[np.ndarray] | None = [] if video else None
-    if ctrl is None:
-        if run is None:
-            raise ValueError("a policy run needs the policy (--policy)")
-        res = run_policy_episode(run, scen, seed, frames=frames)
-    else:
-        res = run_episode(system, ctrl, scen, seed, frames=frames)
-    res.metrics = json.loads(json.dumps(res.metrics, default=json_default))
-    return res, frames
 
 
 def _warm_specs(jobs: Sequence[Job]) -> list[WarmSpec]:

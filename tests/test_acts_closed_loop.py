@@ -2,7 +2,7 @@
 
 import pytest
 
-from multilift.evaluation.runner import run_episode
+from multilift.evaluation.episodes import run_episode
 
 pytestmark = pytest.mark.integration
 

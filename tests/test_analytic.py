@@ -21,7 +21,7 @@ from multilift.envs.analytic.simulation import AnalyticSimulation
 from multilift.envs.models.acts import ACTSModel
 from multilift.envs.models.cable_system import CableSystemModel
 from multilift.envs.models.rotations import quats_to_rots
-from multilift.evaluation.runner import run_episode
+from multilift.evaluation.episodes import run_episode
 
 IDS = {"acts": "multilift/ACTS-v0", "flycrane": "multilift/FlyCrane-v0"}
 LEVELS = {"acts": "thrust_vector", "flycrane": "velocity"}

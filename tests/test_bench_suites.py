@@ -9,7 +9,7 @@ import pytest
 
 from multilift.cli import build_parser, main
 from multilift.configs.suites import DEFAULT_SUITE, SUITES, load_suite, suite_size
-from multilift.evaluation import runner
+from multilift.evaluation import episodes, runner
 from multilift.evaluation.experiments import EXPERIMENTS, experiment_rows
 from multilift.evaluation.formation_metrics import FormationRecorder
 from multilift.evaluation.metrics import SUCCESS_RMS_POSITION_M, RunRecorder
@@ -42,7 +42,8 @@ def test_the_quick_suite_is_the_default_and_a_part_of_the_full_one() -> None:
 
 def test_the_full_suite_keeps_every_run_it_had() -> None:
     plan = triples(load_suite("full"))
-    assert len(plan) == 50 and len(set(plan)) == 50
+    assert len(plan) == 62 and len(set(plan)) == 62
+    assert sum(s == "cableteam" for s, _, _ in plan) == 12
     assert sum(s == "formation" for s, _, _ in plan) == 14
 
 
@@ -144,7 +145,7 @@ def test_failure_reasons_name_the_criterion() -> None:
 def test_a_crash_says_its_termination() -> None:
     scenario = {"base": "dynamic-limit", "name": "acts/too-fast",
                 "task": {"amplitude": [0.5] + [0.0] * 8, "frequency_hz": [0.8] + [0.0] * 8}}
-    m = runner.run_episode("acts", "backstepping", scenario, 0).metrics
+    m = episodes.run_episode("acts", "backstepping", scenario, 0).metrics
     assert m["crashed"] and not m["success"] and m["crash_reason"]
     assert m["failure_reason"] == f"terminated: {m['crash_reason']} at {m['crash_time_s']:.2f} s"
 

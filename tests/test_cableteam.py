@@ -17,8 +17,9 @@ from multilift.configs.schema import load_system_config
 from multilift.controllers.registry import get_controller_spec
 from multilift.envs import parallel_env, parallel_vec_env
 from multilift.envs.models.cable_team import PlateTeamModel
+from multilift.evaluation.episodes import run_episode
 from multilift.evaluation.policies import ControllerPolicy
-from multilift.evaluation.runner import run_benchmark, run_episode
+from multilift.evaluation.runner import run_benchmark
 
 pytestmark = pytest.mark.integration
 

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from multilift.controllers.registry import get_controller_spec
-from multilift.evaluation.runner import run_episode
+from multilift.evaluation.episodes import run_episode
 
 pytestmark = pytest.mark.integration
 

@@ -5,7 +5,7 @@ import numpy as np
 import pytest
 
 from multilift.envs.core.scenario import load_scenario
-from multilift.evaluation.runner import run_episode
+from multilift.evaluation.episodes import run_episode
 
 MOTOR = {"base": "hover", "task": {"kind": "hover", "duration_s": 0.3},
          "faults": [{"kind": "motor", "quadrotor": 1, "start_time_s": 0.1,

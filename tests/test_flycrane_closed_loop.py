@@ -31,8 +31,9 @@ import numpy as np
 import pytest
 
 from multilift.controllers.hinf_tuning import HinfResult, certify_gain, tune_hinf_gain
+from multilift.evaluation.episodes import run_episode
 from multilift.evaluation.metrics import BOUND_MARGIN
-from multilift.evaluation.runner import EpisodeResult, run_episode
+from multilift.evaluation.results_io import EpisodeResult
 from multilift.evaluation.seed_tables import FLYCRANE_SEED_BOUNDS as SEED_BOUNDS
 
 pytestmark = pytest.mark.integration

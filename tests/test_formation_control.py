@@ -10,7 +10,7 @@ from multilift.controllers.registry import get_controller_spec
 from multilift.envs.models import bearing as bm
 from multilift.envs.models.formation import FormationReference
 from multilift.envs.systems.formation import BearingFormationEnv
-from multilift.evaluation.runner import run_episode
+from multilift.evaluation.episodes import run_episode
 
 #: The convergence threshold the tests assert: RMS bearing error per edge (about rad).
 THRESHOLD = 0.05

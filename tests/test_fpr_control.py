@@ -20,7 +20,7 @@ from multilift.configs.fpr_schema import FprConfig
 from multilift.controllers.fpr_impedance import FprImpedance, MomentumObserver
 from multilift.envs.models.fpr import FprModel, reduced_state
 from multilift.envs.models.rotations import quaternion_from_rotation, quats_to_rots
-from multilift.evaluation.runner import run_episode
+from multilift.evaluation.episodes import run_episode
 
 MODEL = FprModel.from_config(FprConfig())
 HOME = np.concatenate([[0.0, 0.0, 1.0], np.zeros(3), np.full(3, np.deg2rad(45.0))])

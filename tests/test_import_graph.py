@@ -143,11 +143,6 @@ ONLY_FROM: dict[str, tuple[str, ...]] = {
     "multilift.controllers": ("multilift.configs", "multilift.envs.models"),
 }
 
-#: The one import circle left: runner imports experiments and ray_bench, which import its
-#: run_episode and fly_job. Branch bench29 is restructuring runner.py; the coordinator
-#: removes this exception after merging it.
-KNOWN_CIRCLES = [frozenset({"multilift.evaluation.experiments",
-                            "multilift.evaluation.ray_bench", "multilift.evaluation.runner"})]
 
 
 def _deepest_module(dotted: str, modules: set[str]) -> str | None:
@@ -264,13 +259,13 @@ def test_every_module_has_a_layer():
 def test_no_module_imports_upward_or_sideways():
     graph = package_graph()
     assert set(graph) == set(MODULES)
-    assert "multilift.evaluation.runner" in graph["multilift.training.learning_curve"]  # lazy
+    assert "multilift.evaluation.episodes" in graph["multilift.training.learning_curve"]  # lazy
     assert "multilift.envs.models.wrench.socp" in graph["multilift.envs.models.wrench.square"]
     assert layer_violations(graph) == []
 
 
 def test_nothing_imports_in_a_circle():
-    assert circles(package_graph()) == KNOWN_CIRCLES
+    assert circles(package_graph()) == []
 
 
 def test_the_checker_catches_back_arrows_and_circles():

@@ -8,9 +8,9 @@ import pytest
 import multilift  # noqa: F401
 from multilift.envs.core.action_map import ACTION_LEVELS
 from multilift.envs.wrappers.residual import ResidualWrapper
+from multilift.evaluation.episodes import fly_episode, run_episode
 from multilift.evaluation.policies import ControllerPolicy
 from multilift.evaluation.residual import baseline_for, residual_env, residual_vector_env
-from multilift.evaluation.runner import fly_episode, run_episode
 
 pytestmark = pytest.mark.integration
 SYSTEMS = ("multilift/ACTS-v0", "multilift/FlyCrane-v0")

@@ -22,7 +22,7 @@ import pytest
 import multilift
 from multilift.cli import main
 from multilift.configs.schema import home_positions, load_system_config
-from multilift.evaluation import runner
+from multilift.evaluation import episodes, runner
 
 ACTS, FLYCRANE = "multilift/ACTS-v0", "multilift/FlyCrane-v0"
 ROOT = Path(multilift.__file__).parent
@@ -300,7 +300,7 @@ def runs_of(folder: Path) -> list[dict]:
 def counting_run_episode(monkeypatch, fail_on: int | None = None,
                          error: type[BaseException] = KeyboardInterrupt) -> list[tuple]:
     """Count real episodes; raise ``error`` when episode number ``fail_on`` starts."""
-    real, calls = runner.run_episode, []
+    real, calls = episodes.run_episode, []
 
     def run(system, controller, scenario, seed, *args, **kwargs):
         calls.append((system, controller, scenario, seed))
@@ -308,7 +308,7 @@ def counting_run_episode(monkeypatch, fail_on: int | None = None,
             raise error("stopped mid-run")
         return real(system, controller, scenario, seed, *args, **kwargs)
 
-    monkeypatch.setattr(runner, "run_episode", run)
+    monkeypatch.setattr(episodes, "run_episode", run)
     return calls
 
 

@@ -23,7 +23,7 @@ class TrainingMonitor(BaseCallback):
     """Shows progress, evaluates on held-out seeds and checkpoints, every N env steps.
 
     The evaluation flies the deterministic policy through the benchmark's episode loop
-    (:func:`multilift.evaluation.runner.fly_episode`) on ``cfg.eval_seeds`` and appends a
+    (:func:`multilift.evaluation.episodes.fly_episode`) on ``cfg.eval_seeds`` and appends a
     row to ``eval.csv`` (and to TensorBoard). A checkpoint is
     ``checkpoints/model_<N>_steps.zip`` (kept, so that any one can be benched) and its
     copy ``checkpoints/latest.zip`` (plus the replay buffer of off-policy algorithms and

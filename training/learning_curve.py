@@ -1,7 +1,7 @@
 """The learning curve of a training run: held-out evaluations in ``eval.csv``.
 
 Every backend (stable-baselines3's callback, the RLlib loop) flies its present policy
-through the benchmark's episode loop (:func:`multilift.evaluation.runner.fly_episode`)
+through the benchmark's episode loop (:func:`multilift.evaluation.episodes.fly_episode`)
 on the run's held-out seeds and appends one row with the benchmark's metrics.
 """
 
@@ -33,7 +33,7 @@ def evaluate(make_env: Callable[[], Any], policy: Any, seeds: Sequence[int], ste
         steps: Env steps trained so far.
         wall_s: Training wall time so far (s).
     """
-    from multilift.evaluation.runner import fly_episode
+    from multilift.evaluation.episodes import fly_episode
 
     rms, crashes = [], 0
     for seed in seeds:
