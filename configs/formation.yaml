@@ -26,14 +26,15 @@ quadrotor:
 physics:
   rate_hz: 600.0
   gravity: 9.81
-graph: {kind: cyclic, neighbours: 3}
-desired: {seed: 0, size_m: 3.0, min_separation_m: 1.2, center: [0.0, 0.0, 2.5]}
+# Unset, the cyclic graph's out-degree is min(3, n - 1), the desired formation's cube side
+# 3 m x sqrt(n / 4) and the random start's cube that side (3 m for 4 agents).
+graph: {kind: cyclic}
+desired: {seed: 0, min_separation_m: 1.2, center: [0.0, 0.0, 2.5]}
 sensing: {bearing_noise_deg: 0.5, range_noise_m: 0.02, fov_half_angle_deg: null}
 obstacles: []
 task:
   duration_s: 30.0
   start: random
-  start_spread_m: 3.0
   start_yaw_spread_deg: 60.0
   start_min_separation_m: 1.0
   converged_bearing_error: 0.05

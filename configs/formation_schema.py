@@ -17,6 +17,7 @@ a leaf: it imports nothing of the package but :mod:`multilift.configs.schema`.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from functools import cache
 from importlib import resources
@@ -34,6 +35,8 @@ from multilift.configs.files import (
 )
 from multilift.configs.schema import PhysicsConfig, QuadrotorConfig, StrictModel
 
+_DEFAULT_SIZE_M = 3.0  # m: the generic formation's cube side for 4 agents
+
 Vec3 = tuple[float, float, float]
 #: Team sizes a formation config accepts.
 N_AGENTS_RANGE = (3, 16)
@@ -47,12 +50,13 @@ class GraphConfig(StrictModel):
             i-2; minimally rigid), ``cyclic`` (agent i sees the next ``neighbours``, mod n),
             ``nearest`` (agent i sees its ``neighbours`` nearest in the desired formation)
             or ``edges`` (the list ``edges``).
-        neighbours: Out-degree of ``cyclic`` and ``nearest``.
+        neighbours: Out-degree of ``cyclic`` and ``nearest``; ``None``: min(3, n - 1)
+            (:meth:`FormationConfig.graph_neighbours`).
         edges: Pairs (i, j) of ``kind: edges``.
     """
 
     kind: Literal["complete", "previous_two", "cyclic", "nearest", "edges"] = "cyclic"
-    neighbours: int = Field(3, ge=1, le=15)
+    neighbours: int | None = Field(None, ge=1, le=15)
     edges: tuple[tuple[int, int], ...] = ()
 
     @model_validator(mode="after")
@@ -69,7 +73,8 @@ class DesiredFormationConfig(StrictModel):
         positions: Agent positions (n, 3), m; ``None`` draws a generic formation.
         yaws_deg: Agent yaws (n,), deg; ``None`` with ``face_neighbours`` false gives 0.
         seed: Seed of the generic formation drawn when ``positions`` is ``None``.
-        size_m: Side of the cube the generic formation is drawn in, m.
+        size_m: Side of the cube the generic formation is drawn in, m; ``None``: 3 m for
+            4 agents, growing as sqrt(n / 4) (:meth:`FormationConfig.desired_size_m`).
         min_separation_m: Smallest distance between two agents of the drawn formation, m.
         center: Centre of the formation (the drawn one, and the start's), m.
         face_neighbours: Turn each agent's camera (body x) to the mean direction of the
@@ -79,7 +84,7 @@ class DesiredFormationConfig(StrictModel):
     positions: tuple[Vec3, ...] | None = None
     yaws_deg: tuple[float, ...] | None = None
     seed: int = Field(0, ge=0)
-    size_m: float = Field(3.0, gt=0, le=100)
+    size_m: float | None = Field(None, gt=0, le=100)
     min_separation_m: float = Field(1.0, gt=0)
     center: Vec3 = (0.0, 0.0, 2.5)
     face_neighbours: bool = False
@@ -140,7 +145,8 @@ class FormationTaskConfig(StrictModel):
             ``start_spread_m`` per axis and turned by up to ``start_yaw_spread_deg``) or
             ``random`` (agents anywhere in a cube of side ``start_spread_m`` about the
             centre, yaws up to ``start_yaw_spread_deg``).
-        start_spread_m: See ``start``, m.
+        start_spread_m: See ``start``, m; ``None``: the desired formation's cube side
+            for ``random``, 1 m for ``perturbed`` (:meth:`FormationConfig.start_spread_m`).
         start_yaw_spread_deg: See ``start``, deg.
         start_min_separation_m: Smallest distance between two starting agents, m.
         converged_bearing_error: Threshold of the RMS bearing error per edge
@@ -153,7 +159,7 @@ class FormationTaskConfig(StrictModel):
 
     duration_s: float = Field(30.0, gt=0)
     start: Literal["perturbed", "random"] = "perturbed"
-    start_spread_m: float = Field(1.0, ge=0)
+    start_spread_m: float | None = Field(None, ge=0)
     start_yaw_spread_deg: float = Field(45.0, ge=0, le=180)
     start_min_separation_m: float = Field(0.8, gt=0)
     converged_bearing_error: float = Field(0.05, gt=0, le=1)
@@ -212,7 +218,8 @@ class FormationConfig(StrictModel):
                              f"n_agents = {n}")
         if d.yaws_deg is not None and d.face_neighbours:
             raise ValueError("desired.yaws_deg and desired.face_neighbours exclude each other")
-        if self.graph.kind in ("cyclic", "nearest") and self.graph.neighbours >= n:
+        if (self.graph.kind in ("cyclic", "nearest") and self.graph.neighbours is not None
+                and self.graph.neighbours >= n):
             raise ValueError(f"graph.neighbours = {self.graph.neighbours} must be < n_agents "
                              f"= {n}")
         for k, (i, j) in enumerate(self.graph.edges):
@@ -223,6 +230,32 @@ class FormationConfig(StrictModel):
             raise ValueError(f"safety_distance_m = {self.safety_distance_m} must be >= two "
                              f"hull radii (2 x quadrotor.radius = {2 * self.quadrotor.radius})")
         return self
+
+    # The defaults that scale with n_agents are resolved here, at use, so that a config
+    # dumped and rebuilt with another n_agents scales again.
+    def graph_neighbours(self) -> int:
+        """Out-degree of a ``cyclic`` or ``nearest`` graph: the field, else min(3, n - 1)."""
+        g = self.graph.neighbours
+        return min(3, self.n_agents - 1) if g is None else g
+
+    def desired_size_m(self) -> float:
+        """Side of the generic formation's cube, m: ``desired.size_m`` or 3 sqrt(n / 4).
+
+        The square root keeps a whole draw of n agents ``desired.min_separation_m`` apart
+        likely (about 3 % of draws at 16 agents 1.2 m apart, 33 % at 4).
+        """
+        size = self.desired.size_m
+        return _DEFAULT_SIZE_M * math.sqrt(self.n_agents / 4) if size is None else size
+
+    def start_spread_m(self) -> float:
+        """The start's spread, m: ``task.start_spread_m``, else its default.
+
+        The default is the desired cube side for a ``random`` start, 1 m for a ``perturbed`` one.
+        """
+        spread = self.task.start_spread_m
+        if spread is not None:
+            return spread
+        return self.desired_size_m() if self.task.start == "random" else 1.0
 
 
 @cache

@@ -95,6 +95,28 @@ def test_ten_agents_from_config():
     env.step(np.zeros(40))
 
 
+@pytest.mark.parametrize("n", range(3, 17))
+def test_every_team_size_builds_from_the_defaults_alone(n):
+    env = BearingFormationEnv(n_agents=n)
+    model = env.formation
+    assert model.n == n and model.max_out_degree == min(3, n - 1)
+    assert bm.is_bearing_rigid(model.desired_positions, model.desired_yaws, model.edges)
+    env.reset(seed=n)
+    start = env.physical_state()["quad_pos"]
+    gaps = np.linalg.norm(start[:, None] - start[None], axis=-1) + np.eye(n) * 1e9
+    assert gaps.min() >= env.config.task.start_min_separation_m
+    _, _, terminated, truncated, info = env.step(np.zeros(env.action_space.shape))
+    assert not terminated and not truncated and info["termination"] is None
+
+
+def test_explicit_sizes_are_kept_and_defaults_scale_with_the_team():
+    small, big = BearingFormationEnv(n_agents=4).config, BearingFormationEnv(n_agents=16).config
+    assert small.desired_size_m() == small.start_spread_m() == 3.0
+    assert big.desired_size_m() == big.start_spread_m() == pytest.approx(6.0)
+    kept = BearingFormationEnv(scenario="formation/converge-n8", n_agents=10).config
+    assert kept.desired_size_m() == kept.start_spread_m() == 4.0
+
+
 def test_a_non_rigid_graph_is_refused_before_the_run_saying_why():
     path = [[0, 1], [1, 0], [1, 2], [2, 3]]  # agent 3 measures nobody
     with pytest.raises(ValueError, match=r"not infinitesimally bearing rigid: rank B = \d+ "

@@ -6,6 +6,8 @@ converge-n4:
 converge-n6:
   description: "6 agents, cyclic graph (3 neighbours each), random start"
   n_agents: 6
+  desired: {size_m: 3.0}
+  task: {start_spread_m: 3.0}
 converge-n8:
   description: "8 agents, cyclic graph (3 neighbours each), random start"
   n_agents: 8
@@ -14,8 +16,9 @@ converge-n8:
 manoeuvre:
   description: "6 agents converge, then translate 0.3 m/s, turn 10 deg/s and grow 1 %/s from 12 s"
   n_agents: 6
-  desired: {center: [0.0, 0.0, 3.5]}
+  desired: {center: [0.0, 0.0, 3.5], size_m: 3.0}
   task:
+    start_spread_m: 3.0
     duration_s: 30.0
     manoeuvre: {start_time_s: 12.0, velocity: [0.3, 0.0, 0.0], yaw_rate_deg_s: 10.0, scale_rate: 0.01}
 obstacle:

@@ -32,9 +32,9 @@ def build_graph(cfg: FormationConfig, desired_positions: FloatArray) -> IntArray
     if g.kind == "previous_two":
         return bm.previous_two_graph(n)
     if g.kind == "cyclic":
-        return bm.cyclic_graph(n, g.neighbours)
+        return bm.cyclic_graph(n, cfg.graph_neighbours())
     if g.kind == "nearest":
-        return bm.nearest_graph(desired_positions, g.neighbours)
+        return bm.nearest_graph(desired_positions, cfg.graph_neighbours())
     return bm.check_edges(np.array(g.edges, dtype=np.int64), n)
 
 
@@ -45,7 +45,7 @@ def desired_formation(cfg: FormationConfig) -> tuple[FloatArray, FloatArray]:
         pos = np.array(d.positions, dtype=float)
     else:
         rng = np.random.default_rng(d.seed)
-        pos, _ = bm.generic_formation(n, rng, d.size_m, d.min_separation_m)
+        pos, _ = bm.generic_formation(n, rng, cfg.desired_size_m(), d.min_separation_m)
         pos = pos - pos.mean(axis=0) + np.array(d.center)
     yaws = np.deg2rad(np.array(d.yaws_deg, dtype=float)) if d.yaws_deg is not None \
         else np.zeros(n)

@@ -211,7 +211,8 @@ class BearingFormationEnv(gym.Env):
     # ------------------------------------------------------------------ episode
     def _start(self) -> tuple[FloatArray, FloatArray]:
         task, rng, model = self.config.task, self.np_random, self.formation
-        spread, yaw_spread = task.start_spread_m, np.deg2rad(task.start_yaw_spread_deg)
+        spread = self.config.start_spread_m()
+        yaw_spread = np.deg2rad(task.start_yaw_spread_deg)
         center = np.array(self.config.desired.center)
         for _ in range(1000):
             if task.start == "random":
@@ -233,7 +234,7 @@ class BearingFormationEnv(gym.Env):
                 return pos, wrap_angle(yaws)
         raise ValueError(f"cannot place {self.n} agents {task.start_min_separation_m} m apart, "
                          "clear of the obstacles and seeing their neighbours (task.start_"
-                         f"spread_m = {spread}); change the start")
+                         f"spread_m = {spread} m); change the start")
 
     def reset(self, *, seed: int | None = None,
               options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict[str, Any]]:
