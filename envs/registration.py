@@ -22,7 +22,10 @@ ENV_IDS: dict[str, tuple[str, str | None]] = {
         "multilift.envs.systems.fpr:FprEnv",
         "multilift.envs.systems.fpr:make_vector_env",
     ),
-    "multilift/BearingFormation-v0": ("multilift.envs.systems.formation:BearingFormationEnv", None),
+    "multilift/BearingFormation-v0": (
+        "multilift.envs.systems.formation:BearingFormationEnv",
+        "multilift.envs.systems.formation_vector:make_vector_env",
+    ),
 }
 
 

@@ -7,7 +7,7 @@ from gymnasium.utils.env_checker import check_env
 from pettingzoo.test import parallel_api_test, parallel_seed_test
 
 import multilift  # noqa: F401 - registers the ids
-from multilift.envs import parallel_env, parallel_vec_env
+from multilift.envs import parallel_env
 from multilift.envs.models import bearing as bm
 from multilift.envs.models.rotations import wrap_angle
 from multilift.envs.systems.formation import BearingFormationEnv
@@ -166,5 +166,3 @@ def test_each_agent_observes_only_its_own_state_and_bearings():
     assert obs["quad_5"][0] > 0.1 and abs(obs["quad_1"][0]) < 0.05
     with pytest.raises(ValueError, match="communication"):
         parallel_env("BearingFormation", communication={"neighbours": True})
-    with pytest.raises(ValueError, match="no batched form"):
-        parallel_vec_env("BearingFormation", 2)

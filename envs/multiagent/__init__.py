@@ -45,14 +45,8 @@ def parallel_vec_env(name: str, num_envs: int, max_cycles: int | None = None,
         num_envs: Number of copies.
         max_cycles: As :func:`parallel_env`.
         **kwargs: As :func:`parallel_env` (no rendering), plus ``autoreset_mode``.
-
-    Raises:
-        ValueError: for a system without the compiled batch (``BearingFormation``).
     """
     system = get_system(name)
-    if system.local == "own_blocks":
-        raise ValueError(f"{name} has no batched form (its post-step is numpy, not the "
-                         "compiled step kernel); use parallel_env")
     env_cls = system.env_class()
     return CableTeamParallelVectorEnv(env_cls, system, num_envs,
                                       **with_max_cycles(env_cls.system, kwargs, max_cycles))

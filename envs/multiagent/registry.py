@@ -24,15 +24,26 @@ class MultiAgentSystem:
             :class:`~multilift.envs.multiagent.observations.LocalObservation`)
             or ``own_blocks`` (block i of the team observation,
             :class:`~multilift.envs.multiagent.observations.OwnBlocks`).
+        vector_entry_point: ``module:Class`` of its single-agent batch (a Gymnasium
+            ``VectorEnv`` built as ``Class(env_cls, num_envs, autoreset_mode=..., **kwargs)``).
     """
 
     entry_point: str
     local: str = "load"
+    vector_entry_point: str = "multilift.envs.core.vector_env:CableTeamVectorEnv"
 
     def env_class(self) -> Any:
         """The single-agent env class (imported now)."""
-        module, _, name = self.entry_point.partition(":")
-        return getattr(import_module(module), name)
+        return _load(self.entry_point)
+
+    def vector_class(self) -> Any:
+        """The single-agent batch class (imported now)."""
+        return _load(self.vector_entry_point)
+
+
+def _load(entry_point: str) -> Any:
+    module, _, name = entry_point.partition(":")
+    return getattr(import_module(module), name)
 
 
 #: Multi-agent systems by name: ACTS X = [x_p, (phi_i, theta_i) per cable]; Fly-Crane
@@ -44,8 +55,9 @@ SYSTEMS: dict[str, MultiAgentSystem] = {
     "FlyCrane": MultiAgentSystem("multilift.envs.systems.flycrane:FlyCraneEnv"),
     "FPR": MultiAgentSystem("multilift.envs.systems.fpr:FprEnv"),
     "CableTeam": MultiAgentSystem("multilift.envs.systems.cableteam:CableTeamSystemEnv"),
-    "BearingFormation": MultiAgentSystem("multilift.envs.systems.formation:BearingFormationEnv",
-                                         local="own_blocks"),
+    "BearingFormation": MultiAgentSystem(
+        "multilift.envs.systems.formation:BearingFormationEnv", local="own_blocks",
+        vector_entry_point="multilift.envs.systems.formation_vector:FormationVectorEnv"),
 }
 
 

@@ -1,8 +1,10 @@
-"""Batched multi-agent env: N teams stepped in the compiled batch, arrays per agent.
+"""Batched multi-agent env: N teams stepped as one batch, arrays per agent.
 
-:class:`CableTeamParallelVectorEnv` wraps the single-agent batch
-(:class:`~multilift.envs.core.vector_env.CableTeamVectorEnv`: every copy's whole step in
-one numba ``prange``) and adds only numpy over the batch: observations
+:class:`CableTeamParallelVectorEnv` wraps the system's single-agent batch (its
+``vector_entry_point``: :class:`~multilift.envs.core.vector_env.CableTeamVectorEnv`, every
+copy's whole step in one numba ``prange``, or the formation's
+:class:`~multilift.envs.systems.formation_vector.FormationVectorEnv`) and adds only numpy
+over the batch: observations
 ``[num_envs, n_agents, obs_dim]`` (:class:`~multilift.envs.multiagent.team.TeamAdapter`,
 the same code as the PettingZoo env), actions ``[num_envs, n_agents, act_dim]``, the
 global state ``[num_envs, state_dim]`` (the single env's observation), rewards,
@@ -19,7 +21,6 @@ from typing import Any
 import numpy as np
 from gymnasium.vector import AutoresetMode
 
-from multilift.envs.core.vector_env import CableTeamVectorEnv
 from multilift.envs.multiagent.registry import MultiAgentSystem
 from multilift.envs.multiagent.team import TeamAdapter
 
@@ -41,14 +42,14 @@ class CableTeamParallelVectorEnv:
                  communication: Any = None, reward_mix: float = 0.0,
                  autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
                  **env_kwargs: Any) -> None:
-        self.venv = CableTeamVectorEnv(env_cls, num_envs, autoreset_mode=autoreset_mode,
-                                       **env_kwargs)
+        self.venv = system.vector_class()(env_cls, num_envs, autoreset_mode=autoreset_mode,
+                                          **env_kwargs)
         self.autoreset_mode = self.venv.metadata["autoreset_mode"]
         self.envs = self.venv.envs
         self.num_envs = num_envs
         self.team = TeamAdapter(self.envs, system, communication, reward_mix)
         first = self.envs[0]
-        self.n_agents = first.truth.n
+        self.n_agents = first.action_map.n
         self.possible_agents = [f"quad_{i}" for i in range(self.n_agents)]
         self.single_agent_observation_space = self.team.agent_observation_space
         self.single_agent_action_space = self.team.agent_action_space

@@ -123,10 +123,18 @@ class FormationSimulation:
         self.saturated[:] = False
         mujoco.mj_forward(self.model, d)
 
-    def step(self, command: FloatArray) -> None:
-        """Hold ``command`` (n, 4): v* (m/s, world frame) and yaw rate (rad/s), one period."""
+    def load_command(self, command: FloatArray) -> None:
+        """Set the coming period's ``command`` (n, 4) and clear the saturation flags."""
         self._command[:] = command
         self.saturated[:] = False
+
+    def step(self, command: FloatArray) -> None:
+        """Hold ``command`` (n, 4): v* (m/s, world frame) and yaw rate (rad/s), one period."""
+        self.load_command(command)
+        self.advance()
+
+    def advance(self) -> None:
+        """One control period with the loaded command."""
         d = self.data
         onboard.run_substeps(
             self.model._address, d._address, self.n_substeps, control.VELOCITY_YAW_RATE, True,
@@ -159,3 +167,54 @@ class FormationSimulation:
         found = self.data.sensordata[self._crash_adr] > 0
         floor, quad, obstacle = (bool(np.any(found[self._crash_kind == k])) for k in range(3))
         return floor, quad, obstacle
+
+
+class FormationBatch:
+    """N formation simulations of one config stepped together in compiled threads.
+
+    The period of every copy runs in one numba ``prange``
+    (:func:`~multilift.envs.sim.onboard.run_substeps_batch`: each copy's onboard loops and
+    ``mj_step`` in one thread, bit-identical to :meth:`FormationSimulation.step`). The
+    copies' commands, observer states and saturation flags become rows of the batch's
+    arrays (each simulation keeps views of its row), so that a copy stepped alone or reset
+    reads and writes the same memory.
+
+    Args:
+        sims: The copies (one config, so one model: copy 0's steps them all).
+    """
+
+    def __init__(self, sims: list[FormationSimulation]) -> None:
+        first = sims[0]
+        m = first.model
+        for k, sim in enumerate(sims):
+            if (sim.model.nq, sim.model.nv, sim.model.nu, sim.model.nsensordata) != (
+                    m.nq, m.nv, m.nu, m.nsensordata) or sim.n_substeps != first.n_substeps:
+                raise ValueError(f"simulation {k} is not of the first one's scene")
+        self.sims, self.first = sims, first
+        self.command = np.stack([s._command for s in sims])
+        self.observer = np.stack([s._observer for s in sims])
+        self.saturated = np.stack([s.saturated for s in sims])
+        self._bias = np.zeros((len(sims), first.n, 3))
+        for e, sim in enumerate(sims):
+            sim._command, sim._observer, sim.saturated = (
+                self.command[e], self.observer[e], self.saturated[e])
+        self._data_ptrs = np.array([s.data._address for s in sims], dtype=np.int64)
+        self._field_ptrs = np.array([[s.data.qpos.ctypes.data, s.data.qvel.ctypes.data,
+                                      s.data.ctrl.ctypes.data, s.data.sensordata.ctypes.data]
+                                     for s in sims], dtype=np.int64)
+        self._sizes = np.array([m.nq, m.nv, m.nu, m.nsensordata], dtype=np.int64)
+        self._all = np.arange(len(sims))
+
+    def step(self, rows: NDArray[np.int64]) -> None:
+        """One control period of copies ``rows`` with their loaded commands."""
+        whole = rows.size == self._all.size
+        sel: slice | NDArray[np.int64] = slice(None) if whole else rows  # a slice is a view
+        observer, saturated = self.observer[sel], self.saturated[sel]
+        s = self.first
+        onboard.run_substeps_batch(
+            s.model._address, self._data_ptrs[sel], self._field_ptrs[sel], self._sizes,
+            s.n_substeps, control.VELOCITY_YAW_RATE, True, self.command[sel], self._bias[sel],
+            s._params, s._mixer_inv, s._adr, observer, s.timestep, s.cfg.physics.gravity,
+            saturated, s._onboard_sensors)
+        if not whole:  # fancy indexing copied the rows: write the state back
+            self.observer[rows], self.saturated[rows] = observer, saturated

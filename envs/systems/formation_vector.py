@@ -1,0 +1,140 @@
+"""Batched bearing formation: N copies of ``multilift/BearingFormation-v0`` stepped together.
+
+``gymnasium.make_vec("multilift/BearingFormation-v0", num_envs=N,
+vectorization_mode="vector_entry_point")`` returns a :class:`FormationVectorEnv`. Each copy
+keeps its own :class:`~multilift.envs.systems.formation.BearingFormationEnv` (its MjData,
+seed, noise stream); the physics of every copy (onboard loops and ``mj_step``) runs in one
+numba ``prange`` (:class:`~multilift.envs.sim.formation_sim.FormationBatch`), the
+post-step (bearings, ranges, field of view, reward, termination) is each copy's own numpy
+code, so the batch equals N single envs bit for bit (tested). The post-step is not yet in
+the compiled step: it costs a Python call per copy.
+
+Autoreset as :class:`~multilift.envs.core.vector_env.CableTeamVectorEnv`: ``NEXT_STEP``
+by default (the step after a copy ended resets it, its action ignored, reward 0, and its
+``info`` row describes the new episode's start); with ``SAME_STEP`` a copy that ends is
+reset in the same step, its last observation in ``info["final_obs"]`` (rows where
+``info["_final_obs"]``). ``info`` holds arrays: the single env's numbers stacked over the
+copies (``time``, ``bearing_error``, ``visible`` (N, m), ``command`` (N, n, 4), the reward
+terms, ...), ``termination`` (objects) and ``termination_code`` (int64).
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from gymnasium.vector import AutoresetMode, VectorEnv
+from gymnasium.vector.utils import batch_space
+
+from multilift.envs.core.vector_env import parse_autoreset_mode
+from multilift.envs.sim.formation_sim import FormationBatch
+from multilift.envs.systems.formation import BearingFormationEnv
+
+
+class FormationVectorEnv(VectorEnv):
+    """N copies of the bearing formation with the physics batched.
+
+    Args:
+        env_cls: The single env class (:class:`BearingFormationEnv`).
+        num_envs: Number of copies N.
+        autoreset_mode: ``NEXT_STEP`` or ``SAME_STEP`` (the enum or its name).
+        **env_kwargs: Arguments of each copy (``scenario``, ``n_agents``, ...).
+    """
+
+    metadata = {"autoreset_mode": AutoresetMode.NEXT_STEP}
+
+    def __init__(self, env_cls: type[BearingFormationEnv], num_envs: int,
+                 autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
+                 **env_kwargs: Any) -> None:
+        if (isinstance(num_envs, (bool, np.bool_)) or not isinstance(num_envs, (int, np.integer))
+                or num_envs < 1):
+            raise ValueError(f"num_envs={num_envs!r} must be an int >= 1")
+        self.metadata = {**self.metadata, "autoreset_mode": parse_autoreset_mode(autoreset_mode)}
+        env_kwargs.pop("render_mode", None)
+        first = env_cls(**env_kwargs)
+        # The copies take the first one's resolved config (no file read each).
+        copy_kwargs = {**env_kwargs, "config": first.config, "scenario": None}
+        self.envs = [first] + [env_cls(**copy_kwargs) for _ in range(num_envs - 1)]
+        self.num_envs = num_envs
+        self.single_action_space = first.action_space
+        self.single_observation_space = first.observation_space
+        self.action_space = batch_space(first.action_space, num_envs)
+        self.observation_space = batch_space(first.observation_space, num_envs)
+        self.batch = FormationBatch([env.sim for env in self.envs])
+        self._done = np.zeros(num_envs, dtype=bool)
+
+    def reset(self, *, seed: int | list[int] | None = None,
+              options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict[str, Any]]:
+        """Reset every copy; copy i gets ``seed + i``; ``info`` as arrays."""
+        seeds = (seed if isinstance(seed, list) else
+                 [None if seed is None else seed + i for i in range(self.num_envs)])
+        out = [env.reset(seed=s, options=options)
+               for env, s in zip(self.envs, seeds, strict=True)]
+        self._done[:] = False
+        return np.stack([o for o, _ in out]), _stack_infos([i for _, i in out])
+
+    def step(self, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray,
+                                                 np.ndarray, dict[str, Any]]:
+        """Step every copy one control period (copies that ended last step reset)."""
+        size = self.single_action_space.shape[0]
+        a = np.asarray(actions, dtype=float)
+        if a.shape != (self.num_envs, size):
+            raise ValueError(f"actions shape {a.shape} must be ({self.num_envs}, {size})")
+        if not np.all(np.isfinite(a)):
+            raise ValueError("actions contain NaN or inf; allowed range is [-1, 1]")
+        same_step = self.metadata["autoreset_mode"] == AutoresetMode.SAME_STEP
+        resetting = np.zeros(self.num_envs, dtype=bool) if same_step else self._done.copy()
+        live = np.flatnonzero(~resetting)
+        clipped = {int(e): self.envs[e].load_action(a[e]) for e in live}
+        if live.size:
+            self.batch.step(live)
+        obs = np.zeros((self.num_envs,) + self.single_observation_space.shape, np.float32)
+        rewards = np.zeros(self.num_envs)
+        terminated = np.zeros(self.num_envs, dtype=bool)
+        truncated = np.zeros(self.num_envs, dtype=bool)
+        rows: list[dict[str, Any]] = []
+        for e, env in enumerate(self.envs):
+            if resetting[e]:  # NEXT_STEP: the row describes the new episode's start
+                obs[e], row = env.reset()
+                row = {**row, "termination": None, "termination_code": 0}
+            else:
+                obs[e], rewards[e], terminated[e], truncated[e], row = env.finish_step(
+                    a[e], clipped[e])
+            rows.append(row)
+        info = _stack_infos(rows)
+        ended = terminated | truncated
+        if same_step:
+            if ended.any():
+                info["final_obs"], info["_final_obs"] = obs.copy(), ended
+                for e in np.flatnonzero(ended):
+                    obs[e] = self.envs[e].reset()[0]
+        else:
+            self._done = ended
+        return obs, rewards, terminated, truncated, info
+
+    def close_extras(self, **kwargs: Any) -> None:
+        """Close every copy."""
+        for env in self.envs:
+            env.close()
+
+
+def _stack_infos(rows: list[dict[str, Any]]) -> dict[str, Any]:
+    """One copy's ``info`` per row to arrays over the copies (``termination``: objects)."""
+    out: dict[str, Any] = {}
+    for key in rows[0]:
+        values = [row[key] for row in rows]
+        if key == "termination":
+            out[key] = np.array(values, dtype=object)
+        elif key == "termination_code":
+            out[key] = np.array(values, dtype=np.int64)
+        else:
+            out[key] = np.stack([np.asarray(v) for v in values])
+    return out
+
+
+def make_vector_env(num_envs: int = 1, **kwargs: Any) -> FormationVectorEnv:
+    """Vector entry point of ``multilift/BearingFormation-v0``: ``num_envs`` copies batched."""
+    return FormationVectorEnv(BearingFormationEnv, num_envs, **kwargs)
+
+
+__all__ = ["FormationVectorEnv", "make_vector_env"]
