@@ -4,7 +4,10 @@ There is no load and no link, so the env is not a :class:`CableTeamEnv` (whose s
 computes load coordinates, cable tensions and capacity margins): it builds the scene from
 the same quadrotor (:mod:`multilift.envs.sim.formation_sim`), flies it through the same
 compiled onboard loops, maps actions with the same :class:`ActionMap`, and does its own
-post-step (bearings, field of view, reward) in numpy over the team.
+post-step (bearings, field of view, reward) in numpy over the team. Its batch is
+:class:`~multilift.envs.systems.formation_vector.FormationVectorEnv` (the physics of the
+copies compiled together, this post-step per copy: :meth:`load_action` and
+:meth:`finish_step` are the halves of a step about the physics).
 """
 
 from __future__ import annotations
@@ -83,10 +86,11 @@ class BearingFormationEnv(gym.Env):
     w exp(-(|a|^2 / n) / w_a).
 
     ## Starting State
-    ``task.start``: ``random`` (agents uniform in a cube of side ``start_spread_m`` about
-    the desired centre, at least ``start_min_separation_m`` apart, yaws within
-    +-``start_yaw_spread_deg``) or ``perturbed`` (the desired formation moved by up to
-    ``start_spread_m`` per axis, yaws within +-``start_yaw_spread_deg`` of the desired
+    ``task.start``: ``random`` (agents uniform in a cube of side ``start_spread_m``, by
+    default the desired formation's 3 m x sqrt(n / 4), about the desired centre, at least
+    ``start_min_separation_m`` apart, yaws within +-``start_yaw_spread_deg``) or
+    ``perturbed`` (the desired formation moved by up to ``start_spread_m`` per axis, by
+    default 1 m, yaws within +-``start_yaw_spread_deg`` of the desired
     ones); with ``desired.face_neighbours`` the yaws are within that spread of facing the
     neighbours at the drawn positions. At rest and level; drawn again until clear of the
     obstacles and, with a field of view, with every sensing edge 3 deg inside the cone.
