@@ -53,9 +53,11 @@ class FormationVectorEnv(VectorEnv):
         env_kwargs.pop("render_mode", None)
         first = env_cls(**env_kwargs)
         # The copies take the first one's resolved config (no file read each).
-        copy_kwargs = {**env_kwargs, "config": first.config, "scenario": None}
+        copy_kwargs: dict[str, Any] = {**env_kwargs, "config": first.config, "scenario": None}
         self.envs = [first] + [env_cls(**copy_kwargs) for _ in range(num_envs - 1)]
         self.num_envs = num_envs
+        self._action_size = first.action_map.size
+        self._obs_shape = (num_envs, first.n * first.agent_width)
         self.single_action_space = first.action_space
         self.single_observation_space = first.observation_space
         self.action_space = batch_space(first.action_space, num_envs)
@@ -76,7 +78,7 @@ class FormationVectorEnv(VectorEnv):
     def step(self, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray,
                                                  np.ndarray, dict[str, Any]]:
         """Step every copy one control period (copies that ended last step reset)."""
-        size = self.single_action_space.shape[0]
+        size = self._action_size
         a = np.asarray(actions, dtype=float)
         if a.shape != (self.num_envs, size):
             raise ValueError(f"actions shape {a.shape} must be ({self.num_envs}, {size})")
@@ -88,7 +90,7 @@ class FormationVectorEnv(VectorEnv):
         clipped = {int(e): self.envs[e].load_action(a[e]) for e in live}
         if live.size:
             self.batch.step(live)
-        obs = np.zeros((self.num_envs,) + self.single_observation_space.shape, np.float32)
+        obs = np.zeros(self._obs_shape, np.float32)
         rewards = np.zeros(self.num_envs)
         terminated = np.zeros(self.num_envs, dtype=bool)
         truncated = np.zeros(self.num_envs, dtype=bool)
@@ -106,8 +108,8 @@ class FormationVectorEnv(VectorEnv):
         if same_step:
             if ended.any():
                 info["final_obs"], info["_final_obs"] = obs.copy(), ended
-                for e in np.flatnonzero(ended):
-                    obs[e] = self.envs[e].reset()[0]
+                for k in np.flatnonzero(ended):
+                    obs[k] = self.envs[k].reset()[0]
         else:
             self._done = ended
         return obs, rewards, terminated, truncated, info
