@@ -4,7 +4,10 @@ There is no load and no link, so the env is not a :class:`CableTeamEnv` (whose s
 computes load coordinates, cable tensions and capacity margins): it builds the scene from
 the same quadrotor (:mod:`multilift.envs.sim.formation_sim`), flies it through the same
 compiled onboard loops, maps actions with the same :class:`ActionMap`, and does its own
-post-step (bearings, field of view, reward) in numpy over the team.
+post-step (bearings, field of view, reward) in numpy over the team. Its batch is
+:class:`~multilift.envs.systems.formation_vector.FormationVectorEnv` (the physics of the
+copies compiled together, this post-step per copy: :meth:`load_action` and
+:meth:`finish_step` are the halves of a step about the physics).
 """
 
 from __future__ import annotations
@@ -83,10 +86,11 @@ class BearingFormationEnv(gym.Env):
     w exp(-(|a|^2 / n) / w_a).
 
     ## Starting State
-    ``task.start``: ``random`` (agents uniform in a cube of side ``start_spread_m`` about
-    the desired centre, at least ``start_min_separation_m`` apart, yaws within
-    +-``start_yaw_spread_deg``) or ``perturbed`` (the desired formation moved by up to
-    ``start_spread_m`` per axis, yaws within +-``start_yaw_spread_deg`` of the desired
+    ``task.start``: ``random`` (agents uniform in a cube of side ``start_spread_m``, by
+    default the desired formation's 3 m x sqrt(n / 4), about the desired centre, at least
+    ``start_min_separation_m`` apart, yaws within +-``start_yaw_spread_deg``) or
+    ``perturbed`` (the desired formation moved by up to ``start_spread_m`` per axis, by
+    default 1 m, yaws within +-``start_yaw_spread_deg`` of the desired
     ones); with ``desired.face_neighbours`` the yaws are within that spread of facing the
     neighbours at the drawn positions. At rest and level; drawn again until clear of the
     obstacles and, with a field of view, with every sensing edge 3 deg inside the cone.
@@ -211,7 +215,8 @@ class BearingFormationEnv(gym.Env):
     # ------------------------------------------------------------------ episode
     def _start(self) -> tuple[FloatArray, FloatArray]:
         task, rng, model = self.config.task, self.np_random, self.formation
-        spread, yaw_spread = task.start_spread_m, np.deg2rad(task.start_yaw_spread_deg)
+        spread = self.config.start_spread_m()
+        yaw_spread = np.deg2rad(task.start_yaw_spread_deg)
         center = np.array(self.config.desired.center)
         for _ in range(1000):
             if task.start == "random":
@@ -233,7 +238,7 @@ class BearingFormationEnv(gym.Env):
                 return pos, wrap_angle(yaws)
         raise ValueError(f"cannot place {self.n} agents {task.start_min_separation_m} m apart, "
                          "clear of the obstacles and seeing their neighbours (task.start_"
-                         f"spread_m = {spread}); change the start")
+                         f"spread_m = {spread} m); change the start")
 
     def reset(self, *, seed: int | None = None,
               options: dict[str, Any] | None = None) -> tuple[np.ndarray, dict[str, Any]]:
@@ -257,16 +262,30 @@ class BearingFormationEnv(gym.Env):
             raise ValueError("action contains NaN or inf; allowed range is [-1, 1]")
         if self._ended:
             gym.logger.warn("step() called after the episode ended; call reset() first")
-        clipped = np.clip(a, -1.0, 1.0)
+        clipped = self.load_action(a)
+        self.sim.advance()
+        out = self.finish_step(a, clipped)
+        if self.render_mode == "human":
+            self.render()
+        return out
+
+    # The two halves of a step about the physics, shared with the batch
+    # (:class:`~multilift.envs.systems.formation_vector.FormationVectorEnv`).
+    def load_action(self, action: FloatArray) -> FloatArray:
+        """Clip a checked normalised action (4 n,), set the period's command; the clipped one."""
+        clipped = np.clip(action, -1.0, 1.0)
         self._command = self.action_map.to_physical(clipped)
-        self.sim.step(self._command)
+        self.sim.load_command(self._command)
+        return clipped
+
+    def finish_step(self, action: FloatArray, clipped: FloatArray) -> tuple[
+            np.ndarray, float, bool, bool, dict[str, Any]]:
+        """After the physics of a period: sense, then observation, reward, ends, info."""
         self._sense()
-        info = self._info(clipped, bool(np.any(clipped != a)))
+        info = self._info(clipped, bool(np.any(clipped != action)))
         terminated = info["termination"] not in (None, "time_limit")
         truncated = info["termination"] == "time_limit"
         self._ended = terminated or truncated
-        if self.render_mode == "human":
-            self.render()
         return self._observe(), info["reward"], terminated, truncated, info
 
     # ------------------------------------------------------------------ sensing
