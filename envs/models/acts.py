@@ -272,7 +272,7 @@ class ACTSModel:
         """Velocity term b (9,) of Xddot = J xddot_Q + b (seed, DKM2), m/s^2 and rad/s^2.
 
         The seed's appendix b is garbled: its per-quadrotor blocks
-        -l_i [...] [phidot^2, thetadot^2, phidot thetadot] are the quadrotor-space
+        ``-l_i [...] [phidot^2, thetadot^2, phidot thetadot]`` are the quadrotor-space
         term c of :meth:`c`, not a term of Xddot, and the (2, 3) entry of each 3x3
         matrix reads 0 where d2u/dphi dtheta gives -2 cos(phi) cos(theta). Derived
         here from the loop closure: xddot_Q = J^{-1} Xddot + c, hence b = -J c.

@@ -1,0 +1,179 @@
+"""Generate the site's reference pages; run by mkdocs-gen-files during ``mkdocs build``.
+
+Nothing generated here is written into the checkout (mkdocs-gen-files keeps the pages in
+memory), except an env picture that is missing, which :mod:`render_envs` renders.
+
+- ``envs/<ID>.md``: one page per registered multilift id, from its env class's
+  docstring (Description, Action Space, Observation Space, Rewards, Starting State,
+  Episode End, ...), its picture (``docs/assets/envs/``) and, where the env has
+  ``observation_layout()``, the table of the observation's named entries.
+- ``api/<package>.md``: the mkdocstrings reference of each public package.
+- ``results/<name>.md``: one page per results folder under ``docs/results/data/``
+  (a ``results.json`` written by ``multilift bench`` and a ``page.yaml`` with the
+  title, a short text and the command that reproduces it), as tables of mean +- std.
+- ``SUMMARY.md``: the site's navigation (mkdocs-literate-nav).
+"""
+
+from __future__ import annotations
+
+import importlib
+import inspect
+import json
+import math
+import sys
+from collections.abc import Iterable
+from pathlib import Path
+from typing import Any
+
+import mkdocs_gen_files
+import yaml
+
+DOCS = Path(__file__).resolve().parents[1]
+sys.path.insert(0, str(DOCS / "scripts"))
+
+from griffe_roles import roles_to_autorefs  # noqa: E402
+from render_envs import ASSETS, env_ids, picture_name  # noqa: E402
+
+#: The guides, in reading order (file under docs/guides/, title in the navigation).
+GUIDES = [
+    ("getting-started.md", "Getting started"),
+    ("training.md", "Training"),
+    ("benchmarking.md", "Benchmarking"),
+    ("multi-agent.md", "Multi-agent (PettingZoo)"),
+    ("ray.md", "Scale-out on Ray"),
+    ("analytic.md", "The analytic backend"),
+]
+#: Public packages with an API page (dotted name under multilift).
+API_PACKAGES = ["envs", "controllers", "evaluation", "training", "configs"]
+
+
+def env_class(env_id: str) -> type:
+    """The env class behind a registered id (its lazy string entry point, imported)."""
+    import gymnasium
+
+    entry_point = gymnasium.spec(env_id).entry_point
+    if not isinstance(entry_point, str):
+        return entry_point  # type: ignore[return-value]
+    module, name = entry_point.split(":")
+    return getattr(importlib.import_module(module), name)
+
+
+def observation_table(env_id: str) -> list[str]:
+    """Markdown rows of the default env's observation layout, or [] without one."""
+    import gymnasium
+
+    env = gymnasium.make(env_id)
+    try:
+        layout_of = getattr(env.unwrapped, "observation_layout", None)
+        if layout_of is None:
+            return []
+        layout = layout_of()
+        rows = ["| offset | size | name | owner | unit | scale | bound | what |",
+                "|--:|--:|---|---|---|--:|--:|---|"]
+        for e in layout.entries:
+            bound = "inf" if math.isinf(e.bound) else f"{e.bound:.4g}"
+            rows.append(f"| {int(layout.indices(e.name)[0])} | {e.size} | `{e.name}` | "
+                        f"{e.owner} | {e.unit} | {e.scale:.4g} | {bound} | {e.description} |")
+        return ["## Observation entries", "",
+                f"With the default arguments: {layout.size} float32 values, in this order "
+                "(`env.unwrapped.observation_layout()`, `describe_observation()`).", "",
+                *rows, ""]
+    finally:
+        env.close()
+
+
+def env_page(env_id: str) -> str:
+    """The Markdown page of one env id."""
+    cls = env_class(env_id)
+    doc = inspect.cleandoc(cls.__doc__ or "")
+    summary, _, body = doc.partition("\n")
+    picture = ASSETS / picture_name(env_id)
+    if not picture.exists():
+        import render_envs
+
+        render_envs.main([env_id])  # needs OpenGL (EGL/OSMesa); the PNG is then committed
+    lines = [f"# {env_id}", "", summary, "",
+             f"![{env_id}, rendered headless by docs/scripts/render_envs.py]"
+             f"(../assets/envs/{picture_name(env_id)})", "",
+             f"```python\nimport gymnasium as gym\nimport multilift\n\n"
+             f'env = gym.make("{env_id}", render_mode="rgb_array")\n```', "",
+             f"Class `{cls.__module__}.{cls.__qualname__}`"
+             f" ([API](../api/envs.md#{cls.__module__}.{cls.__qualname__})).", "",
+             roles_to_autorefs(body.strip(), cls.__module__), "",
+             *observation_table(env_id)]
+    return "\n".join(lines)
+
+
+def _mean_std(values: Iterable[Any]) -> str:
+    """``mean ± std`` over the seeds (population std, as ``multilift bench``'s summary)."""
+    vals = [float(v) for v in values if v is not None]
+    if not vals:
+        return "–"
+    mean = sum(vals) / len(vals)
+    if len(vals) == 1:
+        return f"{mean:.4g}"
+    std = math.sqrt(sum((v - mean) ** 2 for v in vals) / len(vals))
+    return f"{mean:.4g} ± {std:.2g}"
+
+
+def results_page(folder: Path) -> tuple[str, str]:
+    """(title, Markdown) of one results folder: page.yaml and results.json."""
+    meta = yaml.safe_load((folder / "page.yaml").read_text())
+    doc = json.loads((folder / "results.json").read_text())
+    if doc.get("schema") != 1:
+        raise ValueError(f"{folder}/results.json: schema {doc.get('schema')!r}, expected 1")
+    groups: dict[tuple[str, str, str], list[dict[str, Any]]] = {}
+    for run in doc["runs"]:
+        groups.setdefault((run["system"], run["controller"], run["scenario"]), []).append(run)
+    metrics = [k for k in doc["runs"][0]["metrics"]
+               if any(r["metrics"].get(k) is not None for r in doc["runs"])]
+    heads = [f"{c}<br>{s}" for (_, c, s) in groups]
+    lines = [f"# {meta['title']}", "", meta["about"], "",
+             "Reproduce it (the table is generated from the committed results file, "
+             f"`docs/results/data/{folder.name}/results.json`):", "",
+             f"```bash\n{meta['command']}\n```", "",
+             "| metric | " + " | ".join(heads) + " |",
+             "|---|" + "--:|" * len(heads)]
+    lines.append("| seeds | " + " | ".join(
+        ", ".join(str(r["seed"]) for r in runs) for runs in groups.values()) + " |")
+    for key in metrics:
+        lines.append(f"| `{key}` | " + " | ".join(
+            _mean_std(r["metrics"].get(key) for r in runs) for runs in groups.values()) + " |")
+    versions = ", ".join(f"{k} {v}" for k, v in doc.get("versions", {}).items())
+    lines += ["", "Mean ± standard deviation over the seeds; metric names carry their unit.",
+              f"Flown at git `{str(doc.get('git'))[:12]}` with {versions}.", ""]
+    return meta["title"], "\n".join(lines)
+
+
+def api_page(package: str) -> str:
+    """The mkdocstrings page of ``multilift.<package>`` and its modules."""
+    return f"# multilift.{package}\n\n::: multilift.{package}\n"
+
+
+def main() -> None:
+    """Write every generated page and the navigation."""
+    nav = ["* [Home](index.md)", "* Guides"]
+    nav += [f"    * [{title}](guides/{name})" for name, title in GUIDES]
+    nav.append("* Environments")
+    for env_id in env_ids():
+        path = f"envs/{env_id.split('/', 1)[1]}.md"
+        with mkdocs_gen_files.open(path, "w") as f:
+            f.write(env_page(env_id))
+        nav.append(f"    * [{env_id}]({path})")
+    nav.append("* Results")
+    for folder in sorted(p for p in (DOCS / "results" / "data").iterdir() if p.is_dir()):
+        title, text = results_page(folder)
+        with mkdocs_gen_files.open(f"results/{folder.name}.md", "w") as f:
+            f.write(text)
+        nav.append(f"    * [{title}](results/{folder.name}.md)")
+    nav.append("* API reference")
+    for package in API_PACKAGES:
+        with mkdocs_gen_files.open(f"api/{package}.md", "w") as f:
+            f.write(api_page(package))
+        nav.append(f"    * [multilift.{package}](api/{package}.md)")
+    nav.append("* [Glossary](glossary.md)")
+    with mkdocs_gen_files.open("SUMMARY.md", "w") as f:
+        f.write("\n".join(nav) + "\n")
+
+
+main()
