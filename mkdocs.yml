@@ -14,6 +14,8 @@ theme:
     - navigation.indexes
     - search.highlight
     - content.code.copy
+extra_css:
+  - assets/extra.css
 plugins:
   - search
   - gen-files:
