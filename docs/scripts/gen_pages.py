@@ -68,12 +68,12 @@ def observation_table(env_id: str) -> list[str]:
         if layout_of is None:
             return []
         layout = layout_of()
-        rows = ["| offset | size | name | owner | unit | scale | bound | what |",
-                "|--:|--:|---|---|---|--:|--:|---|"]
+        rows = ["| offset | size | name | what | owner | unit | scale | bound |",
+                "|--:|--:|---|---|---|---|--:|--:|"]
         for e in layout.entries:
             bound = "inf" if math.isinf(e.bound) else f"{e.bound:.4g}"
             rows.append(f"| {int(layout.indices(e.name)[0])} | {e.size} | `{e.name}` | "
-                        f"{e.owner} | {e.unit} | {e.scale:.4g} | {bound} | {e.description} |")
+                        f"{e.description} | {e.owner} | {e.unit} | {e.scale:.4g} | {bound} |")
         return ["## Observation entries", "",
                 f"With the default arguments: {layout.size} float32 values, in this order "
                 "(`env.unwrapped.observation_layout()`, `describe_observation()`).", "",
