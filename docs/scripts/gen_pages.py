@@ -91,7 +91,13 @@ def env_page(env_id: str) -> str:
     if not picture.exists():
         import render_envs
 
-        render_envs.main([env_id])  # needs OpenGL (EGL/OSMesa); the PNG is then committed
+        try:
+            render_envs.main([env_id])  # needs OpenGL (EGL or OSMesa)
+        except RuntimeError as error:
+            raise RuntimeError(
+                f"{env_id} has no picture ({picture.relative_to(DOCS.parent)}) and none can be "
+                f"rendered here: run `python docs/scripts/render_envs.py {env_id}` where "
+                f"OpenGL works and commit the PNG ({error})") from error
     lines = [f"# {env_id}", "", summary, "",
              f"![{env_id}, rendered headless by docs/scripts/render_envs.py]"
              f"(../assets/envs/{picture_name(env_id)})", "",
