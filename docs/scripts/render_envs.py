@@ -58,8 +58,12 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     from PIL import Image
 
+    known = env_ids()
+    unknown = sorted(set(args.ids) - set(known))
+    if unknown:
+        parser.error(f"unknown env id(s) {unknown}; registered: {known}")
     args.out.mkdir(parents=True, exist_ok=True)
-    for env_id in args.ids or env_ids():
+    for env_id in args.ids or known:
         frame = render(env_id, args.steps)
         path = args.out / picture_name(env_id)
         # A 256-colour palette keeps each PNG near 20 KiB (the scenes are smooth greys).
