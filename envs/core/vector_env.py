@@ -100,12 +100,39 @@ class CableTeamVectorEnv(VectorEnv):
         self, *, seed: int | list[int] | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
         """Reset every copy; copy i gets ``seed + i``."""
+        return self.reset_copies(np.arange(self.num_envs), seed=seed, options=options), {}
+
+    def reset_copies(
+        self, copies: np.ndarray, *, seed: int | list[int] | None = None,
+        options: dict[str, Any] | None = None,
+    ) -> np.ndarray:
+        """Reset only copies ``copies`` (the others keep their episodes); their observations.
+
+        For libraries that reset the copies they saw end (TorchRL's ``_reset`` mask): a
+        reset copy steps normally at the next :meth:`step`, not reset again by the autoreset.
+
+        Args:
+            copies: Indices of the copies to reset (int array, each in ``[0, num_envs)``).
+            seed: Copy i gets ``seed + i`` (its index in the batch); a list gives one seed per
+                entry of ``copies``; ``None`` continues each copy's own generator.
+            options: As a single env's ``reset``.
+
+        Returns:
+            Their first observations, shape ``(len(copies), obs_dim)``.
+        """
+        rows = np.asarray(copies, dtype=np.int64).reshape(-1)
+        if rows.size and (rows.min() < 0 or rows.max() >= self.num_envs):
+            raise ValueError(f"copies {rows.tolist()} must lie in [0, {self.num_envs})")
+        if isinstance(seed, list) and len(seed) != rows.size:
+            raise ValueError(f"seed list of length {len(seed)} must give one seed per copy "
+                             f"({rows.size})")
         seeds = (seed if isinstance(seed, list) else
-                 [None if seed is None else seed + i for i in range(self.num_envs)])
-        obs = np.stack([env.reset(seed=s, options=options)[0]
-                        for env, s in zip(self.envs, seeds, strict=True)])
-        self._done[:] = False
-        return obs, {}
+                 [None if seed is None else seed + int(e) for e in rows])
+        obs = np.zeros((rows.size,) + self.single_observation_space.shape, dtype=np.float32)
+        for r, (e, s) in enumerate(zip(rows.tolist(), seeds, strict=True)):
+            obs[r] = self.envs[e].reset(seed=s, options=options)[0]
+        self._done[rows] = False
+        return obs
 
     def step(
         self, actions: np.ndarray

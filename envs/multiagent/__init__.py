@@ -36,6 +36,11 @@ def parallel_env(name: str, max_cycles: int | None = None,
                                 **with_max_cycles(env_cls.system, kwargs, max_cycles))
 
 
+def has_batch(name: str) -> bool:
+    """Whether system ``name`` has :func:`parallel_vec_env` (the compiled batch)."""
+    return get_system(name).local != "own_blocks"
+
+
 def parallel_vec_env(name: str, num_envs: int, max_cycles: int | None = None,
                      **kwargs: Any) -> CableTeamParallelVectorEnv:
     """N teams of system ``name`` stepped as one batch (arrays ``[num_envs, n_agents, ...]``).
@@ -49,14 +54,14 @@ def parallel_vec_env(name: str, num_envs: int, max_cycles: int | None = None,
     Raises:
         ValueError: for a system without the compiled batch (``BearingFormation``).
     """
-    system = get_system(name)
-    if system.local == "own_blocks":
+    if not has_batch(name):
         raise ValueError(f"{name} has no batched form (its post-step is numpy, not the "
                          "compiled step kernel); use parallel_env")
+    system = get_system(name)
     env_cls = system.env_class()
     return CableTeamParallelVectorEnv(env_cls, system, num_envs,
                                       **with_max_cycles(env_cls.system, kwargs, max_cycles))
 
 
-__all__ = ["SYSTEMS", "CableTeamParallelEnv", "CableTeamParallelVectorEnv", "parallel_env",
-           "parallel_vec_env"]
+__all__ = ["SYSTEMS", "CableTeamParallelEnv", "CableTeamParallelVectorEnv", "has_batch",
+           "parallel_env", "parallel_vec_env"]

@@ -69,6 +69,20 @@ class CableTeamParallelVectorEnv:
         self._done[:] = False
         return self.team.observe(team_obs, self._none, None), info
 
+    def reset_copies(self, copies: np.ndarray, *, seed: int | list[int] | None = None,
+                     options: dict[str, Any] | None = None) -> np.ndarray:
+        """Reset only teams ``copies``; their local observations ``(len(copies), n, d)``.
+
+        The other teams keep their episodes; a reset team steps normally at the next
+        :meth:`step` (see :meth:`CableTeamVectorEnv.reset_copies
+        <multilift.envs.core.vector_env.CableTeamVectorEnv.reset_copies>`, same arguments),
+        its links restart as at :meth:`reset`, and :meth:`state` holds its new state.
+        """
+        rows = np.asarray(copies, dtype=np.int64).reshape(-1)
+        self._state[rows] = self.venv.reset_copies(rows, seed=seed, options=options)
+        self._done[rows] = False
+        return self.team.observe(self._state, self._none, rows)[rows]
+
     def state(self) -> np.ndarray:
         """Global states (N, state_dim): each copy's single-env observation."""
         return self._state.copy()
