@@ -134,6 +134,11 @@ def test_every_package_module_is_parsed():
                            "multilift.training", "multilift.cli"), False),
     ("multilift.configs.files", ("multilift",), False),
     ("multilift.evaluation", ("multilift.training",), True),
+    # The MARL libraries' forms (the [marl] extra) sit above the envs, beside training:
+    # the envs never load them, nor torch and the MARL libraries.
+    ("multilift.envs", ("multilift.marl", "torch", "torchrl", "tensordict", "benchmarl",
+                        "supersuit"), True),
+    ("multilift.marl", ("multilift.training", "multilift.evaluation", "multilift.cli"), True),
 ])
 def test_layering(prefix, forbidden, transitive):
     assert violations(prefix, forbidden, transitive) == []
@@ -198,6 +203,11 @@ def test_the_analytic_backend_runs_without_loading_mujoco():
 def test_import_multilift_loads_neither_mujoco_nor_torch_nor_ray():
     loaded = _loaded_after("import multilift, gymnasium; gymnasium.spec('multilift/ACTS-v0')")
     assert "mujoco" not in loaded and "torch" not in loaded and "ray" not in loaded, loaded
+
+
+def test_the_marl_package_loads_no_torch_until_its_modules_are_asked_for():
+    loaded = _loaded_after("import multilift.marl")
+    assert "torch" not in loaded and "mujoco" not in loaded, loaded
 
 
 def test_the_cli_and_the_bench_load_ray_only_when_asked():
