@@ -176,8 +176,9 @@ def test_supersuit_vectorisation_into_sb3_ppo():
 
     vec = ss.pettingzoo_env_to_vec_env_v1(parallel_env("ACTS", max_cycles=20))
     vec = ss.concat_vec_envs_v1(vec, 2, num_cpus=0, base_class="stable_baselines3")
+    # Unseeded: SuperSuit 3.11's ConcatVecEnv has no seed(), which SB3's seeding calls.
     model = sb3.PPO("MlpPolicy", VecMonitor(vec), n_steps=64, batch_size=64, n_epochs=1,
-                    seed=0, device="cpu")
+                    device="cpu")
     model.learn(total_timesteps=384)
     assert model.num_timesteps >= 384
     vec.close()
