@@ -110,9 +110,10 @@ def bench(system: str, num: int, steps: int, repeats: int, slow: bool) -> list[t
         run(10)
     rates: dict[str, list[float]] = {name: [] for name in paths}
     ratios: dict[str, list[float]] = {name: [] for name in paths}
-    for _ in range(repeats):
+    for repeat in range(repeats):
         now = {}
-        for name, run in paths.items():
+        order = list(paths.items())
+        for name, run in order if repeat % 2 == 0 else order[::-1]:  # neither always first
             start = time.perf_counter()
             run(steps)
             now[name] = num * steps / (time.perf_counter() - start)
