@@ -131,7 +131,9 @@ LAYERS: tuple[tuple[str, ...], ...] = (
     ("multilift.envs.systems", "multilift.envs.multiagent", "multilift.envs.wrappers"),
     ("multilift.envs",),
     ("multilift.controllers",),
-    ("multilift.evaluation",),
+    # The MARL libraries' forms (the [marl] extra: TorchRL, BenchMARL) beside evaluation:
+    # above the envs, and they use neither evaluation nor training.
+    ("multilift.evaluation", "multilift.marl"),
     ("multilift.training",),
     ("multilift.cli",),
     ("multilift",),
@@ -292,6 +294,12 @@ def test_the_checker_catches_back_arrows_and_circles():
                       "multilift.envs.models.wrench.square"}) in circles(graph)
 
 
+def test_the_envs_never_load_torch_or_the_marl_libraries():
+    """``import multilift.envs`` stays light: torch and the [marl] extra load only above it."""
+    assert violations("multilift.envs", ("multilift.marl", "torch", "torchrl", "tensordict",
+                                         "benchmarl", "supersuit")) == []
+
+
 @pytest.mark.parametrize("prefix", ["multilift.controllers", "multilift.envs.models",
                                     "multilift.envs.flight", "multilift.envs.analytic"])
 def test_the_model_layers_never_load_mujoco(prefix):
@@ -358,6 +366,11 @@ def test_the_analytic_backend_runs_without_loading_mujoco():
 def test_import_multilift_loads_neither_mujoco_nor_torch_nor_ray():
     loaded = _loaded_after("import multilift, gymnasium; gymnasium.spec('multilift/ACTS-v0')")
     assert "mujoco" not in loaded and "torch" not in loaded and "ray" not in loaded, loaded
+
+
+def test_the_marl_package_loads_no_torch_until_its_modules_are_asked_for():
+    loaded = _loaded_after("import multilift.marl")
+    assert "torch" not in loaded and "mujoco" not in loaded, loaded
 
 
 def test_the_cli_and_the_bench_load_ray_only_when_asked():
