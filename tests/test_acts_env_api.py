@@ -90,6 +90,25 @@ def test_observation_in_space_and_reward_is_sum_of_terms(fidelity: str, level: s
     env.close()
 
 
+def test_coarse_kernels_follow_their_errors() -> None:
+    """Each coarse term is its weight times exp(-(e/w)^2) of the error ``info`` reports."""
+    weights = {"alive": 0.2, "position": 0.2, "position_coarse": 0.2, "angle": 0.1,
+               "angle_coarse": 0.2, "effort": 0.1}
+    widths = {"position_coarse_m": 0.2, "angle_coarse_rad": 0.4}
+    env = make(action_level="velocity", reward_weights=weights, reward_widths=widths)
+    env.reset(seed=3)
+    rng = np.random.default_rng(0)
+    for _ in range(30):
+        _, reward, terminated, _, info = env.step(rng.uniform(-1, 1, env.action_space.shape))
+        assert info["reward_angle_coarse"] == pytest.approx(
+            0.2 * np.exp(-(info["angle_error_rad"] / 0.4) ** 2), rel=1e-12)
+        assert info["reward_position_coarse"] == pytest.approx(
+            0.2 * np.exp(-(info["position_error_m"] / 0.2) ** 2), rel=1e-12)
+        assert 0.0 < info["reward_angle_coarse"] <= 0.2 and not terminated
+    assert info["angle_error_rad"] > 0.0
+    env.close()
+
+
 def rollout(env, seed: int, steps: int = 50) -> tuple[list[dict], list[np.ndarray]]:
     """Physical states and observations under a fixed (seeded) action sequence."""
     obs, _ = env.reset(seed=seed)

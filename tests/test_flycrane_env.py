@@ -83,7 +83,7 @@ def test_reward_is_sum_of_terms_and_info_keys(level: str) -> None:
         assert env.observation_space.contains(obs)
         terms = {k: v for k, v in info.items() if k.startswith("reward_")}
         assert set(terms) == {"reward_alive", "reward_position", "reward_position_coarse",
-                              "reward_angle", "reward_effort"}
+                              "reward_angle", "reward_angle_coarse", "reward_effort"}
         assert reward == pytest.approx(sum(terms.values()), abs=1e-12)
         assert not (terminated or truncated)
     # Eq. (11) and the terms of conditions (12)-(14) (no model error: dJ = 0).

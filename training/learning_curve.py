@@ -14,9 +14,11 @@ from typing import Any
 
 import numpy as np
 
-#: Columns of ``eval.csv``, the learning curve.
+#: Columns of ``eval.csv``, the learning curve: the load's error and the team's shape
+#: (platform attitude of a rigid load, NaN for a point mass; cable or leg angles), means
+#: over the seeds.
 EVAL_COLUMNS = ("timesteps", "wall_time_s", "rms_position_error_m", "max_rms_position_error_m",
-                "crash_fraction")
+                "crash_fraction", "rms_attitude_error_deg", "rms_angle_error_deg")
 
 
 def evaluate(make_env: Callable[[], Any], policy: Any, seeds: Sequence[int], steps: int,
@@ -32,22 +34,34 @@ def evaluate(make_env: Callable[[], Any], policy: Any, seeds: Sequence[int], ste
     """
     from multilift.evaluation.runner import fly_episode
 
-    rms, crashes = [], 0
+    rms, attitude, angle, crashes = [], [], [], 0
     for seed in seeds:
         metrics = fly_episode(make_env(), policy, seed).metrics()
         rms.append(metrics["rms_position_error_m"])
+        attitude.append(np.nan if metrics["rms_attitude_error_deg"] is None
+                        else metrics["rms_attitude_error_deg"])
+        angle.append(metrics["rms_angle_error_deg"])
         crashes += bool(metrics["crashed"])
     return {"timesteps": steps, "wall_time_s": wall_s,
             "rms_position_error_m": float(np.mean(rms)),
             "max_rms_position_error_m": float(np.max(rms)),
-            "crash_fraction": crashes / max(1, len(seeds))}
+            "crash_fraction": crashes / max(1, len(seeds)),
+            "rms_attitude_error_deg": float(np.mean(attitude)),
+            "rms_angle_error_deg": float(np.mean(angle))}
 
 
 def append_row(path: Path, row: dict[str, float]) -> None:
-    """Append a row to ``eval.csv`` (with its header when the file is new)."""
+    """Append a row to ``eval.csv`` (with its header when the file is new).
+
+    A resumed run whose file has fewer columns (an older version) keeps its header.
+    """
     new = not path.exists()
+    fields = EVAL_COLUMNS
+    if not new:
+        with open(path, newline="") as fh:
+            fields = tuple(next(csv.reader(fh), EVAL_COLUMNS))
     with open(path, "a", newline="") as fh:
-        writer = csv.DictWriter(fh, fieldnames=EVAL_COLUMNS)
+        writer = csv.DictWriter(fh, fieldnames=fields, extrasaction="ignore")
         if new:
             writer.writeheader()
         writer.writerow(row)
@@ -57,5 +71,7 @@ def describe(row: dict[str, float], seeds: int) -> str:
     """One line for the progress bar."""
     return (f"  eval @ {int(row['timesteps'])} steps: RMS load error "
             f"{row['rms_position_error_m'] * 1000:.1f} mm (max "
-            f"{row['max_rms_position_error_m'] * 1000:.1f}), crashes "
+            f"{row['max_rms_position_error_m'] * 1000:.1f}), attitude "
+            f"{row['rms_attitude_error_deg']:.2f} deg, angles "
+            f"{row['rms_angle_error_deg']:.2f} deg, crashes "
             f"{round(row['crash_fraction'] * seeds)}/{seeds}")

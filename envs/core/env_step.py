@@ -118,6 +118,7 @@ class StepMixin:
             "reward_position": scalars[kl.S_REWARD_POSITION],
             "reward_position_coarse": scalars[kl.S_REWARD_POSITION_COARSE],
             "reward_angle": scalars[kl.S_REWARD_ANGLE],
+            "reward_angle_coarse": scalars[kl.S_REWARD_ANGLE_COARSE],
             "reward_effort": scalars[kl.S_REWARD_EFFORT],
         }
         info["termination"] = termination_reason(scalars)

@@ -21,11 +21,13 @@ from multilift.envs.sim.mujoco_capi import as_void_pointer
 (S_POSITION_ERROR, S_ANGLE_ERROR, S_REWARD_ALIVE, S_REWARD_POSITION, S_REWARD_ANGLE,
  S_REWARD_EFFORT, S_REWARD, S_TOO_FAR, S_DIVERGED, S_QUAD_QUAD, S_QUAD_GROUND, S_LOAD_GROUND,
  S_CRASHED, S_TRUNCATED, S_ACTION_CLIPPED, S_SATURATED, S_REWARD_POSITION_COARSE,
- S_CAPACITY_MARGIN, S_REWARD_CAPACITY_MARGIN, S_SLACK) = range(20)
-N_SCALARS = 20
+ S_CAPACITY_MARGIN, S_REWARD_CAPACITY_MARGIN, S_SLACK, S_REWARD_ANGLE_COARSE) = range(21)
+N_SCALARS = 21
 #: Reward terms: their weights (``weights``) and kernel widths (``widths``), in order.
-REWARD_TERMS = ("alive", "position", "position_coarse", "angle", "effort", "capacity_margin")
-REWARD_WIDTHS = ("position_m", "position_coarse_m", "angle_rad", "effort", "capacity_margin_n")
+REWARD_TERMS = ("alive", "position", "position_coarse", "angle", "effort", "capacity_margin",
+                "angle_coarse")
+REWARD_WIDTHS = ("position_m", "position_coarse_m", "angle_rad", "effort", "capacity_margin_n",
+                 "angle_coarse_rad")
 #: Per-copy status: stepped; not stepped (non-finite action); singular coordinates.
 STATUS_OK, STATUS_BAD_ACTION, STATUS_SINGULAR = 0, 1, 2
 #: Columns of ``field_ptrs``: the MjData pointer, the arrays the kernel reads or writes,

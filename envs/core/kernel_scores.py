@@ -27,6 +27,7 @@ from multilift.envs.core.kernel_layout import (
     S_CAPACITY_MARGIN,
     S_POSITION_ERROR,
     S_REWARD_ANGLE,
+    S_REWARD_ANGLE_COARSE,
     S_REWARD_CAPACITY_MARGIN,
     S_REWARD_EFFORT,
     S_REWARD_POSITION,
@@ -47,7 +48,8 @@ def score(sc: np.ndarray, ref: np.ndarray, q_true: np.ndarray, st: np.ndarray,
     """Write the true tracking errors, the shaping reward terms and the too-far flag.
 
     Each shaping term is its weight times a kernel in (0, 1] of an error: exp(-(e/w)^2)
-    for the load position (m; a fine and a coarse width) and the coordinate angles (rad),
+    for the load position (m) and the coordinate angles (rad), each with a fine and a
+    coarse width,
     exp(-(|a|^2/n)/w) for the effort. The alive term needs the crash flags: the caller
     adds it and zeroes the terms of a crashed step.
     """
@@ -65,6 +67,7 @@ def score(sc: np.ndarray, ref: np.ndarray, q_true: np.ndarray, st: np.ndarray,
     sc[S_REWARD_POSITION] = weights[1] * np.exp(-pos2 / widths[0] ** 2)
     sc[S_REWARD_POSITION_COARSE] = weights[2] * np.exp(-pos2 / widths[1] ** 2)
     sc[S_REWARD_ANGLE] = weights[3] * np.exp(-ang2 / widths[2] ** 2)
+    sc[S_REWARD_ANGLE_COARSE] = weights[6] * np.exp(-ang2 / widths[5] ** 2)
     sc[S_REWARD_EFFORT] = weights[4] * np.exp(-effort / n / widths[3])
     far2 = 0.0
     for c in range(3):

@@ -93,6 +93,7 @@ from multilift.envs.core.kernel_layout import (
     S_REWARD,
     S_REWARD_ALIVE,
     S_REWARD_ANGLE,
+    S_REWARD_ANGLE_COARSE,
     S_REWARD_CAPACITY_MARGIN,
     S_REWARD_EFFORT,
     S_REWARD_POSITION,
@@ -215,12 +216,13 @@ def _step_copy(e: int, desc: np.ndarray, n_substeps: int) -> int:
                or sc[S_QUAD_GROUND] > 0 or sc[S_LOAD_GROUND] > 0 or sc[S_SLACK] > 0)
     sc[S_CRASHED] = 1.0 if crashed else 0.0
     if crashed:  # a crashed step earns nothing: staying in flight always pays more
-        for j in (S_REWARD_POSITION, S_REWARD_POSITION_COARSE, S_REWARD_ANGLE, S_REWARD_EFFORT,
-                  S_REWARD_CAPACITY_MARGIN):
+        for j in (S_REWARD_POSITION, S_REWARD_POSITION_COARSE, S_REWARD_ANGLE,
+                  S_REWARD_ANGLE_COARSE, S_REWARD_EFFORT, S_REWARD_CAPACITY_MARGIN):
             sc[j] = 0.0
     sc[S_REWARD_ALIVE] = 0.0 if crashed else weights[0]
     sc[S_REWARD] = (sc[S_REWARD_ALIVE] + sc[S_REWARD_POSITION] + sc[S_REWARD_POSITION_COARSE]
-                    + sc[S_REWARD_ANGLE] + sc[S_REWARD_EFFORT]) + sc[S_REWARD_CAPACITY_MARGIN]
+                    + sc[S_REWARD_ANGLE] + sc[S_REWARD_ANGLE_COARSE] + sc[S_REWARD_EFFORT]
+                    ) + sc[S_REWARD_CAPACITY_MARGIN]
     sc[S_TRUNCATED] = 1.0 if not crashed and time >= consts[C_DURATION] - 1e-9 else 0.0
     sc[S_ACTION_CLIPPED] = 1.0 if clipped else 0.0
     any_sat = False

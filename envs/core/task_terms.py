@@ -18,16 +18,18 @@ FloatArray = NDArray[np.float64]
 
 #: Reward weights (they sum to 1, so the reward lies in [0, 1] and is 0 only on a crash):
 #: r = alive + position exp(-(e_p/w_p)^2) + position_coarse exp(-(e_p/w_pc)^2)
-#:     + angle exp(-(e_C/w_C)^2) + effort exp(-(|a|^2/n)/w_a)
+#:     + angle exp(-(e_C/w_C)^2) + angle_coarse exp(-(e_C/w_Cc)^2) + effort exp(-(|a|^2/n)/w_a)
 #:     + capacity_margin (1 - exp(-max(gamma, 0)/w_gamma))  (off by default; needs
 #:       ``compute_capacity_margin=True``).
+#: The coarse kernels keep a gradient where the fine ones are flat (the load a few
+#: decimetres off, the team's shape a few tenths of a radian off); both are off by default.
 DEFAULT_REWARD_WEIGHTS = {"alive": 0.2, "position": 0.5, "position_coarse": 0.0, "angle": 0.2,
-                          "effort": 0.1, "capacity_margin": 0.0}
+                          "effort": 0.1, "capacity_margin": 0.0, "angle_coarse": 0.0}
 #: Kernel widths of the reward terms: load position error (m, fine and coarse), norm of the
 #: coordinate-angle error (rad), mean squared normalised action per quadrotor, capacity
-#: margin (N).
+#: margin (N), coarse coordinate-angle error (rad).
 DEFAULT_REWARD_WIDTHS = {"position_m": 0.05, "position_coarse_m": 0.3, "angle_rad": 0.1,
-                         "effort": 0.5, "capacity_margin_n": 5.0}
+                         "effort": 0.5, "capacity_margin_n": 5.0, "angle_coarse_rad": 0.5}
 #: Observation scale of position errors (1/m): 10 maps 10 cm to 1.
 POSITION_ERROR_SCALE = 10.0
 #: Why an episode ended, from the kernel's flags (``info["termination"]``).

@@ -146,6 +146,7 @@ class CableTeamVectorEnv(VectorEnv):
             "reward_position": sc[:, kl.S_REWARD_POSITION].copy(),
             "reward_position_coarse": sc[:, kl.S_REWARD_POSITION_COARSE].copy(),
             "reward_angle": sc[:, kl.S_REWARD_ANGLE].copy(),
+            "reward_angle_coarse": sc[:, kl.S_REWARD_ANGLE_COARSE].copy(),
             "reward_effort": sc[:, kl.S_REWARD_EFFORT].copy(),
         }
         if kern.margin:

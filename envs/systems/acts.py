@@ -61,9 +61,11 @@ class ACTSEnv(CableTeamEnv):
     terms returned in ``info``: ``reward_alive`` = w_alive, ``reward_position`` =
     w_p exp(-(e_p / s_p)^2) (e_p the load position error, m), ``reward_position_coarse``
     (the same with a wider s_pc), ``reward_angle`` = w_C exp(-(e_C / s_C)^2) (e_C the
-    cable-angle error norm, rad), ``reward_effort`` = w_a exp(-(|a|^2 / n) / s_a). Weights
-    (``reward_weights``, default alive 0.2, position 0.5, position_coarse 0, angle 0.2,
-    effort 0.1) and widths (``reward_widths``, default 0.05 m, 0.3 m, 0.1 rad, 0.5).
+    cable-angle error norm, rad), ``reward_angle_coarse`` (the same with a wider s_Cc: a
+    gradient back to the team's shape once it has drifted tenths of a radian),
+    ``reward_effort`` = w_a exp(-(|a|^2 / n) / s_a). Weights (``reward_weights``, default
+    alive 0.2, position 0.5, position_coarse 0, angle 0.2, angle_coarse 0, effort 0.1)
+    and widths (``reward_widths``, default 0.05 m, 0.3 m, 0.1 rad, 0.5 rad, 0.5).
     Optional ``reward_capacity_margin`` = w_gamma (1 - exp(-max(gamma, 0) / s_gamma))
     (weight ``capacity_margin``, default 0; width ``capacity_margin_n``, default 5 N;
     needs ``compute_capacity_margin=True``).

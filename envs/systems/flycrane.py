@@ -46,7 +46,8 @@ class FlyCraneEnv(CableTeamEnv):
     ## Rewards
     As ACTS-v0, in [0, 1] and 0 only on a crash: ``reward_alive``, ``reward_position``
     and ``reward_position_coarse`` (kernels of the load position error),
-    ``reward_angle`` (kernel of |[e_eta, e_alpha]|), ``reward_effort``; they sum to the
+    ``reward_angle`` and ``reward_angle_coarse`` (kernels of |[e_eta, e_alpha]|, the
+    platform attitude and cable-pair angles), ``reward_effort``; they sum to the
     reward. A zero action is zero reference velocity (the onboard observers start at the
     static cable pull, so the team holds still).
 

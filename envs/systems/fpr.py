@@ -49,7 +49,8 @@ class FprEnv(CableTeamEnv):
     ## Rewards
     As ACTS-v0, in [0, 1] and 0 only on a crash: ``reward_alive``, ``reward_position``,
     ``reward_position_coarse`` (kernels of the platform position error),
-    ``reward_angle`` (kernel of |[e_eta, e_theta]|), ``reward_effort``.
+    ``reward_angle`` and ``reward_angle_coarse`` (kernels of |[e_eta, e_theta]|, the
+    platform attitude and leg angles), ``reward_effort``.
 
     ## Starting State
     At rest at the reference's start (+-2 cm, +-2 deg), quadrotors in the trim attitude
