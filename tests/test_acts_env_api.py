@@ -95,7 +95,8 @@ def test_coarse_kernels_follow_their_errors() -> None:
     weights = {"alive": 0.2, "position": 0.2, "position_coarse": 0.2, "angle": 0.1,
                "angle_coarse": 0.2, "effort": 0.1}
     widths = {"position_coarse_m": 0.2, "angle_coarse_rad": 0.4}
-    env = make(action_level="velocity", reward_weights=weights, reward_widths=widths)
+    env = make(action_level="velocity", action_scale=0.05, reward_weights=weights,
+               reward_widths=widths)
     env.reset(seed=3)
     rng = np.random.default_rng(0)
     for _ in range(30):
