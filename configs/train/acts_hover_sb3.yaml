@@ -1,6 +1,6 @@
 # PPO from scratch with stable-baselines3's default hyperparameters (only n_envs and
 # total_timesteps set): hold the ACTS load at its hover pose (rigid-body quadrotors,
-# velocity level, 100 Hz). acts_hover.yaml is the tuned recipe (log_std_init -3.5, large
+# velocity level, 25 Hz). acts_hover.yaml is the tuned recipe (log_std_init -3.5, large
 # batches); here SB3's default exploration (sigma 1 in normalised units) is made safe by
 # the action scale: a = +-1 commands +-0.1 m/s (0.05 of v_max). The shape (cable
 # angles) has a fine and a coarse kernel.
@@ -9,6 +9,7 @@ env_kwargs:
   scenario: acts/hover
   action_level: velocity
   fidelity: rigid_body
+  control_rate_hz: 25
   action_scale: 0.05
   reward_weights: {alive: 0.2, position: 0.3, position_coarse: 0.1, angle: 0.2,
                    angle_coarse: 0.1, effort: 0.1}
@@ -17,6 +18,6 @@ total_timesteps: 400000
 n_envs: 16
 seed: 0
 checkpoint_every: 200000
-eval_every: 200000
+eval_every: 100000
 eval_seeds: [1000, 1001, 1002, 1003, 1004]
 out_dir: training/policies/acts-hover-sb3-ppo
