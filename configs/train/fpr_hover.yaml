@@ -2,7 +2,7 @@
 # total_timesteps set): hold the Flying Parallel Robot's platform at its hover pose
 # (rigid-body quadrotors, velocity level, 25 Hz; the env's default level is
 # thrust_vector, the impedance controller's). SB3's default exploration (sigma 1 in
-# normalised units) is made safe by the action scale: a = +-1 commands +-0.1 m/s (0.05
+# normalised units) is made safe by the action scale: a = +-1 commands +-0.04 m/s (0.02
 # of v_max). The shape (platform attitude and leg angles) has a fine and a coarse kernel.
 env_id: multilift/FPR-v0
 env_kwargs:
@@ -10,11 +10,11 @@ env_kwargs:
   action_level: velocity
   fidelity: rigid_body
   control_rate_hz: 25
-  action_scale: 0.05
+  action_scale: 0.02
   reward_weights: {alive: 0.2, position: 0.3, position_coarse: 0.1, angle: 0.2,
                    angle_coarse: 0.1, effort: 0.1}
 algorithm: PPO
-total_timesteps: 400000
+total_timesteps: 200000
 n_envs: 16
 seed: 0
 checkpoint_every: 200000
