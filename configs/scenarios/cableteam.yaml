@@ -36,3 +36,12 @@ plate-hover:
   control_rate_hz: 100
   task: {kind: hover, duration_s: 10.0}
   system_config: {load: rigid_body}
+# A lost quadrotor hangs a cable length below the load: at 2 m it stays clear of the floor,
+# so its agent can end alone (multi-agent envs) while the team goes on.
+fault-quad-lost:
+  description: Hover at 2 m, a team of four; quadrotor 0 fails (no thrust) at t = 4 s
+  control_rate_hz: 100
+  task: {kind: hover, duration_s: 10.0}
+  system_config: {load_position: [0.0, 0.0, 2.0]}
+  faults:
+    - {kind: motor, quadrotor: 0, start_time_s: 4.0, thrust_scale: 0.0}

@@ -19,6 +19,9 @@ TERMINATION_CODES: dict[str | None, int] = {
     "crash:load_ground": 6,  # the load touches the ground
     "tracking_error": 7,  # the load (or formation) too far from its reference
     "crash:quad_obstacle": 8,  # a quadrotor touches an obstacle (bearing formations)
+    # One agent of a multi-agent env ends while its team goes on
+    # (``info["agent_termination_code"]``):
+    "agent:motor_lost": 9,  # its motors fail (a scenario's motor fault to zero thrust)
 }
 #: The reason of each code (the inverse of :data:`TERMINATION_CODES`).
 TERMINATION_REASONS: dict[int, str | None] = {v: k for k, v in TERMINATION_CODES.items()}

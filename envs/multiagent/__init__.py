@@ -28,7 +28,9 @@ def parallel_env(name: str, max_cycles: int | None = None,
             agent truncates after that many steps (``info["termination"] ==
             "time_limit"``); ``None`` keeps the scenario's ``task.duration_s``.
         **kwargs: The single env's keyword arguments, plus ``communication``,
-            ``reward_mix`` and ``render_mode``.
+            ``reward_mix``, ``agent_reward_weights``, ``agent_id`` (append a one-hot of
+            the agent's index to its local observation; off by default) and
+            ``render_mode`` (:class:`CableTeamParallelEnv`).
     """
     system = get_system(name)
     env_cls = system.env_class()

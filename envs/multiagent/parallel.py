@@ -40,26 +40,41 @@ class CableTeamParallelEnv(ParallelEnv):
     control periods and lost with probability ``drop_rate`` (the last value received is
     held). ``state()`` is the single env's (global) observation, for centralized critics.
 
+    With ``agent_id`` its one-hot agent index (n entries in [0, 1]) is appended (off by
+    default).
+
     ## Rewards
-    The team's reward for every agent; with ``reward_mix`` = beta > 0 each agent's is
-    ``(1 - beta) r_team + beta exp(-|a_i|^2 / w_a)`` (its own effort kernel, 0 on a crash).
+    Live agents get the team's reward; with ``reward_mix`` = beta > 0 each agent's is
+    ``(1 - beta) r_team + beta k_i`` with k_i its own terms mixed by
+    ``agent_reward_weights``: ``effort`` (``exp(-|a_i|^2 / w_a)``, the default alone) and
+    ``coordinate`` (``exp(-(|e_i| / w_C)^2)``, its own cable or leg coordinates' error),
+    0 on a crash (:mod:`~multilift.envs.multiagent.rewards`). An agent earns 0 in the step
+    its quadrotor is lost.
 
     ## Episode End
-    All agents terminate (a crash) or truncate (the task's duration, or ``max_cycles``)
-    together, and ``agents`` becomes empty.
+    An agent whose quadrotor is lost (a scenario's motor fault to zero thrust) terminates
+    alone (:mod:`~multilift.envs.multiagent.lives`): ``terminations[agent]`` is true, it
+    leaves ``agents``, and the team goes on (the physics continues with the dead
+    quadrotor on its cable; its action, if still given, is ignored: the trim is flown).
+    Otherwise all agents terminate (a team crash) or truncate (the task's duration, or
+    ``max_cycles``) together, and ``agents`` becomes empty.
 
     ## Info
     ``infos[agent]`` is the team's ``info`` with numbers and fixed-shape numeric arrays
     only, so that TorchRL, BenchMARL and RLlib can batch it: why the episode ended is
     ``info["termination_code"]`` (:data:`~multilift.envs.core.termination.TERMINATION_CODES`;
     the single env's ``info["termination"]`` name is left out), the crash contacts are
-    flags (``contact_*``).
+    flags (``contact_*``); ``info["agent_termination_code"]`` says why that agent ended
+    (``agent:motor_lost``, or the team's code when the team's episode ended; 0 while it
+    goes on).
 
     Args:
         env_cls: The single-agent env class.
         system: The system's coordinate split.
         communication: ``{"neighbours": True, "delay_steps": k, "drop_rate": p}`` or None.
         reward_mix: beta in [0, 1].
+        agent_reward_weights: ``{"effort": w_e, "coordinate": w_c}`` (>= 0, sum 1).
+        agent_id: Append the one-hot agent index to each local observation.
         render_mode: ``rgb_array``, or ``human`` where there is a display (as the single
             env); ``metadata["render_modes"]`` lists the modes this process can honour.
         **env_kwargs: Keyword arguments of the single env.
@@ -69,13 +84,15 @@ class CableTeamParallelEnv(ParallelEnv):
                 "is_parallelizable": True}
 
     def __init__(self, env_cls: type, system: MultiAgentSystem, communication: Any = None,
-                 reward_mix: float = 0.0, render_mode: str | None = None,
+                 reward_mix: float = 0.0, agent_reward_weights: Any = None,
+                 agent_id: bool = False, render_mode: str | None = None,
                  **env_kwargs: Any) -> None:
         self.env = env_cls(render_mode=render_mode, **env_kwargs)
         self.render_mode = render_mode
         self.metadata = {**self.metadata, "name": f"multilift_{self.env.system}_v0",
                          "render_modes": available_render_modes()}
-        self.team = TeamAdapter([self.env], system, communication, reward_mix)
+        self.team = TeamAdapter([self.env], system, communication, reward_mix,
+                                agent_reward_weights, agent_id)
         n = self.env.action_map.n
         self.possible_agents = [f"quad_{i}" for i in range(n)]
         self.agents: list[str] = []
@@ -104,26 +121,33 @@ class CableTeamParallelEnv(ParallelEnv):
         obs, info = self.env.reset(seed=seed, options=options)
         self._team_obs[0] = obs
         self.agents = list(self.possible_agents)
+        self.team.lives.reset()
         local = self.team.observe(self._team_obs, np.zeros(0, dtype=np.int64), None)
-        return self._dicts(local), {a: numeric_info(info) for a in self.agents}
+        return self._dicts(local), {a: {**numeric_info(info), "agent_termination_code": 0}
+                                    for a in self.agents}
 
     def joint_action(self, actions: dict[str, Any]) -> np.ndarray:
         """The single env's action: the agents' actions concatenated in agent order.
 
+        A dead agent's action (given or not) is ignored: its part is the trim (zero).
+
         Raises:
-            ValueError: for a missing or unknown agent or a wrong action shape.
+            ValueError: for a missing live agent, an unknown agent or a wrong action shape.
         """
         unknown = set(actions) - set(self.possible_agents)
         if unknown:
             raise ValueError(f"actions for unknown agents {sorted(unknown)}; agents are "
                              f"{self.possible_agents}")
-        missing = [a for a in self.possible_agents if a not in actions]
+        missing = [a for a in self.agents if a not in actions]
         if missing:
-            raise ValueError(f"actions missing for {missing}: every quadrotor needs one "
+            raise ValueError(f"actions missing for {missing}: every live quadrotor needs one "
                              "each step")
         width = self.team.width
         parts = []
-        for a in self.possible_agents:
+        for i, a in enumerate(self.possible_agents):
+            if not self.team.lives.alive[0, i]:
+                parts.append(np.zeros(width))
+                continue
             act = np.asarray(actions[a], dtype=float)
             if act.shape != (width,):
                 raise ValueError(f"action of {a} has shape {act.shape}, must be ({width},) at "
@@ -142,14 +166,23 @@ class CableTeamParallelEnv(ParallelEnv):
         obs, reward, terminated, truncated, info = self.env.step(joint)
         self._team_obs[0] = obs
         local = self.team.observe(self._team_obs, self._rows, np.zeros(0, dtype=np.int64))
+        died = self.team.lives.update(self._rows)[0]
         rewards = self.team.rewards(np.array([reward]), joint.reshape(1, self.team.n, -1),
-                                    np.array([terminated]))[0]
-        agents = self.possible_agents
-        out = (self._dicts(local), {a: float(rewards[i]) for i, a in enumerate(agents)},
-               dict.fromkeys(agents, bool(terminated)), dict.fromkeys(agents, bool(truncated)),
-               {a: numeric_info(info) for a in agents})
-        if terminated or truncated:
-            self.agents = []
+                                    np.array([terminated]), self._team_obs)[0]
+        codes = self.team.lives.codes[0]
+        base = numeric_info(info)
+        stepped = [(i, a) for i, a in enumerate(self.possible_agents) if a in self.agents]
+        infos = {}
+        for i, a in stepped:
+            own = int(codes[i]) if died[i] else (
+                base["termination_code"] if terminated or truncated else 0)
+            infos[a] = {**base, "agent_termination_code": own}
+        out = ({a: local[0, i] for i, a in stepped},
+               {a: float(rewards[i]) for i, a in stepped},
+               {a: bool(terminated or died[i]) for i, a in stepped},
+               {a: bool(truncated and not died[i]) for i, a in stepped}, infos)
+        self.agents = ([] if terminated or truncated else
+                       [a for i, a in stepped if not died[i]])
         return out
 
     def state(self) -> np.ndarray:

@@ -4,7 +4,9 @@
 env (N copies): it turns the step kernel's team observations into local ones
 (:class:`~multilift.envs.multiagent.observations.LocalObservation`), runs the
 communication links (:class:`~multilift.envs.models.communication.CommunicationChannel`)
-and splits the team reward (:mod:`~multilift.envs.multiagent.rewards`).
+splits the team reward (:mod:`~multilift.envs.multiagent.rewards`), keeps which agents are
+alive (:class:`~multilift.envs.multiagent.lives.AgentLives`) and, with ``agent_id``,
+appends to each local observation the one-hot of its agent's index (n entries in [0, 1]).
 
 Drops are drawn before the step, from each copy's own seeded ``np_random`` (only when
 ``drop_rate > 0``, so that without drops the generator's stream is the single env's):
@@ -21,9 +23,14 @@ from numpy.typing import NDArray
 
 from multilift.envs.models.communication import CommunicationChannel, check_communication
 from multilift.envs.models.faults import comm_lost
+from multilift.envs.multiagent.lives import AgentLives
 from multilift.envs.multiagent.observations import LocalObservation, OwnBlocks
 from multilift.envs.multiagent.registry import MultiAgentSystem
-from multilift.envs.multiagent.rewards import agent_rewards, check_reward_mix
+from multilift.envs.multiagent.rewards import (
+    agent_rewards,
+    check_agent_reward_weights,
+    check_reward_mix,
+)
 
 
 class TeamAdapter:
@@ -34,27 +41,60 @@ class TeamAdapter:
         system: The system (how its local views are made).
         communication: ``{"neighbours": bool, "delay_steps": k, "drop_rate": p}`` or None.
         reward_mix: beta of :mod:`~multilift.envs.multiagent.rewards`.
+        agent_reward_weights: The agent's own reward terms' weights (same module).
+        agent_id: Append the one-hot of the agent's index to its local observation.
+
+    Raises:
+        ValueError: for the ``coordinate`` reward term of a system without a load (its
+            agents have no coordinates of their own in a named layout).
     """
 
     def __init__(self, envs: list[Any], system: MultiAgentSystem, communication: Any = None,
-                 reward_mix: float = 0.0) -> None:
+                 reward_mix: float = 0.0, agent_reward_weights: Any = None,
+                 agent_id: bool = False) -> None:
         first = envs[0]
         self.envs, self.num, self.n = envs, len(envs), first.action_map.n
         self.width = first.action_map.width
         self.communication = check_communication(communication)
         self.reward_mix = check_reward_mix(reward_mix)
+        self.agent_reward_weights = check_agent_reward_weights(agent_reward_weights)
+        self.agent_id = bool(agent_id)
         self._effort_width = first.reward_widths["effort"]
+        self._angle_width = first.reward_widths.get("angle_rad", 1.0)
         self.local: LocalObservation | OwnBlocks = (
             OwnBlocks(first, self.communication["neighbours"]) if system.local == "own_blocks"
             else LocalObservation(first, self.communication["neighbours"]))
+        self._coordinate_index, self._coordinate_scale = self._own_coordinates(first, system)
+        self.lives = AgentLives(envs, self.n)
         self.channel = (CommunicationChannel(self.num, self.n, self.local.state_width,
                                              self.communication["delay_steps"],
                                              self.communication["drop_rate"])
                         if self.communication["neighbours"] else None)
         self._draws: NDArray[np.float64] | None = None
-        self.agent_observation_space = gym.spaces.Box(self.local.low[0], self.local.high[0],
-                                                      dtype=np.float32)
+        low, high = self.local.low[0], self.local.high[0]
+        if self.agent_id:
+            low = np.concatenate([low, np.zeros(self.n, np.float32)])
+            high = np.concatenate([high, np.ones(self.n, np.float32)])
+        self._eye = np.eye(self.n, dtype=np.float32)
+        self.agent_observation_space = gym.spaces.Box(low, high, dtype=np.float32)
         self.agent_action_space = gym.spaces.Box(-1.0, 1.0, (self.width,), np.float32)
+
+    def _own_coordinates(self, env: Any, system: MultiAgentSystem) -> tuple[
+            NDArray[np.int64], NDArray[np.float64]]:
+        """Team-observation positions (n, c) of each agent's own coordinate errors, scales."""
+        if self.agent_reward_weights["coordinate"] == 0.0:
+            return np.zeros((self.n, 0), dtype=np.int64), np.ones(0)
+        if system.local == "own_blocks":
+            raise ValueError("agent_reward_weights['coordinate'] needs a load system (named "
+                             "coordinates per agent); this system has none")
+        layout = env.observation_layout()
+        names = [b.name + "_error" for b in env.observation_coordinates
+                 if b.owner == "quadrotor"]
+        index = np.array([np.concatenate([layout.indices(name, i) for name in names])
+                          for i in range(self.n)], dtype=np.int64)
+        scale = np.concatenate([np.full(layout.entry(name).size // self.n,
+                                        layout.entry(name).scale) for name in names])
+        return index, scale
 
     def draw_drops(self, rows: NDArray[np.int64]) -> None:
         """Draw the coming period's message losses of copies ``rows`` (before their step)."""
@@ -88,9 +128,29 @@ class TeamAdapter:
                 self.channel.transmit(states if rows is None else states[rows], self._draws,
                                       rows)
             self._draws = None
-        return self.local(team_obs, None if self.channel is None else self.channel.held)
+        local = self.local(team_obs, None if self.channel is None else self.channel.held)
+        if not self.agent_id:
+            return local
+        eye = np.broadcast_to(self._eye, (local.shape[0], self.n, self.n))
+        return np.concatenate([local, eye], axis=2)
 
     def rewards(self, team: NDArray[np.float64], actions: NDArray[np.float64],
-                crashed: NDArray[np.bool_]) -> NDArray[np.float64]:
-        """Per-agent rewards (N, n)."""
-        return agent_rewards(team, actions, crashed, self.reward_mix, self._effort_width)
+                crashed: NDArray[np.bool_],
+                team_obs: NDArray[np.float32] | None = None) -> NDArray[np.float64]:
+        """Per-agent rewards (N, n) after a step (dead agents 0; ``lives`` updated first).
+
+        Args:
+            team: Team rewards (N,).
+            actions: The agents' normalised actions (N, n, width).
+            crashed: Whether each team crashed (N,).
+            team_obs: The team observations after the step (N, D); needed by the
+                ``coordinate`` term.
+        """
+        error = None
+        if self._coordinate_index.shape[1]:
+            if team_obs is None:
+                raise ValueError("the coordinate reward term needs the team observations")
+            error = team_obs[:, self._coordinate_index].astype(float) / self._coordinate_scale
+        return agent_rewards(team, actions, crashed, self.reward_mix, self._effort_width,
+                             self.lives.alive, self.agent_reward_weights, error,
+                             self._angle_width)

@@ -7,9 +7,20 @@ one numba ``prange``) and adds only numpy over the batch: observations
 the same code as the PettingZoo env), actions ``[num_envs, n_agents, act_dim]``, the
 global state ``[num_envs, state_dim]`` (the single env's observation), rewards,
 terminations and truncations ``[num_envs, n_agents]`` (every agent of a team ends
-together). Autoreset as the single-agent batch: ``NEXT_STEP`` by default, ``SAME_STEP``
-with the last observations in ``info["final_obs"]`` and ``info["final_state"]`` (rows
-where ``info["_final_obs"]``). ``info`` holds the team arrays of the single-agent batch.
+together, except an agent that fails alone). Autoreset as the single-agent batch:
+``NEXT_STEP`` by default, ``SAME_STEP`` with the last observations in ``info["final_obs"]``
+and ``info["final_state"]`` (rows where ``info["_final_obs"]``). ``info`` holds the team
+arrays of the single-agent batch.
+
+Agents that fail alone (:mod:`~multilift.envs.multiagent.lives`: a quadrotor lost to a
+motor fault): PettingZoo's batched convention has no removal, so arrays keep n agents and
+a dead agent's rows are masked: ``info["alive"]`` (N, n) says which agents are alive
+after the step, ``terminations[e, i]`` is true from the step agent i dies until its
+team's episode ends, its rewards are 0, its actions are ignored (the trim is flown), its
+observations go on (the physics does) and are to be masked by ``alive``;
+``info["agent_termination_code"]`` (N, n) says why each agent ended (0 while alive;
+``agent:motor_lost``, or the team's code when the team's episode ended). A reset makes
+every agent of the copy alive again.
 """
 
 from __future__ import annotations
@@ -33,12 +44,16 @@ class CableTeamParallelVectorEnv:
         num_envs: Number of copies N.
         communication: As :class:`~multilift.envs.multiagent.parallel.CableTeamParallelEnv`.
         reward_mix: As :class:`~multilift.envs.multiagent.parallel.CableTeamParallelEnv`.
+        agent_reward_weights: As
+            :class:`~multilift.envs.multiagent.parallel.CableTeamParallelEnv`.
+        agent_id: As :class:`~multilift.envs.multiagent.parallel.CableTeamParallelEnv`.
         autoreset_mode: ``NEXT_STEP`` or ``SAME_STEP``.
         **env_kwargs: Keyword arguments of each single env.
     """
 
     def __init__(self, env_cls: type, system: MultiAgentSystem, num_envs: int,
                  communication: Any = None, reward_mix: float = 0.0,
+                 agent_reward_weights: Any = None, agent_id: bool = False,
                  autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
                  **env_kwargs: Any) -> None:
         self.venv = CableTeamVectorEnv(env_cls, num_envs, autoreset_mode=autoreset_mode,
@@ -46,14 +61,15 @@ class CableTeamParallelVectorEnv:
         self.autoreset_mode = self.venv.metadata["autoreset_mode"]
         self.envs = self.venv.envs
         self.num_envs = num_envs
-        self.team = TeamAdapter(self.envs, system, communication, reward_mix)
+        self.team = TeamAdapter(self.envs, system, communication, reward_mix,
+                                agent_reward_weights, agent_id)
         first = self.envs[0]
         self.n_agents = first.truth.n
         self.possible_agents = [f"quad_{i}" for i in range(self.n_agents)]
         self.single_agent_observation_space = self.team.agent_observation_space
         self.single_agent_action_space = self.team.agent_action_space
         self.state_space = first.observation_space
-        self.obs_dim = self.team.local.size
+        self.obs_dim = self.team.agent_observation_space.shape[0]
         self.act_dim = self.team.width
         self.state_dim = first.observation_space.shape[0]
         self._all = np.arange(num_envs, dtype=np.int64)
@@ -67,6 +83,7 @@ class CableTeamParallelVectorEnv:
         team_obs, info = self.venv.reset(seed=seed, options=options)
         self._state[:] = team_obs
         self._done[:] = False
+        self.team.lives.reset()
         return self.team.observe(team_obs, self._none, None), info
 
     def state(self) -> np.ndarray:
@@ -83,27 +100,37 @@ class CableTeamParallelVectorEnv:
         resetting = self._done.copy()  # NEXT_STEP: these copies reset instead of stepping
         same_step = self.autoreset_mode == AutoresetMode.SAME_STEP
         stepped = self._all if same_step else np.flatnonzero(~resetting)
+        lives = self.team.lives
+        lives.reset(np.flatnonzero(resetting))
+        a = lives.ignore_dead(a)
         self.team.draw_drops(stepped)
         team_obs, reward, terminated, truncated, info = self.venv.step(a.reshape(
             self.num_envs, -1))
-        rewards = self.team.rewards(reward, a, terminated)
+        ended = terminated | truncated
+        last_obs = team_obs
+        if same_step and ended.any():
+            last_obs = np.where(ended[:, None], info["final_obs"], team_obs)
+        lives.update(stepped)
+        rewards = self.team.rewards(reward, a, terminated, last_obs)
+        alive = lives.alive.copy()
+        codes = np.where(alive & ended[:, None], info["termination_code"][:, None],
+                         lives.codes)
+        info["alive"], info["agent_termination_code"] = alive, codes
         if same_step:
-            ended = terminated | truncated
             if ended.any():
                 final = info["final_obs"]
                 info["final_obs"] = self.team.observe(final, self._all, self._none)
                 info["final_state"] = final
                 self.team.observe(team_obs, self._none, np.flatnonzero(ended))
+                lives.reset(np.flatnonzero(ended))
             local = self.team.observe(team_obs, self._none, self._none) if ended.any() else (
                 self.team.observe(team_obs, self._all, self._none))
         else:
             local = self.team.observe(team_obs, stepped, np.flatnonzero(resetting))
             rewards[resetting] = 0.0
-            self._done = terminated | truncated
+            self._done = ended
         self._state[:] = team_obs
-        n = self.n_agents
-        return (local, rewards, np.repeat(terminated[:, None], n, axis=1),
-                np.repeat(truncated[:, None], n, axis=1), info)
+        return (local, rewards, terminated[:, None] | ~alive, truncated[:, None] & alive, info)
 
     def close(self) -> None:
         """Close every copy."""
