@@ -6,7 +6,9 @@ row ``e * n + i`` being agent i of copy e (its own row of
 learns from every agent (parameter sharing). It follows SB3's conventions: all rows of a
 team end together and the team is reset in the same step (``SAME_STEP`` autoreset of
 :func:`multilift.envs.parallel_vec_env`), ``info["terminal_observation"]`` is the row's
-last observation and ``info["TimeLimit.truncated"]`` says the episode was cut by time.
+last observation and ``info["TimeLimit.truncated"]`` says the episode was cut by time. An
+agent lost alone (its quadrotor's motors failed) keeps its row until its team ends, with
+reward 0 (``info["alive"]`` of the batched env masks it).
 
 Centralized critic: SB3's PPO feeds one observation to one features extractor per head,
 and both heads' MLPs take the same width. :class:`CentralCriticPolicy` therefore keeps the
@@ -72,12 +74,13 @@ class MultiAgentVecEnv(VecEnv):
         actions = self._actions.reshape(self.copies, self.n, self.width)
         local, rewards, terminated, truncated, info = self.inner.step(actions)
         obs = self._rows(local, self.inner.state())
-        ended = terminated[:, 0] | truncated[:, 0]
+        # A team ends when every agent has (an agent lost alone ends before its team).
+        ended = (terminated | truncated).all(axis=1)
         infos: list[dict[str, Any]] = [{} for _ in range(self.num_envs)]
         if ended.any():
             final = self.layout(info["final_obs"], info["final_state"])
             for e in np.flatnonzero(ended):
-                cut = bool(truncated[e, 0] and not terminated[e, 0])
+                cut = bool(truncated[e].any())  # the team's time limit, not a crash
                 for i in range(self.n):
                     row = infos[e * self.n + i]
                     row["terminal_observation"] = final[e, i]
