@@ -227,3 +227,19 @@ def test_bad_multi_agent_configs_say_what_is_wrong(tmp_path, block, over, match)
     path.write_text(yaml.safe_dump(cfg))
     with pytest.raises(ValueError, match=match):
         train_from_config(path, progress=False, multi_agent=True)
+
+
+def test_a_lost_agent_s_row_goes_on_until_its_team_ends():
+    """The lost quadrotor's row earns 0 and is not done while its team flies on."""
+    scenario = {"base": "fault-quad-lost", "task": {"duration_s": 0.05}, "faults": [
+        {"kind": "motor", "quadrotor": 0, "start_time_s": 0.0, "thrust_scale": 0.0}]}
+    inner = parallel_vec_env("ACTS", 1, autoreset_mode=AutoresetMode.SAME_STEP,
+                             scenario=scenario, action_level="velocity")
+    vec = MultiAgentVecEnv(inner, layout_of(inner.team, inner.state_space, {}), seed=0)
+    vec.reset()
+    for step in range(5):  # 0.05 s at 100 Hz: the team's time limit at the last
+        _, r, dones, infos = vec.step(np.zeros((3, 3), np.float32))
+        assert r[0] == 0.0 and np.all(r[1:] > 0.0)
+        assert dones.tolist() == [step == 4] * 3
+    assert all(row["TimeLimit.truncated"] for row in infos)
+    vec.close()
