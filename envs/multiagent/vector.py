@@ -94,11 +94,13 @@ class CableTeamParallelVectorEnv:
         The other teams keep their episodes; a reset team steps normally at the next
         :meth:`step` (see :meth:`CableTeamVectorEnv.reset_copies
         <multilift.envs.core.vector_env.CableTeamVectorEnv.reset_copies>`, same arguments),
-        its links restart as at :meth:`reset`, and :meth:`state` holds its new state.
+        its links restart as at :meth:`reset`, every agent is alive again, and
+        :meth:`state` holds its new state.
         """
         rows = np.asarray(copies, dtype=np.int64).reshape(-1)
         self._state[rows] = self.venv.reset_copies(rows, seed=seed, options=options)
         self._done[rows] = False
+        self.team.lives.reset(rows)  # every agent of a reset team is alive again
         return self.team.observe(self._state, self._none, rows)[rows]
 
     def state(self) -> np.ndarray:
