@@ -230,7 +230,7 @@ class SystemConfig(StrictModel):
     """A whole system: n quadrotors, m cables (n <= m <= 2n), one load.
 
     Attributes:
-        name: Short system name (``acts``, ``flycrane``).
+        name: Short system name (``acts``, ``flycrane``, ``cableteam``).
         n_quadrotors: Team size n.
         quadrotor: The quadrotor description, shared by every member of the team.
         load: The load.

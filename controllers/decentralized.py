@@ -151,7 +151,8 @@ class DecentralizedController(Controller):
 
     Args:
         base: The centralized controller (its ``model`` is the nominal model).
-        system: ``acts``, ``flycrane`` or ``fpr`` (how a desired state places a quadrotor).
+        system: ``acts``, ``cableteam``, ``flycrane`` or ``fpr`` (how a desired state places a
+            quadrotor).
         communication: As :func:`~multilift.envs.models.communication.check_communication`;
             default perfect links (``{"neighbours": True}``).
         agent_noise: ``{"position_m": a, "velocity_m_s": b}``.

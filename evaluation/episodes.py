@@ -85,7 +85,8 @@ def run_episode(
     """Fly one episode of the baseline ``controller`` and measure it.
 
     Args:
-        system: A system of the CLI: ``acts``, ``flycrane``, ``fpr`` or ``formation``.
+        system: A system of the CLI: ``acts``, ``flycrane``, ``fpr``, ``cableteam`` or
+            ``formation``.
         controller: A registered baseline.
         scenario: Scenario name or dict.
         seed: Episode seed.

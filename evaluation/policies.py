@@ -126,7 +126,7 @@ class PolicyRun:
 
     @property
     def system(self) -> str:
-        """The CLI system name (``acts``, ``flycrane``, ``fpr``, ``formation``)."""
+        """The CLI system name (``acts``, ``flycrane``, ``fpr``, ``cableteam``, ``formation``)."""
         return next(s for s, i in SYSTEM_IDS.items() if i == self.env_id)
 
     @property

@@ -1,6 +1,6 @@
 """Shared Gymnasium env over a :class:`~multilift.envs.sim.simulation.CableSimulation`.
 
-A system env (ACTS, Fly-Crane, FPR) subclasses :class:`CableTeamEnv` and supplies its
+A system env (ACTS, Fly-Crane, FPR, cable team) subclasses :class:`CableTeamEnv` and supplies its
 coordinates through a few hooks: the home configuration, the positions a configuration
 puts the bodies at, and the coordinates of a measured state (through the nominal model).
 A system that is not a cable team (the FPR's legs) also replaces its config loader, its

@@ -20,7 +20,7 @@ def parallel_env(name: str, max_cycles: int | None = None,
                  **kwargs: Any) -> CableTeamParallelEnv:
     """The PettingZoo ``ParallelEnv`` of system ``name``.
 
-    ``"ACTS"``, ``"FlyCrane"``, ``"FPR"`` or ``"BearingFormation"``.
+    ``"ACTS"``, ``"FlyCrane"``, ``"FPR"``, ``"CableTeam"`` or ``"BearingFormation"``.
 
     Args:
         name: A key of :data:`SYSTEMS`.

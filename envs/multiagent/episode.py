@@ -30,7 +30,8 @@ def with_max_cycles(system: str, env_kwargs: dict[str, Any],
     """The env's keyword arguments with the episode cut to ``max_cycles`` control periods.
 
     Args:
-        system: The single env's system (``acts``, ``flycrane``, ``fpr``, ``formation``).
+        system: The single env's system (``acts``, ``flycrane``, ``fpr``, ``cableteam``,
+            ``formation``).
         env_kwargs: Its keyword arguments (``scenario``, ``config``, ``control_rate_hz``).
         max_cycles: Control periods per episode; ``None`` keeps the scenario's duration.
 
