@@ -49,9 +49,9 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
+from multilift.envs.models import JIT as _JIT
 from multilift.envs.models.rotations import quat_to_rot
 
-_JIT = {"cache": True, "error_model": "numpy"}
 #: Scratch rows per cable of :func:`substep`: r, r_dot, R b, s = b x R^T r.
 N_SCRATCH = 4
 

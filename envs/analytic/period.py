@@ -21,8 +21,7 @@ from multilift.envs.analytic.dynamics import (
     x_offsets,
 )
 from multilift.envs.flight import control, state_row
-
-_JIT = {"cache": True, "error_model": "numpy"}
+from multilift.envs.models import JIT as _JIT
 
 
 @nb.njit(**_JIT)

@@ -15,6 +15,7 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
+from multilift.envs.models import JIT
 from multilift.envs.sim.mujoco_capi import as_void_pointer
 
 #: Columns of the per-copy ``scalars`` output.
@@ -37,9 +38,6 @@ N_PTRS = len(FIELDS) + 3
 #: Columns of ``noise`` (per body: n quadrotors, then the load): position and velocity
 #: noise (uniform [0, 1) draws), rotation axis (normal draws), rotation angle ([0, 1)).
 NOISE_WIDTH = 10
-
-#: numba options of every kernel function (cached; numpy's division semantics).
-JIT = {"cache": True, "error_model": "numpy"}
 
 
 #: The kernel's arrays, in descriptor order: name, dtype, and whether it has one row per

@@ -11,14 +11,13 @@ import numba as nb
 import numpy as np
 
 from multilift.envs.flight import state_row
+from multilift.envs.models import JIT as _JIT
 from multilift.envs.models.compiled_coordinates import (
     acts_coordinates,
     flycrane_coordinates,
     plate_coordinates,
 )
 from multilift.envs.models.rotations import quat_to_rot, wrap_angle
-
-_JIT = {"cache": True, "error_model": "numpy"}
 
 
 @nb.njit(inline="always", **_JIT)

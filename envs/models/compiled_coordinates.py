@@ -13,10 +13,10 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
+from multilift.envs.models import JIT as _JIT
+
 #: Below this, sin(theta_i) of an ACTS cable is singular (phi_i undefined).
 SINGULAR_TOL = 1e-9
-
-_JIT = {"cache": True, "error_model": "numpy"}
 
 
 @nb.njit(inline="always", **_JIT)

@@ -31,12 +31,11 @@ Everything is compiled with numba (:func:`square_margin_core`); the numpy API
 
 from __future__ import annotations
 
-from typing import Any
-
 import numba as nb
 import numpy as np
 from numpy.typing import ArrayLike
 
+from multilift.envs.models import JIT as _JIT
 from multilift.envs.models.wrench.socp import cvxpy_set_distance
 from multilift.envs.models.wrench.tension_space import (
     TensionSpace,
@@ -55,7 +54,6 @@ _MAX_CONDITION = 1e10  # ||W||_F ||W^-1||_F beyond this: W counts as singular
 #: Status of :func:`square_margin_core`: gamma computed; W singular; the barrier method
 #: found no strictly feasible start (T has no interior).
 OK, SINGULAR, NO_INTERIOR = 0, 1, 2
-_JIT: dict[str, Any] = {"cache": True, "error_model": "numpy"}
 
 
 @nb.njit(**_JIT)

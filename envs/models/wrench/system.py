@@ -13,12 +13,11 @@ step the same computation from a state row, with no Python per step.
 
 from __future__ import annotations
 
-from typing import Any
-
 import numba as nb
 import numpy as np
 from numpy.typing import ArrayLike
 
+from multilift.envs.models import JIT as _JIT
 from multilift.envs.models.cable_system import CableSystemModel
 from multilift.envs.models.wrench.coupled import support_margin
 from multilift.envs.models.wrench.square import OK, space_arrays, square_margin_core
@@ -32,7 +31,6 @@ from multilift.envs.models.wrench.zonotope import (
 #: Status of :func:`margin_core` when it leaves gamma to the support-function method
 #: (coupled tensions with a non-square or singular W; gamma is then NaN).
 NEEDS_SUPPORT = 3
-_JIT: dict[str, Any] = {"cache": True, "error_model": "numpy"}
 
 
 @nb.njit(**_JIT)

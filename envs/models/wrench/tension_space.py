@@ -23,16 +23,15 @@ shipped configs (it stays available in :func:`thrust_space`).
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any
 
 import numba as nb
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from multilift.envs.models import JIT as _JIT
 from multilift.envs.models.cable_system import CableSystemModel, FloatArray
 
 _FEAS_RTOL = 1e-9  # feasibility tolerance of candidate points, relative to f_bar^2 or f_bar
-_JIT: dict[str, Any] = {"cache": True, "error_model": "numpy"}
 
 
 @nb.njit(**_JIT)

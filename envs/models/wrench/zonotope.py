@@ -12,16 +12,15 @@ from __future__ import annotations
 
 from functools import lru_cache
 from itertools import combinations
-from typing import Any
 
 import numba as nb
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from multilift.envs.models import JIT as _JIT
 from multilift.envs.models.cable_system import FloatArray
 
 _RANK_RTOL = 1e-9  # a column subset or W is rank deficient below this relative size
-_JIT: dict[str, Any] = {"cache": True, "error_model": "numpy"}
 
 
 @nb.njit(**_JIT)
