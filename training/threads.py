@@ -60,5 +60,7 @@ def apply_thread_plan(plan: ThreadPlan) -> None:
     import numba
     import torch
 
-    numba.set_num_threads(min(plan.numba_threads, numba.config.NUMBA_NUM_THREADS))
+    # numba.config sets its names at run time; its stub lacks NUMBA_NUM_THREADS.
+    started = numba.config.NUMBA_NUM_THREADS  # type: ignore[attr-defined]
+    numba.set_num_threads(min(plan.numba_threads, started))
     torch.set_num_threads(plan.torch_threads)

@@ -153,6 +153,7 @@ class CableTeamEnv(EpisodeMixin, StepMixin, gym.Env):
         self.render_mode = render_mode
         self._view = None
         if fidelity != "analytic":
+            assert isinstance(self.sim, CableSimulation)
             self._render_size = check_render_size(render_size, (
                 int(self.sim.model.vis.global_.offheight),
                 int(self.sim.model.vis.global_.offwidth)))
@@ -338,6 +339,7 @@ class CableTeamEnv(EpisodeMixin, StepMixin, gym.Env):
         if self.fidelity == "analytic":
             raise AttributeError("fidelity='analytic' has no MuJoCo model; its state is "
                                  "physical_state()")
+        assert isinstance(self.sim, CableSimulation)
         return self.sim.model
 
     @property
@@ -346,6 +348,7 @@ class CableTeamEnv(EpisodeMixin, StepMixin, gym.Env):
         if self.fidelity == "analytic":
             raise AttributeError("fidelity='analytic' has no MuJoCo data; its state is "
                                  "physical_state()")
+        assert isinstance(self.sim, CableSimulation)
         return self.sim.data
 
     @property

@@ -14,7 +14,9 @@ import numpy as np
 from numpy.typing import NDArray
 
 from multilift.configs.schema import SystemConfig
+from multilift.envs.core.env_host import TeamEnvHost
 from multilift.envs.core.randomization import draw_disturbance, draw_physical
+from multilift.envs.sim.simulation import CableSimulation
 
 FloatArray = NDArray[np.float64]
 
@@ -32,7 +34,7 @@ def trim_quaternion(direction: FloatArray) -> FloatArray:
     return quat
 
 
-class EpisodeMixin:
+class EpisodeMixin(TeamEnvHost):
     """Reset and the episode's draws, for :class:`~multilift.envs.core.base_env.CableTeamEnv`.
 
     A mixin: it uses the env's simulation, step kernel, scenario and generator.
@@ -42,7 +44,7 @@ class EpisodeMixin:
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
         """Start an episode near the reference's start, at rest, in trim attitude."""
-        super().reset(seed=seed)
+        super().reset(seed=seed)  # type: ignore[misc]  # gym.Env's, next in the env's MRO
         ref0 = self.trajectory(0.0)
         noise = self._initial_noise()
         q0 = ref0.pos + self.np_random.uniform(-noise, noise)
@@ -89,6 +91,8 @@ class EpisodeMixin:
         if not rnd.active:
             return self.config
         draw = draw_physical(rnd, self.np_random, self.truth.n)
+        # Refused at fidelity='analytic' (CableTeamEnv._check_analytic): MuJoCo's.
+        assert isinstance(self.sim, CableSimulation)
         self.sim.set_physical_scales(
             payload_mass=draw.payload_mass, quad_mass=draw.quad_mass, thrust=draw.thrust,
             cable_length=draw.cable_length, motor_time_constant=draw.motor_time_constant)

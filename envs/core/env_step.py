@@ -17,6 +17,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from multilift.envs.core import kernel_layout as kl
+from multilift.envs.core.env_host import TeamEnvHost
 from multilift.envs.core.task_terms import termination_reason
 from multilift.envs.core.termination import termination_code
 from multilift.envs.flight import state_row
@@ -27,7 +28,7 @@ from multilift.envs.sim.simulation import ContactEvents
 FloatArray = NDArray[np.float64]
 
 
-class StepMixin:
+class StepMixin(TeamEnvHost):
     """Step, sensing and ``info``, for :class:`~multilift.envs.core.base_env.CableTeamEnv`.
 
     A mixin: it uses the env's step kernel (``_kernel``, row ``_k``), simulation and

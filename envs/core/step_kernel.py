@@ -331,6 +331,8 @@ class StepKernel:
         # The capacity margin: the true model's constants for the compiled wrench code.
         self.margin = bool(first.compute_capacity_margin)
         self.obs_margin = bool(getattr(first, "observe_capacity_margin", False))
+        self.wrench_f: np.ndarray
+        self.wrench_i: np.ndarray
         self.wrench_f, self.wrench_i = (pack_model(first.truth) if self.margin else
                                         (np.zeros(1), np.zeros(1, dtype=np.int64)))
         self.ref = np.zeros((num, 3, k))

@@ -14,10 +14,13 @@ modules whose functions they inline.
 
 from __future__ import annotations
 
+import ctypes
 import hashlib
 import os
 import sys
+from collections.abc import Callable
 from pathlib import Path
+from typing import cast
 
 import llvmlite.binding as llvm
 import mujoco
@@ -99,7 +102,8 @@ def numba_cache_dirs(package_dir: str | os.PathLike[str] | None = None) -> list[
     """
     from numba.core import caching, config
 
-    roots = [config.CACHE_DIR] if config.CACHE_DIR else []
+    # numba.config sets its names at run time; its stub lacks CACHE_DIR.
+    roots = [config.CACHE_DIR] if config.CACHE_DIR else []  # type: ignore[attr-defined]
     try:
         from numba.misc.appdirs import AppDirs
 
@@ -184,25 +188,36 @@ def invalidate_stale_numba_cache(package_dir: str | os.PathLike[str] | None = No
 invalidate_stale_numba_cache()
 # MuJoCo's C mj_step, resolved by symbol name so that numba can cache the kernels.
 llvm.load_library_permanently(find_mujoco_library())
-mj_step = types.ExternalFunction("mj_step", types.void(types.voidptr, types.voidptr))
+# Each cast to the call compiled code makes (numba's stub types them as signature
+# builders): (MjModel*, MjData*) as integer addresses.
+_STEP = types.void(types.voidptr, types.voidptr)
+_MjStep = Callable[[int, int], None]
+mj_step = cast(_MjStep, types.ExternalFunction("mj_step", _STEP))
 # Its two halves: position and velocity stages (kinematics, sensors), then actuation,
 # acceleration and integration; for quadrotors whose state is read from sensors.
-mj_step1 = types.ExternalFunction("mj_step1", types.void(types.voidptr, types.voidptr))
-mj_step2 = types.ExternalFunction("mj_step2", types.void(types.voidptr, types.voidptr))
-mj_get_state = types.ExternalFunction(
-    "mj_getState", types.void(types.voidptr, types.voidptr, types.voidptr, types.intc)
+mj_step1 = cast(_MjStep, types.ExternalFunction("mj_step1", _STEP))
+mj_step2 = cast(_MjStep, types.ExternalFunction("mj_step2", _STEP))
+mj_get_state = cast(
+    "Callable[[int, int, ctypes.c_void_p, int], None]",
+    types.ExternalFunction(
+        "mj_getState", types.void(types.voidptr, types.voidptr, types.voidptr, types.intc)
+    ),
 )
 _STATE_TIME = int(mujoco.mjtState.mjSTATE_TIME)
 
 
-@intrinsic
-def as_void_pointer(typingctx, address):  # type: ignore[no-untyped-def]
-    """Reinterpret an integer address as ``void*`` (for :func:`numba.carray`)."""
+def _void_pointer_typing(typingctx, address):  # type: ignore[no-untyped-def]
+    """The typing of :func:`as_void_pointer`: ``void*`` from an integer, and its code."""
 
     def codegen(context, builder, signature, args):  # type: ignore[no-untyped-def]
         return builder.inttoptr(args[0], cgutils.voidptr_t)
 
     return types.voidptr(address), codegen
+
+
+#: Reinterpret an integer address as ``void*`` (for :func:`numba.carray`), in compiled
+#: code. Cast: numba's stub would give the call the typing function's signature.
+as_void_pointer = cast("Callable[[int], ctypes.c_void_p]", intrinsic(_void_pointer_typing))
 
 
 @nb.njit(cache=True)
