@@ -250,7 +250,7 @@ class ACTSModel:
         X = _array(X, (9,), "X")
         _check_cables_not_vertical(X[3:])
         _check_cables_not_coplanar(X[3:])
-        return np.linalg.solve(self.jacobian_inverse(X), np.eye(9))
+        return np.asarray(np.linalg.solve(self.jacobian_inverse(X), np.eye(9)), dtype=np.float64)
 
     def c(self, X: ArrayLike, X_dot: ArrayLike) -> FloatArray:
         """Velocity term c (9,), m/s^2, of xddot_Q = J^{-1} Xddot + c.
@@ -449,4 +449,5 @@ class ACTSModel:
         X = _array(X, (9,), "X")
         _check_cables_not_vertical(X[3:])
         D, G_total = self.dynamics_terms(X, X_dot, external_force)
-        return np.linalg.solve(D, _array(thrust, (3, 3), "thrust").ravel() - G_total)
+        X_ddot = np.linalg.solve(D, _array(thrust, (3, 3), "thrust").ravel() - G_total)
+        return np.asarray(X_ddot, dtype=np.float64)

@@ -167,4 +167,4 @@ def wrench_matrix_inverse(u: FloatArray) -> FloatArray:
             f"{where}cables are coplanar: the wrench matrix W is singular, so the tensions "
             "and the kinematic Jacobian J are undefined"
         )
-    return np.linalg.inv(W)
+    return np.asarray(np.linalg.inv(W), dtype=np.float64)

@@ -18,7 +18,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from multilift.configs.schema import SystemConfig
 
@@ -87,7 +87,7 @@ class CableSystemModel:
         """True when some quadrotor holds two cables (coupled tensions)."""
         return bool(np.bincount(self.cable_quad, minlength=self.n).max() > 1)
 
-    def anchor_offsets(self, load_rot: FloatArray | None = None) -> FloatArray:
+    def anchor_offsets(self, load_rot: ArrayLike | None = None) -> FloatArray:
         """Anchors relative to the load centre in the world frame, b_j (m, 3)."""
         if load_rot is None:
             return self.anchors.copy()
@@ -95,9 +95,9 @@ class CableSystemModel:
 
     def cable_vectors(
         self,
-        quad_pos: FloatArray,
-        load_pos: FloatArray,
-        load_rot: FloatArray | None = None,
+        quad_pos: ArrayLike,
+        load_pos: ArrayLike,
+        load_rot: ArrayLike | None = None,
     ) -> FloatArray:
         """Vectors from each anchor to its quadrotor (m, 3), m."""
         anchors_world = np.asarray(load_pos) + self.anchor_offsets(load_rot)
@@ -105,15 +105,15 @@ class CableSystemModel:
 
     def cable_directions(
         self,
-        quad_pos: FloatArray,
-        load_pos: FloatArray,
-        load_rot: FloatArray | None = None,
+        quad_pos: ArrayLike,
+        load_pos: ArrayLike,
+        load_rot: ArrayLike | None = None,
     ) -> FloatArray:
         """Unit vectors u_j from anchor to quadrotor (m, 3)."""
         vec = self.cable_vectors(quad_pos, load_pos, load_rot)
         return vec / np.linalg.norm(vec, axis=1, keepdims=True)
 
-    def wrench_matrix(self, u: FloatArray, load_rot: FloatArray | None = None) -> FloatArray:
+    def wrench_matrix(self, u: ArrayLike, load_rot: ArrayLike | None = None) -> FloatArray:
         """Wrench matrix W (d, m): W = [u; b x u] (ACTS seed, load dynamics)."""
         u = np.asarray(u, dtype=float)
         if self.d == 3:
@@ -123,9 +123,9 @@ class CableSystemModel:
 
     def required_wrench(
         self,
-        load_acc: FloatArray | None = None,
-        external_wrench: FloatArray | None = None,
-        load_ang_acc: FloatArray | None = None,
+        load_acc: ArrayLike | None = None,
+        external_wrench: ArrayLike | None = None,
+        load_ang_acc: ArrayLike | None = None,
     ) -> FloatArray:
         """Wrench the cables must apply, W t = m_p (xdd_p - g) - w_e (d,).
 
@@ -160,13 +160,13 @@ class CableSystemModel:
         w = self.required_wrench(load_acc, external_wrench)
         if np.linalg.matrix_rank(W) < self.d:
             raise ValueError("wrench matrix W is rank deficient: configuration is singular")
-        return np.linalg.lstsq(W, w, rcond=None)[0]
+        return np.asarray(np.linalg.lstsq(W, w, rcond=None)[0], dtype=np.float64)
 
     def thrust_vectors(
         self,
-        tensions: FloatArray,
-        u: FloatArray,
-        quad_acc: FloatArray | None = None,
+        tensions: ArrayLike,
+        u: ArrayLike,
+        quad_acc: ArrayLike | None = None,
     ) -> FloatArray:
         """Thrust vectors f_i v_i = m_i (xdd_i - g) + sum_{j on i} t_j u_j (n, 3), N."""
         acc = np.zeros((self.n, 3)) if quad_acc is None else np.asarray(quad_acc)

@@ -63,7 +63,7 @@ def euler_rate_matrix(eta: ArrayLike) -> tuple[FloatArray, FloatArray]:
     omega is the body-frame angular velocity of the ZYX angles eta = [phi, theta, psi]
     (rad); the derivatives dE/dphi and dE/dtheta come stacked (2, 3, 3).
     """
-    phi, theta = float(eta[0]), float(eta[1])
+    phi, theta = (float(v) for v in np.asarray(eta, dtype=float)[:2])
     sp, cp, st, ct = np.sin(phi), np.cos(phi), np.sin(theta), np.cos(theta)
     e = np.array([[1.0, 0.0, -st], [0.0, cp, sp * ct], [0.0, -sp, cp * ct]])
     d_phi = np.array([[0.0, 0.0, 0.0], [0.0, -sp, cp * ct], [0.0, -cp, -sp * ct]])
@@ -228,7 +228,7 @@ class FprModel:
                 for a, (_, t) in zip(arrays, parts, strict=True)]
         x = np.empty(batch + (NK,))
         x_dot = np.empty(batch + (NK,))
-        flycrane_coordinates_rows(*rows, np.ascontiguousarray(self.attach),
+        flycrane_coordinates_rows(*rows, np.ascontiguousarray(self.attach),  # type: ignore[call-arg]  # mypy cannot count *rows
                                   np.ascontiguousarray(self.radial), x.reshape(-1, NK),
                                   x_dot.reshape(-1, NK))
         return x, x_dot

@@ -410,7 +410,9 @@ def square_margin(
     return float(gamma)
 
 
-def space_arrays(W: ArrayLike, w: ArrayLike, space: TensionSpace) -> tuple[np.ndarray, ...]:
+def space_arrays(W: ArrayLike, w: ArrayLike, space: TensionSpace) -> tuple[
+        np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray, np.ndarray,
+        np.ndarray, np.ndarray]:
     """The compiled cores' arguments of a wrench matrix, a wrench and a tension space.
 
     ``(W, w, u, cable_quad, singles, pairs, a, f_bar, t_min)``, C-contiguous.
