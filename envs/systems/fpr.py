@@ -88,6 +88,7 @@ class FprEnv(CableTeamEnv):
     coordinate_names = ("x", "y", "z", "phi", "theta", "psi", "theta_1", "theta_2", "theta_3")
     default_action_level = "thrust_vector"
     simulation_class = FprSimulation
+    sim: FprSimulation  # no analytic backend (CableTeamEnv._check_analytic)
 
     def _load_config(self, config: Any, payload_mass: float | None,
                      cable_length: float | None) -> FprConfig:
