@@ -24,7 +24,12 @@ import gymnasium as gym
 import numpy as np
 from numpy.typing import NDArray
 
-from multilift.configs.schema import SystemConfig, load_system_config, with_cable_length
+from multilift.configs.schema import (
+    StrictModel,
+    SystemConfig,
+    load_system_config,
+    with_cable_length,
+)
 from multilift.envs.analytic.simulation import AnalyticSimulation
 from multilift.envs.core import kernel_layout as kl
 from multilift.envs.core import step_kernel as sk
@@ -64,6 +69,8 @@ class CableTeamEnv(EpisodeMixin, StepMixin, gym.Env):
     """
 
     metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 30}
+    observation_space: gym.spaces.Box  # both Boxes (the constructor sets them)
+    action_space: gym.spaces.Box
 
     #: Shipped config and scenario family name.
     system: str = ""
@@ -79,7 +86,7 @@ class CableTeamEnv(EpisodeMixin, StepMixin, gym.Env):
 
     def __init__(
         self,
-        config: str | Mapping[str, Any] | SystemConfig | None = None,
+        config: str | Mapping[str, Any] | StrictModel | None = None,
         scenario: str | Mapping[str, Any] | ScenarioConfig | None = None,
         action_level: str | None = None,
         fidelity: str = "rigid_body",

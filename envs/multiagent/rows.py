@@ -19,7 +19,7 @@ by joining the agents' actions into the team's action, in agent order.
 from __future__ import annotations
 
 from collections.abc import Mapping
-from typing import Any
+from typing import Any, SupportsFloat
 
 import gymnasium as gym
 import numpy as np
@@ -104,6 +104,7 @@ class TeamRowsWrapper(gym.Wrapper):
         u = env.unwrapped
         self.team = TeamAdapter([u], get_system(options["system"]),
                                 options.get("communication"), options.get("reward_mix", 0.0))
+        assert isinstance(u.observation_space, gym.spaces.Box)  # a CableTeamEnv's
         self.layout = layout_of(self.team, u.observation_space, options)
         n = self.team.n
         #: One agent's row and action (what the shared policy was trained on).
@@ -126,7 +127,7 @@ class TeamRowsWrapper(gym.Wrapper):
         obs, info = self.env.reset(**kwargs)
         return self._out(obs, stepped=False), info
 
-    def step(self, action: Any) -> tuple[NDArray[np.float32], float, bool, bool,
+    def step(self, action: Any) -> tuple[NDArray[np.float32], SupportsFloat, bool, bool,
                                          dict[str, Any]]:
         """Step with the joint action; rows (n, D) and the team's reward."""
         self.team.draw_drops(self._rows)

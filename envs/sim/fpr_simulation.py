@@ -10,6 +10,8 @@ same compiled step as the cable systems.
 
 from __future__ import annotations
 
+from typing import cast
+
 import mujoco
 import numpy as np
 from numpy.typing import NDArray
@@ -59,7 +61,7 @@ class FprSimulation(CableSimulation):
         Without positions: the home configuration. Quadrotor velocities are not free on
         the tree (the legs set them); only a platform velocity is taken.
         """
-        cfg = self.cfg
+        cfg = cast(FprConfig, self.cfg)  # the FPR's (the base types it a SystemConfig)
         pos = np.asarray(cfg.home_position if load_position is None else load_position, float)
         quat = np.array([1.0, 0.0, 0.0, 0.0]) if load_quat is None else np.asarray(load_quat)
         if quad_positions is None:

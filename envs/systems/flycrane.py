@@ -16,6 +16,7 @@ from multilift.envs.core.observation_layout import CoordinateBlock
 from multilift.envs.core.vector_env import CableTeamVectorEnv
 from multilift.envs.models.flycrane import FlyCraneModel, rotation_from_euler
 from multilift.envs.models.rotations import quats_to_rots, rotation_from_quaternion, wrap_angles
+from multilift.envs.sim.simulation import CableSimulation
 
 FloatArray = NDArray[np.float64]
 
@@ -154,6 +155,7 @@ class FlyCraneEnv(CableTeamEnv):
         delta_j = self.nominal_model.jacobian(q) - J
         jac_dot = true.jacobian_dot(q, q_dot)
         # d = vdot_R - u: what the low level does not deliver (eq. (7)), measured.
+        assert isinstance(self.sim, CableSimulation)  # compute_hinf: not at fidelity='analytic'
         qacc = self.sim.data.qacc
         vdot = np.concatenate([qacc[va: va + 3] for va in self.sim.quad_dof_addresses])
         command = self.sim.last_command
