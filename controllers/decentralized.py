@@ -29,8 +29,8 @@ every ``reset()``).
 
 from __future__ import annotations
 
-from collections.abc import Mapping
-from typing import Any
+from collections.abc import Callable, Mapping
+from typing import Any, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
@@ -140,7 +140,24 @@ class FprView:
         return {"quad_pos": qpos, "quad_vel": qvel}
 
 
-VIEWS = {"acts": ACTSView, "cableteam": ACTSView, "flycrane": FlyCraneView, "fpr": FprView}
+class AgentView(Protocol):
+    """What a system's view gives the decentralized controller (the classes above)."""
+
+    @property
+    def tails(self) -> Mapping[str, tuple[int, ...]]:
+        """Trailing shape of each measured key."""
+
+    @property
+    def own_keys(self) -> tuple[str, ...]:
+        """The keys each agent measures of itself (and sends to its neighbours)."""
+
+    def desired(self, meas: dict[str, FloatArray], pos: FloatArray,
+                vel: FloatArray) -> dict[str, FloatArray]:
+        """The other agents' keys as the reference puts them (without communication)."""
+
+
+VIEWS: dict[str, Callable[[Any], AgentView]] = {
+    "acts": ACTSView, "cableteam": ACTSView, "flycrane": FlyCraneView, "fpr": FprView}
 #: The FPR seed's virtual camera: Gaussian noise of 2 cm (each axis) on the relative
 #: position and 2 deg (each axis of the rotation vector) on the relative attitude.
 SEED_CAMERA = {"position_m": 0.02, "angle_deg": 2.0}
@@ -267,7 +284,8 @@ class DecentralizedController(Controller):
         if "time" in measurement:
             flat["time"] = np.repeat(np.broadcast_to(np.asarray(measurement["time"], float),
                                                      (num,)), n)
-        acc = None if inputs.acc is None else np.repeat(inputs.acc, n, axis=0)
+        assert inputs.acc is not None  # requested in reference_groups
+        acc = np.repeat(inputs.acc, n, axis=0)
         ref = Reference(np.zeros(num * n), np.repeat(inputs.pos, n, axis=0),
                         np.repeat(inputs.vel, n, axis=0), acc)
         out = self.base.compute(flat, ref).reshape(num, n, n, -1)

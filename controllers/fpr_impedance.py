@@ -134,7 +134,7 @@ class MomentumObserver:
         self._integral: FloatArray | None = None
 
     def update(self, time: FloatArray, q: FloatArray, nu: FloatArray, tau_prev: FloatArray,
-               terms: list[tuple[FloatArray, ...]] | None = None,
+               terms: list[tuple[FloatArray, FloatArray, FloatArray, FloatArray]] | None = None,
                ) -> FloatArray:
         """The estimate tau_e_hat (B, 9) at ``time`` (B,), s, of q (B, 10) and nu (B, 9).
 
@@ -149,6 +149,7 @@ class MomentumObserver:
             self._p0, self._integral = momentum, np.zeros((rows, 9))
             self.estimate = np.zeros((rows, 9))
         else:
+            assert self._integral is not None and self._p0 is not None  # set with estimate
             for b in range(rows):  # eq. 12's integrand over the last period
                 t0, drift = self._last[b]
                 self._integral[b] += (time[b] - t0) * (drift + tau_prev[b] + self.estimate[b])
@@ -262,6 +263,7 @@ class FprImpedance(Controller):
         tau_out = np.empty((rows, 9))
         for b in range(rows):
             qd, nud, nud_dot = reduced_state(inputs.pos[b], inputs.vel[b], acc[b])
+            assert nud_dot is not None  # an acceleration is given
             rot_d = quats_to_rots(qd[3:7])
             align = rot[b].T @ rot_d  # desired body rates in the present body frame
             eps_q = np.concatenate([qd[:3] - q[b, :3], attitude_error(rot[b], rot_d),

@@ -121,6 +121,7 @@ class TeamBackstepping(Controller):
             raise ValueError(f"measurement lacks {sorted(missing)}")
         inputs = batch_inputs(measurement, self._tails, reference, self.model.size,
                               reference_groups=(("vel", "acc"), ("pos",)))
+        assert inputs.acc is not None  # requested in reference_groups
         m = inputs.measurement
         X, X_dot = self.model.state_from_positions(m["quad_pos"], m["quad_vel"],
                                                    m["load_pos"], m["load_vel"])
