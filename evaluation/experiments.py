@@ -12,7 +12,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterator, Mapping, Sequence
+from collections.abc import Callable, Generator, Mapping, Sequence
 from contextlib import closing
 from typing import Any
 
@@ -201,7 +201,7 @@ def run_experiments(
     calls = [(name, EXPERIMENTS[name][0], value) for name, values in selected
              for value in values]
     rows: list[dict[str, Any] | None] = [None] * len(calls)
-    done: Iterator[tuple[int, dict[str, Any]]]
+    done: Generator[tuple[int, dict[str, Any]], None, None]
     if ray_address is None and workers > 1:
         from multilift.evaluation.process_pool import pool_imap
 
@@ -214,8 +214,8 @@ def run_experiments(
         done = ray_imap([(fn, (value,)) for _, fn, value in calls], ray_address)
     with closing(done), tqdm(total=len(calls), desc="experiments",
                              disable=not progress) as bar:
-        for i, row in done:
-            rows[i] = row
+        for i, result in done:
+            rows[i] = result
             bar.update()
     out: dict[str, Any] = {name: [] for name, _ in selected}
     for (name, _, _), row in zip(calls, rows, strict=True):

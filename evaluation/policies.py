@@ -91,8 +91,9 @@ class ControllerPolicy:
         estimate = get() if get is not None else None
         if estimate is None:
             return {}
+        estimator: Any = self.controller  # one with an observer also has desired_wrench
         return {"wrench_estimate": np.asarray(estimate)[0],
-                "desired_contact_force_n": -float(self.controller.desired_wrench[2])}
+                "desired_contact_force_n": -float(estimator.desired_wrench[2])}
 
 
 @dataclass

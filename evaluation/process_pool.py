@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import multiprocessing
 import threading
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Generator, Sequence
 from multiprocessing.pool import Pool
 from typing import Any
 
@@ -54,7 +54,7 @@ def start_pool(workers: int, specs: Sequence[WarmSpec] = ()) -> Pool:
 
 
 def pool_imap(calls: Sequence[tuple[Callable[..., Any], tuple[Any, ...]]], workers: int,
-              pool: Pool | None = None) -> Iterator[tuple[int, Any]]:
+              pool: Pool | None = None) -> Generator[tuple[int, Any], None, None]:
     """Call each ``fn(*args)`` in worker processes; yield ``(index, result)`` as they finish.
 
     ``index`` is the call's position in ``calls``. When the iteration stops (the end, an

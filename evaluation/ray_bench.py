@@ -14,7 +14,7 @@ path must be readable on every node (a shared file system).
 
 from __future__ import annotations
 
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Callable, Generator, Sequence
 from contextlib import closing
 from functools import cache
 from typing import Any
@@ -44,7 +44,7 @@ def fly_task(job: Any, policy: Any,
 
 
 def ray_imap(calls: Sequence[tuple[Callable[..., Any], tuple[Any, ...]]], address: str,
-             num_cpus: int | None = None) -> Iterator[tuple[int, Any]]:
+             num_cpus: int | None = None) -> Generator[tuple[int, Any], None, None]:
     """Call each ``fn(*args)`` as a Ray task of one CPU; yield ``(index, result)``.
 
     Results come as their tasks finish, ``index`` being the call's position in ``calls``.
@@ -85,7 +85,7 @@ def ray_imap(calls: Sequence[tuple[Callable[..., Any], tuple[Any, ...]]], addres
 
 def ray_runs(jobs: Sequence[tuple[Any, bool]], policy: Any, address: str,
              indices: Sequence[int] | None = None, num_cpus: int | None = None,
-             ) -> Iterator[tuple[int, EpisodeResult, list[np.ndarray] | None]]:
+             ) -> Generator[tuple[int, EpisodeResult, list[np.ndarray] | None], None, None]:
     """Fly benchmark runs as Ray tasks; yield ``(index, result, frames)`` as each finishes.
 
     Args:

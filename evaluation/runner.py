@@ -30,7 +30,7 @@ from __future__ import annotations
 
 import json
 import sys
-from collections.abc import Iterator, Sequence
+from collections.abc import Generator, Sequence
 from contextlib import closing
 from dataclasses import replace
 from pathlib import Path
@@ -67,7 +67,7 @@ from multilift.evaluation.results_io import (
 from multilift.evaluation.summary import summary_markdown
 
 #: Analyses the runner asks each system's env for (they cost time, so envs skip them).
-DIAGNOSTICS = {
+DIAGNOSTICS: dict[str, dict[str, Any]] = {
     "acts": {"compute_capacity_margin": True},
     "flycrane": {"compute_capacity_margin": True, "compute_hinf": True},
     "fpr": {},
@@ -87,7 +87,7 @@ def fly_episode(env: gym.Env, policy: Policy, seed: int,
 
     A residual wrapper's periods are recorded one by one, also when its policy repeats.
     """
-    u = env.unwrapped
+    u: Any = env.unwrapped  # a CableTeamEnv or the BearingFormationEnv (no common base)
     rec: Any
     if u.system == "formation":
         rec = FormationRecorder.for_env(u)
@@ -95,7 +95,7 @@ def fly_episode(env: gym.Env, policy: Policy, seed: int,
         rec = RunRecorder(angle_mask=u.angle_mask, rigid_load=u.truth.d == 6,
                           coordinate_names=u.coordinate_names)
     per_period = isinstance(env, ResidualWrapper)
-    if per_period:
+    if isinstance(env, ResidualWrapper):  # (per_period, narrowed for the type checker)
         env.on_period = rec.record
     obs, _ = env.reset(seed=seed)
     frame_every = max(1, int(round(1.0 / (30.0 * u.dt))))
@@ -107,7 +107,9 @@ def fly_episode(env: gym.Env, policy: Policy, seed: int,
         if not per_period:
             rec.record(env, {**info, **extra} if extra else info)
         if frames is not None and step % frame_every == 0:
-            frames.append(env.render())
+            frame = env.render()
+            assert isinstance(frame, np.ndarray)  # frames come with render_mode="rgb_array"
+            frames.append(frame)
         step += 1
         if terminated:
             rec.mark_crash(info["time"], info.get("termination"))
@@ -140,7 +142,7 @@ def run_episode(
     if frames is not None:
         kwargs["render_mode"] = "rgb_array"
     env = make_env(system, scenario, spec.action_level, **kwargs)
-    u = env.unwrapped
+    u: Any = env.unwrapped  # as in fly_episode
     gains = u.scenario.controller_gains.get(controller)
     policy = ControllerPolicy(spec.build(u.nominal_config(), gains), env)
     policy.reset()
@@ -163,7 +165,8 @@ def run_policy_episode(run: PolicyRun, scenario: str | dict[str, Any] | None, se
     if frames is not None:
         extra["render_mode"] = "rgb_array"
     env = run.make_env(scenario, **extra)
-    name = env.unwrapped.scenario.name
+    u: Any = env.unwrapped  # as in fly_episode
+    name = u.scenario.name
     rec = fly_episode(env, run.policy, seed, frames)
     return EpisodeResult(run.system, run.name, name, seed, rec.metrics(), rec)
 
@@ -209,7 +212,7 @@ def _warm_specs(jobs: Sequence[Job]) -> list[WarmSpec]:
 def _fly_pending(jobs: Sequence[Job], pending: Sequence[int], videos: Sequence[bool],
                  run: PolicyRun | None, source: PolicySource | None,
                  ray_address: str | None, workers: int, progress: bool,
-                 ) -> Iterator[tuple[int, EpisodeResult, list[np.ndarray] | None]]:
+                 ) -> Generator[tuple[int, EpisodeResult, list[np.ndarray] | None], None, None]:
     """The runs ``pending`` (indices of ``jobs``) as they finish: here, in workers or on Ray.
 
     Here and in workers, the kernels are warmed first and the systems flown in turn, so
@@ -236,7 +239,7 @@ def _fly_pending(jobs: Sequence[Job], pending: Sequence[int], videos: Sequence[b
 
 def _pool_runs(jobs: Sequence[tuple[Job, bool]], indices: Sequence[int],
                source: PolicySource | None, pool: Any,
-               ) -> Iterator[tuple[int, EpisodeResult, list[np.ndarray] | None]]:
+               ) -> Generator[tuple[int, EpisodeResult, list[np.ndarray] | None], None, None]:
     """Fly ``(job, video)`` pairs in ``pool``'s workers; yield ``(index, result, frames)``."""
     from multilift.evaluation.process_pool import pool_imap
     from multilift.evaluation.ray_bench import fly_task
@@ -327,7 +330,9 @@ def _seed_list(seeds: int | Sequence[int] | None, default: int) -> list[int]:
     """A seed count (0..n-1) or an explicit list of seeds."""
     if seeds is None:
         seeds = default
-    if isinstance(seeds, int) and not isinstance(seeds, bool):
+    if isinstance(seeds, bool):
+        raise ValueError(f"--seeds {seeds!r}: give a count or distinct seeds >= 0")
+    if isinstance(seeds, int):
         if seeds < 1:
             raise ValueError(f"--seeds {seeds}: a count must be >= 1")
         return list(range(seeds))

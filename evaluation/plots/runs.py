@@ -11,6 +11,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+from numpy.typing import ArrayLike  # noqa: E402
 
 
 def _slug(text: str) -> str:
@@ -144,7 +145,8 @@ def seed_hinf_gamma() -> tuple[float, float]:
     from multilift.controllers.hinf_tuning import tune_hinf_gain
     from multilift.evaluation.seed_tables import FLYCRANE_SEED_BOUNDS as SEED_BOUNDS
 
-    res = tune_hinf_gain(**SEED_BOUNDS)
+    b = SEED_BOUNDS  # the bounds by name (a dict of floats: no mode, no solver)
+    res = tune_hinf_gain(delta2=b["delta2"], iota2=b["iota2"], rho2=b["rho2"], k_r=b["k_r"])
     return res.gamma, res.gamma_proof
 
 
@@ -345,9 +347,10 @@ def write_video(frames: list[np.ndarray], out_dir: Path, result: Any, fps: int =
     out_dir.mkdir(parents=True, exist_ok=True)
     stem = f"{_slug(result.controller)}_{_slug(result.scenario)}_seed{result.seed}"
     path = out_dir / f"{stem}.mp4"
+    images: list[ArrayLike] = list(frames)  # imageio types a list of array-likes
     try:
-        imageio.mimwrite(path, frames, fps=fps, macro_block_size=1)
+        imageio.mimwrite(path, images, fps=fps, macro_block_size=1)
     except Exception:  # noqa: BLE001 - no ffmpeg backend: fall back to GIF
         path = out_dir / f"{stem}.gif"
-        imageio.mimwrite(path, frames, duration=1.0 / fps)
+        imageio.mimwrite(path, images, duration=1.0 / fps)
     return path
