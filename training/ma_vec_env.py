@@ -121,6 +121,8 @@ class MultiAgentVecEnv(VecEnv):
 class MaskedFlatten(BaseFeaturesExtractor):
     """The row with every column from ``keep`` on set to zero (same width)."""
 
+    mask: th.Tensor  # a buffer (register_buffer)
+
     def __init__(self, observation_space: gym.spaces.Box, keep: int) -> None:
         super().__init__(observation_space, int(np.prod(observation_space.shape)))
         mask = th.zeros(self.features_dim)
@@ -146,6 +148,7 @@ class CentralCriticPolicy(ActorCriticPolicy):
         self.actor_columns = int(actor_columns)
         kwargs["share_features_extractor"] = False
         super().__init__(*args, **kwargs)
+        assert isinstance(self.observation_space, gym.spaces.Box)  # the rows' Box
         self.pi_features_extractor = MaskedFlatten(self.observation_space, self.actor_columns)
         self.features_extractor = self.pi_features_extractor
 

@@ -195,7 +195,7 @@ def run_sweep(path: str | Path, address: str | None = None, resume: bool = False
                 run_config=tune.RunConfig(name=EXPERIMENT, storage_path=str(out),
                                           verbose=1 if progress else 0))
         grid = tuner.fit()
-    rows = []
+    rows: list[dict[str, Any]] = []
     for result in (grid[i] for i in range(len(grid))):
         if result.error is not None:
             raise RuntimeError(f"a trial of sweep {path} failed: {result.error}")
