@@ -269,7 +269,8 @@ class PlateTeamModel:
         rows = [np.ascontiguousarray(np.broadcast_to(a, batch + t)).reshape((-1,) + t)
                 for a, t in zip(arrays, tails, strict=True)]
         q, q_dot = np.empty(batch + (k,)), np.empty(batch + (k,))
-        bad = plate_coordinates_rows(*rows, np.ascontiguousarray(self.anchors, dtype=float),  # type: ignore[call-arg]  # mypy cannot count *rows
+        # mypy cannot count the arguments *rows stands for (numba checks them).
+        bad = plate_coordinates_rows(*rows, np.ascontiguousarray(self.anchors, dtype=float),  # type: ignore[call-arg]
                                      q.reshape(-1, k), q_dot.reshape(-1, k))
         if bad >= 0:
             raise ValueError(f"{_copy_prefix(bad, batch)}a cable is vertical (sin(theta) = 0):"

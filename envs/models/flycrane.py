@@ -457,7 +457,8 @@ class FlyCraneModel:
         ).reshape((-1,) + t) for k, (_, t) in parts.items()]
         q = np.empty(batch + (Q_DIM,))
         q_dot = np.empty(batch + (Q_DIM,))
-        flycrane_coordinates_rows(*rows, self._base, self._n, q.reshape(-1, Q_DIM),  # type: ignore[call-arg]  # mypy cannot count *rows
+        # mypy cannot count the arguments *rows stands for (numba checks them).
+        flycrane_coordinates_rows(*rows, self._base, self._n, q.reshape(-1, Q_DIM),  # type: ignore[call-arg]
                                   q_dot.reshape(-1, Q_DIM))
         return q, q_dot
 

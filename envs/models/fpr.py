@@ -228,7 +228,8 @@ class FprModel:
                 for a, (_, t) in zip(arrays, parts, strict=True)]
         x = np.empty(batch + (NK,))
         x_dot = np.empty(batch + (NK,))
-        flycrane_coordinates_rows(*rows, np.ascontiguousarray(self.attach),  # type: ignore[call-arg]  # mypy cannot count *rows
+        # mypy cannot count the arguments *rows stands for (numba checks them).
+        flycrane_coordinates_rows(*rows, np.ascontiguousarray(self.attach),  # type: ignore[call-arg]
                                   np.ascontiguousarray(self.radial), x.reshape(-1, NK),
                                   x_dot.reshape(-1, NK))
         return x, x_dot

@@ -122,7 +122,8 @@ class FprEnv(CableTeamEnv):
         """The FPR model of the nominal config (what the controller believes)."""
         return FprModel.from_config(self.nominal_config())
 
-    def nominal_config(self) -> FprConfig:  # type: ignore[override]  # an FprConfig, not a SystemConfig
+    # The FPR's config is an FprConfig, not the cable teams' SystemConfig (3 overrides).
+    def nominal_config(self) -> FprConfig:  # type: ignore[override]
         """Truth with the scenario's model errors (platform mass, quadrotor mass, leg length)."""
         err = self.scenario.model_error
         cfg = self.config
@@ -135,12 +136,12 @@ class FprEnv(CableTeamEnv):
         cfg = self.config
         return cfg.platform.radius + cfg.leg.length
 
-    def _home_coordinates(self, cfg: FprConfig) -> FloatArray:  # type: ignore[override]  # an FprConfig, not a SystemConfig
+    def _home_coordinates(self, cfg: FprConfig) -> FloatArray:  # type: ignore[override]
         return np.concatenate([cfg.home_position, np.zeros(3),
                                np.full(3, np.deg2rad(cfg.leg.home_angle_deg))])
 
     def _positions_from_coordinates(
-        self, q: FloatArray, cfg: FprConfig  # type: ignore[override]  # an FprConfig, not a SystemConfig
+        self, q: FloatArray, cfg: FprConfig  # type: ignore[override]  # an FprConfig
     ) -> tuple[FloatArray, FloatArray, FloatArray]:
         q10, _, _ = reduced_state(q, np.zeros(9))
         return FprModel.from_config(cfg).quadrotor_positions(q10), q10[:3], q10[3:7]
