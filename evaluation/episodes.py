@@ -24,7 +24,7 @@ from multilift.evaluation.policies import SYSTEM_IDS, ControllerPolicy, Policy, 
 from multilift.evaluation.results_io import EpisodeResult, json_default
 
 #: Analyses the runner asks each system's env for (they cost time, so envs skip them).
-DIAGNOSTICS = {
+DIAGNOSTICS: dict[str, dict[str, Any]] = {
     "acts": {"compute_capacity_margin": True},
     "flycrane": {"compute_capacity_margin": True, "compute_hinf": True},
     "fpr": {},
@@ -44,7 +44,7 @@ def fly_episode(env: gym.Env, policy: Policy, seed: int,
 
     A residual wrapper's periods are recorded one by one, also when its policy repeats.
     """
-    u = env.unwrapped
+    u: Any = env.unwrapped  # a CableTeamEnv or the BearingFormationEnv (no common base)
     rec: Any
     if u.system == "formation":
         rec = FormationRecorder.for_env(u)
@@ -52,7 +52,7 @@ def fly_episode(env: gym.Env, policy: Policy, seed: int,
         rec = RunRecorder(angle_mask=u.angle_mask, rigid_load=u.truth.d == 6,
                           coordinate_names=u.coordinate_names)
     per_period = isinstance(env, ResidualWrapper)
-    if per_period:
+    if isinstance(env, ResidualWrapper):  # (per_period, narrowed for the type checker)
         env.on_period = rec.record
     obs, _ = env.reset(seed=seed)
     frame_every = max(1, int(round(1.0 / (30.0 * u.dt))))
@@ -64,7 +64,9 @@ def fly_episode(env: gym.Env, policy: Policy, seed: int,
         if not per_period:
             rec.record(env, {**info, **extra} if extra else info)
         if frames is not None and step % frame_every == 0:
-            frames.append(env.render())
+            frame = env.render()
+            assert isinstance(frame, np.ndarray)  # frames come with render_mode="rgb_array"
+            frames.append(frame)
         step += 1
         if terminated:
             rec.mark_crash(info["time"], info.get("termination"))
@@ -98,7 +100,7 @@ def run_episode(
     if frames is not None:
         kwargs["render_mode"] = "rgb_array"
     env = make_env(system, scenario, spec.action_level, **kwargs)
-    u = env.unwrapped
+    u: Any = env.unwrapped  # as in fly_episode
     gains = u.scenario.controller_gains.get(controller)
     policy = ControllerPolicy(spec.build(u.nominal_config(), gains), env)
     policy.reset()
@@ -121,7 +123,8 @@ def run_policy_episode(run: PolicyRun, scenario: str | dict[str, Any] | None, se
     if frames is not None:
         extra["render_mode"] = "rgb_array"
     env = run.make_env(scenario, **extra)
-    name = env.unwrapped.scenario.name
+    u: Any = env.unwrapped  # as in fly_episode
+    name = u.scenario.name
     rec = fly_episode(env, run.policy, seed, frames)
     return EpisodeResult(run.system, run.name, name, seed, rec.metrics(), rec)
 

@@ -30,7 +30,7 @@ from __future__ import annotations
 
 import json
 import sys
-from collections.abc import Iterator, Sequence
+from collections.abc import Generator, Sequence
 from contextlib import closing
 from dataclasses import replace
 from pathlib import Path
@@ -78,7 +78,7 @@ def _warm_specs(jobs: Sequence[Job]) -> list[WarmSpec]:
 def _fly_pending(jobs: Sequence[Job], pending: Sequence[int], videos: Sequence[bool],
                  run: PolicyRun | None, source: PolicySource | None,
                  ray_address: str | None, workers: int, progress: bool,
-                 ) -> Iterator[tuple[int, EpisodeResult, list[np.ndarray] | None]]:
+                 ) -> Generator[tuple[int, EpisodeResult, list[np.ndarray] | None], None, None]:
     """The runs ``pending`` (indices of ``jobs``) as they finish: here, in workers or on Ray.
 
     Here and in workers, the kernels are warmed first and the systems flown in turn, so
@@ -105,7 +105,7 @@ def _fly_pending(jobs: Sequence[Job], pending: Sequence[int], videos: Sequence[b
 
 def _pool_runs(jobs: Sequence[tuple[Job, bool]], indices: Sequence[int],
                source: PolicySource | None, pool: Any,
-               ) -> Iterator[tuple[int, EpisodeResult, list[np.ndarray] | None]]:
+               ) -> Generator[tuple[int, EpisodeResult, list[np.ndarray] | None], None, None]:
     """Fly ``(job, video)`` pairs in ``pool``'s workers; yield ``(index, result, frames)``."""
     from multilift.evaluation.process_pool import pool_imap
     from multilift.evaluation.ray_bench import fly_task
@@ -196,7 +196,9 @@ def _seed_list(seeds: int | Sequence[int] | None, default: int) -> list[int]:
     """A seed count (0..n-1) or an explicit list of seeds."""
     if seeds is None:
         seeds = default
-    if isinstance(seeds, int) and not isinstance(seeds, bool):
+    if isinstance(seeds, bool):
+        raise ValueError(f"--seeds {seeds!r}: give a count or distinct seeds >= 0")
+    if isinstance(seeds, int):
         if seeds < 1:
             raise ValueError(f"--seeds {seeds}: a count must be >= 1")
         return list(range(seeds))
