@@ -40,6 +40,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Iterable, Mapping
+from dataclasses import dataclass
 from typing import Any, Literal
 
 import numpy as np
@@ -52,10 +53,12 @@ from multilift.configs.formation_schema import FormationConfig
 from multilift.configs.schema import StrictModel
 from multilift.controllers import bearing_sparse_qp as sqp
 from multilift.controllers.base import Controller, Measurement
+from multilift.controllers.bearing_fixed_qp import REGULARISATION, SETTINGS, FixedPatternQP
 from multilift.envs.models.bearing import kernel_velocities
 from multilift.envs.models.formation import FormationModel, FormationReference
 
 FloatArray = NDArray[np.float64]
+BoolArray = NDArray[np.bool_]
 _E3 = np.array([0.0, 0.0, 1.0])
 
 
@@ -72,6 +75,10 @@ class BearingMPCGains(StrictModel):
         qp_form: The centralized QP's form: ``sparse`` (states as variables,
             block-banded, :mod:`multilift.controllers.bearing_sparse_qp`) or ``condensed``
             (inputs only, dense; kept to compare).
+        qp_pattern: The condensed QPs' (one agent's, the centralized condensed one):
+            ``fixed`` (every soft row kept, OSQP set up once per agent and updated, of
+            :mod:`multilift.controllers.bearing_fixed_qp`) or ``dynamic`` (the active rows
+            only, OSQP set up anew each step; kept to compare).
         slack_weight: Linear and quadratic penalty of the soft constraints' slack.
         neighbour_radius_m: Agents closer than this get a collision constraint, m.
         fov_margin_deg: The planned cone is this much narrower than the camera's, deg (for
@@ -87,6 +94,7 @@ class BearingMPCGains(StrictModel):
     terminal_weight: float = Field(gt=0)
     centralized: bool = False
     qp_form: Literal["sparse", "condensed"]
+    qp_pattern: Literal["fixed", "dynamic"]
     slack_weight: float = Field(gt=0)
     neighbour_radius_m: float = Field(gt=0)
     fov_margin_deg: float = Field(ge=0, le=30)
@@ -96,6 +104,13 @@ class BearingMPCGains(StrictModel):
     def fov_margin(self) -> float:
         """``fov_margin_deg`` in rad."""
         return float(np.deg2rad(self.fov_margin_deg))
+
+
+def _kron(a: FloatArray, b: FloatArray) -> FloatArray:
+    """Kronecker product of two matrices (numpy's, without its generality's overhead)."""
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    return (a[:, None, :, None] * b[None, :, None, :]).reshape(
+        a.shape[0] * b.shape[0], a.shape[1] * b.shape[1])
 
 
 def _edge_jacobians(model: FormationModel, beta: FloatArray, ranges: FloatArray,
@@ -121,6 +136,63 @@ def _edge_jacobians(model: FormationModel, beta: FloatArray, ranges: FloatArray,
     return d_obs, d_tgt
 
 
+@dataclass(frozen=True)
+class _Slots:
+    """Every soft row a condensed QP over some agents may need, N_p rows per slot.
+
+    Attributes:
+        edges: The edges touching the agents (their bearing terms; with a camera cone,
+            edge ``edges[s]`` owns slot s).
+        pairs: Slot of each pair (i, j), i < j, of an agent and any other.
+        singles: Slot of each agent's floor (a, -1) and obstacle c (a, c) rows.
+        members: The optimised agents each slot's rows touch.
+    """
+
+    edges: tuple[int, ...]
+    pairs: dict[tuple[int, int], int]
+    singles: dict[tuple[int, int], int]
+    members: tuple[tuple[int, ...], ...]
+
+    @classmethod
+    def of(cls, model: FormationModel, agents: NDArray[np.int64], cone: bool) -> _Slots:
+        """The slots of ``agents`` in ``model`` (edge slots only with a camera ``cone``)."""
+        mine = [int(a) for a in agents]
+        edges = tuple(e for e in range(model.m) if {int(v) for v in model.edges[e]} & {*mine})
+        members = [tuple(a for a in mine if a in model.edges[e]) for e in edges] if cone \
+            else []
+        pairs: dict[tuple[int, int], int] = {}
+        for i, j in sorted({(min(i, j), max(i, j)) for i in mine for j in range(model.n)
+                            if j != i}):
+            pairs[i, j] = len(members)
+            members.append(tuple(a for a in mine if a in (i, j)))
+        singles: dict[tuple[int, int], int] = {}
+        for agent in sorted(mine):
+            for which in range(-1, len(model.obstacle_radii)):
+                singles[agent, which] = len(members)
+                members.append((agent,))
+        return cls(edges, pairs, singles, tuple(members))
+
+    @property
+    def count(self) -> int:
+        """Number of slots."""
+        return len(self.members)
+
+    def mask(self, agents: NDArray[np.int64], cum: FloatArray) -> BoolArray:
+        """Where the soft rows (N_p count, 4 N_p len(agents)) may be nonzero.
+
+        Row k of a slot touches the inputs u(0..k) of its optimised agents.
+        """
+        n_p = cum.shape[0]
+        lower = _kron(cum, np.ones((1, 4))) > 0  # (N_p, 4 N_p)
+        column = {int(a): k for k, a in enumerate(agents)}
+        out = np.zeros((self.count * n_p, 4 * n_p * agents.size), dtype=bool)
+        for s, members in enumerate(self.members):
+            for agent in members:
+                a = column[agent]
+                out[n_p * s: n_p * (s + 1), 4 * n_p * a: 4 * n_p * (a + 1)] = lower
+        return out
+
+
 class BearingMPC(Controller):
     """The registered ``bearing-mpc`` baseline; outputs (n, 4): v* (m/s) and r* (rad/s).
 
@@ -139,8 +211,10 @@ class BearingMPC(Controller):
         self._cum = np.tril(np.ones((n_p, n_p)))
         self._weights = np.full(n_p, gains.q_bearing)
         self._weights[-1] = gains.terminal_weight
+        self._gram = self._cum.T @ (self._weights[:, None] * self._cum)  # cum^T W cum
         diff = np.eye(n_p) - np.eye(n_p, k=-1)  # u(k) - u(k-1)
-        self._smooth = diff.T @ diff
+        self._input_hessian = gains.q_manoeuvre * np.eye(4 * n_p) + gains.q_input * _kron(
+            diff.T @ diff, np.eye(4))
         self._cos_fov = None
         if model.fov_half_angle is not None:
             # Plan inside the narrowed cone, but never narrower than halfway between the
@@ -148,6 +222,7 @@ class BearingMPC(Controller):
             widest = float(np.max(np.arccos(np.clip(model.desired_bearings[:, 0], -1, 1))))
             margin = min(gains.fov_margin, 0.5 * (model.fov_half_angle - widest))
             self._cos_fov = float(np.cos(model.fov_half_angle - margin))
+        self._slot_cache: dict[tuple[int, ...], _Slots] = {}
         self.solve_times: list[float] = []
         self.reset()
 
@@ -161,13 +236,14 @@ class BearingMPC(Controller):
                    resolve_gains("bearing-mpc", BearingMPCGains, gains))
 
     def reset(self) -> None:
-        """Forget the plans, the last command, the solve times and the failure count.
+        """Forget the plans, the last command, the solvers, the solve times and failures.
 
         ``failures`` counts QPs OSQP did not solve to its tolerance (a finite last iterate
         is still used; otherwise the agents hover).
         """
         self._plans = np.zeros((self.model.n, self.gains.horizon, 4))
         self._last = np.zeros((self.model.n, 4))
+        self._qps: dict[tuple[int, ...], FixedPatternQP] = {}
         self.solve_times = []
         self.failures = 0
 
@@ -199,6 +275,13 @@ class BearingMPC(Controller):
         return plans[:, 0].copy()
 
     # ------------------------------------------------------------------ the QP
+    def _slots(self, agents: NDArray[np.int64]) -> _Slots:
+        """Every soft row the QP over ``agents`` may need (cached per group)."""
+        key = tuple(int(a) for a in agents)
+        if key not in self._slot_cache:
+            self._slot_cache[key] = _Slots.of(self.model, agents, self._cos_fov is not None)
+        return self._slot_cache[key]
+
     def _solve(self, agents: NDArray[np.int64], beta: FloatArray, seen: NDArray[np.bool_],
                jac: tuple[FloatArray, FloatArray], pos: FloatArray, u_m: FloatArray,
                beta_d: FloatArray) -> FloatArray:
@@ -209,46 +292,49 @@ class BearingMPC(Controller):
         index = {int(a): k for k, a in enumerate(agents)}
         d_obs, d_tgt = jac
         edges = model.edges
-        mine = np.array([e for e in range(model.m) if seen[e] and (
-            int(edges[e, 0]) in index or int(edges[e, 1]) in index)], dtype=np.int64)
+        slots = self._slots(agents)
+        # Soft rows in their slots (N_p rows each): an inactive slot keeps a zero row
+        # and low = -inf.
+        soft = np.zeros((n_p * slots.count, nv))
+        lows = np.full(n_p * slots.count, -np.inf)
         # Prediction of the edges' bearings: beta_hat(k) = const(k) + M(k) U, U stacked
-        # agent-major then step then input: column 4 (n_p a + l) + c.
+        # agent-major then step then input: column 4 (n_p a + l) + c, M's block of agent
+        # a dt kron(cum, blk_a). Its weighted Gram is dt^2 kron(cum^T W cum, blk_a^T blk_b).
         p_mat = np.zeros((nv, nv))
         q_vec = np.zeros(nv)
-        rows_a: list[FloatArray] = []
-        lows: list[float] = []
         cum = self._cum
-        w3 = np.repeat(self._weights, 3)  # per row of a stacked (N_p 3) prediction
-        for e in mine:
+        for slot, e in enumerate(slots.edges):
+            if not seen[e]:
+                continue
             i, j = int(edges[e, 0]), int(edges[e, 1])
             const = np.repeat(beta[e][None], n_p, axis=0)
-            parts = []  # (agent slot, its block of the prediction (3 N_p, 4 N_p))
+            parts = []  # (agent slot, its block of B (3, 4))
             for agent, blk in ((i, d_obs[e]), (j, d_tgt[e])):
                 if agent in index:
-                    parts.append((index[agent], dt * np.kron(cum, blk)))
+                    parts.append((index[agent], blk))
                 else:  # a neighbour following its last plan
                     const += dt * (cum @ self._plans[agent]) @ blk.T
-            resid = w3 * (const - beta_d[e]).ravel()
-            fov_rows = np.zeros((n_p, nv))
-            for a, lin_a in parts:
+            resid = self._weights[:, None] * (const - beta_d[e])  # (N_p, 3)
+            rows = slice(n_p * slot, n_p * (slot + 1))  # its cone's rows, if any
+            for a, blk_a in parts:
                 sa = slice(4 * n_p * a, 4 * n_p * (a + 1))
-                q_vec[sa] += lin_a.T @ resid
-                fov_rows[:, sa] = lin_a[0::3]
-                for b, lin_b in parts:
-                    p_mat[sa, 4 * n_p * b: 4 * n_p * (b + 1)] += lin_a.T @ (w3[:, None] * lin_b)
-            if model.fov_half_angle is not None:  # observer's camera: e_x . beta_hat >= cos
-                rows_a.extend(fov_rows)
-                lows.extend(self._cos_fov - const[:, 0])
+                q_vec[sa] += dt * (cum.T @ resid @ blk_a).ravel()
+                if self._cos_fov is not None:
+                    soft[rows, sa] = dt * _kron(cum, blk_a[:1])
+                for b, blk_b in parts:
+                    p_mat[sa, 4 * n_p * b: 4 * n_p * (b + 1)] += dt * dt * _kron(
+                        self._gram, blk_a.T @ blk_b)
+            if self._cos_fov is not None:  # observer's camera: e_x . beta_hat >= cos
+                lows[rows] = self._cos_fov - const[:, 0]
         # Manoeuvre and smoothness of each agent's own inputs.
         for agent, a in index.items():
             sl = slice(4 * n_p * a, 4 * n_p * (a + 1))
-            block = g.q_manoeuvre * np.eye(4 * n_p) + g.q_input * np.kron(self._smooth,
-                                                                         np.eye(4))
-            p_mat[sl, sl] += block
+            p_mat[sl, sl] += self._input_hessian
             q_vec[sl] -= g.q_manoeuvre * np.tile(u_m[agent], n_p)
             q_vec[4 * n_p * a: 4 * n_p * a + 4] -= g.q_input * self._last[agent]  # u(-1)
-        self._collision_rows(agents, index, pos, rows_a, lows)
-        return self._osqp(p_mat, q_vec, rows_a, lows, self._plans[agents].ravel())
+        self._collision_rows(agents, index, pos, slots, soft, lows)
+        return self._osqp(agents, slots, p_mat, q_vec, soft, lows,
+                          self._plans[agents].ravel())
 
     def _displacement(self, agent: int, index: dict[int, int], direction: FloatArray,
                       nv: int) -> tuple[FloatArray, FloatArray]:
@@ -260,20 +346,20 @@ class BearingMPC(Controller):
         rows = np.zeros((n_p, nv))
         if agent in index:
             a = index[agent]
-            rows[:, 4 * n_p * a: 4 * n_p * (a + 1)] = dt * np.kron(self._cum,
-                                                                 [*direction, 0.0])
+            rows[:, 4 * n_p * a: 4 * n_p * (a + 1)] = dt * _kron(self._cum,
+                                                                [[*direction, 0.0]])
             return np.zeros(n_p), rows
         return dt * self._cum @ (self._plans[agent, :, :3] @ direction), rows
 
     def _separations(self, agents: Iterable[int], pos: FloatArray
                      ) -> tuple[list[tuple[int, int, FloatArray, float]],
-                                list[tuple[int, FloatArray, float]]]:
+                                list[tuple[int, int, FloatArray, float]]]:
         """Separating half-spaces, linearised at the present positions.
 
         Returns:
             Pairs (i, j, n, low): n . (x_i(k) - x_j(k)) >= low for close agents, and
-            singles (i, n, low): n . x_i(k) >= low for the floor and close obstacles (x the
-            displacement from the present position, m).
+            singles (i, c, n, low): n . x_i(k) >= low for the floor (c = -1) and close
+            obstacles (c their index; x the displacement from the present position, m).
         """
         model, g = self.model, self.gains
         agents = list(agents)
@@ -288,30 +374,35 @@ class BearingMPC(Controller):
         reach = model.max_speed * model.dt * g.horizon  # the most a plan descends
         for agent in agents:
             if pos[agent, 2] - reach < model.min_altitude:  # the floor, when reachable
-                singles.append((agent, _E3, model.min_altitude - pos[agent, 2]))
-            for c, r in zip(model.obstacle_centers, model.obstacle_radii, strict=True):
+                singles.append((agent, -1, _E3, model.min_altitude - pos[agent, 2]))
+            for k, (c, r) in enumerate(zip(model.obstacle_centers, model.obstacle_radii,
+                                           strict=True)):
                 rel = pos[agent, :2] - c
                 dist = np.linalg.norm(rel)
                 if dist - r > g.neighbour_radius_m:
                     continue
                 normal = np.array([*(rel / max(dist, 1e-9)), 0.0])
-                singles.append((agent, normal, r + model.safety_distance / 2 - dist))
+                singles.append((agent, k, normal, r + model.safety_distance / 2 - dist))
         return pairs, singles
 
     def _collision_rows(self, agents: NDArray[np.int64], index: dict[int, int],
-                        pos: FloatArray, rows_a: list[FloatArray], lows: list[float]) -> None:
-        """The separating half-spaces as rows of the condensed QP (appended)."""
-        nv = 4 * self.gains.horizon * agents.size
+                        pos: FloatArray, slots: _Slots, soft: FloatArray,
+                        lows: FloatArray) -> None:
+        """The active separating half-spaces, into their slots of ``soft`` and ``lows``."""
+        n_p = self.gains.horizon
+        nv = 4 * n_p * agents.size
         pairs, singles = self._separations(index, pos)
         for i, j, normal, low in pairs:
             ci, ri = self._displacement(i, index, normal, nv)
             cj, rj = self._displacement(j, index, normal, nv)
-            rows_a.extend(ri - rj)
-            lows.extend(low - ci + cj)
-        for agent, normal, low in singles:
-            c0, rows = self._displacement(agent, index, normal, nv)
-            rows_a.extend(rows)
-            lows.extend(low - c0)
+            slot = slots.pairs[i, j]
+            soft[n_p * slot: n_p * (slot + 1)] = ri - rj
+            lows[n_p * slot: n_p * (slot + 1)] = low - ci + cj
+        for agent, which, normal, low in singles:
+            c0, single = self._displacement(agent, index, normal, nv)
+            slot = slots.singles[agent, which]
+            soft[n_p * slot: n_p * (slot + 1)] = single
+            lows[n_p * slot: n_p * (slot + 1)] = low - c0
 
     def _solve_sparse(self, beta: FloatArray, seen: NDArray[np.bool_],
                       jac: tuple[FloatArray, FloatArray], pos: FloatArray, u_m: FloatArray,
@@ -324,11 +415,12 @@ class BearingMPC(Controller):
                               self._weights, self._cos_fov)
         sqp.add_input_terms(prob, g.q_manoeuvre, g.q_input, u_m, self._last)
         pairs, singles = self._separations(range(model.n), pos)
-        for rows in (pairs, singles):
+        for rows, others in ((pairs, True), (singles, False)):
             if rows:
                 cols = list(zip(*rows, strict=True))
-                sqp.add_position_rows(prob, np.array(cols[0]), np.array(cols[1]) if len(
-                    cols) == 4 else None, np.array(cols[-2]), np.array(cols[-1]))
+                sqp.add_position_rows(prob, np.array(cols[0]),
+                                      np.array(cols[1]) if others else None,
+                                      np.array(cols[2]), np.array(cols[3]))
         bound = np.array([model.max_speed] * 3 + [model.max_yaw_rate])
         problem = sqp.assemble(prob, model.dt, bound, g.slack_weight)
         guess = np.zeros(problem[2].shape[1])
@@ -338,29 +430,49 @@ class BearingMPC(Controller):
             return np.zeros((model.n, g.horizon, 4))
         return np.clip(sqp.inputs(layout, x[:layout.size]), -bound, bound)
 
-    def _osqp(self, p_mat: FloatArray, q_vec: FloatArray, rows_a: list[FloatArray],
-              lows: list[float], guess: FloatArray) -> FloatArray:
+    def _osqp(self, agents: NDArray[np.int64], slots: _Slots, p_mat: FloatArray,
+              q_vec: FloatArray, soft: FloatArray, lows: FloatArray,
+              guess: FloatArray) -> FloatArray:
         """Solve with input bounds and the soft rows (one slack each); plans (na, N_p, 4).
 
-        Warm-started at ``guess``, the shifted plans of the previous step.
+        Warm-started at ``guess``, the shifted plans of the previous step. ``fixed``
+        pattern: the group's OSQP instance, every slot's rows kept (inactive ones with
+        low = -inf); ``dynamic``: OSQP set up anew on the active rows.
         """
         model, g = self.model, self.gains
-        nv, ns = p_mat.shape[0], len(rows_a)
+        nv = p_mat.shape[0]
         bound = np.tile([model.max_speed] * 3 + [model.max_yaw_rate], nv // 4)
-        q_full = np.concatenate([q_vec, np.full(ns, g.slack_weight)])
-        low = np.concatenate([-bound, np.array(lows), np.zeros(ns)])
-        high = np.concatenate([bound, np.full(2 * ns, np.inf)])
-        p_top = sp.csc_matrix(np.triu(p_mat + 1e-6 * np.eye(nv)))
-        soft = sp.csc_matrix(np.array(rows_a).reshape(ns, nv))
-        eye_v, eye_s = sp.identity(nv, format="csc"), sp.identity(ns, format="csc")
-        p_full = sp.block_diag([p_top, g.slack_weight * eye_s], format="csc")
-        a_full = sp.bmat([[eye_v, None], [soft, eye_s], [None, eye_s]], format="csc")
-        x = self._run_osqp(p_full, q_full, a_full, low, high,
-                           np.concatenate([guess, np.zeros(ns)]))
+        if g.qp_pattern == "fixed":
+            key = tuple(int(a) for a in agents)
+            if key not in self._qps:
+                self._qps[key] = FixedPatternQP(slots.mask(agents, self._cum),
+                                                bound, g.slack_weight)
+            x, solved = self._qps[key].solve(p_mat, q_vec, soft, lows, guess)
+            self.failures += not solved
+        else:
+            active = np.isfinite(lows)
+            x = self._osqp_anew(p_mat, q_vec, soft[active], lows[active], bound, guess)
         na = nv // (4 * g.horizon)
         if x is None:
             return np.zeros((na, g.horizon, 4))
         return np.clip(x[:nv], -bound, bound).reshape(na, g.horizon, 4)
+
+    def _osqp_anew(self, p_mat: FloatArray, q_vec: FloatArray, soft: FloatArray,
+                   lows: FloatArray, bound: FloatArray, guess: FloatArray
+                   ) -> FloatArray | None:
+        """The condensed QP on the rows ``soft``, OSQP set up for it (``dynamic``)."""
+        g = self.gains
+        nv, ns = p_mat.shape[0], soft.shape[0]
+        q_full = np.concatenate([q_vec, np.full(ns, g.slack_weight)])
+        low = np.concatenate([-bound, lows, np.zeros(ns)])
+        high = np.concatenate([bound, np.full(2 * ns, np.inf)])
+        p_top = sp.csc_matrix(np.triu(p_mat + REGULARISATION * np.eye(nv)))
+        eye_v, eye_s = sp.identity(nv, format="csc"), sp.identity(ns, format="csc")
+        p_full = sp.block_diag([p_top, g.slack_weight * eye_s], format="csc")
+        a_full = sp.bmat([[eye_v, None], [sp.csc_matrix(soft), eye_s], [None, eye_s]],
+                         format="csc")
+        return self._run_osqp(p_full, q_full, a_full, low, high,
+                              np.concatenate([guess, np.zeros(ns)]))
 
     def _run_osqp(self, p_full: sp.csc_matrix, q_full: FloatArray, a_full: sp.csc_matrix,
                   low: FloatArray, high: FloatArray, guess: FloatArray) -> FloatArray | None:
@@ -369,8 +481,7 @@ class BearingMPC(Controller):
         A QP not solved to the tolerance counts in ``failures`` (its last iterate is used).
         """
         solver = osqp.OSQP()
-        solver.setup(p_full, q_full, a_full, low, high, verbose=False,
-                     eps_abs=1e-4, eps_rel=1e-4, max_iter=4000, polishing=False)
+        solver.setup(p_full, q_full, a_full, low, high, **SETTINGS)
         solver.warm_start(x=guess)
         res = solver.solve(raise_error=False)
         if res.info.status not in ("solved", "solved inaccurate"):

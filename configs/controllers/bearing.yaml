@@ -16,6 +16,7 @@ bearing-mpc:
   terminal_weight: 3750.0   # Q_beta at k = N_p ("high terminal gain"): 50 Q_beta
   centralized: false    # true: one QP over every agent's inputs
   qp_form: sparse       # the centralized QP: sparse (states as variables) or condensed
+  qp_pattern: fixed     # the condensed QPs: fixed (OSQP set up once, updated) or dynamic
   slack_weight: 10000.0    # penalty of the soft field-of-view and collision constraints
   collision_margin_m: 0.15  # plan agents this much farther apart than safety_distance_m
   fov_margin_deg: 5.0   # plan inside a cone this much narrower than the camera's

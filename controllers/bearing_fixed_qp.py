@@ -1,0 +1,112 @@
+"""The condensed bearing-formation QP in a fixed sparsity pattern: OSQP set up once.
+
+The QP of :mod:`multilift.controllers.bearing_mpc` over inputs U (nv,), with one slack s per
+soft row,
+
+    min 1/2 U^T P U + q^T U + w (1^T s + 1/2 |s|^2)
+    s.t. -bound <= U <= bound,   S U + s >= low,   s >= 0,
+
+keeps every row it may ever need (each field-of-view, collision, obstacle and floor row
+of the agents it plans for), an inactive one relaxed to low = -OSQP_INFTY with a zero row
+(its slack is then 0 at the optimum, the same solution as without the row). P's upper
+triangle and S are stored with explicit zeros wherever an entry may be nonzero, so each
+step only updates OSQP's values (``Px``, ``Ax``, ``q``, ``l``) and warm-starts it: the
+scaling and the KKT's symbolic factorisation are done once.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import osqp
+import scipy.sparse as sp
+from numpy.typing import NDArray
+
+FloatArray = NDArray[np.float64]
+BoolArray = NDArray[np.bool_]
+
+#: OSQP's settings, shared with the QP set up anew each step (``qp_pattern: dynamic``).
+SETTINGS = {"verbose": False, "eps_abs": 1e-4, "eps_rel": 1e-4, "max_iter": 4000,
+            "polishing": False}
+#: Regularisation added to P's diagonal (P is only positive semi-definite).
+REGULARISATION = 1e-6
+
+
+def _positions(pattern: sp.csc_matrix) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+    """Row and column of each stored entry of ``pattern``, in OSQP's (CSC) order."""
+    cols = np.repeat(np.arange(pattern.shape[1]), np.diff(pattern.indptr))
+    return pattern.indices.astype(np.int64), cols
+
+
+class FixedPatternQP:
+    """One OSQP instance for a QP whose soft rows' pattern is ``mask`` (rows, nv).
+
+    Args:
+        mask: Where the soft rows S may be nonzero (rows, nv).
+        bound: Input bounds (nv,): m/s and rad/s.
+        slack_weight: Linear and quadratic weight w of the slacks.
+    """
+
+    def __init__(self, mask: BoolArray, bound: FloatArray, slack_weight: float) -> None:
+        ns, nv = mask.shape
+        self.nv, self.ns, self.bound = nv, ns, bound
+        self._slack_weight = slack_weight
+        eye_s = sp.identity(ns, format="csc")
+        p_pattern = sp.block_diag([sp.csc_matrix(np.triu(np.ones((nv, nv)))), eye_s],
+                                  format="csc")
+        a_pattern = sp.bmat([[sp.identity(nv, format="csc"), None],
+                             [sp.csc_matrix(mask.astype(float)), eye_s], [None, eye_s]],
+                            format="csc")
+        p_pattern.sort_indices()
+        a_pattern.sort_indices()
+        rows, cols = _positions(p_pattern)
+        top = cols < nv  # P's block on the inputs: entries (rows, cols) of the dense P
+        self._p_flat = rows[top] * nv + cols[top]
+        self._p_data = p_pattern.data.astype(float) * slack_weight
+        rows, cols = _positions(a_pattern)
+        soft = (rows >= nv) & (rows < nv + ns) & (cols < nv)
+        self._a_slots = np.flatnonzero(soft)
+        self._a_flat = (rows[soft] - nv) * nv + cols[soft]
+        self._a_data = np.ones(a_pattern.nnz)
+        self._p_pattern, self._a_pattern = p_pattern, a_pattern
+        self._solver: osqp.OSQP | None = None
+        self._failed = False
+
+    def solve(self, p_mat: FloatArray, q_vec: FloatArray, soft: FloatArray, low: FloatArray,
+              guess: FloatArray) -> tuple[FloatArray | None, bool]:
+        """Inputs (nv,) of the QP (None if not finite), and whether OSQP solved it.
+
+        Args:
+            p_mat: Hessian on the inputs (nv, nv), symmetric.
+            q_vec: Linear cost on the inputs (nv,).
+            soft: Soft rows S (rows, nv), zero outside ``mask``.
+            low: Their lower bounds (rows,), -inf where a row is inactive.
+            guess: Warm start of the inputs (nv,): the shifted previous plan.
+        """
+        nv, ns, w = self.nv, self.ns, self._slack_weight
+        p_data = self._p_data.copy()
+        p_data[:self._p_flat.size] = (p_mat + REGULARISATION * np.eye(nv)).ravel()[
+            self._p_flat]
+        a_data = self._a_data.copy()
+        a_data[self._a_slots] = soft.ravel()[self._a_flat]
+        q_full = np.concatenate([q_vec, np.full(ns, w)])
+        lower = np.concatenate([-self.bound, low, np.zeros(ns)])
+        upper = np.concatenate([self.bound, np.full(2 * ns, np.inf)])
+        if self._solver is None:
+            self._solver = osqp.OSQP()
+            self._p_pattern.data, self._a_pattern.data = p_data, a_data
+            self._solver.setup(self._p_pattern, q_full, self._a_pattern, lower, upper,
+                               **SETTINGS)
+        else:
+            self._solver.update(q=q_full, l=lower, u=upper, Px=p_data, Ax=a_data)
+        # The shifted plan; the multipliers of the previous solve, unless it failed.
+        x0 = np.concatenate([guess, np.zeros(ns)])
+        if self._failed:
+            self._solver.warm_start(x=x0, y=np.zeros(nv + 2 * ns))
+        else:
+            self._solver.warm_start(x=x0)
+        res = self._solver.solve(raise_error=False)
+        solved = res.info.status in ("solved", "solved inaccurate")
+        self._failed = not solved
+        if res.x is None or not np.all(np.isfinite(res.x)):
+            return None, solved
+        return res.x[:nv], solved
