@@ -3,9 +3,12 @@
 For each team size n (``--sizes``, default 4, 8, 10) the MPC flies the env from a random
 start (``formation/converge-n4`` with ``n_agents = n``, the default cyclic graph with three
 neighbours, 20 Hz control, horizon 10) for ``--steps`` control periods, decentralized,
-centralized in the sparse form and centralized in the condensed form in turn, on the same
-seed, in one process. Each QP's wall time (assembly of the linearised problem, OSQP set-up
-and solve; ``BearingMPC.solve_times``) is recorded. The table gives the median and 95th
+centralized in the sparse form and centralized in the condensed form in turn, each
+condensed QP in its fixed pattern (``qp_pattern: fixed``, the default: OSQP set up once and
+updated) and as set up anew each step (``dynamic``, the form before issue 27), on the same
+seed, in one process. Each QP's wall time (assembly of the linearised problem, OSQP's
+set-up or update, and solve; ``BearingMPC.solve_times``) is recorded. The load average is
+printed before and after. The table gives the median and 95th
 percentile of one agent's QP (decentralized: the time each agent's computer spends per
 step, 4 N_p = 40 variables plus one slack per soft constraint) and of the one centralized
 QP (sparse: 8 n N_p inputs and states; condensed: 4 n N_p inputs), against the 50 ms of a
@@ -27,15 +30,20 @@ from multilift.controllers.bearing_mpc import BearingMPC
 from multilift.envs.systems.formation import BearingFormationEnv
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from _machine import describe  # noqa: E402
+from _machine import describe, load_average  # noqa: E402
 
 PERIOD_MS = 50.0  # 20 Hz
 
 
 #: The QPs compared: (label, gain overrides, variables per agent and step).
-FORMS = (("one agent's", {"centralized": False}, 4),
+FORMS = (("one agent's, fixed pattern", {"centralized": False, "qp_pattern": "fixed"}, 4),
+         ("one agent's, dynamic", {"centralized": False, "qp_pattern": "dynamic"}, 4),
          ("centralized, sparse", {"centralized": True, "qp_form": "sparse"}, 8),
-         ("centralized, condensed", {"centralized": True, "qp_form": "condensed"}, 4))
+         ("centralized, condensed, fixed pattern", {"centralized": True,
+                                                    "qp_form": "condensed",
+                                                    "qp_pattern": "fixed"}, 4),
+         ("centralized, condensed, dynamic", {"centralized": True, "qp_form": "condensed",
+                                              "qp_pattern": "dynamic"}, 4))
 
 
 def solve_times(n: int, gains: dict[str, object], steps: int,
@@ -78,6 +86,7 @@ def main() -> None:
             p95 = float(np.percentile(ms, 95))
             print(f"| {n} | {kind} | {size} (+ slacks) | {ms.size} | {np.median(ms):.2f} | "
                   f"{p95:.2f} | {np.median(step):.2f} | {'yes' if p95 < PERIOD_MS else 'no'} |")
+    print(f"load avg after: {load_average()}")
 
 
 if __name__ == "__main__":

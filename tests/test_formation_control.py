@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 
+from multilift.controllers import bearing_fixed_qp as bfq
 from multilift.controllers import bearing_sparse_qp as sqp
 from multilift.controllers.bearing_gradient import BearingGradient
 from multilift.controllers.bearing_mpc import BearingMPC
@@ -93,6 +94,56 @@ def test_sparse_and_condensed_centralized_qps_agree(scenario):
         env.step(np.clip(env.action_map.to_normalized(sparse), -1, 1))
     assert max(np.abs(sparse).max(), np.abs(condensed).max()) > 0.05
     assert forms[0].failures == forms[1].failures == 0
+
+
+@pytest.mark.unit
+@pytest.mark.parametrize("scenario", ["formation/fov-turn", "formation/obstacle"])
+def test_fixed_and_dynamic_patterns_solve_the_same_qps(scenario, monkeypatch):
+    """On recorded states, each agent's QP with every row kept (OSQP set up once, updated)
+    and with the active rows only (set up anew): the same plans."""
+    env = BearingFormationEnv(scenario=scenario)
+    env.reset(seed=0)
+    states = []
+    flown = BearingMPC.from_config(env.config, {"qp_pattern": "dynamic"})
+    for _ in range(8):
+        states.append((env.measurement(), env.reference(), flown._plans.copy(),
+                       flown._last.copy()))
+        env.step(np.clip(env.action_map.to_normalized(flown.compute(*states[-1][:2])), -1, 1))
+
+    def first_inputs(pattern):
+        ctrl = BearingMPC.from_config(env.config, {"qp_pattern": pattern})
+        out = []
+        for meas, ref, plans, last in states:
+            ctrl._plans, ctrl._last = plans.copy(), last.copy()
+            out.append(ctrl.compute(meas, ref))
+        assert ctrl.failures == 0
+        return np.array(out), ctrl
+
+    shipped, fixed = first_inputs("fixed")
+    assert len(fixed._qps) == env.formation.n  # one OSQP instance per agent, kept
+    monkeypatch.setitem(bfq.SETTINGS, "eps_abs", 1e-8)
+    monkeypatch.setitem(bfq.SETTINGS, "eps_rel", 1e-8)
+    monkeypatch.setitem(bfq.SETTINGS, "max_iter", 100000)
+    exact = {pattern: first_inputs(pattern)[0] for pattern in ("fixed", "dynamic")}
+    np.testing.assert_allclose(exact["fixed"], exact["dynamic"], atol=1e-5)
+    # At the shipped tolerance (1e-4 on the residuals) the warm plans are that close.
+    np.testing.assert_allclose(shipped, exact["dynamic"], atol=2e-2)
+    assert np.abs(shipped).max() > 0.05
+
+
+@pytest.mark.unit
+def test_fixed_pattern_keeps_every_possible_row():
+    env = BearingFormationEnv(scenario="formation/obstacle")
+    ctrl = BearingMPC.from_config(env.config)
+    model, n_p = env.formation, ctrl.gains.horizon
+    slots = ctrl._slots(np.array([0]))
+    cone = model.fov_half_angle is not None
+    edges = [e for e in range(model.m) if 0 in model.edges[e]]
+    assert list(slots.edges) == edges
+    assert slots.count == len(edges) * cone + (model.n - 1) + 1 + len(model.obstacle_radii)
+    mask = slots.mask(np.array([0]), ctrl._cum)
+    assert mask.shape == (n_p * slots.count, 4 * n_p)
+    np.testing.assert_array_equal(mask[:n_p, 0::4], np.tril(np.ones((n_p, n_p))) > 0)
 
 
 @pytest.mark.unit
