@@ -67,9 +67,7 @@ class FixedPatternQP:
         self._a_slots = np.flatnonzero(soft)
         self._a_flat = (rows[soft] - nv) * nv + cols[soft]
         self._a_data = np.ones(a_pattern.nnz)
-        self._p_pattern, self._a_pattern = p_pattern, a_pattern
-        self._solver: osqp.OSQP | None = None
-        self._failed = False
+        self._solver = WarmSolver(p_pattern, a_pattern)
 
     def solve(self, p_mat: FloatArray, q_vec: FloatArray, soft: FloatArray, low: FloatArray,
               guess: FloatArray) -> tuple[FloatArray | None, bool]:
@@ -88,25 +86,53 @@ class FixedPatternQP:
             self._p_flat]
         a_data = self._a_data.copy()
         a_data[self._a_slots] = soft.ravel()[self._a_flat]
-        q_full = np.concatenate([q_vec, np.full(ns, w)])
-        lower = np.concatenate([-self.bound, low, np.zeros(ns)])
-        upper = np.concatenate([self.bound, np.full(2 * ns, np.inf)])
+        x, solved = self._solver.solve(
+            p_data, np.concatenate([q_vec, np.full(ns, w)]), a_data,
+            np.concatenate([-self.bound, low, np.zeros(ns)]),
+            np.concatenate([self.bound, np.full(2 * ns, np.inf)]),
+            np.concatenate([guess, np.zeros(ns)]))
+        return (None if x is None else x[:nv]), solved
+
+
+class WarmSolver:
+    """OSQP set up on the first QP of a fixed pattern, then updated and warm-started.
+
+    Args:
+        p_pattern: P's upper triangle (CSC), every entry that may be nonzero stored.
+        a_pattern: A (CSC), likewise.
+    """
+
+    def __init__(self, p_pattern: sp.csc_matrix, a_pattern: sp.csc_matrix) -> None:
+        self._p_pattern, self._a_pattern = p_pattern, a_pattern
+        self._solver: osqp.OSQP | None = None
+        self._failed = False
+
+    def solve(self, p_data: FloatArray, q: FloatArray, a_data: FloatArray, low: FloatArray,
+              high: FloatArray, guess: FloatArray) -> tuple[FloatArray | None, bool]:
+        """OSQP's solution (None if not finite), and whether it solved to the tolerance.
+
+        Args:
+            p_data: P's stored values, in the pattern's order.
+            q: Linear cost.
+            a_data: A's stored values.
+            low: Lower bounds of A's rows (-inf: none).
+            high: Upper bounds (inf: none).
+            guess: Warm start of the variables: the shifted previous plan (the multipliers
+                are the previous solve's, unless it failed).
+        """
         if self._solver is None:
             self._solver = osqp.OSQP()
             self._p_pattern.data, self._a_pattern.data = p_data, a_data
-            self._solver.setup(self._p_pattern, q_full, self._a_pattern, lower, upper,
-                               **SETTINGS)
+            self._solver.setup(self._p_pattern, q, self._a_pattern, low, high, **SETTINGS)
         else:
-            self._solver.update(q=q_full, l=lower, u=upper, Px=p_data, Ax=a_data)
-        # The shifted plan; the multipliers of the previous solve, unless it failed.
-        x0 = np.concatenate([guess, np.zeros(ns)])
+            self._solver.update(q=q, l=low, u=high, Px=p_data, Ax=a_data)
         if self._failed:
-            self._solver.warm_start(x=x0, y=np.zeros(nv + 2 * ns))
+            self._solver.warm_start(x=guess, y=np.zeros(low.size))
         else:
-            self._solver.warm_start(x=x0)
+            self._solver.warm_start(x=guess)
         res = self._solver.solve(raise_error=False)
         solved = res.info.status in ("solved", "solved inaccurate")
         self._failed = not solved
         if res.x is None or not np.all(np.isfinite(res.x)):
             return None, solved
-        return res.x[:nv], solved
+        return res.x, solved

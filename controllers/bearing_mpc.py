@@ -53,7 +53,12 @@ from multilift.configs.formation_schema import FormationConfig
 from multilift.configs.schema import StrictModel
 from multilift.controllers import bearing_sparse_qp as sqp
 from multilift.controllers.base import Controller, Measurement
-from multilift.controllers.bearing_fixed_qp import REGULARISATION, SETTINGS, FixedPatternQP
+from multilift.controllers.bearing_fixed_qp import (
+    REGULARISATION,
+    SETTINGS,
+    FixedPatternQP,
+    WarmSolver,
+)
 from multilift.envs.models.bearing import kernel_velocities
 from multilift.envs.models.formation import FormationModel, FormationReference
 
@@ -244,6 +249,8 @@ class BearingMPC(Controller):
         self._plans = np.zeros((self.model.n, self.gains.horizon, 4))
         self._last = np.zeros((self.model.n, 4))
         self._qps: dict[tuple[int, ...], FixedPatternQP] = {}
+        self._sparse_qp: tuple[sqp.TripletPattern, sqp.TripletPattern, WarmSolver] | None \
+            = None
         self.solve_times = []
         self.failures = 0
 
@@ -407,14 +414,22 @@ class BearingMPC(Controller):
     def _solve_sparse(self, beta: FloatArray, seen: NDArray[np.bool_],
                       jac: tuple[FloatArray, FloatArray], pos: FloatArray, u_m: FloatArray,
                       beta_d: FloatArray) -> FloatArray:
-        """Plans (n, N_p, 4) of the centralized QP in its sparse form (states as variables)."""
+        """Plans (n, N_p, 4) of the centralized QP in its sparse form (states as variables).
+
+        ``fixed`` pattern: every edge's terms and every pair's, floor and obstacle rows
+        (inactive: zero, low = -inf), one OSQP instance updated; ``dynamic``: the active
+        ones, OSQP set up anew.
+        """
         model, g = self.model, self.gains
+        fixed = g.qp_pattern == "fixed"
         layout = sqp.SparseLayout(model.n, g.horizon)
         prob = sqp.SparseProblem(layout)
-        sqp.add_bearing_terms(prob, model.edges, np.flatnonzero(seen), jac, beta, beta_d,
-                              self._weights, self._cos_fov)
+        sqp.add_bearing_terms(prob, model.edges, seen, jac, beta, beta_d, self._weights,
+                              self._cos_fov, every_edge=fixed)
         sqp.add_input_terms(prob, g.q_manoeuvre, g.q_input, u_m, self._last)
         pairs, singles = self._separations(range(model.n), pos)
+        if fixed:
+            pairs, singles = self._every_separation(pairs, singles)
         for rows, others in ((pairs, True), (singles, False)):
             if rows:
                 cols = list(zip(*rows, strict=True))
@@ -422,13 +437,44 @@ class BearingMPC(Controller):
                                       np.array(cols[1]) if others else None,
                                       np.array(cols[2]), np.array(cols[3]))
         bound = np.array([model.max_speed] * 3 + [model.max_yaw_rate])
-        problem = sqp.assemble(prob, model.dt, bound, g.slack_weight)
-        guess = np.zeros(problem[2].shape[1])
+        p_trip, q_full, a_trip, low, high = sqp.assemble(prob, model.dt, bound,
+                                                         g.slack_weight)
+        nz = q_full.size
+        guess = np.zeros(nz)
         guess[:layout.size] = sqp.warm_start(layout, self._plans, model.dt)
-        x = self._run_osqp(*problem, guess)
+        if fixed:
+            if self._sparse_qp is None:
+                patterns = (sqp.TripletPattern(*p_trip[:2], (nz, nz)),
+                            sqp.TripletPattern(*a_trip[:2], (low.size, nz)))
+                self._sparse_qp = (*patterns, WarmSolver(
+                    patterns[0].matrix(patterns[0].data(*p_trip)),
+                    patterns[1].matrix(patterns[1].data(*a_trip))))
+            p_pat, a_pat, solver = self._sparse_qp
+            x, solved = solver.solve(p_pat.data(*p_trip), q_full, a_pat.data(*a_trip), low,
+                                     high, guess)
+            self.failures += not solved
+        else:
+            x = self._run_osqp(sqp.to_csc(p_trip, (nz, nz)), q_full,
+                               sqp.to_csc(a_trip, (low.size, nz)), low, high, guess)
         if x is None:
             return np.zeros((model.n, g.horizon, 4))
         return np.clip(sqp.inputs(layout, x[:layout.size]), -bound, bound)
+
+    def _every_separation(self, pairs: list[tuple[int, int, FloatArray, float]],
+                          singles: list[tuple[int, int, FloatArray, float]]
+                          ) -> tuple[list[tuple[int, int, FloatArray, float]],
+                                     list[tuple[int, int, FloatArray, float]]]:
+        """Every pair's and every agent's floor and obstacle half-space, in a fixed order.
+
+        The active ones of ``pairs`` and ``singles``, the others zero with low = -inf.
+        """
+        n, none = self.model.n, (np.zeros(3), -np.inf)
+        every_pair = {(i, j): (i, j, *none) for i in range(n) for j in range(i + 1, n)}
+        every_pair.update({(i, j): (i, j, normal, low) for i, j, normal, low in pairs})
+        every_single = {(a, c): (a, c, *none) for a in range(n)
+                        for c in range(-1, len(self.model.obstacle_radii))}
+        every_single.update({(a, c): (a, c, normal, low) for a, c, normal, low in singles})
+        return list(every_pair.values()), list(every_single.values())
 
     def _osqp(self, agents: NDArray[np.int64], slots: _Slots, p_mat: FloatArray,
               q_vec: FloatArray, soft: FloatArray, lows: FloatArray,

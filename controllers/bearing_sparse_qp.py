@@ -25,8 +25,11 @@ import numpy as np
 import scipy.sparse as sp
 from numpy.typing import NDArray
 
+from multilift.controllers.bearing_fixed_qp import REGULARISATION
+
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
+Triplets = tuple[IntArray, IntArray, FloatArray]
 
 
 @dataclass(frozen=True)
@@ -95,23 +98,19 @@ class SparseProblem:
         self.lows.append(np.asarray(lows, dtype=float).ravel())
         self.rows += k
 
-    def hessian(self) -> sp.csc_matrix:
-        """The Hessian (size, size), duplicates summed."""
-        size = self.layout.size
+    def hessian_triplets(self) -> Triplets:
+        """The Hessian's (rows, cols, values), duplicates not summed."""
         if not self._p[0]:
-            return sp.csc_matrix((size, size))
-        return sp.csc_matrix((np.concatenate(self._p[2]), (np.concatenate(self._p[0]),
-                                                           np.concatenate(self._p[1]))),
-                             shape=(size, size))
+            return np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0)
+        return (np.concatenate(self._p[0]), np.concatenate(self._p[1]),
+                np.concatenate(self._p[2]))
 
-    def soft_rows(self) -> tuple[sp.csc_matrix, FloatArray]:
-        """The soft rows (rows, size) and their lower bounds."""
+    def soft_triplets(self) -> tuple[Triplets, FloatArray]:
+        """The soft rows' (rows, cols, values), duplicates not summed, and lower bounds."""
         if not self.rows:
-            return sp.csc_matrix((0, self.layout.size)), np.zeros(0)
-        mat = sp.csc_matrix((np.concatenate(self._a[2]), (np.concatenate(self._a[0]),
-                                                          np.concatenate(self._a[1]))),
-                            shape=(self.rows, self.layout.size))
-        return mat, np.concatenate(self.lows)
+            return (np.zeros(0, np.int64), np.zeros(0, np.int64), np.zeros(0)), np.zeros(0)
+        return ((np.concatenate(self._a[0]), np.concatenate(self._a[1]),
+                 np.concatenate(self._a[2])), np.concatenate(self.lows))
 
 
 def dynamics(layout: SparseLayout, dt: float) -> sp.csc_matrix:
@@ -136,24 +135,28 @@ def dynamics(layout: SparseLayout, dt: float) -> sp.csc_matrix:
                          shape=(k.size, layout.size))
 
 
-def add_bearing_terms(prob: SparseProblem, edges: IntArray, active: IntArray,
+def add_bearing_terms(prob: SparseProblem, edges: IntArray, seen: NDArray[np.bool_],
                       jac: tuple[FloatArray, FloatArray], beta: FloatArray,
                       beta_d: FloatArray, weights: FloatArray,
-                      cos_fov: float | None) -> None:
+                      cos_fov: float | None, every_edge: bool = False) -> None:
     """Bearing error sum_k w_k |beta + J_e x(k) - beta*|^2 and the cone rows, per edge.
 
     Args:
         prob: The problem to fill.
         edges: The sensing graph (m, 2).
-        active: The edges seen now (indices).
+        seen: The edges seen now (m,).
         jac: d beta / d q of observer and target (m, 3, 4) each, at the present state.
         beta: Measured bearings (m, 3).
         beta_d: Desired bearings (m, 3).
         weights: Q_beta per step (N_p,), the terminal weight last.
         cos_fov: Cosine of the planned cone's half angle, or None (no camera cone).
+        every_edge: Terms of every edge, an unseen one's zero and its cone rows relaxed
+            (low = -inf), so that the pattern does not change; else the seen edges only.
     """
+    active = np.arange(edges.shape[0]) if every_edge else np.flatnonzero(seen)
     if active.size == 0:
         return
+    on = seen[active].astype(float)  # 0: an unseen edge kept in the pattern
     n_p = prob.layout.horizon
     jac_e = np.concatenate([jac[0][active], jac[1][active]], axis=2)  # (k, 3, 8)
     steps = np.arange(n_p)
@@ -163,15 +166,15 @@ def add_bearing_terms(prob: SparseProblem, edges: IntArray, active: IntArray,
     cols = np.concatenate([
         prob.layout.x(steps[None, :, None], obs[:, None, None], coords[None, None]),
         prob.layout.x(steps[None, :, None], tgt[:, None, None], coords[None, None])], axis=2)
-    gram = np.einsum("kai,kaj->kij", jac_e, jac_e)  # J^T J (k, 8, 8)
+    gram = on[:, None, None] * np.einsum("kai,kaj->kij", jac_e, jac_e)  # J^T J (k, 8, 8)
     prob.add_hessian(cols.reshape(-1, 8), weights[None, :, None, None] * gram[:, None])
-    lin = np.einsum("kai,ka->ki", jac_e, beta[active] - beta_d[active])  # J^T (beta - b*)
+    lin = on[:, None] * np.einsum("kai,ka->ki", jac_e, beta[active] - beta_d[active])
     np.add.at(prob.q, cols.reshape(-1, 8), (weights[None, :, None] * lin[:, None]).reshape(
         -1, 8))
     if cos_fov is not None:  # observer's camera: e_x . (beta + J_e x(k)) >= cos
-        coefs = np.broadcast_to(jac_e[:, None, 0], (active.size, n_p, 8))
-        prob.add_rows(cols.reshape(-1, 8), coefs.reshape(-1, 8),
-                      np.repeat(cos_fov - beta[active, 0], n_p))
+        coefs = np.broadcast_to((on[:, None] * jac_e[:, 0])[:, None], (active.size, n_p, 8))
+        lows = np.where(on > 0, cos_fov - beta[active, 0], -np.inf)
+        prob.add_rows(cols.reshape(-1, 8), coefs.reshape(-1, 8), np.repeat(lows, n_p))
 
 
 def add_input_terms(prob: SparseProblem, q_manoeuvre: float, q_input: float,
@@ -229,8 +232,8 @@ def add_position_rows(prob: SparseProblem, agents: IntArray, others: IntArray | 
 
 
 def assemble(prob: SparseProblem, dt: float, bound: FloatArray, slack_weight: float,
-             ) -> tuple[sp.csc_matrix, FloatArray, sp.csc_matrix, FloatArray, FloatArray]:
-    """OSQP's (P upper triangle, q, A, l, u) with one slack per soft row.
+             ) -> tuple[Triplets, FloatArray, Triplets, FloatArray, FloatArray]:
+    """OSQP's (P upper triangle, q, A, l, u) with one slack per soft row, P and A as triplets.
 
     Args:
         prob: The filled problem.
@@ -239,24 +242,68 @@ def assemble(prob: SparseProblem, dt: float, bound: FloatArray, slack_weight: fl
         slack_weight: Linear and quadratic weight of the slacks.
     """
     lay = prob.layout
-    size, (soft, soft_low) = lay.size, prob.soft_rows()
-    ns = soft.shape[0]
+    size, (soft, soft_low) = lay.size, prob.soft_triplets()
+    ns, nd = prob.rows, 4 * lay.n * lay.horizon  # soft rows; dynamics rows = inputs
     k, a, c = (g.ravel() for g in np.meshgrid(np.arange(lay.horizon), np.arange(lay.n),
                                               np.arange(4), indexing="ij"))
     inputs = lay.u(k, a, c)
-    select = sp.csc_matrix((np.ones(inputs.size), (np.arange(inputs.size), inputs)),
-                           shape=(inputs.size, size))
-    eye_s = sp.identity(ns, format="csc")
-    p_full = sp.block_diag([sp.triu(prob.hessian() + 1e-6 * sp.identity(size)),
-                            slack_weight * eye_s], format="csc")
-    dyn = dynamics(lay, dt)
-    a_full = sp.bmat([[dyn, None], [select, None], [soft, eye_s], [None, eye_s]],
-                     format="csc")
+    slacks = size + np.arange(ns)
+    hess = prob.hessian_triplets()
+    p_rows = np.concatenate([hess[0], np.arange(size), slacks])
+    p_cols = np.concatenate([hess[1], np.arange(size), slacks])
+    p_vals = np.concatenate([hess[2], np.full(size, REGULARISATION), np.full(ns, slack_weight)])
+    upper = p_rows <= p_cols
+    dyn = dynamics(lay, dt).tocoo()
+    a_rows = np.concatenate([dyn.row, nd + np.arange(nd), 2 * nd + soft[0],
+                             2 * nd + np.arange(ns), 2 * nd + ns + np.arange(ns)])
+    a_cols = np.concatenate([dyn.col, inputs, soft[1], slacks, slacks])
+    a_vals = np.concatenate([dyn.data, np.ones(nd), soft[2], np.ones(2 * ns)])
     box = bound[c]
-    low = np.concatenate([np.zeros(dyn.shape[0]), -box, soft_low, np.zeros(ns)])
-    high = np.concatenate([np.zeros(dyn.shape[0]), box, np.full(2 * ns, np.inf)])
+    low = np.concatenate([np.zeros(nd), -box, soft_low, np.zeros(ns)])
+    high = np.concatenate([np.zeros(nd), box, np.full(2 * ns, np.inf)])
     q_full = np.concatenate([prob.q, np.full(ns, slack_weight)])
-    return p_full, q_full, a_full, low, high
+    return ((p_rows[upper], p_cols[upper], p_vals[upper]), q_full,
+            (a_rows, a_cols, a_vals), low, high)
+
+
+class TripletPattern:
+    """A CSC pattern fixed by the first triplets' positions (duplicates summed).
+
+    Args:
+        rows: Row of each triplet.
+        cols: Column of each triplet.
+        shape: The matrix's shape.
+    """
+
+    def __init__(self, rows: IntArray, cols: IntArray, shape: tuple[int, int]) -> None:
+        self._keys = np.asarray(cols, dtype=np.int64) * shape[0] + rows
+        unique, self._slot = np.unique(self._keys, return_inverse=True)
+        counts = np.bincount(unique // shape[0], minlength=shape[1])
+        self.nnz = unique.size
+        self._indices = (unique % shape[0]).astype(np.int32)
+        self._indptr = np.concatenate([[0], np.cumsum(counts)]).astype(np.int32)
+        self.shape = shape
+
+    def data(self, rows: IntArray, cols: IntArray, vals: FloatArray) -> FloatArray:
+        """The stored values (nnz,) of triplets at the pattern's positions.
+
+        Raises:
+            ValueError: If the triplets' positions are not the pattern's.
+        """
+        keys = np.asarray(cols, dtype=np.int64) * self.shape[0] + rows
+        if not np.array_equal(keys, self._keys):
+            raise ValueError("the triplets' positions differ from the fixed pattern's")
+        return np.bincount(self._slot, weights=vals, minlength=self.nnz)
+
+    def matrix(self, data: FloatArray) -> sp.csc_matrix:
+        """The CSC matrix with ``data`` as its values (explicit zeros kept)."""
+        return sp.csc_matrix((data, self._indices.copy(), self._indptr.copy()),
+                             shape=self.shape)
+
+
+def to_csc(triplets: Triplets, shape: tuple[int, int]) -> sp.csc_matrix:
+    """A CSC matrix of triplets (rows, cols, values), duplicates summed."""
+    return sp.csc_matrix((triplets[2], (triplets[0], triplets[1])), shape=shape)
 
 
 def warm_start(layout: SparseLayout, plans: FloatArray, dt: float) -> FloatArray:

@@ -98,20 +98,24 @@ def test_sparse_and_condensed_centralized_qps_agree(scenario):
 
 @pytest.mark.unit
 @pytest.mark.parametrize("scenario", ["formation/fov-turn", "formation/obstacle"])
-def test_fixed_and_dynamic_patterns_solve_the_same_qps(scenario, monkeypatch):
-    """On recorded states, each agent's QP with every row kept (OSQP set up once, updated)
-    and with the active rows only (set up anew): the same plans."""
+@pytest.mark.parametrize("centralized", [False, True])
+def test_fixed_and_dynamic_patterns_solve_the_same_qps(scenario, centralized, monkeypatch):
+    """On recorded states, each agent's QP (or the centralized sparse one) with every row
+    kept (OSQP set up once, updated) and with the active rows only (set up anew): the same
+    plans."""
     env = BearingFormationEnv(scenario=scenario)
     env.reset(seed=0)
     states = []
-    flown = BearingMPC.from_config(env.config, {"qp_pattern": "dynamic"})
+    flown = BearingMPC.from_config(env.config, {"qp_pattern": "dynamic",
+                                                "centralized": centralized})
     for _ in range(8):
         states.append((env.measurement(), env.reference(), flown._plans.copy(),
                        flown._last.copy()))
         env.step(np.clip(env.action_map.to_normalized(flown.compute(*states[-1][:2])), -1, 1))
 
     def first_inputs(pattern):
-        ctrl = BearingMPC.from_config(env.config, {"qp_pattern": pattern})
+        ctrl = BearingMPC.from_config(env.config, {"qp_pattern": pattern,
+                                                   "centralized": centralized})
         out = []
         for meas, ref, plans, last in states:
             ctrl._plans, ctrl._last = plans.copy(), last.copy()
@@ -120,7 +124,9 @@ def test_fixed_and_dynamic_patterns_solve_the_same_qps(scenario, monkeypatch):
         return np.array(out), ctrl
 
     shipped, fixed = first_inputs("fixed")
-    assert len(fixed._qps) == env.formation.n  # one OSQP instance per agent, kept
+    # One OSQP instance per agent (or one centralized), kept.
+    assert len(fixed._qps) == (0 if centralized else env.formation.n)
+    assert (fixed._sparse_qp is not None) == centralized
     monkeypatch.setitem(bfq.SETTINGS, "eps_abs", 1e-8)
     monkeypatch.setitem(bfq.SETTINGS, "eps_rel", 1e-8)
     monkeypatch.setitem(bfq.SETTINGS, "max_iter", 100000)
