@@ -229,6 +229,7 @@ class BearingMPC(Controller):
             self._cos_fov = float(np.cos(model.fov_half_angle - margin))
         self._slot_cache: dict[tuple[int, ...], _Slots] = {}
         self.solve_times: list[float] = []
+        self.solve_cpu_times: list[float] = []
         self.reset()
 
     @classmethod
@@ -243,6 +244,9 @@ class BearingMPC(Controller):
     def reset(self) -> None:
         """Forget the plans, the last command, the solvers, the solve times and failures.
 
+        ``solve_times`` holds each QP's wall time (s), ``solve_cpu_times`` the CPU time of
+        this thread (s; what a shared, loaded machine does not inflate).
+
         ``failures`` counts QPs OSQP did not solve to its tolerance (a finite last iterate
         is still used; otherwise the agents hover).
         """
@@ -251,7 +255,7 @@ class BearingMPC(Controller):
         self._qps: dict[tuple[int, ...], FixedPatternQP] = {}
         self._sparse_qp: tuple[sqp.TripletPattern, sqp.TripletPattern, WarmSolver] | None \
             = None
-        self.solve_times = []
+        self.solve_times, self.solve_cpu_times = [], []
         self.failures = 0
 
     def compute(  # type: ignore[override]  # a formation's reference, not a trajectory's
@@ -272,10 +276,11 @@ class BearingMPC(Controller):
         groups = [np.arange(model.n)] if self.gains.centralized else [
             np.array([i]) for i in range(model.n)]
         for agents in groups:
-            start = time.perf_counter()
+            start, start_cpu = time.perf_counter(), time.thread_time()
             plans[agents] = self._solve_sparse(beta, seen, jac, pos, u_m, reference.bearings) \
                 if sparse else self._solve(agents, beta, seen, jac, pos, u_m, reference.bearings)
             self.solve_times.append(time.perf_counter() - start)
+            self.solve_cpu_times.append(time.thread_time() - start_cpu)
         # Shifted plans are what the neighbours assume next step.
         self._plans = np.concatenate([plans[:, 1:], plans[:, -1:]], axis=1)
         self._last = plans[:, 0].copy()
