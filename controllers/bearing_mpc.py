@@ -276,7 +276,8 @@ class BearingMPC(Controller):
         groups = [np.arange(model.n)] if self.gains.centralized else [
             np.array([i]) for i in range(model.n)]
         for agents in groups:
-            start, start_cpu = time.perf_counter(), time.thread_time()
+            start_cpu = time.thread_time()  # a system call: outside the wall time
+            start = time.perf_counter()
             plans[agents] = self._solve_sparse(beta, seen, jac, pos, u_m, reference.bearings) \
                 if sparse else self._solve(agents, beta, seen, jac, pos, u_m, reference.bearings)
             self.solve_times.append(time.perf_counter() - start)
@@ -376,9 +377,9 @@ class BearingMPC(Controller):
         model, g = self.model, self.gains
         agents = list(agents)
         pairs = []
-        for i, j in sorted({(min(i, j), max(i, j)) for i in agents for j in range(model.n)
-                            if j != i and np.linalg.norm(pos[i] - pos[j])
-                            < g.neighbour_radius_m}):
+        close = np.linalg.norm(pos[agents, None] - pos[None], axis=2) < g.neighbour_radius_m
+        for i, j in sorted({(min(i, j), max(i, j)) for k, i in enumerate(agents)
+                            for j in np.flatnonzero(close[k]).tolist() if j != i}):
             normal = (pos[i] - pos[j]) / max(np.linalg.norm(pos[i] - pos[j]), 1e-9)
             pairs.append((i, j, normal, model.safety_distance + g.collision_margin_m
                           - float(normal @ (pos[i] - pos[j]))))
