@@ -46,7 +46,7 @@ from typing import Any, Literal
 import numpy as np
 import osqp
 import scipy.sparse as sp
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 from pydantic import Field
 
 from multilift.configs.formation_schema import FormationConfig
@@ -111,7 +111,7 @@ class BearingMPCGains(StrictModel):
         return float(np.deg2rad(self.fov_margin_deg))
 
 
-def _kron(a: FloatArray, b: FloatArray) -> FloatArray:
+def _kron(a: ArrayLike, b: ArrayLike) -> FloatArray:
     """Kronecker product of two matrices (numpy's, without its generality's overhead)."""
     a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
     return (a[:, None, :, None] * b[None, :, None, :]).reshape(

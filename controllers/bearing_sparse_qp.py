@@ -293,7 +293,7 @@ class TripletPattern:
         keys = np.asarray(cols, dtype=np.int64) * self.shape[0] + rows
         if not np.array_equal(keys, self._keys):
             raise ValueError("the triplets' positions differ from the fixed pattern's")
-        return np.bincount(self._slot, weights=vals, minlength=self.nnz)
+        return np.bincount(self._slot, weights=vals, minlength=self.nnz).astype(float)
 
     def matrix(self, data: FloatArray) -> sp.csc_matrix:
         """The CSC matrix with ``data`` as its values (explicit zeros kept)."""

@@ -153,6 +153,18 @@ def test_fixed_pattern_keeps_every_possible_row():
 
 
 @pytest.mark.unit
+def test_triplet_pattern_keeps_zeros_sums_duplicates_and_refuses_other_positions():
+    rows, cols = np.array([0, 2, 0, 1]), np.array([0, 0, 0, 2])
+    pattern = sqp.TripletPattern(rows, cols, (3, 3))
+    data = pattern.data(rows, cols, np.array([1.0, 0.0, 2.0, 5.0]))
+    mat = pattern.matrix(data)
+    assert mat.nnz == 3  # the zero at (2, 0) stays stored
+    np.testing.assert_array_equal(mat.toarray(), [[3, 0, 0], [0, 0, 5], [0, 0, 0]])
+    with pytest.raises(ValueError, match="fixed pattern"):
+        pattern.data(rows[:3], cols[:3], np.ones(3))
+
+
+@pytest.mark.unit
 def test_sparse_layout_dynamics_and_warm_start():
     layout = sqp.SparseLayout(n=3, horizon=4)
     plans = np.random.default_rng(0).normal(size=(3, 4, 4))
