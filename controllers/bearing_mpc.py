@@ -472,12 +472,15 @@ class BearingMPC(Controller):
                                      list[tuple[int, int, FloatArray, float]]]:
         """Every pair's and every agent's floor and obstacle half-space, in a fixed order.
 
-        The active ones of ``pairs`` and ``singles``, the others zero with low = -inf.
+        The active ones of ``pairs`` and ``singles``; the others unbounded (low = -inf), so
+        their coefficients do not matter: a unit normal, which OSQP's scaling (computed
+        once, on the first QP) then suits to a row that becomes active (zero rows there
+        cost about 1.4x the ADMM iterations at the p95, measured at n = 8).
         """
-        n, none = self.model.n, (np.zeros(3), -np.inf)
-        every_pair = {(i, j): (i, j, *none) for i in range(n) for j in range(i + 1, n)}
+        n, unit = self.model.n, np.ones(3) / np.sqrt(3.0)
+        every_pair = {(i, j): (i, j, unit, -np.inf) for i in range(n) for j in range(i + 1, n)}
         every_pair.update({(i, j): (i, j, normal, low) for i, j, normal, low in pairs})
-        every_single = {(a, c): (a, c, *none) for a in range(n)
+        every_single = {(a, c): (a, c, unit, -np.inf) for a in range(n)
                         for c in range(-1, len(self.model.obstacle_radii))}
         every_single.update({(a, c): (a, c, normal, low) for a, c, normal, low in singles})
         return list(every_pair.values()), list(every_single.values())
