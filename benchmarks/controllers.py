@@ -5,9 +5,9 @@ benchmark runner's path (``ControllerPolicy`` on the env's ``measurement()`` and
 ``reference()``) and records ``--record`` (measurement, reference) pairs along the
 episode:
 
-- ``ACTSBackstepping`` on ``acts/trig-50hz-noise`` (the seed's trigonometric study:
+- ``ACTSBackstepping`` on ``acts/trig-50hz-noise`` (the paper's trigonometric study:
   mocap 150 Hz, 5 ms latency, +-1 mm / +-1 deg noise), 50 Hz outer loop;
-- ``FlyCraneRobustController`` on ``flycrane/nominal`` (quintic to the seed's target,
+- ``FlyCraneRobustController`` on ``flycrane/nominal`` (quintic to the paper's target,
   mocap 120 Hz, 5 ms, noise), 100 Hz.
 
 Then ``compute(measurement, reference)`` is timed call by call (``perf_counter_ns``)
@@ -56,8 +56,8 @@ CASES = {
     "FlyCraneRobustController": ("multilift/FlyCrane-v0", "robust-kinematic",
                                  "flycrane/nominal"),
 }
-#: The seeds' outer-loop rates, for comparison.
-SEED_RATE_HZ = {"ACTSBackstepping": 200.0, "FlyCraneRobustController": 100.0}
+#: The papers' outer-loop rates, for comparison.
+PAPER_RATE_HZ = {"ACTSBackstepping": 200.0, "FlyCraneRobustController": 100.0}
 
 
 def record(env_id: str, controller: str, scenario: str, count: int
@@ -185,7 +185,7 @@ def main() -> None:
     print(f"\n{args.calls} timed calls per controller, inputs recorded along "
           f"{args.record} closed-loop steps, alternating blocks of {args.block}\n")
     print("| controller | scenario (env rate) | call | median µs | p10 µs | p99 µs | "
-          "rate at median (Hz, one core) | rate at p99 (Hz) | seed's outer-loop rate | "
+          "rate at median (Hz, one core) | rate at p99 (Hz) | paper's outer-loop rate | "
           "core share at that rate |")
     print("|---|---|---|--:|--:|--:|--:|--:|--:|--:|")
     for name, case in cases.items():
@@ -196,7 +196,7 @@ def main() -> None:
             label = "compute" if what == "compute" else "compute + normalise (runner)"
             print(f"| {name} | {scenario} ({rate:g} Hz) | {label} | {med:.1f} | {p10:.1f} | "
                   f"{p99:.1f} | {1e6 / med:,.0f} | {1e6 / p99:,.0f} | "
-                  f"{SEED_RATE_HZ[name]:g} Hz | {med * SEED_RATE_HZ[name] / 1e6:.1%} |")
+                  f"{PAPER_RATE_HZ[name]:g} Hz | {med * PAPER_RATE_HZ[name] / 1e6:.1%} |")
     for case in cases.values():
         case[0].close()
 

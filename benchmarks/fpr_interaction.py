@@ -1,4 +1,4 @@
-"""The FPR's wrench observer and impedance in the simulator: what the seed's part 3 claims.
+"""The FPR's wrench observer and impedance in the simulator: what the paper's part 3 claims.
 
 Flies the impedance controller (``multilift.controllers.fpr_impedance``) through the
 benchmark runner's path (``ControllerPolicy``) and prints three Markdown tables:
@@ -7,7 +7,7 @@ benchmark runner's path (``ControllerPolicy``) and prints three Markdown tables:
    2 s) for each observer gain K_O and both fidelities: the time the force estimate takes
    to reach 63 % of the applied force after the onset (the time constant; 1/K_O on the
    model) and the steady-state error of the force and torque estimates (mean over the
-   last 2 s, relative to the applied wrench; the seed's target is within 5 %);
+   last 2 s, relative to the applied wrench; the paper's target is within 5 %);
 2. the apparent stiffness: the platform's steady displacement against the applied
    force, per axis, over K^d (matches within 10 % is the target);
 3. ``fpr/contact``: the mean contact force over the second half against the desired

@@ -30,7 +30,7 @@ trim attitudes, ``mj_forward``) beside one ``mj_step(nstep=6)``, and the compile
 capacity margin of the hover state (:func:`~multilift.envs.models.wrench.system.packed_margin`,
 what ``compute_capacity_margin=True`` adds to a step; hyperplane shifting over the
 n (n - 1) / 2 facet normals). The env classes (``ACTS-v0``: n = 3 only, its model is the
-seed's three-cable ACTS) are timed by ``env_step.py``; a third table gives their
+paper's three-cable ACTS) are timed by ``env_step.py``; a third table gives their
 ``env.reset()`` beside ``env.step``.
 
 Usage::

@@ -1,7 +1,7 @@
 # ACTS: aerial cable-towed system of Erskine, Chriette and Caro (2018).
-# Three quadrotors, three cables to a point-mass load. Prototype values from the seed:
+# Three quadrotors, three cables to a point-mass load. Prototype values from the paper:
 # quadrotor 1.05 kg with f_bar = 18 N. Cable length 1.0 m and the 0.65 kg load of the
-# seed's dynamic tests are our choices (the wrench tests use 1.15-2.15 kg: payload_mass=...).
+# paper's dynamic tests are our choices (the wrench tests use 1.15-2.15 kg: payload_mass=...).
 name: acts
 n_quadrotors: 3
 quadrotor:

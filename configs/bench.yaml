@@ -5,11 +5,11 @@
 # (system, controller, scenario, seed) or (experiment, value).
 seeds: 2
 runs:
-  # Hover, and the ACTS seed's simulation study: 200 Hz, 30 Hz with noise, a 1 % mass error.
+  # Hover, and the ACTS paper's simulation study: 200 Hz, 30 Hz with noise, a 1 % mass error.
   - system: acts
     controllers: [backstepping]
     scenarios: [acts/hover, acts/trig-200hz, acts/trig-30hz-noise, acts/mass-error]
-  # The Fly-Crane seed's nominal and disturbance experiments.
+  # The Fly-Crane paper's nominal and disturbance experiments.
   - system: flycrane
     controllers: [robust-kinematic]
     scenarios: [flycrane/nominal, flycrane/disturbance]
@@ -29,7 +29,7 @@ runs:
   - system: fpr
     controllers: [impedance, decentralized-c, decentralized-nc]
     scenarios: [fpr/contact]
-  # Bearing formations: the gradient controller of Schiano et al. against the seed's MPC
+  # Bearing formations: the gradient controller of Schiano et al. against the paper's MPC
   # (the MPC costs 10-25 s of CPU a run: on the base scenario only).
   - system: formation
     controllers: [bearing-gradient, bearing-mpc]

@@ -34,11 +34,11 @@ runs:
     scenarios: [cableteam/hover, cableteam/hover-noise, cableteam/hover-n6, cableteam/hover-n8]
   # The Flying Parallel Robot: impedance on the wrench observer (mocap state) beside the
   # decentralized C- and NC-controllers, whose quadrotors see the platform through the
-  # seed's virtual camera (2 cm, 2 deg Gaussian noise).
+  # paper's virtual camera (2 cm, 2 deg Gaussian noise).
   - system: fpr
     controllers: [impedance, decentralized-c, decentralized-nc]
     scenarios: [fpr/hover, fpr/track, fpr/teleop, fpr/external-wrench, fpr/contact]
-  # Bearing formations: the gradient controller of Schiano et al. against the seed's MPC.
+  # Bearing formations: the gradient controller of Schiano et al. against the paper's MPC.
   - system: formation
     controllers: [bearing-gradient, bearing-mpc]
     scenarios:

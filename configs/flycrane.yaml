@@ -1,8 +1,8 @@
-# Fly-Crane of Sanalitra et al. (flycrane-robust-control seed): three quadrotors, six
-# cables in pairs, a rigid platform. Prototype values from the seed: quadrotor 1.03 kg,
+# Fly-Crane of Sanalitra et al. (flycrane-robust-control paper): three quadrotors, six
+# cables in pairs, a rigid platform. Prototype values from the paper: quadrotor 1.03 kg,
 # platform 0.338 kg, cables 1.2 m, velocity loop k_R = 15 1/s.
 #
-# Platform (our choice, the seed gives no dimensions): a flat equilateral triangle of
+# Platform (our choice, the paper gives no dimensions): a flat equilateral triangle of
 # three carbon bars, side a = 0.8 m, centred on the load frame, in the plane z_L = 0.
 # Quadrotor k holds the two anchors on side k of the triangle, whose outward normal has
 # azimuth 120 k deg; the anchors sit 0.05 m in from the side's vertices, so each pair is

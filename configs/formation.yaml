@@ -1,5 +1,5 @@
-# Bearing formation of quadrotors (seed: Fantoni, dynamic control of bearing-rigid
-# formations; the MPC of Erskine, Balderas-Hill, Fantoni, Chriette, ICRA 2021). The seed
+# Bearing formation of quadrotors (paper: Fantoni, dynamic control of bearing-rigid
+# formations; the MPC of Erskine, Balderas-Hill, Fantoni, Chriette, ICRA 2021). The paper
 # gives no vehicle figures: the quadrotor is the ACTS prototype of acts.yaml, commanded
 # at the velocity level (4 numbers each: v* in m/s and a yaw rate) at 20 Hz.
 name: formation

@@ -1,4 +1,4 @@
-"""Typed configuration of a bearing formation of quadrotors (seed, formation part).
+"""Typed configuration of a bearing formation of quadrotors (paper, formation part).
 
 n quadrotors (3 to 16), no load and no links: a directed sensing graph says which agent
 measures which (edge (i, j): agent i sees agent j, its camera gives the bearing
@@ -121,7 +121,7 @@ class ObstacleConfig(StrictModel):
 
 
 class ManoeuvreConfig(StrictModel):
-    """Steering of the formation along the kernel of the bearing kinematics (seed, eq. 3).
+    """Steering of the formation along the kernel of the bearing kinematics (paper, eq. 3).
 
     Attributes:
         start_time_s: When the manoeuvre starts, s (the formation has converged before).

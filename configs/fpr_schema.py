@@ -1,8 +1,8 @@
-"""Configuration of the Flying Parallel Robot (FPR) prototype (seed, FPR part).
+"""Configuration of the Flying Parallel Robot (FPR) prototype (paper, FPR part).
 
-The seed's prototype (Six et al., 2018) is a moving platform, three rigid legs attached
+The paper's prototype (Six et al., 2018) is a moving platform, three rigid legs attached
 to it by revolute joints, and a quadrotor on each leg's end by a spherical joint. The
-seed gives no dimensions; the defaults below are our documented choice, plausible for a
+paper gives no dimensions; the defaults below are our documented choice, plausible for a
 prototype carried by three 1.05 kg quadrotors (the ACTS quadrotor of ``acts.yaml``):
 
 - platform: a 0.30 kg plate of radius 0.15 m (the attachment circle), inertia of a thin
@@ -131,7 +131,7 @@ class FprSurfaceConfig(StrictModel):
 
 
 class FprConfig(StrictModel):
-    """The FPR prototype: platform, three legs and three quadrotors (seed, FPR part).
+    """The FPR prototype: platform, three legs and three quadrotors (paper, FPR part).
 
     Attributes:
         name: Model name.

@@ -90,7 +90,7 @@ class PhysicsConfig(StrictModel):
 
     Attributes:
         rate_hz: Physics rate (1/timestep); the onboard attitude loops run at it.
-            600 Hz divides the seeds' control rates 200, 150, 100, 50 and 30 Hz.
+            600 Hz divides the papers' control rates 200, 150, 100, 50 and 30 Hz.
         gravity: Magnitude of gravity (m/s^2), acting along -z.
         cable_timeconst: Time constant (s) of the cable-limit constraint (MuJoCo solref).
             Smaller is stiffer; it must stay above two physics timesteps.

@@ -1,6 +1,6 @@
 """Backstepping outer loop of the ACTS on its inverse dynamic model (Erskine et al. 2018).
 
-Seed, "Backstepping Controller": the outer loop chooses the thrust vectors
+Paper, "Backstepping Controller": the outer loop chooses the thrust vectors
 
     f^d = D (Xdd_d + k_D e_dot + k_P e) + G_total,    e = X_d - X,
 
@@ -167,6 +167,6 @@ class ACTSBackstepping(Controller):
             m["quad_pos"], m["quad_vel"], m["load_pos"], m["load_vel"]
         )
         e = state_error(inputs.pos, X)
-        # Seed, Backstepping Controller: f^d = D (Xdd_d + k_D e_dot + k_P e) + G.
+        # Paper, Backstepping Controller: f^d = D (Xdd_d + k_D e_dot + k_P e) + G.
         X_ddot = inputs.acc + self._k_d * (inputs.vel - X_dot) + self._k_p * e
         return inputs.unbatch(self.model.inverse_dynamics(X, X_dot, X_ddot))

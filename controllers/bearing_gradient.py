@@ -30,7 +30,7 @@ are ``cyclic`` with three neighbours (or complete).
 
 :class:`BearingGradient` is the registered baseline (``bearing-gradient``): it reads the
 env's measurement (bearings seen, ranges, own yaw and position) and reference (desired
-bearings, manoeuvre) and adds the manoeuvre's kernel velocities (seed, eq. 3).
+bearings, manoeuvre) and adds the manoeuvre's kernel velocities (paper, eq. 3).
 """
 
 from __future__ import annotations

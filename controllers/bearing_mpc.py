@@ -1,15 +1,15 @@
-"""Model predictive control of a bearing formation (seed: Erskine et al., ICRA 2021), OSQP.
+"""Model predictive control of a bearing formation (paper: Erskine et al., ICRA 2021), OSQP.
 
-Objective (seed, eqs. 5-8), over the horizon k = 1..N_p of the control period dt:
+Objective (paper, eqs. 5-8), over the horizon k = 1..N_p of the control period dt:
 
     O = O_beta + O_M + O_u,
     O_beta = sum_k Q_beta |beta_hat(k) - beta*|^2   (Q_beta at k = N_p: the high terminal
                                                      weight ``terminal_weight``),
     O_M    = sum_k Q_M |u(k-1) - u_M|^2              (u_M: the manoeuvre's kernel velocities,
-                                                     seed eq. 3; zero before the manoeuvre),
+                                                     paper eq. 3; zero before the manoeuvre),
     O_u    = sum_k Q_u |u(k-1) - u(k-2)|^2           (u(-1): the last command applied),
 
-with Q_beta = 75, Q_M = 25, Q_u = 5 (``configs/controllers/bearing.yaml``). The seed names
+with Q_beta = 75, Q_M = 25, Q_u = 5 (``configs/controllers/bearing.yaml``). The paper names
 the three objectives and their weights but not e_M and e_u; the two choices above keep
 them distinct (O_M the manoeuvre, O_u the input's smoothness). Inputs u = (v*, r*)
 (m/s, rad/s) of the ``velocity`` level; the prediction is the bearing kinematics

@@ -3,7 +3,7 @@
 The condensed QP of :mod:`multilift.controllers.bearing_mpc` eliminates the states
 (p_hat(k) = p + dt sum_{l<k} u(l)), which makes its Hessian and constraint rows dense in all
 4 n N_p inputs. Here the displacements x(k) = q_hat(k) - q(0), k = 1..N_p, stay variables
-with the dynamics as equalities (seed: the single-integrator model q_dot = u of the
+with the dynamics as equalities (paper: the single-integrator model q_dot = u of the
 velocity level),
 
     x(1) - dt u(0) = 0,    x(k+1) - x(k) - dt u(k) = 0,

@@ -6,9 +6,9 @@ noise, ``agent_noise``) and builds the team measurement the controller needs fro
 - the other quadrotors' states as communicated (``communication`` with ``neighbours``:
   over the lossy, delayed links of :class:`~multilift.envs.models.communication.
   CommunicationChannel`, the last received value held), the C-controller of the FPR
-  seed ("zeta_j are shared between the drones"); or
+  paper ("zeta_j are shared between the drones"); or
 - their DESIRED states where they are not communicated (``neighbours: False``), the
-  NC-controller of the FPR seed ("using of desired state zeta^d_j for the other drones
+  NC-controller of the FPR paper ("using of desired state zeta^d_j for the other drones
   on each drone i"): quadrotor j placed where the reference's coordinates of its cable
   put it relative to the load quadrotor i measures.
 
@@ -22,7 +22,7 @@ Options (the ``gains`` of a decentralized registry entry, beside the base gains)
 (``position_m``, ``velocity_m_s``: half-widths of uniform noise on what each agent's own
 sensors measure of itself and the load), ``camera`` (``position_m``, ``angle_deg``:
 standard deviations of Gaussian noise on the load pose each agent's onboard camera
-measures, the FPR seed's virtual camera, :data:`SEED_CAMERA`; the load's velocities stay
+measures, the FPR paper's virtual camera, :data:`PAPER_CAMERA`; the load's velocities stay
 as measured) and ``seed`` (of the drops and the agent noise, drawn again from the seed at
 every ``reset()``).
 """
@@ -74,7 +74,7 @@ class ACTSView:
                 vel: FloatArray) -> dict[str, FloatArray]:
         """Quadrotor positions and velocities (N, n, 3) the reference puts at the load.
 
-        Seed (ACTS), loop closure x_j = x_p + l_j u_j and its rate
+        Paper (ACTS), loop closure x_j = x_p + l_j u_j and its rate
         xdot_j = xdot_p + l_j (u_phi phidot_j + u_theta thetadot_j).
         """
         frames = cable_frames(pos[:, 3:])
@@ -99,7 +99,7 @@ class FlyCraneView:
                 vel: FloatArray) -> dict[str, FloatArray]:
         """Quadrotor positions (N, 3, 3) of the measured load pose and the desired alpha.
 
-        Seed (Fly-Crane), eqs. (1)-(2): p_R = f(q) with q = [p_L, eta_L, alpha_d].
+        Paper (Fly-Crane), eqs. (1)-(2): p_R = f(q) with q = [p_L, eta_L, alpha_d].
         """
         rot = quats_to_rots(meas["load_quat"] / np.linalg.norm(meas["load_quat"], axis=-1,
                                                                 keepdims=True))
@@ -124,7 +124,7 @@ class FprView:
                 vel: FloatArray) -> dict[str, FloatArray]:
         """Quadrotor positions and velocities (N, 3, 3) of the measured platform and theta^d.
 
-        Seed (FPR), NC-controller: x_j = p + R (r_j + l u_j(theta_j^d)) and
+        Paper (FPR), NC-controller: x_j = p + R (r_j + l u_j(theta_j^d)) and
         xdot_j = v + R (omega x c_j + l du_j/dtheta theta_dot_j^d), c_j = r_j + l u_j.
         """
         model = self.model
@@ -158,9 +158,9 @@ class AgentView(Protocol):
 
 VIEWS: dict[str, Callable[[Any], AgentView]] = {
     "acts": ACTSView, "cableteam": ACTSView, "flycrane": FlyCraneView, "fpr": FprView}
-#: The FPR seed's virtual camera: Gaussian noise of 2 cm (each axis) on the relative
+#: The FPR paper's virtual camera: Gaussian noise of 2 cm (each axis) on the relative
 #: position and 2 deg (each axis of the rotation vector) on the relative attitude.
-SEED_CAMERA = {"position_m": 0.02, "angle_deg": 2.0}
+PAPER_CAMERA = {"position_m": 0.02, "angle_deg": 2.0}
 
 
 class DecentralizedController(Controller):

@@ -1,4 +1,4 @@
-"""FPR impedance control with the momentum-based external-wrench observer (seed, FPR part).
+"""FPR impedance control with the momentum-based external-wrench observer (paper, FPR part).
 
 On the FPR's dynamics M(q) nu_dot + C(q, nu) nu + g(q) = tau + tau_e (eq. 9,
 :class:`~multilift.envs.models.fpr.FprModel`), with tau = J^T f:

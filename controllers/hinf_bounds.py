@@ -102,12 +102,12 @@ def uncertainty_bounds(
     The true system is unknown: its cable lengths and anchors are sampled within the
     given relative error of the nominal ``model`` (which gives J_hat); the result is the
     worst case over the samples, the nominal itself and all cables scaled by 1 +- rel
-    (the seed's +10% cable experiment): max delta^2, min iota^2, max rho^2.
+    (the paper's +10% cable experiment): max delta^2, min iota^2, max rho^2.
 
     By default the cables share one length error (cut and measured together, as in the
-    seed's experiment); ``samples=0`` keeps only that common +-rel. For the shipped
-    Fly-Crane along a 40 s quintic from home to the seed's final configuration, a common
-    10% gives delta^2 = 0.052 (the seed's is 0.055); adding 10% anchor errors (4 cm)
+    paper's experiment); ``samples=0`` keeps only that common +-rel. For the shipped
+    Fly-Crane along a 40 s quintic from home to the paper's final configuration, a common
+    10% gives delta^2 = 0.052 (the paper's is 0.055); adding 10% anchor errors (4 cm)
     raises it to about 0.07, and independent per-cable errors of 10%
     (``independent_lengths``), which unbalance each pair's triangle, to 0.3-0.6: both are
     beyond what (17) certifies at k_R = 15.

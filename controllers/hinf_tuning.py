@@ -1,6 +1,6 @@
 """H-infinity tuning of the Fly-Crane gain k_q by the LMIs of Theorem 1 (cvxpy).
 
-Seed: Sanalitra et al., Theorem 1, eqs. (12)-(21). With ``v_R* = J_hat (k_q e_q + q_dot_d)``
+Paper: Sanalitra et al., Theorem 1, eqs. (12)-(21). With ``v_R* = J_hat (k_q e_q + q_dot_d)``
 (5) and ``u = k_R (v_R* - v_R)`` (6) the configuration error obeys (10),
 
     e'' = -(k_R k_q I + k_R k_q J^-1 dJ) e - (k_R I + J^-1 J_dot) e' + w,
@@ -10,7 +10,7 @@ and the closed loop is stable with ||e_q|| <= gamma ||w|| (15) if the LMIs (16)-
 variable, so that for fixed (k_R, delta, iota, rho) everything is linear in
 (P, F1, F2, G1, G2, q, q_k, gamma^2).
 
-How the garbled symbols of the seed are read (each checked against the proof):
+How the garbled symbols of the paper are read (each checked against the proof):
 
 - iota: (13) is lambda_min(J^T J) >= iota^2, i.e. ||J^-1|| <= 1 / iota, so
   ||J^-1 dJ||^2 <= delta^2 / iota^2 and ||J^-1 J_dot||^2 <= rho^2 / iota^2. The "l" in
@@ -18,11 +18,11 @@ How the garbled symbols of the seed are read (each checked against the proof):
   In (22) the factor iota should read 1 / iota.
 - Xi_11 of (19) prints ``- k_R q I``; the proof's (28) has ``- e^T q k_R k_q e``, so it
   is ``- k_R q_k I`` (q_k = q k_q). Read literally, k_q would vanish from the stiffness
-  term and the optimum degenerates (k_q ~ 1e-8, gamma = 0.13 for the seed's bounds).
+  term and the optimum degenerates (k_q ~ 1e-8, gamma = 0.13 for the paper's bounds).
 - (19) couples w with ``q I`` in blocks (1,3) and (2,3), where the proof's terms
-  e^T q w and e'^T q w give ``q/2 I`` in a symmetric quadratic form. We keep the seed's
+  e^T q w and e'^T q w give ``q/2 I`` in a symmetric quadratic form. We keep the paper's
   ``q I``; the congruence diag(I, I, I/2) maps it to the proof's form with gamma / 2, so
-  the feasible (P, F, G, q, q_k) and hence k_q are the same, and the seed's gamma is
+  the feasible (P, F, G, q, q_k) and hence k_q are the same, and the paper's gamma is
   twice the gain the proof certifies (``HinfResult.gamma_proof``).
 - "q k" in (17)-(19) is q_k.
 
@@ -90,7 +90,7 @@ class HinfResult:
 
     Attributes:
         k_q: Configuration gain k_q = q_k / q (1/s).
-        gamma: H-infinity gain of (15) certified by (16)-(19) as printed in the seed.
+        gamma: H-infinity gain of (15) certified by (16)-(19) as printed in the paper.
         q: The scalar q of (16)-(17).
         q_k: The scalar q_k = q k_q.
         P: 9 x 9 matrix P of (16).

@@ -81,18 +81,18 @@ def _decentralized(base: Callable[[SystemConfig, Mapping[str, Any] | None], Cont
                    ) -> Callable[[SystemConfig, Mapping[str, Any] | None], Controller]:
     """Builder of one copy of ``base`` per quadrotor (communicating, or NC: desired states).
 
-    ``camera``: each agent sees the load through the seed's virtual camera by default.
+    ``camera``: each agent sees the load through the paper's virtual camera by default.
     """
     def build(cfg: SystemConfig, gains: Mapping[str, Any] | None) -> Controller:
         from multilift.controllers.decentralized import (
-            SEED_CAMERA,
+            PAPER_CAMERA,
             DecentralizedController,
             split_options,
         )
 
         base_gains, options = split_options(gains)
         if camera:
-            options["camera"] = {**SEED_CAMERA, **(options.get("camera") or {})}
+            options["camera"] = {**PAPER_CAMERA, **(options.get("camera") or {})}
         options["communication"] = {"neighbours": neighbours,
                                     **(options.get("communication") or {})}
         return DecentralizedController(base(cfg, base_gains), system, **options)

@@ -1,13 +1,13 @@
-"""The seeds' limit experiments, reproduced in simulation.
+"""The papers' limit experiments, reproduced in simulation.
 
-- ``acts/dynamic-limit`` (ACTS seed, "Dynamic Trajectory"): 0.65 kg load, a lateral
+- ``acts/dynamic-limit`` (ACTS paper, "Dynamic Trajectory"): 0.65 kg load, a lateral
   sinusoid whose peak acceleration is raised step by step until the team fails (crash
   or more than :data:`FAIL_POSITION_ERROR_M` from the reference), for several cable
-  configurations. The seed saw failures between 0.8 and 1.1 m/s^2.
-- ``acts/wrench-limit`` (ACTS seed, "Wrench Analysis - Results"): for loads 1.15 to
+  configurations. The paper saw failures between 0.8 and 1.1 m/s^2.
+- ``acts/wrench-limit`` (ACTS paper, "Wrench Analysis - Results"): for loads 1.15 to
   2.15 kg, theta of the symmetric configuration is raised slowly (a quintic ramp over
   :data:`RAMP_TIME_S`) until the team loses control; theta_crash is reported beside
-  theta(gamma = 0) from the wrench library and beside the seed's table.
+  theta(gamma = 0) from the wrench library and beside the paper's table.
 """
 
 from __future__ import annotations
@@ -20,7 +20,7 @@ import numpy as np
 from tqdm import tqdm
 
 from multilift.evaluation.episodes import run_episode
-from multilift.evaluation.seed_tables import ACTS_WRENCH_TABLE
+from multilift.evaluation.paper_tables import ACTS_WRENCH_TABLE
 
 #: Distance (m) from the reference that counts as loss of control.
 FAIL_POSITION_ERROR_M = 0.3
@@ -28,9 +28,9 @@ DYNAMIC_THETAS_DEG = (35.0, 45.0, 55.0)
 DYNAMIC_ACCELERATIONS = (0.5, 1.0, 1.5, 2.0, 3.0, 4.0, 5.0, 6.0, 8.0)
 DYNAMIC_AMPLITUDE_M = 0.5
 WRENCH_LOADS_KG = tuple(row[0] for row in ACTS_WRENCH_TABLE)
-#: The seed's theta_crash and theta(gamma = 0) per load (deg).
-SEED_THETA_CRASH_DEG = {row[0]: row[3] for row in ACTS_WRENCH_TABLE}
-SEED_THETA_ZERO_DEG = {row[0]: row[2] for row in ACTS_WRENCH_TABLE}
+#: The paper's theta_crash and theta(gamma = 0) per load (deg).
+PAPER_THETA_CRASH_DEG = {row[0]: row[3] for row in ACTS_WRENCH_TABLE}
+PAPER_THETA_ZERO_DEG = {row[0]: row[2] for row in ACTS_WRENCH_TABLE}
 RAMP_START_DEG, RAMP_END_DEG, RAMP_TIME_S = 25.0, 85.0, 90.0
 #: Loss of control in the wrench-limit ramp: load 5 cm or a cable 3 deg off its reference.
 LOSS_POSITION_M, LOSS_ANGLE_DEG = 0.05, 3.0
@@ -92,7 +92,7 @@ def dynamic_limit_row(theta: float, seed: int = 0) -> dict[str, Any]:
         "min_gamma_ok_run_n": ok_gamma if last_ok is not None else None,
         "fail_acceleration_m_s2": fail_acc,
         "min_gamma_before_failure_n": fail_gamma if fail_acc is not None else None,
-        "seed_fail_range_m_s2": "0.8-1.1",
+        "paper_fail_range_m_s2": "0.8-1.1",
     }
 
 
@@ -103,7 +103,7 @@ def dynamic_limit(seed: int = 0, progress: bool = False) -> list[dict[str, Any]]
 
 
 def wrench_limit_row(mass: float, seed: int = 0) -> dict[str, Any]:
-    """One row of ``acts/wrench-limit``: theta_crash beside theta(gamma = 0) and the seed.
+    """One row of ``acts/wrench-limit``: theta_crash beside theta(gamma = 0) and the paper.
 
     Args:
         mass: Load mass (kg).
@@ -136,13 +136,13 @@ def wrench_limit_row(mass: float, seed: int = 0) -> dict[str, Any]:
         "theta_gamma_zero_deg": theta_zero,
         "error_deg": None if theta_crash is None or theta_zero is None
         else theta_zero - theta_crash,
-        "seed_theta_crash_deg": SEED_THETA_CRASH_DEG[mass],
-        "seed_theta_gamma_zero_deg": SEED_THETA_ZERO_DEG[mass],
+        "paper_theta_crash_deg": PAPER_THETA_CRASH_DEG[mass],
+        "paper_theta_gamma_zero_deg": PAPER_THETA_ZERO_DEG[mass],
     }
 
 
 def wrench_limit(seed: int = 0, progress: bool = False) -> list[dict[str, Any]]:
-    """theta_crash in flight beside theta(gamma = 0) and the seed's table, per load."""
+    """theta_crash in flight beside theta(gamma = 0) and the paper's table, per load."""
     return [wrench_limit_row(mass, seed) for mass in
             tqdm(WRENCH_LOADS_KG, desc="wrench-limit", disable=not progress)]
 

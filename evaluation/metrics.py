@@ -18,7 +18,7 @@ SUCCESS_RMS_POSITION_M = 0.1
 #: A cable below this tension (N) counts as slack.
 SLACK_TENSION_N = 1e-3
 #: Relative looseness of the planned bounds (21) in the verdicts on conditions (12)-(14)
-#: (the seed's delta^2 = 0.055 is about 7% above the planned extreme, 0.0512 here).
+#: (the paper's delta^2 = 0.055 is about 7% above the planned extreme, 0.0512 here).
 BOUND_MARGIN = 0.10
 
 
@@ -238,7 +238,7 @@ class RunRecorder:
         configuration error e_q of the recorded run, measured on this one signal w and
         horizon: not the closed loop's induced L2 (H-infinity) gain, which is the supremum
         of such ratios over all w (for a run starting at e_q = 0 this ratio is at most
-        that). Theorem 1 of the Fly-Crane seed bounds it by gamma (eq. (15) read in the
+        that). Theorem 1 of the Fly-Crane paper bounds it by gamma (eq. (15) read in the
         L2 sense of its proof, eq. (30)). The first ``skip_s`` seconds are left out of
         the maximum (not of the integrals), where both integrals are near zero and their
         ratio is noise. It is reported as ``l2_gain_after_1s`` (and, under its historical

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from multilift.evaluation.seed_tables import FLYCRANE_SEED_BOUNDS
+from multilift.evaluation.paper_tables import FLYCRANE_PAPER_BOUNDS
 
 
 def _fmt(value: float | None, spec: str) -> str:
@@ -25,12 +25,12 @@ def format_wrench_report(report: dict[str, Any]) -> str:
         f"{report['theta_min_deg']:.0f} deg); {report['limit_load_any_theta_kg']:.3f} kg "
         "any theta",
     ]
-    seed = report.get("seed")
-    if seed:
+    paper = report.get("paper")
+    if paper:
         lines.append(
-            f"  seed                gamma_bar {seed['gamma_max_n']} N, theta(gamma=0) "
-            f"{seed['theta_at_gamma_zero_deg']:.0f} deg, theta_crash "
-            f"{seed['theta_crash_deg']:.0f} deg"
+            f"  paper               gamma_bar {paper['gamma_max_n']} N, theta(gamma=0) "
+            f"{paper['theta_at_gamma_zero_deg']:.0f} deg, theta_crash "
+            f"{paper['theta_crash_deg']:.0f} deg"
         )
     lines += ["", f"{'theta (deg)':>12} {'gamma (N)':>10} {'t (N)':>8} {'t_bar (N)':>10}"]
     for row in report["sweep"]:
@@ -41,17 +41,17 @@ def format_wrench_report(report: dict[str, Any]) -> str:
     return "\n".join(lines)
 
 
-def format_seed_table(rows: list[dict[str, float | None]]) -> str:
-    """Text table of :func:`seed_table`, computed beside the seed's values."""
+def format_paper_table(rows: list[dict[str, float | None]]) -> str:
+    """Text table of :func:`paper_table`, computed beside the paper's values."""
     lines = [
-        f"{'mass (kg)':>9} {'gamma_max (N)':>14} {'seed':>5} {'theta(g=0) (deg)':>17} "
-        f"{'seed':>5} {'theta_crash seed':>17}"
+        f"{'mass (kg)':>9} {'gamma_max (N)':>14} {'paper':>5} {'theta(g=0) (deg)':>17} "
+        f"{'paper':>5} {'theta_crash paper':>17}"
     ]
     for r in rows:
         lines.append(
-            f"{r['mass_kg']:9.2f} {r['gamma_max_n']:14.3f} {r['seed_gamma_max_n']:5.2f} "
+            f"{r['mass_kg']:9.2f} {r['gamma_max_n']:14.3f} {r['paper_gamma_max_n']:5.2f} "
             f"{_fmt(r['theta_at_gamma_zero_deg'], '17.2f')} "
-            f"{r['seed_theta_at_gamma_zero_deg']:5.0f} {r['seed_theta_crash_deg']:17.0f}"
+            f"{r['paper_theta_at_gamma_zero_deg']:5.0f} {r['paper_theta_crash_deg']:17.0f}"
         )
     return "\n".join(lines)
 
@@ -59,8 +59,8 @@ def format_seed_table(rows: list[dict[str, float | None]]) -> str:
 def format_tune_report(d: dict[str, Any]) -> str:
     """Render a :func:`tune_report` dict as a few lines of text.
 
-    Every verdict printed is one of the dict's computed booleans (``k_q_matches_seed``,
-    ``gamma_1_certified``, ``seed_gamma_reproduced``); nothing is inferred from the inputs.
+    Every verdict printed is one of the dict's computed booleans (``k_q_matches_paper``,
+    ``gamma_1_certified``, ``paper_gamma_reproduced``); nothing is inferred from the inputs.
     """
     lines = [
         "Fly-Crane H-infinity gain (Theorem 1, problem (20))",
@@ -71,14 +71,14 @@ def format_tune_report(d: dict[str, Any]) -> str:
         f"{d['gamma_proof']:.4f})",
         f"  solver {d['solver']}: {d['status']}, LMI margin {d['margin']:.2e}",
     ]
-    if not d["inputs_are_seed_bounds"]:
-        sb = FLYCRANE_SEED_BOUNDS
+    if not d["inputs_are_paper_bounds"]:
+        sb = FLYCRANE_PAPER_BOUNDS
         lines.append(
-            f"  (the seed's numbers are for delta^2 = {sb['delta2']:g}, iota^2 = "
+            f"  (the paper's numbers are for delta^2 = {sb['delta2']:g}, iota^2 = "
             f"{sb['iota2']:g}, rho^2 = {sb['rho2']:g}, k_R = {sb['k_r']:g})"
         )
-    dk = abs(d["k_q"] - d["seed_k_q"])
-    k_q_verdict = (f"<= {d['k_q_tolerance']:g}: matches" if d["k_q_matches_seed"]
+    dk = abs(d["k_q"] - d["paper_k_q"])
+    k_q_verdict = (f"<= {d['k_q_tolerance']:g}: matches" if d["k_q_matches_paper"]
                    else f"> {d['k_q_tolerance']:g}: differs")
     gamma_verdict = (
         "some k_q reaches gamma = 1 ((16)-(17) feasible at gamma <= 1)"
@@ -86,11 +86,11 @@ def format_tune_report(d: dict[str, Any]) -> str:
         else "no k_q reaches gamma = 1 ((16)-(17) infeasible at gamma <= 1)"
     )
     lines += [
-        f"  seed reports k_q = {d['seed_k_q']:g}, gamma = {d['seed_gamma']:g}",
-        f"  k_q: |{d['k_q']:.4f} - {d['seed_k_q']:g}| = {dk:.4f} {k_q_verdict}",
+        f"  paper reports k_q = {d['paper_k_q']:g}, gamma = {d['paper_gamma']:g}",
+        f"  k_q: |{d['k_q']:.4f} - {d['paper_k_q']:g}| = {dk:.4f} {k_q_verdict}",
         f"  gamma: {gamma_verdict}",
-        f"  the seed's gamma = {d['seed_gamma']:g} is "
-        + ("reproduced" if d["seed_gamma_reproduced"] else "not reproduced")
+        f"  the paper's gamma = {d['paper_gamma']:g} is "
+        + ("reproduced" if d["paper_gamma_reproduced"] else "not reproduced")
         + f" (the minimum over k_q is {d['gamma']:.4f})",
     ]
     return "\n".join(lines)

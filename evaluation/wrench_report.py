@@ -1,27 +1,27 @@
 """Wrench analysis report of an ACTS-type system (``multilift wrench SYSTEM --mass KG``).
 
-The ACTS seed's configuration study: every cable at a common polar angle theta from
+The ACTS paper's configuration study: every cable at a common polar angle theta from
 the vertical, at the azimuths of the config's home (0/120/240 deg for ACTS), the
 quadrotor mass and f_bar of the config, t_min = 0, and the capacity margin gamma of the
 static load over theta; the best theta, the theta above it where gamma falls to zero,
 and the heaviest load the team can hold.
 
-Comparison with the seed ("Wrench Analysis - Results"), from :func:`seed_table`:
+Comparison with the paper ("Wrench Analysis - Results"), from :func:`paper_table`:
 
     mass (kg)              1.15   1.35   1.65   1.85   2.05   2.15
-    gamma_bar (N)  seed     3.7    2.8    1.6    1.0    0.5    0.25
+    gamma_bar (N)  paper    3.7    2.8    1.6    1.0    0.5    0.25
                    here    3.68   2.79   1.62   0.97   0.45   0.25
-    theta(gamma=0) seed      71     67     58     51     40     34
+    theta(gamma=0) paper     71     67     58     51     40     34
     (deg)          here    71.5   66.9   58.5   51.2   41.4   34.7
 
 The prototype's values are reproduced with the config's 1.05 kg quadrotors, 18 N
 thrust, g = 9.81 m/s^2 and t_min = 0; no other mass or bound was needed. gamma_bar
-rounds to the seed's printed value at every load. theta(gamma = 0) is within 0.7 deg
+rounds to the paper's printed value at every load. theta(gamma = 0) is within 0.7 deg
 except at 2.05 kg (41.4 deg against 40): for heavy loads the root is sensitive to the
 load, about 60 deg/kg at 2.05 kg (21 deg/kg at 1.15 kg), so 23 g more effective load
-(a hook, cable mass, a thrust calibration error) gives the seed's 40 deg. A t_min of
+(a hook, cable mass, a thrust calibration error) gives the paper's 40 deg. A t_min of
 up to 1 N changes nothing: at the crossing the limiting facet is t_bar, not t_min. The
-seed's gamma_bar is the maximum over all theta (for 2.05 and 2.15 kg it lies below
+paper's gamma_bar is the maximum over all theta (for 2.05 and 2.15 kg it lies below
 its theta_min = 35 deg), and its 2.15 kg "ACTS limit" is the limit load with
 theta >= 35 deg (2.146 kg here; without that bound the team could hold 2.355 kg with
 nearly vertical cables).
@@ -44,7 +44,7 @@ from multilift.envs.models.wrench import (
     symmetric_directions,
     zero_margin_angle,
 )
-from multilift.evaluation.seed_tables import ACTS_THETA_MIN_DEG, ACTS_WRENCH_TABLE
+from multilift.evaluation.paper_tables import ACTS_THETA_MIN_DEG, ACTS_WRENCH_TABLE
 
 DEFAULT_THETAS_DEG: tuple[float, ...] = tuple(float(x) for x in np.arange(1.0, 90.0, 1.0))
 
@@ -99,7 +99,7 @@ def wrench_report(
         mass: Load mass (kg); None keeps the config's.
         thetas_deg: Polar angles of the sweep (deg); their range bounds the searches.
         t_min: Lower tension bound (N).
-        theta_min_deg: Smallest usable theta (deg, the seed's collision bound) for
+        theta_min_deg: Smallest usable theta (deg, the paper's collision bound) for
             ``limit_load_kg``.
 
     Returns:
@@ -109,7 +109,7 @@ def wrench_report(
         ``theta_at_gamma_zero_deg`` (None if gamma never falls to zero above the best
         theta); ``home`` (``theta_deg`` list and ``gamma`` at the config's home);
         ``theta_min_deg``, ``limit_load_kg`` (theta >= theta_min) and
-        ``limit_load_any_theta_kg``; ``seed`` (the seed's table row for this mass, or
+        ``limit_load_any_theta_kg``; ``paper`` (the paper's table row for this mass, or
         None).
 
     Raises:
@@ -155,44 +155,44 @@ def wrench_report(
         "theta_min_deg": float(theta_min_deg),
         "limit_load_kg": limit_load(model, limit_bounds, azimuths, t_min=t_min),
         "limit_load_any_theta_kg": limit_load(model, bounds, azimuths, t_min=t_min),
-        "seed": next(
-            (row for row in _seed_rows() if np.isclose(row["mass_kg"], model.load_mass)), None
+        "paper": next(
+            (row for row in _paper_rows() if np.isclose(row["mass_kg"], model.load_mass)), None
         ),
     }
 
 
-def _seed_rows() -> list[dict[str, float]]:
+def _paper_rows() -> list[dict[str, float]]:
     return [
         {"mass_kg": m, "gamma_max_n": g, "theta_at_gamma_zero_deg": z, "theta_crash_deg": c}
         for m, g, z, c in ACTS_WRENCH_TABLE
     ]
 
 
-def seed_table(system: str = "acts", t_min: float = 0.0) -> list[dict[str, float | None]]:
-    """The seed's wrench-analysis table recomputed, beside the seed's values.
+def paper_table(system: str = "acts", t_min: float = 0.0) -> list[dict[str, float | None]]:
+    """The paper's wrench-analysis table recomputed, beside the paper's values.
 
     Returns:
-        One row per seed load: ``mass_kg``, ``gamma_max_n``, ``theta_at_gamma_max_deg``,
-        ``theta_at_gamma_zero_deg`` (computed), ``seed_gamma_max_n``,
-        ``seed_theta_at_gamma_zero_deg``, ``seed_theta_crash_deg`` (the seed's).
+        One row per load of the paper: ``mass_kg``, ``gamma_max_n``, ``theta_at_gamma_max_deg``,
+        ``theta_at_gamma_zero_deg`` (computed), ``paper_gamma_max_n``,
+        ``paper_theta_at_gamma_zero_deg``, ``paper_theta_crash_deg`` (the paper's).
     """
     rows: list[dict[str, float | None]] = []
-    for seed in _seed_rows():
-        home, model = acts_home_and_model(system, seed["mass_kg"])
+    for paper in _paper_rows():
+        home, model = acts_home_and_model(system, paper["mass_kg"])
         azimuths = home_azimuths(home)
         theta_best, gamma_max = best_configuration(model, azimuths=azimuths, t_min=t_min)
         theta_zero = zero_margin_angle(model, azimuths=azimuths, t_min=t_min)
         rows.append(
             {
-                "mass_kg": seed["mass_kg"],
+                "mass_kg": paper["mass_kg"],
                 "gamma_max_n": gamma_max,
                 "theta_at_gamma_max_deg": float(np.degrees(theta_best)),
                 "theta_at_gamma_zero_deg": None
                 if theta_zero is None
                 else float(np.degrees(theta_zero)),
-                "seed_gamma_max_n": seed["gamma_max_n"],
-                "seed_theta_at_gamma_zero_deg": seed["theta_at_gamma_zero_deg"],
-                "seed_theta_crash_deg": seed["theta_crash_deg"],
+                "paper_gamma_max_n": paper["gamma_max_n"],
+                "paper_theta_at_gamma_zero_deg": paper["theta_at_gamma_zero_deg"],
+                "paper_theta_crash_deg": paper["theta_crash_deg"],
             }
         )
     return rows

@@ -1,4 +1,4 @@
-"""The ACTS backstepping baseline flown in MuJoCo: the seed's simulation study."""
+"""The ACTS backstepping baseline flown in MuJoCo: the paper's simulation study."""
 
 import pytest
 
@@ -28,7 +28,7 @@ def test_200hz_tracks_under_one_centimetre(study):
 def test_errors_grow_with_lower_rate_and_noise(study):
     rms = [study[name]["rms_position_error_m"] for name in STUDY]
     angles = [study[name]["rms_angle_error_deg"] for name in STUDY]
-    # The seed's plots: 200 Hz < 50 Hz < 50 Hz with noise < 30 Hz with noise.
+    # The paper's plots: 200 Hz < 50 Hz < 50 Hz with noise < 30 Hz with noise.
     assert rms == sorted(rms), rms
     assert angles == sorted(angles), angles
     assert rms[-1] < 0.02  # still tracking at 30 Hz with mocap noise and latency

@@ -254,7 +254,7 @@ def test_static_idm_holds_the_total_weight() -> None:
     np.testing.assert_allclose(thrust, expected, atol=1e-12)
 
 
-def test_dynamics_terms_compose_the_seed_matrices() -> None:
+def test_dynamics_terms_compose_the_paper_matrices() -> None:
     X, X_dot, _ = trajectory(0.8)
     w_e = np.array([0.3, -0.2, 0.5])
     D, G_total = MODEL.dynamics_terms(X, X_dot, w_e)
@@ -262,7 +262,7 @@ def test_dynamics_terms_compose_the_seed_matrices() -> None:
     np.testing.assert_allclose(
         D, M_Q @ MODEL.jacobian_inverse(X) + MODEL.tension_acceleration_matrix(X)
     )
-    # The seed's G = M_Q([g; g; g] + J^{-1} b); f = D Xdd - G - T_g.
+    # The paper's G = M_Q([g; g; g] + J^{-1} b); f = D Xdd - G - T_g.
     G_seed = M_Q @ (np.tile(MODEL.g_vec, 3) + MODEL.jacobian_inverse(X) @ MODEL.b(X, X_dot))
     np.testing.assert_allclose(G_total, -G_seed - MODEL.tension_gravity_term(X, w_e), atol=1e-12)
 

@@ -89,8 +89,8 @@ def test_any_team_the_config_describes_holds_at_its_statics():
        azimuth=st.floats(-0.3, 0.3), rates=st.lists(st.floats(-0.5, 0.5), min_size=9,
                                                     max_size=9),
        thrust=st.lists(st.floats(-4.0, 4.0), min_size=9, max_size=9))
-def test_accelerations_are_the_seed_dgm(angles, azimuth, rates, thrust):
-    """On the constraint manifold the solve gives the ACTS seed's DGM, D^-1 (f - G).
+def test_accelerations_are_the_paper_dgm(angles, azimuth, rates, thrust):
+    """On the constraint manifold the solve gives the ACTS paper's DGM, D^-1 (f - G).
 
     Any cable angles (20-57 deg from the vertical), rates and thrusts (trim plus up to
     4 N per axis): the load and quadrotor accelerations equal ``ACTSModel.forward_dynamics``

@@ -98,7 +98,7 @@ def test_control_rate_must_divide_physics_rate(rate: float) -> None:
 
 
 @pytest.mark.parametrize("rate", [600.0, 200.0, 150.0, 100.0, 50.0, 30.0])
-def test_control_rates_of_the_seeds_are_accepted(rate: float) -> None:
+def test_control_rates_of_the_papers_are_accepted(rate: float) -> None:
     env = make(control_rate_hz=rate)
     assert env.unwrapped.dt == pytest.approx(1.0 / rate)
 

@@ -171,7 +171,7 @@ def test_acts_model_batched_terms_equal_single() -> None:
         np.testing.assert_array_equal(D[e], D_e)
         np.testing.assert_array_equal(G[e], G_e)
         np.testing.assert_allclose(f[e].ravel(), D_e @ X_ddot[e] + G_e, rtol=0, atol=1e-12)
-        # The compiled closed form against the numpy blocks of the seed's appendix.
+        # The compiled closed form against the numpy blocks of the paper's appendix.
         M_Q = ACTS.quad_mass_matrix
         D_np = M_Q @ ACTS.jacobian_inverse(X[e]) + ACTS.tension_acceleration_matrix(X[e])
         G_np = M_Q @ (ACTS.c(X[e], X_dot[e]) - np.tile(ACTS.g_vec, 3)) - (

@@ -1,12 +1,12 @@
-"""The Fly-Crane seed's four experiments, flown by the robust kinematic controller in MuJoCo.
+"""The Fly-Crane paper's four experiments, flown by the robust kinematic controller in MuJoCo.
 
 (1) ``flycrane/nominal``: final errors (last 2 s) under 2 cm, 2 deg attitude, 2 deg alpha
-(the seed's Fig. 9; the run is far below, and the test bounds its measured values).
+(the paper's Fig. 9; the run is far below, and the test bounds its measured values).
 (2) ``flycrane/cable-error`` and (3) ``flycrane/disturbance``: the finite-horizon L2 gain
 max_t sqrt(int |e_q|^2 / int |w|^2) (t >= 1 s, metric ``l2_gain_after_1s``) stays below
 the gamma that Theorem 1 gives (eq. (15) in the L2 sense of the proof, (30)), and
 conditions (12)-(14) are checked along the run against the bounds (21) of the planned
-trajectory (the seed's Fig. 5). (4) ``flycrane/fast`` completes without a crash.
+trajectory (the paper's Fig. 5). (4) ``flycrane/fast`` completes without a crash.
 
 Each scenario is flown once (seed 0, capacity margin off, about 3-9 s each on one core)
 and shared by the tests that read it.
@@ -16,9 +16,9 @@ Verdicts on (12)-(14) with the planned bounds loosened by 10 %
 (14) (the disturbance's onset at 10 s jerks the vehicles: ||J_dot^T J_dot|| reaches
 0.053 against 1.1 x 0.045); (4) holds (12) and (14), not (13) (the platform lags the
 fast legs by up to 11 cm, nearer to a singularity: lambda_min(J^T J) = 0.072 against
-0.084 planned). Against the seed's own bounds (delta^2 = 0.055, iota^2 = 0.078,
+0.084 planned). Against the paper's own bounds (delta^2 = 0.055, iota^2 = 0.078,
 rho^2 = 0.01) our 20 s quintic holds (12) and (13) but not (14): it moves faster than the
-seed's rho^2 allows (planned rho^2 = 0.045), so the seed's gamma is an empirical, not a
+paper's rho^2 allows (planned rho^2 = 0.045), so the paper's gamma is an empirical, not a
 certified, bound here; k_q = 0.38 is certified for the planned bounds, with a smaller
 gamma, which the runs also respect.
 """
@@ -33,8 +33,8 @@ import pytest
 from multilift.controllers.hinf_tuning import HinfResult, certify_gain, tune_hinf_gain
 from multilift.evaluation.episodes import run_episode
 from multilift.evaluation.metrics import BOUND_MARGIN
+from multilift.evaluation.paper_tables import FLYCRANE_PAPER_BOUNDS as PAPER_BOUNDS
 from multilift.evaluation.results_io import EpisodeResult
-from multilift.evaluation.seed_tables import FLYCRANE_SEED_BOUNDS as SEED_BOUNDS
 
 pytestmark = pytest.mark.integration
 
@@ -51,9 +51,9 @@ def fly(scenario: str) -> EpisodeResult:
 
 
 @cache
-def seed_gamma() -> HinfResult:
-    """Theorem 1's gain for the seed's bounds (k_q = 0.379, gamma = 4.75 as printed)."""
-    return tune_hinf_gain(**SEED_BOUNDS)
+def paper_gamma() -> HinfResult:
+    """Theorem 1's gain for the paper's bounds (k_q = 0.379, gamma = 4.75 as printed)."""
+    return tune_hinf_gain(**PAPER_BOUNDS)
 
 
 def certified_proof_gain(m: dict) -> float:
@@ -80,13 +80,13 @@ def final_errors(result: EpisodeResult, window_s: float = 2.0) -> dict[str, floa
     }
 
 
-def test_seed_gamma_is_the_tuners() -> None:
-    res = seed_gamma()
+def test_paper_gamma_is_the_tuners() -> None:
+    res = paper_gamma()
     assert res.verified
     assert res.k_q == pytest.approx(K_Q, abs=0.005)
-    # The shipped k_q = 0.38 is certified for the seed's bounds at the optimum's gamma
+    # The shipped k_q = 0.38 is certified for the paper's bounds at the optimum's gamma
     # (4.7498 vs 4.7498 over all k_q), a separate solve at the fixed gain.
-    assert certify_gain(K_Q, **SEED_BOUNDS).gamma == pytest.approx(res.gamma, rel=1e-3)
+    assert certify_gain(K_Q, **PAPER_BOUNDS).gamma == pytest.approx(res.gamma, rel=1e-3)
 
 
 def test_experiment_1_nominal_reaches_the_target() -> None:
@@ -94,7 +94,7 @@ def test_experiment_1_nominal_reaches_the_target() -> None:
     m = res.metrics
     assert not m["crashed"] and m["duration_s"] == pytest.approx(26.0)
     errors = final_errors(res)
-    # The seed's Fig. 9 asks for 2 cm / 2 deg; measured (seed 0): 0.35 mm, 0.028 deg,
+    # The paper's Fig. 9 asks for 2 cm / 2 deg; measured (seed 0): 0.35 mm, 0.028 deg,
     # 0.023 deg, bounded here at about 2-3x.
     assert errors["position_m"] < 1e-3, errors
     assert errors["attitude_deg"] < 0.06, errors
@@ -127,10 +127,10 @@ def test_experiments_2_3_l2_gain_below_gamma(scenario: str, low: float, high: fl
     assert gain == m["hinf_ratio_max"]
     assert low < gain < high, gain
     # Eq. (15) in the L2 sense, with the proof's gamma / 2 (its q/2 couplings): below
-    # the seed-bounds value (2.37), and below what Theorem 1 certifies for k_q = 0.38
+    # the paper-bounds value (2.37), and below what Theorem 1 certifies for k_q = 0.38
     # at this run's planned bounds (5.16 for the cable error, whose delta^2 is 0.051;
     # 0.176 for the disturbance, 1.15x its measured gain).
-    assert gain <= seed_gamma().gamma_proof
+    assert gain <= paper_gamma().gamma_proof
     certified = certified_proof_gain(m)
     assert gain <= certified, (gain, certified)
 
@@ -171,9 +171,9 @@ def test_conditions_12_to_14_along_the_run(scenario: str, expected: tuple) -> No
     assert len(rec.delta2) == len(rec.time)
     assert m["delta2_max"] == pytest.approx(max(rec.delta2))
     if scenario == "flycrane/cable-error":
-        # +10 % on every cable: the seed's delta^2 = 0.055 bounds it, as in its Fig. 5.
-        assert 0.03 < m["delta2_max"] <= SEED_BOUNDS["delta2"]
-        assert m["iota2_min"] >= SEED_BOUNDS["iota2"]
+        # +10 % on every cable: the paper's delta^2 = 0.055 bounds it, as in its Fig. 5.
+        assert 0.03 < m["delta2_max"] <= PAPER_BOUNDS["delta2"]
+        assert m["iota2_min"] >= PAPER_BOUNDS["iota2"]
     else:
         assert m["delta2_max"] == 0.0  # J_hat = J
 
@@ -194,7 +194,7 @@ def test_experiment_4_fast_completes_without_crash() -> None:
 
 
 def test_velocity_references_are_recorded() -> None:
-    # v_R* (the commands) and v_R per vehicle, for the seed's velocity-tracking plots:
+    # v_R* (the commands) and v_R per vehicle, for the paper's velocity-tracking plots:
     # once the move is under way the onboard loop tracks v_R* within 1 cm/s.
     rec = fly("flycrane/nominal").recorder
     v_ref, v_r = np.asarray(rec.v_ref), np.asarray(rec.v_r)
@@ -205,7 +205,7 @@ def test_velocity_references_are_recorded() -> None:
     assert np.max(np.abs(v_ref[moving] - v_r[moving])) < 0.01  # measured 3.5 mm/s
 
 
-def test_plots_of_the_seed_figures(tmp_path) -> None:
+def test_plots_of_the_paper_figures(tmp_path) -> None:
     # Tracking of q, errors against gamma ||w|| with the running L2 gain, conditions
     # (12)-(14), and v_R* against v_R per vehicle, for each Fly-Crane run.
     from multilift.evaluation.plots import plot_runs

@@ -5,7 +5,7 @@ Covers: the Gymnasium and stable-baselines3 env checkers at the ``velocity``,
 give the same physical state bit for bit, other seeds differ); reward == sum of the
 ``reward_*`` terms; the info keys of eq. (11) and conditions (12)-(14); in a static
 hover the six simulated tensions equal ``CableSystemModel.static_tensions`` of the
-rigid-body load (d = 6); and along the nominal quintic from home to the seed's target
+rigid-body load (d = 6); and along the nominal quintic from home to the paper's target
 the static tensions stay positive (the cables stay taut, as the scenario file says).
 """
 
@@ -183,7 +183,7 @@ def test_hover_tensions_match_static_tensions(fidelity: str) -> None:
 
 
 def test_static_tensions_stay_positive_along_the_nominal_quintic() -> None:
-    # The seed's experiments 1-3 move from home to p_L = (0.28, -0.06, 0.7) m,
+    # The paper's experiments 1-3 move from home to p_L = (0.28, -0.06, 0.7) m,
     # eta_L = (8, 13, 53) deg, alpha = (32, 20, 62) deg in 20 s: at every point of the
     # planned quintic the rigid-body statics need positive tensions in all six cables,
     # with the quasi-static load acceleration of the quintic too.

@@ -195,12 +195,12 @@ def test_impedance_needs_the_measurement_time() -> None:
 
 
 @pytest.mark.unit
-def test_virtual_camera_noise_has_the_seed_statistics() -> None:
+def test_virtual_camera_noise_has_the_paper_statistics() -> None:
     """Each agent's view of the platform: Gaussian 2 cm per axis, 2 deg per rotation axis."""
-    from multilift.controllers.decentralized import SEED_CAMERA, DecentralizedController
+    from multilift.controllers.decentralized import PAPER_CAMERA, DecentralizedController
 
     ctrl = DecentralizedController(FprImpedance.from_config(MODEL, 18.0), "fpr",
-                                   camera=SEED_CAMERA, seed=3)
+                                   camera=PAPER_CAMERA, seed=3)
     q, _, _ = reduced_state(HOME, np.zeros(9))
     num = 4000
     meas = {"load_pos": np.tile(q[:3], (num, 1)), "load_quat": np.tile(q[3:7], (num, 1))}

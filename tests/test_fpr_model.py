@@ -1,4 +1,4 @@
-"""FPR model (seed's eq. 9) against finite differences and MuJoCo's tree of the same robot.
+"""FPR model (paper's eq. 9) against finite differences and MuJoCo's tree of the same robot.
 
 The reference is MuJoCo's own dynamics of the robot built by ``fpr_builder``: its joint
 space mass matrix (``qM``, ``d.M`` in MuJoCo 4, through ``mj_fullM``) and bias

@@ -23,10 +23,10 @@ from multilift.evaluation.tune_report import tune_report
 
 pytestmark = pytest.mark.unit
 
-SEED = (0.055, 0.078, 0.01, 15.0)  # delta^2, iota^2, rho^2, k_R of the seed's Sec. IV
+PAPER = (0.055, 0.078, 0.01, 15.0)  # delta^2, iota^2, rho^2, k_R of the paper's Sec. IV
 MODEL = FlyCraneModel.from_config(load_system_config("flycrane"))
-#: The seed's final configuration q_d(T) of Sec. IV (m, rad).
-SEED_GOAL = np.r_[0.28, -0.06, 0.7, np.deg2rad([8, 13, 53, 32, 20, 62])]
+#: The paper's final configuration q_d(T) of Sec. IV (m, rad).
+PAPER_GOAL = np.r_[0.28, -0.06, 0.7, np.deg2rad([8, 13, 53, 32, 20, 62])]
 
 
 def quintic(q0: np.ndarray, q1: np.ndarray, duration: float, n: int = 41):
@@ -36,16 +36,16 @@ def quintic(q0: np.ndarray, q1: np.ndarray, duration: float, n: int = 41):
 
 
 @pytest.fixture(scope="module")
-def seed_result():
-    return tune_hinf_gain(*SEED)
+def paper_result():
+    return tune_hinf_gain(*PAPER)
 
 
-def test_seed_bounds_are_feasible_and_reproduce_the_seed_gain(seed_result) -> None:
-    assert seed_result.status == "optimal"
-    assert seed_result.k_q == pytest.approx(0.38, abs=0.005)  # the seed's k_q = 0.38
-    assert seed_result.gamma > 1.0  # the seed's gamma = 1 is not certified by (16)-(17)
-    assert seed_result.gamma == pytest.approx(4.75, abs=0.01)
-    assert seed_result.q > 0 and seed_result.q_k > 0
+def test_paper_bounds_are_feasible_and_reproduce_the_paper_gain(paper_result) -> None:
+    assert paper_result.status == "optimal"
+    assert paper_result.k_q == pytest.approx(0.38, abs=0.005)  # the paper's k_q = 0.38
+    assert paper_result.gamma > 1.0  # the paper's gamma = 1 is not certified by (16)-(17)
+    assert paper_result.gamma == pytest.approx(4.75, abs=0.01)
+    assert paper_result.q > 0 and paper_result.q_k > 0
 
 
 @pytest.mark.parametrize(("k_r", "k_q"), [(15.0, 0.38), (15.0, 2.0), (2.0, 1.0), (4.0, 3.0)])
@@ -66,44 +66,44 @@ def test_proof_gain_bounds_the_nominal_loops_hinf_norm(k_r, k_q) -> None:
         assert res.gamma > 1.9 * hinf
 
 
-def test_lmis_hold_numerically_at_the_solution(seed_result) -> None:
-    m16, m17 = lmi_matrices(seed_result)
+def test_lmis_hold_numerically_at_the_solution(paper_result) -> None:
+    m16, m17 = lmi_matrices(paper_result)
     assert m16.shape == (18, 18) and m17.shape == (63, 63)
     assert np.linalg.eigvalsh(m16)[0] > 0  # (16) positive definite
     assert np.linalg.eigvalsh(m17)[-1] < 0  # (17) negative definite
-    assert seed_result.margin > 0 and seed_result.verified
+    assert paper_result.margin > 0 and paper_result.verified
     # gamma is minimal, so (17) is active at the optimum: its largest eigenvalue sits at
     # the imposed margin -eps (1e-6), not deeper inside the cone.
     assert np.linalg.eigvalsh(m17)[-1] == pytest.approx(-1e-6, rel=0.05)
     # Slightly below the optimum no solution exists (an independent feasibility solve).
-    assert gamma_is_certified(seed_result.gamma * 1.001, *SEED)
-    assert not gamma_is_certified(seed_result.gamma * 0.999, *SEED)
+    assert gamma_is_certified(paper_result.gamma * 1.001, *PAPER)
+    assert not gamma_is_certified(paper_result.gamma * 0.999, *PAPER)
 
 
-def test_scalar_blocks_are_a_kronecker_product(seed_result) -> None:
+def test_scalar_blocks_are_a_kronecker_product(paper_result) -> None:
     # Each 9x9 block is c I_9: the 63 eigenvalues are the 7 of the reduced LMI, 9 times.
-    m17 = seed_result.lmi17()
+    m17 = paper_result.lmi17()
     reduced = m17[::9, ::9]
     eig = np.sort(np.repeat(np.linalg.eigvalsh(reduced), 9))
     np.testing.assert_allclose(np.linalg.eigvalsh(m17), eig, atol=1e-9)
 
 
 @pytest.mark.filterwarnings("ignore:Solution may be inaccurate")
-def test_full_matrices_give_the_scalar_optimum(seed_result) -> None:
-    full = tune_hinf_gain(*SEED, structure="full")
-    assert full.gamma == pytest.approx(seed_result.gamma, rel=1e-4)
-    assert full.k_q == pytest.approx(seed_result.k_q, rel=1e-3)
+def test_full_matrices_give_the_scalar_optimum(paper_result) -> None:
+    full = tune_hinf_gain(*PAPER, structure="full")
+    assert full.gamma == pytest.approx(paper_result.gamma, rel=1e-4)
+    assert full.k_q == pytest.approx(paper_result.k_q, rel=1e-3)
     assert full.verified and np.linalg.eigvalsh(full.lmi17())[-1] < 0
 
 
-def test_gamma_is_minimal_over_fixed_gains(seed_result) -> None:
+def test_gamma_is_minimal_over_fixed_gains(paper_result) -> None:
     for k_q in (0.2, 0.38, 0.5):
-        fixed = certify_gain(k_q, *SEED)
+        fixed = certify_gain(k_q, *PAPER)
         assert fixed.k_q == pytest.approx(k_q)
-        assert fixed.gamma >= seed_result.gamma - 1e-4
+        assert fixed.gamma >= paper_result.gamma - 1e-4
         assert np.linalg.eigvalsh(fixed.lmi17())[-1] < 0
     with pytest.raises(InfeasibleBoundsError) as info:
-        certify_gain(0.9, *SEED)
+        certify_gain(0.9, *PAPER)
     assert info.value.cause == "k_q"
 
 
@@ -133,7 +133,7 @@ def test_bad_inputs_are_value_errors_naming_the_argument() -> None:
 
 
 def test_trajectory_bounds_follow_eq_21() -> None:
-    q_traj, q_dot_traj = quintic(MODEL.q_home, SEED_GOAL, 40.0)
+    q_traj, q_dot_traj = quintic(MODEL.q_home, PAPER_GOAL, 40.0)
     exact = trajectory_bounds(MODEL, MODEL, q_traj, q_dot_traj)
     assert exact.delta2 == 0.0
     sv = [np.linalg.svd(MODEL.jacobian(q), compute_uv=False)[-1] for q in q_traj]
@@ -149,12 +149,12 @@ def test_trajectory_bounds_follow_eq_21() -> None:
         trajectory_bounds(MODEL, MODEL, q_traj, q_dot_traj[:-1])
 
 
-def test_uncertainty_bounds_cover_the_seeds_cable_error_and_certify_its_gain() -> None:
-    q_traj, q_dot_traj = quintic(MODEL.q_home, SEED_GOAL, 40.0)
+def test_uncertainty_bounds_cover_the_papers_cable_error_and_certify_its_gain() -> None:
+    q_traj, q_dot_traj = quintic(MODEL.q_home, PAPER_GOAL, 40.0)
     cables = uncertainty_bounds(MODEL, q_traj, q_dot_traj, 0.10, samples=0)
     plus10 = trajectory_bounds(MODEL.with_cable_length_scale(1.1), MODEL, q_traj, q_dot_traj)
     assert cables.delta2 >= plus10.delta2 and cables.iota2 <= plus10.iota2
-    assert cables.delta2 == pytest.approx(0.052, abs=0.002)  # the seed's delta^2 = 0.055
+    assert cables.delta2 == pytest.approx(0.052, abs=0.002)  # the paper's delta^2 = 0.055
     # The shipped k_q = 0.38 is certified for these bounds: (16)-(17) hold at its gamma
     # (8.34), which is no lower than the optimum over k_q (7.59 at k_q = 0.29).
     shipped = certify_gain(0.38, *cables, 15.0)
@@ -172,29 +172,29 @@ def test_uncertainty_bounds_cover_the_seeds_cable_error_and_certify_its_gain() -
 def test_tune_report_computes_its_verdicts() -> None:
     report = tune_report()
     for key in ("k_q", "gamma", "delta2", "iota2", "rho2", "k_r", "status",
-                "k_q_matches_seed", "gamma_1_certified", "seed_gamma_reproduced"):
+                "k_q_matches_paper", "gamma_1_certified", "paper_gamma_reproduced"):
         assert key in report
     assert report["k_q"] == pytest.approx(0.38, abs=0.005)
-    # The seed's bounds: k_q = 0.3788 is within 0.005 of the seed's 0.38; the minimum
+    # The paper's bounds: k_q = 0.3788 is within 0.005 of the paper's 0.38; the minimum
     # gamma is 4.75, and the feasibility solve at gamma = 1 fails on its own.
-    assert report["inputs_are_seed_bounds"] is True
-    assert report["k_q_matches_seed"] is True
+    assert report["inputs_are_paper_bounds"] is True
+    assert report["k_q_matches_paper"] is True
     assert report["gamma_1_certified"] is False
-    assert report["seed_gamma_reproduced"] is False
+    assert report["paper_gamma_reproduced"] is False
     assert report == json.loads(json.dumps(report))
     text = format_tune_report(report)
-    assert "seed reports k_q = 0.38" in text and "matches" in text
+    assert "paper reports k_q = 0.38" in text and "matches" in text
     assert "no k_q reaches gamma = 1" in text and "not reproduced" in text
     # A smaller delta^2: k_q = 1.52, gamma = 0.48 - both verdicts flip.
     other = tune_report(0.03, 0.078, 0.01, 15.0)
-    assert other["inputs_are_seed_bounds"] is False
-    assert other["k_q_matches_seed"] is False and other["gamma_1_certified"] is True
-    assert other["seed_gamma_reproduced"] is False  # gamma = 0.48, not 1
+    assert other["inputs_are_paper_bounds"] is False
+    assert other["k_q_matches_paper"] is False and other["gamma_1_certified"] is True
+    assert other["paper_gamma_reproduced"] is False  # gamma = 0.48, not 1
     text = format_tune_report(other)
     assert "differs" in text and "some k_q reaches gamma = 1" in text
-    # delta^2 = 0.0391 puts the optimum just under 1 (0.996): the seed's gamma is met.
+    # delta^2 = 0.0391 puts the optimum just under 1 (0.996): the paper's gamma is met.
     near = tune_report(0.0391, 0.078, 0.01, 15.0)
     assert near["gamma"] == pytest.approx(1.0, abs=0.01) and near["gamma"] < 1.0
-    assert near["gamma_1_certified"] is True and near["seed_gamma_reproduced"] is True
+    assert near["gamma_1_certified"] is True and near["paper_gamma_reproduced"] is True
     # Just above it (gamma = 1.004) no gain reaches 1.
     assert tune_report(0.0392, 0.078, 0.01, 15.0)["gamma_1_certified"] is False

@@ -1,4 +1,4 @@
-"""The seeds' limit experiments in flight (slow: about 40 s; run with -m slow)."""
+"""The papers' limit experiments in flight (slow: about 40 s; run with -m slow)."""
 
 import pytest
 
@@ -8,7 +8,7 @@ pytestmark = pytest.mark.slow
 
 
 def test_gamma_zero_predicts_loss_of_control_in_flight():
-    """ACTS seed: "gamma = 0 accurately predicts loss of controllability"."""
+    """ACTS paper: "gamma = 0 accurately predicts loss of controllability"."""
     rows = wrench_limit()
     assert len(rows) == 6
     for row in rows:

@@ -26,7 +26,7 @@ COMM = {"neighbours": True, "delay_steps": 2, "drop_rate": 0.3}
 
 
 def short(name, duration=0.3, noise=False):
-    """A hover scenario of ``duration`` s (with the seed's mocap noise if asked)."""
+    """A hover scenario of ``duration`` s (with the paper's mocap noise if asked)."""
     scen = {"base": "hover", "name": f"{PREFIX[name]}/short", "task": {"duration_s": duration}}
     if noise:
         scen["measurement"] = {"rate_hz": 150, "latency_s": 0.005, "position_noise_m": 0.001,

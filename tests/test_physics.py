@@ -1,4 +1,4 @@
-"""The simulator against the statics of the seed and against Newton: cables, thrust, yaw.
+"""The simulator against the statics of the paper and against Newton: cables, thrust, yaw.
 
 - A static hover (the model's static thrusts commanded, and the backstepping controller)
   gives the model's static tensions (2%) and a thrust sum equal to the total weight (1%).

@@ -168,7 +168,7 @@ def test_thrust_interval_matches_model_max_tensions_and_space():
     assert np.all(f_min == 0.0) and np.all(f_max == 18.0)
 
 
-def test_coupled_space_is_the_seed_quadratic_constraint():
+def test_coupled_space_is_the_paper_quadratic_constraint():
     model, quads, load = flycrane_like()
     u = model.cable_directions(quads, load)
     space = TensionSpace.from_model(model, u, t_min=0.1)
@@ -176,14 +176,14 @@ def test_coupled_space_is_the_seed_quadratic_constraint():
     rng = np.random.default_rng(5)
     t = rng.uniform(-1.0, 25.0, size=(4000, 6))
     a = model.quad_mass[0] * model.g_vec
-    seed_ok = np.ones(len(t), dtype=bool)
+    paper_ok = np.ones(len(t), dtype=bool)
     for j, k in space.pairs:  # t_j^2 + t_k^2 + 2 t_j t_k u_j.u_k - 2 a.(t_j u_j + t_k u_k) + ...
         q = (t[:, j] ** 2 + t[:, k] ** 2 + 2 * t[:, j] * t[:, k] * (u[j] @ u[k])
              - 2 * (t[:, j] * (a @ u[j]) + t[:, k] * (a @ u[k])) + a @ a - 22.0**2)
-        seed_ok &= q <= 0
-    seed_ok &= np.all(t >= 0.1, axis=1)
-    np.testing.assert_array_equal(space.contains(t, tol=0.0), seed_ok)
-    assert 0 < seed_ok.sum() < len(t)
+        paper_ok &= q <= 0
+    paper_ok &= np.all(t >= 0.1, axis=1)
+    np.testing.assert_array_equal(space.contains(t, tol=0.0), paper_ok)
+    assert 0 < paper_ok.sum() < len(t)
     static = model.static_tensions(u)
     assert space.contains(static)  # the hover tensions are feasible for this team
 

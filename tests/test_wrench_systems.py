@@ -31,10 +31,10 @@ from multilift.envs.models.wrench import (
     wrench_set_distance,
     zero_margin_angle,
 )
+from multilift.evaluation.paper_tables import ACTS_WRENCH_TABLE as PAPER_TABLE
 from multilift.evaluation.plots.wrench import plot_wrench
-from multilift.evaluation.seed_tables import ACTS_WRENCH_TABLE as SEED_TABLE
-from multilift.evaluation.text_reports import format_seed_table, format_wrench_report
-from multilift.evaluation.wrench_report import seed_table, wrench_report
+from multilift.evaluation.text_reports import format_paper_table, format_wrench_report
+from multilift.evaluation.wrench_report import paper_table, wrench_report
 
 pytestmark = pytest.mark.unit
 
@@ -151,7 +151,7 @@ def test_effect_of_dynamics():
     # ... unless the load is light and the limit is a slack cable (the t_min facet).
     light = margin_over_acceleration(acts_model(0.65), accs[:2], theta)
     assert light[1] > light[0]
-    # The accelerating quadrotors lose tension capacity too (seed: tension space moves).
+    # The accelerating quadrotors lose tension capacity too (paper: tension space moves).
     u = symmetric_directions(theta, AZ)
     up = TensionSpace.from_model(model, u, quad_acc=[0.0, 0.0, 1.5]).box()[1]
     assert np.all(up < model.max_tensions(u))
@@ -182,7 +182,7 @@ def test_limit_load_is_where_the_best_margin_vanishes():
     model = acts_model()
     bounds = (np.radians(35.0), np.radians(89.5))
     limit = limit_load(model, bounds)
-    assert limit == pytest.approx(2.146, abs=2e-3)  # the seed's "ACTS limit: 2.15 kg"
+    assert limit == pytest.approx(2.146, abs=2e-3)  # the paper's "ACTS limit: 2.15 kg"
     assert best_configuration(replace(model, load_mass=limit), bounds)[1] == pytest.approx(
         0.0, abs=1e-5
     )
@@ -225,21 +225,21 @@ def test_singularity_point_mass_and_rank_deficient_W():
     assert singularity(np.array([[1.0, 2.0, 3.0], [0, 0, 0], [1.0, 2.0, 3.0]])).rank == 1
 
 
-# ------------------------------------------------------------------ seed table and report
-def test_seed_table_reproduced():
-    """gamma_bar must round to the seed's printed value (1 decimal; 2 for 0.25 N).
+# ------------------------------------------------------------------ paper table and report
+def test_paper_table_reproduced():
+    """gamma_bar must round to the paper's printed value (1 decimal; 2 for 0.25 N).
 
-    theta(gamma = 0) within 1.5 deg: the seed rounds to 1 deg, and near the heavy loads
+    theta(gamma = 0) within 1.5 deg: the paper rounds to 1 deg, and near the heavy loads
     the root moves 60 deg/kg (2.05 kg), so 25 g of unmodelled load in the prototype
     (hook, cable mass, thrust calibration) is 1.5 deg.
     """
-    rows = seed_table()
-    assert [r["mass_kg"] for r in rows] == [row[0] for row in SEED_TABLE]
+    rows = paper_table()
+    assert [r["mass_kg"] for r in rows] == [row[0] for row in PAPER_TABLE]
     for r in rows:
-        digits = 2 if r["seed_gamma_max_n"] == 0.25 else 1
-        assert round(r["gamma_max_n"], digits) == r["seed_gamma_max_n"], r
-        assert abs(r["theta_at_gamma_zero_deg"] - r["seed_theta_at_gamma_zero_deg"]) <= 1.5, r
-    assert "seed" in format_seed_table(rows)
+        digits = 2 if r["paper_gamma_max_n"] == 0.25 else 1
+        assert round(r["gamma_max_n"], digits) == r["paper_gamma_max_n"], r
+        assert abs(r["theta_at_gamma_zero_deg"] - r["paper_theta_at_gamma_zero_deg"]) <= 1.5, r
+    assert "paper" in format_paper_table(rows)
 
 
 def test_wrench_report_contents_and_plots(tmp_path):
@@ -251,7 +251,7 @@ def test_wrench_report_contents_and_plots(tmp_path):
     assert report["theta_at_gamma_max_deg"] == pytest.approx(47.5, abs=0.5)
     assert report["theta_at_gamma_zero_deg"] == pytest.approx(71.5, abs=0.1)
     assert report["gamma_max"] >= max(r["gamma"] for r in report["sweep"])
-    assert report["seed"]["gamma_max_n"] == 3.7
+    assert report["paper"]["gamma_max_n"] == 3.7
     text = format_wrench_report(report)
     assert "theta(gamma = 0)" in text and "71.50" in text
     paths = plot_wrench(report, tmp_path)

@@ -1,4 +1,4 @@
-# Gains of the ACTS backstepping outer loop (seed, "Backstepping Controller"):
+# Gains of the ACTS backstepping outer loop (paper, "Backstepping Controller"):
 #   f^d = D (Xdd_d + k_D e_dot + k_P e) + G,   e = X_d - X,   X = [x_p (m), C (rad)].
 # On the nominal model each coordinate's error then obeys e'' + k_D e' + k_P e = 0:
 # natural frequency w_n = sqrt(k_P), damping ratio zeta = k_D / (2 sqrt(k_P)).
@@ -7,7 +7,7 @@
 # - The thrust direction follows f^d through the onboard attitude loop
 #   (quadrotor.attitude_frequency in configs/acts.yaml, 20 rad/s, zeta 0.9), so the outer
 #   loop stays 5x slower: its crossover (~8 rad/s) then keeps ~25 deg of phase margin
-#   after the attitude lag and the seed's slowest outer loop (30 Hz, 5 ms mocap latency).
+#   after the attitude lag and the paper's slowest outer loop (30 Hz, 5 ms mocap latency).
 # - Measured on the rigid-body MuJoCo scene (0.3 m / 0.2 m / 0.1 rad steps, 30 Hz, 5 ms):
 #   8% overshoot on theta_1, none on position. w_n = 5 rad/s on the angles gave 21%,
 #   w_n = 6 rad/s 38-92% (margin gone); w_n = 3 rad/s raised the error of a

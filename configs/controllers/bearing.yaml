@@ -6,7 +6,7 @@ bearing-gradient:
   gain_velocity: 1.0    # 1/s
   gain_yaw: 1.0         # rad/s per unit bearing error
   use_ranges: true      # the gradient (1/d_ij weights); false: bearing-only law
-# bearing-mpc (seed: O = O_beta + O_M + O_u, eqs. 5-8), OSQP on the QP of the bearing
+# bearing-mpc (paper: O = O_beta + O_M + O_u, eqs. 5-8), OSQP on the QP of the bearing
 # kinematics linearised at each step, horizon N_p steps of the control period.
 bearing-mpc:
   horizon: 10

@@ -1,5 +1,5 @@
 # Gains of the FPR impedance controller with the momentum-based wrench observer
-# (seed, FPR part, eqs. 10-17). Coordinates nu = [v (m/s, world), omega (rad/s, platform
+# (paper, FPR part, eqs. 10-17). Coordinates nu = [v (m/s, world), omega (rad/s, platform
 # frame), theta_dot (rad/s, legs)]; each gain is a scalar per block or a list of 3.
 #
 # Desired impedance (eq. 13): M^d (nu_dot^d - nu_dot) + B^d (nu^d - nu) + K^d eps_q = eps_tau.

@@ -5,7 +5,7 @@ hover:
   control_rate_hz: 100
   task: {kind: hover, duration_s: 10.0}
 
-# The seed's simulation study: trigonometric load and cable-angle trajectories at
+# The paper's simulation study: trigonometric load and cable-angle trajectories at
 # outer-loop rates 200, 50 and 30 Hz, without and with noise (+-1 mm, +-1 deg).
 trig-200hz: &trig
   description: Trigonometric tracking, outer loop 200 Hz, no noise
@@ -49,10 +49,10 @@ quintic:
 
 mass-error:
   <<: *trignoise
-  description: Trigonometric, 50 Hz with noise, and the nominal load mass 1% low (seed's bias)
+  description: Trigonometric, 50 Hz with noise, and the nominal load mass 1% low (paper's bias)
   model_error: {payload_mass_scale: 0.99}
 
-# The seed's dynamic-trajectory test: 0.65 kg load, the desired acceleration raised step
+# The paper's dynamic-trajectory test: 0.65 kg load, the desired acceleration raised step
 # by step until the team fails. The runner scales this base trajectory (see
 # multilift.evaluation.experiments.dynamic_limit).
 dynamic-limit:
@@ -70,7 +70,7 @@ dynamic-limit:
     initial_noise: [0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0, 0.0]
 
 # Training and evaluation scenario of the ACTS residual policy
-# (configs/train/acts_residual.yaml): the seed's 30 Hz noisy study with a nominal model
+# (configs/train/acts_residual.yaml): the paper's 30 Hz noisy study with a nominal model
 # that is wrong: load 20 % light, quadrotors 5 % light, cables 5 % long.
 model-error:
   <<: *trignoise

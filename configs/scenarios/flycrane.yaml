@@ -1,8 +1,8 @@
-# Fly-Crane scenarios (names flycrane/<key>): the seed's four experiments, and hover.
+# Fly-Crane scenarios (names flycrane/<key>): the paper's four experiments, and hover.
 # Task coordinates: q = [p_L (m, 3), eta_L = (phi, theta, psi) (deg, ZYX), alpha (deg, 3)].
-# The seed's target: p_L = (0.28, -0.06, 0.7) m, eta_L = (8, 13, 53) deg,
+# The paper's target: p_L = (0.28, -0.06, 0.7) m, eta_L = (8, 13, 53) deg,
 # alpha = (32, 20, 62) deg reached in T = 20 s. Our start is the shipped home (load 1 m up,
-# level, alpha = 60 deg): the seed's start configuration is not given; from home the
+# level, alpha = 60 deg): the paper's start configuration is not given; from home the
 # quintic keeps every cable taut (positive static tensions all along; see the tests).
 hover:
   description: Hold the home configuration (RL default task)
@@ -10,9 +10,9 @@ hover:
   task: {kind: hover, duration_s: 10.0}
 
 nominal: &nominal
-  description: "Experiment 1: nominal model, quintic to the seed's target in 20 s"
+  description: "Experiment 1: nominal model, quintic to the paper's target in 20 s"
   control_rate_hz: 100
-  # Mocap at 120 Hz (the seed's), 5 ms latency, and some noise ("measurement errors and
+  # Mocap at 120 Hz (the paper's), 5 ms latency, and some noise ("measurement errors and
   # noise are still present"): +-1 mm on positions, +-0.25 deg on attitudes.
   measurement: {rate_hz: 120, latency_s: 0.005, position_noise_m: 0.001, angle_noise_deg: 0.25}
   task: &reach
@@ -52,7 +52,7 @@ fast:
 
 # Training scenario of the residual policy (configs/train/flycrane_residual.yaml): the
 # nominal experiment with a low-level bias force drawn per episode from the env's
-# generator: each axis uniform in [-1.7, 1.7] N (the seed's magnitude, any direction),
+# generator: each axis uniform in [-1.7, 1.7] N (the paper's magnitude, any direction),
 # starting at a time uniform in [0, 40] s (so about a third of the 26 s episodes stay
 # undisturbed: the policy must leave the nominal flight alone). Held-out seeds of it are
 # the evaluation.

@@ -6,7 +6,7 @@ hover:
   control_rate_hz: 100
   task: {kind: hover, duration_s: 10.0}
 
-# The seed's first experiment: control of the internal configuration (the leg angles)
+# The paper's first experiment: control of the internal configuration (the leg angles)
 # and of the platform orientation, the platform held in place: the legs swing +-10 deg
 # and the platform rolls and pitches +-5 deg (phases apart), for 20 s.
 track:
@@ -19,7 +19,7 @@ track:
     frequency_hz: [0, 0, 0, 0.1, 0.1, 0, 0.15, 0.15, 0.15]
     phase_deg: [0, 0, 0, 0, 90, 0, 0, 120, 240]
 
-# The seed's second experiment: precise positioning of the platform by teleoperation, a
+# The paper's second experiment: precise positioning of the platform by teleoperation, a
 # sequence of setpoints reached by quintic legs of 3 s.
 teleop:
   description: "Exp. 2: teleoperated positioning, 4 setpoints by 3 s quintic legs"

@@ -1,4 +1,4 @@
-# Residual PPO over ACTS backstepping under model error (acts/model-error: the seed's
+# Residual PPO over ACTS backstepping under model error (acts/model-error: the paper's
 # 30 Hz noisy study with the nominal load 20 % light, quadrotors 5 % light, cables 5 %
 # long). The policy sees the low-passed load error and acts every 3 control periods.
 # `multilift train configs/train/acts_residual.yaml` reproduces

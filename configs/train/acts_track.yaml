@@ -1,4 +1,4 @@
-# PPO from scratch: track the seed's trigonometric load and cable-angle trajectory at
+# PPO from scratch: track the paper's trigonometric load and cable-angle trajectory at
 # 50 Hz (acts/trig-50hz), the reference (errors, their rates, the reference acceleration)
 # in the observation; rigid-body quadrotors at the velocity level.
 # `multilift train configs/train/acts_track.yaml` reproduces training/policies/acts-track-ppo.

@@ -1,6 +1,6 @@
 """Taut-cable dynamics of n point-mass quadrotors and a load, compiled, one substep a call.
 
-The ACTS seed's dynamic model ("Dynamics of Platform and Quadrotor", the DGM its IDM
+The ACTS paper's dynamic model ("Dynamics of Platform and Quadrotor", the DGM its IDM
 inverts), with the tensions solved from the cable constraints at every step instead of
 read from a simulator:
 

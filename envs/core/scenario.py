@@ -1,4 +1,4 @@
-"""Scenarios: what the seeds test, declared in config.
+"""Scenarios: what the papers test, declared in config.
 
 A scenario is the task (reference to follow), the control rate, the sensing (mocap
 rate, latency, noise), the model error the controller's nominal model carries, and
@@ -138,7 +138,7 @@ class DisturbanceConfig(StrictModel):
 
     Attributes:
         low_level_force_n: Force added by every vehicle's low-level loop (Fly-Crane
-            seed, eq. (32)): a bias of the commanded force.
+            paper, eq. (32)): a bias of the commanded force.
         quad_force_n: External force on every quadrotor (wind), N.
         load_force_n: External force on the load, N.
         load_torque_n_m: External torque on a rigid load (the FPR's platform), N m.

@@ -7,13 +7,13 @@ neither MuJoCo nor its C API. Per physics step and quadrotor (:func:`onboard_ste
 
 1. the action level gives a desired thrust vector f_d (world frame, N):
    ``thrust_vector``: f_d = command; ``acceleration``: f_d = m (u - g) - f_hat + f_bias;
-   ``velocity``: u = k_R (v* - v) (Fly-Crane seed, eq. (6)), then as ``acceleration``;
+   ``velocity``: u = k_R (v* - v) (Fly-Crane paper, eq. (6)), then as ``acceleration``;
    ``velocity`` with a yaw-rate command (bearing formations, 4 numbers: v* and r*) as
    ``velocity``, the heading then tracked as a rate (step 3).
    f_hat is the onboard momentum observer's estimate of the external force (cable
    pull, wind): r = K_o (m v - m v_0 - int (f + m g + r) dt) (first-order observer, as
-   in the FPR seed's momentum-based wrench observer); f_bias is an additive low-level
-   disturbance (Fly-Crane seed, eq. (32), f_ext/m_R).
+   in the FPR paper's momentum-based wrench observer); f_bias is an additive low-level
+   disturbance (Fly-Crane paper, eq. (32), f_ext/m_R).
 2. f_d is clipped to the thrust cone (tilt <= max_tilt, f_min <= |f_d| <= f_bar).
 3. ``rigid_body``: a geometric SO(3) attitude controller (Lee, Leok, McClamroch 2010)
    with yaw held at 0: R_d from b3 = f_d/|f_d|, e_R = vee(R_d^T R - R^T R_d)/2,
@@ -283,7 +283,7 @@ def onboard_step(
         else:
             u = command[i, a]
             if level == 2 or level == VELOCITY_YAW_RATE:
-                u = p[P_KVEL] * (command[i, a] - vel[v_at + a])  # Fly-Crane seed, eq. (6)
+                u = p[P_KVEL] * (command[i, a] - vel[v_at + a])  # Fly-Crane paper, eq. (6)
             elif abs(u) > p[P_AMAX]:  # the acceleration level's documented range
                 u = p[P_AMAX] if u > 0 else -p[P_AMAX]
                 saturated[i] = True

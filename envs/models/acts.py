@@ -1,8 +1,8 @@
 """ACTS: three quadrotors towing a point-mass load on three cables (Erskine et al. 2018).
 
 Numpy (the coordinates X through the compiled closed form of
-:mod:`~multilift.envs.models.compiled_coordinates`). Equations from the ACTS seed
-(``shared/seeds/acts-wrench-analysis-and-backstepping.txt``), sections "Geometric
+:mod:`~multilift.envs.models.compiled_coordinates`). Equations from the ACTS paper
+(``acts-wrench-analysis-and-backstepping``), sections "Geometric
 Modelling", "Kinematic Modelling", "Dynamic Modelling" and the appendix "Matrices".
 Conventions:
 
@@ -12,7 +12,7 @@ Conventions:
 - Controlled coordinates ``X = [x_p (3, m), C (6, rad)]`` with
   ``C = [phi_1, theta_1, phi_2, theta_2, phi_3, theta_3]``.
 - Quadrotor coordinates ``x_Q = [x_1; x_2; x_3]`` (9, m); gravity ``g = [0, 0, -g]``.
-- Kinematics ``Xdot = J xdot_Q`` and ``Xddot = J xddot_Q + b``; the seed's appendix
+- Kinematics ``Xdot = J xdot_Q`` and ``Xddot = J xddot_Q + b``; the paper's appendix
   matrix is ``J^{-1}`` (:meth:`ACTSModel.jacobian_inverse`).
 - Inverse dynamics ``f = D Xddot + G_total`` with ``f = [f_1 v_1; f_2 v_2; f_3 v_3]``
   (9, N), see :meth:`ACTSModel.dynamics_terms` for the sign convention.
@@ -119,7 +119,7 @@ class ACTSModel:
 
     @property
     def quad_mass_matrix(self) -> FloatArray:
-        """M_Q = blockdiag(m_1 I_3, m_2 I_3, m_3 I_3) (9, 9), kg (seed, appendix)."""
+        """M_Q = blockdiag(m_1 I_3, m_2 I_3, m_3 I_3) (9, 9), kg (paper, appendix)."""
         return np.diag(np.repeat(self.quad_mass, 3))
 
     # --- geometry -------------------------------------------------------------------
@@ -127,7 +127,7 @@ class ACTSModel:
     def quad_positions(self, X: ArrayLike) -> FloatArray:
         """Quadrotor positions x_i (3, 3), m, from X = [x_p (m), C (rad)] (9,).
 
-        Seed, Geometric Modelling: loop closure x_i = x_p + l_i u_i.
+        Paper, Geometric Modelling: loop closure x_i = x_p + l_i u_i.
         """
         X = _array(X, (9,), "X")
         return X[:3] + self.lengths[:, None] * unit_vectors(X[3:])
@@ -135,7 +135,7 @@ class ACTSModel:
     def direct_geometric_model(self, quad_pos: ArrayLike) -> FloatArray:
         """Load position x_p (3,), m, from the quadrotor positions (3, 3), m.
 
-        Seed, Geometric Modelling: x_p = DGM(x_1, x_2, x_3), the intersection of the
+        Paper, Geometric Modelling: x_p = DGM(x_1, x_2, x_3), the intersection of the
         spheres of radius l_i centred on the quadrotors lying below their plane.
 
         Raises:
@@ -177,9 +177,9 @@ class ACTSModel:
         """Controlled state X (9,) and its rate X_dot (9,) from measured positions.
 
         X = [x_p, C(x_p, x_i)]. X_dot = [xdot_p, Cdot]: each cable's angle rates solve
-        the seed's DKM1 row xdot_i - xdot_p = l_i udot_i, with l_i the measured
+        the paper's DKM1 row xdot_i - xdot_p = l_i udot_i, with l_i the measured
         distance. When the measurement satisfies the loop closure this equals
-        J(X) xdot_Q (seed, Kinematic Modelling).
+        J(X) xdot_Q (paper, Kinematic Modelling).
 
         Args:
             quad_pos: Quadrotor positions (3, 3), m.
@@ -225,9 +225,9 @@ class ACTSModel:
     # --- kinematics -----------------------------------------------------------------
 
     def jacobian_inverse(self, X: ArrayLike) -> FloatArray:
-        """The seed's appendix matrix J^{-1} = d x_Q / d X (9, 9), with xdot_Q = J^{-1} Xdot.
+        """The paper's appendix matrix J^{-1} = d x_Q / d X (9, 9), with xdot_Q = J^{-1} Xdot.
 
-        Seed, Kinematic Modelling (DKM1): xdot_i = xdot_p + l_i udot_i.
+        Paper, Kinematic Modelling (DKM1): xdot_i = xdot_p + l_i udot_i.
         """
         return self._jacobian_inverse(cable_frames(_array(X, (9,), "X")[3:]))
 
@@ -242,7 +242,7 @@ class ACTSModel:
     def jacobian(self, X: ArrayLike) -> FloatArray:
         """Kinematic Jacobian J (9, 9), Xdot = J xdot_Q, m/s and rad/s from m/s.
 
-        Seed, Kinematic Modelling (DKM1), computed by solving J^{-1} J = I.
+        Paper, Kinematic Modelling (DKM1), computed by solving J^{-1} J = I.
 
         Raises:
             ValueError: on a vertical cable or coplanar cables (J singular).
@@ -255,7 +255,7 @@ class ACTSModel:
     def c(self, X: ArrayLike, X_dot: ArrayLike) -> FloatArray:
         """Velocity term c (9,), m/s^2, of xddot_Q = J^{-1} Xddot + c.
 
-        Seed, Kinematic Modelling (DKM2): xddot_i = xddot_p + l_i uddot_i, whose
+        Paper, Kinematic Modelling (DKM2): xddot_i = xddot_p + l_i uddot_i, whose
         velocity part is l_i (u_phiphi phidot^2 + u_thetatheta thetadot^2
         + 2 u_phitheta phidot thetadot).
         """
@@ -269,9 +269,9 @@ class ACTSModel:
         return (self.lengths[:, None] * acc).ravel()
 
     def b(self, X: ArrayLike, X_dot: ArrayLike) -> FloatArray:
-        """Velocity term b (9,) of Xddot = J xddot_Q + b (seed, DKM2), m/s^2 and rad/s^2.
+        """Velocity term b (9,) of Xddot = J xddot_Q + b (paper, DKM2), m/s^2 and rad/s^2.
 
-        The seed's appendix b is garbled: its per-quadrotor blocks
+        The paper's appendix b is garbled: its per-quadrotor blocks
         ``-l_i [...] [phidot^2, thetadot^2, phidot thetadot]`` are the quadrotor-space
         term c of :meth:`c`, not a term of Xddot, and the (2, 3) entry of each 3x3
         matrix reads 0 where d2u/dphi dtheta gives -2 cos(phi) cos(theta). Derived
@@ -294,8 +294,8 @@ class ACTSModel:
     ) -> FloatArray:
         """Cable tensions t (3,), N, that give the load its acceleration.
 
-        Seed, Dynamic Modelling (payload): m_p g + W t + w_e = m_p xddot_p, so
-        t = W^{-1}(m_p xddot_p - m_p g - w_e); the seed's "cable link" line
+        Paper, Dynamic Modelling (payload): m_p g + W t + w_e = m_p xddot_p, so
+        t = W^{-1}(m_p xddot_p - m_p g - w_e); the paper's "cable link" line
         t = -W^{-1}(m_p g + w_e) is its static case.
 
         Args:
@@ -312,7 +312,7 @@ class ACTSModel:
         return wrench_matrix_inverse(unit_vectors(X[3:])) @ w
 
     def tension_acceleration_matrix(self, X: ArrayLike) -> FloatArray:
-        """T_xddp (9, 9), kg: rows m_p u_i e_i^T W^{-1} on x_p, zero on C (seed, appendix).
+        """T_xddp (9, 9), kg: rows m_p u_i e_i^T W^{-1} on x_p, zero on C (paper, appendix).
 
         Raises:
             ValueError: when the cables are coplanar (W singular).
@@ -328,7 +328,7 @@ class ACTSModel:
     def tension_gravity_term(
         self, X: ArrayLike, external_force: ArrayLike | None = None
     ) -> FloatArray:
-        """T_g (9,), N: blocks u_i e_i^T W^{-1}(m_p g + w_e) (seed, appendix).
+        """T_g (9,), N: blocks u_i e_i^T W^{-1}(m_p g + w_e) (paper, appendix).
 
         Raises:
             ValueError: when the cables are coplanar (W singular).
@@ -344,13 +344,13 @@ class ACTSModel:
     def dynamics_terms(
         self, X: ArrayLike, X_dot: ArrayLike, external_force: ArrayLike | None = None
     ) -> tuple[FloatArray, FloatArray]:
-        """Matrices of the inverse dynamic model f = D Xddot + G_total (seed, IDM).
+        """Matrices of the inverse dynamic model f = D Xddot + G_total (paper, IDM).
 
         Quadrotor i: f_i v_i + m_i g - t_i u_i = m_i xddot_i; with
         xddot_Q = J^{-1} Xddot + c and the tensions of :meth:`tensions`:
         D = M_Q J^{-1} + T_xddp and G_total = M_Q (c - [g; g; g]) - T_g.
 
-        Sign convention: the seed writes f = D Xddot - G - T_g with
+        Sign convention: the paper writes f = D Xddot - G - T_g with
         G = M_Q([g; g; g] + J^{-1} b) in its IDM, but f^d = D(...) + G in its
         controller. Here G_total = -G - T_g absorbs both signs, so f = D Xddot + G_total
         everywhere (with b = -J c, J^{-1} b = -c).
@@ -412,7 +412,7 @@ class ACTSModel:
         X_ddot: ArrayLike,
         external_force: ArrayLike | None = None,
     ) -> FloatArray:
-        """Thrust vectors f_i v_i (3, 3), N, that produce X_ddot (seed, Dynamic Modelling).
+        """Thrust vectors f_i v_i (3, 3), N, that produce X_ddot (paper, Dynamic Modelling).
 
         Batched: inputs (..., 9) (external_force (..., 3)) give thrusts (..., 3, 3).
 

@@ -1,6 +1,6 @@
 """ACTS geometry: cable unit vectors and angles, the wrench matrix, angle errors.
 
-Pure numpy; conventions as in :mod:`multilift.envs.models.acts` (ACTS seed, "Geometric
+Pure numpy; conventions as in :mod:`multilift.envs.models.acts` (ACTS paper, "Geometric
 Modelling"): ``u_i = [cos(phi_i) sin(theta_i), sin(phi_i) sin(theta_i), cos(theta_i)]``
 from the load to quadrotor i, ``C = [phi_1, theta_1, phi_2, theta_2, phi_3, theta_3]``.
 """
@@ -107,10 +107,10 @@ def unit_vectors(C: ArrayLike) -> FloatArray:
 
 
 def cable_angles(quad_pos: ArrayLike, load_pos: ArrayLike) -> FloatArray:
-    """Cable angles C (6,), rad, from measured positions (seed, Geometric Modelling).
+    """Cable angles C (6,), rad, from measured positions (paper, Geometric Modelling).
 
     theta_i = atan2(||r_i,xy||, r_iz) and phi_i = atan2(r_iy, r_ix) with
-    r_i = x_i - x_p. For a taut cable (||r_i|| = l_i) theta_i equals the seed's
+    r_i = x_i - x_p. For a taut cable (||r_i|| = l_i) theta_i equals the paper's
     acos((x_iz - x_pz) / l_i); measuring the length keeps it defined under noise, slack
     or a wrong nominal length, and accurate near the vertical.
 
@@ -125,7 +125,7 @@ def cable_angles(quad_pos: ArrayLike, load_pos: ArrayLike) -> FloatArray:
 
 
 def wrench_matrix(C: ArrayLike) -> FloatArray:
-    """Wrench matrix W = [u_1 u_2 u_3] (..., 3, 3) of the point-mass load (seed, load dynamics)."""
+    """Wrench matrix W = [u_1 u_2 u_3] (..., 3, 3) of the point-mass load (paper, load dynamics)."""
     return np.swapaxes(unit_vectors(C), -1, -2)
 
 

@@ -9,7 +9,7 @@ column 4i+3 is psi_i). A directed edge (i, j) is agent i measuring agent j, in i
 (yaw-only rotation: the onboard attitude loop levels the camera). The bearing kinematics are
 beta_dot = B(q) q_dot with the bearing rigidity matrix B (3m x 4n). Its kernel always holds
 five trivial motions: the 3 translations, the collective rotation about z (positions rotate
-about z and every yaw turns at the same rate) and the scaling of the formation (the seed's
+about z and every yaw turns at the same rate) and the scaling of the formation (the paper's
 eq. 3). The framework is infinitesimally bearing rigid iff the kernel is only those, i.e.
 rank B = 4n - 5 (Zelazo, Franchi, Robuffo Giordano; Schiano et al. 2016).
 
@@ -303,7 +303,7 @@ def in_field_of_view(bearing: ArrayLike, half_angle: float | None) -> NDArray[np
 
 def kernel_velocities(positions: ArrayLike, center: ArrayLike, velocity: ArrayLike,
                       yaw_rate: float, scale_rate: float) -> FloatArray:
-    """Agent velocities (n, 4) of a manoeuvre in the kernel of B (seed, eq. 3).
+    """Agent velocities (n, 4) of a manoeuvre in the kernel of B (paper, eq. 3).
 
     p_i_dot = v_F + psi_dot_F e3 x (p_i - c) + (s_dot / s) (p_i - c) (m/s) and
     psi_i_dot = psi_dot_F (rad/s): a translation, a rotation about z through c and a

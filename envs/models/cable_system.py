@@ -1,6 +1,6 @@
 """General cable-system model: n quadrotors, m cables (n <= m <= 2n), one load.
 
-Pure numpy. Conventions (ACTS seed, "Dynamics of Platform and Quadrotor"):
+Pure numpy. Conventions (ACTS paper, "Dynamics of Platform and Quadrotor"):
 
 - ``u_j`` is the unit vector of cable j, pointing from its load anchor to its quadrotor,
   so a cable in tension ``t_j >= 0`` pulls the load along ``+u_j`` and the quadrotor
@@ -114,7 +114,7 @@ class CableSystemModel:
         return vec / np.linalg.norm(vec, axis=1, keepdims=True)
 
     def wrench_matrix(self, u: ArrayLike, load_rot: ArrayLike | None = None) -> FloatArray:
-        """Wrench matrix W (d, m): W = [u; b x u] (ACTS seed, load dynamics)."""
+        """Wrench matrix W (d, m): W = [u; b x u] (ACTS paper, load dynamics)."""
         u = np.asarray(u, dtype=float)
         if self.d == 3:
             return u.T.copy()
@@ -153,7 +153,7 @@ class CableSystemModel:
     ) -> FloatArray:
         """Cable tensions that hold the load, t = W^+ w_required (m,), N.
 
-        For m = d this is the unique solution t = -W^{-1}(m_p g + w_e) of the seed; for
+        For m = d this is the unique solution t = -W^{-1}(m_p g + w_e) of the paper; for
         m > d it is the minimum-norm solution. A singular W raises ``ValueError``.
         """
         W = self.wrench_matrix(u, load_rot)
@@ -177,7 +177,7 @@ class CableSystemModel:
     def max_tensions(self, u: FloatArray) -> FloatArray:
         """Uncoupled tension bound t_bar_j from the thrust constraint (m,), N.
 
-        Seed (uncoupled tension ACTS): t_bar = m_i g^T u + sqrt(f_bar^2 + m_i^2 g^2 (u_z^2 - 1)),
+        Paper (uncoupled tension ACTS): t_bar = m_i g^T u + sqrt(f_bar^2 + m_i^2 g^2 (u_z^2 - 1)),
         with g = [0, 0, -g], i.e. the largest t with ||t u - m_i g|| <= f_bar. Where the
         square root is imaginary (f_bar < m_i g sin(theta)) the quadrotor cannot hold
         its own weight at that cable angle and the bound is returned as NaN.

@@ -24,7 +24,7 @@ def acts_coordinates(
     quad_pos: np.ndarray, quad_vel: np.ndarray, load_pos: np.ndarray, load_vel: np.ndarray,
     q: np.ndarray, q_dot: np.ndarray,
 ) -> bool:
-    """ACTS X = [x_p, C] (9,) and X_dot from positions (ACTS seed, Geometric Modelling).
+    """ACTS X = [x_p, C] (9,) and X_dot from positions (ACTS paper, Geometric Modelling).
 
     phi_i = atan2(r_y, r_x), theta_i = atan2(|r_xy|, r_z) with r_i = x_i - x_p; the rates
     solve the DKM1 row xdot_i - xdot_p = l_i udot_i with the measured l_i = |r_i|:
@@ -245,7 +245,7 @@ def acts_dynamics_terms(
     X: np.ndarray, X_dot: np.ndarray, external_force: np.ndarray, quad_mass: np.ndarray,
     lengths: np.ndarray, load_mass: float, gravity: float, D: np.ndarray, G: np.ndarray,
 ) -> bool:
-    """ACTS inverse dynamic model f = D Xddot + G_total, one copy (ACTS seed, IDM).
+    """ACTS inverse dynamic model f = D Xddot + G_total, one copy (ACTS paper, IDM).
 
     The closed form of :meth:`~multilift.envs.models.acts.ACTSModel.dynamics_terms`:
     D = M_Q J^{-1} + T_xddp and G_total = M_Q (c - [g; g; g]) - T_g, with the rows of

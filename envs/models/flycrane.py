@@ -1,7 +1,7 @@
 """Fly-Crane kinematics: three quadrotors, six cables in pairs, one rigid platform.
 
 Numpy (q and q_dot of measured poses through the compiled closed form of
-:mod:`~multilift.envs.models.compiled_coordinates`). Seed: Sanalitra et al., "Full-pose
+:mod:`~multilift.envs.models.compiled_coordinates`). Paper: Sanalitra et al., "Full-pose
 manipulation control of a cable-suspended load with multiple UAVs under uncertainties",
 eqs. (1)-(3).
 
@@ -198,7 +198,7 @@ def _pair_beta(base: float, l_i: float, l_j: float, k: int) -> float:
 
 @dataclass(frozen=True, eq=False)
 class FlyCraneModel:
-    """Kinematic model p_R = f(q) of the Fly-Crane, eqs. (1)-(3) of the seed.
+    """Kinematic model p_R = f(q) of the Fly-Crane, eqs. (1)-(3) of the paper.
 
     Attributes:
         anchors: Cable anchors B_1..B_6 in the load frame (6, 3), m, all with z = 0;
@@ -312,7 +312,7 @@ class FlyCraneModel:
     def forward_kinematics(self, q: ArrayLike) -> FloatArray:
         """Quadrotor positions p_R = f(q) (3, 3), m, world frame; eqs. (1)-(2).
 
-        Row k is quadrotor k (the seed's O_R1, O_R3, O_R5).
+        Row k is quadrotor k (the paper's O_R1, O_R3, O_R5).
         """
         q = _as_vector(q, Q_DIM, "q")
         points, _, _ = self._pair_points(q[ALPHA])

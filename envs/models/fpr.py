@@ -1,7 +1,7 @@
-"""Dynamic model of the Flying Parallel Robot (seed, FPR part; numpy, no MuJoCo).
+"""Dynamic model of the Flying Parallel Robot (paper, FPR part; numpy, no MuJoCo).
 
 The robot is a kinematic tree: the platform (free), three legs on hinges at the platform,
-and a quadrotor on a spherical joint at each leg's end. As in the seed, each quadrotor is
+and a quadrotor on a spherical joint at each leg's end. As in the paper, each quadrotor is
 reduced to a point mass at its leg's end: the spherical joint decouples its rotation, which
 its own attitude loop controls, and its thrust f_i (N, world) acts at that point.
 
@@ -15,7 +15,7 @@ Coordinates (the order of MuJoCo's ``qpos``/``qvel`` for the free joint and the 
 Leg i is hinged at r_i = rho e_r,i (platform frame, e_r,i the radial direction at the
 attachment azimuth phi_i) about the tangent axis a_i = e_r,i x e_z; its direction is
 u_i = cos(theta_i) e_r,i + sin(theta_i) e_z, so theta_i is the elevation above the platform
-plane. Dynamics, the seed's eq. 9:
+plane. Dynamics, the paper's eq. 9:
 
     M(q) nu_dot + C(q, nu) nu + g(q) = tau + tau_e,    tau = J(q)^T f,
 
@@ -207,7 +207,7 @@ class FprModel:
         """Controller coordinates x = [p, eta, theta] (..., 9) and their rates of poses.
 
         theta_i = atan2(d . e_z, d . e_r,i) with d = R^T (x_i - p) - r_i, the elevation of
-        the leg to the measured quadrotor (the seed's "leg angles from relative
+        the leg to the measured quadrotor (the paper's "leg angles from relative
         position"); eta the ZYX Euler angles of R; the compiled closed form the step
         kernel uses (the Fly-Crane's, with the hinge points as anchors and e_r,i as
         normals). Batch dims allowed.

@@ -29,7 +29,7 @@ class ACTSEnv(CableTeamEnv):
     tendons that pull and never push; each quadrotor has rotors and an onboard SO(3)
     attitude loop at the 600 Hz physics rate (``fidelity="rigid_body"``), or the thrust
     vector is applied at its centre (``fidelity="ideal_thrust"``). ``fidelity="analytic"``
-    steps the seed's taut-cable dynamic model without MuJoCo (:mod:`multilift.envs.analytic`:
+    steps the paper's taut-cable dynamic model without MuJoCo (:mod:`multilift.envs.analytic`:
     point-mass quadrotors, tensions solved from the cable constraints; with
     ``attitude_lag=True`` the thrust axis lags as the attitude loop's does), for batches of
     thousands of copies; same spaces as ``rigid_body``.
@@ -78,7 +78,7 @@ class ACTSEnv(CableTeamEnv):
     ## Starting State
     At rest in the air at the reference's start, perturbed uniformly by +-2 cm on the
     load position and +-2 deg on each cable angle (``task.initial_noise``), cables taut,
-    each quadrotor in the trim attitude of the static thrust. (The seed's take-off from
+    each quadrotor in the trim attitude of the static thrust. (The paper's take-off from
     the ground through a "virtual ACTS" is not simulated: episodes start airborne.)
 
     ## Episode End

@@ -34,7 +34,7 @@ class FlyCraneEnv(CableTeamEnv):
     ## Action Space
     ``Box(-1, 1, (9,))``: per quadrotor a reference velocity v* (m/s, scaled by
     ``quadrotor.max_velocity``) tracked onboard by u = k_R (v* - v) at the physics rate
-    (``action_level="velocity"``, the seed's inner loop, eq. (6)); ``acceleration``,
+    (``action_level="velocity"``, the paper's inner loop, eq. (6)); ``acceleration``,
     ``thrust_vector`` and ``rotor`` are available too.
 
     ## Observation Space
@@ -56,7 +56,7 @@ class FlyCraneEnv(CableTeamEnv):
 
     ## Starting State
     At rest at the reference's start (+-2 cm, +-2 deg), cables taut, quadrotors trimmed.
-    The seed's take-off and lift phase (vehicles under independent position control) is
+    The paper's take-off and lift phase (vehicles under independent position control) is
     not simulated.
 
     ## Episode End

@@ -61,7 +61,7 @@ class BearingFormationEnv(gym.Env):
     must make the desired formation infinitesimally bearing rigid, else the constructor
     refuses it, saying why. The task: reach the desired bearings, then follow the
     manoeuvre command (``task.manoeuvre``: translation velocity, yaw rate about z, scale
-    rate: the kernel of the bearing kinematics, seed eq. 3).
+    rate: the kernel of the bearing kinematics, paper eq. 3).
 
     ## Action Space
     ``Box(-1, 1, (4 n,))``, agent-major: per quadrotor the ``velocity`` level's reference
@@ -209,7 +209,7 @@ class BearingFormationEnv(gym.Env):
         return self.config
 
     def nominal_config(self) -> FormationConfig:
-        """The controllers' config (the truth: the formation seeds have no model error)."""
+        """The controllers' config (the truth: the formation papers have no model error)."""
         return self.config
 
     # ------------------------------------------------------------------ episode

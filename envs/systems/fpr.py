@@ -29,7 +29,7 @@ class FprEnv(CableTeamEnv):
     simulated as one exact kinematic tree (the platform on a free joint, the legs on
     hinges, the quadrotors on ball joints; no loop constraints). The task is to make
     x = [p, eta, theta] follow a reference: the platform position p (m), its ZYX Euler
-    angles eta and the three leg elevations theta (the seed's internal configuration).
+    angles eta and the three leg elevations theta (the paper's internal configuration).
     A 0.15 m tool under the platform carries the end effector; with
     ``config={"surface": {"enabled": True}}`` a plate below it can be pushed on
     (``fpr/contact``). Prototype values: :mod:`multilift.configs.fpr_schema`.

@@ -140,12 +140,12 @@ def _save(fig: Any, path: Path) -> Path:
 
 
 @cache
-def seed_hinf_gamma() -> tuple[float, float]:
-    """(gamma, gamma / 2) of Theorem 1 for the Fly-Crane seed's bounds (tuner, (20))."""
+def paper_hinf_gamma() -> tuple[float, float]:
+    """(gamma, gamma / 2) of Theorem 1 for the Fly-Crane paper's bounds (tuner, (20))."""
     from multilift.controllers.hinf_tuning import tune_hinf_gain
-    from multilift.evaluation.seed_tables import FLYCRANE_SEED_BOUNDS as SEED_BOUNDS
+    from multilift.evaluation.paper_tables import FLYCRANE_PAPER_BOUNDS as PAPER_BOUNDS
 
-    b = SEED_BOUNDS  # the bounds by name (a dict of floats: no mode, no solver)
+    b = PAPER_BOUNDS  # the bounds by name (a dict of floats: no mode, no solver)
     res = tune_hinf_gain(delta2=b["delta2"], iota2=b["iota2"], rho2=b["rho2"], k_r=b["k_r"])
     return res.gamma, res.gamma_proof
 
@@ -155,7 +155,7 @@ def _title(result: Any, what: str) -> str:
 
 
 def plot_hinf(result: Any, path: Path, gamma: tuple[float, float] | None = None) -> Path:
-    """Tracking errors of a Fly-Crane run against gamma ||w|| (the seed's Figs. 6, 8).
+    """Tracking errors of a Fly-Crane run against gamma ||w|| (the paper's Figs. 6, 8).
 
     Top: ||e_q|| beside gamma ||w|| over time, and the running L2 gain
     sqrt(int |e_q|^2 / int |w|^2) beside gamma and gamma / 2 (Theorem 1, eq. (15)).
@@ -164,10 +164,10 @@ def plot_hinf(result: Any, path: Path, gamma: tuple[float, float] | None = None)
     Args:
         result: An ``EpisodeResult`` whose recorder has ``eq_norm`` and ``w_norm``.
         path: PNG to write.
-        gamma: (gamma, gamma_proof); ``None`` for the tuner's at the seed's bounds.
+        gamma: (gamma, gamma_proof); ``None`` for the tuner's at the paper's bounds.
     """
     rec = result.recorder
-    g, g_proof = gamma if gamma is not None else seed_hinf_gamma()
+    g, g_proof = gamma if gamma is not None else paper_hinf_gamma()
     t = np.asarray(rec.time)
     e, w = np.asarray(rec.eq_norm), np.asarray(rec.w_norm)
     err = np.asarray(rec.coordinate_error)
@@ -214,13 +214,13 @@ def plot_hinf(result: Any, path: Path, gamma: tuple[float, float] | None = None)
 
 
 def plot_conditions(result: Any, path: Path) -> Path:
-    """Terms of conditions (12)-(14) of Theorem 1 along a Fly-Crane run (seed's Fig. 5).
+    """Terms of conditions (12)-(14) of Theorem 1 along a Fly-Crane run (paper's Fig. 5).
 
     ||dJ^T dJ||, lambda_min(J^T J) and ||J_dot^T J_dot|| at the true state, beside the
-    bounds along the planned trajectory (with the verdicts' margin) and the seed's.
+    bounds along the planned trajectory (with the verdicts' margin) and the paper's.
     """
     from multilift.evaluation.metrics import BOUND_MARGIN
-    from multilift.evaluation.seed_tables import FLYCRANE_SEED_BOUNDS as SEED_BOUNDS
+    from multilift.evaluation.paper_tables import FLYCRANE_PAPER_BOUNDS as PAPER_BOUNDS
 
     rec = result.recorder
     m = result.metrics
@@ -235,7 +235,7 @@ def plot_conditions(result: Any, path: Path) -> Path:
          "rho2", r"\rho^2", "condition_14_ok"),
     ]
     fig, axes = plt.subplots(1, 3, figsize=(14, 3.8), sharex=True)
-    for ax, (eq, label, series, key, factor, seed_key, sym, ok_key) in zip(
+    for ax, (eq, label, series, key, factor, paper_key, sym, ok_key) in zip(
         axes, panels, strict=True
     ):
         ax.plot(t, series, lw=1.2, color="C0", label="along the run")
@@ -245,9 +245,9 @@ def plot_conditions(result: Any, path: Path) -> Path:
                        label=rf"planned ${sym}$ = {planned:.3g}")
             ax.axhline(planned * factor, color="C2", ls=":", lw=1,
                        label=f"planned, {BOUND_MARGIN:.0%} margin")
-        ax.axhline(SEED_BOUNDS[seed_key], color="C3", ls="-.", lw=1,
-                   label=rf"seed ${sym}$ = {SEED_BOUNDS[seed_key]:g}")
-        levels = [SEED_BOUNDS[seed_key], float(np.max(series)) if len(series) else 0.0]
+        ax.axhline(PAPER_BOUNDS[paper_key], color="C3", ls="-.", lw=1,
+                   label=rf"paper ${sym}$ = {PAPER_BOUNDS[paper_key]:g}")
+        levels = [PAPER_BOUNDS[paper_key], float(np.max(series)) if len(series) else 0.0]
         if planned is not None:
             levels.append(planned * max(factor, 1.0))
         ax.set_ylim(0.0, 1.15 * max(levels))
@@ -262,7 +262,7 @@ def plot_conditions(result: Any, path: Path) -> Path:
 
 
 def plot_velocity_tracking(result: Any, path: Path) -> Path:
-    """Reference v_R* against actual v_R of each vehicle, per axis (seed's Figs. 9-12 c)."""
+    """Reference v_R* against actual v_R of each vehicle, per axis (paper's Figs. 9-12 c)."""
     rec = result.recorder
     t = np.asarray(rec.time)
     v_ref, v_r = np.asarray(rec.v_ref), np.asarray(rec.v_r)
@@ -287,7 +287,7 @@ def plot_velocity_tracking(result: Any, path: Path) -> Path:
 def plot_runs(results: list[Any], out_dir: Path) -> list[Path]:
     """Plots of the first seed of each (controller, scenario), and histograms per system.
 
-    Every run gets its tracking plot; Fly-Crane runs also get the seed's figures:
+    Every run gets its tracking plot; Fly-Crane runs also get the paper's figures:
     errors against gamma ||w|| (:func:`plot_hinf`), conditions (12)-(14)
     (:func:`plot_conditions`) and the vehicles' velocity tracking
     (:func:`plot_velocity_tracking`, at the ``velocity`` level).
@@ -319,7 +319,7 @@ def plot_runs(results: list[Any], out_dir: Path) -> list[Path]:
 
 
 def plot_experiments(experiments: dict[str, Any], out_dir: Path) -> list[Path]:
-    """theta_crash vs theta(gamma = 0) vs the seed (wrench limit), and the dynamic limit."""
+    """theta_crash vs theta(gamma = 0) vs the paper (wrench limit), and the dynamic limit."""
     paths = []
     rows = experiments.get("acts/wrench-limit")
     if rows:
@@ -327,7 +327,7 @@ def plot_experiments(experiments: dict[str, Any], out_dir: Path) -> list[Path]:
         fig, ax = plt.subplots(figsize=(6, 4))
         ax.plot(m, [r["theta_gamma_zero_deg"] for r in rows], "o-", label="theta(gamma=0), model")
         ax.plot(m, [r["theta_crash_deg"] for r in rows], "s-", label="theta_crash, simulation")
-        ax.plot(m, [r["seed_theta_crash_deg"] for r in rows], "x--", label="theta_crash, seed")
+        ax.plot(m, [r["paper_theta_crash_deg"] for r in rows], "x--", label="theta_crash, paper")
         ax.set_xlabel("load mass (kg)")
         ax.set_ylabel("theta (deg)")
         ax.legend()

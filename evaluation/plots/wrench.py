@@ -1,4 +1,4 @@
-"""Figures of the wrench report: the seed's thrust, tension and wrench spaces, gamma(theta)."""
+"""Figures of the wrench report: the paper's thrust, tension and wrench spaces, gamma(theta)."""
 
 from __future__ import annotations
 
@@ -43,7 +43,7 @@ def _draw_zonotope(ax: Any, W: np.ndarray, lo: np.ndarray, hi: np.ndarray) -> No
 
 
 def plot_wrench(report: dict[str, Any], out_dir: str | Path) -> list[Path]:
-    """Draw the seed's figures A-C and gamma over theta (matplotlib, no display needed).
+    """Draw the paper's figures A-C and gamma over theta (matplotlib, no display needed).
 
     ``wrench_spaces.png``: A) thrust space (box [f_min, f_bar]^n with the thrusts the
     static load needs), B) tension space (box [t_min, t_bar]^m with the static tensions),

@@ -1,10 +1,10 @@
-"""Wrench analysis: capacity margin, whole-system margin, singularities (ACTS seed).
+"""Wrench analysis: capacity margin, whole-system margin, singularities (ACTS paper).
 
 numpy over numba-compiled cores (cvxpy only for the support-function method's descent,
 imported lazily); never MuJoCo. The compiled cores are the functions the env's compiled
 step calls (``compute_capacity_margin=True``): one implementation for both.
 
-The available wrench set (ACTS seed eq. (3)) is ``A = {W t : t in T}``, with W (d, m)
+The available wrench set (ACTS paper eq. (3)) is ``A = {W t : t in T}``, with W (d, m)
 from :meth:`CableSystemModel.wrench_matrix` and T the tension space of
 :mod:`multilift.envs.models.wrench.tension_space`. The load is held when the required wrench
 ``w = m_p (xdd_p - g) - w_e`` (:meth:`CableSystemModel.required_wrench`) lies in A. The
@@ -96,7 +96,7 @@ __all__ = [
 
 @dataclass(frozen=True)
 class SingularityReport:
-    """Singularity analysis of a cable configuration (ACTS seed, "Singular Configurations").
+    """Singularity analysis of a cable configuration (ACTS paper, "Singular Configurations").
 
     Attributes:
         d: Wrench dimension.
@@ -146,7 +146,7 @@ def singularity(
     char_length: float | None = None,
     tol: float = 1e-9,
 ) -> SingularityReport:
-    """Detect the singular configurations of the ACTS seed: rank, concurrency, coplanarity.
+    """Detect the singular configurations of the ACTS paper: rank, concurrency, coplanarity.
 
     Args:
         u_or_W: Either a wrench matrix W (d, m), d = 3 (point mass: lines through the

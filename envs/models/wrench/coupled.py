@@ -1,7 +1,7 @@
 """Capacity margin of coupled tension spaces: the support-function method.
 
 When a quadrotor holds two cables, the tension space T is a box cut by ellipses (ACTS
-seed, "Coupled Tension ACTS"), and the available wrench set ``A = W(T)`` is convex but
+paper, "Coupled Tension ACTS"), and the available wrench set ``A = W(T)`` is convex but
 no longer a polytope: hyperplane shifting does not apply. For any convex set
 
     gamma(w) = min over unit n of ( h_A(n) - n^T w ),   h_A(n) = max_{a in A} n^T a,

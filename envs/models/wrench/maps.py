@@ -1,6 +1,6 @@
 """Maps of the capacity margin over configurations, payloads and accelerations.
 
-The ACTS seed's configuration study: every cable at a common polar angle theta from the
+The ACTS paper's configuration study: every cable at a common polar angle theta from the
 vertical (azimuths evenly spaced, 0/120/240 deg for three cables), and gamma as a
 function of theta, of the load mass and of the load acceleration ("Effect of Dynamics
 on Wrench Space"). Angles are in radians, masses in kg, gamma in N.
@@ -27,7 +27,7 @@ DEFAULT_THETA_BOUNDS = (float(np.radians(0.5)), float(np.radians(89.5)))
 
 
 def symmetric_directions(theta: float | ArrayLike, azimuths: ArrayLike) -> FloatArray:
-    """Unit cable vectors from polar and azimuth angles (ACTS seed, ``theta_i``, ``phi_i``).
+    """Unit cable vectors from polar and azimuth angles (ACTS paper, ``theta_i``, ``phi_i``).
 
     Args:
         theta: Polar angle from the vertical, rad: common to all cables, or one per cable.
@@ -102,7 +102,7 @@ def margin_over_acceleration(
     """Capacity margin (N) at polar angle theta for each load acceleration (k, 3), m/s^2.
 
     The quadrotors accelerate with the load (the formation translates at fixed cable
-    angles), which also changes their tension limits (seed, "Effect of Dynamics").
+    angles), which also changes their tension limits (paper, "Effect of Dynamics").
     """
     accs = np.atleast_2d(np.asarray(accelerations, dtype=float))
     return np.array([symmetric_margin(model, theta, azimuths, load_acc=a, **kwargs) for a in accs])
@@ -152,7 +152,7 @@ def zero_margin_angle(
     azimuths: ArrayLike | None = None,
     **kwargs: Any,
 ) -> float | None:
-    """Polar angle (rad) above the best one where gamma falls to zero (the seed's theta(gamma=0)).
+    """Polar angle (rad) above the best one where gamma falls to zero (the paper's theta(gamma=0)).
 
     Root of gamma(theta) between the best configuration and the upper bound, by Brent's
     method. Returns None when gamma is negative everywhere or never crosses zero.
@@ -200,7 +200,7 @@ def limit_load(
 def symmetric_theta_at_zero_margin(
     system: SystemConfig | CableSystemModel, t_min: float = 0.0
 ) -> float | None:
-    """The seed's theta(gamma = 0) of a system, in degrees (for tables and experiments).
+    """The paper's theta(gamma = 0) of a system, in degrees (for tables and experiments).
 
     Args:
         system: A system config or model (uncoupled), with its load mass.

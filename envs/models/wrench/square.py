@@ -3,7 +3,7 @@
 With m = d and W invertible, ``w = W t`` has the single solution ``t0 = W^{-1} w``: w lies
 in ``A = W(T)`` iff t0 lies in T, and the boundary of A is the image of the boundary of
 T. T is an intersection of convex sets C_c (half-spaces ``t_j >= t_min_j``, the ends of
-each single cable's thrust interval, one elliptic cylinder per coupled pair: the seed's
+each single cable's thrust interval, one elliptic cylinder per coupled pair: the paper's
 coupled thrust constraint), and the complement of T is the union of their complements,
 so for t0 inside T
 

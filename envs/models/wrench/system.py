@@ -1,4 +1,4 @@
-"""Capacity margin of a whole system state (ACTS seed, eqs. (1)-(3)).
+"""Capacity margin of a whole system state (ACTS paper, eqs. (1)-(3)).
 
 Builds the wrench matrix, the tension space and the required wrench of a
 :class:`CableSystemModel` in a given configuration, and dispatches: uncoupled tensions
@@ -177,9 +177,9 @@ def system_capacity_margin(
     quad_acc: ArrayLike | None = None,
     char_length: float | None = None,
 ) -> float:
-    """Capacity margin gamma of a whole system state (ACTS seed, eqs. (1)-(3)).
+    """Capacity margin gamma of a whole system state (ACTS paper, eqs. (1)-(3)).
 
-    Builds W from the geometry, the tension space from the thrust limits (seed: t_bar
+    Builds W from the geometry, the tension space from the thrust limits (paper: t_bar
     from ``f_bar``, or the coupled quadratic constraint), and the required wrench
     ``m_p (xdd_p - g) - w_e`` ("effect of dynamics"). Uncoupled systems use the exact
     zonotope method (:func:`capacity_margin`, tens of microseconds); coupled ones with
@@ -196,7 +196,7 @@ def system_capacity_margin(
         load_rot: Load rotation matrix (3, 3) for rigid loads; None for identity.
         load_acc: Load acceleration xdd_p (3,), m/s^2; None for statics.
         external_wrench: External wrench w_e on the load (d,), N (and N m).
-        t_min: Lower tension bound (scalar or (m,)), N (the seed's t_min > 0 option).
+        t_min: Lower tension bound (scalar or (m,)), N (the paper's t_min > 0 option).
         load_ang_acc: Angular acceleration of a rigid load (3,), rad/s^2.
         quad_acc: Quadrotor accelerations (n, 3) or (3,), m/s^2. Default: the load's,
             i.e. the formation translates with the load at fixed cable angles.

@@ -1,8 +1,8 @@
-"""Thrust space (1) and tension space (2) of a cable system (ACTS seed, "Wrench Analysis").
+"""Thrust space (1) and tension space (2) of a cable system (ACTS paper, "Wrench Analysis").
 
 Numpy API over numba-compiled cores (the same functions the env's compiled step calls,
 through :mod:`~multilift.envs.models.wrench.system`). A quadrotor i holding cables J_i
-must produce the thrust (ACTS seed, quadrotor dynamics
+must produce the thrust (ACTS paper, quadrotor dynamics
 ``f_i v_i + m_i g - sum_{j in J_i} t_j u_j = m_i xdd_i``)
 
     f_i v_i = sum_{j in J_i} t_j u_j - a_i,   a_i = m_i (g - xdd_i)  ("apparent weight", N),
@@ -10,12 +10,12 @@ must produce the thrust (ACTS seed, quadrotor dynamics
 so the thrust bound ``||f_i v_i|| <= f_bar_i`` is a constraint on the tensions alone:
 
 - one cable (uncoupled): ``t^2 - 2 t u^T a_i + |a_i|^2 - f_bar^2 <= 0``, an interval whose
-  upper end is the seed's ``t_bar = m_i g^T u + sqrt(f_bar^2 + m_i^2 g^2 (u_z^2 - 1))``;
+  upper end is the paper's ``t_bar = m_i g^T u + sqrt(f_bar^2 + m_i^2 g^2 (u_z^2 - 1))``;
 - two cables (coupled): ``t_j^2 + t_k^2 + 2 t_j t_k u_j^T u_k - 2 a_i^T (t_j u_j + t_k u_k)
-  + |a_i|^2 - f_bar^2 <= 0``, the seed's coupled constraint: an ellipse in (t_j, t_k).
+  + |a_i|^2 - f_bar^2 <= 0``, the paper's coupled constraint: an ellipse in (t_j, t_k).
 
 With ``t >= t_min`` this gives the convex tension space T. Quadrotors are quasi-static
-(the seed's scope) unless an acceleration ``xdd_i`` is given. The lower thrust bound
+(the paper's scope) unless an acceleration ``xdd_i`` is given. The lower thrust bound
 ``f_min`` is not part of T: ``||f_i v_i|| >= f_min`` is not convex, and it is zero in the
 shipped configs (it stays available in :func:`thrust_space`).
 """
@@ -188,7 +188,7 @@ def apparent_weights(quad_mass: np.ndarray, gravity: float, quad_acc: np.ndarray
 
 
 def thrust_space(model: CableSystemModel) -> tuple[FloatArray, FloatArray]:
-    """Thrust space H (seed eq. (1)): ``f_min <= f_i <= f_bar`` per quadrotor.
+    """Thrust space H (paper eq. (1)): ``f_min <= f_i <= f_bar`` per quadrotor.
 
     Returns:
         ``(f_min, f_max)``, each (n,), N.
@@ -218,7 +218,7 @@ def thrust_interval(
         max_thrust: ``f_bar`` of each cable's quadrotor (k,), N.
 
     Returns:
-        ``(t_low, t_bar)`` (k,) each, N: the roots of the seed's uncoupled thrust
+        ``(t_low, t_bar)`` (k,) each, N: the roots of the paper's uncoupled thrust
         constraint; NaN where the quadrotor cannot even hold itself.
     """
     u = np.ascontiguousarray(u, dtype=float).reshape(-1, 3)
@@ -231,7 +231,7 @@ def thrust_interval(
 
 @dataclass(frozen=True)
 class TensionSpace:
-    """Tension space T of m cables hanging from n quadrotors (seed eq. (2), coupled case).
+    """Tension space T of m cables hanging from n quadrotors (paper eq. (2), coupled case).
 
     ``T = {t : t >= t_min, ||sum_{j on i} t_j u_j - a_i|| <= f_bar_i for every i}``, a
     convex set: a box when every quadrotor holds one cable, with an elliptic face per
@@ -308,7 +308,7 @@ class TensionSpace:
     def box(self) -> tuple[FloatArray, FloatArray]:
         """Per-cable bounds ``(t_low, t_high)`` (m,), N, of an uncoupled tension space.
 
-        ``t_high`` is the seed's t_bar; ``t_low = max(t_min, lower thrust root)``. The
+        ``t_high`` is the paper's t_bar; ``t_low = max(t_min, lower thrust root)``. The
         box is empty (``t_low > t_high`` or NaN) where a quadrotor cannot hold itself.
 
         Raises:
@@ -365,7 +365,7 @@ class TensionSpace:
         return h, t_star
 
     def pair_quadratic(self, j: int, k: int) -> tuple[float, FloatArray, float]:
-        """Coefficients of the seed's coupled thrust constraint of cables j, k.
+        """Coefficients of the paper's coupled thrust constraint of cables j, k.
 
         ``x^T G x - 2 b^T x + c0 <= 0`` with ``x = (t_j, t_k)``, ``G = [[1, cos], [cos, 1]]``.
 

@@ -1,9 +1,9 @@
-"""Zonotope capacity margin by hyperplane shifting (uncoupled tensions, ACTS seed eq. (3)).
+"""Zonotope capacity margin by hyperplane shifting (uncoupled tensions, ACTS paper eq. (3)).
 
 A numpy API over numba-compiled cores (:func:`facet_normals_into`, :func:`zonotope_margin`,
 :func:`box_distance`): the env's compiled step calls the same functions. The wrench set
 of m cables with box tensions is the zonotope
-``{W t : t_min <= t <= t_max}`` (the seed's ``sum_j alpha_j dt_j w_j + W t_min``,
+``{W t : t_min <= t <= t_max}`` (the paper's ``sum_j alpha_j dt_j w_j + W t_min``,
 ``0 <= alpha_j <= 1``). Its public entry point :func:`capacity_margin` is re-exported by
 :mod:`multilift.envs.models.wrench`, where users import it.
 """
