@@ -59,7 +59,7 @@ def append_row(path: Path, row: dict[str, float]) -> None:
     A resumed run whose file has fewer columns (an older version) keeps its header.
     """
     new = not path.exists()
-    fields = EVAL_COLUMNS
+    fields: tuple[str, ...] = EVAL_COLUMNS
     if not new:
         with open(path, newline="") as fh:
             fields = tuple(next(csv.reader(fh), EVAL_COLUMNS))

@@ -128,7 +128,7 @@ class CableTeamVectorEnv(VectorEnv):
                              f"({rows.size})")
         seeds = (seed if isinstance(seed, list) else
                  [None if seed is None else seed + int(e) for e in rows])
-        obs = np.zeros((rows.size,) + self.single_observation_space.shape, dtype=np.float32)
+        obs = np.zeros((rows.size, *self.envs[0].observation_space.shape), dtype=np.float32)
         for r, (e, s) in enumerate(zip(rows.tolist(), seeds, strict=True)):
             obs[r] = self.envs[e].reset(seed=s, options=options)[0]
         self._done[rows] = False
