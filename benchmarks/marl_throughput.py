@@ -33,15 +33,21 @@ import time
 from collections.abc import Callable
 
 import numpy as np
-import supersuit as ss
-import torch
-from tensordict import TensorDictBase
-from torchrl.envs import EnvBase, SerialEnv
-from torchrl.envs.utils import step_mdp
 
 import multilift
 from multilift.envs import parallel_env, parallel_vec_env
-from multilift.marl.torchrl_env import GROUP, TeamBatchEnv, pettingzoo_env
+
+try:  # the [marl] extra; without it the script still answers --help
+    import supersuit as ss
+    import torch
+    from tensordict import TensorDictBase
+    from torchrl.envs import EnvBase, SerialEnv
+    from torchrl.envs.utils import step_mdp
+
+    from multilift.marl.torchrl_env import GROUP, TeamBatchEnv, pettingzoo_env
+    MISSING: ImportError | None = None
+except ImportError as err:
+    MISSING = err
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from _machine import describe  # noqa: E402
@@ -132,6 +138,9 @@ def main() -> None:
     parser.add_argument("--steps", type=int, default=100)
     parser.add_argument("--repeats", type=int, default=5)
     args = parser.parse_args()
+    if MISSING is not None:
+        sys.exit(f"marl_throughput.py needs the [marl] extra (./run test-marl sets up "
+                 f".venv-marl): {MISSING}")
     print(f"multilift {multilift.__version__}; {describe()}")
     print(f"{args.system}, zero actions, {args.steps} steps x {args.repeats} repeats "
           "(interleaved); medians")

@@ -2,9 +2,10 @@
 
 **Where a run goes.** ``--out DIR``; else, with ``--into-policies`` (for the project's
 maintainers: it retrains a committed policy), the config's ``policy_dir`` (relative to
-the repository's root, which is the package's folder); else the
-config's ``out_dir``; else a fresh ``runs/<config stem>-<YYYYmmdd-HHMMSS>/`` in the
-working directory. A folder that is not empty is refused unless ``--resume``.
+the repository the config lies in, the folder above its ``configs/``:
+:func:`checkout_of`); else the config's ``out_dir``; else a fresh
+``runs/<config stem>-<YYYYmmdd-HHMMSS>/`` in the working directory. A folder that is not
+empty is refused unless ``--resume``.
 
 **What it holds.** ``run.json``, written when training starts (``"status":
 "in_progress"``) and again at the end (``"completed"``, with the final statistics);
@@ -63,7 +64,8 @@ from multilift.evaluation.run_files import RUN_RECORD
 
 #: Where runs go when neither ``--out`` nor the config's ``out_dir`` names a folder.
 RUNS_FOLDER = "runs"
-#: The repository's root (the package's folder): where a relative ``policy_dir`` lies.
+#: The package's folder (the repository's root in a checkout): where a relative
+#: ``policy_dir`` lies for a config outside any ``configs/`` folder.
 PACKAGE_ROOT = Path(__file__).resolve().parents[1]
 
 
@@ -122,6 +124,19 @@ def apply_options(cfg: Any, options: RunOptions, config_path: str | Path,
         raise validation_error_to_value_error(err, "multilift train's options") from None
 
 
+def checkout_of(config_path: str | Path) -> Path:
+    """The repository a training config lies in (the folder above its ``configs/``).
+
+    ``--into-policies`` writes there, so a maintainer retrains into the checkout they run
+    from even when the package is installed non-editable; a config outside any
+    ``configs/`` folder falls back to the package's own folder.
+    """
+    for parent in Path(config_path).resolve().parents:
+        if parent.name == "configs":
+            return parent.parent
+    return PACKAGE_ROOT
+
+
 def run_folder(cfg: Any, options: RunOptions, config_path: str | Path, resume: bool) -> Path:
     """The run folder (see the module docstring: ``--out``, ``policy_dir``, ``out_dir``)."""
     if options.out is not None and options.into_policies:
@@ -132,7 +147,8 @@ def run_folder(cfg: Any, options: RunOptions, config_path: str | Path, resume: b
         if not cfg.policy_dir:
             raise ValueError(f"--into-policies: training config {str(config_path)!r} has no "
                              "policy_dir (the committed run folder it reproduces)")
-        return PACKAGE_ROOT / cfg.policy_dir  # an absolute policy_dir stays as it is
+        # An absolute policy_dir stays as it is.
+        return checkout_of(config_path) / cfg.policy_dir
     if cfg.out_dir:
         return Path(cfg.out_dir)
     stem = Path(config_path).stem
