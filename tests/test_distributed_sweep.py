@@ -128,4 +128,6 @@ def test_a_restarted_trial_resumes_from_its_checkpoint(tmp_path, monkeypatch):
     again = sweep_module.run_trial(params, base, keys, sweep.overrides)
     # Resumed at its total: no step more, no evaluation more (a fresh run would append).
     assert (tmp_path / "trial" / "run" / "eval.csv").read_text() == curve
-    assert again == first and reported == [first, first]
+    # NaN (the attitude error of a point-mass load) equals itself here, as in the curve.
+    assert json.dumps(again) == json.dumps(first)
+    assert [json.dumps(r) for r in reported] == [json.dumps(first)] * 2
