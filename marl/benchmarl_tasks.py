@@ -147,6 +147,7 @@ class MultiliftTask(Task):
     ACTS = None
     FLYCRANE = None
     FPR = None
+    CABLETEAM = None
     BEARINGFORMATION = None
 
     @staticmethod

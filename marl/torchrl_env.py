@@ -37,7 +37,7 @@ from tensordict import TensorDict, TensorDictBase
 from torchrl.data import Bounded, Categorical, Composite, Unbounded
 from torchrl.envs import EnvBase, PettingZooWrapper
 
-from multilift.envs.multiagent import parallel_env, parallel_vec_env
+from multilift.envs.multiagent import has_compiled_batch, parallel_env, parallel_vec_env
 
 #: The one agent group (BenchMARL's convention for a team of identical agents).
 GROUP = "agents"
@@ -83,6 +83,9 @@ class TeamBatchEnv(EnvBase):
         if "autoreset_mode" in env_kwargs:
             raise ValueError("autoreset_mode: TorchRL resets ended teams through _reset; the "
                              "batch's own autoreset is not used")
+        if not has_compiled_batch(name):
+            raise ValueError(f"{name} has no compiled batch with partial resets (its sensing "
+                             f"runs per copy): use pettingzoo_env({name!r})")
         venv = parallel_vec_env(name, num_envs, max_cycles=max_cycles, **env_kwargs)
         super().__init__(batch_size=torch.Size([num_envs]), device=device)
         self.venv, self.system_name = venv, name
