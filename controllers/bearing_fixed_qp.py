@@ -11,15 +11,20 @@ of the agents it plans for), an inactive one relaxed to low = -OSQP_INFTY with a
 (its slack is then 0 at the optimum, the same solution as without the row). P's upper
 triangle and S are stored with explicit zeros wherever an entry may be nonzero, so each
 step only updates OSQP's values (``Px``, ``Ax``, ``q``, ``l``) and warm-starts it: the
-scaling and the KKT's symbolic factorisation are done once.
+scaling and the KKT's symbolic factorisation are done once. :class:`RowSlots` lists those
+rows, and where each may be nonzero.
 """
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 import osqp
 import scipy.sparse as sp
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
+
+from multilift.envs.models.formation import FormationModel
 
 FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
@@ -136,3 +141,67 @@ class WarmSolver:
         if res.x is None or not np.all(np.isfinite(res.x)):
             return None, solved
         return res.x, solved
+
+
+def kron(a: ArrayLike, b: ArrayLike) -> FloatArray:
+    """Kronecker product of two matrices (numpy's, without its generality's overhead)."""
+    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    return (a[:, None, :, None] * b[None, :, None, :]).reshape(
+        a.shape[0] * b.shape[0], a.shape[1] * b.shape[1])
+
+
+@dataclass(frozen=True)
+class RowSlots:
+    """Every soft row a condensed QP over some agents may need, N_p rows per slot.
+
+    Attributes:
+        edges: The edges touching the agents (their bearing terms; with a camera cone,
+            edge ``edges[s]`` owns slot s).
+        pairs: Slot of each pair (i, j), i < j, of an agent and any other.
+        singles: Slot of each agent's floor (a, -1) and obstacle c (a, c) rows.
+        members: The optimised agents each slot's rows touch.
+    """
+
+    edges: tuple[int, ...]
+    pairs: dict[tuple[int, int], int]
+    singles: dict[tuple[int, int], int]
+    members: tuple[tuple[int, ...], ...]
+
+    @classmethod
+    def of(cls, model: FormationModel, agents: NDArray[np.int64], cone: bool) -> RowSlots:
+        """The slots of ``agents`` in ``model`` (edge slots only with a camera ``cone``)."""
+        mine = [int(a) for a in agents]
+        edges = tuple(e for e in range(model.m) if {int(v) for v in model.edges[e]} & {*mine})
+        members = [tuple(a for a in mine if a in model.edges[e]) for e in edges] if cone \
+            else []
+        pairs: dict[tuple[int, int], int] = {}
+        for i, j in sorted({(min(i, j), max(i, j)) for i in mine for j in range(model.n)
+                            if j != i}):
+            pairs[i, j] = len(members)
+            members.append(tuple(a for a in mine if a in (i, j)))
+        singles: dict[tuple[int, int], int] = {}
+        for agent in sorted(mine):
+            for which in range(-1, len(model.obstacle_radii)):
+                singles[agent, which] = len(members)
+                members.append((agent,))
+        return cls(edges, pairs, singles, tuple(members))
+
+    @property
+    def count(self) -> int:
+        """Number of slots."""
+        return len(self.members)
+
+    def mask(self, agents: NDArray[np.int64], cum: FloatArray) -> BoolArray:
+        """Where the soft rows (N_p count, 4 N_p len(agents)) may be nonzero.
+
+        Row k of a slot touches the inputs u(0..k) of its optimised agents.
+        """
+        n_p = cum.shape[0]
+        lower = kron(cum, np.ones((1, 4))) > 0  # (N_p, 4 N_p)
+        column = {int(a): k for k, a in enumerate(agents)}
+        out = np.zeros((self.count * n_p, 4 * n_p * agents.size), dtype=bool)
+        for s, members in enumerate(self.members):
+            for agent in members:
+                a = column[agent]
+                out[n_p * s: n_p * (s + 1), 4 * n_p * a: 4 * n_p * (a + 1)] = lower
+        return out

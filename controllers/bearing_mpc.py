@@ -40,13 +40,12 @@ from __future__ import annotations
 
 import time
 from collections.abc import Iterable, Mapping
-from dataclasses import dataclass
 from typing import Any, Literal
 
 import numpy as np
 import osqp
 import scipy.sparse as sp
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import NDArray
 from pydantic import Field
 
 from multilift.configs.formation_schema import FormationConfig
@@ -57,7 +56,9 @@ from multilift.controllers.bearing_fixed_qp import (
     REGULARISATION,
     SETTINGS,
     FixedPatternQP,
+    RowSlots,
     WarmSolver,
+    kron,
 )
 from multilift.envs.models.bearing import kernel_velocities
 from multilift.envs.models.formation import FormationModel, FormationReference
@@ -111,13 +112,6 @@ class BearingMPCGains(StrictModel):
         return float(np.deg2rad(self.fov_margin_deg))
 
 
-def _kron(a: ArrayLike, b: ArrayLike) -> FloatArray:
-    """Kronecker product of two matrices (numpy's, without its generality's overhead)."""
-    a, b = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
-    return (a[:, None, :, None] * b[None, :, None, :]).reshape(
-        a.shape[0] * b.shape[0], a.shape[1] * b.shape[1])
-
-
 def _edge_jacobians(model: FormationModel, beta: FloatArray, ranges: FloatArray,
                     yaws: FloatArray) -> tuple[FloatArray, FloatArray]:
     """Blocks of B per edge: d beta / d u_observer (m, 3, 4) and d beta / d u_target (m, 3, 4).
@@ -141,63 +135,6 @@ def _edge_jacobians(model: FormationModel, beta: FloatArray, ranges: FloatArray,
     return d_obs, d_tgt
 
 
-@dataclass(frozen=True)
-class _Slots:
-    """Every soft row a condensed QP over some agents may need, N_p rows per slot.
-
-    Attributes:
-        edges: The edges touching the agents (their bearing terms; with a camera cone,
-            edge ``edges[s]`` owns slot s).
-        pairs: Slot of each pair (i, j), i < j, of an agent and any other.
-        singles: Slot of each agent's floor (a, -1) and obstacle c (a, c) rows.
-        members: The optimised agents each slot's rows touch.
-    """
-
-    edges: tuple[int, ...]
-    pairs: dict[tuple[int, int], int]
-    singles: dict[tuple[int, int], int]
-    members: tuple[tuple[int, ...], ...]
-
-    @classmethod
-    def of(cls, model: FormationModel, agents: NDArray[np.int64], cone: bool) -> _Slots:
-        """The slots of ``agents`` in ``model`` (edge slots only with a camera ``cone``)."""
-        mine = [int(a) for a in agents]
-        edges = tuple(e for e in range(model.m) if {int(v) for v in model.edges[e]} & {*mine})
-        members = [tuple(a for a in mine if a in model.edges[e]) for e in edges] if cone \
-            else []
-        pairs: dict[tuple[int, int], int] = {}
-        for i, j in sorted({(min(i, j), max(i, j)) for i in mine for j in range(model.n)
-                            if j != i}):
-            pairs[i, j] = len(members)
-            members.append(tuple(a for a in mine if a in (i, j)))
-        singles: dict[tuple[int, int], int] = {}
-        for agent in sorted(mine):
-            for which in range(-1, len(model.obstacle_radii)):
-                singles[agent, which] = len(members)
-                members.append((agent,))
-        return cls(edges, pairs, singles, tuple(members))
-
-    @property
-    def count(self) -> int:
-        """Number of slots."""
-        return len(self.members)
-
-    def mask(self, agents: NDArray[np.int64], cum: FloatArray) -> BoolArray:
-        """Where the soft rows (N_p count, 4 N_p len(agents)) may be nonzero.
-
-        Row k of a slot touches the inputs u(0..k) of its optimised agents.
-        """
-        n_p = cum.shape[0]
-        lower = _kron(cum, np.ones((1, 4))) > 0  # (N_p, 4 N_p)
-        column = {int(a): k for k, a in enumerate(agents)}
-        out = np.zeros((self.count * n_p, 4 * n_p * agents.size), dtype=bool)
-        for s, members in enumerate(self.members):
-            for agent in members:
-                a = column[agent]
-                out[n_p * s: n_p * (s + 1), 4 * n_p * a: 4 * n_p * (a + 1)] = lower
-        return out
-
-
 class BearingMPC(Controller):
     """The registered ``bearing-mpc`` baseline; outputs (n, 4): v* (m/s) and r* (rad/s).
 
@@ -218,7 +155,7 @@ class BearingMPC(Controller):
         self._weights[-1] = gains.terminal_weight
         self._gram = self._cum.T @ (self._weights[:, None] * self._cum)  # cum^T W cum
         diff = np.eye(n_p) - np.eye(n_p, k=-1)  # u(k) - u(k-1)
-        self._input_hessian = gains.q_manoeuvre * np.eye(4 * n_p) + gains.q_input * _kron(
+        self._input_hessian = gains.q_manoeuvre * np.eye(4 * n_p) + gains.q_input * kron(
             diff.T @ diff, np.eye(4))
         self._cos_fov = None
         if model.fov_half_angle is not None:
@@ -227,7 +164,7 @@ class BearingMPC(Controller):
             widest = float(np.max(np.arccos(np.clip(model.desired_bearings[:, 0], -1, 1))))
             margin = min(gains.fov_margin, 0.5 * (model.fov_half_angle - widest))
             self._cos_fov = float(np.cos(model.fov_half_angle - margin))
-        self._slot_cache: dict[tuple[int, ...], _Slots] = {}
+        self._slot_cache: dict[tuple[int, ...], RowSlots] = {}
         self.solve_times: list[float] = []
         self.solve_cpu_times: list[float] = []
         self.reset()
@@ -288,11 +225,11 @@ class BearingMPC(Controller):
         return plans[:, 0].copy()
 
     # ------------------------------------------------------------------ the QP
-    def _slots(self, agents: NDArray[np.int64]) -> _Slots:
+    def _slots(self, agents: NDArray[np.int64]) -> RowSlots:
         """Every soft row the QP over ``agents`` may need (cached per group)."""
         key = tuple(int(a) for a in agents)
         if key not in self._slot_cache:
-            self._slot_cache[key] = _Slots.of(self.model, agents, self._cos_fov is not None)
+            self._slot_cache[key] = RowSlots.of(self.model, agents, self._cos_fov is not None)
         return self._slot_cache[key]
 
     def _solve(self, agents: NDArray[np.int64], beta: FloatArray, seen: NDArray[np.bool_],
@@ -333,9 +270,9 @@ class BearingMPC(Controller):
                 sa = slice(4 * n_p * a, 4 * n_p * (a + 1))
                 q_vec[sa] += dt * (cum.T @ resid @ blk_a).ravel()
                 if self._cos_fov is not None:
-                    soft[rows, sa] = dt * _kron(cum, blk_a[:1])
+                    soft[rows, sa] = dt * kron(cum, blk_a[:1])
                 for b, blk_b in parts:
-                    p_mat[sa, 4 * n_p * b: 4 * n_p * (b + 1)] += dt * dt * _kron(
+                    p_mat[sa, 4 * n_p * b: 4 * n_p * (b + 1)] += dt * dt * kron(
                         self._gram, blk_a.T @ blk_b)
             if self._cos_fov is not None:  # observer's camera: e_x . beta_hat >= cos
                 lows[rows] = self._cos_fov - const[:, 0]
@@ -359,7 +296,7 @@ class BearingMPC(Controller):
         rows = np.zeros((n_p, nv))
         if agent in index:
             a = index[agent]
-            rows[:, 4 * n_p * a: 4 * n_p * (a + 1)] = dt * _kron(self._cum,
+            rows[:, 4 * n_p * a: 4 * n_p * (a + 1)] = dt * kron(self._cum,
                                                                 [[*direction, 0.0]])
             return np.zeros(n_p), rows
         return dt * self._cum @ (self._plans[agent, :, :3] @ direction), rows
@@ -399,7 +336,7 @@ class BearingMPC(Controller):
         return pairs, singles
 
     def _collision_rows(self, agents: NDArray[np.int64], index: dict[int, int],
-                        pos: FloatArray, slots: _Slots, soft: FloatArray,
+                        pos: FloatArray, slots: RowSlots, soft: FloatArray,
                         lows: FloatArray) -> None:
         """The active separating half-spaces, into their slots of ``soft`` and ``lows``."""
         n_p = self.gains.horizon
@@ -485,7 +422,7 @@ class BearingMPC(Controller):
         every_single.update({(a, c): (a, c, normal, low) for a, c, normal, low in singles})
         return list(every_pair.values()), list(every_single.values())
 
-    def _osqp(self, agents: NDArray[np.int64], slots: _Slots, p_mat: FloatArray,
+    def _osqp(self, agents: NDArray[np.int64], slots: RowSlots, p_mat: FloatArray,
               q_vec: FloatArray, soft: FloatArray, lows: FloatArray,
               guess: FloatArray) -> FloatArray:
         """Solve with input bounds and the soft rows (one slack each); plans (na, N_p, 4).

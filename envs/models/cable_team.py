@@ -79,12 +79,8 @@ class PointLoadTeamModel:
         Raises:
             ValueError: if the system is not such a team.
         """
-        model = CableSystemModel.from_config(cfg)
-        if model.d != 3 or model.m != model.n:
-            raise ValueError("PointLoadTeamModel needs one cable per quadrotor and a "
-                             f"point-mass load, got n={model.n}, m={model.m}, load dof "
-                             f"d={model.d}")
-        return cls(quad_mass=model.quad_mass, lengths=model.lengths[np.argsort(model.cable_quad)],
+        model, order = _one_cable_each(cfg, 3, cls.__name__, "point-mass")
+        return cls(quad_mass=model.quad_mass, lengths=model.lengths[order],
                    load_mass=model.load_mass, gravity=model.gravity)
 
     @property
@@ -227,11 +223,7 @@ class PlateTeamModel:
         Raises:
             ValueError: if the system is not such a team.
         """
-        model = CableSystemModel.from_config(cfg)
-        if model.d != 6 or model.m != model.n:
-            raise ValueError("PlateTeamModel needs one cable per quadrotor and a rigid "
-                             f"load, got n={model.n}, m={model.m}, load dof d={model.d}")
-        order = np.argsort(model.cable_quad)
+        model, order = _one_cable_each(cfg, 6, cls.__name__, "rigid")
         return cls(anchors=model.anchors[order], lengths=model.lengths[order])
 
     @property
@@ -276,3 +268,17 @@ class PlateTeamModel:
             raise ValueError(f"{_copy_prefix(bad, batch)}a cable is vertical (sin(theta) = 0):"
                              " phi is undefined")
         return q, q_dot
+
+
+def _one_cable_each(cfg: SystemConfig, dof: int, who: str,
+                    load: str) -> tuple[CableSystemModel, NDArray[np.int64]]:
+    """A team's cable model (one cable per quadrotor, ``dof`` load dof), cables by quadrotor.
+
+    Raises:
+        ValueError: if the system is not such a team.
+    """
+    model = CableSystemModel.from_config(cfg)
+    if model.d != dof or model.m != model.n:
+        raise ValueError(f"{who} needs one cable per quadrotor and a {load} load, got "
+                         f"n={model.n}, m={model.m}, load dof d={model.d}")
+    return model, np.argsort(model.cable_quad)
