@@ -79,6 +79,10 @@ class DesiredFormationConfig(StrictModel):
         center: Centre of the formation (the drawn one, and the start's), m.
         face_neighbours: Turn each agent's camera (body x) to the mean direction of the
             agents it sees (a formation whose bearings fit a camera's field of view).
+        assignment: ``fixed``: agent i takes place i of the shape; ``free``: the places
+            are assigned at each reset from the start (the Hungarian method on the
+            distances to the shape placed on the start, :mod:`multilift.envs.models.
+            formation_assignment`), so that a local controller need not make agents pass.
     """
 
     positions: tuple[Vec3, ...] | None = None
@@ -88,6 +92,7 @@ class DesiredFormationConfig(StrictModel):
     min_separation_m: float = Field(1.0, gt=0)
     center: Vec3 = (0.0, 0.0, 2.5)
     face_neighbours: bool = False
+    assignment: Literal["fixed", "free"] = "fixed"
 
 
 class SensingConfig(StrictModel):
@@ -136,6 +141,25 @@ class ManoeuvreConfig(StrictModel):
     scale_rate: float = Field(0.0, ge=-0.2, le=0.2)
 
 
+class MorphConfig(StrictModel):
+    """The desired shape changing with time, from ``desired.positions`` to ``positions``.
+
+    The desired positions are P(t) = P_0 + a(t) (P_1 - P_0) with the smoothstep
+    a = 3 x^2 - 2 x^3 of x = (t - start_time_s) / duration_s clipped to [0, 1]; the
+    desired bearings follow (a shape may pass near, or through, a configuration where the
+    graph loses bearing rigidity: only both ends are checked rigid).
+
+    Attributes:
+        positions: The shape P_1 at the end (n, 3), m.
+        start_time_s: When the morph starts, s.
+        duration_s: How long it takes, s.
+    """
+
+    positions: tuple[Vec3, ...]
+    start_time_s: float = Field(5.0, ge=0)
+    duration_s: float = Field(10.0, gt=0)
+
+
 class FormationTaskConfig(StrictModel):
     """What an episode asks for.
 
@@ -155,6 +179,7 @@ class FormationTaskConfig(StrictModel):
         max_distance_m: An agent farther than this from the formation's reference centre
             ends the episode (``tracking_error``), m.
         manoeuvre: The steering command after convergence; ``None`` for none.
+        morph: The desired shape's change with time; ``None``: it is fixed.
     """
 
     duration_s: float = Field(30.0, gt=0)
@@ -165,6 +190,7 @@ class FormationTaskConfig(StrictModel):
     converged_bearing_error: float = Field(0.05, gt=0, le=1)
     max_distance_m: float = Field(20.0, gt=0)
     manoeuvre: ManoeuvreConfig | None = None
+    morph: MorphConfig | None = None
 
 
 class FormationConfig(StrictModel):
@@ -216,6 +242,13 @@ class FormationConfig(StrictModel):
         if d.yaws_deg is not None and len(d.yaws_deg) != n:
             raise ValueError(f"desired.yaws_deg has {len(d.yaws_deg)} values for "
                              f"n_agents = {n}")
+        morph = self.task.morph
+        if morph is not None and (d.positions is None or len(morph.positions) != n):
+            raise ValueError(f"task.morph.positions needs desired.positions and n_agents = {n} "
+                             "rows")
+        if morph is not None and d.assignment != "fixed":
+            raise ValueError("task.morph needs desired.assignment = 'fixed' (a morph moves "
+                             "labelled places)")
         if d.yaws_deg is not None and d.face_neighbours:
             raise ValueError("desired.yaws_deg and desired.face_neighbours exclude each other")
         if (self.graph.kind in ("cyclic", "nearest") and self.graph.neighbours is not None

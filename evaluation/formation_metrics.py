@@ -10,6 +10,11 @@
   surface, m (``None`` without obstacles);
 - ``effort``: mean over the run of sum_i |v*_i|^2 (m^2/s^2) plus |r*_i|^2 (rad^2/s^2),
   the commands' energy;
+- ``min_rigidity_singular_value``: smallest, over the run, of the bearing rigidity
+  matrix's smallest non-trivial singular value sigma_(4n-5) at the true state
+  (:func:`~multilift.envs.models.bearing.rigidity_singular_value`; 1/m and 1/rad, the
+  units of B): near zero, the team passed near a configuration where the graph loses
+  infinitesimal bearing rigidity (a singularity);
 - ``rms_manoeuvre_error_m_s``: RMS, from the manoeuvre's start, of the team's kernel
   motion minus the manoeuvre (``None`` without a manoeuvre);
 - ``success``: not crashed, converged, the final error below the threshold, no two
@@ -24,6 +29,7 @@ from typing import Any
 
 import numpy as np
 
+from multilift.envs.models.bearing import rigidity_singular_value
 from multilift.evaluation.metrics import crash_text
 
 
@@ -45,6 +51,7 @@ class FormationRecorder:
     manoeuvre_error: list[float] = field(default_factory=list)
     saturated: list[bool] = field(default_factory=list)
     positions: list[np.ndarray] = field(default_factory=list)
+    rigidity: list[float] = field(default_factory=list)
     crashed: bool = False
     crash_time: float | None = None
     crash_reason: str | None = None
@@ -69,7 +76,13 @@ class FormationRecorder:
         self.effort.append(float(np.sum(cmd * cmd)))
         self.manoeuvre_error.append(info["manoeuvre_error"])
         self.saturated.append(bool(info["saturated"]))
-        self.positions.append(env.unwrapped.physical_state()["quad_pos"])
+        state = env.unwrapped.physical_state()
+        self.positions.append(state["quad_pos"])
+        try:
+            self.rigidity.append(rigidity_singular_value(state["quad_pos"], state["yaw"],
+                                                         env.unwrapped.formation.edges))
+        except ValueError:  # coincident agents or a diverged state: a crash already
+            pass
 
     def mark_crash(self, time: float, reason: str | None = None) -> None:
         """Note the crash time (s) and its reason (``info["termination"]``)."""
@@ -114,6 +127,8 @@ class FormationRecorder:
             "min_obstacle_clearance_m": float(np.min(self.obstacle_clearance))
             if self.has_obstacles and self.obstacle_clearance else None,
             "effort": float(np.mean(self.effort)) if self.effort else None,
+            "min_rigidity_singular_value": float(np.min(self.rigidity))
+            if self.rigidity else None,
             "rms_manoeuvre_error_m_s": man,
             "thrust_saturation_fraction": float(np.mean(self.saturated))
             if self.saturated else None,

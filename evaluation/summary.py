@@ -37,6 +37,7 @@ FORMATION_COLUMNS: tuple[Column, ...] = (
     ("fov_violations", "periods out of view", 1.0),
     ("min_distance_m", "min distance (mm)", 1e3),
     ("effort", "effort (m²/s²)", 1.0),
+    ("min_rigidity_singular_value", "min σ of B", 1.0),
 )
 #: Each system's section title, in the order of the sections.
 SYSTEM_TITLES = {"acts": "ACTS", "flycrane": "Fly-Crane", "fpr": "Flying Parallel Robot",

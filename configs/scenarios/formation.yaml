@@ -59,15 +59,54 @@ fov:
     start_yaw_spread_deg: 10.0
     duration_s: 20.0
 fov-turn:
-  description: "The fov ring with 90 deg cones, each seeing the next three, from starts up to 40 deg off facing them"
+  description: "The fov ring with 90 deg cones, each seeing the next three, from starts up to 40 deg off facing them; places assigned from the start"
   n_agents: 5
   graph: {kind: cyclic, neighbours: 3}
   desired:
     positions: *ring
     face_neighbours: true
+    # Any agent may take any place of the ring: the start decides (most random starts
+    # sit in another cyclic order than the ring's, which a local controller cannot undo).
+    assignment: free
   sensing: {fov_half_angle_deg: 90.0}
-  task:
+  task: &fov_turn_task
     start: random
     start_spread_m: 4.0
     start_yaw_spread_deg: 40.0
     duration_s: 20.0
+fov-turn-fixed:
+  description: "fov-turn with agent i held to place i of the ring: from most starts agents must pass each other"
+  n_agents: 5
+  graph: {kind: cyclic, neighbours: 3}
+  desired:
+    positions: *ring
+    face_neighbours: true
+    assignment: fixed
+  sensing: {fov_half_angle_deg: 90.0}
+  task: *fov_turn_task
+singularity:
+  description: "4 agents, each seeing the two before it (minimally rigid); agent 3's place sinks through the level of the two it sees: a singular shape at 13 s"
+  n_agents: 4
+  graph: {kind: previous_two}
+  # Agent 3 sees agents 2 and 1, both at 2.5 m: where it is level with them, it may slide
+  # along the horizontal circle through the three (the angle between its two bearings
+  # stays, its yaw follows): rank B = 4n - 6, one motion beyond the trivial five.
+  desired:
+    positions:
+      - [0.0, -1.5, 2.9]
+      - [-1.5, 0.0, 2.5]
+      - [1.5, 0.0, 2.5]
+      - [0.0, 1.2, 3.1]
+  task:
+    start: perturbed
+    start_spread_m: 0.5
+    start_yaw_spread_deg: 20.0
+    duration_s: 25.0
+    morph:
+      positions:
+        - [0.0, -1.5, 2.9]
+        - [-1.5, 0.0, 2.5]
+        - [1.5, 0.0, 2.5]
+        - [0.0, 1.2, 1.9]
+      start_time_s: 8.0
+      duration_s: 10.0

@@ -184,6 +184,29 @@ def kernel_dimension(positions: ArrayLike, yaws: ArrayLike, edges: ArrayLike,
     return b.shape[1] - _rank(b, rtol)
 
 
+def rigidity_singular_value(positions: ArrayLike, yaws: ArrayLike, edges: ArrayLike) -> float:
+    """The smallest singular value of B beyond its trivial kernel: sigma_(4n-5) of B.
+
+    B's singular values in decreasing order, the (4n - 5)-th: the last of a rigid
+    framework's non-zero ones (the five trivial motions give zeros). It falls to zero where
+    the framework loses infinitesimal bearing rigidity (a singularity), so its minimum
+    along a run says how near the run passed to one. Units: those of B (1/m on the
+    position columns, 1/rad on the yaw columns); it scales as 1/size with the formation.
+
+    Args:
+        positions: agent positions (n, 3), m.
+        yaws: agent yaws (n,), rad.
+        edges: directed edges (m, 2).
+
+    Returns:
+        sigma_(4n-5) >= 0 (0 when B has fewer than 4n - 5 singular values).
+    """
+    b = rigidity_matrix(positions, yaws, edges)
+    k = b.shape[1] - TRIVIAL_KERNEL_DIM
+    sv = np.linalg.svd(b, compute_uv=False)
+    return float(sv[k - 1]) if 0 < k <= sv.size else 0.0
+
+
 def is_bearing_rigid(positions: ArrayLike, yaws: ArrayLike, edges: ArrayLike,
                      rtol: float = 1e-9) -> bool:
     """Infinitesimal bearing rigidity: rank B = 4n - 5 (kernel = the trivial motions only).
@@ -389,5 +412,5 @@ __all__ = [
     "complete_graph", "cyclic_graph", "edge_distances", "facing_yaws", "generic_formation",
     "in_field_of_view", "is_bearing_rigid", "kernel_dimension", "kernel_velocities",
     "nearest_graph", "non_rigidity_reason", "previous_two_graph", "rigid_graph",
-    "rigidity_matrix", "rms_bearing_error", "trivial_motions",
+    "rigidity_matrix", "rigidity_singular_value", "rms_bearing_error", "trivial_motions",
 ]

@@ -11,7 +11,7 @@ anything flies.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import NamedTuple
 
 import numpy as np
@@ -123,6 +123,35 @@ class FormationModel:
             max_yaw_rate=float(np.deg2rad(cfg.max_yaw_rate_deg_s)),
             dt=1.0 / cfg.control_rate_hz,
         )
+
+    def with_desired(self, positions: FloatArray, yaws: FloatArray) -> FormationModel:
+        """This model asked for another desired formation (graph, cones, limits kept).
+
+        Args:
+            positions: Desired positions (n, 3), m.
+            yaws: Desired yaws (n,), rad.
+
+        Returns:
+            The model with those positions and yaws and their bearings (not checked: see
+            :meth:`desired_problem`).
+        """
+        return replace(self, desired_positions=positions, desired_yaws=yaws,
+                       desired_bearings=bm.bearings(positions, yaws, self.edges))
+
+    def desired_problem(self) -> str | None:
+        """Why the desired formation cannot be a goal, or None.
+
+        Not infinitesimally bearing rigid under the graph, or a desired bearing outside
+        its observer's camera cone.
+        """
+        reason = bm.non_rigidity_reason(self.desired_positions, self.desired_yaws,
+                                        self.edges)
+        if reason is not None:
+            return reason
+        outside = ~bm.in_field_of_view(self.desired_bearings, self.fov_half_angle)
+        if np.any(outside):
+            return f"desired bearings of edges {self.edges[outside].tolist()} lie outside the cone"
+        return None
 
     @property
     def m(self) -> int:

@@ -34,6 +34,8 @@ from multilift.envs.models.formation import (
     FormationReference,
     kernel_projection_error,
 )
+from multilift.envs.models.formation_assignment import assign_places
+from multilift.envs.models.formation_morph import FormationMorph
 from multilift.envs.models.rotations import wrap_angle
 from multilift.envs.sim.formation_sim import FormationSimulation
 from multilift.envs.sim.view import SceneView
@@ -61,7 +63,11 @@ class BearingFormationEnv(gym.Env):
     must make the desired formation infinitesimally bearing rigid, else the constructor
     refuses it, saying why. The task: reach the desired bearings, then follow the
     manoeuvre command (``task.manoeuvre``: translation velocity, yaw rate about z, scale
-    rate: the kernel of the bearing kinematics, paper eq. 3).
+    rate: the kernel of the bearing kinematics, paper eq. 3). With ``desired.assignment:
+    free`` the places of the desired shape are assigned to the agents at each reset from
+    the start (:mod:`~multilift.envs.models.formation_assignment`): ``formation`` then holds
+    the relabelled goal, ``labelled_formation`` the configured one. With ``task.morph`` the
+    desired shape changes with time (:mod:`~multilift.envs.models.formation_morph`).
 
     ## Action Space
     ``Box(-1, 1, (4 n,))``, agent-major: per quadrotor the ``velocity`` level's reference
@@ -147,7 +153,12 @@ class BearingFormationEnv(gym.Env):
             cfg = load_formation_config({**cfg.model_dump(), **over})
         self.config = cfg
         self.action_level, self.fidelity = action_level, fidelity
-        self.formation = FormationModel.from_config(cfg)
+        # The configured formation (agent i at place i); ``formation`` is this episode's,
+        # relabelled at reset when ``desired.assignment`` is ``free``.
+        self.labelled_formation = FormationModel.from_config(cfg)
+        self.formation = self.labelled_formation
+        self._morph = None if cfg.task.morph is None else FormationMorph(
+            self.labelled_formation, cfg.task.morph, cfg.desired.face_neighbours)
         self.n = cfg.n_agents
         self._reward_weights = check_weights(reward_weights, DEFAULT_REWARD_WEIGHTS,
                                              "reward_weights", allow_zero=True)
@@ -214,7 +225,7 @@ class BearingFormationEnv(gym.Env):
 
     # ------------------------------------------------------------------ episode
     def _start(self) -> tuple[FloatArray, FloatArray]:
-        task, rng, model = self.config.task, self.np_random, self.formation
+        task, rng, model = self.config.task, self.np_random, self.labelled_formation
         spread = self.config.start_spread_m()
         yaw_spread = np.deg2rad(task.start_yaw_spread_deg)
         center = np.array(self.config.desired.center)
@@ -245,6 +256,10 @@ class BearingFormationEnv(gym.Env):
         """Start an episode: agents placed by ``task.start``, at rest and level."""
         super().reset(seed=seed)
         pos, yaws = self._start()
+        self.formation = self.labelled_formation
+        if self.config.desired.assignment == "free":
+            self.formation, _ = assign_places(self.labelled_formation, pos,
+                                              self.config.desired.face_neighbours)
         self.sim.reset(pos, yaws)
         self._origin = pos.mean(axis=0)
         self._command[:] = 0.0
@@ -281,6 +296,8 @@ class BearingFormationEnv(gym.Env):
     def finish_step(self, action: FloatArray, clipped: FloatArray) -> tuple[
             np.ndarray, float, bool, bool, dict[str, Any]]:
         """After the physics of a period: sense, then observation, reward, ends, info."""
+        if self._morph is not None:
+            self.formation = self._morph.at(float(self.sim.data.time))
         self._sense()
         info = self._info(clipped, bool(np.any(clipped != action)))
         terminated = info["termination"] not in (None, "time_limit")
