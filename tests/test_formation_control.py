@@ -189,7 +189,9 @@ def test_mpc_gains_are_checked_by_name():
     assert get_controller_spec("bearing-mpc").system == "formation"
 
 
-def _fly(controller, scenario, seed, gains=None, config=None, stop_at_convergence=True):
+def _fly(controller, scenario, seed, gains=None, config=None, stop_at_convergence=True,
+         out_of_view=None):
+    """Fly to convergence or the episode's end; ``out_of_view`` collects each period's count."""
     env = BearingFormationEnv(scenario=scenario, config=config)
     ctrl = get_controller_spec(controller).build(env.config, gains)
     env.reset(seed=seed)
@@ -199,6 +201,8 @@ def _fly(controller, scenario, seed, gains=None, config=None, stop_at_convergenc
         command = ctrl.compute(env.measurement(), env.reference())
         action = np.clip(env.action_map.to_normalized(command), -1, 1)
         _, _, terminated, truncated, info = env.step(action)
+        if out_of_view is not None:
+            out_of_view.append(info["out_of_view"])
         if (stop_at_convergence and info["bearing_error"] < THRESHOLD) or terminated \
                 or truncated:
             return env, info
@@ -226,8 +230,9 @@ def test_bench_rows_of_a_formation_run():
     res = run_episode("formation", "bearing-gradient", "formation/converge-n4", 0)
     m = res.metrics
     assert {"convergence_time_s", "final_bearing_error", "fov_violations", "min_distance_m",
-            "effort", "success"} <= set(m)
+            "effort", "min_rigidity_singular_value", "success"} <= set(m)
     assert m["success"] and m["convergence_time_s"] < 10.0 and m["final_bearing_error"] < 0.01
+    assert m["min_rigidity_singular_value"] > 0.0
     assert m["fov_violations"] is None and m["min_distance_m"] > 0.6
 
 
@@ -240,17 +245,33 @@ def test_the_mpc_avoids_the_pillar_the_gradient_flies_into():
 
 
 @pytest.mark.slow
-def test_in_fov_turn_the_gradient_loses_bearings_the_mpc_keeps_them():
-    grad = run_episode("formation", "bearing-gradient", "formation/fov-turn", 0).metrics
+def test_with_fixed_places_in_fov_turn_the_gradient_loses_bearings_the_mpc_keeps_them():
+    grad = run_episode("formation", "bearing-gradient", "formation/fov-turn-fixed", 0).metrics
     assert grad["fov_violations"] > 10
-    mpc = run_episode("formation", "bearing-mpc", "formation/fov-turn", 0).metrics
+    mpc = run_episode("formation", "bearing-mpc", "formation/fov-turn-fixed", 0).metrics
     assert mpc["fov_violations"] == 0 and not mpc["crashed"]
 
 
-@pytest.mark.slow
-@pytest.mark.xfail(strict=True, reason="fov-turn's seed 0 starts in the goal ring's mirror "
-                   "order: converging while keeping the view needs agents to pass each "
-                   "other, beyond a local MPC (README, bearing formations)")
-def test_the_mpc_converges_in_fov_turn_keeping_the_view():
-    _, info = _fly("bearing-mpc", "formation/fov-turn", 0)
-    assert info["bearing_error"] < THRESHOLD
+@pytest.mark.integration
+@pytest.mark.parametrize("seed", [0, 1])
+def test_with_places_assigned_from_the_start_the_mpc_converges_in_fov_turn_keeping_the_view(
+        seed):
+    """Seed 0 starts in the ring's mirrored cyclic order, where the MPC with fixed places
+    stalls (README, bearing formations); seed 1 gets a relabelling that is no turn of the
+    ring. With the places assigned at reset, it converges with every bearing in its cone."""
+    seen = []
+    env, info = _fly("bearing-mpc", "formation/fov-turn", seed, out_of_view=seen)
+    assert info["bearing_error"] < THRESHOLD and info["termination"] is None
+    assert env.formation is not env.labelled_formation and max(seen) == 0
+
+
+@pytest.mark.integration
+@pytest.mark.parametrize("controller", ["bearing-gradient", "bearing-mpc"])
+def test_the_rows_say_how_near_the_singularity_each_controller_passed(controller):
+    """The desired shape passes through a singular one at 13 s: the run's smallest
+    non-trivial singular value of B falls far below the start's, and the team still
+    reaches the end shape (the episode is cut at 19 s, 1 s after the morph ends)."""
+    res = run_episode("formation", controller, {"base": "formation/singularity",
+                                                "task": {"duration_s": 19.0}}, 0)
+    m = res.metrics
+    assert m["min_rigidity_singular_value"] < 0.005 and m["success"]
