@@ -49,6 +49,8 @@ runs:
       - formation/obstacle
       - formation/fov
       - formation/fov-turn
+      - formation/fov-turn-fixed
+      - formation/singularity
 experiments:
   - acts/dynamic-limit
   - acts/wrench-limit
