@@ -157,17 +157,25 @@ class BearingMPC(Controller):
         diff = np.eye(n_p) - np.eye(n_p, k=-1)  # u(k) - u(k-1)
         self._input_hessian = gains.q_manoeuvre * np.eye(4 * n_p) + gains.q_input * kron(
             diff.T @ diff, np.eye(4))
-        self._cos_fov = None
-        if model.fov_half_angle is not None:
-            # Plan inside the narrowed cone, but never narrower than halfway between the
-            # goal's widest bearing and the camera's edge (the goal must stay feasible).
-            widest = float(np.max(np.arccos(np.clip(model.desired_bearings[:, 0], -1, 1))))
-            margin = min(gains.fov_margin, 0.5 * (model.fov_half_angle - widest))
-            self._cos_fov = float(np.cos(model.fov_half_angle - margin))
+        self._cos_fov = self._planned_cone(model.desired_bearings)
         self._slot_cache: dict[tuple[int, ...], RowSlots] = {}
         self.solve_times: list[float] = []
         self.solve_cpu_times: list[float] = []
         self.reset()
+
+    def _planned_cone(self, goal: FloatArray) -> float | None:
+        """Cosine of the cone the plans keep bearings in, for goal bearings (m, 3).
+
+        The camera's cone narrowed by ``fov_margin``, but never narrower than halfway
+        between the goal's widest bearing and the camera's edge (the goal must stay
+        feasible: the goal is the reference's, which a place assignment or a morph moves).
+        """
+        half = self.model.fov_half_angle
+        if half is None:
+            return None
+        widest = float(np.max(np.arccos(np.clip(goal[:, 0], -1, 1))))
+        margin = min(self.gains.fov_margin, 0.5 * (half - widest))
+        return float(np.cos(half - margin))
 
     @classmethod
     def from_config(cls, cfg: FormationConfig,
@@ -205,6 +213,7 @@ class BearingMPC(Controller):
         ranges = np.asarray(measurement["ranges"], dtype=float) * seen
         yaws = np.asarray(measurement["yaw"], dtype=float)
         pos = np.asarray(measurement["quad_pos"], dtype=float)
+        self._cos_fov = self._planned_cone(reference.bearings)
         jac = _edge_jacobians(model, beta, ranges, yaws)
         u_m = kernel_velocities(pos, reference.center, reference.velocity, reference.yaw_rate,
                                 reference.scale_rate)
