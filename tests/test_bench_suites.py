@@ -42,9 +42,10 @@ def test_the_quick_suite_is_the_default_and_a_part_of_the_full_one() -> None:
 
 def test_the_full_suite_keeps_every_run_it_had() -> None:
     plan = triples(load_suite("full"))
-    assert len(plan) == 62 and len(set(plan)) == 62
+    assert len(plan) == 66 and len(set(plan)) == 66
     assert sum(s == "cableteam" for s, _, _ in plan) == 12
-    assert sum(s == "formation" for s, _, _ in plan) == 14
+    # Two controllers on nine scenarios (fov-turn-fixed and singularity added).
+    assert sum(s == "formation" for s, _, _ in plan) == 18
 
 
 def test_unknown_suite_names_the_choices(capsys) -> None:
