@@ -59,7 +59,7 @@ def _cmd_bench(args: argparse.Namespace) -> int:
         scenarios=args.scenarios, seeds=seeds, policy_path=policy,
         video=args.video, experiments=False if args.no_experiments else None,
         resume=args.resume, ray_address=args.ray, suite=args.suite,
-        workers=1 if args.ray is not None else args.workers,
+        workers=1 if args.ray is not None else args.workers, fidelity=args.fidelity,
     )
     from pathlib import Path
 
@@ -267,12 +267,16 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--env-kwargs", metavar="JSON",
                    help="with --env-id: the env arguments as a JSON object, e.g. "
                         """'{"scenario": "acts/hover", "action_level": "velocity"}'""")
+    p.add_argument("--fidelity", metavar="F",
+                   help="fly the baselines and the policy on this backend: rigid_body, "
+                        "ideal_thrust or analytic (default: each env's own; a policy's, "
+                        "the one it was trained on); every row records the fidelity flown")
     p.add_argument("--video", action="store_true",
                    help="also write a video of the first seed of each scenario")
     p.add_argument("--no-experiments", action="store_true",
                    help="skip the limit experiments (dynamic limit, wrench limit; they run "
-                        "by default when no --systems, --controllers, --scenarios or "
-                        "--policy filter is given)")
+                        "by default when no --systems, --controllers, --scenarios, --fidelity "
+                        "or --policy filter is given)")
     p.add_argument("--resume", action="store_true",
                    help="reuse the runs an interrupted bench in --out finished (runs.jsonl) "
                         "and fly only the others")

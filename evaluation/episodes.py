@@ -4,7 +4,8 @@ The episode loop that every evaluation shares (the bench, its workers and Ray ta
 limit experiments, training's evaluation callback): :func:`fly_episode` records every
 control period of one deterministic episode, :func:`run_episode` flies a baseline,
 :func:`run_policy_episode` a trained policy in the env it was trained in, and
-:func:`fly_job` one planned run of the bench.
+:func:`fly_job` one planned run of the bench. Each result says how it was flown
+(:func:`flown_in`: env id, fidelity, action level, control rate), read from its env.
 """
 
 from __future__ import annotations
@@ -30,6 +31,38 @@ DIAGNOSTICS: dict[str, dict[str, Any]] = {
     "fpr": {},
     "cableteam": {"compute_capacity_margin": True},
 }
+#: The analyses the analytic backend cannot give (it has no MuJoCo accelerations).
+MUJOCO_ONLY_DIAGNOSTICS = ("compute_hinf",)
+
+
+def diagnostics(system: str, fidelity: str | None = None) -> dict[str, Any]:
+    """The analyses of :data:`DIAGNOSTICS` that ``system``'s env computes at ``fidelity``.
+
+    Args:
+        system: A system of the CLI.
+        fidelity: The backend flown (``None``: the env's default, a MuJoCo one).
+    """
+    out = dict(DIAGNOSTICS.get(system, {}))
+    if fidelity == "analytic":
+        for name in MUJOCO_ONLY_DIAGNOSTICS:
+            out.pop(name, None)
+    return out
+
+
+def flown_in(env: gym.Env) -> dict[str, Any]:
+    """How a run is flown, read from its env: what every results row records.
+
+    Returns:
+        ``env_id`` (the Gymnasium id with its version, ``multilift/ACTS-v0``),
+        ``fidelity``, ``action_level`` (the env's, under any residual wrapper) and
+        ``control_rate_hz`` (Hz, one over the env's control period).
+    """
+    u: Any = env.unwrapped  # a CableTeamEnv or the BearingFormationEnv (no common base)
+    spec = u.spec if u.spec is not None else env.spec
+    return {"env_id": None if spec is None else spec.id, "fidelity": u.fidelity,
+            "action_level": u.action_level, "control_rate_hz": round(1.0 / u.dt, 9)}
+
+
 def make_env(system: str, scenario: str | dict[str, Any], action_level: str,
              **kwargs: Any) -> gym.Env:
     """Make the env of ``system`` for a scenario at an action level."""
@@ -83,6 +116,7 @@ def run_episode(
     seed: int,
     env_kwargs: dict[str, Any] | None = None,
     frames: list[np.ndarray] | None = None,
+    fidelity: str | None = None,
 ) -> EpisodeResult:
     """Fly one episode of the baseline ``controller`` and measure it.
 
@@ -94,9 +128,12 @@ def run_episode(
         seed: Episode seed.
         env_kwargs: Extra env arguments.
         frames: If given, rendered frames (rgb) are appended at about 30 fps.
+        fidelity: The backend to fly (``None``: the env's default).
     """
     spec = get_controller_spec(controller)
-    kwargs = {**DIAGNOSTICS.get(system, {}), **(env_kwargs or {})}
+    kwargs = {**diagnostics(system, fidelity), **(env_kwargs or {})}
+    if fidelity is not None:
+        kwargs["fidelity"] = fidelity
     if frames is not None:
         kwargs["render_mode"] = "rgb_array"
     env = make_env(system, scenario, spec.action_level, **kwargs)
@@ -104,13 +141,14 @@ def run_episode(
     gains = u.scenario.controller_gains.get(controller)
     policy = ControllerPolicy(spec.build(u.nominal_config(), gains), env)
     policy.reset()
-    name = u.scenario.name
+    name, flown = u.scenario.name, flown_in(env)
     rec = fly_episode(env, policy, seed, frames)
-    return EpisodeResult(system, controller, name, seed, rec.metrics(), rec)
+    return EpisodeResult(system, controller, name, seed, rec.metrics(), rec, flown)
 
 
 def run_policy_episode(run: PolicyRun, scenario: str | dict[str, Any] | None, seed: int,
-                       frames: list[np.ndarray] | None = None) -> EpisodeResult:
+                       frames: list[np.ndarray] | None = None,
+                       fidelity: str | None = None) -> EpisodeResult:
     """Fly one episode of a trained policy in the env it was trained in.
 
     Args:
@@ -118,19 +156,22 @@ def run_policy_episode(run: PolicyRun, scenario: str | dict[str, Any] | None, se
         scenario: Scenario to fly (``None``: the one it was trained on).
         seed: Episode seed.
         frames: As :func:`run_episode`.
+        fidelity: Fly it on this backend instead of its training one
+            (:meth:`~multilift.evaluation.policies.PolicyRun.make_env`).
     """
-    extra = dict(DIAGNOSTICS.get(run.system, {}))
+    extra = diagnostics(run.system, fidelity or run.env_kwargs.get("fidelity"))
     if frames is not None:
         extra["render_mode"] = "rgb_array"
-    env = run.make_env(scenario, **extra)
+    env = run.make_env(scenario, fidelity=fidelity, **extra)
     u: Any = env.unwrapped  # as in fly_episode
-    name = u.scenario.name
+    name, flown = u.scenario.name, flown_in(env)
     rec = fly_episode(env, run.policy, seed, frames)
-    return EpisodeResult(run.system, run.name, name, seed, rec.metrics(), rec)
+    return EpisodeResult(run.system, run.name, name, seed, rec.metrics(), rec, flown)
 
 
-#: One benchmark run: (system, baseline or None for the policy, scenario, seed).
-Job = tuple[str, str | None, str | dict[str, Any], int]
+#: One benchmark run: (system, baseline or None for the policy, scenario, seed, fidelity
+#: or None for the env's own: the baseline's default, the policy's training backend).
+Job = tuple[str, str | None, str | dict[str, Any], int, str | None]
 
 
 def fly_job(job: Job, run: PolicyRun | None, video: bool
@@ -138,20 +179,21 @@ def fly_job(job: Job, run: PolicyRun | None, video: bool
     """Fly one run of the benchmark and measure it (here, or inside a Ray task).
 
     Args:
-        job: (system, controller, scenario, seed); controller ``None`` flies ``run``.
+        job: (system, controller, scenario, seed, fidelity); controller ``None`` flies
+            ``run``.
         run: The trained policy of the bench, if any.
         video: Also return its rendered frames.
 
     Returns:
         The result (metrics as plain JSON values) and the frames (``None`` without video).
     """
-    system, ctrl, scen, seed = job
+    system, ctrl, scen, seed, fidelity = job
     frames: list[np.ndarray] | None = [] if video else None
     if ctrl is None:
         if run is None:
             raise ValueError("a policy run needs the policy (--policy)")
-        res = run_policy_episode(run, scen, seed, frames=frames)
+        res = run_policy_episode(run, scen, seed, frames=frames, fidelity=fidelity)
     else:
-        res = run_episode(system, ctrl, scen, seed, frames=frames)
+        res = run_episode(system, ctrl, scen, seed, frames=frames, fidelity=fidelity)
     res.metrics = json.loads(json.dumps(res.metrics, default=json_default))
     return res, frames

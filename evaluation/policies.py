@@ -136,8 +136,16 @@ class PolicyRun:
         return self.env_kwargs.get("scenario", f"{self.system}/hover")
 
     def make_env(self, scenario: str | dict[str, Any] | None = None,
-                 **extra: Any) -> gym.Env:
+                 fidelity: str | None = None, **extra: Any) -> gym.Env:
         """The training env (optionally on another scenario), residual wrapper included.
+
+        Args:
+            scenario: Fly this scenario instead of the training one.
+            fidelity: Fly on this backend instead of the training one (the backends share
+                their spaces). Off ``analytic``, the run's ``attitude_lag`` (the analytic
+                surrogate of the attitude loop) is dropped: ``rigid_body`` flies the loop
+                itself, ``ideal_thrust`` none.
+            **extra: More env arguments (over the run's).
 
         Raises:
             ValueError: if the env's spaces differ from the policy's, saying what differs,
@@ -147,6 +155,10 @@ class PolicyRun:
         kwargs = {**self.env_kwargs, **extra}
         if scenario is not None:
             kwargs["scenario"] = scenario
+        if fidelity is not None:
+            kwargs["fidelity"] = fidelity
+            if fidelity != "analytic":
+                kwargs.pop("attitude_lag", None)
         env = gym.make(self.env_id, **kwargs)
         self._check_layout(env)
         ours = env.observation_space, env.action_space

@@ -89,7 +89,8 @@ def ray_runs(jobs: Sequence[tuple[Any, bool]], policy: Any, address: str,
     """Fly benchmark runs as Ray tasks; yield ``(index, result, frames)`` as each finishes.
 
     Args:
-        jobs: ``(job, video)`` pairs, a job being (system, controller, scenario, seed).
+        jobs: ``(job, video)`` pairs, a job being (system, controller, scenario, seed,
+            fidelity).
         policy: The bench's ``--policy``, a
             :class:`~multilift.evaluation.policies.PolicySource` with an absolute path
             (loaded in each worker), or ``None``.

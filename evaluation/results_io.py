@@ -22,10 +22,19 @@ import numpy as np
 
 from multilift.evaluation.metrics import RunRecorder
 
+#: What a row records of how its run was flown, read from the env flown
+#: (:func:`~multilift.evaluation.episodes.flown_in`).
+FLOWN_KEYS = ("env_id", "fidelity", "action_level", "control_rate_hz")
+
 
 @dataclass
 class EpisodeResult:
-    """One run: its identity, metrics and time series."""
+    """One run: its identity, metrics and time series, and how it was flown.
+
+    Attributes:
+        flown: :data:`FLOWN_KEYS`: the env id with its version, the fidelity, the action
+            level and the control rate (Hz) of the env flown.
+    """
 
     system: str
     controller: str
@@ -33,14 +42,15 @@ class EpisodeResult:
     seed: int
     metrics: dict[str, Any]
     recorder: RunRecorder
+    flown: dict[str, Any]
 
     def row(self) -> dict[str, Any]:
         """The results.json entry."""
         return {
             "system": self.system, "controller": self.controller,
-            "scenario": self.scenario, "seed": self.seed, "metrics": self.metrics,
+            "scenario": self.scenario, "seed": self.seed,
+            **{key: self.flown.get(key) for key in FLOWN_KEYS}, "metrics": self.metrics,
         }
-
 
 
 def writable_folder(path: str | Path, flag: str) -> Path:
@@ -63,14 +73,19 @@ def writable_folder(path: str | Path, flag: str) -> Path:
     return out
 
 
-def run_key(system: str, controller: str, scenario: str | dict[str, Any],
-            seed: int) -> tuple[str, str, str, int]:
-    """Identity of one run in the journal: (system, controller, scenario, seed).
+#: A run's identity in the journal (:func:`run_key`).
+RunKey = tuple[str, str, str, int, str]
 
-    A scenario given as a dict is keyed by its canonical JSON.
+
+def run_key(system: str, controller: str, scenario: str | dict[str, Any],
+            seed: int, fidelity: str | None = None) -> RunKey:
+    """Identity of one run in the journal: (system, controller, scenario, seed, fidelity).
+
+    A scenario given as a dict is keyed by its canonical JSON; ``fidelity`` is the one
+    the bench asked for (``""`` for ``None``: the env's own).
     """
     scen = scenario if isinstance(scenario, str) else json.dumps(scenario, sort_keys=True)
-    return (system, controller, scen, int(seed))
+    return (system, controller, scen, int(seed), fidelity or "")
 
 
 class RunJournal:
@@ -90,7 +105,7 @@ class RunJournal:
     def __init__(self, out: Path, resume: bool) -> None:
         self.path = out / "runs.jsonl"
         self.series = out / "runs"
-        self.finished: dict[tuple[str, str, str, int], EpisodeResult] = {}
+        self.finished: dict[RunKey, EpisodeResult] = {}
         lines: list[str] = []
         if resume and self.path.is_file():
             for line in self.path.read_text(encoding="utf-8").splitlines():
@@ -100,22 +115,24 @@ class RunJournal:
                     lines.append(line)
         atomic_write(self.path, "".join(f"{line}\n" for line in lines))
 
-    def _load(self, line: str) -> tuple[tuple[str, str, str, int], EpisodeResult] | None:
+    def _load(self, line: str) -> tuple[RunKey, EpisodeResult] | None:
+        """A journal line's run, or ``None``: also for an older line without how it flew."""
         try:
             entry = json.loads(line)
-            system, controller, scenario, seed = entry["key"]
+            system, controller, scenario, seed, fidelity = entry["key"]
             row = entry["row"]
             with open(self.series / entry["series"], "rb") as fh:
                 recorder = pickle.load(fh)
             result = EpisodeResult(row["system"], row["controller"], row["scenario"],
-                                   int(row["seed"]), dict(row["metrics"]), recorder)
+                                   int(row["seed"]), dict(row["metrics"]), recorder,
+                                   {key: row[key] for key in FLOWN_KEYS})
         except Exception:  # noqa: BLE001  (any damage: the run is not taken as finished)
             return None
         if not isinstance(recorder, RunRecorder):
             return None
-        return (str(system), str(controller), str(scenario), int(seed)), result
+        return (str(system), str(controller), str(scenario), int(seed), str(fidelity)), result
 
-    def add(self, key: tuple[str, str, str, int], result: EpisodeResult) -> None:
+    def add(self, key: RunKey, result: EpisodeResult) -> None:
         """Journal one finished run: its series first, then its line (both fsynced)."""
         self.series.mkdir(exist_ok=True)
         name = hashlib.sha1(json.dumps(key).encode()).hexdigest()[:20] + ".pkl"
@@ -154,14 +171,15 @@ def json_default(obj: Any) -> Any:
 
 
 def write_csv(path: Path, results: list[EpisodeResult]) -> None:
-    """One row per run (every metric a column), written atomically."""
+    """One row per run (how it was flown, then every metric a column), written atomically."""
     keys = list(dict.fromkeys(k for r in results for k in r.metrics))
     tmp = path.with_name(path.name + ".partial")
     with open(tmp, "w", newline="") as fh:
         writer = csv.writer(fh)
-        writer.writerow(["system", "controller", "scenario", "seed", *keys])
+        writer.writerow(["system", "controller", "scenario", "seed", *FLOWN_KEYS, *keys])
         for r in results:
             writer.writerow([r.system, r.controller, r.scenario, r.seed,
+                             *[r.flown.get(k) for k in FLOWN_KEYS],
                              *[r.metrics.get(k) for k in keys]])
         fh.flush()
         os.fsync(fh.fileno())

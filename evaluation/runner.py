@@ -4,8 +4,10 @@
 output folder:
 
 - ``results.json``: ``{"schema": 1, "runs": [{"system", "controller", "scenario",
-  "seed", "metrics"}], "experiments": {...}, "config": ..., "versions": ..., "git": ...}``;
-- ``results.csv``: one row per run;
+  "seed", "env_id", "fidelity", "action_level", "control_rate_hz", "metrics"}],
+  "experiments": {...}, "config": ..., "versions": ..., "git": ...}``: each run says how
+  it was flown, read from its env (the id with its version, ``multilift/ACTS-v0``);
+- ``results.csv``: one row per run, the same columns before the metrics;
 - ``summary.md``: a table per system of mean +- std per controller and scenario, in mm
   and deg, with why runs failed (:mod:`multilift.evaluation.summary`), and the
   experiments' tables;
@@ -14,8 +16,14 @@ output folder:
 - ``runs.jsonl`` and ``runs/``: the journal of finished runs, one line per run appended
   (and fsynced) when the run has finished, with its time series in ``runs/<key>.pkl``
   written first. ``resume=True`` (``multilift bench --resume``) reuses the runs it names,
-  keyed by (system, controller, scenario, seed), and flies only the others; a line that
-  is cut off or whose time series is missing counts as not finished.
+  keyed by (system, controller, scenario, seed, the fidelity asked for), and flies only
+  the others; a line that is cut off or whose time series is missing counts as not
+  finished.
+
+``fidelity`` (``multilift bench --fidelity``) flies the baselines and the policy on
+another backend than their own (a policy trained on ``analytic`` on ``rigid_body``);
+a system, action level or scenario that the backend does not model is refused before
+anything flies.
 
 ``ray_address`` (``multilift bench --ray [ADDRESS]``) flies the runs as Ray tasks
 (:mod:`multilift.evaluation.ray_bench`), on a local instance or a cluster; the files and
@@ -42,8 +50,8 @@ from tqdm import tqdm
 from multilift.configs.suites import DEFAULT_SUITE, load_suite
 from multilift.controllers.registry import get_controller_spec
 from multilift.evaluation.episodes import (
-    DIAGNOSTICS,
     Job,
+    diagnostics,
     fly_job,
 )
 from multilift.evaluation.kernel_warmup import WarmSpec, warm_kernels
@@ -68,11 +76,52 @@ from multilift.evaluation.summary import summary_markdown
 def _warm_specs(jobs: Sequence[Job]) -> list[WarmSpec]:
     """What :func:`warm_kernels` needs for the first baseline run of each system in ``jobs``."""
     specs: dict[str, WarmSpec] = {}
-    for system, ctrl, scen, _ in jobs:
+    for system, ctrl, scen, _, fidelity in jobs:
         if ctrl is not None and system not in specs:
+            kwargs = diagnostics(system, fidelity)
+            if fidelity is not None:
+                kwargs["fidelity"] = fidelity
             specs[system] = (system, SYSTEM_IDS[system], get_controller_spec(ctrl).action_level,
-                             scen, dict(DIAGNOSTICS.get(system, {})))
+                             scen, kwargs)
     return list(specs.values())
+
+
+def check_fidelity(jobs: Sequence[Job], run: PolicyRun | None, fidelity: str | None) -> None:
+    """Refuse ``--fidelity`` for any planned run whose env does not model it.
+
+    Each distinct env of ``jobs`` (system, action level, scenario) is built once at
+    ``fidelity`` and closed, so that a refusal comes before anything flies.
+
+    Raises:
+        ValueError: naming ``--fidelity``, the allowed values, and the env that refuses
+            it with the env's own reason.
+    """
+    if fidelity is None:
+        return
+    from multilift.envs.core.step_kernel import FIDELITIES
+    from multilift.evaluation.episodes import make_env
+
+    if fidelity not in FIDELITIES:
+        raise ValueError(f"--fidelity {fidelity!r}: must be one of {', '.join(FIDELITIES)}")
+    seen: set[tuple[str, str, str]] = set()
+    for system, ctrl, scen, _, _ in jobs:
+        level = "policy" if ctrl is None else get_controller_spec(ctrl).action_level
+        key = (system, level, json.dumps(scen, sort_keys=True))
+        if key in seen:
+            continue
+        seen.add(key)
+        try:
+            if ctrl is None:
+                assert run is not None  # a policy job comes with its run
+                env = run.make_env(scen, fidelity=fidelity, **diagnostics(system, fidelity))
+            else:
+                env = make_env(system, scen, level, fidelity=fidelity,
+                               **diagnostics(system, fidelity))
+        except (TypeError, ValueError) as err:
+            who = run.name if ctrl is None and run is not None else ctrl
+            raise ValueError(f"--fidelity {fidelity}: {who} on {system} ({scen}) cannot fly "
+                             f"it: {err}") from None
+        env.close()
 
 
 def _fly_pending(jobs: Sequence[Job], pending: Sequence[int], videos: Sequence[bool],
@@ -222,6 +271,7 @@ def run_benchmark(
     ray_address: str | None = None,
     suite: str = DEFAULT_SUITE,
     workers: int = 1,
+    fidelity: str | None = None,
 ) -> dict[str, Any]:
     """Run the suite and write results.json, results.csv, summary.md and plots.
 
@@ -256,6 +306,10 @@ def run_benchmark(
         workers: Fly the runs and experiment rows in this many local processes
             (:mod:`multilift.evaluation.process_pool`; 1: here, one by one); the
             numbers are the same. Not with ``ray_address``.
+        fidelity: Fly every run, baselines and policy, on this backend (``rigid_body``,
+            ``ideal_thrust`` or ``analytic``; ``None``: each env's own, a policy's the
+            one it was trained on). Each row records the fidelity it flew. A filter: the
+            experiments, which reproduce the papers at ``rigid_body``, are not run.
 
     Raises:
         ValueError: for unknown names, a bad policy or an output folder that is a file or
@@ -283,12 +337,17 @@ def run_benchmark(
         systems = [run.system]
     plan = plan_runs(plan_suite, systems, controllers, plan_scenarios)
     jobs: list[Job] = [
-        (s, c, sc, seed) for (s, c, sc) in plan for seed in seed_list]
+        (s, c, sc, seed, fidelity) for (s, c, sc) in plan for seed in seed_list]
     if run is not None:
-        jobs += [(run.system, None, sc, seed) for sc in plan_scenarios or () for seed in seed_list]
+        jobs += [(run.system, None, sc, seed, fidelity) for sc in plan_scenarios or ()
+                 for seed in seed_list]
     run_experiments = experiments if experiments is not None else not (
-        systems or controllers or scenarios or run
+        systems or controllers or scenarios or run or fidelity
     )
+    if run_experiments and fidelity is not None:
+        raise ValueError(f"--fidelity {fidelity} flies the runs; the experiments reproduce "
+                         "the papers at rigid_body: run them without --fidelity")
+    check_fidelity(jobs, run, fidelity)
     if not jobs and not run_experiments:
         raise ValueError("nothing to run: the filters select no (controller, scenario) pair")
     if run_experiments:  # refuse a bad experiment entry before anything runs
@@ -304,7 +363,7 @@ def run_benchmark(
     out = writable_folder(out_dir, "--out")
     journal = RunJournal(out, resume=resume)
     name = run.name if run is not None else ""
-    keys = [run_key(s, c if c is not None else name, sc, seed) for s, c, sc, seed in jobs]
+    keys = [run_key(s, c if c is not None else name, sc, seed, f) for s, c, sc, seed, f in jobs]
     videos = [video and seed == seed_list[0] for *_, seed in jobs]
     # A journaled run is reused unless it must record a video.
     results: list[EpisodeResult | None] = [
@@ -334,6 +393,7 @@ def run_benchmark(
         "runs": [r.row() for r in done],
         "experiments": exp_results,
         "config": {"suite_name": suite, "suite": plan_suite, "seeds": seed_list,
+                   "fidelity": fidelity,
                    "policy": None if source is None else source.path,
                    "policy_record": None if run is None else _policy_record(run)},
         "versions": package_versions(),

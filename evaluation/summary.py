@@ -1,6 +1,7 @@
 """``summary.md`` of a benchmark: a table per system in the README's units, and why runs failed.
 
-Each system gets its own table, one row per (controller, scenario): mean ± std over the
+Each system gets its own table, under the env ids its runs flew, one row per (controller,
+scenario): how it was flown (fidelity, action level, control rate), mean ± std over the
 seeds of the main metrics, converted to the units the README reports (mm for positions and
 distances, deg for angles, % for fractions), the successes out of the runs, and, for the
 runs that did not succeed, why (each run's ``failure_reason``: the termination and its
@@ -66,6 +67,13 @@ def failure_text(runs: Sequence[Any]) -> str:
                      for reason, seeds in by_reason.items()) or "-"
 
 
+def flown_text(runs: Sequence[Any]) -> str:
+    """How the runs were flown: ``rigid_body, velocity, 100 Hz`` (each distinct one)."""
+    texts = [f"{r.flown['fidelity']}, {r.flown['action_level']}, "
+             f"{r.flown['control_rate_hz']:g} Hz" for r in runs]
+    return "; ".join(dict.fromkeys(texts))
+
+
 def system_table(results: Sequence[Any], columns: Sequence[Column]) -> list[str]:
     """Markdown rows of one system: a row per (controller, scenario), in order of first run."""
     groups: dict[tuple[str, str], list[Any]] = {}
@@ -73,11 +81,11 @@ def system_table(results: Sequence[Any], columns: Sequence[Column]) -> list[str]
         groups.setdefault((r.controller, r.scenario), []).append(r)
     shown = [c for c in columns
              if any(r.metrics.get(c[0]) is not None for r in results)]
-    header = ["controller", "scenario", "seeds", *(h for _, h, _ in shown), "success",
-              "why not"]
+    header = ["controller", "scenario", "flown", "seeds", *(h for _, h, _ in shown),
+              "success", "why not"]
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     for (ctrl, scen), runs in groups.items():
-        cells = [ctrl, scen, str(len(runs))]
+        cells = [ctrl, scen, flown_text(runs), str(len(runs))]
         cells += [mean_std([r.metrics.get(key) for r in runs], scale) for key, _, scale in shown]
         ok = sum(bool(r.metrics.get("success")) for r in runs)
         cells += [f"{ok}/{len(runs)}", failure_text(runs)]
@@ -95,7 +103,8 @@ def summary_markdown(results: Sequence[Any], experiments: dict[str, Any]) -> str
     for system in systems:
         runs = [r for r in results if r.system == system]
         columns = FORMATION_COLUMNS if system == "formation" else CABLE_COLUMNS
-        lines += [f"## {SYSTEM_TITLES.get(system, system)}", ""]
+        ids = ", ".join(f"`{i}`" for i in dict.fromkeys(str(r.flown["env_id"]) for r in runs))
+        lines += [f"## {SYSTEM_TITLES.get(system, system)}", "", f"Flown in {ids}.", ""]
         lines += [*system_table(runs, columns), ""]
     lines += experiments_markdown(experiments)
     return "\n".join(lines).rstrip("\n") + "\n"

@@ -97,8 +97,10 @@ def test_interleave_takes_the_systems_in_turn() -> None:
 
 
 def result(system: str, controller: str, scenario: str, seed: int, **metrics) -> SimpleNamespace:
+    flown = {"env_id": f"multilift/{system}-v0", "fidelity": "rigid_body",
+             "action_level": "velocity", "control_rate_hz": 100.0}
     return SimpleNamespace(system=system, controller=controller, scenario=scenario, seed=seed,
-                           metrics=metrics)
+                           metrics=metrics, flown=flown)
 
 
 def test_summary_is_in_mm_and_says_why_runs_failed() -> None:
@@ -121,6 +123,8 @@ def test_summary_is_in_mm_and_says_why_runs_failed() -> None:
     assert "| 342 ± 0 |" in text and "| 0/2 | seed 0, 1: RMS load error 342 mm >= 100 mm |" in text
     assert "min distance (mm)" in text and "| 250 |" in text
     assert "seed 0: terminated: crash:quad_quad at 3.20 s" in text
+    assert "Flown in `multilift/acts-v0`." in text
+    assert "| backstepping | acts/hover | rigid_body, velocity, 100 Hz | 1 |" in text
     assert "| 1/1 | - |" in text
     # A column no run of a system has is left out of that system's table.
     acts = text.split("## Fly-Crane")[0]
