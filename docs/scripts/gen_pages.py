@@ -11,7 +11,9 @@ memory), except an env picture that is missing, which :mod:`render_envs` renders
 - ``results/<name>.md``: one page per results folder under ``docs/results/data/``
   (a ``results.json`` written by ``multilift bench`` and a ``page.yaml`` with the
   title, a short text and the command that reproduces it), as tables of mean +- std.
-- ``SUMMARY.md``: the site's navigation (mkdocs-literate-nav).
+- ``SUMMARY.md``: the site's navigation (mkdocs-literate-nav), with the committed pages:
+  the guides, ``results/measured.md`` (tables measured by hand, each with its command)
+  and the glossary.
 """
 
 from __future__ import annotations
@@ -34,6 +36,7 @@ from results_pages import results_page  # noqa: E402
 #: The guides, in reading order (file under docs/guides/, title in the navigation).
 GUIDES = [
     ("getting-started.md", "Getting started"),
+    ("systems.md", "Systems, controllers and scenarios"),
     ("training.md", "Training"),
     ("benchmarking.md", "Benchmarking"),
     ("multi-agent.md", "Multi-agent (PettingZoo)"),
@@ -123,6 +126,7 @@ def main() -> None:
             f.write(env_page(env_id))
         nav.append(f"    * [{env_id}]({path})")
     nav.append("* Results")
+    nav.append("    * [Measured results](results/measured.md)")
     for folder in sorted(p for p in (DOCS / "results" / "data").iterdir() if p.is_dir()):
         title, text = results_page(folder)
         with mkdocs_gen_files.open(f"results/{folder.name}.md", "w") as f:

@@ -15,6 +15,10 @@ from typing import Any
 
 import yaml
 
+#: What a row of ``results.json`` says of how its run was flown (env id with its
+#: version, fidelity, action level, control rate in Hz), as ``multilift bench`` writes it.
+FLOWN_KEYS = ("env_id", "fidelity", "action_level", "control_rate_hz")
+
 
 def _mean_std(values: Iterable[Any]) -> str:
     """``mean ± std`` over the seeds (population std, as ``multilift bench``'s summary)."""
@@ -31,8 +35,9 @@ def _mean_std(values: Iterable[Any]) -> str:
 def results_page(folder: Path) -> tuple[str, str]:
     """(title, Markdown) of one results folder: page.yaml and results.json.
 
-    One column per (controller, scenario), one row per metric that any run recorded,
-    each cell the mean ± std over the seeds.
+    One column per (controller, scenario): the seeds and how they were flown (env id,
+    fidelity, action level, control rate), then one row per metric that any run
+    recorded, each cell the mean ± std over the seeds.
 
     Raises:
         ValueError: ``results.json`` is not of schema 1, or has no runs.
@@ -57,6 +62,11 @@ def results_page(folder: Path) -> tuple[str, str]:
              "|---|" + "--:|" * len(heads)]
     lines.append("| seeds | " + " | ".join(
         ", ".join(str(r["seed"]) for r in runs) for runs in groups.values()) + " |")
+    for key in FLOWN_KEYS:  # how each run was flown (results files since rows record it)
+        if any(key in r for r in doc["runs"]):
+            lines.append(f"| {key} | " + " | ".join(
+                ", ".join(dict.fromkeys(str(r.get(key, "–")) for r in runs))
+                for runs in groups.values()) + " |")
     for key in metrics:
         lines.append(f"| `{key}` | " + " | ".join(
             _mean_std(r["metrics"].get(key) for r in runs) for runs in groups.values()) + " |")
