@@ -364,7 +364,7 @@ def run_benchmark(
     journal = RunJournal(out, resume=resume)
     name = run.name if run is not None else ""
     keys = [run_key(s, c if c is not None else name, sc, seed, f) for s, c, sc, seed, f in jobs]
-    videos = [video and seed == seed_list[0] for *_, seed in jobs]
+    videos = [video and seed == seed_list[0] for _, _, _, seed, _ in jobs]
     # A journaled run is reused unless it must record a video.
     results: list[EpisodeResult | None] = [
         None if v else journal.finished.get(k) for k, v in zip(keys, videos, strict=True)]

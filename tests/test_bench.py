@@ -53,3 +53,18 @@ def test_cli_reports_bad_input(capsys):
     assert main(["bench", "--scenarios", "acts/nope", "--seeds", "1"]) == 2
     assert "acts/nope" in capsys.readouterr().err
 
+
+
+def test_video_is_asked_of_the_first_seed_of_each_scenario(tmp_path, monkeypatch):
+    from multilift.evaluation import runner
+
+    asked, real = [], runner.fly_job
+
+    def fly_without_frames(job, run, video):
+        asked.append((job[3], video))
+        return real(job, run, False)
+
+    monkeypatch.setattr(runner, "fly_job", fly_without_frames)
+    run_benchmark(out_dir=tmp_path, scenarios=["acts/hover"], controllers=["backstepping"],
+                  seeds=[3, 4], video=True, progress=False)
+    assert sorted(asked) == [(3, True), (4, False)]
