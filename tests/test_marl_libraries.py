@@ -182,3 +182,15 @@ def test_supersuit_vectorisation_into_sb3_ppo():
     model.learn(total_timesteps=384)
     assert model.num_timesteps >= 384
     vec.close()
+
+
+def test_supersuit_normalize_obs_accepts_every_system():
+    ss = pytest.importorskip("supersuit")
+    from multilift.envs import parallel_env
+    from multilift.envs.multiagent import SYSTEMS
+
+    for name in sorted(SYSTEMS):
+        env = ss.normalize_obs_v0(parallel_env(name, max_cycles=5))
+        observations, _ = env.reset(seed=0)
+        assert all(np.all((obs >= 0.0) & (obs <= 1.0)) for obs in observations.values()), name
+        env.close()

@@ -95,3 +95,23 @@ def test_autoreset_mode_by_any_spelling(mode):
 def test_unknown_autoreset_mode_lists_the_choices():
     with pytest.raises(ValueError, match="NEXT_STEP or SAME_STEP"):
         parallel_vec_env("ACTS", 2, autoreset_mode="disabled")
+
+
+@pytest.mark.parametrize("name", NAMES)
+def test_every_observation_entry_is_bounded_and_observations_stay_inside(name):
+    env = parallel_env(name, max_cycles=40)
+    observations, _ = env.reset(seed=3)
+    rng = np.random.default_rng(3)
+    for _ in range(40):
+        for agent, obs in observations.items():
+            space = env.observation_space(agent)
+            assert np.all(np.isfinite(space.low)) and np.all(np.isfinite(space.high)), agent
+            assert space.contains(obs), (agent, obs[(obs < space.low) | (obs > space.high)])
+        if not env.agents:
+            break
+        actions = {a: rng.uniform(-0.3, 0.3, env.action_space(a).shape).astype(np.float32)
+                   for a in env.agents}
+        observations, *_ = env.step(actions)
+    env.close()
+    state_space = env.state_space
+    assert np.all(np.isfinite(state_space.low)) and np.all(np.isfinite(state_space.high))

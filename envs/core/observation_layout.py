@@ -35,6 +35,13 @@ IntArray = NDArray[np.int64]
 OWNERS = ("load", "quadrotor", "team")
 #: Observation scale of position errors (1/m): 10 maps 10 cm to 1.
 POSITION_ERROR_SCALE = 10.0
+#: Where rates saturate in the observation (m/s for speeds, rad/s for angle rates): a
+#: team at its reference flies well below 2 m/s and swings its cables well below
+#: 2 rad/s, and the tracking-error termination ends an episode long before 10.
+RATE_BOUND = 10.0
+#: Where reference accelerations saturate (m/s^2, rad/s^2): 3 g, past the 8 m/s^2
+#: of the dynamic-limit experiment's steepest reference.
+ACCELERATION_BOUND = 30.0
 
 
 @dataclass(frozen=True)
@@ -67,7 +74,7 @@ class ObservationEntry:
         owner: One of :data:`OWNERS`.
         description: What it is, for the docstring table.
         relative_to: In a local view, the agent's own block of this entry is subtracted
-            (and the entry is unbounded there); empty for none.
+            (the entry's bound there is the sum of both bounds); empty for none.
     """
 
     name: str
@@ -182,6 +189,11 @@ def cable_team_layout(coordinates: Sequence[CoordinateBlock], config: Any, axes:
     position error and with ``capacity_margin`` gamma and the m cable tensions, over
     the quadrotor's maximum thrust f_bar.
 
+    Every entry is bounded: errors by twice the termination distance (or pi), rates by
+    :data:`RATE_BOUND`, reference accelerations by :data:`ACCELERATION_BOUND`, relative
+    positions by 1.5 reaches, gamma and the tensions by n f_bar (the whole team's
+    thrust); beyond its bound a value saturates.
+
     Args:
         coordinates: The system's coordinates, load first (:class:`CoordinateBlock`).
         config: The system config (``n_quadrotors``, ``cables``, ``quadrotor.max_thrust``).
@@ -199,8 +211,10 @@ def cable_team_layout(coordinates: Sequence[CoordinateBlock], config: Any, axes:
         for block in coordinates:
             size = block.width * (n if block.owner == "quadrotor" else 1)
             angle = block.unit == "rad"
-            scale, bound = ((1.0, np.pi) if angle else (POSITION_ERROR_SCALE, pos_bound)
-                            ) if what == "error" else (1.0, np.inf)
+            scale, bound = {
+                "error": (1.0, np.pi) if angle else (POSITION_ERROR_SCALE, pos_bound),
+                "rate error": (1.0, RATE_BOUND),
+                "reference acceleration": (1.0, ACCELERATION_BOUND)}[what]
             note = " (wrapped)" if angle and what == "error" else ""
             entries.append(ObservationEntry(block.name + suffix, size, scale, bound,
                                             block.unit + unit, block.owner,
@@ -208,9 +222,9 @@ def cable_team_layout(coordinates: Sequence[CoordinateBlock], config: Any, axes:
     entries += [
         ObservationEntry("quad_position", 3 * n, 1.0 / reach, 1.5, "m", "quadrotor",
                          "quadrotor position relative to the load, over the reach"),
-        ObservationEntry("quad_velocity", 3 * n, 1.0, np.inf, "m/s", "quadrotor",
+        ObservationEntry("quad_velocity", 3 * n, 1.0, RATE_BOUND, "m/s", "quadrotor",
                          "quadrotor velocity"),
-        ObservationEntry("load_velocity", 3, 1.0, np.inf, "m/s", "load",
+        ObservationEntry("load_velocity", 3, 1.0, RATE_BOUND, "m/s", "load",
                          "load velocity (local views: relative to the agent's)",
                          relative_to="quad_velocity"),
     ]
@@ -226,7 +240,7 @@ def cable_team_layout(coordinates: Sequence[CoordinateBlock], config: Any, axes:
         entries += [
             ObservationEntry("capacity_margin", 1, 1.0 / f_bar, float(n), "N", "team",
                              "capacity margin gamma, over f_bar"),
-            ObservationEntry("cable_tension", len(config.cables), 1.0 / f_bar, np.inf, "N",
+            ObservationEntry("cable_tension", len(config.cables), 1.0 / f_bar, float(n), "N",
                              "team", "true cable tensions, over f_bar"),
         ]
     return ObservationLayout(entries, n)

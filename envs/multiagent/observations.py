@@ -82,7 +82,8 @@ class LocalObservation:
         self.receivers = np.repeat(np.arange(n)[:, None], n - 1, axis=1)
         _, low, high = layout.scaling()
         low_l, high_l = low[self.gather], high[self.gather]
-        low_l[:, self.minus_rows], high_l[:, self.minus_rows] = -np.inf, np.inf
+        low_l[:, self.minus_rows] += low[self.minus]  # a difference of two bounded values
+        high_l[:, self.minus_rows] += high[self.minus]
         if neighbours:
             low_s, high_s = low[self.state_index], high[self.state_index]
             low_l = np.concatenate([low_l, low_s[self.senders].reshape(n, -1)], axis=1)
