@@ -139,6 +139,41 @@ def test_the_own_coordinate_reward_term():
         assert rewards[a] == pytest.approx(np.exp(-own @ own / width ** 2))
 
 
+def test_the_clearance_reward_term_is_each_agents_own_gap():
+    env = parallel_env("CableTeam", n_quadrotors=4, reward_mix=1.0,
+                       agent_reward_weights={"effort": 0.0, "clearance": 1.0})
+    env.reset(seed=0)
+    _, rewards, _, _, _ = env.step({a: np.zeros(3) for a in env.agents})
+    inner = env.env.unwrapped
+    quads = inner.physical_state()["quad_pos"]
+    radius = inner.config.quadrotor.radius
+    for i, a in enumerate(env.possible_agents):
+        gap = min(np.linalg.norm(quads[i] - quads[j]) for j in range(4) if j != i)
+        expected = np.clip((gap - 2 * radius) / (2 * radius), 0.0, 1.0)
+        assert rewards[a] == pytest.approx(expected, abs=1e-3)  # float32 observation
+    assert 0.0 < min(rewards.values())
+
+
+def test_the_clearance_term_falls_as_two_quadrotors_close_in():
+    from multilift.envs.multiagent.rewards import agent_rewards
+
+    clearance = np.array([[1.0, 0.25, 0.25]])
+    rewards = agent_rewards(np.ones(1), np.zeros((1, 3, 3)), np.zeros(1, bool), 1.0, 1.0,
+                            np.ones((1, 3), bool), {"effort": 0.0, "coordinate": 0.0,
+                                                    "clearance": 1.0}, clearance=clearance)
+    np.testing.assert_allclose(rewards, clearance)
+    with pytest.raises(ValueError, match="clearance"):
+        agent_rewards(np.ones(1), np.zeros((1, 3, 3)), np.zeros(1, bool), 1.0, 1.0,
+                      np.ones((1, 3), bool), {"effort": 0.0, "coordinate": 0.0,
+                                              "clearance": 1.0})
+
+
+def test_the_clearance_term_needs_a_load_system():
+    with pytest.raises(ValueError, match="clearance"):
+        parallel_env("BearingFormation", reward_mix=0.5,
+                     agent_reward_weights={"effort": 0.5, "clearance": 0.5})
+
+
 @pytest.mark.parametrize("bad", [{"effort": 0.5}, {"effort": -1.0, "coordinate": 2.0},
                                  {"collisions": 1.0}, {"effort": "1"}])
 def test_bad_agent_reward_weights_are_named(bad):

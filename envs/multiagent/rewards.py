@@ -1,14 +1,19 @@
 """Per-agent rewards: the team's reward, optionally mixed with the agent's own terms.
 
     r_i = alive_i ((1 - beta) r_team + beta k_i),
-    k_i = w_effort exp(-|a_i|^2 / w_a) + w_coordinate exp(-(|e_i| / w_C)^2)  (0 on a crash),
+    k_i = w_effort exp(-|a_i|^2 / w_a) + w_coordinate exp(-(|e_i| / w_C)^2)
+          + w_clearance clip((d_i - 2 r) / (2 r), 0, 1)  (0 on a crash),
 
 with a_i agent i's normalised action clipped to [-1, 1], w_a the env's effort width
 (``reward_widths["effort"]``), e_i the error (rad) of agent i's own coordinates (its
 cable's angles, its cable pair's alpha, its leg's angle), w_C the env's angle width
-(``reward_widths["angle_rad"]``), beta = ``reward_mix`` in [0, 1] and the weights
-``agent_reward_weights`` (``effort``, ``coordinate``: non-negative, summing to 1; the
-default ``{"effort": 1, "coordinate": 0}`` is the effort kernel alone). alive_i is 0 from
+(``reward_widths["angle_rad"]``), d_i the distance (m) from agent i's quadrotor to the
+nearest other one and r the quadrotors' collision radius (``quadrotor.radius``: two touch
+at d = 2 r, so the clearance term falls from 1 at a gap of one diameter to 0 at contact,
+before the collision that ends the team's episode), beta = ``reward_mix`` in [0, 1] and
+the weights ``agent_reward_weights`` (``effort``, ``coordinate``, ``clearance``:
+non-negative, summing to 1; the default ``{"effort": 1, "coordinate": 0, "clearance": 0}``
+is the effort kernel alone). alive_i is 0 from
 the step agent i's quadrotor is lost (:mod:`~multilift.envs.multiagent.lives`). Both terms
 lie in [0, 1] and vanish only on a crash, so staying in flight always pays more; beta = 0
 (the default) gives every live agent exactly the team reward.
@@ -23,7 +28,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 #: The agent's own reward terms and their default weights.
-DEFAULT_AGENT_REWARD_WEIGHTS = {"effort": 1.0, "coordinate": 0.0}
+DEFAULT_AGENT_REWARD_WEIGHTS = {"effort": 1.0, "coordinate": 0.0, "clearance": 0.0}
 
 
 def check_reward_mix(value: Any) -> float:
@@ -66,7 +71,8 @@ def agent_rewards(team: NDArray[np.float64], actions: NDArray[np.float64],
                   crashed: NDArray[np.bool_], mix: float, effort_width: float,
                   alive: NDArray[np.bool_], weights: Mapping[str, float] | None = None,
                   coordinate_error: NDArray[np.float64] | None = None,
-                  angle_width: float = 1.0) -> NDArray[np.float64]:
+                  angle_width: float = 1.0,
+                  clearance: NDArray[np.float64] | None = None) -> NDArray[np.float64]:
     """Rewards (N, n) of the agents of N teams.
 
     Args:
@@ -80,6 +86,8 @@ def agent_rewards(team: NDArray[np.float64], actions: NDArray[np.float64],
         coordinate_error: Each agent's own coordinate errors (N, n, c), rad; needed when
             ``weights["coordinate"] > 0``.
         angle_width: w_C (rad).
+        clearance: Each agent's clearance clip((d_i - 2 r) / (2 r), 0, 1) (N, n); needed
+            when ``weights["clearance"] > 0``.
     """
     n = actions.shape[1]
     shared = np.repeat(np.asarray(team, dtype=float)[:, None], n, axis=1)
@@ -92,6 +100,10 @@ def agent_rewards(team: NDArray[np.float64], actions: NDArray[np.float64],
                 raise ValueError("the coordinate term needs each agent's coordinate errors")
             err2 = np.sum(coordinate_error * coordinate_error, axis=-1)
             local = local + w["coordinate"] * np.exp(-err2 / angle_width ** 2)
+        if w["clearance"] > 0.0:
+            if clearance is None:
+                raise ValueError("the clearance term needs each agent's clearance")
+            local = local + w["clearance"] * clearance
         local = local * ~np.asarray(crashed)[:, None]
         shared = (1.0 - mix) * shared + mix * local
     return shared * alive

@@ -45,8 +45,8 @@ class TeamAdapter:
         agent_id: Append the one-hot of the agent's index to its local observation.
 
     Raises:
-        ValueError: for the ``coordinate`` reward term of a system without a load (its
-            agents have no coordinates of their own in a named layout).
+        ValueError: for the ``coordinate`` or ``clearance`` reward term of a system
+            without a load (its agents have no named coordinates or relative positions).
     """
 
     def __init__(self, envs: list[Any], system: MultiAgentSystem, communication: Any = None,
@@ -65,6 +65,7 @@ class TeamAdapter:
             OwnBlocks(first, self.communication["neighbours"]) if system.local == "own_blocks"
             else LocalObservation(first, self.communication["neighbours"]))
         self._coordinate_index, self._coordinate_scale = self._own_coordinates(first, system)
+        self._position_index, self._clearance_scale = self._quad_positions(first, system)
         self.lives = AgentLives(envs, self.n)
         self.channel = (CommunicationChannel(self.num, self.n, self.local.state_width,
                                              self.communication["delay_steps"],
@@ -95,6 +96,35 @@ class TeamAdapter:
         scale = np.concatenate([np.full(layout.entry(name).size // self.n,
                                         layout.entry(name).scale) for name in names])
         return index, scale
+
+    def _quad_positions(self, env: Any, system: MultiAgentSystem) -> tuple[
+            NDArray[np.int64], tuple[float, float]]:
+        """Where the quadrotors' relative positions lie in the team observation.
+
+        Returns:
+            Their positions (n, 3) in the team observation, and (reach, r): the
+            observation's scale of them (m) and the quadrotors' collision radius (m).
+        """
+        if self.agent_reward_weights["clearance"] == 0.0:
+            return np.zeros((self.n, 0), dtype=np.int64), (1.0, 1.0)
+        if system.local == "own_blocks":
+            raise ValueError("agent_reward_weights['clearance'] needs a load system (the "
+                             "quadrotors' positions in a named layout); this system has none")
+        layout = env.observation_layout()
+        index = np.array([layout.indices("quad_position", i) for i in range(self.n)])
+        reach = 1.0 / layout.entry("quad_position").scale
+        return index, (reach, float(env.config.quadrotor.radius))
+
+    def clearances(self, team_obs: NDArray[np.float32]) -> NDArray[np.float64]:
+        """Every agent's clearance clip((d_i - 2 r) / (2 r), 0, 1), (N, n).
+
+        d_i is the distance (m) to its nearest neighbour, from the team observations (N, D).
+        """
+        reach, radius = self._clearance_scale
+        p = team_obs[:, self._position_index].astype(float) * reach  # (N, n, 3), m
+        d = np.linalg.norm(p[:, :, None, :] - p[:, None, :, :], axis=-1)
+        d[:, np.arange(self.n), np.arange(self.n)] = np.inf
+        return np.clip((d.min(axis=2) - 2.0 * radius) / (2.0 * radius), 0.0, 1.0)
 
     def draw_drops(self, rows: NDArray[np.int64]) -> None:
         """Draw the coming period's message losses of copies ``rows`` (before their step)."""
@@ -144,13 +174,18 @@ class TeamAdapter:
             actions: The agents' normalised actions (N, n, width).
             crashed: Whether each team crashed (N,).
             team_obs: The team observations after the step (N, D); needed by the
-                ``coordinate`` term.
+                ``coordinate`` and ``clearance`` terms.
         """
-        error = None
-        if self._coordinate_index.shape[1]:
+        error, clearance = None, None
+        if self._coordinate_index.shape[1] or self._position_index.shape[1]:
             if team_obs is None:
-                raise ValueError("the coordinate reward term needs the team observations")
-            error = team_obs[:, self._coordinate_index].astype(float) / self._coordinate_scale
+                raise ValueError("the coordinate and clearance reward terms need the team "
+                                 "observations")
+            if self._coordinate_index.shape[1]:
+                error = (team_obs[:, self._coordinate_index].astype(float)
+                         / self._coordinate_scale)
+            if self._position_index.shape[1]:
+                clearance = self.clearances(team_obs)
         return agent_rewards(team, actions, crashed, self.reward_mix, self._effort_width,
                              self.lives.alive, self.agent_reward_weights, error,
-                             self._angle_width)
+                             self._angle_width, clearance)
