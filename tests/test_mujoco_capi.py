@@ -200,3 +200,22 @@ def test_import_stamped_this_package_cache():
     with open(os.path.join(folder, CACHE_STAMP_NAME)) as f:
         assert f.read() == stamp
     assert invalidate_stale_numba_cache() == []
+
+
+def test_a_fresh_cache_is_stamped_by_the_process_that_fills_it(tmp_path, monkeypatch):
+    """The first process after an install makes and stamps the folder numba will write
+    to, so the second process keeps what the first one compiled."""
+    pkg = _fake_package(tmp_path)
+    cache_root = tmp_path / "fresh-cache"
+    monkeypatch.setattr(nb.config, "CACHE_DIR", str(cache_root))
+    assert invalidate_stale_numba_cache(pkg, stamp="mujoco 1\n") == []  # nothing there yet
+    mod = pkg / "sub" / "mod.py"
+    mod.write_text("import numba\n\n@numba.njit(cache=True)\ndef f(x):\n    return x + 2\n")
+    spec = importlib.util.spec_from_file_location("_fake_numba_mod_fresh", mod)
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    assert module.f(1) == 3
+    written = [p for p in cache_root.rglob("*") if p.suffix in (".nbi", ".nbc")]
+    assert written
+    assert invalidate_stale_numba_cache(pkg, stamp="mujoco 1\n") == []  # the next process
+    assert all(p.exists() for p in written)

@@ -93,23 +93,23 @@ def _source_dirs(package_dir: Path) -> list[Path]:
     return dirs
 
 
-def numba_cache_dirs(package_dir: str | os.PathLike[str] | None = None) -> list[Path]:
-    """The existing folders where numba may keep the cache of the package's functions.
+def _cache_candidates(package_dir: str | os.PathLike[str] | None) -> list[tuple[Path, list[Path]]]:
+    """Per module folder: the folder numba writes its cache to, then every folder it may.
 
-    For each module folder: its ``__pycache__`` (numba's in-tree cache), and the folder
-    numba uses under ``numba.config.CACHE_DIR`` (``NUMBA_CACHE_DIR``) or the user-wide
-    cache directory when that one is not writable (an install in site-packages).
+    numba's choice, in its order: the folder under ``numba.config.CACHE_DIR``
+    (``NUMBA_CACHE_DIR``) if set, else the module folder's ``__pycache__`` if writable,
+    else the folder under the user-wide cache directory (an install in site-packages).
     """
     from numba.core import caching, config
 
     # numba.config sets its names at run time; its stub lacks CACHE_DIR.
-    roots = [config.CACHE_DIR] if config.CACHE_DIR else []  # type: ignore[attr-defined]
+    user_root = config.CACHE_DIR or ""  # type: ignore[attr-defined]
     try:
         from numba.misc.appdirs import AppDirs
 
-        roots.append(AppDirs(appname="numba", appauthor=False).user_cache_dir)
+        wide_root = AppDirs(appname="numba", appauthor=False).user_cache_dir
     except Exception:  # an older or newer numba: no user-wide folder then
-        pass
+        wide_root = ""
     locator = getattr(caching, "_CacheLocator", None)
     out = []
     for folder in _source_dirs(Path(package_dir) if package_dir else _PACKAGE_DIR):
@@ -119,8 +119,23 @@ def numba_cache_dirs(package_dir: str | os.PathLike[str] | None = None) -> list[
         else:  # numba's scheme: the folder's name and the SHA-1 of its absolute path
             path = os.path.dirname(os.path.abspath(init))
             sub = f"{os.path.basename(path)}_{hashlib.sha1(path.encode()).hexdigest()}"
-        out += [folder / "__pycache__"] + [Path(root) / sub for root in roots]
-    return [d for d in out if d.is_dir()]
+        in_tree = folder / "__pycache__"
+        outside = [Path(root) / sub for root in (user_root, wide_root) if root]
+        primary = (Path(user_root) / sub if user_root else
+                   in_tree if os.access(folder, os.W_OK) else
+                   Path(wide_root) / sub if wide_root else in_tree)
+        out.append((primary, [in_tree, *outside]))
+    return out
+
+
+def numba_cache_dirs(package_dir: str | os.PathLike[str] | None = None) -> list[Path]:
+    """The existing folders where numba may keep the cache of the package's functions.
+
+    For each module folder: its ``__pycache__`` (numba's in-tree cache), and the folder
+    numba uses under ``numba.config.CACHE_DIR`` (``NUMBA_CACHE_DIR``) or the user-wide
+    cache directory when that one is not writable (an install in site-packages).
+    """
+    return [d for _, dirs in _cache_candidates(package_dir) for d in dirs if d.is_dir()]
 
 
 def default_cache_stamp(package_dir: str | os.PathLike[str] | None = None) -> str:
@@ -153,7 +168,10 @@ def invalidate_stale_numba_cache(package_dir: str | os.PathLike[str] | None = No
     numba's cache does not key on. Each cache folder keeps a stamp file
     (:data:`CACHE_STAMP_NAME`) with the versions that wrote it; where it differs from
     ``stamp`` (or is missing), the folder's ``*.nbi``/``*.nbc`` files are deleted and the
-    stamp rewritten. A folder that cannot be written is skipped (never an error).
+    stamp rewritten. The folder numba is about to write to is made first, so that a fresh
+    cache is stamped by the process that fills it (without that, the second process
+    found the first one's files unstamped and compiled everything again). A folder that
+    cannot be written is skipped (never an error).
 
     Args:
         package_dir: The package's root folder (default: this package's).
@@ -163,6 +181,13 @@ def invalidate_stale_numba_cache(package_dir: str | os.PathLike[str] | None = No
         The deleted files.
     """
     stamp = default_cache_stamp(package_dir) if stamp is None else stamp
+    for primary, _ in _cache_candidates(package_dir):
+        # The folder numba will write to exists before it does, so that it is stamped
+        # now: an unstamped folder of cache files is another version's, and deleted.
+        try:
+            primary.mkdir(parents=True, exist_ok=True)
+        except OSError:
+            continue
     removed = []
     for folder in numba_cache_dirs(package_dir):
         marker = folder / CACHE_STAMP_NAME
