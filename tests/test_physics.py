@@ -2,6 +2,8 @@
 
 - A static hover (the model's static thrusts commanded, and the backstepping controller)
   gives the model's static tensions (2%) and a thrust sum equal to the total weight (1%).
+- The reset starts every cable's limit in force: the first physics step carries the
+  static tensions (1%) and the load does not drop.
 - A cable pulls and never pushes; it goes slack when its quadrotor falls toward the load,
   and a load whose cables are all slack falls at g.
 - The model's W and t_bar match hand-computed cases and finite differences.
@@ -22,6 +24,7 @@ from multilift.configs.schema import load_system_config
 from multilift.envs.core.env_episode import trim_quaternion
 from multilift.envs.models.acts import ACTSModel
 from multilift.envs.models.cable_system import CableSystemModel
+from multilift.envs.models.rotations import quats_to_rots
 from multilift.envs.sim.builder import mixer_matrix
 from multilift.envs.sim.simulation import CableSimulation
 
@@ -80,6 +83,35 @@ def test_static_hover_tensions_and_thrust_match_the_model(fidelity: str) -> None
     # The team stays where it was put (open loop, so this holds only at the equilibrium).
     np.testing.assert_allclose(state["load_pos"], load_pos, atol=1e-3)
     np.testing.assert_allclose(state["quad_pos"], quad_pos, atol=1e-3)
+
+
+@pytest.mark.parametrize(("system", "fidelity", "rate_hz"), [
+    ("acts", "rigid_body", 600.0), ("acts", "ideal_thrust", 600.0),
+    ("flycrane", "rigid_body", 600.0), ("flycrane", "ideal_thrust", 100.0)])
+def test_the_first_physics_step_carries_the_static_tensions(system, fidelity, rate_hz):
+    """The reset puts every cable's limit in force at its static tension: the reset's
+    reading and the first period's (at 600 Hz: the first physics step) are the model's
+    closed-form statics within 1 % (measured within 2e-7), and the load does not drop
+    (measured < 0.1 um; before, the first step carried 0 N, the second +77 %, and the load
+    dropped 18-34 um). Levels with the observer's trim (zero action holds the start)."""
+    env_id = {"acts": "multilift/ACTS-v0", "flycrane": "multilift/FlyCrane-v0"}[system]
+    level = {"acts": "acceleration", "flycrane": "velocity"}[system]
+    env = gym.make(env_id, fidelity=fidelity, action_level=level, control_rate_hz=rate_hz,
+                   compute_capacity_margin=False)
+    u = env.unwrapped
+    _, info = env.reset(seed=0)  # a perturbed start, held by its own static thrusts
+    state = u.physical_state()
+    rot = quats_to_rots(state["load_quat"])
+    static = u.truth.static_tensions(
+        u.truth.cable_directions(state["quad_pos"], state["load_pos"], rot), rot)
+    assert np.all(static > 0.1)
+    np.testing.assert_allclose(info["cable_tension"], static, rtol=0.01)
+    info = env.step(np.zeros(env.action_space.shape, np.float32))[4]
+    np.testing.assert_allclose(info["cable_tension"], static, rtol=0.01)
+    drop = state["load_pos"][2] - u.physical_state()["load_pos"][2]
+    print(f"{system} {fidelity} {rate_hz} Hz: tension error "
+          f"{np.abs(info['cable_tension'] / static - 1).max():.1e}, drop {drop * 1e6:.3f} um")
+    assert drop < 1e-6
 
 
 @pytest.mark.parametrize("fidelity", FIDELITIES)

@@ -22,6 +22,13 @@ from multilift.envs.sim import onboard
 from multilift.envs.sim.builder import ONBOARD_KINDS, SceneNames, build_spec, mixer_matrix
 
 FloatArray = NDArray[np.float64]
+#: A cable this close to its length limit at reset (m) is taut: :meth:`CableSimulation.
+#: _preload_cables` puts its limit in force.
+_TAUT_TOLERANCE = 1e-6
+#: The first stretch (m) of the preload (it makes the limit's constraint rows exist) and
+#: its number of solves (imp varies little with the stretch: two converge to 1e-12 m).
+_PRELOAD_SEED = 1e-9
+_PRELOAD_ITERATIONS = 3
 
 
 @dataclass(frozen=True)
@@ -249,18 +256,29 @@ class CableSimulation:
         """Reset to the built configuration, or to the given one, at rest unless told.
 
         ``quad_quats`` (n, 4, w x y z) applies to ``rigid_body`` quadrotors only;
-        ``rotor_thrusts`` (n,), N per rotor, starts lagged rotors (motor_time_constant > 0)
-        spinning at that thrust instead of at rest; ``external_forces`` (n, 3), N, starts
-        the onboard momentum observers at that estimate (the static cable pull), as a
-        vehicle that was hovering before the episode would have it.
+        ``rotor_thrusts`` (n,), N per rotor, sets the ``rigid_body`` rotors' commands (and
+        starts lagged rotors, motor_time_constant > 0, spinning at that thrust instead of
+        at rest); ``external_forces`` (n, 3), N, is the static cable pull on each
+        quadrotor, as a vehicle that was hovering before the episode would have it: it
+        starts the onboard momentum observers at that estimate, the ``ideal_thrust``
+        commands at m g e_z - pull, and each taut cable's limit in force at its share of
+        the pull (:meth:`_preload_cables`), so the first physics step carries the static
+        tensions.
         """
         mujoco.mj_resetData(self.model, self.data)
         self._set_configuration(quad_positions, load_position, load_quat, quad_quats,
                                 quad_velocities, load_velocity)
         d = self.data
-        if rotor_thrusts is not None and self.model.na > 0:
-            lo, hi = self.cfg.quadrotor.min_thrust / 4, self.cfg.quadrotor.max_thrust / 4
-            d.act[:] = np.repeat(np.clip(rotor_thrusts, lo, hi), 4)
+        lo, hi = self.cfg.quadrotor.min_thrust / 4, self.cfg.quadrotor.max_thrust / 4
+        if rotor_thrusts is not None and self.fidelity == "rigid_body":
+            d.ctrl[:] = np.repeat(np.clip(rotor_thrusts, lo, hi), 4)
+            if self.model.na > 0:
+                d.act[:] = d.ctrl
+        if external_forces is not None and self.fidelity != "rigid_body":
+            weight = self.cfg.quadrotor.mass * self.cfg.physics.gravity
+            d.ctrl[:] = np.ravel(np.array([0.0, 0.0, weight]) - np.asarray(external_forces))
+        if external_forces is not None and self.m > 0:
+            self._preload_cables(np.asarray(external_forces, dtype=float))
         self.bias_force[:] = 0.0
         self.saturated[:] = False
         mujoco.mj_forward(self.model, d)
@@ -300,6 +318,58 @@ class CableSimulation:
             d.qpos[self._load_qadr + 3: self._load_qadr + 7] = load_quat
         if load_velocity is not None:
             d.qvel[self._load_vadr: self._load_vadr + 3] = load_velocity
+
+    def _preload_cables(self, pull: FloatArray) -> None:
+        """Put each taut cable's length limit in force at its share of the static pull.
+
+        The start leaves a taut cable exactly at its length limit, where MuJoCo's limit
+        constraint is not yet active: its first physics step would carry no tension, the
+        next a jolt, and the load would drop. Each quadrotor's pull (n, 3), N, is split into
+        its taut cables' tensions t_j along them (least squares), and the quadrotor moves
+        away from the load by the stretch at which the soft limit holds t_j at rest. At
+        zero velocity and acceleration MuJoCo's solver gives f = a_ref / R with
+        a_ref = -k imp pos (its soft-constraint model, ``pos`` < 0 stretched), so
+        pos = -R t / (k imp), a few micrometres; k, imp and R are read from the limit's own
+        constraint rows, and the solve is repeated as imp varies with pos.
+        """
+        m, d = self.model, self.data
+        mujoco.mj_forward(m, d)
+        tendons = np.array([m.tendon(self.names.cable(j)).id for j in range(self.m)])
+        owner = np.array([c.quadrotor for c in self.cfg.cables])
+        quad_site = np.array([m.site(f"quad{i}/com").id for i in owner])
+        anchor = np.array([m.site(f"{self.names.load}/anchor{j}").id for j in range(self.m)])
+        arm = d.site_xpos[quad_site] - d.site_xpos[anchor]
+        u = arm / np.linalg.norm(arm, axis=1, keepdims=True)  # load to quadrotor
+        taut = np.abs(d.ten_length[tendons] - m.tendon_range[tendons, 1]) < _TAUT_TOLERANCE
+        tension = np.zeros(self.m)
+        for i in range(self.n):
+            own = np.flatnonzero((owner == i) & taut)
+            if own.size:
+                # The pull on quadrotor i is sum_j t_j (-u_j) over its cables.
+                tension[own] = np.linalg.lstsq(-u[own].T, pull[i], rcond=None)[0]
+        tension = np.maximum(tension, 0.0)
+        if not np.any(tension > 0.0):
+            return
+        base = d.qpos[self._adr[:, 0, None] + np.arange(3)].copy()
+        cable_of = np.full(m.ntendon, -1)
+        cable_of[tendons] = np.arange(self.m)
+
+        def stretch_to(stretch: FloatArray) -> None:
+            for i in range(self.n):  # the least move of quadrotor i giving its stretches
+                own = np.flatnonzero(owner == i)
+                if own.size:
+                    move = np.linalg.lstsq(u[own], stretch[own], rcond=None)[0]
+                    d.qpos[self._adr[i, 0]: self._adr[i, 0] + 3] = base[i] + move
+
+        stretch = np.where(tension > 0.0, _PRELOAD_SEED, 0.0)
+        for _ in range(_PRELOAD_ITERATIONS):
+            stretch_to(stretch)
+            mujoco.mj_forward(m, d)
+            rows = np.flatnonzero(d.efc_type == mujoco.mjtConstraint.mjCNSTR_LIMIT_TENDON)
+            cable = cable_of[d.efc_id[rows]]
+            k, imp = d.efc_KBIP[rows, 0], d.efc_KBIP[rows, 2]
+            stretch[cable] = d.efc_R[rows] * tension[cable] / (k * imp)
+        stretch_to(stretch)
 
     def _fill_sensor_history(self) -> None:
         """Fill delayed sensors' histories with the present state (no zeros at t=0)."""
