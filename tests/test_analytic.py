@@ -189,8 +189,9 @@ def test_energy_is_conserved_without_thrust_work(system):
 
 
 def _replay(system, mujoco="ideal_thrust", steps=100, seed=3, disturbance=None,
-            **analytic_kwargs):
-    """Both backends from the same seed (same start) under the same smooth actions."""
+            amplitude=None, **analytic_kwargs):
+    """Both backends from the same seed (same start) under the same actions: smooth ones,
+    or with ``amplitude`` random ones, uniform in +-amplitude and drawn per period."""
     scenario = {"base": "hover", "task": STILL, "disturbance": disturbance or {}}
     envs = {"analytic": _make(system, scenario=scenario, **analytic_kwargs),
             mujoco: _make(system, mujoco, scenario=scenario)}
@@ -198,15 +199,19 @@ def _replay(system, mujoco="ideal_thrust", steps=100, seed=3, disturbance=None,
         env.reset(seed=seed)
     size = envs["analytic"].action_space.shape[0]
     phase = np.arange(size)
-    gap = {"pos": 0.0, "tension": 0.0}
+    rng = np.random.default_rng(seed)
+    gap = {"pos": 0.0, "load": 0.0, "tension": 0.0, "saturated": {f: 0 for f in envs}}
     for k in range(steps):
         t = 0.01 * k
-        action = (0.05 * np.sin(2 * np.pi * 0.7 * t + phase)).astype(np.float32)
+        action = (0.05 * np.sin(2 * np.pi * 0.7 * t + phase) if amplitude is None
+                  else rng.uniform(-amplitude, amplitude, size)).astype(np.float32)
         out = {f: env.step(action) for f, env in envs.items()}
         assert not any(o[2] or o[3] for o in out.values()), k
+        for f, o in out.items():
+            gap["saturated"][f] += int(o[4]["saturated"])
         a, b = (envs[f].unwrapped.physical_state() for f in ("analytic", mujoco))
-        gap["pos"] = max(gap["pos"], np.abs(a["load_pos"] - b["load_pos"]).max(),
-                         np.abs(a["quad_pos"] - b["quad_pos"]).max())
+        gap["load"] = max(gap["load"], np.abs(a["load_pos"] - b["load_pos"]).max())
+        gap["pos"] = max(gap["pos"], gap["load"], np.abs(a["quad_pos"] - b["quad_pos"]).max())
         gap["tension"] = max(gap["tension"],
                              np.abs(a["cable_tension"] - b["cable_tension"]).max())
     gap["final"] = np.concatenate([a["load_pos"], a["load_quat"]])
@@ -243,12 +248,23 @@ def test_sim_to_sim_under_external_forces_and_torque():
 
 @pytest.mark.parametrize("system", ["acts", "flycrane"])
 def test_attitude_lag_tracks_rigid_body(system):
-    """With ``attitude_lag=True`` the point masses follow MuJoCo's rotor-and-attitude-loop
-    quadrotors within 2 mm over 1 s (measured: ACTS 0.56 mm, Fly-Crane 0.97 mm; without
-    the lag 32 and 4.4 mm): the lag is the attitude loop's linear response, so what is
-    left is its nonlinearity and the rotors' allocation."""
+    """With ``attitude_lag=True`` the point masses, turned by their rotors through the same
+    attitude loop, mixer and rotor limits, follow MuJoCo's ``rigid_body`` quadrotors
+    within 1 mm over 1 s (measured: ACTS 0.005 mm; without the attitude 32 and 4.4 mm)."""
     gap = _replay(system, "rigid_body", attitude_lag=True)
-    assert gap["pos"] < 2e-3
+    assert gap["pos"] < 1e-3
+
+
+def test_attitude_lag_saturates_its_rotors_as_rigid_body():
+    """Random +-0.1 thrust-vector actions for 1 s: MuJoCo's rotors clip at their limit in
+    most periods (measured 93 %), and the analytic ones in as many (93 %); the
+    loads stay within 10 mm (measured 0.001 mm; a linear attitude lag without rotor
+    limits: 75-300 mm)."""
+    gap = _replay("acts", "rigid_body", amplitude=0.1, attitude_lag=True)
+    assert gap["saturated"]["rigid_body"] > 50
+    assert abs(gap["saturated"]["analytic"] - gap["saturated"]["rigid_body"]) <= 5
+    assert gap["load"] < 1e-2
+    assert gap["pos"] < 1e-2
 
 
 def test_attitude_lag_needs_the_analytic_backend():

@@ -22,10 +22,10 @@ import pytest
 import multilift  # noqa: F401  (registers the ids)
 from multilift.configs.schema import load_system_config
 from multilift.envs.core.env_episode import trim_quaternion
+from multilift.envs.flight.rotors import mixer_matrix
 from multilift.envs.models.acts import ACTSModel
 from multilift.envs.models.cable_system import CableSystemModel
 from multilift.envs.models.rotations import quats_to_rots
-from multilift.envs.sim.builder import mixer_matrix
 from multilift.envs.sim.simulation import CableSimulation
 
 pytestmark = pytest.mark.integration

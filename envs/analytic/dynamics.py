@@ -34,14 +34,23 @@ State vector of one copy (SI units, world frame unless said), see :func:`x_offse
 
     time | quad_pos 3n | quad_vel 3n | load_pos 3 | load_vel 3 | load_quat 4 (w x y z) |
     load_omega 3 (body) | thrust 3n (applied) | tension m | quad_force 3n | load_force 3 |
-    load_torque 3 (external, world frame) | attitude 6n (per quadrotor: thrust axis, its
-    rate; with the attitude lag)
+    load_torque 3 (external, world frame) | attitude 11n (with the attitude lag, per
+    quadrotor: quaternion 4 (w x y z), body rates 3, rotor thrusts 4)
+
+With the attitude lag a quadrotor is a point mass with the rotation of a rigid body:
+the onboard loops' ``rigid_body`` branch (geometric attitude control, the mixer's
+allocation to four rotors, the rotor limits) writes its rotor thrusts, and
+[f, tau] = A @ rotor_thrusts (:func:`multilift.envs.flight.rotors.mixer_matrix`, the
+MuJoCo motors' gear) gives the thrust f R e_3 on the point mass and the body torque of
+J w_dot = tau - w x J w (principal J), integrated as the load's rotation is. So rotor
+saturation shapes the flight as it does in MuJoCo's ``rigid_body`` scene; the cables pull
+at the centre of mass and put no torque on a quadrotor, there as here.
 
 Constants (:func:`p_offsets`, one vector shared by the copies)::
 
     rigid | gravity | w_c | load_mass | load_inertia 3 | quad_mass n | length m |
     anchor 3m (load frame) | cable_quad m | quad_radius | load_radius | load_thickness |
-    attitude_lag (0 or 1)
+    attitude_lag (0 or 1) | quad_inertia 3 | mixer 16 (A, row-major)
 """
 
 from __future__ import annotations
@@ -54,6 +63,8 @@ from multilift.envs.models.rotations import quat_to_rot
 
 #: Scratch rows per cable of :func:`substep`: r, r_dot, R b, s = b x R^T r.
 N_SCRATCH = 4
+#: Entries per quadrotor of the attitude block: quaternion, body rates, rotor thrusts.
+N_ATTITUDE = 11
 
 
 @nb.njit(inline="always", **_JIT)
@@ -72,16 +83,17 @@ def x_offsets(n: int, m: int) -> tuple[int, int, int, int, int, int, int, int, i
     qf = tension + m
     lf = qf + 3 * n
     return (0, qp, qv, lp, lp + 3, lp + 6, lp + 10, thrust, tension, qf, lf, lf + 3, lf + 6,
-            lf + 6 + 6 * n)
+            lf + 6 + N_ATTITUDE * n)
 
 
 @nb.njit(inline="always", **_JIT)
 def p_offsets(n: int, m: int) -> tuple[int, int, int, int, int, int, int, int, int, int,
-                                        int, int, int, int]:
+                                        int, int, int, int, int, int]:
     """Start of each block of the constants vector, then its size.
 
     Order: rigid, gravity, w_c, load_mass, load_inertia, quad_mass, length, anchor,
-    cable_quad, quad_radius, load_radius, load_thickness, attitude_lag, size.
+    cable_quad, quad_radius, load_radius, load_thickness, attitude_lag, quad_inertia,
+    mixer, size.
     """
     inertia = 4
     quad_mass = inertia + 3
@@ -90,7 +102,7 @@ def p_offsets(n: int, m: int) -> tuple[int, int, int, int, int, int, int, int, i
     cable_quad = anchor + 3 * m
     radius = cable_quad + m
     return (0, 1, 2, 3, inertia, quad_mass, length, anchor, cable_quad, radius, radius + 1,
-            radius + 2, radius + 3, radius + 4)
+            radius + 2, radius + 3, radius + 4, radius + 7, radius + 23)
 
 
 @nb.njit(inline="always", **_JIT)
@@ -127,7 +139,7 @@ def _free_accelerations(x: np.ndarray, p: np.ndarray, n: int, m: int, acc: np.nd
                         rot: np.ndarray) -> None:
     """Accelerations without the cables: applied forces, torque, gravity, -w x I w; rotation."""
     (_, _, _, _, _, o_lq, o_lw, o_thr, _, o_qf, o_lf, o_lt, _, _) = x_offsets(n, m)
-    (_, p_g, _, p_ml, p_il, p_mq, _, _, _, _, _, _, _, _) = p_offsets(n, m)
+    (_, p_g, _, p_ml, p_il, p_mq, _, _, _, _, _, _, _, _, _, _) = p_offsets(n, m)
     g, ml = p[p_g], p[p_ml]
     for i in range(n):
         mi = p[p_mq + i]
@@ -163,7 +175,7 @@ def _cable_row(x: np.ndarray, p: np.ndarray, n: int, m: int, j: int, acc: np.nda
     free accelerations in ``acc``.
     """
     (_, o_qp, o_qv, o_lp, o_lv, _, o_lw, _, _, _, _, _, _, _) = x_offsets(n, m)
-    (_, _, p_wc, _, _, _, p_len, p_anc, p_cq, _, _, _, _, _) = p_offsets(n, m)
+    (_, _, p_wc, _, _, _, p_len, p_anc, p_cq, _, _, _, _, _, _, _) = p_offsets(n, m)
     r, rd, bw, s = scratch[0], scratch[1], scratch[2], scratch[3]
     i = int(p[p_cq + j])
     w0, w1, w2 = x[o_lw], x[o_lw + 1], x[o_lw + 2]
@@ -220,7 +232,7 @@ def accelerations(x: np.ndarray, p: np.ndarray, n: int, m: int, acc: np.ndarray,
         False where G M^-1 G^T is singular (cables concurrent or coplanar), else True.
     """
     o_ten = x_offsets(n, m)[8]
-    (_, _, _, p_ml, p_il, p_mq, _, _, p_cq, _, _, _, _, _) = p_offsets(n, m)
+    (_, _, _, p_ml, p_il, p_mq, _, _, p_cq, _, _, _, _, _, _, _) = p_offsets(n, m)
     rigid = p[0] != 0.0
     ml, ix, iy, iz = p[p_ml], p[p_il], p[p_il + 1], p[p_il + 2]
     r, s = scratch[0], scratch[3]
@@ -266,22 +278,72 @@ def integrate(x: np.ndarray, p: np.ndarray, n: int, m: int, acc: np.ndarray,
     if p[0] != 0.0:
         for a in range(3):
             x[o_lw + a] += h * acc[n + 1, a]
-        # q <- q (x) exp(h w / 2), w in the body frame (as MuJoCo integrates a free joint).
-        w0, w1, w2 = x[o_lw], x[o_lw + 1], x[o_lw + 2]
-        speed = np.sqrt(w0 * w0 + w1 * w1 + w2 * w2)
-        if speed > 0.0:
-            half = 0.5 * h * speed
-            sn = np.sin(half) / speed
-            dw, dx, dy, dz = np.cos(half), sn * w0, sn * w1, sn * w2
-            qw, qx, qy, qz = x[o_lq], x[o_lq + 1], x[o_lq + 2], x[o_lq + 3]
-            nw = qw * dw - qx * dx - qy * dy - qz * dz
-            nx = qw * dx + qx * dw + qy * dz - qz * dy
-            ny = qw * dy - qx * dz + qy * dw + qz * dx
-            nz = qw * dz + qx * dy - qy * dx + qz * dw
-            inv = 1.0 / np.sqrt(nw * nw + nx * nx + ny * ny + nz * nz)
-            x[o_lq], x[o_lq + 1], x[o_lq + 2], x[o_lq + 3] = (nw * inv, nx * inv, ny * inv,
-                                                              nz * inv)
+        _rotate(x, o_lq, x[o_lw], x[o_lw + 1], x[o_lw + 2], h)
     x[0] += h
+
+
+@nb.njit(inline="always", **_JIT)
+def _rotate(x: np.ndarray, o: int, w0: float, w1: float, w2: float, h: float) -> None:
+    """Turn the unit quaternion at x[o]: q <- q (x) exp(h w / 2), w body-frame (rad/s).
+
+    As MuJoCo integrates a free joint's orientation; q stays a unit quaternion.
+    """
+    speed = np.sqrt(w0 * w0 + w1 * w1 + w2 * w2)
+    if speed > 0.0:
+        half = 0.5 * h * speed
+        sn = np.sin(half) / speed
+        dw, dx, dy, dz = np.cos(half), sn * w0, sn * w1, sn * w2
+        qw, qx, qy, qz = x[o], x[o + 1], x[o + 2], x[o + 3]
+        nw = qw * dw - qx * dx - qy * dy - qz * dz
+        nx = qw * dx + qx * dw + qy * dz - qz * dy
+        ny = qw * dy - qx * dz + qy * dw + qz * dx
+        nz = qw * dz + qx * dy - qy * dx + qz * dw
+        inv = 1.0 / np.sqrt(nw * nw + nx * nx + ny * ny + nz * nz)
+        x[o], x[o + 1], x[o + 2], x[o + 3] = nw * inv, nx * inv, ny * inv, nz * inv
+
+
+@nb.njit(inline="always", **_JIT)
+def rotor_thrust_vectors(x: np.ndarray, p: np.ndarray, n: int, m: int,
+                         rot: np.ndarray) -> None:
+    """Each quadrotor's applied thrust f R e_3 (into x's thrust block) from its rotors.
+
+    f = A[0] @ rotor_thrusts, N (the attitude lag's quadrotors; ``rot`` is (3, 3) scratch).
+    """
+    o_thr, o_att = x_offsets(n, m)[7], x_offsets(n, m)[12]
+    p_mix = p_offsets(n, m)[14]
+    for i in range(n):
+        o = o_att + N_ATTITUDE * i
+        quat_to_rot(x[o], x[o + 1], x[o + 2], x[o + 3], rot)
+        f = 0.0
+        for k in range(4):
+            f += p[p_mix + k] * x[o + 7 + k]
+        for a in range(3):
+            x[o_thr + 3 * i + a] = f * rot[a, 2]
+
+
+@nb.njit(inline="always", **_JIT)
+def integrate_attitudes(x: np.ndarray, p: np.ndarray, n: int, m: int, h: float) -> None:
+    """One semi-implicit Euler step (h, s) of every quadrotor's rotation under its rotors.
+
+    Body torque tau = A[1:4] @ rotor_thrusts (N m), J w_dot = tau - w x J w, then
+    w += h w_dot and q <- q (x) exp(h w / 2) with the new rates (as the load's).
+    """
+    o_att = x_offsets(n, m)[12]
+    (_, _, _, _, _, _, _, _, _, _, _, _, _, p_jq, p_mix, _) = p_offsets(n, m)
+    j0, j1, j2 = p[p_jq], p[p_jq + 1], p[p_jq + 2]
+    for i in range(n):
+        o = o_att + N_ATTITUDE * i
+        t0, t1, t2 = 0.0, 0.0, 0.0
+        for k in range(4):
+            f = x[o + 7 + k]
+            t0 += p[p_mix + 4 + k] * f
+            t1 += p[p_mix + 8 + k] * f
+            t2 += p[p_mix + 12 + k] * f
+        w0, w1, w2 = x[o + 4], x[o + 5], x[o + 6]
+        x[o + 4] = w0 + h * (t0 - (w1 * j2 * w2 - w2 * j1 * w1)) / j0
+        x[o + 5] = w1 + h * (t1 - (w2 * j0 * w0 - w0 * j2 * w2)) / j1
+        x[o + 6] = w2 + h * (t2 - (w0 * j1 * w1 - w1 * j0 * w0)) / j2
+        _rotate(x, o, x[o + 4], x[o + 5], x[o + 6], h)
 
 
 def energy(x: np.ndarray, p: np.ndarray, n: int, m: int) -> float:

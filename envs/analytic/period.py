@@ -3,9 +3,10 @@
 Compiled, called per copy by :mod:`multilift.envs.core.step_kernel` (the same per-copy
 step as the MuJoCo backends, so the action map, measurement, coordinates, observation and
 reward are one implementation). Per physics substep: the onboard loops of every
-quadrotor (:func:`multilift.envs.flight.control.onboard_step`, the ``ideal_thrust`` branch:
-the thrust vector acts at the centre of mass), then one step of
-:mod:`multilift.envs.analytic.dynamics`.
+quadrotor (:func:`multilift.envs.flight.control.onboard_step`: the ``ideal_thrust``
+branch, the thrust vector acting at the centre of mass; with the attitude lag the
+``rigid_body`` branch on each quadrotor's attitude state, its rotors giving the thrust),
+then one step of :mod:`multilift.envs.analytic.dynamics`.
 """
 
 from __future__ import annotations
@@ -14,10 +15,13 @@ import numba as nb
 import numpy as np
 
 from multilift.envs.analytic.dynamics import (
+    N_ATTITUDE,
     N_SCRATCH,
     accelerations,
     integrate,
+    integrate_attitudes,
     p_offsets,
+    rotor_thrust_vectors,
     x_offsets,
 )
 from multilift.envs.flight import control, state_row
@@ -41,8 +45,9 @@ def run_period(x: np.ndarray, p: np.ndarray, n: int, m: int, n_substeps: int, le
         command: Physical command (n, 3).
         bias: Low-level disturbance force (n, 3), N.
         params: Per-quadrotor onboard parameters (n, N_PARAMS).
-        mixer_inv: Unused here (no rotors); passed to the shared onboard step.
-        adr: Per-quadrotor offsets into x (n, 3): attitude, velocity, thrust.
+        mixer_inv: Inverse allocation matrix (4, 4) of the attitude lag's rotors.
+        adr: Per-quadrotor offsets into x (n, 3): attitude, velocity, and where the
+            onboard step writes (the thrust vector; the rotor thrusts with the lag).
         observer: Momentum-observer state (n, 9).
         h: Physics timestep, s.
         gravity: Gravity magnitude, m/s^2.
@@ -56,28 +61,37 @@ def run_period(x: np.ndarray, p: np.ndarray, n: int, m: int, n_substeps: int, le
     scratch = np.empty((N_SCRATCH, m, 3))
     a_mat, lam, rot = np.empty((m, m)), np.empty(m), np.empty((3, 3))
     fd = np.empty(3)
-    own_state = np.full((n, 4), -1, dtype=np.int64)  # the shared onboard step reads x
     o_ten = x_offsets(n, m)[8]
     lag = p[p_offsets(n, m)[12]] != 0.0
+    # The shared onboard step reads x: at adr for a point mass; with the lag where its
+    # "sensors" say (quaternion, world velocity, body rates), as a ball-mounted one's.
+    own_state = np.full((n, 4), -1, dtype=np.int64)
+    if lag:
+        for i in range(n):
+            own_state[i] = (0, adr[i, 0], adr[i, 1], adr[i, 0] + 4)
     ok, least = True, np.inf
     for _ in range(max(n_substeps, 1)):
         if n_substeps > 0:
             for i in range(n):
-                control.onboard_step(i, level, False, command, bias, params, mixer_inv, adr,
+                control.onboard_step(i, level, lag, command, bias, params, mixer_inv, adr,
                                      x, x, x, observer, h, gravity, saturated, fd, rot, x,
-                                     own_state, lag)
+                                     own_state)
+        if lag:
+            rotor_thrust_vectors(x, p, n, m, rot)
         ok = accelerations(x, p, n, m, acc, scratch, a_mat, lam, rot) and ok
         for j in range(m):
             least = min(least, x[o_ten + j])
         if n_substeps > 0:
             integrate(x, p, n, m, acc, h)
+            if lag:
+                integrate_attitudes(x, p, n, m, h)
         if not ok:
             break
     return ok, least
 
 
 @nb.njit(inline="always", **_JIT)
-def _thrust_axis_quat(f0: float, f1: float, f2: float, row: np.ndarray, o: int) -> None:
+def thrust_axis_quat(f0: float, f1: float, f2: float, row: np.ndarray, o: int) -> None:
     """Zero-yaw attitude (w x y z) whose body z axis is along the thrust (identity at 0).
 
     The attitude a quadrotor holds to apply that thrust (the onboard loop's R_d, yaw 0);
@@ -111,13 +125,15 @@ def _thrust_axis_quat(f0: float, f1: float, f2: float, row: np.ndarray, o: int) 
 
 
 @nb.njit(**_JIT)
-def read_state(x: np.ndarray, n: int, m: int, row: np.ndarray) -> None:
+def read_state(x: np.ndarray, p: np.ndarray, n: int, m: int, row: np.ndarray) -> None:
     """Write the state row (:mod:`multilift.envs.flight.state_row`'s layout) of a state vector.
 
-    Quadrotor attitudes are the zero-yaw attitudes of their thrust vectors, body rates 0.
+    With the attitude lag, the quadrotors' attitudes and body rates; without, the zero-yaw
+    attitudes of their thrust vectors and body rates 0.
     """
-    (_, o_qp, o_qv, o_lp, _, _, _, o_thr, o_ten, _, _, _, _, _) = x_offsets(n, m)
+    (_, o_qp, o_qv, o_lp, _, _, _, o_thr, o_ten, _, _, _, o_att, _) = x_offsets(n, m)
     (_, r_qp, r_qv, r_qq, r_qw, r_lp, _, _, _, r_ten, r_thr, _) = state_row.row_offsets(n, m)
+    lag = p[p_offsets(n, m)[12]] != 0.0
     row[0] = x[0]
     for c in range(3 * n):
         row[r_qp + c] = x[o_qp + c]
@@ -125,8 +141,15 @@ def read_state(x: np.ndarray, n: int, m: int, row: np.ndarray) -> None:
         row[r_qw + c] = 0.0
         row[r_thr + c] = x[o_thr + c]
     for i in range(n):
-        _thrust_axis_quat(x[o_thr + 3 * i], x[o_thr + 3 * i + 1], x[o_thr + 3 * i + 2], row,
-                          r_qq + 4 * i)
+        if lag:
+            o = o_att + N_ATTITUDE * i
+            for c in range(4):
+                row[r_qq + 4 * i + c] = x[o + c]
+            for c in range(3):
+                row[r_qw + 3 * i + c] = x[o + 4 + c]
+        else:
+            thrust_axis_quat(x[o_thr + 3 * i], x[o_thr + 3 * i + 1], x[o_thr + 3 * i + 2],
+                              row, r_qq + 4 * i)
     for c in range(13):  # load position, velocity, quaternion, body rate: same order
         row[r_lp + c] = x[o_lp + c]
     for j in range(m):

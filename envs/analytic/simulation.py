@@ -14,10 +14,11 @@ import numpy as np
 from numpy.typing import NDArray
 
 from multilift.configs.schema import SystemConfig
-from multilift.envs.analytic.dynamics import p_offsets, x_offsets
-from multilift.envs.analytic.period import read_state, run_period
+from multilift.envs.analytic.dynamics import N_ATTITUDE, p_offsets, x_offsets
+from multilift.envs.analytic.period import read_state, run_period, thrust_axis_quat
 from multilift.envs.flight import control, shared_rows, state_row
 from multilift.envs.flight.control import quadrotor_params
+from multilift.envs.flight.rotors import mixer_matrix
 from multilift.envs.flight.state_row import StateLayout
 
 FloatArray = NDArray[np.float64]
@@ -26,8 +27,8 @@ FloatArray = NDArray[np.float64]
 def constants(cfg: SystemConfig, attitude_lag: bool = False) -> FloatArray:
     """The constants vector of a config (see :mod:`multilift.envs.analytic.dynamics`)."""
     n, m = cfg.n_quadrotors, cfg.m_cables
-    (_, p_g, p_wc, p_ml, p_il, p_mq, p_len, p_anc, p_cq, p_r, p_lr, p_lt, p_lag,
-     size) = p_offsets(n, m)
+    (_, p_g, p_wc, p_ml, p_il, p_mq, p_len, p_anc, p_cq, p_r, p_lr, p_lt, p_lag, p_jq,
+     p_mix, size) = p_offsets(n, m)
     p = np.zeros(size)
     p[0] = 1.0 if cfg.load_dof == 6 else 0.0
     p[p_g], p[p_wc] = cfg.physics.gravity, 1.0 / cfg.physics.cable_timeconst
@@ -39,6 +40,8 @@ def constants(cfg: SystemConfig, attitude_lag: bool = False) -> FloatArray:
     p[p_r], p[p_lr] = cfg.quadrotor.radius, cfg.load.radius
     p[p_lt] = cfg.load.thickness
     p[p_lag] = 1.0 if attitude_lag else 0.0
+    p[p_jq: p_jq + 3] = cfg.quadrotor.inertia
+    p[p_mix: p_mix + 16] = np.ravel(mixer_matrix(cfg.quadrotor))
     return p
 
 
@@ -53,9 +56,10 @@ class AnalyticSimulation:
         action_level: ``thrust_vector``, ``acceleration`` or ``velocity`` (quadrotors have
             no rotors here).
         control_rate_hz: Rate of control periods; must divide the physics rate.
-        attitude_lag: The thrust axis follows the commanded one as the onboard attitude
-            loop would (:func:`~multilift.envs.flight.control.thrust_axis_lag`); False: the
-            thrust vector acts at once, as ``ideal_thrust`` has it.
+        attitude_lag: Each quadrotor turns as a rigid body under its four rotors, which
+            the onboard attitude loop of ``rigid_body`` drives through the same mixer and
+            rotor limits (:mod:`~multilift.envs.analytic.dynamics`); False: the thrust
+            vector acts at once, as ``ideal_thrust`` has it.
     """
 
     fidelity = "analytic"
@@ -80,14 +84,16 @@ class AnalyticSimulation:
         self.n, self.m = n, m = cfg.n_quadrotors, cfg.m_cables
         self._level_code = control.LEVEL_CODE[action_level]
         self._params = quadrotor_params(cfg.quadrotor, n)
-        self._mixer_inv = np.zeros((4, 4))  # no rotors
+        self._mixer_inv = np.linalg.inv(mixer_matrix(cfg.quadrotor))
         self.attitude_lag = bool(attitude_lag)
         self.constants = constants(cfg, self.attitude_lag)
         off = x_offsets(n, m)
         #: The state vector (the step kernel binds it to a row of its own array).
         self.x = np.zeros(off[-1])
-        adr = np.stack([off[12] + 6 * np.arange(n), off[2] + 3 * np.arange(n),
-                        off[7] + 3 * np.arange(n)], axis=1).astype(np.int64)
+        attitude = off[12] + N_ATTITUDE * np.arange(n)
+        adr = np.stack([attitude, off[2] + 3 * np.arange(n),
+                        attitude + 7 if self.attitude_lag else off[7] + 3 * np.arange(n)],
+                       axis=1).astype(np.int64)
         zeros_n = np.zeros(n, dtype=np.int64)
         self.layout = StateLayout(
             n=n, m=m, rigid=False, adr=adr, quad_body=zeros_n, quad_origin=np.zeros((n, 3)),
@@ -157,10 +163,12 @@ class AnalyticSimulation:
     ) -> None:
         """Reset to the built configuration, or to the given one, at rest unless told.
 
-        As :meth:`CableSimulation.reset`; ``quad_quats`` and ``rotor_thrusts`` do not apply
-        (point masses without rotors). ``external_forces`` (n, 3), N, starts the momentum
-        observers at that estimate and each quadrotor's applied thrust at
-        m g e_z - external_forces (it was hovering), else at m g e_z.
+        As :meth:`CableSimulation.reset`; ``quad_quats`` and ``rotor_thrusts`` do not apply.
+        ``external_forces`` (n, 3), N, starts the momentum observers at that estimate and
+        each quadrotor's applied thrust at m g e_z - external_forces (it was hovering),
+        else at m g e_z; with the attitude lag, each quadrotor at the zero-yaw attitude of
+        that thrust, at rest, its four rotors at a quarter of it each (within their
+        limits).
         """
         n, m, x = self.n, self.m, self.x
         off = x_offsets(n, m)
@@ -177,8 +185,13 @@ class AnalyticSimulation:
         pull = np.zeros((n, 3)) if external_forces is None else np.asarray(external_forces)
         thrust = weight - pull
         x[off[7]: off[7] + 3 * n] = np.ravel(thrust)
-        attitude = x[off[12]: off[12] + 6 * n].reshape(n, 6)  # axis along the thrust, at rest
-        attitude[:, :3] = thrust / np.linalg.norm(thrust, axis=1, keepdims=True)
+        if self.attitude_lag:
+            quad = self.cfg.quadrotor
+            attitude = x[off[12]: off[12] + N_ATTITUDE * n].reshape(n, N_ATTITUDE)
+            for i in range(n):
+                thrust_axis_quat(*thrust[i], attitude[i], 0)
+            attitude[:, 7:] = np.clip(np.linalg.norm(thrust, axis=1, keepdims=True) / 4.0,
+                                      quad.min_thrust / 4.0, quad.max_thrust / 4.0)
         self.bias_force[:] = 0.0
         self.saturated[:] = False
         self._observer[:] = 0.0
@@ -217,5 +230,5 @@ class AnalyticSimulation:
         ``quad_quat`` is the zero-yaw attitude of each thrust vector, ``quad_omega`` 0;
         ``load_quat`` stays (1, 0, 0, 0) and ``load_omega`` 0 for a point-mass load.
         """
-        read_state(self.x, self.n, self.m, self._row)
+        read_state(self.x, self.constants, self.n, self.m, self._row)
         return state_row.split_row(self._row, self.n, self.m)

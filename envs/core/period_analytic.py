@@ -62,7 +62,7 @@ def run_analytic_period(e: int, desc: np.ndarray, n_substeps: int, st: np.ndarra
         f64(desc, D_MIXER_INV, (4, 4)), i64(desc, D_ADR, (n, 3)),
         f64(desc, D_OBSERVER, (num, n, 9))[e], consts[C_TIMESTEP], consts[C_GRAVITY],
         bools(desc, D_SATURATED, (num, n))[e])
-    analytic_period.read_state(x, n, m, st)
+    analytic_period.read_state(x, p, n, m, st)
     finite = ok
     for j in range(x.shape[0]):
         finite = finite and np.isfinite(x[j])

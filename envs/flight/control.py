@@ -25,9 +25,8 @@ neither MuJoCo nor its C API. Per physics step and quadrotor (:func:`onboard_ste
    A^{-1} [f, tau] clipped to [f_min/4, f_bar/4], the yaw torque scaled down first
    where it alone would exceed the rotor limits (yaw has the lowest priority, as in
    PX4's mixer). ``ideal_thrust``: f_d goes straight to the world-frame force actuators.
-   The analytic backend's attitude lag (:func:`thrust_axis_lag`): the thrust axis b
-   follows f_d/|f_d| as the attitude loop's linear response does (same gains), and the
-   thrust is (f_d . b) b.
+   The analytic backend's ``attitude_lag`` quadrotors run the ``rigid_body`` branch on
+   their own attitude state (:mod:`multilift.envs.analytic.dynamics`).
 
 A quadrotor on a free joint is read from ``qpos``/``qvel``; one on a ball joint (the
 FPR's legs) from its onboard sensors in ``sensordata`` (:func:`state_source`).
@@ -204,37 +203,6 @@ def attitude_rotor_thrusts(
 
 
 @nb.njit(cache=True, inline="always")
-def thrust_axis_lag(fd: np.ndarray, state: np.ndarray, o: int, p: np.ndarray,
-                    dt: float) -> None:
-    """Lag the thrust axis of a point-mass quadrotor; fd becomes the applied thrust.
-
-    The axis b (unit) and its rate, ``state[o: o + 3]`` and ``state[o + 3: o + 6]``, follow
-    b_d = fd / |fd| as the geometric attitude loop's small-angle response does, with its
-    gains: b_dd = w^2 (b_d - b) - 2 zeta w b_dot (w^2 = k_att_p / J, 2 zeta w = k_att_d / J,
-    roll axis), one semi-implicit Euler step of dt (s); b is renormalised and its rate kept
-    tangent. As the rotors of a tilted airframe do, the thrust is (fd . b) b, never < 0.
-    """
-    norm = np.sqrt(fd[0] ** 2 + fd[1] ** 2 + fd[2] ** 2)
-    w2, c = p[P_ATT_KP0] / p[P_J0], p[P_ATT_KD0] / p[P_J0]
-    for a in range(3):
-        target = fd[a] / norm if norm > 1e-9 else state[o + a]
-        state[o + 3 + a] += dt * (w2 * (target - state[o + a]) - c * state[o + 3 + a])
-        state[o + a] += dt * state[o + 3 + a]
-    size = np.sqrt(state[o] ** 2 + state[o + 1] ** 2 + state[o + 2] ** 2)
-    radial = 0.0
-    for a in range(3):
-        state[o + a] /= size
-        radial += state[o + 3 + a] * state[o + a]
-    along = 0.0
-    for a in range(3):
-        state[o + 3 + a] -= radial * state[o + a]
-        along += fd[a] * state[o + a]
-    along = max(along, 0.0)
-    for a in range(3):
-        fd[a] = along * state[o + a]
-
-
-@nb.njit(cache=True, inline="always")
 def state_source(
     i: int, adr: np.ndarray, qpos: np.ndarray, qvel: np.ndarray, sensordata: np.ndarray,
     sens: np.ndarray,
@@ -255,14 +223,12 @@ def onboard_step(
     params: np.ndarray, mixer_inv: np.ndarray, adr: np.ndarray, qpos: np.ndarray,
     qvel: np.ndarray, ctrl: np.ndarray, observer: np.ndarray, dt: float, gravity: float,
     saturated: np.ndarray, fd: np.ndarray, rot: np.ndarray, sensordata: np.ndarray,
-    sens: np.ndarray, lag: bool = False,
+    sens: np.ndarray,
 ) -> None:
     """One physics step of quadrotor i's onboard loops: writes its ``ctrl`` entries.
 
     ``fd`` (3,) and ``rot`` (3, 3) are scratch arrays. Arguments are those of
-    :func:`multilift.envs.sim.onboard.run_substeps`; ``lag`` (point masses only) applies
-    :func:`thrust_axis_lag` to the axis state held in ``qpos`` at quadrotor i's qpos
-    address.
+    :func:`multilift.envs.sim.onboard.run_substeps`.
     """
     p = params[i]
     ca = adr[i, 2]
@@ -299,8 +265,6 @@ def onboard_step(
         if sat:
             saturated[i] = True
     else:
-        if lag:
-            thrust_axis_lag(fd, qpos, adr[i, 0], p, dt)
         for a in range(3):
             ctrl[ca + a] = fd[a]
     _observe_momentum(observer[i], p, fd, vel, v_at, dt, gravity)

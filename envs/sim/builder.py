@@ -36,6 +36,7 @@ import mujoco
 import numpy as np
 
 from multilift.configs.schema import QuadrotorConfig, SystemConfig
+from multilift.envs.flight.rotors import rotor_layout
 
 #: The fidelities with a MuJoCo scene (the env adds ``analytic``, which has none).
 MUJOCO_FIDELITIES = ("rigid_body", "ideal_thrust")
@@ -105,28 +106,6 @@ class SceneNames:
         pairs += [(f"crash/{self.quad(i)}/{self.quad(k)}", hull[i], hull[k])
                   for i in range(self.n) for k in range(i + 1, self.n)]
         return pairs + [(f"crash/{self.load}/floor", f"{self.load}/hull", "floor")]
-
-
-def rotor_layout(q: QuadrotorConfig) -> tuple[np.ndarray, np.ndarray]:
-    """Rotor positions in the body frame (4, 3) and drag-torque signs (4,) of an X quad.
-
-    Rotors 0 and 2 spin counter-clockwise seen from above, so their drag reacts on the
-    body as a torque about -z; rotors 1 and 3 spin clockwise (torque about +z).
-    """
-    angles = np.deg2rad(45.0 + 90.0 * np.arange(4))
-    pos = q.arm_length * np.stack([np.cos(angles), np.sin(angles), np.zeros(4)], axis=1)
-    signs = np.array([-1.0, 1.0, -1.0, 1.0])
-    return pos, signs
-
-
-def mixer_matrix(q: QuadrotorConfig) -> np.ndarray:
-    """Matrix A with [f, tau_x, tau_y, tau_z] = A @ rotor_thrusts (4, 4).
-
-    Built from the same layout and gear as the MuJoCo actuators, so the onboard
-    controller's allocation is exact by construction.
-    """
-    pos, signs = rotor_layout(q)
-    return np.stack([np.ones(4), pos[:, 1], -pos[:, 0], signs * q.drag_coefficient])
 
 
 def _add_meas_sensors(

@@ -19,8 +19,9 @@ from numpy.typing import NDArray
 from multilift.configs.formation_schema import FormationConfig
 from multilift.envs.flight import control
 from multilift.envs.flight.control import quadrotor_params
+from multilift.envs.flight.rotors import mixer_matrix
 from multilift.envs.sim import onboard
-from multilift.envs.sim.builder import SceneNames, add_quadrotor, mixer_matrix, new_spec
+from multilift.envs.sim.builder import SceneNames, add_quadrotor, new_spec
 
 FloatArray = NDArray[np.float64]
 

@@ -17,9 +17,10 @@ from numpy.typing import NDArray
 from multilift.configs.schema import SystemConfig
 from multilift.envs.flight import control, shared_rows, state_row
 from multilift.envs.flight.control import quadrotor_params
+from multilift.envs.flight.rotors import mixer_matrix
 from multilift.envs.flight.state_row import StateLayout
 from multilift.envs.sim import onboard
-from multilift.envs.sim.builder import ONBOARD_KINDS, SceneNames, build_spec, mixer_matrix
+from multilift.envs.sim.builder import ONBOARD_KINDS, SceneNames, build_spec
 
 FloatArray = NDArray[np.float64]
 #: A cable this close to its length limit at reset (m) is taut: :meth:`CableSimulation.

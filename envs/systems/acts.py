@@ -31,7 +31,7 @@ class ACTSEnv(CableTeamEnv):
     vector is applied at its centre (``fidelity="ideal_thrust"``). ``fidelity="analytic"``
     steps the paper's taut-cable dynamic model without MuJoCo (:mod:`multilift.envs.analytic`:
     point-mass quadrotors, tensions solved from the cable constraints; with
-    ``attitude_lag=True`` the thrust axis lags as the attitude loop's does), for batches of
+    ``attitude_lag=True`` each turns under its rotors as ``rigid_body``'s do), for batches of
     thousands of copies; same spaces as ``rigid_body``.
 
     ## Action Space
