@@ -1,5 +1,5 @@
-"""The analytic backend (``fidelity="analytic"``): statics, energy, MuJoCo agreement, slack,
-batch equals single, and the API a user meets."""
+"""The analytic backend (``fidelity="analytic"``): statics, energy, MuJoCo agreement (rotor
+saturation, slack and taut cables), batch equals single, and the API a user meets."""
 
 import copy
 import pickle
@@ -188,27 +188,42 @@ def test_energy_is_conserved_without_thrust_work(system):
     assert np.max(np.abs(drift)) < 5e-3 * kinetic
 
 
+def _action(kind, k, size, rng, amplitude):
+    """Period k's action: ``smooth``, ``random`` (uniform in +-amplitude), ``cut``
+    (quadrotor 0's vertical action -1 for 5 periods) or ``drop`` (every vertical action -1
+    for 10 periods, then +0.5 for 10)."""
+    if kind == "smooth":
+        return 0.05 * np.sin(2 * np.pi * 0.7 * 0.01 * k + np.arange(size))
+    if kind == "random":
+        return rng.uniform(-amplitude, amplitude, size)
+    action = np.zeros(size)
+    if kind == "cut" and k < 5:
+        action[2] = -1.0
+    elif kind == "drop" and k < 20:
+        action[2::3] = -1.0 if k < 10 else 0.5
+    return action
+
+
 def _replay(system, mujoco="ideal_thrust", steps=100, seed=3, disturbance=None,
-            amplitude=None, **analytic_kwargs):
-    """Both backends from the same seed (same start) under the same actions: smooth ones,
-    or with ``amplitude`` random ones, uniform in +-amplitude and drawn per period."""
+            actions="smooth", amplitude=0.1, **analytic_kwargs):
+    """Both backends from the same seed (same start) under the same actions
+    (:func:`_action`'s kinds); the largest gaps, saturated periods and slack readings."""
     scenario = {"base": "hover", "task": STILL, "disturbance": disturbance or {}}
     envs = {"analytic": _make(system, scenario=scenario, **analytic_kwargs),
             mujoco: _make(system, mujoco, scenario=scenario)}
     for env in envs.values():
         env.reset(seed=seed)
     size = envs["analytic"].action_space.shape[0]
-    phase = np.arange(size)
     rng = np.random.default_rng(seed)
-    gap = {"pos": 0.0, "load": 0.0, "tension": 0.0, "saturated": {f: 0 for f in envs}}
+    gap = {"pos": 0.0, "load": 0.0, "tension": 0.0, "saturated": {f: 0 for f in envs},
+           "slack": {f: 0 for f in envs}}
     for k in range(steps):
-        t = 0.01 * k
-        action = (0.05 * np.sin(2 * np.pi * 0.7 * t + phase) if amplitude is None
-                  else rng.uniform(-amplitude, amplitude, size)).astype(np.float32)
+        action = _action(actions, k, size, rng, amplitude).astype(np.float32)
         out = {f: env.step(action) for f, env in envs.items()}
         assert not any(o[2] or o[3] for o in out.values()), k
         for f, o in out.items():
             gap["saturated"][f] += int(o[4]["saturated"])
+            gap["slack"][f] += int(np.any(o[4]["cable_tension"] < 1e-3))
         a, b = (envs[f].unwrapped.physical_state() for f in ("analytic", mujoco))
         gap["load"] = max(gap["load"], np.abs(a["load_pos"] - b["load_pos"]).max())
         gap["pos"] = max(gap["pos"], gap["load"], np.abs(a["quad_pos"] - b["quad_pos"]).max())
@@ -260,7 +275,7 @@ def test_attitude_lag_saturates_its_rotors_as_rigid_body():
     most periods (measured 93 %), and the analytic ones in as many (93 %); the
     loads stay within 10 mm (measured 0.001 mm; a linear attitude lag without rotor
     limits: 75-300 mm)."""
-    gap = _replay("acts", "rigid_body", amplitude=0.1, attitude_lag=True)
+    gap = _replay("acts", "rigid_body", actions="random", amplitude=0.1, attitude_lag=True)
     assert gap["saturated"]["rigid_body"] > 50
     assert abs(gap["saturated"]["analytic"] - gap["saturated"]["rigid_body"]) <= 5
     assert gap["load"] < 1e-2
@@ -288,20 +303,19 @@ def test_baselines_fly_the_analytic_backend_as_ideal_thrust(system, controller, 
     assert abs(a - b) < 0.01 * b
 
 
-def test_unloading_a_cable_ends_the_episode_as_slack():
-    """Quadrotor 0 cuts its thrust: it falls faster than the load and its cable goes slack."""
-    env = _make("acts", scenario={"base": "hover", "task": STILL})
-    env.reset(seed=0)
-    action = np.zeros(9, np.float32)
-    action[0:3] = [0.0, 0.0, -1.0]  # thrust z at its minimum (0 N)
-    _, reward, terminated, truncated, info = env.step(action)
-    assert terminated and not truncated
-    assert info["termination"] == "slack"
-    assert reward == 0.0
-    mujoco_env = _make("acts", "ideal_thrust", scenario={"base": "hover", "task": STILL})
-    mujoco_env.reset(seed=0)
-    info = mujoco_env.step(action)[4]
-    assert info["cable_tension"][0] < 1e-6  # MuJoCo's cable went slack too
+@pytest.mark.parametrize(("system", "actions", "amplitude"), [
+    ("acts", "cut", 0.0), ("acts", "drop", 0.0), ("flycrane", "drop", 0.0),
+    ("acts", "random", 0.5), ("flycrane", "random", 0.5)])
+def test_slack_cables_go_slack_and_taut_again_as_in_mujoco(system, actions, amplitude):
+    """A cable pulls or is slack, never pushes: a quadrotor that cuts its thrust, a team
+    that drops its load and catches it again, and random +-0.5 actions send cables slack
+    and taut again on both backends in as many periods, the episodes fly on (``slack``
+    ends none), and every body stays within 5 mm of MuJoCo ``ideal_thrust`` over 1 s."""
+    gap = _replay(system, actions=actions, amplitude=amplitude)
+    print(f"{system} {actions}: {gap['pos'] * 1e3:.3f} mm, slack periods {gap['slack']}")
+    assert gap["slack"]["ideal_thrust"] >= 3
+    assert abs(gap["slack"]["analytic"] - gap["slack"]["ideal_thrust"]) <= 3
+    assert gap["pos"] < 5e-3
 
 
 def test_trim_does_not_end_as_slack():

@@ -20,8 +20,16 @@ Jacobian G (phi_dot = G nu; row j holds r_j at quadrotor i, -r_j at the load and
 f the applied forces): Baumgarte's drift stabilisation, critically damped at the rate
 w_c = 1 / physics.cable_timeconst, the time constant of the MuJoCo cable limit (its
 solref), so both backends pull a stretched cable back alike. The tension is
-t_j = -lambda_j |r_j| (>= 0 while the cable pulls); the constraint force on the bodies is
-G^T lambda.
+t_j = -lambda_j |r_j|; the constraint force on the bodies is G^T lambda.
+
+A cable pulls or is slack, never pushes: the multipliers solve the linear
+complementarity problem over the cables in play (within :data:`TAUT_WITHIN` of their
+length, or pulling at the last solve; the others are slack), t_j >= 0, phi_dd_j <= its
+Baumgarte target, one of the two equalities for each cable, by principal pivoting
+(Murty's least-index rule, finite for the SPD G M^-1 G^T) from the all-taut solve. A
+slack cable lets its quadrotor fly free; one that comes taut again is caught by the same
+critically damped correction as MuJoCo's soft limit (solref time constant, damping
+ratio 1).
 
 Integrator: semi-implicit (symplectic) Euler at the physics rate, v += h a, then x += h v
 and q = q (x) exp(h w / 2) with the new velocities. It is what MuJoCo's integrators reduce
@@ -65,6 +73,12 @@ from multilift.envs.models.rotations import quat_to_rot
 N_SCRATCH = 4
 #: Entries per quadrotor of the attitude block: quaternion, body rates, rotor thrusts.
 N_ATTITUDE = 11
+#: A slack cable this close to its length or longer (m) is taut again: its tension is
+#: solved for (MuJoCo's limit: from the length on). One that pulled at the last solve stays
+#: in the solve whatever the integrator's drift of its length, until it would push.
+TAUT_WITHIN = 1e-6
+#: Pivots of the complementarity solve, per cable (Murty's rule needs a few per cable).
+_PIVOTS_PER_CABLE = 4
 
 
 @nb.njit(inline="always", **_JIT)
@@ -209,6 +223,82 @@ def _cable_row(x: np.ndarray, p: np.ndarray, n: int, m: int, j: int, acc: np.nda
     return -(rd2 - cen) - ra - 2.0 * wc * rr - wc * wc * phi
 
 
+@nb.njit(inline="always", **_JIT)
+def _in_play(last_tension: float, r: np.ndarray, length: float, j: int) -> bool:
+    """Whether cable j's tension is solved for: it pulled at the last solve, or it is taut.
+
+    Taut: within :data:`TAUT_WITHIN` of its length L or longer, phi_j > -L TAUT_WITHIN.
+    """
+    return last_tension > 0.0 or (r[j, 0] ** 2 + r[j, 1] ** 2 + r[j, 2] ** 2
+                                  - length * length > -2.0 * length * TAUT_WITHIN)
+
+
+@nb.njit(inline="always", **_JIT)
+def _constraint_matrix(p: np.ndarray, n: int, m: int, scratch: np.ndarray,
+                       a_mat: np.ndarray) -> None:
+    """A = G M^-1 G^T (m, m) into a_mat, from the r and s rows in scratch."""
+    (_, _, _, p_ml, p_il, p_mq, _, _, p_cq, _, _, _, _, _, _, _) = p_offsets(n, m)
+    rigid = p[0] != 0.0
+    ml, ix, iy, iz = p[p_ml], p[p_il], p[p_il + 1], p[p_il + 2]
+    r, s = scratch[0], scratch[3]
+    for j in range(m):
+        i = int(p[p_cq + j])
+        for k in range(j + 1):
+            rr = r[j, 0] * r[k, 0] + r[j, 1] * r[k, 1] + r[j, 2] * r[k, 2]
+            v = rr / ml + (rr / p[p_mq + i] if int(p[p_cq + k]) == i else 0.0)
+            if rigid:
+                v += s[j, 0] * s[k, 0] / ix + s[j, 1] * s[k, 1] / iy + s[j, 2] * s[k, 2] / iz
+            a_mat[j, k] = v
+            a_mat[k, j] = v
+
+
+@nb.njit(**_JIT)
+def _complementarity(a_mat: np.ndarray, rhs: np.ndarray, taut: np.ndarray, lam: np.ndarray,
+                     m: int) -> bool:
+    """Multipliers lam (m,) of the cables that pull (lam <= 0) or are slack (lam = 0).
+
+    The LCP over the taut cables: A lam - rhs = 0 where lam < 0, A lam - rhs <= 0 where
+    lam = 0 (phi_dd at most its target: the cable does not stretch). Principal pivoting
+    from the all-taut set, flipping the first cable that violates its condition (Murty's
+    least-index rule). ``a_mat`` (A) and ``rhs`` are kept. False if a solve is singular.
+    """
+    active = taut.copy()
+    factor, b = np.empty((m, m)), np.empty(m)
+    idx = np.empty(m, dtype=np.int64)
+    for _ in range(_PIVOTS_PER_CABLE * m + 1):
+        k = 0
+        for j in range(m):
+            if active[j]:
+                idx[k] = j
+                k += 1
+        for a in range(k):
+            b[a] = rhs[idx[a]]
+            for c in range(k):
+                factor[a, c] = a_mat[idx[a], idx[c]]
+        if not _solve_spd(factor, b, k):
+            return False
+        lam[:] = 0.0
+        for a in range(k):
+            lam[idx[a]] = b[a]
+        flip = -1
+        for j in range(m):
+            if active[j]:
+                if lam[j] > 0.0:  # it would push: let it go slack
+                    flip = j
+                    break
+            elif taut[j]:
+                stretch = -rhs[j]
+                for c in range(m):
+                    stretch += a_mat[j, c] * lam[c]
+                if stretch > 0.0:  # slack, it would stretch: it pulls
+                    flip = j
+                    break
+        if flip < 0:
+            return True
+        active[flip] = not active[flip]
+    return True
+
+
 @nb.njit(**_JIT)
 def accelerations(x: np.ndarray, p: np.ndarray, n: int, m: int, acc: np.ndarray,
                   scratch: np.ndarray, a_mat: np.ndarray, lam: np.ndarray,
@@ -232,24 +322,31 @@ def accelerations(x: np.ndarray, p: np.ndarray, n: int, m: int, acc: np.ndarray,
         False where G M^-1 G^T is singular (cables concurrent or coplanar), else True.
     """
     o_ten = x_offsets(n, m)[8]
-    (_, _, _, p_ml, p_il, p_mq, _, _, p_cq, _, _, _, _, _, _, _) = p_offsets(n, m)
+    (_, _, _, p_ml, p_il, p_mq, p_len, _, p_cq, _, _, _, _, _, _, _) = p_offsets(n, m)
     rigid = p[0] != 0.0
     ml, ix, iy, iz = p[p_ml], p[p_il], p[p_il + 1], p[p_il + 2]
     r, s = scratch[0], scratch[3]
     _free_accelerations(x, p, n, m, acc, rot)
     for j in range(m):
         lam[j] = _cable_row(x, p, n, m, j, acc, scratch, rot)
-    for j in range(m):  # A = G M^-1 G^T
-        i = int(p[p_cq + j])
-        for k in range(j + 1):
-            rr = r[j, 0] * r[k, 0] + r[j, 1] * r[k, 1] + r[j, 2] * r[k, 2]
-            v = rr / ml + (rr / p[p_mq + i] if int(p[p_cq + k]) == i else 0.0)
-            if rigid:
-                v += s[j, 0] * s[k, 0] / ix + s[j, 1] * s[k, 1] / iy + s[j, 2] * s[k, 2] / iz
-            a_mat[j, k] = v
-            a_mat[k, j] = v
-    if not _solve_spd(a_mat, lam, m):
-        return False
+    all_taut = True
+    for j in range(m):
+        all_taut = all_taut and _in_play(x[o_ten + j], r, p[p_len + j], j)
+    _constraint_matrix(p, n, m, scratch, a_mat)
+    pulls = all_taut
+    if all_taut:  # the common case: every cable taut and pulling
+        if not _solve_spd(a_mat, lam, m):
+            return False
+        for j in range(m):
+            pulls = pulls and lam[j] <= 0.0
+    if not pulls:  # some cable slack or pushing: the complementarity solve
+        rhs, taut = np.empty(m), np.empty(m, dtype=np.bool_)
+        for j in range(m):
+            rhs[j] = _cable_row(x, p, n, m, j, acc, scratch, rot)
+            taut[j] = _in_play(x[o_ten + j], r, p[p_len + j], j)
+        _constraint_matrix(p, n, m, scratch, a_mat)
+        if not _complementarity(a_mat, rhs, taut, lam, m):
+            return False
     for j in range(m):  # t_j = -lambda_j |r_j|; the constraint forces G^T lambda
         i = int(p[p_cq + j])
         x[o_ten + j] = -lam[j] * np.sqrt(r[j, 0] ** 2 + r[j, 1] ** 2 + r[j, 2] ** 2)

@@ -54,8 +54,8 @@ def run_period(x: np.ndarray, p: np.ndarray, n: int, m: int, n_substeps: int, le
         saturated: Per-quadrotor flags (n,), set when a limit clipped a command.
 
     Returns:
-        Whether every constraint solve succeeded, and the least tension met (N): a
-        negative one means a cable would have gone slack.
+        Whether every constraint solve succeeded, and the least tension met (N; 0 where a
+        cable was slack).
     """
     acc = np.empty((n + 2, 3))
     scratch = np.empty((N_SCRATCH, m, 3))
