@@ -189,7 +189,7 @@ class AnalyticSimulation:
             quad = self.cfg.quadrotor
             attitude = x[off[12]: off[12] + N_ATTITUDE * n].reshape(n, N_ATTITUDE)
             for i in range(n):
-                thrust_axis_quat(*thrust[i], attitude[i], 0)
+                thrust_axis_quat(thrust[i, 0], thrust[i, 1], thrust[i, 2], attitude[i], 0)
             attitude[:, 7:] = np.clip(np.linalg.norm(thrust, axis=1, keepdims=True) / 4.0,
                                       quad.min_thrust / 4.0, quad.max_thrust / 4.0)
         self.bias_force[:] = 0.0
