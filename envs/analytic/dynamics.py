@@ -349,7 +349,8 @@ def accelerations(x: np.ndarray, p: np.ndarray, n: int, m: int, acc: np.ndarray,
             return False
     for j in range(m):  # t_j = -lambda_j |r_j|; the constraint forces G^T lambda
         i = int(p[p_cq + j])
-        x[o_ten + j] = -lam[j] * np.sqrt(r[j, 0] ** 2 + r[j, 1] ** 2 + r[j, 2] ** 2)
+        # 0 - lambda |r|, not -lambda |r|: a slack cable reads 0.0 N, not -0.0.
+        x[o_ten + j] = 0.0 - lam[j] * np.sqrt(r[j, 0] ** 2 + r[j, 1] ** 2 + r[j, 2] ** 2)
         for a in range(3):
             acc[i, a] += r[j, a] * lam[j] / p[p_mq + i]
             acc[n, a] -= r[j, a] * lam[j] / ml
