@@ -13,7 +13,7 @@ TERMINATION_CODES: dict[str | None, int] = {
     None: 0,  # the episode goes on
     "time_limit": 1,  # the task's duration reached (truncated)
     "diverged": 2,  # the state is no longer finite
-    "slack": 3,  # analytic backend: a cable would go slack
+    "slack": 3,  # retired: the analytic backend ended on a slack cable before v1
     "crash:quad_quad": 4,  # two quadrotors touch
     "crash:quad_ground": 5,  # a quadrotor touches the ground
     "crash:load_ground": 6,  # the load touches the ground
