@@ -16,12 +16,11 @@ from multilift.configs.suites import DEFAULT_SUITE, SUITES, load_suite, suite_si
 def _cmd_list(args: argparse.Namespace) -> int:
     from multilift.controllers.registry import CONTROLLERS
     from multilift.envs.core.scenario import load_scenario, scenario_names
-    from multilift.envs.registration import ENV_IDS
-    from multilift.evaluation.policies import SYSTEM_IDS
+    from multilift.envs.core.system_spec import SYSTEM_SPECS
 
     print("Systems (Gymnasium ids):")
-    for env_id in ENV_IDS:
-        print(f"  {env_id}")
+    for spec in SYSTEM_SPECS.values():
+        print(f"  {spec.gym_id}")
     print("Controllers:")
     width = max(len(name) for name in CONTROLLERS)
     for spec in CONTROLLERS.values():
@@ -30,12 +29,13 @@ def _cmd_list(args: argparse.Namespace) -> int:
     print("Scenarios:")
     from multilift.configs.formation_schema import load_formation_config
 
-    names = {system: scenario_names(system) for system in SYSTEM_IDS}
+    names = {system: scenario_names(system) for system in SYSTEM_SPECS}
     width = max(len(name) for system_names in names.values() for name in system_names)
     for system, system_names in names.items():
         for name in system_names:
             description = (load_formation_config(scenario=name).description
-                           if system == "formation" else load_scenario(name, system).description)
+                           if SYSTEM_SPECS[system].scenarios_are_configs
+                           else load_scenario(name, system).description)
             print(f"  {name:{width}s}  {description}")
     return 0
 

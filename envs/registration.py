@@ -1,32 +1,18 @@
-"""Gymnasium registration of the multilift ids, with lazy string entry points."""
+"""Gymnasium registration of the multilift ids, with lazy string entry points.
+
+The ids are a view of :data:`~multilift.envs.core.system_spec.SYSTEM_SPECS` (which
+imports nothing of the package, so registering stays free of MuJoCo).
+"""
 
 from __future__ import annotations
 
 import gymnasium
 
+from multilift.envs.core.system_spec import SYSTEM_SPECS
+
 #: Gymnasium id -> (entry point, vector entry point).
 ENV_IDS: dict[str, tuple[str, str | None]] = {
-    "multilift/ACTS-v0": (
-        "multilift.envs.systems.acts:ACTSEnv",
-        "multilift.envs.systems.acts:make_vector_env",
-    ),
-    "multilift/FlyCrane-v0": (
-        "multilift.envs.systems.flycrane:FlyCraneEnv",
-        "multilift.envs.systems.flycrane:make_vector_env",
-    ),
-    "multilift/CableTeam-v0": (
-        "multilift.envs.systems.cableteam:CableTeamSystemEnv",
-        "multilift.envs.systems.cableteam:make_vector_env",
-    ),
-    "multilift/FPR-v0": (
-        "multilift.envs.systems.fpr:FprEnv",
-        "multilift.envs.systems.fpr:make_vector_env",
-    ),
-    "multilift/BearingFormation-v0": (
-        "multilift.envs.systems.formation:BearingFormationEnv",
-        "multilift.envs.systems.formation_vector:make_vector_env",
-    ),
-}
+    spec.gym_id: (spec.entry_point, spec.vector_entry_point) for spec in SYSTEM_SPECS.values()}
 
 
 def register_envs() -> None:

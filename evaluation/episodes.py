@@ -16,26 +16,22 @@ import gymnasium as gym
 import numpy as np
 
 from multilift.controllers.registry import get_controller_spec
-from multilift.envs.registration import ENV_IDS
+from multilift.envs.core.system_spec import SYSTEM_SPECS, get_spec
 from multilift.envs.wrappers.residual import ResidualWrapper
 from multilift.evaluation.formation_metrics import FormationRecorder
 from multilift.evaluation.metrics import RunRecorder
-from multilift.evaluation.policies import SYSTEM_IDS, ControllerPolicy, Policy, PolicyRun
+from multilift.evaluation.policies import ControllerPolicy, Policy, PolicyRun
 from multilift.evaluation.results_io import EpisodeResult, json_default
 
-#: Analyses the runner asks each system's env for (they cost time, so envs skip them).
+#: Analyses the runner asks each system's env for (they cost time, so envs skip them):
+#: those its capabilities allow (:meth:`SystemSpec.diagnostics`).
 DIAGNOSTICS: dict[str, dict[str, Any]] = {
-    "acts": {"compute_capacity_margin": True},
-    "flycrane": {"compute_capacity_margin": True, "compute_hinf": True},
-    "fpr": {},
-    "cableteam": {"compute_capacity_margin": True},
-}
+    key: spec.diagnostics() for key, spec in SYSTEM_SPECS.items()}
 def make_env(system: str, scenario: str | dict[str, Any], action_level: str,
              **kwargs: Any) -> gym.Env:
     """Make the env of ``system`` for a scenario at an action level."""
-    if system not in SYSTEM_IDS or SYSTEM_IDS[system] not in ENV_IDS:
-        raise ValueError(f"system {system!r} is unknown; known: {sorted(SYSTEM_IDS)}")
-    return gym.make(SYSTEM_IDS[system], scenario=scenario, action_level=action_level, **kwargs)
+    return gym.make(get_spec(system).gym_id, scenario=scenario, action_level=action_level,
+                    **kwargs)
 
 
 def fly_episode(env: gym.Env, policy: Policy, seed: int,
@@ -46,7 +42,7 @@ def fly_episode(env: gym.Env, policy: Policy, seed: int,
     """
     u: Any = env.unwrapped  # a CableTeamEnv or the BearingFormationEnv (no common base)
     rec: Any
-    if u.system == "formation":
+    if not get_spec(u.system).capabilities.has_load:  # a formation's bearings
         rec = FormationRecorder.for_env(u)
     else:
         rec = RunRecorder(angle_mask=u.angle_mask, rigid_load=u.truth.d == 6,

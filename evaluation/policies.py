@@ -21,6 +21,7 @@ import numpy as np
 
 from multilift.controllers.base import Controller
 from multilift.envs.core.observation_layout import first_difference, layout_record
+from multilift.envs.core.system_spec import SYSTEM_SPECS, spec_of_id
 from multilift.envs.wrappers.residual import baseline_action
 from multilift.evaluation.residual import residual_env
 from multilift.evaluation.run_files import (
@@ -32,10 +33,8 @@ from multilift.evaluation.run_files import (
 
 #: ``run.json``'s ``backend`` of a run trained with RLlib.
 RLLIB_BACKEND = "rllib"
-#: Gymnasium id of each system name of the CLI.
-SYSTEM_IDS = {"acts": "multilift/ACTS-v0", "flycrane": "multilift/FlyCrane-v0",
-              "fpr": "multilift/FPR-v0", "formation": "multilift/BearingFormation-v0",
-              "cableteam": "multilift/CableTeam-v0"}
+#: Gymnasium id of each system name of the CLI (a view of the system specs).
+SYSTEM_IDS = {key: spec.gym_id for key, spec in SYSTEM_SPECS.items()}
 
 
 class Policy(Protocol):
@@ -128,7 +127,7 @@ class PolicyRun:
     @property
     def system(self) -> str:
         """The CLI system name (``acts``, ``flycrane``, ``fpr``, ``cableteam``, ``formation``)."""
-        return next(s for s, i in SYSTEM_IDS.items() if i == self.env_id)
+        return spec_of_id(self.env_id).key
 
     @property
     def scenario(self) -> str | dict[str, Any]:

@@ -15,6 +15,8 @@ from typing import Any
 
 import numpy as np
 
+from multilift.envs.core.system_spec import SYSTEM_SPECS
+
 #: A column of the tables: (metric in results.json, header with its unit, scale from the
 #: metric's unit to the header's).
 Column = tuple[str, str, float]
@@ -38,9 +40,8 @@ FORMATION_COLUMNS: tuple[Column, ...] = (
     ("min_distance_m", "min distance (mm)", 1e3),
     ("effort", "effort (m²/s²)", 1.0),
 )
-#: Each system's section title, in the order of the sections.
-SYSTEM_TITLES = {"acts": "ACTS", "flycrane": "Fly-Crane", "fpr": "Flying Parallel Robot",
-                 "formation": "Bearing formations"}
+#: Each system's section title, in the order of the sections (the system specs').
+SYSTEM_TITLES = {key: spec.title for key, spec in SYSTEM_SPECS.items()}
 
 
 def mean_std(values: Sequence[Any], scale: float = 1.0) -> str:
@@ -94,7 +95,8 @@ def summary_markdown(results: Sequence[Any], experiments: dict[str, Any]) -> str
                      key=lambda s: list(SYSTEM_TITLES).index(s) if s in SYSTEM_TITLES else 99)
     for system in systems:
         runs = [r for r in results if r.system == system]
-        columns = FORMATION_COLUMNS if system == "formation" else CABLE_COLUMNS
+        has_load = system not in SYSTEM_SPECS or SYSTEM_SPECS[system].capabilities.has_load
+        columns = CABLE_COLUMNS if has_load else FORMATION_COLUMNS
         lines += [f"## {SYSTEM_TITLES.get(system, system)}", ""]
         lines += [*system_table(runs, columns), ""]
     lines += experiments_markdown(experiments)

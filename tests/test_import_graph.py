@@ -121,8 +121,9 @@ def test_every_package_module_is_parsed():
 #: module belongs to the longest part naming it. A module may import the modules of its
 #: own part and of the layers below: never a sibling part of its layer, never upward.
 LAYERS: tuple[tuple[str, ...], ...] = (
-    # Leaves, importing nothing of the package (the ids name their entry points as strings).
-    ("multilift.configs.files", "multilift.envs.gl_backend", "multilift.envs.registration"),
+    # Leaves, importing nothing of the package (the system specs name their entry points
+    # as strings, so that registering the ids imports neither MuJoCo nor numpy).
+    ("multilift.configs.files", "multilift.envs.gl_backend", "multilift.envs.core.system_spec"),
     ("multilift.configs",),
     ("multilift.envs.models",),
     ("multilift.envs.flight",),

@@ -16,7 +16,7 @@ pytestmark = pytest.mark.integration
 
 #: Systems with a load (their local views gather from the load team's observation);
 #: the bearing formation has its own tests (tests/test_formation_env.py).
-LOAD_SYSTEMS = sorted(k for k, s in SYSTEMS.items() if s.local == "load")
+LOAD_SYSTEMS = sorted(k for k, s in SYSTEMS.items() if s.local_views == "load")
 
 LEVELS = ("thrust_vector", "acceleration", "velocity", "rotor")
 SINGLE = {"ACTS": ACTSEnv, "FlyCrane": FlyCraneEnv, "FPR": FprEnv,

@@ -32,9 +32,7 @@ from typing import Any, Literal
 from pydantic import Field
 
 from multilift.configs.schema import StrictModel
-
-#: The Gymnasium id of each multi-agent system.
-SYSTEM_ENV_IDS = {"ACTS": "multilift/ACTS-v0", "FlyCrane": "multilift/FlyCrane-v0"}
+from multilift.envs.core.system_spec import spec_of_multiagent_name
 
 
 class MultiAgentConfig(StrictModel):
@@ -66,8 +64,9 @@ def check_multi_agent(cfg: Any, flag: bool) -> None:
     if not flag:
         raise ValueError("the config has a multi_agent block: train it with "
                          "`multilift train --multi-agent CONFIG`")
-    if SYSTEM_ENV_IDS[ma.system] != cfg.env_id:
-        raise ValueError(f"multi_agent.system {ma.system!r} flies {SYSTEM_ENV_IDS[ma.system]}, "
+    gym_id = spec_of_multiagent_name(ma.system).gym_id
+    if gym_id != cfg.env_id:
+        raise ValueError(f"multi_agent.system {ma.system!r} flies {gym_id}, "
                          f"but env_id is {cfg.env_id!r}")
     if cfg.residual is not None:
         raise ValueError("multi_agent runs have no residual (each agent flies its own share)")

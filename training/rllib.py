@@ -41,10 +41,11 @@ from typing import Any, Literal
 from pydantic import Field
 
 from multilift.configs.schema import StrictModel
+from multilift.envs.core.system_spec import spec_of_multiagent_name
 from multilift.evaluation.ray_session import LOCAL, ray_session
 from multilift.evaluation.results_io import atomic_write
 from multilift.training import learning_curve
-from multilift.training.multiagent import SYSTEM_ENV_IDS, MultiAgentConfig
+from multilift.training.multiagent import MultiAgentConfig
 from multilift.training.run_record import (
     RunOptions,
     apply_options,
@@ -97,8 +98,9 @@ def check_config(cfg: RLlibTrainConfig) -> None:
         ValueError: naming the field.
     """
     ma = cfg.multi_agent
-    if SYSTEM_ENV_IDS[ma.system] != cfg.env_id:
-        raise ValueError(f"multi_agent.system {ma.system!r} flies {SYSTEM_ENV_IDS[ma.system]}, "
+    gym_id = spec_of_multiagent_name(ma.system).gym_id
+    if gym_id != cfg.env_id:
+        raise ValueError(f"multi_agent.system {ma.system!r} flies {gym_id}, "
                          f"but env_id is {cfg.env_id!r}")
     if ma.agent_id or ma.centralized_critic:
         raise ValueError("multi_agent.agent_id and multi_agent.centralized_critic are options "

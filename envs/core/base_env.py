@@ -50,6 +50,7 @@ from multilift.envs.core.observation_layout import (
     cable_team_layout,
 )
 from multilift.envs.core.scenario import ScenarioConfig, load_scenario
+from multilift.envs.core.system_spec import SystemSpec, get_spec
 from multilift.envs.core.task_terms import DEFAULT_REWARD_WEIGHTS, DEFAULT_REWARD_WIDTHS
 from multilift.envs.core.trajectories import make_trajectory
 from multilift.envs.flight import state_row
@@ -105,6 +106,12 @@ class CableTeamEnv(EpisodeMixin, StepMixin, gym.Env):
     ) -> None:
         super().__init__()
         check_choice("fidelity", fidelity, sk.FIDELITIES)
+        if fidelity == "analytic":
+            self.system_spec.require("analytic_backend")
+        self.compute_capacity_margin = check_bool("compute_capacity_margin",
+                                                  compute_capacity_margin)
+        if self.compute_capacity_margin:
+            self.system_spec.require("capacity_margin")
         check_choice("render_mode", render_mode, self.metadata["render_modes"], allow_none=True)
         check_choice("action_level", action_level, tuple(ACTION_LEVELS), allow_none=True)
         control_rate_hz = check_number("control_rate_hz", control_rate_hz)
@@ -124,8 +131,6 @@ class CableTeamEnv(EpisodeMixin, StepMixin, gym.Env):
                                                 "reward_widths", allow_zero=False)
         self.integral_time_constant_s = check_number("integral_time_constant_s",
                                                      integral_time_constant_s)
-        self.compute_capacity_margin = check_bool("compute_capacity_margin",
-                                                  compute_capacity_margin)
         self.observe_capacity_margin = check_bool("observe_capacity_margin",
                                                   observe_capacity_margin)
         self._check_margin_options()
@@ -181,9 +186,7 @@ class CableTeamEnv(EpisodeMixin, StepMixin, gym.Env):
     def _check_analytic(self, render_mode: str | None) -> None:
         """Refuse what the analytic backend does not model (it has no MuJoCo scene)."""
         meas, why = self.scenario.measurement, None
-        if self.simulation_class is not CableSimulation:
-            why = f"the {self.system} (a kinematic tree, not cables)"
-        elif meas.rate_hz is not None or meas.latency_s > 0:
+        if meas.rate_hz is not None or meas.latency_s > 0:
             why = "scenario.measurement.rate_hz and latency_s (mocap sensors)"
         elif self.scenario.randomization.active:
             why = "scenario.randomization (per-copy MjModel parameters)"
@@ -317,12 +320,17 @@ class CableTeamEnv(EpisodeMixin, StepMixin, gym.Env):
         return self.config
 
     @property
-    def coordinate_system(self) -> str:
-        """The closed form (a key of ``step_kernel.SYSTEM_CODE``) of this env's coordinates.
+    def system_spec(self) -> SystemSpec:
+        """The system's description: ids, coordinates, capabilities (:mod:`~.system_spec`)."""
+        return get_spec(self.system)
 
-        The system's own by default; a cable team names the ACTS's or the plate's.
+    @property
+    def coordinate_system(self) -> str | None:
+        """The closed form (of ``system_spec.COORDINATE_FORMS``) of this env's coordinates.
+
+        The system's own by default; a cable team names the point load's or the plate's.
         """
-        return self.system
+        return self.system_spec.coordinates
 
     def kernel_model_params(self) -> FloatArray:
         """The nominal model's constants the step kernel's coordinates need.

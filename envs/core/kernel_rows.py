@@ -52,8 +52,10 @@ def row_coordinates(system: int, row: np.ndarray, n: int, m: int, model_params: 
                  q: np.ndarray, q_dot: np.ndarray) -> bool:
     """The system's controller coordinates of a state or measurement row.
 
-    ``system``: 0 the ACTS closed form (any team on a point mass), 1 the Fly-Crane's (and
-    the FPR's), 2 a plate team's (``model_params`` holds its anchors).
+    ``system``: the index of a closed form of
+    :data:`~multilift.envs.core.system_spec.COORDINATE_FORMS`: 0 ``point_load`` (the ACTS
+    paper's, any team on a point mass), 1 ``anchor_pairs`` (the Fly-Crane's and the FPR's),
+    2 ``plate`` (``model_params`` holds its anchors).
     """
     (_, o_qp, o_qv, o_qq, _, o_lp, o_lv, o_lq, o_lw, _, _, _) = state_row.row_offsets(n, m)
     quad_pos = row[o_qp: o_qp + 3 * n].reshape((n, 3))

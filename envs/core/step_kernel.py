@@ -121,12 +121,6 @@ FloatArray = NDArray[np.float64]
 
 #: The env's fidelities: MuJoCo's, and the taut-cable model of :mod:`multilift.envs.analytic`.
 FIDELITIES = MUJOCO_FIDELITIES + ("analytic",)
-#: Systems whose coordinates the kernel computes. The FPR's q = [p, eta, theta] is the
-#: Fly-Crane's closed form with the hinge points as anchors and the radial directions as
-#: the pairs' normals (an elevation above the platform plane).
-SYSTEM_CODE = {"acts": 0, "flycrane": 1, "fpr": 1, "plate": 2}
-
-
 def has_thrust_axes(fidelity: str) -> bool:
     """Whether quadrotors of ``fidelity`` have an attitude (observed as thrust axes).
 
@@ -357,8 +351,8 @@ class StepKernel:
         ints = {"num": num, "n": self.n, "m": self.m, "k": k,
                 "width": self.command.shape[2], "level": s0._level_code,
                 "rigid": int(lay.rigid), "ideal": int(self.ideal),
-                "system": SYSTEM_CODE[first.coordinate_system], "row_size": lay.row_size,
-                "obs_size": self.obs.shape[1],
+                "system": first.system_spec.coordinate_code(first.coordinate_system),
+                "row_size": lay.row_size, "obs_size": self.obs.shape[1],
                 "n_warnings": 0 if analytic else len(s0.data.warning),
                 "warn_qpos": int(mujoco.mjtWarning.mjWARN_BADQPOS),
                 "warn_qvel": int(mujoco.mjtWarning.mjWARN_BADQVEL),

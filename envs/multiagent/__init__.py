@@ -45,7 +45,7 @@ def has_compiled_batch(name: str) -> bool:
     physics compiled but its sensing and reward per copy in numpy, and has no partial
     reset (what :class:`multilift.marl.torchrl_env.TeamBatchEnv` needs).
     """
-    return get_system(name).local != "own_blocks"
+    return get_system(name).capabilities.compiled_batch
 
 
 def parallel_vec_env(name: str, num_envs: int, max_cycles: int | None = None,

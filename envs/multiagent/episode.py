@@ -14,6 +14,7 @@ import numpy as np
 
 from multilift.configs.formation_schema import load_formation_config
 from multilift.envs.core.scenario import load_scenario
+from multilift.envs.core.system_spec import get_spec
 
 
 def check_max_cycles(max_cycles: Any) -> int:
@@ -44,7 +45,7 @@ def with_max_cycles(system: str, env_kwargs: dict[str, Any],
     cycles = check_max_cycles(max_cycles)
     kwargs = dict(env_kwargs)
     rate = kwargs.get("control_rate_hz")
-    if system == "formation":
+    if get_spec(system).scenarios_are_configs:  # a formation's scenario is its config
         config = load_formation_config(kwargs.get("config"), kwargs.pop("scenario", None))
         duration = cycles / float(rate if rate is not None else config.control_rate_hz)
         kwargs["config"] = config.model_copy(

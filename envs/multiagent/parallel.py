@@ -13,8 +13,8 @@ import gymnasium as gym
 import numpy as np
 from pettingzoo import ParallelEnv
 
+from multilift.envs.core.system_spec import SystemSpec
 from multilift.envs.gl_backend import available_render_modes
-from multilift.envs.multiagent.registry import MultiAgentSystem
 from multilift.envs.multiagent.team import TeamAdapter
 
 
@@ -83,7 +83,7 @@ class CableTeamParallelEnv(ParallelEnv):
     metadata = {"render_modes": ["rgb_array", "human"], "render_fps": 30,
                 "is_parallelizable": True}
 
-    def __init__(self, env_cls: type, system: MultiAgentSystem, communication: Any = None,
+    def __init__(self, env_cls: type, system: SystemSpec, communication: Any = None,
                  reward_mix: float = 0.0, agent_reward_weights: Any = None,
                  agent_id: bool = False, render_mode: str | None = None,
                  **env_kwargs: Any) -> None:

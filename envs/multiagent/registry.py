@@ -1,68 +1,23 @@
-"""Which single-agent env each multi-agent system is built on, and how its views are made.
+"""The multi-agent systems: a view of :data:`~multilift.envs.core.system_spec.SYSTEM_SPECS`.
 
-Adding a system is one line in :data:`SYSTEMS`: its env class (whose named observation
-layout says which entries are the load's and which each agent's) and, for a system
-without a load (bearing formations), the ``own_blocks`` layout: its team observation is
-already one block per agent, the agent's own state and sensing.
+A system's multi-agent name, its single-agent env, its batch and how its local views are
+made (``local_views``: ``load`` gathers them by name from a load team's observation
+layout; ``own_blocks`` takes block i of a team observation that is already one block per
+agent, the bearing formation's) are fields of its
+:class:`~multilift.envs.core.system_spec.SystemSpec`.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from importlib import import_module
-from typing import Any
-
-
-@dataclass(frozen=True)
-class MultiAgentSystem:
-    """A system of :func:`multilift.envs.parallel_env`.
-
-    Attributes:
-        entry_point: ``module:Class`` of its single-agent env (a ``CableTeamEnv``).
-        local: How local observations are made: ``load`` (gathered by name from a load
-            team's observation layout,
-            :class:`~multilift.envs.multiagent.observations.LocalObservation`)
-            or ``own_blocks`` (block i of the team observation,
-            :class:`~multilift.envs.multiagent.observations.OwnBlocks`).
-        vector_entry_point: ``module:Class`` of its single-agent batch (a Gymnasium
-            ``VectorEnv`` built as ``Class(env_cls, num_envs, autoreset_mode=..., **kwargs)``).
-    """
-
-    entry_point: str
-    local: str = "load"
-    vector_entry_point: str = "multilift.envs.core.vector_env:CableTeamVectorEnv"
-
-    def env_class(self) -> Any:
-        """The single-agent env class (imported now)."""
-        return _load(self.entry_point)
-
-    def vector_class(self) -> Any:
-        """The single-agent batch class (imported now)."""
-        return _load(self.vector_entry_point)
-
-
-def _load(entry_point: str) -> Any:
-    module, _, name = entry_point.partition(":")
-    return getattr(import_module(module), name)
-
+from multilift.envs.core.system_spec import SYSTEM_SPECS, SystemSpec, spec_of_multiagent_name
 
 #: Multi-agent systems by name: ACTS X = [x_p, (phi_i, theta_i) per cable]; Fly-Crane
 #: q = [p_L, eta_L, alpha_i per cable pair]; FPR x = [p, eta, theta_i per leg]; a cable
 #: team [load pose, (phi_i, theta_i) per cable] (each env's ``observation_coordinates``);
 #: bearing formation: own state and bearings.
-SYSTEMS: dict[str, MultiAgentSystem] = {
-    "ACTS": MultiAgentSystem("multilift.envs.systems.acts:ACTSEnv"),
-    "FlyCrane": MultiAgentSystem("multilift.envs.systems.flycrane:FlyCraneEnv"),
-    "FPR": MultiAgentSystem("multilift.envs.systems.fpr:FprEnv"),
-    "CableTeam": MultiAgentSystem("multilift.envs.systems.cableteam:CableTeamSystemEnv"),
-    "BearingFormation": MultiAgentSystem(
-        "multilift.envs.systems.formation:BearingFormationEnv", local="own_blocks",
-        vector_entry_point="multilift.envs.systems.formation_vector:FormationVectorEnv"),
-}
+SYSTEMS: dict[str, SystemSpec] = {spec.multiagent_name: spec for spec in SYSTEM_SPECS.values()}
 
 
-def get_system(name: str) -> MultiAgentSystem:
+def get_system(name: str) -> SystemSpec:
     """Look up a multi-agent system, with an error listing the known ones."""
-    if name not in SYSTEMS:
-        raise ValueError(f"multi-agent system {name!r} is unknown; known: {sorted(SYSTEMS)}")
-    return SYSTEMS[name]
+    return spec_of_multiagent_name(name)

@@ -21,11 +21,11 @@ import gymnasium as gym
 import numpy as np
 from numpy.typing import NDArray
 
+from multilift.envs.core.system_spec import SystemSpec
 from multilift.envs.models.communication import CommunicationChannel, check_communication
 from multilift.envs.models.faults import comm_lost
 from multilift.envs.multiagent.lives import AgentLives
 from multilift.envs.multiagent.observations import LocalObservation, OwnBlocks
-from multilift.envs.multiagent.registry import MultiAgentSystem
 from multilift.envs.multiagent.rewards import (
     agent_rewards,
     check_agent_reward_weights,
@@ -49,7 +49,7 @@ class TeamAdapter:
             agents have no coordinates of their own in a named layout).
     """
 
-    def __init__(self, envs: list[Any], system: MultiAgentSystem, communication: Any = None,
+    def __init__(self, envs: list[Any], system: SystemSpec, communication: Any = None,
                  reward_mix: float = 0.0, agent_reward_weights: Any = None,
                  agent_id: bool = False) -> None:
         first = envs[0]
@@ -62,7 +62,7 @@ class TeamAdapter:
         self._effort_width = first.reward_widths["effort"]
         self._angle_width = first.reward_widths.get("angle_rad", 1.0)
         self.local: LocalObservation | OwnBlocks = (
-            OwnBlocks(first, self.communication["neighbours"]) if system.local == "own_blocks"
+            OwnBlocks(first, self.communication["neighbours"]) if system.local_views == "own_blocks"
             else LocalObservation(first, self.communication["neighbours"]))
         self._coordinate_index, self._coordinate_scale = self._own_coordinates(first, system)
         self.lives = AgentLives(envs, self.n)
@@ -79,12 +79,12 @@ class TeamAdapter:
         self.agent_observation_space = gym.spaces.Box(low, high, dtype=np.float32)
         self.agent_action_space = gym.spaces.Box(-1.0, 1.0, (self.width,), np.float32)
 
-    def _own_coordinates(self, env: Any, system: MultiAgentSystem) -> tuple[
+    def _own_coordinates(self, env: Any, system: SystemSpec) -> tuple[
             NDArray[np.int64], NDArray[np.float64]]:
         """Team-observation positions (n, c) of each agent's own coordinate errors, scales."""
         if self.agent_reward_weights["coordinate"] == 0.0:
             return np.zeros((self.n, 0), dtype=np.int64), np.ones(0)
-        if system.local == "own_blocks":
+        if system.local_views == "own_blocks":
             raise ValueError("agent_reward_weights['coordinate'] needs a load system (named "
                              "coordinates per agent); this system has none")
         layout = env.observation_layout()

@@ -32,7 +32,7 @@ from typing import Any
 import numpy as np
 from gymnasium.vector import AutoresetMode
 
-from multilift.envs.multiagent.registry import MultiAgentSystem
+from multilift.envs.core.system_spec import SystemSpec
 from multilift.envs.multiagent.team import TeamAdapter
 
 
@@ -52,7 +52,7 @@ class CableTeamParallelVectorEnv:
         **env_kwargs: Keyword arguments of each single env.
     """
 
-    def __init__(self, env_cls: type, system: MultiAgentSystem, num_envs: int,
+    def __init__(self, env_cls: type, system: SystemSpec, num_envs: int,
                  communication: Any = None, reward_mix: float = 0.0,
                  agent_reward_weights: Any = None, agent_id: bool = False,
                  autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,

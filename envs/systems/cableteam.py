@@ -119,8 +119,8 @@ class CableTeamSystemEnv(CableTeamEnv):
 
     @property
     def coordinate_system(self) -> str:
-        """The ACTS closed form on a point mass (any n), the plate's on a rigid load."""
-        return "plate" if self.team.load == "rigid_body" else "acts"
+        """The point load's closed form (the ACTS paper's, any n), the plate's on a rigid load."""
+        return "plate" if self.team.load == "rigid_body" else "point_load"
 
     def _load_config(self, config: Any, payload_mass: float | None,
                      cable_length: float | None) -> SystemConfig:

@@ -89,7 +89,7 @@ class FprEnv(CableTeamEnv):
     coordinate_names = ("x", "y", "z", "phi", "theta", "psi", "theta_1", "theta_2", "theta_3")
     default_action_level = "thrust_vector"
     simulation_class = FprSimulation
-    sim: FprSimulation  # no analytic backend (CableTeamEnv._check_analytic)
+    sim: FprSimulation  # no analytic backend (its spec's capabilities)
 
     def _load_config(self, config: Any, payload_mass: float | None,
                      cable_length: float | None) -> FprConfig:
@@ -108,15 +108,7 @@ class FprEnv(CableTeamEnv):
         return cfg
 
     def _truth_model(self, cfg: FprConfig) -> FprModel:
-        if self.compute_capacity_margin_requested:
-            raise ValueError("compute_capacity_margin=True: the FPR has no cables, so no "
-                             "capacity margin")
         return FprModel.from_config(cfg)
-
-    def __init__(self, *, compute_capacity_margin: bool = False, **kwargs: Any) -> None:
-        """See the class docstring."""
-        self.compute_capacity_margin_requested = bool(compute_capacity_margin)
-        super().__init__(compute_capacity_margin=compute_capacity_margin, **kwargs)
 
     @cached_property
     def nominal_model(self) -> FprModel:

@@ -13,6 +13,8 @@ import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 from numpy.typing import ArrayLike  # noqa: E402
 
+from multilift.envs.core.system_spec import SYSTEM_SPECS  # noqa: E402
+
 
 def _slug(text: str) -> str:
     return "".join(c if c.isalnum() or c in "-_" else "_" for c in text)
@@ -294,8 +296,8 @@ def plot_runs(results: list[Any], out_dir: Path) -> list[Path]:
     """
     paths = []
     seen = set()
-    formation = [r for r in results if r.system == "formation"]
-    results = [r for r in results if r.system != "formation"]
+    formation = [r for r in results if not SYSTEM_SPECS[r.system].capabilities.has_load]
+    results = [r for r in results if SYSTEM_SPECS[r.system].capabilities.has_load]
     if formation:
         paths.append(plot_bearing_errors(formation, out_dir / "formation_bearing_error.png"))
     for r in results:
