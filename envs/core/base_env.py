@@ -39,7 +39,6 @@ from multilift.envs.core.arguments import (
     check_choice,
     check_number,
     check_render_size,
-    check_weights,
 )
 from multilift.envs.core.env_episode import EpisodeMixin
 from multilift.envs.core.env_step import StepMixin
@@ -49,9 +48,10 @@ from multilift.envs.core.observation_layout import (
     ObservationLayout,
     cable_team_layout,
 )
+from multilift.envs.core.physics import Physics
 from multilift.envs.core.scenario import ScenarioConfig, load_scenario
 from multilift.envs.core.system_spec import SystemSpec, get_spec
-from multilift.envs.core.task_terms import DEFAULT_REWARD_WEIGHTS, DEFAULT_REWARD_WIDTHS
+from multilift.envs.core.team_task import TeamTask
 from multilift.envs.core.trajectories import make_trajectory
 from multilift.envs.flight import state_row
 from multilift.envs.models.cable_system import CableSystemModel
@@ -125,27 +125,28 @@ class CableTeamEnv(EpisodeMixin, StepMixin, gym.Env):
         rate = control_rate_hz if control_rate_hz is not None else self.scenario.control_rate_hz
         self.action_level = action_level or self.default_action_level
         self.fidelity = fidelity
-        self._reward_weights = check_weights(reward_weights, DEFAULT_REWARD_WEIGHTS,
-                                                 "reward_weights", allow_zero=True)
-        self._reward_widths = check_weights(reward_widths, DEFAULT_REWARD_WIDTHS,
-                                                "reward_widths", allow_zero=False)
         self.integral_time_constant_s = check_number("integral_time_constant_s",
                                                      integral_time_constant_s)
         self.observe_capacity_margin = check_bool("observe_capacity_margin",
                                                   observe_capacity_margin)
-        self._check_margin_options()
+        reference = self.scenario.task
+        #: What the env observes, rewards and ends on (:class:`TeamTask`).
+        self.task = TeamTask.from_arguments(
+            self._observation_layout(reference.max_position_error_m), reward_weights,
+            reward_widths, reference.max_position_error_m, reference.duration_s,
+            self.observe_capacity_margin)
+        self.task.check_margin(self.compute_capacity_margin, self.truth)
         self.attitude_lag = check_bool("attitude_lag", attitude_lag)
         if self.attitude_lag and fidelity != "analytic":
             raise ValueError("attitude_lag=True is for fidelity='analytic' (rigid_body "
                              "quadrotors have their attitude loop, ideal_thrust none)")
-        self.max_tracking_error = self.scenario.task.max_position_error_m
         self.home = self._home_coordinates(cfg)
         self.trajectory = make_trajectory(self.scenario.task, self.home, self.angle_mask)
         quad_pos, load_pos, load_quat = self._positions_from_coordinates(self.home, cfg)
         meas = self.scenario.measurement
         if fidelity == "analytic":
             self._check_analytic(render_mode)
-            self.sim: CableSimulation | AnalyticSimulation = AnalyticSimulation(
+            self.sim: Physics = AnalyticSimulation(
                 cfg, quad_pos, load_pos, load_quat, action_level=self.action_level,
                 control_rate_hz=rate, attitude_lag=self.attitude_lag)
         else:
@@ -159,7 +160,7 @@ class CableTeamEnv(EpisodeMixin, StepMixin, gym.Env):
                                                                      load_quat),
                                     action_scale=action_scale)
         self.action_space = gym.spaces.Box(-1.0, 1.0, (self.action_map.size,), np.float32)
-        _, low, high = self.observation_scaling()
+        _, low, high = self.task.scaling()
         self.observation_space = gym.spaces.Box(low.astype(np.float32), high.astype(np.float32),
                                                 dtype=np.float32)
         self.render_mode = render_mode
@@ -248,19 +249,23 @@ class CableTeamEnv(EpisodeMixin, StepMixin, gym.Env):
 
     @property
     def reward_weights(self) -> dict[str, float]:
-        """The reward weights (a copy).
+        """The reward weights (a copy of the task's).
 
         The compiled step holds its own; set them with the constructor's ``reward_weights``.
         """
-        return dict(self._reward_weights)
+        return dict(self.task.reward_weights)
 
     @property
     def reward_widths(self) -> dict[str, float]:
         """The reward kernels' widths (a copy; set them with ``reward_widths``)."""
-        return dict(self._reward_widths)
+        return dict(self.task.reward_widths)
 
     def observation_layout(self) -> ObservationLayout:
-        """The observation's named entries (size, scale, bound, unit, owner), in order.
+        """The observation's named entries (size, scale, bound, unit, owner), in order."""
+        return self.task.layout
+
+    def _observation_layout(self, max_tracking_error: float) -> ObservationLayout:
+        """The task's observation layout, from the system's coordinates and the arguments.
 
         See :func:`~multilift.envs.core.observation_layout.cable_team_layout`.
 
@@ -278,7 +283,7 @@ class CableTeamEnv(EpisodeMixin, StepMixin, gym.Env):
                              "then each quadrotor's, as CoordinateBlocks)")
         return cable_team_layout(
             self.observation_coordinates, self.config, sk.has_thrust_axes(self.fidelity),
-            self.max_tracking_error, self._observation_reach(),
+            max_tracking_error, self._observation_reach(),
             integral=self.integral_time_constant_s is not None,
             capacity_margin=self.observe_capacity_margin)
 
@@ -289,13 +294,13 @@ class CableTeamEnv(EpisodeMixin, StepMixin, gym.Env):
     def observation_scaling(self) -> tuple[FloatArray, FloatArray, FloatArray]:
         """Per-value scale of the observation and its bounds (low, high), after scaling.
 
-        From :meth:`observation_layout` (:meth:`ObservationLayout.scaling`).
+        From the task's layout (:meth:`ObservationLayout.scaling`).
         """
-        return self.observation_layout().scaling()
+        return self.task.scaling()
 
     def describe_observation(self) -> str:
         """The observation's entries as a text table (the docstring's Observation Space)."""
-        return self.observation_layout().describe()
+        return self.task.layout.describe()
 
     def __getstate__(self) -> dict[str, Any]:
         """Pickle and deep-copy without the step kernel (it holds raw addresses)."""

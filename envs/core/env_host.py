@@ -15,15 +15,15 @@ import numpy as np
 from numpy.typing import NDArray
 
 if TYPE_CHECKING:
-    from multilift.envs.analytic.simulation import AnalyticSimulation
     from multilift.envs.core.action_map import ActionMap
     from multilift.envs.core.faults import FaultSchedule
+    from multilift.envs.core.physics import Physics
     from multilift.envs.core.randomization import EpisodeDisturbance
     from multilift.envs.core.scenario import ScenarioConfig
     from multilift.envs.core.step_kernel import StepKernel
+    from multilift.envs.core.team_task import TeamTask
     from multilift.envs.core.trajectories import Trajectory
     from multilift.envs.models.reference import Reference
-    from multilift.envs.sim.simulation import CableSimulation
 
 FloatArray = NDArray[np.float64]
 
@@ -36,7 +36,7 @@ class TeamEnvHost:
     config: Any
     truth: Any
     scenario: ScenarioConfig
-    sim: CableSimulation | AnalyticSimulation
+    sim: Physics
     fidelity: str
     action_level: str
     action_map: ActionMap
@@ -47,7 +47,7 @@ class TeamEnvHost:
     render_mode: str | None
     compute_capacity_margin: bool
     observe_capacity_margin: bool
-    _reward_weights: dict[str, float]
+    task: TeamTask
     _noise_amplitude: FloatArray
     _timestep: float
     _constant_reference: bool

@@ -18,7 +18,6 @@ from numpy.typing import NDArray
 
 from multilift.envs.core import kernel_layout as kl
 from multilift.envs.core.env_host import TeamEnvHost
-from multilift.envs.core.task_terms import termination_reason
 from multilift.envs.core.termination import termination_code
 from multilift.envs.flight import state_row
 from multilift.envs.models.reference import Reference
@@ -127,33 +126,15 @@ class StepMixin(TeamEnvHost):
             "contact_load_ground": scalars[kl.S_LOAD_GROUND] > 0,
             "position_error_m": scalars[kl.S_POSITION_ERROR],
             "angle_error_rad": scalars[kl.S_ANGLE_ERROR],
-            "reward_alive": scalars[kl.S_REWARD_ALIVE],
-            "reward_position": scalars[kl.S_REWARD_POSITION],
-            "reward_position_coarse": scalars[kl.S_REWARD_POSITION_COARSE],
-            "reward_angle": scalars[kl.S_REWARD_ANGLE],
-            "reward_angle_coarse": scalars[kl.S_REWARD_ANGLE_COARSE],
-            "reward_effort": scalars[kl.S_REWARD_EFFORT],
+            **self.task.reward_terms(scalars),
         }
-        info["termination"] = termination_reason(scalars)
+        info["termination"] = self.task.termination(scalars)
         info["termination_code"] = termination_code(info["termination"])
         if self.compute_capacity_margin:
             gamma = scalars[kl.S_CAPACITY_MARGIN]  # computed in the compiled step
             info["capacity_margin"] = self.capacity_margin() if np.isnan(gamma) else gamma
             info["reward_capacity_margin"] = scalars[kl.S_REWARD_CAPACITY_MARGIN]
         return info
-
-    def _check_margin_options(self) -> None:
-        """Refuse margin observations or rewards without the margin or the compiled method."""
-        weight = self._reward_weights["capacity_margin"]
-        if not (self.observe_capacity_margin or weight > 0):
-            return
-        if not self.compute_capacity_margin:
-            raise ValueError("observe_capacity_margin=True and reward_weights['capacity_margin']"
-                             " > 0 need compute_capacity_margin=True")
-        if self.truth.coupled and self.truth.m != self.truth.d:
-            raise ValueError("the capacity margin of coupled tensions with m != d (support-"
-                             "function method) is not compiled: it cannot be observed or "
-                             "rewarded")
 
     def capacity_margin(self, state: Mapping[str, FloatArray] | None = None) -> float:
         """Capacity margin gamma (N) of the true configuration, at the reference acceleration.

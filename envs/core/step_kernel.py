@@ -341,7 +341,7 @@ class StepKernel:
         self.status = np.zeros(num, dtype=np.int64)
         tau = first.integral_time_constant_s
         self.consts = np.array([s0.timestep, first.config.physics.gravity,
-                                first.max_tracking_error, first.scenario.task.duration_s,
+                                first.task.max_tracking_error_m, first.task.duration_s,
                                 0.0 if tau is None else min(1.0, s0.dt / tau)])
         self.n_substeps = s0.n_substeps
         #: Serial or threaded stepping of the batch (:mod:`~multilift.envs.core.batch_threads`).

@@ -35,7 +35,7 @@ from gymnasium.vector.utils import batch_space
 from multilift.envs.core import kernel_layout as kl
 from multilift.envs.core import step_kernel as sk
 from multilift.envs.core.base_env import CableTeamEnv
-from multilift.envs.core.task_terms import termination_reason
+from multilift.envs.core.team_task import REWARD_COLUMNS
 from multilift.envs.core.termination import termination_code
 
 _AUTORESET_MODES = {"nextstep": AutoresetMode.NEXT_STEP, "samestep": AutoresetMode.SAME_STEP}
@@ -203,12 +203,7 @@ class CableTeamVectorEnv(VectorEnv):
             "angle_error_rad": sc[:, kl.S_ANGLE_ERROR].copy(),
             "cable_tension": kern.state[:, self.envs[0].tension_slice].copy(),
             "saturated": (sc[:, kl.S_SATURATED] > 0) | (sc[:, kl.S_ACTION_CLIPPED] > 0),
-            "reward_alive": sc[:, kl.S_REWARD_ALIVE].copy(),
-            "reward_position": sc[:, kl.S_REWARD_POSITION].copy(),
-            "reward_position_coarse": sc[:, kl.S_REWARD_POSITION_COARSE].copy(),
-            "reward_angle": sc[:, kl.S_REWARD_ANGLE].copy(),
-            "reward_angle_coarse": sc[:, kl.S_REWARD_ANGLE_COARSE].copy(),
-            "reward_effort": sc[:, kl.S_REWARD_EFFORT].copy(),
+            **{name: sc[:, column].copy() for name, column in REWARD_COLUMNS},
         }
         if kern.margin:
             gamma = sc[:, kl.S_CAPACITY_MARGIN].copy()
@@ -219,7 +214,7 @@ class CableTeamVectorEnv(VectorEnv):
         terminated, truncated = sc[:, kl.S_CRASHED] > 0, sc[:, kl.S_TRUNCATED] > 0
         reasons = np.full(self.num_envs, None, dtype=object)
         for e in np.flatnonzero(terminated | truncated):
-            reasons[e] = termination_reason(sc[e])
+            reasons[e] = self.envs[e].task.termination(sc[e])
         info["termination"] = reasons
         info["termination_code"] = np.array([termination_code(r) for r in reasons],
                                             dtype=np.int64)
