@@ -19,8 +19,8 @@ def _cmd_list(args: argparse.Namespace) -> int:
     from multilift.envs.core.system_spec import SYSTEM_SPECS
 
     print("Systems (Gymnasium ids):")
-    for system in SYSTEM_SPECS.values():
-        print(f"  {system.gym_id}")
+    for gym_id in (s.gym_id for s in SYSTEM_SPECS.values()):
+        print(f"  {gym_id}")
     print("Controllers:")
     width = max(len(name) for name in CONTROLLERS)
     for spec in CONTROLLERS.values():

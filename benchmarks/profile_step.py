@@ -163,7 +163,7 @@ def summarise_pyspy(path: str, top: int) -> None:
         for line in fh:
             stack, _, count = line.rstrip("\n").rpartition(" ")
             frames = stack.split(";")
-            idx = [i for i, f in enumerate(frames) if f.startswith("CableTeamEnv.step (")]
+            idx = [i for i, f in enumerate(frames) if f.startswith("TeamEnv.step (")]
             if not idx:
                 continue
             n = int(count)
@@ -172,11 +172,11 @@ def summarise_pyspy(path: str, top: int) -> None:
                 continue
             total += n
             below = frames[idx[0] + 1:]
-            inclusive[func(below[0]) if below else "CableTeamEnv.step (own lines)"] += n
+            inclusive[func(below[0]) if below else "TeamEnv.step (own lines)"] += n
             leaf[func(frames[-1])] += n
     if not total:
-        raise SystemExit(f"no CableTeamEnv.step samples in {path}")
-    print(f"py-spy: {total} samples inside CableTeamEnv.step (plus {compile_samples} in "
+        raise SystemExit(f"no TeamEnv.step samples in {path}")
+    print(f"py-spy: {total} samples inside TeamEnv.step (plus {compile_samples} in "
           f"numba's one-time cache load on the first call, left out)\n")
     print("| called directly by step (inclusive) | share of step |")
     print("|---|--:|")

@@ -40,7 +40,7 @@ def fly_episode(env: gym.Env, policy: Policy, seed: int,
 
     A residual wrapper's periods are recorded one by one, also when its policy repeats.
     """
-    u: Any = env.unwrapped  # a CableTeamEnv or the BearingFormationEnv (no common base)
+    u: Any = env.unwrapped  # a TeamEnv or the BearingFormationEnv (no common base)
     rec: Any
     if not get_spec(u.system).capabilities.has_load:  # a formation's bearings
         rec = FormationRecorder.for_env(u)

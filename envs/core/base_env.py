@@ -1,15 +1,24 @@
-"""Shared Gymnasium env over a :class:`~multilift.envs.sim.simulation.CableSimulation`.
+"""The team env core: :class:`TeamEnv`, one Gymnasium env for every team system.
 
-A system env (ACTS, Fly-Crane, FPR, cable team) subclasses :class:`CableTeamEnv` and supplies its
-coordinates through a few hooks: the home configuration, the positions a configuration
-puts the bodies at, and the coordinates of a measured state (through the nominal model).
-A system that is not a cable team (the FPR's legs) also replaces its config loader, its
-true model and its simulation class (:meth:`_load_config`, :meth:`_truth_model`,
-:attr:`simulation_class`) and the trim (:meth:`_static_thrusts`). ``fidelity="analytic"``
-swaps the MuJoCo simulation for :class:`~multilift.envs.analytic.simulation.AnalyticSimulation`
-(cable teams only). Everything else — scenario, action mapping, noise, reward terms,
-termination, ``info``, rendering — lives in the env core once: this module builds the env
-(arguments, simulation, spaces, step kernel) and holds its hooks and accessors;
+From spec to env, in three pieces (as dm_control splits physics and task):
+
+- the system's :class:`~multilift.envs.core.system_spec.SystemSpec` (ids, config schema,
+  coordinates, capabilities: which options it allows, refused otherwise);
+- its physics, a :class:`~multilift.envs.core.physics.Physics`: the MuJoCo cable scene
+  (:class:`~multilift.envs.sim.simulation.CableSimulation`), the FPR's MuJoCo tree
+  (:attr:`simulation_class`) or, at ``fidelity="analytic"``, the taut-cable
+  :class:`~multilift.envs.analytic.simulation.AnalyticSimulation`;
+- its task, a :class:`~multilift.envs.core.team_task.TeamTask`: observation layout,
+  reward weights and terms, termination.
+
+A system env (ACTS, Fly-Crane, FPR, cable team) subclasses :class:`TeamEnv` and supplies
+what differs: its coordinates (the home configuration, the positions a configuration puts
+the bodies at, the coordinates of a measured state through the nominal model) and, for a
+system that is not a cable team (the FPR's legs), its config loader, true model,
+simulation class and trim (:meth:`_load_config`, :meth:`_truth_model`,
+:attr:`simulation_class`, :meth:`_static_thrusts`). Everything else (scenario, action
+mapping, noise, ``info``, rendering) lives here once: this module builds the env
+(arguments, physics, task, spaces, step kernel) and holds its hooks and accessors;
 :mod:`~multilift.envs.core.env_episode` its reset and the episode's draws, and
 :mod:`~multilift.envs.core.env_step` its step and ``info``.
 """
@@ -62,8 +71,8 @@ from multilift.envs.sim.view import SceneView
 
 FloatArray = NDArray[np.float64]
 
-class CableTeamEnv(EpisodeMixin, StepMixin, gym.Env):
-    """Base Gymnasium env of a quadrotor team carrying a load on cables.
+class TeamEnv(EpisodeMixin, StepMixin, gym.Env):
+    """Base Gymnasium env of a quadrotor team carrying a load (on cables or rigid legs).
 
     Subclasses document Description, Observation, Action, Rewards, Starting State,
     Episode End and Arguments for their system.

@@ -1,4 +1,4 @@
-"""The episode start of :class:`~multilift.envs.core.base_env.CableTeamEnv`: reset and draws.
+"""The episode start of :class:`~multilift.envs.core.base_env.TeamEnv`: reset and draws.
 
 ``reset`` places the team near the reference's start, at rest, in trim attitude, and
 draws everything random of the episode from the env's seeded generator: the initial
@@ -35,7 +35,7 @@ def trim_quaternion(direction: FloatArray) -> FloatArray:
 
 
 class EpisodeMixin(TeamEnvHost):
-    """Reset and the episode's draws, for :class:`~multilift.envs.core.base_env.CableTeamEnv`.
+    """Reset and the episode's draws, for :class:`~multilift.envs.core.base_env.TeamEnv`.
 
     A mixin: it uses the env's simulation, step kernel, scenario and generator.
     """
@@ -91,7 +91,7 @@ class EpisodeMixin(TeamEnvHost):
         if not rnd.active:
             return self.config
         draw = draw_physical(rnd, self.np_random, self.truth.n)
-        # Refused at fidelity='analytic' (CableTeamEnv._check_analytic): MuJoCo's.
+        # Refused at fidelity='analytic' (TeamEnv._check_analytic): MuJoCo's.
         assert isinstance(self.sim, CableSimulation)
         self.sim.set_physical_scales(
             payload_mass=draw.payload_mass, quad_mass=draw.quad_mass, thrust=draw.thrust,

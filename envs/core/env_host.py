@@ -1,4 +1,4 @@
-"""What the env's mixins use of :class:`~multilift.envs.core.base_env.CableTeamEnv`.
+"""What the env's mixins use of :class:`~multilift.envs.core.base_env.TeamEnv`.
 
 :class:`~multilift.envs.core.env_step.StepMixin` and
 :class:`~multilift.envs.core.env_episode.EpisodeMixin` work on attributes that the env's

@@ -1,4 +1,4 @@
-"""The step of :class:`~multilift.envs.core.base_env.CableTeamEnv`: the kernel call and ``info``.
+"""The step of :class:`~multilift.envs.core.base_env.TeamEnv`: the kernel call and ``info``.
 
 ``step`` checks the action, applies the disturbances and faults due, runs the compiled
 step kernel for the env's copy (:meth:`_sense`) and assembles the Gymnasium return from
@@ -28,7 +28,7 @@ FloatArray = NDArray[np.float64]
 
 
 class StepMixin(TeamEnvHost):
-    """Step, sensing and ``info``, for :class:`~multilift.envs.core.base_env.CableTeamEnv`.
+    """Step, sensing and ``info``, for :class:`~multilift.envs.core.base_env.TeamEnv`.
 
     A mixin: it uses the env's step kernel (``_kernel``, row ``_k``), simulation and
     true model.

@@ -19,7 +19,7 @@ class FaultSchedule:
     """The motor faults of one env: its actuator gears over the episode.
 
     Args:
-        env: A ``CableTeamEnv`` (its scenario's ``faults``, simulation and quadrotors).
+        env: A ``TeamEnv`` (its scenario's ``faults``, simulation and quadrotors).
     """
 
     def __init__(self, env: Any) -> None:

@@ -264,7 +264,7 @@ class StepKernel:
     into them in place, never rebind them.
 
     Args:
-        envs: The copies (:class:`~multilift.envs.core.base_env.CableTeamEnv`, one system and
+        envs: The copies (:class:`~multilift.envs.core.base_env.TeamEnv`, one system and
             one set of constructor arguments).
     """
 

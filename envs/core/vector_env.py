@@ -2,7 +2,7 @@
 
 ``gymnasium.make_vec("multilift/ACTS-v0", num_envs=64,
 vectorization_mode="vector_entry_point")`` returns a :class:`CableTeamVectorEnv`. Each
-copy keeps its own :class:`~multilift.envs.core.base_env.CableTeamEnv` (its MjData, seed,
+copy keeps its own :class:`~multilift.envs.core.base_env.TeamEnv` (its MjData, seed,
 scenario state), but a step does no Python per copy for the physics: the whole step of
 every copy (action map, onboard loops, ``mj_step``, state, coordinates, observation,
 errors, reward terms) runs in one numba ``prange`` over their MjData, each copy in one
@@ -34,7 +34,7 @@ from gymnasium.vector.utils import batch_space
 
 from multilift.envs.core import kernel_layout as kl
 from multilift.envs.core import step_kernel as sk
-from multilift.envs.core.base_env import CableTeamEnv
+from multilift.envs.core.base_env import TeamEnv
 from multilift.envs.core.team_task import REWARD_COLUMNS
 from multilift.envs.core.termination import termination_code
 
@@ -68,7 +68,7 @@ class CableTeamVectorEnv(VectorEnv):
 
     def __init__(
         self,
-        env_cls: type[CableTeamEnv],
+        env_cls: type[TeamEnv],
         num_envs: int,
         autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
         **env_kwargs: Any,

@@ -1,6 +1,6 @@
 """Local observations of each agent, gathered from the team's observation (vectorised).
 
-The single env's observation (its named layout, :meth:`CableTeamEnv.observation_layout`,
+The single env's observation (its named layout, :meth:`TeamEnv.observation_layout`,
 gives the entries, scales, bounds and owners) is already measured, scaled and clipped by
 the step kernel; an agent's local observation takes from it, by name and owner, only
 what concerns the load and that agent, with the same scales and bounds (numpy fancy
@@ -38,13 +38,13 @@ class LocalObservation:
     """Index tables that turn team observations (N, D) into local ones (N, n, d).
 
     Agent i's view takes the team observation's entries by name and owner
-    (:meth:`CableTeamEnv.observation_layout`): every ``load`` entry, its own block of
+    (:meth:`TeamEnv.observation_layout`): every ``load`` entry, its own block of
     every ``quadrotor`` entry, no ``team`` entry, in the layout's order; an entry
     ``relative_to`` another loses the agent's block of that one. What it broadcasts is
     its block of the :data:`BROADCAST` entries the layout has.
 
     Args:
-        env: A single-agent ``CableTeamEnv`` (its layout and bounds are read).
+        env: A single-agent ``TeamEnv`` (its layout and bounds are read).
         neighbours: Append the other agents' received states.
     """
 

@@ -104,7 +104,7 @@ class TeamRowsWrapper(gym.Wrapper):
         u = env.unwrapped
         self.team = TeamAdapter([u], get_system(options["system"]),
                                 options.get("communication"), options.get("reward_mix", 0.0))
-        assert isinstance(u.observation_space, gym.spaces.Box)  # a CableTeamEnv's
+        assert isinstance(u.observation_space, gym.spaces.Box)  # a TeamEnv's
         self.layout = layout_of(self.team, u.observation_space, options)
         n = self.team.n
         #: One agent's row and action (what the shared policy was trained on).

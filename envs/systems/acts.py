@@ -10,7 +10,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from multilift.configs.schema import ACTSHome, SystemConfig
-from multilift.envs.core.base_env import CableTeamEnv
+from multilift.envs.core.base_env import TeamEnv
 from multilift.envs.core.observation_layout import CoordinateBlock
 from multilift.envs.core.vector_env import CableTeamVectorEnv
 from multilift.envs.models.acts import ACTSModel
@@ -18,7 +18,7 @@ from multilift.envs.models.acts import ACTSModel
 FloatArray = NDArray[np.float64]
 
 
-class ACTSEnv(CableTeamEnv):
+class ACTSEnv(TeamEnv):
     """Aerial cable-towed system (Erskine, Chriette and Caro, 2018).
 
     ## Description

@@ -16,7 +16,7 @@ from multilift.configs.cableteam_schema import (
     team_system_config,
 )
 from multilift.configs.schema import SystemConfig
-from multilift.envs.core.base_env import CableTeamEnv
+from multilift.envs.core.base_env import TeamEnv
 from multilift.envs.core.observation_layout import CoordinateBlock
 from multilift.envs.core.scenario import load_scenario
 from multilift.envs.core.vector_env import CableTeamVectorEnv
@@ -29,7 +29,7 @@ FloatArray = NDArray[np.float64]
 TRIM_RCOND = 0.05
 
 
-class CableTeamSystemEnv(CableTeamEnv):
+class CableTeamSystemEnv(TeamEnv):
     """A symmetric team of n quadrotors, one cable each, carrying one load.
 
     ## Description

@@ -11,7 +11,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from multilift.configs.schema import SystemConfig
-from multilift.envs.core.base_env import CableTeamEnv
+from multilift.envs.core.base_env import TeamEnv
 from multilift.envs.core.observation_layout import CoordinateBlock
 from multilift.envs.core.vector_env import CableTeamVectorEnv
 from multilift.envs.models.flycrane import FlyCraneModel, rotation_from_euler
@@ -21,7 +21,7 @@ from multilift.envs.sim.simulation import CableSimulation
 FloatArray = NDArray[np.float64]
 
 
-class FlyCraneEnv(CableTeamEnv):
+class FlyCraneEnv(TeamEnv):
     """Fly-Crane (Sanalitra, Savino, Tognon, Cortes, Franchi).
 
     ## Description

@@ -1,6 +1,6 @@
 """Bearing formation of n quadrotors: ``multilift/BearingFormation-v0`` (system ``formation``).
 
-There is no load and no link, so the env is not a :class:`CableTeamEnv` (whose step kernel
+There is no load and no link, so the env is not a :class:`TeamEnv` (whose step kernel
 computes load coordinates, cable tensions and capacity margins): it builds the scene from
 the same quadrotor (:mod:`multilift.envs.sim.formation_sim`), flies it through the same
 compiled onboard loops, maps actions with the same :class:`ActionMap`, and does its own

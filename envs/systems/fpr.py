@@ -10,7 +10,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from multilift.configs.fpr_schema import FprConfig, load_fpr_config
-from multilift.envs.core.base_env import CableTeamEnv
+from multilift.envs.core.base_env import TeamEnv
 from multilift.envs.core.observation_layout import CoordinateBlock
 from multilift.envs.core.vector_env import CableTeamVectorEnv
 from multilift.envs.models.fpr import FprModel, reduced_state
@@ -20,7 +20,7 @@ from multilift.envs.sim.fpr_simulation import FprSimulation
 FloatArray = NDArray[np.float64]
 
 
-class FprEnv(CableTeamEnv):
+class FprEnv(TeamEnv):
     """Flying Parallel Robot (Six et al. 2018; Liu, Fantoni, Chriette, Six 2022).
 
     ## Description
