@@ -140,16 +140,16 @@ class SystemSpec:
             return
         allowed = [s.key for s in SYSTEM_SPECS.values() if getattr(s.capabilities, capability)]
         raise ValueError(f"{_OPTION_OF[capability]}: the {self.key} system has no "
-                         f"{capability.replace('_', ' ')} ({_why_not(self)}); allowed for "
+                         f"{capability.replace('_', ' ')}{_why_not(self)}; allowed for "
                          f"{', '.join(allowed)}")
 
 
 def _why_not(spec: SystemSpec) -> str:
-    """What the system is, in the words of a refusal."""
+    """What the system lacks, in the words of a refusal (empty for a cable team)."""
     caps = spec.capabilities
     if not caps.has_load:
-        return "no load, no links"
-    return "cables" if caps.has_cables else "rigid legs: a kinematic tree, not cables"
+        return " (no load, no links)"
+    return "" if caps.has_cables else " (rigid legs: a kinematic tree, not cables)"
 
 
 def load_entry_point(entry_point: str) -> Any:
