@@ -64,6 +64,7 @@ import numpy as np
 from mujoco.batch import Batch
 
 import multilift
+from multilift.envs.core.system_spec import SYSTEM_SPECS
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from _machine import describe  # noqa: E402
@@ -75,8 +76,8 @@ SYSTEMS = {
     "flycrane": ("multilift/FlyCrane-v0", "velocity"),
     "fpr": ("multilift/FPR-v0", "thrust_vector"),
 }
-#: Systems without a capacity margin (no cables).
-NO_MARGIN = {"fpr"}
+#: Systems without a capacity margin (no cables), from their specs' capabilities.
+NO_MARGIN = {key for key in SYSTEMS if not SYSTEM_SPECS[key].capabilities.capacity_margin}
 
 
 def hover_action(env: gym.Env) -> np.ndarray:

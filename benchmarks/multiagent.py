@@ -30,11 +30,13 @@ import numpy as np
 
 import multilift
 from multilift.envs import parallel_vec_env
+from multilift.envs.core.system_spec import spec_of_multiagent_name
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from _machine import describe  # noqa: E402
 
-IDS = {"ACTS": "multilift/ACTS-v0", "FlyCrane": "multilift/FlyCrane-v0"}
+#: The multi-agent systems measured by default.
+DEFAULT_SYSTEMS = ("ACTS", "FlyCrane")
 LONG_HOVER = {"base": "hover", "task": {"kind": "hover", "duration_s": 1.0e6}}
 
 
@@ -46,9 +48,10 @@ def _rate(step, action, steps: int, num: int) -> float:
 
 
 def bench(system: str, num: int, steps: int, repeats: int, communication: bool) -> dict:
-    prefix = "acts" if system == "ACTS" else "flycrane"
+    spec = spec_of_multiagent_name(system)
+    prefix = spec.key
     kwargs = {"scenario": {**LONG_HOVER, "name": f"{prefix}/long-hover"}}
-    single = gym.make_vec(IDS[system], num_envs=num, vectorization_mode="vector_entry_point",
+    single = gym.make_vec(spec.gym_id, num_envs=num, vectorization_mode="vector_entry_point",
                           **kwargs)
     comm = {"neighbours": True, "delay_steps": 2, "drop_rate": 0.1} if communication else None
     multi = parallel_vec_env(system, num, communication=comm, **kwargs)
@@ -74,7 +77,7 @@ def bench(system: str, num: int, steps: int, repeats: int, communication: bool) 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--systems", nargs="+", default=list(IDS))
+    parser.add_argument("--systems", nargs="+", default=list(DEFAULT_SYSTEMS))
     parser.add_argument("--num-envs", type=int, default=64)
     parser.add_argument("--steps", type=int, default=300)
     parser.add_argument("--repeats", type=int, default=7)
