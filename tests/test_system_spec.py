@@ -9,6 +9,7 @@ from multilift.envs.core.system_spec import (
     COORDINATE_FORMS,
     SYSTEM_SPECS,
     get_spec,
+    load_entry_point,
     spec_of_id,
     spec_of_multiagent_name,
 )
@@ -60,3 +61,13 @@ def test_refusals_name_the_option_and_who_allows_it():
                                          r"flycrane$"):
         get_spec("acts").require("hinf_terms")
     get_spec("flycrane").require("hinf_terms")  # allowed: no error
+
+
+@pytest.mark.parametrize("key", list(SYSTEM_SPECS))
+def test_the_config_argument_resolves_to_the_schema(key):
+    spec = get_spec(key)
+    env = gym.make(spec.gym_id)
+    u = env.unwrapped
+    resolved = u.copy_config() if hasattr(u, "copy_config") else u.config
+    assert isinstance(resolved, load_entry_point(spec.config_schema))
+    env.close()
