@@ -17,20 +17,17 @@ import gymnasium as gym
 import numpy as np
 
 from multilift.controllers.registry import get_controller_spec
-from multilift.envs.registration import ENV_IDS
+from multilift.envs.core.system_spec import SYSTEM_SPECS, get_spec
 from multilift.envs.wrappers.residual import ResidualWrapper
 from multilift.evaluation.formation_metrics import FormationRecorder
 from multilift.evaluation.metrics import RunRecorder
-from multilift.evaluation.policies import SYSTEM_IDS, ControllerPolicy, Policy, PolicyRun
+from multilift.evaluation.policies import ControllerPolicy, Policy, PolicyRun
 from multilift.evaluation.results_io import EpisodeResult, json_default
 
-#: Analyses the runner asks each system's env for (they cost time, so envs skip them).
+#: Analyses the runner asks each system's env for (they cost time, so envs skip them):
+#: those its capabilities allow (:meth:`SystemSpec.diagnostics`).
 DIAGNOSTICS: dict[str, dict[str, Any]] = {
-    "acts": {"compute_capacity_margin": True},
-    "flycrane": {"compute_capacity_margin": True, "compute_hinf": True},
-    "fpr": {},
-    "cableteam": {"compute_capacity_margin": True},
-}
+    key: spec.diagnostics() for key, spec in SYSTEM_SPECS.items()}
 #: The analyses the analytic backend cannot give (it has no MuJoCo accelerations).
 MUJOCO_ONLY_DIAGNOSTICS = ("compute_hinf",)
 
@@ -57,7 +54,7 @@ def flown_in(env: gym.Env) -> dict[str, Any]:
         ``fidelity``, ``action_level`` (the env's, under any residual wrapper) and
         ``control_rate_hz`` (Hz, one over the env's control period).
     """
-    u: Any = env.unwrapped  # a CableTeamEnv or the BearingFormationEnv (no common base)
+    u: Any = env.unwrapped  # a TeamEnv or the BearingFormationEnv (no common base)
     spec = u.spec if u.spec is not None else env.spec
     return {"env_id": None if spec is None else spec.id, "fidelity": u.fidelity,
             "action_level": u.action_level, "control_rate_hz": round(1.0 / u.dt, 9)}
@@ -66,9 +63,8 @@ def flown_in(env: gym.Env) -> dict[str, Any]:
 def make_env(system: str, scenario: str | dict[str, Any], action_level: str,
              **kwargs: Any) -> gym.Env:
     """Make the env of ``system`` for a scenario at an action level."""
-    if system not in SYSTEM_IDS or SYSTEM_IDS[system] not in ENV_IDS:
-        raise ValueError(f"system {system!r} is unknown; known: {sorted(SYSTEM_IDS)}")
-    return gym.make(SYSTEM_IDS[system], scenario=scenario, action_level=action_level, **kwargs)
+    return gym.make(get_spec(system).gym_id, scenario=scenario, action_level=action_level,
+                    **kwargs)
 
 
 def fly_episode(env: gym.Env, policy: Policy, seed: int,
@@ -77,9 +73,9 @@ def fly_episode(env: gym.Env, policy: Policy, seed: int,
 
     A residual wrapper's periods are recorded one by one, also when its policy repeats.
     """
-    u: Any = env.unwrapped  # a CableTeamEnv or the BearingFormationEnv (no common base)
+    u: Any = env.unwrapped  # a TeamEnv or the BearingFormationEnv (no common base)
     rec: Any
-    if u.system == "formation":
+    if not get_spec(u.system).capabilities.has_load:  # a formation's bearings
         rec = FormationRecorder.for_env(u)
     else:
         rec = RunRecorder(angle_mask=u.angle_mask, rigid_load=u.truth.d == 6,

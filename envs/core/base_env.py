@@ -1,15 +1,24 @@
-"""Shared Gymnasium env over a :class:`~multilift.envs.sim.simulation.CableSimulation`.
+"""The team env core: :class:`TeamEnv`, one Gymnasium env for every team system.
 
-A system env (ACTS, Fly-Crane, FPR, cable team) subclasses :class:`CableTeamEnv` and supplies its
-coordinates through a few hooks: the home configuration, the positions a configuration
-puts the bodies at, and the coordinates of a measured state (through the nominal model).
-A system that is not a cable team (the FPR's legs) also replaces its config loader, its
-true model and its simulation class (:meth:`_load_config`, :meth:`_truth_model`,
-:attr:`simulation_class`) and the trim (:meth:`_static_thrusts`). ``fidelity="analytic"``
-swaps the MuJoCo simulation for :class:`~multilift.envs.analytic.simulation.AnalyticSimulation`
-(cable teams only). Everything else — scenario, action mapping, noise, reward terms,
-termination, ``info``, rendering — lives in the env core once: this module builds the env
-(arguments, simulation, spaces, step kernel) and holds its hooks and accessors;
+From spec to env, in three pieces (as dm_control splits physics and task):
+
+- the system's :class:`~multilift.envs.core.system_spec.SystemSpec` (ids, config schema,
+  coordinates, capabilities: which options it allows, refused otherwise);
+- its physics, a :class:`~multilift.envs.core.physics.Physics`: the MuJoCo cable scene
+  (:class:`~multilift.envs.sim.simulation.CableSimulation`), the FPR's MuJoCo tree
+  (:attr:`simulation_class`) or, at ``fidelity="analytic"``, the taut-cable
+  :class:`~multilift.envs.analytic.simulation.AnalyticSimulation`;
+- its task, a :class:`~multilift.envs.core.team_task.TeamTask`: observation layout,
+  reward weights and terms, termination.
+
+A system env (ACTS, Fly-Crane, FPR, cable team) subclasses :class:`TeamEnv` and supplies
+what differs: its coordinates (the home configuration, the positions a configuration puts
+the bodies at, the coordinates of a measured state through the nominal model) and, for a
+system that is not a cable team (the FPR's legs), its config loader, true model,
+simulation class and trim (:meth:`_load_config`, :meth:`_truth_model`,
+:attr:`simulation_class`, :meth:`_static_thrusts`). Everything else (scenario, action
+mapping, noise, ``info``, rendering) lives here once: this module builds the env
+(arguments, physics, task, spaces, step kernel) and holds its hooks and accessors;
 :mod:`~multilift.envs.core.env_episode` its reset and the episode's draws, and
 :mod:`~multilift.envs.core.env_step` its step and ``info``.
 """
@@ -39,7 +48,6 @@ from multilift.envs.core.arguments import (
     check_choice,
     check_number,
     check_render_size,
-    check_weights,
 )
 from multilift.envs.core.env_episode import EpisodeMixin
 from multilift.envs.core.env_step import StepMixin
@@ -49,8 +57,10 @@ from multilift.envs.core.observation_layout import (
     ObservationLayout,
     cable_team_layout,
 )
+from multilift.envs.core.physics import Physics
 from multilift.envs.core.scenario import ScenarioConfig, load_scenario
-from multilift.envs.core.task_terms import DEFAULT_REWARD_WEIGHTS, DEFAULT_REWARD_WIDTHS
+from multilift.envs.core.system_spec import SystemSpec, get_spec
+from multilift.envs.core.team_task import TeamTask
 from multilift.envs.core.trajectories import make_trajectory
 from multilift.envs.flight import state_row
 from multilift.envs.models.cable_system import CableSystemModel
@@ -61,8 +71,8 @@ from multilift.envs.sim.view import SceneView
 
 FloatArray = NDArray[np.float64]
 
-class CableTeamEnv(EpisodeMixin, StepMixin, gym.Env):
-    """Base Gymnasium env of a quadrotor team carrying a load on cables.
+class TeamEnv(EpisodeMixin, StepMixin, gym.Env):
+    """Base Gymnasium env of a quadrotor team carrying a load (on cables or rigid legs).
 
     Subclasses document Description, Observation, Action, Rewards, Starting State,
     Episode End and Arguments for their system.
@@ -105,6 +115,12 @@ class CableTeamEnv(EpisodeMixin, StepMixin, gym.Env):
     ) -> None:
         super().__init__()
         check_choice("fidelity", fidelity, sk.FIDELITIES)
+        if fidelity == "analytic":
+            self.system_spec.require("analytic_backend")
+        self.compute_capacity_margin = check_bool("compute_capacity_margin",
+                                                  compute_capacity_margin)
+        if self.compute_capacity_margin:
+            self.system_spec.require("capacity_margin")
         check_choice("render_mode", render_mode, self.metadata["render_modes"], allow_none=True)
         check_choice("action_level", action_level, tuple(ACTION_LEVELS), allow_none=True)
         control_rate_hz = check_number("control_rate_hz", control_rate_hz)
@@ -118,29 +134,28 @@ class CableTeamEnv(EpisodeMixin, StepMixin, gym.Env):
         rate = control_rate_hz if control_rate_hz is not None else self.scenario.control_rate_hz
         self.action_level = action_level or self.default_action_level
         self.fidelity = fidelity
-        self._reward_weights = check_weights(reward_weights, DEFAULT_REWARD_WEIGHTS,
-                                                 "reward_weights", allow_zero=True)
-        self._reward_widths = check_weights(reward_widths, DEFAULT_REWARD_WIDTHS,
-                                                "reward_widths", allow_zero=False)
         self.integral_time_constant_s = check_number("integral_time_constant_s",
                                                      integral_time_constant_s)
-        self.compute_capacity_margin = check_bool("compute_capacity_margin",
-                                                  compute_capacity_margin)
         self.observe_capacity_margin = check_bool("observe_capacity_margin",
                                                   observe_capacity_margin)
-        self._check_margin_options()
+        reference = self.scenario.task
+        #: What the env observes, rewards and ends on (:class:`TeamTask`).
+        self.task = TeamTask.from_arguments(
+            self._observation_layout(reference.max_position_error_m), reward_weights,
+            reward_widths, reference.max_position_error_m, reference.duration_s,
+            self.observe_capacity_margin)
+        self.task.check_margin(self.compute_capacity_margin, self.truth)
         self.attitude_lag = check_bool("attitude_lag", attitude_lag)
         if self.attitude_lag and fidelity != "analytic":
             raise ValueError("attitude_lag=True is for fidelity='analytic' (rigid_body "
                              "quadrotors have their attitude loop, ideal_thrust none)")
-        self.max_tracking_error = self.scenario.task.max_position_error_m
         self.home = self._home_coordinates(cfg)
         self.trajectory = make_trajectory(self.scenario.task, self.home, self.angle_mask)
         quad_pos, load_pos, load_quat = self._positions_from_coordinates(self.home, cfg)
         meas = self.scenario.measurement
         if fidelity == "analytic":
             self._check_analytic(render_mode)
-            self.sim: CableSimulation | AnalyticSimulation = AnalyticSimulation(
+            self.sim: Physics = AnalyticSimulation(
                 cfg, quad_pos, load_pos, load_quat, action_level=self.action_level,
                 control_rate_hz=rate, attitude_lag=self.attitude_lag)
         else:
@@ -154,7 +169,7 @@ class CableTeamEnv(EpisodeMixin, StepMixin, gym.Env):
                                                                      load_quat),
                                     action_scale=action_scale)
         self.action_space = gym.spaces.Box(-1.0, 1.0, (self.action_map.size,), np.float32)
-        _, low, high = self.observation_scaling()
+        _, low, high = self.task.scaling()
         self.observation_space = gym.spaces.Box(low.astype(np.float32), high.astype(np.float32),
                                                 dtype=np.float32)
         self.render_mode = render_mode
@@ -181,9 +196,7 @@ class CableTeamEnv(EpisodeMixin, StepMixin, gym.Env):
     def _check_analytic(self, render_mode: str | None) -> None:
         """Refuse what the analytic backend does not model (it has no MuJoCo scene)."""
         meas, why = self.scenario.measurement, None
-        if self.simulation_class is not CableSimulation:
-            why = f"the {self.system} (a kinematic tree, not cables)"
-        elif meas.rate_hz is not None or meas.latency_s > 0:
+        if meas.rate_hz is not None or meas.latency_s > 0:
             why = "scenario.measurement.rate_hz and latency_s (mocap sensors)"
         elif self.scenario.randomization.active:
             why = "scenario.randomization (per-copy MjModel parameters)"
@@ -245,19 +258,23 @@ class CableTeamEnv(EpisodeMixin, StepMixin, gym.Env):
 
     @property
     def reward_weights(self) -> dict[str, float]:
-        """The reward weights (a copy).
+        """The reward weights (a copy of the task's).
 
         The compiled step holds its own; set them with the constructor's ``reward_weights``.
         """
-        return dict(self._reward_weights)
+        return dict(self.task.reward_weights)
 
     @property
     def reward_widths(self) -> dict[str, float]:
         """The reward kernels' widths (a copy; set them with ``reward_widths``)."""
-        return dict(self._reward_widths)
+        return dict(self.task.reward_widths)
 
     def observation_layout(self) -> ObservationLayout:
-        """The observation's named entries (size, scale, bound, unit, owner), in order.
+        """The observation's named entries (size, scale, bound, unit, owner), in order."""
+        return self.task.layout
+
+    def _observation_layout(self, max_tracking_error: float) -> ObservationLayout:
+        """The task's observation layout, from the system's coordinates and the arguments.
 
         See :func:`~multilift.envs.core.observation_layout.cable_team_layout`.
 
@@ -275,7 +292,7 @@ class CableTeamEnv(EpisodeMixin, StepMixin, gym.Env):
                              "then each quadrotor's, as CoordinateBlocks)")
         return cable_team_layout(
             self.observation_coordinates, self.config, sk.has_thrust_axes(self.fidelity),
-            self.max_tracking_error, self._observation_reach(),
+            max_tracking_error, self._observation_reach(),
             integral=self.integral_time_constant_s is not None,
             capacity_margin=self.observe_capacity_margin)
 
@@ -286,13 +303,13 @@ class CableTeamEnv(EpisodeMixin, StepMixin, gym.Env):
     def observation_scaling(self) -> tuple[FloatArray, FloatArray, FloatArray]:
         """Per-value scale of the observation and its bounds (low, high), after scaling.
 
-        From :meth:`observation_layout` (:meth:`ObservationLayout.scaling`).
+        From the task's layout (:meth:`ObservationLayout.scaling`).
         """
-        return self.observation_layout().scaling()
+        return self.task.scaling()
 
     def describe_observation(self) -> str:
         """The observation's entries as a text table (the docstring's Observation Space)."""
-        return self.observation_layout().describe()
+        return self.task.layout.describe()
 
     def __getstate__(self) -> dict[str, Any]:
         """Pickle and deep-copy without the step kernel (it holds raw addresses)."""
@@ -317,12 +334,17 @@ class CableTeamEnv(EpisodeMixin, StepMixin, gym.Env):
         return self.config
 
     @property
-    def coordinate_system(self) -> str:
-        """The closed form (a key of ``step_kernel.SYSTEM_CODE``) of this env's coordinates.
+    def system_spec(self) -> SystemSpec:
+        """The system's description: ids, coordinates, capabilities (:mod:`~.system_spec`)."""
+        return get_spec(self.system)
 
-        The system's own by default; a cable team names the ACTS's or the plate's.
+    @property
+    def coordinate_system(self) -> str | None:
+        """The closed form (of ``system_spec.COORDINATE_FORMS``) of this env's coordinates.
+
+        The system's own by default; a cable team names the point load's or the plate's.
         """
-        return self.system
+        return self.system_spec.coordinates
 
     def kernel_model_params(self) -> FloatArray:
         """The nominal model's constants the step kernel's coordinates need.

@@ -2,7 +2,7 @@
 
 ``gymnasium.make_vec("multilift/ACTS-v0", num_envs=64,
 vectorization_mode="vector_entry_point")`` returns a :class:`CableTeamVectorEnv`. Each
-copy keeps its own :class:`~multilift.envs.core.base_env.CableTeamEnv` (its MjData, seed,
+copy keeps its own :class:`~multilift.envs.core.base_env.TeamEnv` (its MjData, seed,
 scenario state), but a step does no Python per copy for the physics: the whole step of
 every copy (action map, onboard loops, ``mj_step``, state, coordinates, observation,
 errors, reward terms) runs in one numba ``prange`` over their MjData, each copy in one
@@ -34,8 +34,8 @@ from gymnasium.vector.utils import batch_space
 
 from multilift.envs.core import kernel_layout as kl
 from multilift.envs.core import step_kernel as sk
-from multilift.envs.core.base_env import CableTeamEnv
-from multilift.envs.core.task_terms import termination_reason
+from multilift.envs.core.base_env import TeamEnv
+from multilift.envs.core.team_task import REWARD_COLUMNS
 from multilift.envs.core.termination import termination_code
 
 _AUTORESET_MODES = {"nextstep": AutoresetMode.NEXT_STEP, "samestep": AutoresetMode.SAME_STEP}
@@ -68,7 +68,7 @@ class CableTeamVectorEnv(VectorEnv):
 
     def __init__(
         self,
-        env_cls: type[CableTeamEnv],
+        env_cls: type[TeamEnv],
         num_envs: int,
         autoreset_mode: AutoresetMode | str = AutoresetMode.NEXT_STEP,
         **env_kwargs: Any,
@@ -203,12 +203,7 @@ class CableTeamVectorEnv(VectorEnv):
             "angle_error_rad": sc[:, kl.S_ANGLE_ERROR].copy(),
             "cable_tension": kern.state[:, self.envs[0].tension_slice].copy(),
             "saturated": (sc[:, kl.S_SATURATED] > 0) | (sc[:, kl.S_ACTION_CLIPPED] > 0),
-            "reward_alive": sc[:, kl.S_REWARD_ALIVE].copy(),
-            "reward_position": sc[:, kl.S_REWARD_POSITION].copy(),
-            "reward_position_coarse": sc[:, kl.S_REWARD_POSITION_COARSE].copy(),
-            "reward_angle": sc[:, kl.S_REWARD_ANGLE].copy(),
-            "reward_angle_coarse": sc[:, kl.S_REWARD_ANGLE_COARSE].copy(),
-            "reward_effort": sc[:, kl.S_REWARD_EFFORT].copy(),
+            **{name: sc[:, column].copy() for name, column in REWARD_COLUMNS},
         }
         if kern.margin:
             gamma = sc[:, kl.S_CAPACITY_MARGIN].copy()
@@ -219,7 +214,7 @@ class CableTeamVectorEnv(VectorEnv):
         terminated, truncated = sc[:, kl.S_CRASHED] > 0, sc[:, kl.S_TRUNCATED] > 0
         reasons = np.full(self.num_envs, None, dtype=object)
         for e in np.flatnonzero(terminated | truncated):
-            reasons[e] = termination_reason(sc[e])
+            reasons[e] = self.envs[e].task.termination(sc[e])
         info["termination"] = reasons
         info["termination_code"] = np.array([termination_code(r) for r in reasons],
                                             dtype=np.int64)
