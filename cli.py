@@ -1,4 +1,4 @@
-"""The ``multilift`` command line: list, bench, wrench, tune, train, sweep."""
+"""The ``multilift`` command line: list, bench, wrench, tune, train, sweep, export."""
 
 from __future__ import annotations
 
@@ -161,6 +161,22 @@ def _cmd_sweep(args: argparse.Namespace) -> int:
     for r in rows:
         print(f"{r['metrics']}  {r['changes']}  {r['run']}")
     print(f"{len(rows)} trials, best first, in sweep.json and sweep.csv")
+    return 0
+
+
+def _cmd_export(args: argparse.Namespace) -> int:
+    try:
+        from multilift.evaluation.export import export_onnx
+    except ImportError as err:
+        raise RuntimeError(f"multilift export needs torch and stable-baselines3 ({err.name} "
+                           "is missing): pip install multilift[export]") from None
+
+    done = export_onnx(args.run, args.onnx)
+    meta = done.metadata
+    print(f"wrote {done.path}: {meta['multilift.about']}")
+    print(f"  env: {meta['multilift.env_id']} {meta['multilift.env_kwargs']}")
+    if "multilift.baseline" in meta:
+        print(f"  needs the baseline: {meta['multilift.baseline']}")
     return 0
 
 
@@ -343,6 +359,18 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--resume", action="store_true",
                    help="restore the interrupted sweep in its out_dir")
     p.set_defaults(func=_cmd_sweep)
+
+    p = sub.add_parser("export", help="write a trained policy as ONNX (needs "
+                                       "multilift[export])",
+                       description="Write the deterministic policy of a stable-baselines3 "
+                                   "run (observation -> normalised action, with the clipping "
+                                   "of predict) as ONNX, with its env, and for a residual "
+                                   "run its baseline, in the file's metadata. A multi-agent "
+                                   "run exports its per-agent policy.")
+    p.add_argument("run", help="a run folder (e.g. training/policies/acts-hover-ppo), or a "
+                               "model or checkpoint file in one")
+    p.add_argument("--onnx", required=True, metavar="FILE", help="the ONNX file to write")
+    p.set_defaults(func=_cmd_export)
     return parser
 
 
