@@ -74,7 +74,8 @@ def export_onnx(run: str | Path, onnx_path: str | Path) -> OnnxExport:
 
     Raises:
         ValueError: for an RLlib run, or a policy other than stable-baselines3's
-            actor-critic (PPO, A2C) on a continuous (Box) action space.
+            actor-critic (PPO, A2C) on a continuous (Box) action space and a flat Box
+            observation.
         RuntimeError: if the ``[export]`` extra (onnx, onnxscript) is not installed.
     """
     try:
@@ -131,8 +132,11 @@ class DeterministicActor(torch.nn.Module):
         output_size: The action's entries.
 
     Raises:
-        ValueError: for another policy or action space.
+        ValueError: for another policy, action or observation space.
     """
+
+    low: torch.Tensor
+    high: torch.Tensor
 
     def __init__(self, model: Any) -> None:
         import gymnasium as gym
@@ -151,8 +155,12 @@ class DeterministicActor(torch.nn.Module):
         if not isinstance(dist, (DiagGaussianDistribution, StateDependentNoiseDistribution)):
             raise ValueError(f"multilift export: action distribution {type(dist).__name__} "
                              "is not a Gaussian")
+        obs_space = policy.observation_space
+        if not isinstance(obs_space, gym.spaces.Box) or len(obs_space.shape) != 1:
+            raise ValueError(f"multilift export writes policies on a flat Box observation, "
+                             f"not {obs_space}")
         self.policy = policy.eval()
-        self.full_size = int(policy.observation_space.shape[0])
+        self.full_size = int(obs_space.shape[0])
         self.input_size = int(getattr(policy, "actor_columns", self.full_size))
         self.output_size = int(space.shape[0])
         # The mode of a Gaussian is its mean; a gSDE bijector squashes it with tanh.

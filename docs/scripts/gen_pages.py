@@ -39,6 +39,7 @@ GUIDES = [
     ("multi-agent.md", "Multi-agent (PettingZoo)"),
     ("ray.md", "Scale-out on Ray"),
     ("analytic.md", "The analytic backend"),
+    ("export.md", "Exporting a policy (ONNX)"),
 ]
 #: Public packages with an API page (dotted name under multilift).
 API_PACKAGES = ["envs", "controllers", "evaluation", "training", "configs"]
