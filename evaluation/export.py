@@ -36,7 +36,8 @@ from typing import Any
 import torch
 from stable_baselines3.common.policies import BaseModel
 
-from multilift.evaluation.policies import PolicyRun, load_policy_run
+from multilift.evaluation.policies import RLLIB_BACKEND, PolicyRun, load_policy_run
+from multilift.evaluation.run_files import RUN_RECORD, record_folder
 
 #: ONNX opset of the exported graph (onnxruntime 1.30 runs up to 23).
 OPSET = 18
@@ -84,9 +85,8 @@ def export_onnx(run: str | Path, onnx_path: str | Path) -> OnnxExport:
     except ImportError as err:
         raise RuntimeError(f"multilift export needs the [export] extra ({err.name} is "
                            "missing): pip install multilift[export]") from None
+    _refuse_rllib(Path(run))
     policy_run = load_policy_run(run)
-    if policy_run.record.get("backend") == "rllib":
-        raise ValueError(f"{run}: an RLlib run; multilift export writes stable-baselines3 runs")
     model = sb3_model(policy_run)
     actor = DeterministicActor(model).eval()
     path = Path(onnx_path)
@@ -112,6 +112,17 @@ def export_onnx(run: str | Path, onnx_path: str | Path) -> OnnxExport:
     proto.doc_string = metadata["multilift.about"]
     onnx.save(proto, str(path))
     return OnnxExport(path, actor.input_size, actor.output_size, metadata)
+
+
+def _refuse_rllib(run: Path) -> None:
+    """Refuse an RLlib run (``"backend": "rllib"`` in its ``run.json``) before loading it."""
+    record = (run if run.is_dir() else record_folder(run)) / RUN_RECORD
+    try:
+        backend = json.loads(record.read_text()).get("backend")
+    except (OSError, ValueError, AttributeError):
+        return  # no readable record: load_policy_run says what is wrong
+    if backend == RLLIB_BACKEND:
+        raise ValueError(f"{run}: an RLlib run; multilift export writes stable-baselines3 runs")
 
 
 def sb3_model(policy_run: PolicyRun) -> Any:

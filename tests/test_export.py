@@ -114,6 +114,15 @@ def test_cli_export_prints_the_baseline_of_a_residual_run(tmp_path, capsys):
     assert "needs the baseline" in printed and "'backstepping'" in printed
 
 
+def test_an_rllib_run_is_refused_before_it_is_loaded(tmp_path):
+    (tmp_path / "run.json").write_text(json.dumps(
+        {"env_id": "multilift/ACTS-v0", "env_kwargs": {}, "residual": None,
+         "backend": "rllib"}))
+    with pytest.raises(ValueError, match="an RLlib run"):
+        export_onnx(tmp_path, tmp_path / "x.onnx")
+    assert not (tmp_path / "x.onnx").exists()
+
+
 def test_cli_export_refuses_a_folder_without_a_run(tmp_path, capsys):
     assert main(["export", str(tmp_path), "--onnx", str(tmp_path / "x.onnx")]) == 2
     assert "run.json" in capsys.readouterr().err
