@@ -13,14 +13,17 @@ crash sensors (MuJoCo ``contact`` sensors) ``crash/quad{i}/floor``,
 from __future__ import annotations
 
 import mujoco
+import numba as nb
 import numpy as np
 from numpy.typing import NDArray
 
 from multilift.configs.formation_schema import FormationConfig
 from multilift.envs.flight import control
 from multilift.envs.flight.control import quadrotor_params
+from multilift.envs.models import JIT
 from multilift.envs.sim import onboard
 from multilift.envs.sim.builder import SceneNames, add_quadrotor, mixer_matrix, new_spec
+from multilift.envs.sim.mujoco_capi import as_void_pointer, read_clock
 
 FloatArray = NDArray[np.float64]
 
@@ -218,3 +221,83 @@ class FormationBatch:
             saturated, s._onboard_sensors)
         if not whole:  # fancy indexing copied the rows: write the state back
             self.observer[rows], self.saturated[rows] = observer, saturated
+
+
+class FormationReadout:
+    """The true states of N formation simulations of one scene, read in one compiled call.
+
+    The arrays hold one row per copy (SI, world frame; as
+    :meth:`FormationSimulation.physical_state`): ``time`` (N,), s, ``pos``, ``vel`` (N, n,
+    3), ``quat`` (N, n, 4, w x y z), ``omega`` (N, n, 3, body frame), ``thrust`` (N, n, 3,
+    the world-frame rotor force), ``contacts`` (N, 3: quadrotor-floor, -quadrotor,
+    -obstacle) and ``yaw_args`` (N, n, 2): the arguments (y, x) of the yaw's atan2, which
+    the caller evaluates with numpy's ``arctan2`` (numpy's SIMD atan2 and libm's, which
+    compiled code calls, differ in the last bit).
+
+    Args:
+        sims: The copies (one config, so one scene).
+    """
+
+    def __init__(self, sims: list[FormationSimulation]) -> None:
+        first = sims[0]
+        self.model_ptr = first.model._address
+        self._data_ptrs = np.array([s.data._address for s in sims], dtype=np.int64)
+        self._field_ptrs = np.array([[s.data.qpos.ctypes.data, s.data.qvel.ctypes.data,
+                                      s.data.actuator_force.ctypes.data,
+                                      s.data.xmat.ctypes.data, s.data.sensordata.ctypes.data]
+                                     for s in sims], dtype=np.int64)
+        m = first.model
+        self._sizes = np.array([m.nq, m.nv, m.nu, 9 * m.nbody, m.nsensordata], dtype=np.int64)
+        self._adr, self._body = first._adr, first._body
+        self._crash_adr, self._crash_kind = first._crash_adr, first._crash_kind
+        num, n = len(sims), first.n
+        self.time = np.zeros(num)
+        self.pos, self.vel = np.zeros((num, n, 3)), np.zeros((num, n, 3))
+        self.quat, self.omega = np.zeros((num, n, 4)), np.zeros((num, n, 3))
+        self.thrust = np.zeros((num, n, 3))
+        self.contacts = np.zeros((num, 3), dtype=np.bool_)
+        self.yaw_args = np.zeros((num, n, 2))
+
+    def read(self, rows: NDArray[np.int64]) -> None:
+        """Fill the rows ``rows`` from their copies' MjData."""
+        _read_states(self.model_ptr, self._data_ptrs, self._field_ptrs, self._sizes, rows,
+                     self._adr, self._body, self._crash_adr, self._crash_kind, self.time,
+                     self.pos, self.vel, self.quat, self.omega, self.thrust, self.contacts,
+                     self.yaw_args)
+
+
+@nb.njit(**JIT)
+def _read_states(model_ptr: int, data_ptrs: np.ndarray, field_ptrs: np.ndarray,
+                 sizes: np.ndarray, rows: np.ndarray, adr: np.ndarray, body: np.ndarray,
+                 crash_adr: np.ndarray, crash_kind: np.ndarray, time: np.ndarray,
+                 pos: np.ndarray, vel: np.ndarray, quat: np.ndarray, omega: np.ndarray,
+                 thrust: np.ndarray, contacts: np.ndarray, yaw_args: np.ndarray) -> None:
+    """:meth:`FormationSimulation.physical_state` of copies ``rows``, into their rows.
+
+    The operations are the numpy method's, in its order, so the numbers are its own.
+    """
+    for e in rows:
+        qpos = nb.carray(as_void_pointer(field_ptrs[e, 0]), (sizes[0],), np.float64)
+        qvel = nb.carray(as_void_pointer(field_ptrs[e, 1]), (sizes[1],), np.float64)
+        force = nb.carray(as_void_pointer(field_ptrs[e, 2]), (sizes[2],), np.float64)
+        xmat = nb.carray(as_void_pointer(field_ptrs[e, 3]), (sizes[3],), np.float64)
+        sensordata = nb.carray(as_void_pointer(field_ptrs[e, 4]), (sizes[4],), np.float64)
+        time[e] = read_clock(model_ptr, data_ptrs[e])
+        for i in range(adr.shape[0]):
+            qa, va, ca = adr[i, 0], adr[i, 1], adr[i, 2]
+            for a in range(3):
+                pos[e, i, a] = qpos[qa + a]
+                vel[e, i, a] = qvel[va + a]
+                omega[e, i, a] = qvel[va + 3 + a]
+            for a in range(4):
+                quat[e, i, a] = qpos[qa + 3 + a]
+            rotor = ((force[ca] + force[ca + 1]) + force[ca + 2]) + force[ca + 3]
+            for a in range(3):  # the body z axis: column 2 of the row-major xmat
+                thrust[e, i, a] = rotor * xmat[9 * body[i] + 3 * a + 2]
+            w, x, y, z = quat[e, i, 0], quat[e, i, 1], quat[e, i, 2], quat[e, i, 3]
+            yaw_args[e, i, 0] = 2.0 * (w * z + x * y)
+            yaw_args[e, i, 1] = 1.0 - 2.0 * (y * y + z * z)
+        contacts[e, :] = False
+        for k in range(crash_adr.shape[0]):
+            if sensordata[crash_adr[k]] > 0:
+                contacts[e, crash_kind[k]] = True

@@ -4,10 +4,11 @@ There is no load and no link, so the env is not a :class:`CableTeamEnv` (whose s
 computes load coordinates, cable tensions and capacity margins): it builds the scene from
 the same quadrotor (:mod:`multilift.envs.sim.formation_sim`), flies it through the same
 compiled onboard loops, maps actions with the same :class:`ActionMap`, and does its own
-post-step (bearings, field of view, reward) in numpy over the team. Its batch is
-:class:`~multilift.envs.systems.formation_vector.FormationVectorEnv` (the physics of the
-copies compiled together, this post-step per copy: :meth:`load_action` and
-:meth:`finish_step` are the halves of a step about the physics).
+post-step (bearings, field of view, observation, reward, termination) in one compiled
+call (:class:`~multilift.envs.systems.formation_kernel.FormationStage`, here with one
+copy). Its batch is :class:`~multilift.envs.systems.formation_vector.FormationVectorEnv`:
+the physics and this post-step of every copy in one call each, the env of a copy reading
+its row of the batch's arrays (:meth:`bind`).
 """
 
 from __future__ import annotations
@@ -27,24 +28,18 @@ from multilift.envs.core.arguments import (
     check_render_size,
     check_weights,
 )
-from multilift.envs.core.termination import termination_code
 from multilift.envs.models import bearing as bm
-from multilift.envs.models.formation import (
-    FormationModel,
-    FormationReference,
-    kernel_projection_error,
-)
+from multilift.envs.models.formation import FormationModel, FormationReference
 from multilift.envs.models.rotations import wrap_angle
-from multilift.envs.sim.formation_sim import FormationSimulation
+from multilift.envs.sim.formation_sim import FormationReadout, FormationSimulation
 from multilift.envs.sim.view import SceneView
+from multilift.envs.systems import formation_kernel as fk
+from multilift.envs.systems.formation_kernel import OWN_WIDTH, SLOT_WIDTH, FormationStage
 
 FloatArray = NDArray[np.float64]
 
 DEFAULT_REWARD_WEIGHTS = {"alive": 0.2, "bearing": 0.5, "manoeuvre": 0.2, "effort": 0.1}
 DEFAULT_REWARD_WIDTHS = {"bearing": 0.1, "manoeuvre_m_s": 0.2, "effort": 1.0}
-#: Entries of an agent's observation before its bearing slots, and per slot.
-OWN_WIDTH, SLOT_WIDTH = 13, 8
-_SCALE_RATE_SCALE = 0.2  # 1/s: the config's bound on the manoeuvre's scale rate
 _START_FOV_MARGIN = np.deg2rad(3.0)  # rad: starts see every neighbour this far inside the cone
 
 
@@ -168,12 +163,38 @@ class BearingFormationEnv(gym.Env):
         self.render_mode = render_mode
         self._render_size = check_render_size(render_size, (480, 640))
         self._view = SceneView(self.sim, render_mode, self._render_size)
-        self._noise = np.deg2rad(cfg.sensing.bearing_noise_deg), cfg.sensing.range_noise_m
-        self._origin = self.formation.desired_positions.mean(axis=0)
-        self._command = np.zeros((self.n, 4))
+        self._noise = (float(np.deg2rad(cfg.sensing.bearing_noise_deg)),
+                       float(cfg.sensing.range_noise_m))
+        self._stage = self.make_stage([self.sim], self.sim._command[None],
+                                      self.sim.saturated[None])
+        self._row, self._rows = 0, np.zeros(1, dtype=np.int64)
+        self._stage.origin[0] = self.formation.desired_positions.mean(axis=0)
         self._ended = False
 
     # ------------------------------------------------------------------ set-up
+    def make_stage(self, sims: list[FormationSimulation], command: FloatArray,
+                   saturated: NDArray[np.bool_]) -> FormationStage:
+        """The compiled post-step of ``sims`` (copies of this env's scene), a row each.
+
+        ``command`` (N, n, 4) and ``saturated`` (N, n) are the copies' loaded commands and
+        saturation flags (their simulations' rows), which ``info`` reports.
+        """
+        w, cfg = self._reward_weights, self.config
+        params = fk.stage_params(self.formation, cfg.task.manoeuvre, cfg.quadrotor.max_velocity,
+                                 cfg.task.max_distance_m, cfg.task.duration_s,
+                                 self._reward_widths, self._noise)
+        space = self.agent_observation_space
+        return FormationStage(FormationReadout(sims), self.formation, self._slots, params,
+                              space.low, space.high,
+                              np.array([w["alive"], w["bearing"], w["manoeuvre"], w["effort"]]),
+                              command, saturated)
+
+    def bind(self, stage: FormationStage, row: int) -> None:
+        """Read and write row ``row`` of ``stage`` (a batch's) from now on."""
+        stage.origin[row] = self._stage.origin[self._row]
+        self._stage, self._row = stage, row
+        self._rows = np.array([row], dtype=np.int64)
+
     def _edge_slots(self) -> NDArray[np.int64]:
         """Per agent, the indices of its measured edges padded with -1 (n, K)."""
         model = self.formation
@@ -246,11 +267,13 @@ class BearingFormationEnv(gym.Env):
         super().reset(seed=seed)
         pos, yaws = self._start()
         self.sim.reset(pos, yaws)
-        self._origin = pos.mean(axis=0)
-        self._command[:] = 0.0
+        stage = self._stage
+        stage.origin[self._row] = pos.mean(axis=0)
+        stage.effort_action[self._row] = 0.0
         self._ended = False
-        self._sense()
-        return self._observe(), self._info(np.zeros(self.action_map.size))
+        self.draw_noise()
+        stage.run(self._rows)
+        return self._observe(), self._info(False)
 
     def step(self, action: np.ndarray) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         """Hold one normalised action for one control period."""
@@ -274,47 +297,30 @@ class BearingFormationEnv(gym.Env):
     def load_action(self, action: FloatArray) -> FloatArray:
         """Clip a checked normalised action (4 n,), set the period's command; the clipped one."""
         clipped = np.clip(action, -1.0, 1.0)
-        self._command = self.action_map.to_physical(clipped)
-        self.sim.load_command(self._command)
+        self.sim.load_command(self.action_map.to_physical(clipped))
         return clipped
 
     def finish_step(self, action: FloatArray, clipped: FloatArray) -> tuple[
             np.ndarray, float, bool, bool, dict[str, Any]]:
         """After the physics of a period: sense, then observation, reward, ends, info."""
-        self._sense()
-        info = self._info(clipped, bool(np.any(clipped != action)))
+        self._stage.effort_action[self._row] = clipped
+        self.draw_noise()
+        self._stage.run(self._rows)
+        info = self._info(bool(np.any(clipped != action)))
         terminated = info["termination"] not in (None, "time_limit")
         truncated = info["termination"] == "time_limit"
         self._ended = terminated or truncated
         return self._observe(), info["reward"], terminated, truncated, info
 
     # ------------------------------------------------------------------ sensing
-    def _sense(self) -> None:
-        """True state and bearings, then what each agent measures (noise, field of view)."""
-        st = self.sim.physical_state()
-        self._state = st
-        model = self.formation
-        finite = np.all(np.isfinite(st["quad_pos"]))
-        self._finite = bool(finite)
-        pos = st["quad_pos"] if finite else np.nan_to_num(st["quad_pos"])
-        try:
-            self._true_bearings = bm.bearings(pos, st["yaw"], model.edges)
-        except ValueError:  # coincident agents: a crash already
-            self._true_bearings = model.desired_bearings * 0.0
-        self._true_ranges = np.linalg.norm(pos[model.edges[:, 1]] - pos[model.edges[:, 0]],
-                                           axis=1)
+    def draw_noise(self) -> None:
+        """Draw the coming post-step's sensing noise into this copy's row (env's generator)."""
         sigma, range_sigma = self._noise
-        beta = self._true_bearings.copy()
+        stage, m = self._stage, self.formation.m
         if sigma > 0:
-            beta += sigma * self.np_random.standard_normal(beta.shape)
-            beta /= np.linalg.norm(beta, axis=1, keepdims=True)
-        ranges = self._true_ranges.copy()
+            stage.noise_bearing[self._row] = self.np_random.standard_normal((m, 3))
         if range_sigma > 0:
-            ranges = np.maximum(ranges + range_sigma * self.np_random.standard_normal(
-                ranges.shape), 0.0)
-        self._visible = bm.in_field_of_view(beta, model.fov_half_angle)
-        self._bearings = np.where(self._visible[:, None], beta, 0.0)
-        self._ranges = np.where(self._visible, ranges, 0.0)
+            stage.noise_range[self._row] = self.np_random.standard_normal(m)
 
     def _manoeuvre(self, time: float) -> tuple[FloatArray, float, float]:
         man = self.config.task.manoeuvre
@@ -326,16 +332,17 @@ class BearingFormationEnv(gym.Env):
         """The formation's reference point (m): the start centroid moved by the manoeuvre."""
         t = float(self.sim.data.time) if time is None else time
         man = self.config.task.manoeuvre
+        origin = self._stage.origin[self._row]
         if man is None:
-            return self._origin.copy()
-        return self._origin + np.array(man.velocity) * max(0.0, t - man.start_time_s)
+            return origin.copy()
+        return origin + np.array(man.velocity) * max(0.0, t - man.start_time_s)
 
     def reference(self) -> FormationReference:
         """The broadcast reference now: desired bearings, manoeuvre, the team's centre."""
         t = float(self.sim.data.time)
         vel, yaw_rate, scale_rate = self._manoeuvre(t)
         return FormationReference(t, self.formation.desired_bearings.copy(), vel, yaw_rate,
-                                  scale_rate, self._state["quad_pos"].mean(axis=0))
+                                  scale_rate, self._stage.readout.pos[self._row].mean(axis=0))
 
     def physical_state(self) -> dict[str, FloatArray]:
         """True state, SI units, world frame (the keys of a system without a load).
@@ -343,9 +350,12 @@ class BearingFormationEnv(gym.Env):
         ``time``, ``quad_pos``, ``quad_vel``, ``quad_quat``, ``quad_omega``, ``thrust`` and
         ``yaw`` (n,), rad; ``bearings`` (m, 3) and ``ranges`` (m,) of the true state.
         """
-        out = {k: np.array(v, copy=True) for k, v in self._state.items()}
-        out["bearings"], out["ranges"] = self._true_bearings.copy(), self._true_ranges.copy()
-        return out
+        st, e, r = self._stage, self._row, self._stage.readout
+        return {"time": np.array(r.time[e]), "quad_pos": r.pos[e].copy(),
+                "quad_vel": r.vel[e].copy(), "quad_quat": r.quat[e].copy(),
+                "quad_omega": r.omega[e].copy(), "thrust": r.thrust[e].copy(),
+                "yaw": st.yaw[e].copy(), "bearings": st.true_bearings[e].copy(),
+                "ranges": st.true_ranges[e].copy()}
 
     def measurement(self) -> dict[str, FloatArray]:
         """What the agents measure now (noise and field of view applied).
@@ -354,97 +364,29 @@ class BearingFormationEnv(gym.Env):
         and each agent's own ``quad_pos``, ``quad_vel`` and ``yaw`` (onboard estimates,
         taken as exact), ``time``.
         """
-        st = self._state
-        return {"time": np.array(st["time"]), "bearings": self._bearings.copy(),
-                "visible": self._visible.copy(), "ranges": self._ranges.copy(),
-                "quad_pos": st["quad_pos"].copy(), "quad_vel": st["quad_vel"].copy(),
-                "yaw": st["yaw"].copy()}
+        st, e, r = self._stage, self._row, self._stage.readout
+        return {"time": np.array(r.time[e]), "bearings": st.bearings[e].copy(),
+                "visible": st.visible[e].copy(), "ranges": st.ranges[e].copy(),
+                "quad_pos": r.pos[e].copy(), "quad_vel": r.vel[e].copy(),
+                "yaw": st.yaw[e].copy()}
 
     def bearing_error(self) -> float:
         """RMS bearing error per edge of the true state (dimensionless, about rad)."""
-        return bm.rms_bearing_error(self._true_bearings, self.formation.desired_bearings)
+        return float(self._stage.scores[self._row, fk.BEARING_ERROR])
 
     # ------------------------------------------------------------------ outputs
     def _observe(self) -> np.ndarray:
-        st, model, cfg = self._state, self.formation, self.config
-        vmax, rmax = cfg.quadrotor.max_velocity, model.max_yaw_rate
-        vel_f, yaw_rate_f, scale_f = self._manoeuvre(float(st["time"]))
-        out = np.zeros((self.n, self.agent_width))
-        out[:, 0:3] = st["quad_vel"] / vmax
-        out[:, 3], out[:, 4] = np.cos(st["yaw"]), np.sin(st["yaw"])
-        out[:, 5:8] = (st["quad_pos"] - self.reference_point()) / cfg.task.max_distance_m
-        out[:, 8:11] = vel_f / vmax
-        out[:, 11], out[:, 12] = yaw_rate_f / rmax, scale_f / _SCALE_RATE_SCALE
-        span = 2.0 * cfg.task.max_distance_m
-        for s in range(self._slots.shape[1]):
-            k = self._slots[:, s]
-            has = k >= 0
-            kk = np.where(has, k, 0)
-            base = OWN_WIDTH + SLOT_WIDTH * s
-            out[:, base:base + 3] = self._bearings[kk] * has[:, None]
-            out[:, base + 3:base + 6] = model.desired_bearings[kk] * has[:, None]
-            out[:, base + 6] = (self._visible[kk] & has).astype(float)
-            out[:, base + 7] = self._ranges[kk] / span * has
-        low, high = self.agent_observation_space.low, self.agent_observation_space.high
-        return np.clip(out, low, high).astype(np.float32).ravel()
+        return self._stage.obs[self._row].copy()
 
     def agent_observation(self, obs: np.ndarray, agent: int) -> np.ndarray:
         """Agent ``agent``'s block of a team observation (its own state and bearings)."""
         return np.asarray(obs).reshape(self.n, self.agent_width)[agent]
 
-    def _termination(self) -> str | None:
-        floor, quad, obstacle = self.sim.contacts()
-        if not self._finite:
-            return "diverged"
-        if quad:
-            return "crash:quad_quad"
-        if floor:
-            return "crash:quad_ground"
-        if obstacle:
-            return "crash:quad_obstacle"
-        far = np.linalg.norm(self._state["quad_pos"] - self.reference_point(), axis=1)
-        if far.max() > self.config.task.max_distance_m:
-            return "tracking_error"
-        if float(self._state["time"]) >= self.config.task.duration_s - 1e-9:
-            return "time_limit"
-        return None
-
-    def _info(self, action: np.ndarray, clipped: bool = False) -> dict[str, Any]:
-        st, model = self._state, self.formation
-        err = self.bearing_error()
-        e_m = kernel_projection_error(st["quad_pos"], st["quad_vel"], st["quad_omega"][:, 2],
-                                      self.reference()) if self._finite else np.inf
-        pos = st["quad_pos"]
-        gaps = np.linalg.norm(pos[:, None] - pos[None], axis=-1) + np.diag(np.full(self.n,
-                                                                                  np.inf))
-        true_in = bm.in_field_of_view(self._true_bearings, model.fov_half_angle)
-        reason = self._termination()
-        crashed = reason is not None and reason != "time_limit"
-        w, wd = self._reward_weights, self._reward_widths
-        effort = float(np.sum(action * action)) / self.n
-        terms = {"reward_alive": w["alive"],
-                 "reward_bearing": w["bearing"] * np.exp(-(err / wd["bearing"]) ** 2),
-                 "reward_manoeuvre": w["manoeuvre"] * np.exp(-(e_m / wd["manoeuvre_m_s"]) ** 2),
-                 "reward_effort": w["effort"] * np.exp(-effort / wd["effort"])}
-        if crashed:
-            terms = dict.fromkeys(terms, 0.0)
-        return {
-            "time": float(st["time"]),
-            "bearing_error": err,
-            "manoeuvre_error": e_m,
-            "out_of_view": int(np.sum(~true_in)),
-            "visible": self._visible.copy(),
-            "min_distance_m": float(gaps.min()),
-            "min_obstacle_clearance_m": float(_obstacle_clearance(pos, model).min()),
-            "command": self._command.copy(),
-            "thrust": st["thrust"].copy(),
-            "saturated": bool(clipped or np.any(self.sim.saturated)),
-            "action_clipped": clipped,
-            "termination": reason,
-            "termination_code": termination_code(reason),
-            **{k: float(v) for k, v in terms.items()},
-            "reward": float(sum(terms.values())),
-        }
+    def _info(self, clipped: bool) -> dict[str, Any]:
+        """This copy's ``info`` (``clipped``: the action was clipped), from its stage row."""
+        rows = self._stage.info(self._rows, np.array([clipped]))
+        return {k: (v[0].item() if v.ndim == 1 and k != "termination" else v[0])
+                for k, v in rows.items()}
 
     # ------------------------------------------------------------------ rendering
     def render(self) -> np.ndarray | None:

@@ -3,11 +3,14 @@
 ``gymnasium.make_vec("multilift/BearingFormation-v0", num_envs=N,
 vectorization_mode="vector_entry_point")`` returns a :class:`FormationVectorEnv`. Each copy
 keeps its own :class:`~multilift.envs.systems.formation.BearingFormationEnv` (its MjData,
-seed, noise stream); the physics of every copy (onboard loops and ``mj_step``) runs in one
-numba ``prange`` (:class:`~multilift.envs.sim.formation_sim.FormationBatch`), the
-post-step (bearings, ranges, field of view, reward, termination) is each copy's own numpy
-code, so the batch equals N single envs bit for bit (tested). The post-step is not yet in
-the compiled step: it costs a Python call per copy.
+seed, noise stream, its reset); the physics of every copy (onboard loops and ``mj_step``)
+runs in one numba ``prange`` (:class:`~multilift.envs.sim.formation_sim.FormationBatch`),
+the post-step (bearings, ranges, field of view, observation, reward, termination) of every
+copy in one compiled call
+(:class:`~multilift.envs.systems.formation_kernel.FormationStage`), the same code a single
+env runs on its one copy, so the batch equals N single envs bit for bit (tested). What
+stays a Python loop over the copies: drawing each copy's sensing noise from its own
+generator, and the resets.
 
 Autoreset as :class:`~multilift.envs.core.vector_env.CableTeamVectorEnv`: ``NEXT_STEP``
 by default (the step after a copy ended resets it, its action ignored, reward 0, and its
@@ -26,9 +29,12 @@ import numpy as np
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
+from multilift.envs.core.termination import TERMINATION_CODES
 from multilift.envs.core.vector_env import parse_autoreset_mode
 from multilift.envs.sim.formation_sim import FormationBatch
 from multilift.envs.systems.formation import BearingFormationEnv
+
+_TIME_LIMIT = TERMINATION_CODES["time_limit"]
 
 
 class FormationVectorEnv(VectorEnv):
@@ -62,7 +68,12 @@ class FormationVectorEnv(VectorEnv):
         self.single_observation_space = first.observation_space
         self.action_space = batch_space(first.action_space, num_envs)
         self.observation_space = batch_space(first.observation_space, num_envs)
-        self.batch = FormationBatch([env.sim for env in self.envs])
+        sims = [env.sim for env in self.envs]
+        self.batch = FormationBatch(sims)
+        self.stage = first.make_stage(sims, self.batch.command, self.batch.saturated)
+        for e, env in enumerate(self.envs):
+            env.bind(self.stage, e)
+        self._all = np.arange(num_envs, dtype=np.int64)
         self._done = np.zeros(num_envs, dtype=bool)
 
     def reset(self, *, seed: int | list[int] | None = None,
@@ -70,10 +81,10 @@ class FormationVectorEnv(VectorEnv):
         """Reset every copy; copy i gets ``seed + i``; ``info`` as arrays."""
         seeds = (seed if isinstance(seed, list) else
                  [None if seed is None else seed + i for i in range(self.num_envs)])
-        out = [env.reset(seed=s, options=options)
-               for env, s in zip(self.envs, seeds, strict=True)]
+        for env, s in zip(self.envs, seeds, strict=True):
+            env.reset(seed=s, options=options)
         self._done[:] = False
-        return np.stack([o for o, _ in out]), _stack_infos([i for _, i in out])
+        return self.stage.obs.copy(), self.stage.info(self._all, self._done.copy())
 
     def step(self, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray,
                                                  np.ndarray, dict[str, Any]]:
@@ -87,23 +98,26 @@ class FormationVectorEnv(VectorEnv):
         same_step = self.metadata["autoreset_mode"] == AutoresetMode.SAME_STEP
         resetting = np.zeros(self.num_envs, dtype=bool) if same_step else self._done.copy()
         live = np.flatnonzero(~resetting)
-        clipped = {int(e): self.envs[e].load_action(a[e]) for e in live}
-        if live.size:
-            self.batch.step(live)
-        obs = np.zeros(self._obs_shape, np.float32)
-        rewards = np.zeros(self.num_envs)
-        terminated = np.zeros(self.num_envs, dtype=bool)
-        truncated = np.zeros(self.num_envs, dtype=bool)
-        rows: list[dict[str, Any]] = []
-        for e, env in enumerate(self.envs):
-            if resetting[e]:  # NEXT_STEP: the row describes the new episode's start
-                obs[e], row = env.reset()
-                row = {**row, "termination": None, "termination_code": 0}
-            else:
-                obs[e], rewards[e], terminated[e], truncated[e], row = env.finish_step(
-                    a[e], clipped[e])
-            rows.append(row)
-        info = _stack_infos(rows)
+        stage, batch = self.stage, self.batch
+        clipped = np.clip(a, -1.0, 1.0)
+        if live.size:  # each copy's load_action, physics and post-step, batched
+            batch.command[live] = self.envs[0].action_map.to_physical(clipped[live])
+            batch.saturated[live] = False
+            batch.step(live)
+            stage.effort_action[live] = clipped[live]
+            for e in live:
+                self.envs[e].draw_noise()
+            stage.run(live)
+        for e in np.flatnonzero(resetting):  # NEXT_STEP: its row is the new episode's start
+            self.envs[e].reset()
+        obs = stage.obs.copy()
+        info = stage.info(self._all, np.any(clipped != a, axis=1) & ~resetting)
+        code = info["termination_code"]
+        code[resetting] = 0
+        info["termination"][resetting] = None
+        terminated = (code != 0) & (code != _TIME_LIMIT)
+        truncated = code == _TIME_LIMIT
+        rewards = np.where(resetting, 0.0, stage.reward)
         ended = terminated | truncated
         if same_step:
             if ended.any():
@@ -118,20 +132,6 @@ class FormationVectorEnv(VectorEnv):
         """Close every copy."""
         for env in self.envs:
             env.close()
-
-
-def _stack_infos(rows: list[dict[str, Any]]) -> dict[str, Any]:
-    """One copy's ``info`` per row to arrays over the copies (``termination``: objects)."""
-    out: dict[str, Any] = {}
-    for key in rows[0]:
-        values = [row[key] for row in rows]
-        if key == "termination":
-            out[key] = np.array(values, dtype=object)
-        elif key == "termination_code":
-            out[key] = np.array(values, dtype=np.int64)
-        else:
-            out[key] = np.stack([np.asarray(v) for v in values])
-    return out
 
 
 def make_vector_env(num_envs: int = 1, **kwargs: Any) -> FormationVectorEnv:
