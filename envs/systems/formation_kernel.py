@@ -45,6 +45,7 @@ BEARING_ERROR, MANOEUVRE_ERROR, MIN_DISTANCE, MIN_CLEARANCE = 0, 1, 2, 3
 REWARD_TERMS = ("reward_alive", "reward_bearing", "reward_manoeuvre", "reward_effort")
 _REASONS = np.array([TERMINATION_REASONS.get(c) for c in range(max(TERMINATION_REASONS) + 1)],
                     dtype=object)  # code -> name
+_PAIRWISE_BLOCK = 128  # numpy's PW_BLOCKSIZE
 _MIN_EDGE_LENGTH_M = 1e-9  # as :data:`~multilift.envs.models.bearing.MIN_EDGE_LENGTH_M`
 
 
@@ -197,29 +198,60 @@ def _norm3(x: float, y: float, z: float) -> float:
 
 @nb.njit(**JIT)
 def pairwise_sum(a: np.ndarray, start: int, n: int) -> float:
-    """The pairwise sum of ``a[start: start + n]`` (1-D, contiguous), as numpy's ``np.sum``."""
+    """The sum of ``a[start: start + n]`` (1-D, contiguous) as numpy's ``np.sum`` adds.
+
+    numpy splits a run longer than 128 into two halves (the first a multiple of 8 long),
+    sums each and adds the two; that recursion runs here on an explicit stack (numba's
+    cache cannot load a kernel that calls a recursive function).
+    """
+    if n <= _PAIRWISE_BLOCK:
+        return _pairwise_block(a, start, n)
+    seg = np.empty((128, 3), dtype=np.int64)  # (start, length, halves pushed): depth < 64
+    vals = np.empty(128)
+    seg[0, 0], seg[0, 1], seg[0, 2] = start, n, 0
+    top, count = 0, 0
+    while top >= 0:
+        first, length, pushed = seg[top, 0], seg[top, 1], seg[top, 2]
+        half = length // 2
+        half -= half % 8
+        if length <= _PAIRWISE_BLOCK:
+            vals[count] = _pairwise_block(a, first, length)
+            count += 1
+            top -= 1
+        elif pushed < 2:  # push the first half, then the second
+            seg[top, 2] = pushed + 1
+            top += 1
+            seg[top, 0] = first if pushed == 0 else first + half
+            seg[top, 1] = half if pushed == 0 else length - half
+            seg[top, 2] = 0
+        else:  # both halves summed: add them
+            count -= 1
+            vals[count - 1] = vals[count - 1] + vals[count]
+            top -= 1
+    return vals[0]
+
+
+@nb.njit(**JIT)
+def _pairwise_block(a: np.ndarray, start: int, n: int) -> float:
+    """A run of at most 128 summed as numpy does: eight running sums, a tree, the rest."""
     if n < 8:
         res = -0.0
         for i in range(start, start + n):
             res += a[i]
         return res
-    if n <= 128:
-        r = np.empty(8)
+    r = np.empty(8)
+    for j in range(8):
+        r[j] = a[start + j]
+    i = 8
+    while i < n - n % 8:
         for j in range(8):
-            r[j] = a[start + j]
-        i = 8
-        while i < n - n % 8:
-            for j in range(8):
-                r[j] += a[start + i + j]
-            i += 8
-        res = ((r[0] + r[1]) + (r[2] + r[3])) + ((r[4] + r[5]) + (r[6] + r[7]))
-        while i < n:
-            res += a[start + i]
-            i += 1
-        return res
-    half = n // 2
-    half -= half % 8
-    return pairwise_sum(a, start, half) + pairwise_sum(a, start + half, n - half)
+            r[j] += a[start + i + j]
+        i += 8
+    res = ((r[0] + r[1]) + (r[2] + r[3])) + ((r[4] + r[5]) + (r[6] + r[7]))
+    while i < n:
+        res += a[start + i]
+        i += 1
+    return res
 
 
 @nb.njit(**JIT)
