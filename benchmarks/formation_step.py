@@ -1,13 +1,13 @@
 """Env-steps per second of the bearing formation: the single env beside the batch.
 
-For each batch size N (``--sizes``, default 1, 8, 64) one process times, in turn on the
-same machine, ``--steps`` control periods of one :class:`BearingFormationEnv` (reset when
-an episode ends) and of :class:`FormationVectorEnv` with N copies (``NEXT_STEP``
+For each batch size N (``--sizes``, default 1, 16, 64, 256) one process times, in turn on
+the same machine, ``--steps`` control periods of one :class:`BearingFormationEnv` (reset
+when an episode ends) and of :class:`FormationVectorEnv` with N copies (``NEXT_STEP``
 autoreset), both on ``--scenario`` (default ``formation/converge-n4``) with seeded random
 actions, ``--repeats`` times after a warm-up; the table gives the medians of env-steps/s
 (the batch: N copies x steps / wall time) and the share of the batch's step spent outside
-its compiled physics (the per-copy numpy post-step: bearings, ranges, field of view,
-reward), which bounds what compiling the post-step would gain.
+its compiled physics (the action map, the compiled post-step of every copy, drawing each
+copy's sensing noise, the resets and ``info``).
 
 Run: ``NUMBA_NUM_THREADS=k python benchmarks/formation_step.py`` (the batch's physics
 runs in k numba threads).
@@ -72,7 +72,7 @@ def batch_rate(venv: FormationVectorEnv, steps: int, seed: int) -> tuple[float, 
 def main() -> None:
     """Print the table."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--sizes", default="1,8,64")
+    parser.add_argument("--sizes", default="1,16,64,256")
     parser.add_argument("--scenario", default="formation/converge-n4")
     parser.add_argument("--steps", type=int, default=40)
     parser.add_argument("--repeats", type=int, default=5)

@@ -316,11 +316,10 @@ class BearingFormationEnv(gym.Env):
     def draw_noise(self) -> None:
         """Draw the coming post-step's sensing noise into this copy's row (env's generator)."""
         sigma, range_sigma = self._noise
-        stage, m = self._stage, self.formation.m
         if sigma > 0:
-            stage.noise_bearing[self._row] = self.np_random.standard_normal((m, 3))
+            self.np_random.standard_normal(out=self._stage.noise_bearing[self._row])
         if range_sigma > 0:
-            stage.noise_range[self._row] = self.np_random.standard_normal(m)
+            self.np_random.standard_normal(out=self._stage.noise_range[self._row])
 
     def _manoeuvre(self, time: float) -> tuple[FloatArray, float, float]:
         man = self.config.task.manoeuvre
