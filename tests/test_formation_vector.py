@@ -15,10 +15,15 @@ pytestmark = pytest.mark.integration
 ID = "multilift/BearingFormation-v0"
 # 1 s episodes (20 steps), sensing noise on: several autoresets in a 50-step rollout.
 KWARGS = {"scenario": {"base": "formation/converge-n4", "task": {"duration_s": 1.0}}}
+# Camera cones, an obstacle, a manoeuvre from 0.3 s (translation, turn, growth), noise.
+OBSTACLE = {"scenario": {"base": "formation/obstacle", "task": {
+    "duration_s": 1.0, "manoeuvre": {"start_time_s": 0.3, "velocity": [0.4, 0.0, 0.1],
+                                     "yaw_rate_deg_s": 10.0, "scale_rate": 0.01}}}}
 MODES = [AutoresetMode.NEXT_STEP, AutoresetMode.SAME_STEP]
 
 
 def assert_info_row(info, e, single):
+    assert set(info) - {"final_obs", "_final_obs"} == set(single)
     for key, value in single.items():
         if key == "termination":
             assert info[key][e] == value
@@ -26,13 +31,23 @@ def assert_info_row(info, e, single):
             np.testing.assert_array_equal(info[key][e], value, err_msg=key)
 
 
+def assert_same_copy(batched, single):
+    """The copy's state and measurement read from the batch equal the single env's."""
+    for get in (lambda env: env.physical_state(), lambda env: env.measurement()):
+        b, s = get(batched), get(single)
+        assert b.keys() == s.keys()
+        for key in s:
+            np.testing.assert_array_equal(b[key], s[key], err_msg=key)
+
+
 @pytest.mark.parametrize("mode", MODES)
-def test_vector_entry_point_equals_single_envs(mode):
+@pytest.mark.parametrize("kwargs", [KWARGS, OBSTACLE], ids=["converge-n4", "obstacle"])
+def test_vector_entry_point_equals_single_envs(mode, kwargs):
     num = 3
     venv = gym.make_vec(ID, num_envs=num, vectorization_mode="vector_entry_point",
-                        autoreset_mode=mode, **KWARGS)
+                        autoreset_mode=mode, **kwargs)
     assert isinstance(venv, FormationVectorEnv)
-    singles = [BearingFormationEnv(**KWARGS) for _ in range(num)]
+    singles = [BearingFormationEnv(**kwargs) for _ in range(num)]
     obs, info = venv.reset(seed=11)
     for e, env in enumerate(singles):
         o, i = env.reset(seed=11 + e)
@@ -45,6 +60,7 @@ def test_vector_entry_point_equals_single_envs(mode):
         actions = rng.uniform(-1.2, 1.2, venv.action_space.shape)  # some clipped
         obs, rew, term, trunc, info = venv.step(actions)
         assert info["termination_code"].dtype == np.int64
+        assert obs.dtype == np.float32 and rew.dtype == np.float64
         for e, env in enumerate(singles):
             if pending[e]:  # NEXT_STEP: this step reset the copy
                 o, i = env.reset()
@@ -65,8 +81,7 @@ def test_vector_entry_point_equals_single_envs(mode):
                 else:
                     pending[e] = True
             np.testing.assert_array_equal(obs[e], o)
-            np.testing.assert_array_equal(venv.envs[e].physical_state()["quad_pos"],
-                                          env.physical_state()["quad_pos"])
+            assert_same_copy(venv.envs[e], env)
     assert ends >= num * 2
     venv.close()
 
