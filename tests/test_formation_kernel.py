@@ -13,6 +13,7 @@ import pytest
 import multilift  # noqa: F401 - registers the ids
 from multilift.envs.models import bearing as bm
 from multilift.envs.models.formation import kernel_projection_error
+from multilift.envs.sim.formation_sim import FormationReadout
 from multilift.envs.systems.formation import BearingFormationEnv
 from multilift.envs.systems.formation_kernel import pairwise_sum
 
@@ -90,3 +91,27 @@ def test_pairwise_sum_adds_as_numpy_does():
     for n in (0, 1, 7, 8, 9, 16, 127, 128, 129, 300, 720, 2049):
         x = rng.normal(size=n) * 10.0 ** rng.uniform(-4, 4, n)
         assert pairwise_sum(x, 0, n) == np.sum(x), n
+
+
+def test_compiled_readout_equals_the_simulations_numpy_state():
+    env = BearingFormationEnv(scenario="formation/obstacle")
+    env.reset(seed=0)
+    readout = FormationReadout([env.sim])
+    down = np.zeros(env.action_space.shape)
+    down[2::4] = -1.0  # every agent dives: the episode ends on the floor
+    rng = np.random.default_rng(0)
+    for k in range(200):
+        action = rng.uniform(-1, 1, down.shape) if k < 5 else down
+        *_, terminated, truncated, info = env.step(action)
+        readout.read(np.zeros(1, dtype=np.int64))
+        st = env.sim.physical_state()
+        for key, got in (("time", readout.time[0]), ("quad_pos", readout.pos[0]),
+                         ("quad_vel", readout.vel[0]), ("quad_quat", readout.quat[0]),
+                         ("quad_omega", readout.omega[0]), ("thrust", readout.thrust[0])):
+            np.testing.assert_array_equal(got, st[key], err_msg=key)
+        y, x = readout.yaw_args[0].T
+        np.testing.assert_array_equal(np.arctan2(y, x), st["yaw"])
+        assert tuple(readout.contacts[0]) == env.sim.contacts()
+        if terminated or truncated:
+            break
+    assert info["termination"] == "crash:quad_ground" and readout.contacts[0, 0]

@@ -27,7 +27,8 @@ import numba as nb
 import numpy as np
 from numpy.typing import NDArray
 
-from multilift.envs.core.termination import TERMINATION_REASONS
+from multilift.configs.formation_schema import ManoeuvreConfig
+from multilift.envs.core.termination import TERMINATION_CODES, TERMINATION_REASONS
 from multilift.envs.models import JIT
 from multilift.envs.models.formation import FormationModel
 from multilift.envs.sim.formation_sim import FormationReadout
@@ -37,8 +38,11 @@ IntArray = NDArray[np.int64]
 
 #: Entries of an agent's observation before its bearing slots, and per slot.
 OWN_WIDTH, SLOT_WIDTH = 13, 8
-#: Termination codes the stage writes (:data:`~multilift.envs.core.termination.TERMINATION_CODES`).
-_TIME_LIMIT, _DIVERGED, _QUAD_QUAD, _QUAD_GROUND, _TRACKING, _QUAD_OBSTACLE = 1, 2, 4, 5, 7, 8
+# The termination codes the stage writes.
+_TIME_LIMIT, _DIVERGED, _QUAD_QUAD, _QUAD_GROUND, _TRACKING, _QUAD_OBSTACLE = (
+    TERMINATION_CODES[reason] for reason in ("time_limit", "diverged", "crash:quad_quad",
+                                             "crash:quad_ground", "tracking_error",
+                                             "crash:quad_obstacle"))
 #: Index of each scalar of a copy in :attr:`FormationStage.scores`.
 BEARING_ERROR, MANOEUVRE_ERROR, MIN_DISTANCE, MIN_CLEARANCE = 0, 1, 2, 3
 #: ``info`` names of the reward terms, in :attr:`FormationStage.terms` order.
@@ -147,10 +151,13 @@ class FormationStage:
         }
 
 
-def stage_params(model: FormationModel, manoeuvre: object | None, max_speed: float,
+def stage_params(model: FormationModel, manoeuvre: ManoeuvreConfig | None, max_speed: float,
                  max_distance: float, duration: float, widths: dict[str, float],
                  noise: tuple[float, float]) -> FloatArray:
     """The task's scalars as the kernel reads them (:data:`_P_NAMES` order).
+
+    Among them the exponent 2 of the reward kernels, read at run time so that the
+    compiler keeps libm's ``pow`` (Python's ``**``) instead of turning it into ``x * x``.
 
     Args:
         model: The formation model (field of view, agents).
@@ -167,10 +174,10 @@ def stage_params(model: FormationModel, manoeuvre: object | None, max_speed: flo
     p[_P_COS_FOV] = np.cos(fov) if fov is not None else 0.0
     if manoeuvre is not None:
         p[_P_HAS_MAN] = 1.0
-        p[_P_MAN_START] = manoeuvre.start_time_s  # type: ignore[attr-defined]
-        p[_P_MAN_VEL:_P_MAN_VEL + 3] = manoeuvre.velocity  # type: ignore[attr-defined]
-        p[_P_MAN_YAW_RATE] = float(np.deg2rad(manoeuvre.yaw_rate_deg_s))  # type: ignore[attr-defined]
-        p[_P_MAN_SCALE_RATE] = manoeuvre.scale_rate  # type: ignore[attr-defined]
+        p[_P_MAN_START] = manoeuvre.start_time_s
+        p[_P_MAN_VEL:_P_MAN_VEL + 3] = manoeuvre.velocity
+        p[_P_MAN_YAW_RATE] = float(np.deg2rad(manoeuvre.yaw_rate_deg_s))
+        p[_P_MAN_SCALE_RATE] = manoeuvre.scale_rate
     p[_P_VMAX], p[_P_RMAX] = max_speed, model.max_yaw_rate
     p[_P_MAX_DISTANCE], p[_P_DURATION] = max_distance, duration
     p[_P_W_BEARING] = widths["bearing"]
