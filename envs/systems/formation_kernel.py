@@ -25,7 +25,7 @@ import math
 
 import numba as nb
 import numpy as np
-from numpy.typing import NDArray
+from numpy.typing import ArrayLike, NDArray
 
 from multilift.configs.formation_schema import ManoeuvreConfig
 from multilift.envs.core.termination import TERMINATION_CODES, TERMINATION_REASONS
@@ -69,7 +69,7 @@ class FormationStage:
     """
 
     def __init__(self, readout: FormationReadout, model: FormationModel, slots: IntArray,
-                 params: FloatArray, obs_low: FloatArray, obs_high: FloatArray,
+                 params: FloatArray, obs_low: ArrayLike, obs_high: ArrayLike,
                  weights: FloatArray, command: FloatArray,
                  saturated: NDArray[np.bool_]) -> None:
         self.readout = readout
@@ -93,8 +93,7 @@ class FormationStage:
         self.exp_args = np.zeros((num, 3))
         self.terms = np.zeros((num, 4))
         self.reward = np.zeros(num)
-        width = obs_low.shape[0]
-        self.obs = np.zeros((num, n * width), dtype=np.float32)
+        self.obs = np.zeros((num, n * self.obs_low.shape[0]), dtype=np.float32)
         self._all = np.arange(num, dtype=np.int64)
 
     def run(self, rows: IntArray) -> None:
@@ -324,7 +323,7 @@ def post_step(rows: np.ndarray, time: np.ndarray, pos: np.ndarray, vel: np.ndarr
     diff, squares = np.empty(3 * m), np.empty(4 * n)
     for e in rows:
         t = time[e]
-        ok = np.all(np.isfinite(pos[e]))
+        ok = bool(np.all(np.isfinite(pos[e])))
         finite[e] = ok
         _true_bearings(pos[e], yaw[e], cos_yaw[e], sin_yaw[e], edges, desired,
                        true_bearings[e], true_ranges[e])
