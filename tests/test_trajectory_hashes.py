@@ -48,6 +48,8 @@ PINNED_VIEWS = {
     "parallel:FlyCrane:ideal_thrust": "386a2fc27ca1c6d9",
     "parallel:FPR": "02bf64d058fa97bc",
     "parallel_vec:FlyCrane": "91a87bc773f0547d",
+    "single:BearingFormation-v0": "7b26fa439e7d384a",
+    "vector:BearingFormation-v0": "764fee488b66daa6",
 }
 #: Info keys whose numbers are hashed (where the env has them).
 INFO_KEYS = ("time", "cable_tension", "thrust", "saturated", "position_error_m",
@@ -136,6 +138,35 @@ def parallel_vec_rollout(name):
     return parts
 
 
+#: Sensing noise, camera cones, an obstacle and a manoeuvre from 0.2 s.
+FORMATION = {"base": "formation/obstacle", "task": {"duration_s": 1.0, "manoeuvre": {
+    "start_time_s": 0.2, "velocity": [0.4, 0.0, 0.1], "yaw_rate_deg_s": 10.0,
+    "scale_rate": 0.01}}}
+FORMATION_INFO = ("time", "bearing_error", "manoeuvre_error", "out_of_view", "visible",
+                  "min_distance_m", "min_obstacle_clearance_m", "command", "thrust",
+                  "saturated", "reward_alive", "reward_bearing", "reward_manoeuvre",
+                  "reward_effort")
+
+
+def formation_rollout(num_envs=None):
+    """The bearing formation's single env, or its batch of ``num_envs`` copies."""
+    if num_envs is None:
+        env = gym.make("multilift/BearingFormation-v0", scenario=FORMATION)
+    else:
+        env = gym.make_vec("multilift/BearingFormation-v0", num_envs=num_envs,
+                           vectorization_mode="vector_entry_point", scenario=FORMATION)
+    rng = np.random.default_rng(8)
+    obs, _ = env.reset(seed=12)
+    parts = [obs]
+    for _ in range(STEPS):
+        obs, reward, terminated, truncated, info = env.step(_actions(rng, env.action_space.shape,
+                                                                     amplitude=1.0))
+        parts += [obs, np.ravel(reward), np.ravel(terminated), np.ravel(truncated)]
+        parts += [np.asarray(info[key], dtype=np.float64) for key in FORMATION_INFO]
+    env.close()
+    return parts
+
+
 VIEWS = {
     "vector:ACTS-v0:integral+margin": vector_rollout,
     "parallel:ACTS": lambda: parallel_rollout("ACTS"),
@@ -145,6 +176,8 @@ VIEWS = {
                                                                fidelity="ideal_thrust"),
     "parallel:FPR": lambda: parallel_rollout("FPR"),
     "parallel_vec:FlyCrane": lambda: parallel_vec_rollout("FlyCrane"),
+    "single:BearingFormation-v0": formation_rollout,
+    "vector:BearingFormation-v0": lambda: formation_rollout(3),
 }
 
 _BUMP = ("changed: the env's behaviour differs from the pinned one. If that is intended, "
