@@ -285,31 +285,18 @@ class BearingFormationEnv(gym.Env):
             raise ValueError("action contains NaN or inf; allowed range is [-1, 1]")
         if self._ended:
             gym.logger.warn("step() called after the episode ended; call reset() first")
-        clipped = self.load_action(a)
-        self.sim.advance()
-        out = self.finish_step(a, clipped)
-        if self.render_mode == "human":
-            self.render()
-        return out
-
-    # The two halves of a step about the physics, shared with the batch
-    # (:class:`~multilift.envs.systems.formation_vector.FormationVectorEnv`).
-    def load_action(self, action: FloatArray) -> FloatArray:
-        """Clip a checked normalised action (4 n,), set the period's command; the clipped one."""
-        clipped = np.clip(action, -1.0, 1.0)
+        clipped = np.clip(a, -1.0, 1.0)
         self.sim.load_command(self.action_map.to_physical(clipped))
-        return clipped
-
-    def finish_step(self, action: FloatArray, clipped: FloatArray) -> tuple[
-            np.ndarray, float, bool, bool, dict[str, Any]]:
-        """After the physics of a period: sense, then observation, reward, ends, info."""
+        self.sim.advance()
         self._stage.effort_action[self._row] = clipped
         self.draw_noise()
         self._stage.run(self._rows)
-        info = self._info(bool(np.any(clipped != action)))
+        info = self._info(bool(np.any(clipped != a)))
         terminated = info["termination"] not in (None, "time_limit")
         truncated = info["termination"] == "time_limit"
         self._ended = terminated or truncated
+        if self.render_mode == "human":
+            self.render()
         return self._observe(), info["reward"], terminated, truncated, info
 
     # ------------------------------------------------------------------ sensing

@@ -100,7 +100,7 @@ class FormationVectorEnv(VectorEnv):
         live = np.flatnonzero(~resetting)
         stage, batch = self.stage, self.batch
         clipped = np.clip(a, -1.0, 1.0)
-        if live.size:  # each copy's load_action, physics and post-step, batched
+        if live.size:  # each copy's action map, physics and post-step, batched
             batch.command[live] = self.envs[0].action_map.to_physical(clipped[live])
             batch.saturated[live] = False
             batch.step(live)
