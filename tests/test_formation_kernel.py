@@ -13,9 +13,9 @@ import pytest
 import multilift  # noqa: F401 - registers the ids
 from multilift.envs.models import bearing as bm
 from multilift.envs.models.formation import kernel_projection_error
+from multilift.envs.models.numpy_order import pairwise_sum
 from multilift.envs.sim.formation_sim import FormationReadout
 from multilift.envs.systems.formation import BearingFormationEnv
-from multilift.envs.systems.formation_kernel import pairwise_sum
 
 pytestmark = pytest.mark.integration
 

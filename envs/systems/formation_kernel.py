@@ -11,10 +11,11 @@ terms. The single env runs it with N = 1, the batch
 one call, so they are bit-identical.
 
 The numbers are those of the numpy post-step the env had before: the compiled code does
-its operations in numpy's order (numpy's pairwise sums, its axis reductions one element
-after the other), calls LAPACK's ``gelsd`` with numpy's ``rcond`` and BLAS as numpy's
-``@`` and ``norm`` do, and leaves the transcendental functions whose SIMD versions in
-numpy differ from libm's in the last bit (atan2, cos, sin, exp) to numpy's ufuncs,
+its operations in numpy's order (:mod:`~multilift.envs.models.numpy_order`: numpy's
+pairwise sums, its axis reductions one element after the other), calls LAPACK's
+``gelsd`` with numpy's ``rcond`` and BLAS as numpy's ``@`` and ``norm`` do, and leaves
+the transcendental functions whose SIMD versions in numpy differ from libm's in the last
+bit (atan2, cos, sin, exp) to numpy's ufuncs,
 applied to the whole batch between the compiled passes. Python's ``x ** 2`` is libm's
 ``pow``, not always ``x * x``: the reward kernels call ``pow`` with a run-time exponent.
 """
@@ -31,6 +32,7 @@ from multilift.configs.formation_schema import ManoeuvreConfig
 from multilift.envs.core.termination import TERMINATION_CODES, TERMINATION_REASONS
 from multilift.envs.models import JIT
 from multilift.envs.models.formation import FormationModel
+from multilift.envs.models.numpy_order import nan_min, nan_to_num1, norm3, pairwise_sum
 from multilift.envs.sim.formation_sim import FormationReadout
 
 FloatArray = NDArray[np.float64]
@@ -49,7 +51,6 @@ BEARING_ERROR, MANOEUVRE_ERROR, MIN_DISTANCE, MIN_CLEARANCE = 0, 1, 2, 3
 REWARD_TERMS = ("reward_alive", "reward_bearing", "reward_manoeuvre", "reward_effort")
 _REASONS = np.array([TERMINATION_REASONS.get(c) for c in range(max(TERMINATION_REASONS) + 1)],
                     dtype=object)  # code -> name
-_PAIRWISE_BLOCK = 128  # numpy's PW_BLOCKSIZE
 _MIN_EDGE_LENGTH_M = 1e-9  # as :data:`~multilift.envs.models.bearing.MIN_EDGE_LENGTH_M`
 
 
@@ -196,70 +197,6 @@ _P_NAMES = ("has_fov", "cos_fov", "has_man", "man_start", "man_vx", "man_vy", "m
 _SCALE_RATE_SCALE = 0.2  # 1/s: the config's bound on the manoeuvre's scale rate
 
 
-@nb.njit(inline="always", **JIT)
-def _norm3(x: float, y: float, z: float) -> float:
-    """|(x, y, z)| as numpy's ``norm(axis=-1)`` sums: one term after the other."""
-    return np.sqrt((x * x + y * y) + z * z)
-
-
-@nb.njit(**JIT)
-def pairwise_sum(a: np.ndarray, start: int, n: int) -> float:
-    """The sum of ``a[start: start + n]`` (1-D, contiguous) as numpy's ``np.sum`` adds.
-
-    numpy splits a run longer than 128 into two halves (the first a multiple of 8 long),
-    sums each and adds the two; that recursion runs here on an explicit stack (numba's
-    cache cannot load a kernel that calls a recursive function).
-    """
-    if n <= _PAIRWISE_BLOCK:
-        return _pairwise_block(a, start, n)
-    seg = np.empty((128, 3), dtype=np.int64)  # (start, length, halves pushed): depth < 64
-    vals = np.empty(128)
-    seg[0, 0], seg[0, 1], seg[0, 2] = start, n, 0
-    top, count = 0, 0
-    while top >= 0:
-        first, length, pushed = seg[top, 0], seg[top, 1], seg[top, 2]
-        half = length // 2
-        half -= half % 8
-        if length <= _PAIRWISE_BLOCK:
-            vals[count] = _pairwise_block(a, first, length)
-            count += 1
-            top -= 1
-        elif pushed < 2:  # push the first half, then the second
-            seg[top, 2] = pushed + 1
-            top += 1
-            seg[top, 0] = first if pushed == 0 else first + half
-            seg[top, 1] = half if pushed == 0 else length - half
-            seg[top, 2] = 0
-        else:  # both halves summed: add them
-            count -= 1
-            vals[count - 1] = vals[count - 1] + vals[count]
-            top -= 1
-    return vals[0]
-
-
-@nb.njit(**JIT)
-def _pairwise_block(a: np.ndarray, start: int, n: int) -> float:
-    """A run of at most 128 summed as numpy does: eight running sums, a tree, the rest."""
-    if n < 8:
-        res = -0.0
-        for i in range(start, start + n):
-            res += a[i]
-        return res
-    r = np.empty(8)
-    for j in range(8):
-        r[j] = a[start + j]
-    i = 8
-    while i < n - n % 8:
-        for j in range(8):
-            r[j] += a[start + i + j]
-        i += 8
-    res = ((r[0] + r[1]) + (r[2] + r[3])) + ((r[4] + r[5]) + (r[6] + r[7]))
-    while i < n:
-        res += a[start + i]
-        i += 1
-    return res
-
-
 @nb.njit(**JIT)
 def manoeuvre_error(pos: np.ndarray, vel: np.ndarray, omega: np.ndarray,
                     man_vel: np.ndarray, yaw_rate: float, scale_rate: float) -> float:
@@ -373,10 +310,10 @@ def _true_bearings(pos: np.ndarray, yaw: np.ndarray, cos_yaw: np.ndarray,
     undefined = not np.all(np.isfinite(yaw))
     for k in range(edges.shape[0]):
         i, j = edges[k, 0], edges[k, 1]
-        rx = _finite(pos[j, 0]) - _finite(pos[i, 0])
-        ry = _finite(pos[j, 1]) - _finite(pos[i, 1])
-        rz = _finite(pos[j, 2]) - _finite(pos[i, 2])
-        d = _norm3(rx, ry, rz)
+        rx = nan_to_num1(pos[j, 0]) - nan_to_num1(pos[i, 0])
+        ry = nan_to_num1(pos[j, 1]) - nan_to_num1(pos[i, 1])
+        rz = nan_to_num1(pos[j, 2]) - nan_to_num1(pos[i, 2])
+        d = norm3(rx, ry, rz)
         ranges[k] = d
         undefined = undefined or d < _MIN_EDGE_LENGTH_M
         g0, g1, g2 = rx / d, ry / d, rz / d
@@ -404,20 +341,20 @@ def _measure(true_bearings: np.ndarray, true_ranges: np.ndarray, noise_bearing: 
     unseen = 0
     for k in range(true_bearings.shape[0]):
         b0, b1, b2 = true_bearings[k, 0], true_bearings[k, 1], true_bearings[k, 2]
-        if has_fov and not b0 >= cos_fov * _norm3(b0, b1, b2):
+        if has_fov and not b0 >= cos_fov * norm3(b0, b1, b2):
             unseen += 1
         if sigma > 0:
             b0 += sigma * noise_bearing[k, 0]
             b1 += sigma * noise_bearing[k, 1]
             b2 += sigma * noise_bearing[k, 2]
-            d = _norm3(b0, b1, b2)
+            d = norm3(b0, b1, b2)
             b0, b1, b2 = b0 / d, b1 / d, b2 / d
         r = true_ranges[k]
         if range_sigma > 0:
             r = r + range_sigma * noise_range[k]
             if r < 0.0:
                 r = 0.0
-        seen = not has_fov or b0 >= cos_fov * _norm3(b0, b1, b2)
+        seen = not has_fov or b0 >= cos_fov * norm3(b0, b1, b2)
         visible[k] = seen
         bearings[k, 0] = b0 if seen else 0.0
         bearings[k, 1] = b1 if seen else 0.0
@@ -475,13 +412,13 @@ def _separations(pos: np.ndarray, centers: np.ndarray, radii: np.ndarray) -> tup
     for i in range(n):
         for j in range(n):
             if i != j:
-                gap = _nan_min(gap, _norm3(pos[i, 0] - pos[j, 0], pos[i, 1] - pos[j, 1],
+                gap = nan_min(gap, norm3(pos[i, 0] - pos[j, 0], pos[i, 1] - pos[j, 1],
                                            pos[i, 2] - pos[j, 2]))
     clear = np.inf
     for i in range(n):
         for k in range(radii.shape[0]):
             dx, dy = pos[i, 0] - centers[k, 0], pos[i, 1] - centers[k, 1]
-            clear = _nan_min(clear, np.sqrt(dx * dx + dy * dy) - radii[k])
+            clear = nan_min(clear, np.sqrt(dx * dx + dy * dy) - radii[k])
     return gap, clear
 
 
@@ -491,7 +428,7 @@ def _termination(pos: np.ndarray, finite: bool, contacts: np.ndarray, ref: np.nd
     """One copy's termination code: divergence, crashes, too far, time limit, else 0."""
     far = 0.0
     for i in range(pos.shape[0]):
-        far = max(far, _norm3(pos[i, 0] - ref[0], pos[i, 1] - ref[1], pos[i, 2] - ref[2]))
+        far = max(far, norm3(pos[i, 0] - ref[0], pos[i, 1] - ref[1], pos[i, 2] - ref[2]))
     if not finite:
         return _DIVERGED
     if contacts[1]:
@@ -505,21 +442,3 @@ def _termination(pos: np.ndarray, finite: bool, contacts: np.ndarray, ref: np.nd
     if t >= p[_P_DURATION] - 1e-9:
         return _TIME_LIMIT
     return 0
-
-
-@nb.njit(inline="always", **JIT)
-def _finite(x: float) -> float:
-    """``np.nan_to_num`` of one number: NaN to 0, +-inf to the largest finite float."""
-    if np.isnan(x):
-        return 0.0
-    if np.isinf(x):
-        return 1.7976931348623157e308 if x > 0 else -1.7976931348623157e308
-    return x
-
-
-@nb.njit(inline="always", **JIT)
-def _nan_min(a: float, b: float) -> float:
-    """min(a, b) that keeps NaN, as numpy's ``min``."""
-    if np.isnan(a) or np.isnan(b):
-        return np.nan
-    return a if a <= b else b
