@@ -1,7 +1,7 @@
 """multilift: teams of quadrotors that carry one load together.
 
-``import multilift`` registers the Gymnasium ids (``multilift/ACTS-v0``,
-``multilift/FlyCrane-v0``, ...) with lazy entry points: it imports neither MuJoCo nor
+``import multilift`` registers the Gymnasium ids (``multilift/ACTS-v1``,
+``multilift/FlyCrane-v1``, ...) with lazy entry points: it imports neither MuJoCo nor
 torch. The sub-packages are :mod:`multilift.envs` (models, simulation, environments),
 :mod:`multilift.controllers` (classical baselines), :mod:`multilift.evaluation`
 (metrics, benchmark runner, CLI) and :mod:`multilift.training`.

@@ -279,7 +279,7 @@ def build_parser() -> argparse.ArgumentParser:
                    help="with --policy RUN: fly the run's checkpoint after N training steps")
     p.add_argument("--env-id", metavar="ID",
                    help="with --policy model.zip trained outside `multilift train` (no "
-                        "run.json): the Gymnasium id to fly it on, e.g. multilift/ACTS-v0")
+                        "run.json): the Gymnasium id to fly it on, e.g. multilift/ACTS-v1")
     p.add_argument("--env-kwargs", metavar="JSON",
                    help="with --env-id: the env arguments as a JSON object, e.g. "
                         """'{"scenario": "acts/hover", "action_level": "velocity"}'""")

@@ -29,8 +29,8 @@ import multilift  # noqa: F401  (registers the ids)
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from _machine import describe  # noqa: E402
 
-SYSTEMS = {"acts": ("multilift/ACTS-v0", "thrust_vector"),
-           "flycrane": ("multilift/FlyCrane-v0", "velocity")}
+SYSTEMS = {"acts": ("multilift/ACTS-v1", "thrust_vector"),
+           "flycrane": ("multilift/FlyCrane-v1", "velocity")}
 PAIRS = (("ideal_thrust", False), ("rigid_body", True))
 STILL = {"base": "hover", "task": {"kind": "hover", "duration_s": 30.0}}
 KINDS = ("smooth", "random", "cut", "drop")

@@ -7,7 +7,7 @@ table gives each process's CPU time (user + system) and wall time; with ``--top 
 cold process's K costliest compilations follow (numba's ``numba:compile`` events: wall
 time, inclusive of the functions each one compiled in turn, so they overlap).
 
-Run: ``python benchmarks/cold_compile.py [--ids multilift/ACTS-v0 multilift/FPR-v0]``.
+Run: ``python benchmarks/cold_compile.py [--ids multilift/ACTS-v1 multilift/FPR-v1]``.
 """
 
 from __future__ import annotations
@@ -60,7 +60,7 @@ def main(argv: list[str] | None = None) -> None:
     """Print the cold and warm first-step times of each id (and the costliest compiles)."""
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0],
                                      formatter_class=argparse.ArgumentDefaultsHelpFormatter)
-    parser.add_argument("--ids", nargs="+", default=["multilift/ACTS-v0"],
+    parser.add_argument("--ids", nargs="+", default=["multilift/ACTS-v1"],
                         help="Gymnasium ids, each measured on its own empty cache")
     parser.add_argument("--top", type=int, default=8,
                         help="list the cold process's costliest compilations (0: none)")

@@ -52,8 +52,8 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from _machine import describe  # noqa: E402
 
 CASES = {
-    "ACTSBackstepping": ("multilift/ACTS-v0", "backstepping", "acts/trig-50hz-noise"),
-    "FlyCraneRobustController": ("multilift/FlyCrane-v0", "robust-kinematic",
+    "ACTSBackstepping": ("multilift/ACTS-v1", "backstepping", "acts/trig-50hz-noise"),
+    "FlyCraneRobustController": ("multilift/FlyCrane-v1", "robust-kinematic",
                                  "flycrane/nominal"),
 }
 #: The papers' outer-loop rates, for comparison.

@@ -1,4 +1,4 @@
-"""Env steps per second of ACTS-v0, FlyCrane-v0 and FPR-v0 beside raw MuJoCo on the same model.
+"""Env steps per second of ACTS-v1, FlyCrane-v1 and FPR-v1 beside raw MuJoCo on the same model.
 
 For each system, fidelity (``rigid_body``, ``ideal_thrust``) and capacity-margin setting
 (``compute_capacity_margin``: gamma computed inside the compiled step, in ``info``),
@@ -10,10 +10,10 @@ at 100 Hz control (6 physics substeps at 600 Hz) with a fixed hover action, this
   ``MjModel`` holding the same state and a constant ``ctrl`` (the actuator values the
   env's onboard loop produced): the floor the env's per-step cost is measured against.
 
-Hover actions: ACTS-v0 at ``thrust_vector`` holds the static thrusts of the home
-configuration (normalised); FlyCrane-v0 at its default ``velocity`` level holds a zero
+Hover actions: ACTS-v1 at ``thrust_vector`` holds the static thrusts of the home
+configuration (normalised); FlyCrane-v1 at its default ``velocity`` level holds a zero
 reference velocity (the onboard loop u = k_R (0 - v) plus the momentum observer then
-hold the team still); FPR-v0 at ``thrust_vector`` holds its trim (zero action: the
+hold the team still); FPR-v1 at ``thrust_vector`` holds its trim (zero action: the
 thrusts J^-T g of the home configuration). The FPR has no cables, so no capacity-margin
 rows.
 
@@ -72,9 +72,9 @@ from _machine import describe  # noqa: E402
 CONTROL_RATE_HZ = 100.0
 LONG_HOVER = {"base": "hover", "task": {"kind": "hover", "duration_s": 1.0e6}}
 SYSTEMS = {
-    "acts": ("multilift/ACTS-v0", "thrust_vector"),
-    "flycrane": ("multilift/FlyCrane-v0", "velocity"),
-    "fpr": ("multilift/FPR-v0", "thrust_vector"),
+    "acts": ("multilift/ACTS-v1", "thrust_vector"),
+    "flycrane": ("multilift/FlyCrane-v1", "velocity"),
+    "fpr": ("multilift/FPR-v1", "thrust_vector"),
 }
 #: Systems without a capacity margin (no cables), from their specs' capabilities.
 NO_MARGIN = {key for key in SYSTEMS if not SYSTEM_SPECS[key].capabilities.capacity_margin}

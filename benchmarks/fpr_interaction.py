@@ -35,7 +35,7 @@ ONSET_S = 2.0
 
 def fly(scenario: str, fidelity: str, gains: dict, seed: int) -> dict[str, np.ndarray]:
     """Fly the impedance controller; per step the time, estimate, true wrench, position."""
-    env = gym.make("multilift/FPR-v0", scenario=scenario, fidelity=fidelity)
+    env = gym.make("multilift/FPR-v1", scenario=scenario, fidelity=fidelity)
     u = env.unwrapped
     scen_gains = u.scenario.controller_gains.get("impedance") or {}
     policy = ControllerPolicy(get_controller_spec("impedance").build(
@@ -89,7 +89,7 @@ def main() -> None:
                 stiff_run = run
     if stiff_run is None:
         stiff_run = fly("fpr/external-wrench", "rigid_body", {}, args.seed)
-    env = gym.make("multilift/FPR-v0")
+    env = gym.make("multilift/FPR-v1")
     k_d = get_controller_spec("impedance").build(env.unwrapped.nominal_config(), None)._kd
     t, pos, force = stiff_run["t"], stiff_run["pos"], stiff_run["true"][-1, :3]
     disp = pos[t > t[-1] - 2.0].mean(axis=0) - pos[t < ONSET_S].mean(axis=0)

@@ -14,7 +14,7 @@ Run it with the *peer's* venv python (never install peers into multilift's venv)
 For each batch size N (``--sizes``) it times ``--steps`` env steps after a warm-up and
 prints env (copy) steps/s = N x calls/s and drone-steps/s. With ``--multilift-python``
 (multilift's venv python) it starts ``benchmarks/_multilift_probe.py`` there and
-alternates, repeat by repeat, between the peer and multilift (ACTS-v0 single env
+alternates, repeat by repeat, between the peer and multilift (ACTS-v1 single env
 through ``gym.make`` and ``vector_entry_point`` batches, rigid_body, ideal_thrust and the
 analytic taut-cable backend, hover), never both at once, so both see the same machine
 load; medians over ``--repeats``. MuJoCo fidelities are timed up to ``--mujoco-max-n``
@@ -162,7 +162,7 @@ def main() -> None:
     parser.add_argument("--steps", type=int, default=300, help="env step calls per repeat")
     parser.add_argument("--repeats", type=int, default=3)
     parser.add_argument("--multilift-python", default=None,
-                        help="multilift's venv python, to time ACTS-v0 alternately")
+                        help="multilift's venv python, to time ACTS-v1 alternately")
     parser.add_argument("--fidelities", nargs="+",
                         default=["rigid_body", "ideal_thrust", "analytic"])
     parser.add_argument("--mujoco-max-n", type=int, default=1024,
@@ -186,9 +186,9 @@ def main() -> None:
                         continue
                     ml_steps = max(args.steps, 1000 // n) if n > 1 else 4 * args.steps
                     r = probe.run(fid, n, ml_steps)
-                    rates.setdefault(("multilift ACTS-v0", fid, n), []).append(
+                    rates.setdefault(("multilift ACTS-v1", fid, n), []).append(
                         r["copy_steps_s"])
-                    meta[("multilift ACTS-v0", fid, n)] = r
+                    meta[("multilift ACTS-v1", fid, n)] = r
     if probe is not None:
         probe.close()
     both = ", peer and multilift alternating" if probe is not None else ""

@@ -1,7 +1,7 @@
-"""End-to-end stable-baselines3 PPO training steps/s on ACTS-v0 hover.
+"""End-to-end stable-baselines3 PPO training steps/s on ACTS-v1 hover.
 
 For each fidelity (``rigid_body``, ``ideal_thrust``) and number of copies ``n_envs``
-(1, 2, 8), builds ``gym.make("multilift/ACTS-v0", scenario="acts/hover",
+(1, 2, 8), builds ``gym.make("multilift/ACTS-v1", scenario="acts/hover",
 action_level="thrust_vector", fidelity=...)`` copies in SB3's ``DummyVecEnv`` and, for
 n_envs > 1, ``SubprocVecEnv`` (fork; ``--vec dummy`` skips it) and multilift's
 ``BatchedVecEnv`` (the compiled batch, ``--vec batched``), a CPU
@@ -48,7 +48,7 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from _machine import describe  # noqa: E402
 from env_step import hover_action  # noqa: E402
 
-ENV_ID = "multilift/ACTS-v0"
+ENV_ID = "multilift/ACTS-v1"
 
 
 def env_factory(fidelity: str) -> Any:

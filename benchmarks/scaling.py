@@ -29,7 +29,7 @@ A second table gives the cost of a reset per team, ``CableSimulation.reset`` (st
 trim attitudes, ``mj_forward``) beside one ``mj_step(nstep=6)``, and the compiled
 capacity margin of the hover state (:func:`~multilift.envs.models.wrench.system.packed_margin`,
 what ``compute_capacity_margin=True`` adds to a step; hyperplane shifting over the
-n (n - 1) / 2 facet normals). The env classes (``ACTS-v0``: n = 3 only, its model is the
+n (n - 1) / 2 facet normals). The env classes (``ACTS-v1``: n = 3 only, its model is the
 paper's three-cable ACTS) are timed by ``env_step.py``; a third table gives their
 ``env.reset()`` beside ``env.step``.
 
@@ -308,7 +308,7 @@ def main() -> None:
                   f"{r['reset'] / r['raw']:.2f} | {r['margin']:.2f} |", flush=True)
     print("\n| env | fidelity | µs / env.reset() | µs / env.step() | reset / step |")
     print("|---|---|--:|--:|--:|")
-    for env_id in ("multilift/ACTS-v0", "multilift/FlyCrane-v0"):
+    for env_id in ("multilift/ACTS-v1", "multilift/FlyCrane-v1"):
         for fidelity in args.fidelities:
             r = env_reset_cost(env_id, fidelity, args.repeats)
             print(f"| {env_id} | {fidelity} | {r['reset']:.0f} | {r['step']:.0f} | "

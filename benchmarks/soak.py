@@ -1,6 +1,6 @@
 """Soak test: millions of batched steps under random and adversarial actions.
 
-For each system (``multilift/ACTS-v0``, ``multilift/FlyCrane-v0``) this steps
+For each system (``multilift/ACTS-v1``, ``multilift/FlyCrane-v1``) this steps
 ``gymnasium.make_vec(id, num_envs=N, vectorization_mode="vector_entry_point")`` (the
 compiled batch, NEXT_STEP autoreset) through every combination of
 
@@ -50,7 +50,7 @@ from multilift.envs.core.scenario import scenario_names
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from _machine import describe  # noqa: E402
 
-SYSTEMS = {"acts": "multilift/ACTS-v0", "flycrane": "multilift/FlyCrane-v0"}
+SYSTEMS = {"acts": "multilift/ACTS-v1", "flycrane": "multilift/FlyCrane-v1"}
 FIDELITIES = ("rigid_body", "ideal_thrust")
 PATTERNS = ("random", "bang-bang", "extremes", "sign-flip", "zero")
 

@@ -1,7 +1,7 @@
 """The batched path under competing processes: threading choices compared.
 
 On a shared 2-core machine other busy processes often hold the cores. This script
-measures the ACTS-v0 ``vector_entry_point`` env (N copies, one compiled call per step,
+measures the ACTS-v1 ``vector_entry_point`` env (N copies, one compiled call per step,
 :mod:`multilift.envs.core.batch_threads`) beside the single env (``gymnasium.make``, one
 copy) in the same process, in a fresh subprocess per setting (threading settings are
 read when the threading library loads):
@@ -70,12 +70,12 @@ def child(sizes: list[int], repeats: int) -> None:
     sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
     from env_step import LONG_HOVER, hover_action
 
-    single = gym.make("multilift/ACTS-v0", scenario=LONG_HOVER)
+    single = gym.make("multilift/ACTS-v1", scenario=LONG_HOVER)
     single.reset(seed=0)
     action = hover_action(single)
     out = {}
     for n in sizes:
-        venv = gym.make_vec("multilift/ACTS-v0", num_envs=n,
+        venv = gym.make_vec("multilift/ACTS-v1", num_envs=n,
                             vectorization_mode="vector_entry_point", scenario=LONG_HOVER)
         venv.reset(seed=0)
         actions = np.tile(action, (n, 1))

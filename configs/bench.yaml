@@ -20,7 +20,7 @@ runs:
   - system: flycrane
     controllers: [robust-kinematic-decentralized]
     scenarios: [flycrane/agent-noise]
-  # Cable teams of any size (multilift/CableTeam-v0, four quadrotors on a point mass by
+  # Cable teams of any size (multilift/CableTeam-v1, four quadrotors on a point mass by
   # default): the ACTS backstepping on minimum-norm tensions and its decentralized forms.
   - system: cableteam
     controllers: [team-backstepping, team-backstepping-decentralized, team-backstepping-nc]

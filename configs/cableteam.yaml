@@ -1,4 +1,4 @@
-# multilift/CableTeam-v0: a symmetric team of n quadrotors, one cable each, on a point-mass
+# multilift/CableTeam-v1: a symmetric team of n quadrotors, one cable each, on a point-mass
 # load or a plate (configs/cableteam_schema.py generates the system config from this).
 # The env's keyword arguments n_quadrotors, load and cable_angle_deg override these.
 # Quadrotor, cable length and load mass are the ACTS prototype's (configs/acts.yaml).

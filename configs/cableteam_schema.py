@@ -1,6 +1,6 @@
 """A cable team of any size: n quadrotors, one cable each, a point mass or a plate.
 
-``multilift/CableTeam-v0`` (system ``cableteam``) is described by a short team spec,
+``multilift/CableTeam-v1`` (system ``cableteam``) is described by a short team spec,
 :class:`CableTeamSpec` (``configs/cableteam.yaml`` holds its defaults), from which
 :func:`team_system_config` generates the full :class:`~multilift.configs.schema.SystemConfig`
 that builds the MuJoCo scene and the nominal model: quadrotor i hangs cable i, the team is
@@ -42,14 +42,14 @@ from multilift.configs.schema import (
 )
 
 Vec3 = tuple[float, float, float]
-#: Team sizes of ``multilift/CableTeam-v0``.
+#: Team sizes of ``multilift/CableTeam-v1``.
 TEAM_SIZE_RANGE = (2, 8)
-#: Load kinds of ``multilift/CableTeam-v0``.
+#: Load kinds of ``multilift/CableTeam-v1``.
 LOAD_KINDS = ("point_mass", "rigid_body")
 
 
 class CableTeamSpec(StrictModel):
-    """The team of ``multilift/CableTeam-v0``.
+    """The team of ``multilift/CableTeam-v1``.
 
     Attributes:
         n_quadrotors: Team size n, 2 to 8.

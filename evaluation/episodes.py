@@ -50,7 +50,7 @@ def flown_in(env: gym.Env) -> dict[str, Any]:
     """How a run is flown, read from its env: what every results row records.
 
     Returns:
-        ``env_id`` (the Gymnasium id with its version, ``multilift/ACTS-v0``),
+        ``env_id`` (the Gymnasium id with its version, ``multilift/ACTS-v1``),
         ``fidelity``, ``action_level`` (the env's, under any residual wrapper) and
         ``control_rate_hz`` (Hz, one over the env's control period).
     """

@@ -12,6 +12,7 @@ with ``--env-id``), so that the benchmark rebuilds exactly that env.
 from __future__ import annotations
 
 import json
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Protocol
@@ -21,7 +22,7 @@ import numpy as np
 
 from multilift.controllers.base import Controller
 from multilift.envs.core.observation_layout import first_difference, layout_record
-from multilift.envs.core.system_spec import SYSTEM_SPECS, spec_of_id
+from multilift.envs.core.system_spec import SYSTEM_SPECS, current_id, spec_of_id
 from multilift.envs.wrappers.residual import baseline_action
 from multilift.evaluation.residual import residual_env
 from multilift.evaluation.run_files import (
@@ -297,6 +298,27 @@ def parse_env_kwargs(text: str | None) -> dict[str, Any]:
     return value
 
 
+def flown_id(env_id: Any, what: str) -> str:
+    """The registered id that flies a policy recorded (or named) with ``env_id``.
+
+    A superseded id (an older version, :attr:`SystemSpec.superseded`) flies on the id that
+    replaced it, with a warning naming both: the policy's observation layout is checked
+    against the env's all the same (:meth:`PolicyRun.make_env`).
+
+    Raises:
+        ValueError: for an id of no system, naming ``what`` and the known ids.
+    """
+    try:
+        current = current_id(str(env_id))
+    except ValueError:
+        raise ValueError(f"{what} {env_id!r} is not a multilift system id; known: "
+                         f"{', '.join(SYSTEM_IDS.values())}") from None
+    if current != env_id:
+        warnings.warn(f"{what} {env_id} is superseded by {current} (CHANGELOG.md says what "
+                      f"changed): flying {current}", UserWarning, stacklevel=3)
+    return current
+
+
 def _load_bare_model(p: Path, checkpoint: int | None, env_id: str | None,
                      env_kwargs: str | None) -> PolicyRun:
     """A stable-baselines3 model without ``run.json``, flown on ``env_id`` (``--env-id``).
@@ -306,9 +328,7 @@ def _load_bare_model(p: Path, checkpoint: int | None, env_id: str | None,
     """
     if env_id is None:
         raise ValueError("--env-kwargs needs --env-id: the Gymnasium id to fly the model on")
-    if env_id not in SYSTEM_IDS.values():
-        raise ValueError(f"--env-id {env_id!r} is not a multilift system id; known: "
-                         f"{', '.join(SYSTEM_IDS.values())}")
+    env_id = flown_id(env_id, "--env-id")
     kwargs = parse_env_kwargs(env_kwargs)
     if checkpoint is not None or p.is_dir():
         raise ValueError("--env-id flies one model file trained outside `multilift train`; "
@@ -342,9 +362,7 @@ def _read_record(record_path: Path) -> tuple[dict[str, Any], str, dict[str, Any]
     env_id, env_kwargs = record["env_id"], record["env_kwargs"]
     if not isinstance(env_kwargs, dict):
         raise ValueError(f"{record_path}: env_kwargs must be an object, not {env_kwargs!r}")
-    if env_id not in SYSTEM_IDS.values():
-        raise ValueError(f"{record_path}: env_id {env_id!r} is not a multilift system")
-    return record, env_id, dict(env_kwargs)
+    return record, flown_id(env_id, f"{record_path}: env_id"), dict(env_kwargs)
 
 
 def _load_rllib_run(folder: Path, record_path: Path) -> PolicyRun:

@@ -6,7 +6,7 @@ output folder:
 - ``results.json``: ``{"schema": 1, "runs": [{"system", "controller", "scenario",
   "seed", "env_id", "fidelity", "action_level", "control_rate_hz", "metrics"}],
   "experiments": {...}, "config": ..., "versions": ..., "git": ...}``: each run says how
-  it was flown, read from its env (the id with its version, ``multilift/ACTS-v0``);
+  it was flown, read from its env (the id with its version, ``multilift/ACTS-v1``);
 - ``results.csv``: one row per run, the same columns before the metrics;
 - ``summary.md``: a table per system of mean +- std per controller and scenario, in mm
   and deg, with why runs failed (:mod:`multilift.evaluation.summary`), and the

@@ -1,4 +1,4 @@
-"""ACTS-v0 against the Gymnasium and stable-baselines3 API checkers and dm_control's suite list.
+"""ACTS-v1 against the Gymnasium and stable-baselines3 API checkers and dm_control's suite list.
 
 Covers: the env checkers at every action level and fidelity, observations in the space,
 reward == sum of the ``reward_*`` terms, seeded determinism (same seed and actions give
@@ -21,7 +21,7 @@ from multilift.envs.core.termination import termination_code
 
 pytestmark = pytest.mark.integration
 
-ENV_ID = "multilift/ACTS-v0"
+ENV_ID = "multilift/ACTS-v1"
 COMBOS = [
     ("rigid_body", "thrust_vector"),
     ("rigid_body", "acceleration"),

@@ -23,7 +23,7 @@ from multilift.envs.models.cable_system import CableSystemModel
 from multilift.envs.models.rotations import quats_to_rots
 from multilift.evaluation.episodes import run_episode
 
-IDS = {"acts": "multilift/ACTS-v0", "flycrane": "multilift/FlyCrane-v0"}
+IDS = {"acts": "multilift/ACTS-v1", "flycrane": "multilift/FlyCrane-v1"}
 LEVELS = {"acts": "thrust_vector", "flycrane": "velocity"}
 STILL = {"kind": "hover", "duration_s": 30.0}
 
@@ -284,7 +284,7 @@ def test_attitude_lag_saturates_its_rotors_as_rigid_body():
 
 def test_attitude_lag_needs_the_analytic_backend():
     with pytest.raises(ValueError, match="attitude_lag"):
-        gym.make("multilift/ACTS-v0", fidelity="rigid_body", attitude_lag=True)
+        gym.make("multilift/ACTS-v1", fidelity="rigid_body", attitude_lag=True)
 
 
 @pytest.mark.parametrize(("system", "controller", "scenario"), [
@@ -402,12 +402,12 @@ def test_gymnasium_check_env_and_copies():
 def test_what_the_analytic_backend_refuses(kwargs, match):
     kwargs = {"fidelity": "analytic", **kwargs}
     with pytest.raises(ValueError, match=match):
-        gym.make("multilift/ACTS-v0", **kwargs)
+        gym.make("multilift/ACTS-v1", **kwargs)
 
 
 def test_the_fpr_is_not_a_cable_team():
     with pytest.raises(ValueError, match="kinematic tree"):
-        gym.make("multilift/FPR-v0", fidelity="analytic")
+        gym.make("multilift/FPR-v1", fidelity="analytic")
 
 
 def test_no_mujoco_model_or_render():

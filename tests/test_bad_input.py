@@ -16,7 +16,7 @@ from multilift.envs.sim.simulation import CableSimulation
 
 pytestmark = pytest.mark.unit
 
-ENV_ID = "multilift/ACTS-v0"
+ENV_ID = "multilift/ACTS-v1"
 CFG = load_system_config("acts")
 
 

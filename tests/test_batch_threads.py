@@ -55,7 +55,7 @@ def test_fixed_modes_and_reads():
         BatchScheduler("auto", chunk=-1)
 
 
-@pytest.mark.parametrize("env_id", ["multilift/ACTS-v0", "multilift/FlyCrane-v0"])
+@pytest.mark.parametrize("env_id", ["multilift/ACTS-v1", "multilift/FlyCrane-v1"])
 def test_every_mode_steps_the_batch_bit_for_bit_alike(monkeypatch, env_id):
     results = []
     for mode, chunk in (("serial", "0"), ("parallel", "0"), ("parallel", "1"), ("auto", "1")):

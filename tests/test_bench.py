@@ -39,7 +39,7 @@ def test_tiny_suite_writes_every_file(tmp_path):
 def test_cli_list_wrench_tune(capsys):
     assert main(["list"]) == 0
     out = capsys.readouterr().out
-    assert "multilift/ACTS-v0" in out and "acts/trig-50hz-noise" in out and "backstepping" in out
+    assert "multilift/ACTS-v1" in out and "acts/trig-50hz-noise" in out and "backstepping" in out
     assert main(["wrench", "acts", "--mass", "1.15", "--json"]) == 0
     report = json.loads(capsys.readouterr().out)
     assert abs(report["theta_at_gamma_zero_deg"] - 71.5) < 1.0

@@ -1,4 +1,4 @@
-"""``multilift/CableTeam-v0``: teams of 2 to 8 quadrotors on a point mass or a plate.
+"""``multilift/CableTeam-v1``: teams of 2 to 8 quadrotors on a point mass or a plate.
 
 The API checkers, zero-action hovers, the generalised backstepping (and the ACTS numbers
 it reproduces on the ACTS team), the analytic backend against MuJoCo, the batch, the
@@ -23,7 +23,7 @@ from multilift.evaluation.runner import run_benchmark
 
 pytestmark = pytest.mark.integration
 
-ID = "multilift/CableTeam-v0"
+ID = "multilift/CableTeam-v1"
 TEAMS = [(n, load) for load in ("point_mass", "rigid_body") for n in (2, 4, 6)]
 #: 1 s of hover with the team still (a long task: no time limit inside the window).
 STILL = {"base": "hover", "task": {"kind": "hover", "duration_s": 30.0}}
@@ -113,7 +113,7 @@ def test_team_of_two_is_underactuated_but_flies():
 def test_team_backstepping_reproduces_the_acts_on_the_acts_team():
     """On the ACTS team (3 quadrotors, 40 deg) the thrusts equal the ACTS backstepping's
     to rounding (W^+ = W^{-1}), and so do the flown numbers."""
-    acts = gym.make("multilift/ACTS-v0")
+    acts = gym.make("multilift/ACTS-v1")
     team = gym.make(ID, n_quadrotors=3, cable_angle_deg=40.0)
     acts.reset(seed=4)
     team.reset(seed=4)

@@ -27,7 +27,7 @@ SCENARIO = {"base": "hover",
             "disturbance": {"low_level_force_n": [0.3, -0.2, 0.1], "quad_force_n": [0.1, 0.0, 0.05],
                             "load_force_n": [0.0, 0.2, 0.0], "start_time_s": 0.0},
             "measurement": {"rate_hz": 120.0, "latency_s": 0.005}}
-SYSTEMS = ("multilift/ACTS-v0", "multilift/FlyCrane-v0", "multilift/CableTeam-v0")
+SYSTEMS = ("multilift/ACTS-v1", "multilift/FlyCrane-v1", "multilift/CableTeam-v1")
 CASES = [(env_id, fidelity, level) for env_id in SYSTEMS
          for fidelity in ("rigid_body", "ideal_thrust") for level in control.LEVELS
          if not (level == "rotor" and fidelity == "ideal_thrust")]
@@ -174,7 +174,7 @@ def test_batched_compiled_step_equals_mj_step(env_id):
 
 # ---------------------------------------------------------------- guards
 def _single():
-    env = gym.make("multilift/ACTS-v0", scenario="acts/hover")
+    env = gym.make("multilift/ACTS-v1", scenario="acts/hover")
     env.reset(seed=0)
     return env, env.unwrapped
 
@@ -214,7 +214,7 @@ def test_rebound_data_raises_on_step_and_reset():
 
 @pytest.mark.parametrize("change", ["timestep", "data"])
 def test_batch_checks_every_copy(change):
-    vec = gym.make_vec("multilift/ACTS-v0", num_envs=3, vectorization_mode="vector_entry_point",
+    vec = gym.make_vec("multilift/ACTS-v1", num_envs=3, vectorization_mode="vector_entry_point",
                        scenario="acts/hover")
     envs = vec.unwrapped.envs
     vec.reset(seed=0)

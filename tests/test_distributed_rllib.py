@@ -35,7 +35,7 @@ ENV_KWARGS = {"scenario": SHORT, "action_level": "velocity", "fidelity": "rigid_
 
 def _config(tmp_path, name="run", **over):
     cfg = {
-        "env_id": "multilift/ACTS-v0", "env_kwargs": ENV_KWARGS,
+        "env_id": "multilift/ACTS-v1", "env_kwargs": ENV_KWARGS,
         "multi_agent": {"system": "ACTS"}, "policies": "shared",
         "algorithm_kwargs": {"train_batch_size_per_learner": 200, "minibatch_size": 100,
                              "num_epochs": 1},

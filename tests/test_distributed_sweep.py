@@ -29,7 +29,7 @@ RANDOM = {**SHORT, "name": "acts/short-dr",
 
 def _sweep(tmp_path, **over):
     base = {
-        "env_id": "multilift/ACTS-v0",
+        "env_id": "multilift/ACTS-v1",
         "env_kwargs": {"scenario": SHORT, "action_level": "velocity", "fidelity": "rigid_body"},
         "algorithm_kwargs": {"n_steps": 16, "batch_size": 32, "n_epochs": 1,
                              "policy_kwargs": {"net_arch": [8]}},

@@ -45,14 +45,14 @@ def test_table_is_mean_and_std_over_the_seeds(tmp_path):
 
 
 def test_table_says_how_the_runs_were_flown(tmp_path):
-    flown = {"env_id": "multilift/ACTS-v0", "action_level": "velocity", "control_rate_hz": 100.0}
+    flown = {"env_id": "multilift/ACTS-v1", "action_level": "velocity", "control_rate_hz": 100.0}
     runs = [{"system": "acts", "controller": c, "scenario": "acts/hover", "seed": 0,
              "fidelity": f, **flown, "metrics": {"rms_position_error_m": 0.003}}
             for c, f in (("backstepping", "rigid_body"), ("policy:p", "analytic"))]
     folder = _write(tmp_path / "r", {"schema": 1, "runs": runs})
     cells = _cells(results_pages.results_page(folder)[1])
     assert cells["fidelity"] == ["rigid_body", "analytic"]
-    assert cells["env_id"] == ["multilift/ACTS-v0"] * 2
+    assert cells["env_id"] == ["multilift/ACTS-v1"] * 2
     assert cells["control_rate_hz"] == ["100.0"] * 2
 
 

@@ -116,7 +116,7 @@ def test_cli_export_prints_the_baseline_of_a_residual_run(tmp_path, capsys):
 
 def test_an_rllib_run_is_refused_before_it_is_loaded(tmp_path):
     (tmp_path / "run.json").write_text(json.dumps(
-        {"env_id": "multilift/ACTS-v0", "env_kwargs": {}, "residual": None,
+        {"env_id": "multilift/ACTS-v1", "env_kwargs": {}, "residual": None,
          "backend": "rllib"}))
     with pytest.raises(ValueError, match="an RLlib run"):
         export_onnx(tmp_path, tmp_path / "x.onnx")

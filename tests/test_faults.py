@@ -13,7 +13,7 @@ MOTOR = {"base": "hover", "task": {"kind": "hover", "duration_s": 0.3},
 
 
 def test_motor_fault_scales_only_its_quadrotors_gears_from_its_start_until_reset():
-    env = gym.make("multilift/ACTS-v0", scenario=MOTOR).unwrapped
+    env = gym.make("multilift/ACTS-v1", scenario=MOTOR).unwrapped
     env.reset(seed=0)
     gear0 = env.sim.model.actuator_gear.copy()
     rows = env.faults.actuators[1]
@@ -31,9 +31,9 @@ def test_motor_fault_scales_only_its_quadrotors_gears_from_its_start_until_reset
 
 
 def test_batched_env_applies_motor_faults_like_single_envs():
-    venv = gym.make_vec("multilift/ACTS-v0", num_envs=2, vectorization_mode="vector_entry_point",
+    venv = gym.make_vec("multilift/ACTS-v1", num_envs=2, vectorization_mode="vector_entry_point",
                         scenario=MOTOR)
-    single = gym.make("multilift/ACTS-v0", scenario=MOTOR)
+    single = gym.make("multilift/ACTS-v1", scenario=MOTOR)
     obs_v, _ = venv.reset(seed=3)
     obs_s, _ = single.reset(seed=3)
     zero = np.zeros(single.action_space.shape, np.float32)
@@ -48,7 +48,7 @@ def test_bad_faults_are_refused():
         load_scenario({"faults": [{"kind": "comm", "start_time_s": 2, "end_time_s": 1}]},
                       "acts")
     with pytest.raises(ValueError, match="quadrotor 5"):
-        gym.make("multilift/ACTS-v0", scenario={"faults": [{"kind": "motor", "quadrotor": 5}]})
+        gym.make("multilift/ACTS-v1", scenario={"faults": [{"kind": "motor", "quadrotor": 5}]})
 
 
 def test_fault_metrics_and_what_each_fault_hits():

@@ -1,4 +1,4 @@
-"""FlyCrane-v0: API checkers, determinism, reward terms, and the statics of its cables.
+"""FlyCrane-v1: API checkers, determinism, reward terms, and the statics of its cables.
 
 Covers: the Gymnasium and stable-baselines3 env checkers at the ``velocity``,
 ``acceleration`` and ``thrust_vector`` levels; seeded determinism (same seed and actions
@@ -27,7 +27,7 @@ from multilift.evaluation.policies import ControllerPolicy
 
 pytestmark = pytest.mark.integration
 
-ENV_ID = "multilift/FlyCrane-v0"
+ENV_ID = "multilift/FlyCrane-v1"
 LEVELS = ["velocity", "acceleration", "thrust_vector"]
 
 

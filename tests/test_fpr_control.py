@@ -138,7 +138,7 @@ def test_observer_and_apparent_stiffness_under_an_external_wrench(fidelity: str)
     from multilift.controllers.registry import get_controller_spec
     from multilift.evaluation.policies import ControllerPolicy
 
-    env = gym.make("multilift/FPR-v0", scenario="fpr/external-wrench", fidelity=fidelity)
+    env = gym.make("multilift/FPR-v1", scenario="fpr/external-wrench", fidelity=fidelity)
     u = env.unwrapped
     controller = get_controller_spec("impedance").build(u.nominal_config(), None)
     policy = ControllerPolicy(controller, env)

@@ -1,4 +1,4 @@
-"""FPR-v0: API checkers, determinism, the tree's state readout, and the shared core on it.
+"""FPR-v1: API checkers, determinism, the tree's state readout, and the shared core on it.
 
 Covers: Gymnasium's and stable-baselines3's checkers at every action level and both
 fidelities; seeded determinism; ``physical_state()`` (``leg_angle`` added) against
@@ -24,7 +24,7 @@ from multilift.envs.flight import control
 
 pytestmark = pytest.mark.integration
 
-ENV_ID = "multilift/FPR-v0"
+ENV_ID = "multilift/FPR-v1"
 COMBOS = [("rigid_body", level) for level in control.LEVELS] + [
     ("ideal_thrust", level) for level in control.LEVELS[:3]]
 

@@ -20,9 +20,9 @@ from hypothesis.extra.numpy import arrays
 import multilift  # noqa: F401  (registers the ids)
 from multilift.configs.schema import load_system_config
 
-ENV_IDS = ("multilift/ACTS-v0", "multilift/FlyCrane-v0", "multilift/FPR-v0")
-SYSTEM = {"multilift/ACTS-v0": "acts", "multilift/FlyCrane-v0": "flycrane",
-          "multilift/FPR-v0": "fpr"}
+ENV_IDS = ("multilift/ACTS-v1", "multilift/FlyCrane-v1", "multilift/FPR-v1")
+SYSTEM = {"multilift/ACTS-v1": "acts", "multilift/FlyCrane-v1": "flycrane",
+          "multilift/FPR-v1": "fpr"}
 FAST = settings(max_examples=15, deadline=None, derandomize=True,
                 suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
 
@@ -125,8 +125,8 @@ def flycrane_configs(draw) -> dict:
     }
 
 
-@pytest.mark.parametrize(("env_id", "configs"), [("multilift/ACTS-v0", acts_configs()),
-                                                 ("multilift/FlyCrane-v0", flycrane_configs())])
+@pytest.mark.parametrize(("env_id", "configs"), [("multilift/ACTS-v1", acts_configs()),
+                                                 ("multilift/FlyCrane-v1", flycrane_configs())])
 @FAST
 @given(data=st.data())
 def test_accepted_configs_start_without_contact(env_id, configs, data) -> None:

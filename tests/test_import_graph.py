@@ -365,7 +365,7 @@ def test_the_analytic_backend_runs_without_loading_mujoco():
 
 
 def test_import_multilift_loads_neither_mujoco_nor_torch_nor_ray():
-    loaded = _loaded_after("import multilift, gymnasium; gymnasium.spec('multilift/ACTS-v0')")
+    loaded = _loaded_after("import multilift, gymnasium; gymnasium.spec('multilift/ACTS-v1')")
     assert "mujoco" not in loaded and "torch" not in loaded and "ray" not in loaded, loaded
 
 

@@ -13,7 +13,7 @@ from multilift.evaluation.policies import ControllerPolicy
 from multilift.evaluation.residual import baseline_for, residual_env, residual_vector_env
 
 pytestmark = pytest.mark.integration
-SYSTEMS = ("multilift/ACTS-v0", "multilift/FlyCrane-v0")
+SYSTEMS = ("multilift/ACTS-v1", "multilift/FlyCrane-v1")
 
 
 @pytest.mark.parametrize("env_id", SYSTEMS)
@@ -55,7 +55,7 @@ def test_zero_thrust_vector_action_is_the_static_thrust(env_id):
 
 
 def test_crash_earns_nothing_and_says_why():
-    env = gym.make("multilift/ACTS-v0", action_level="thrust_vector")
+    env = gym.make("multilift/ACTS-v1", action_level="thrust_vector")
     env.reset(seed=0)
     falling = -np.ones(9, dtype=np.float32)
     falling[0::3] = falling[1::3] = 0.0  # no thrust at all: the team falls
@@ -71,15 +71,15 @@ def test_crash_earns_nothing_and_says_why():
 
 def test_termination_threshold_comes_from_the_task():
     scenario = {"base": "hover", "task": {"kind": "hover", "max_position_error_m": 0.001}}
-    env = gym.make("multilift/ACTS-v0", scenario=scenario, action_level="velocity")
+    env = gym.make("multilift/ACTS-v1", scenario=scenario, action_level="velocity")
     env.reset(seed=0)  # starts up to 2 cm off: beyond 1 mm at once
     _, _, terminated, _, info = env.step(np.zeros(9, dtype=np.float32))
     assert terminated and info["termination"] == "tracking_error"
 
 
 def test_observation_is_scaled_bounded_and_has_the_integral_when_asked():
-    plain = gym.make("multilift/ACTS-v0", action_level="velocity")
-    integ = gym.make("multilift/ACTS-v0", action_level="velocity", integral_time_constant_s=1.0)
+    plain = gym.make("multilift/ACTS-v1", action_level="velocity")
+    integ = gym.make("multilift/ACTS-v1", action_level="velocity", integral_time_constant_s=1.0)
     assert integ.observation_space.shape[0] == plain.observation_space.shape[0] + 3
     high = plain.observation_space.high
     assert np.isfinite(high[:3]).all() and np.isfinite(high[-9:]).all()  # errors, axes
@@ -102,20 +102,20 @@ def test_observation_is_scaled_bounded_and_has_the_integral_when_asked():
 ])
 def test_bad_learning_options_name_the_field(kwargs, field):
     with pytest.raises((ValueError, TypeError), match=field):
-        gym.make("multilift/ACTS-v0", **kwargs)
+        gym.make("multilift/ACTS-v1", **kwargs)
 
 
 def test_action_scale_shrinks_the_range_around_the_trim():
-    full = gym.make("multilift/ACTS-v0", action_level="velocity").unwrapped.action_map
-    small = gym.make("multilift/ACTS-v0", action_level="velocity",
+    full = gym.make("multilift/ACTS-v1", action_level="velocity").unwrapped.action_map
+    small = gym.make("multilift/ACTS-v1", action_level="velocity",
                      action_scale=0.1).unwrapped.action_map
     a = np.full(9, 0.5)
     np.testing.assert_allclose(small.to_physical(a), 0.1 * full.to_physical(a))
 
 
 @pytest.mark.parametrize("env_id, controller, scenario", [
-    ("multilift/ACTS-v0", "backstepping", "acts/trig-50hz-noise"),
-    ("multilift/FlyCrane-v0", "robust-kinematic", "flycrane/nominal"),
+    ("multilift/ACTS-v1", "backstepping", "acts/trig-50hz-noise"),
+    ("multilift/FlyCrane-v1", "robust-kinematic", "flycrane/nominal"),
 ])
 def test_residual_at_scale_zero_is_the_baseline_bit_for_bit(env_id, controller, scenario):
     system = env_id.split("/")[1].split("-")[0].lower()
@@ -142,9 +142,9 @@ def test_batched_residual_equals_single_residuals():
               "integral_time_constant_s": 2.0}
     residual = {"controller": "robust-kinematic", "scale": 0.2, "policy_repeat": 3}
     venv = residual_vector_env(gym.make_vec(
-        "multilift/FlyCrane-v0", num_envs=3, vectorization_mode="vector_entry_point",
+        "multilift/FlyCrane-v1", num_envs=3, vectorization_mode="vector_entry_point",
         autoreset_mode=gym.vector.AutoresetMode.SAME_STEP, **kwargs).unwrapped, **residual)
-    singles = [residual_env(gym.make("multilift/FlyCrane-v0", **kwargs), **residual)
+    singles = [residual_env(gym.make("multilift/FlyCrane-v1", **kwargs), **residual)
                for _ in range(3)]
     obs_b, _ = venv.reset(seed=10)
     obs_s = np.stack([env.reset(seed=10 + i)[0] for i, env in enumerate(singles)])
@@ -159,7 +159,7 @@ def test_batched_residual_equals_single_residuals():
 
 
 def test_random_disturbance_is_drawn_per_episode_from_the_seed():
-    env = gym.make("multilift/FlyCrane-v0", scenario="flycrane/random-disturbance")
+    env = gym.make("multilift/FlyCrane-v1", scenario="flycrane/random-disturbance")
     draws = []
     for seed in (0, 1, 0):
         env.reset(seed=seed)
@@ -172,7 +172,7 @@ def test_random_disturbance_is_drawn_per_episode_from_the_seed():
 
 
 def test_controller_policy_and_residual_share_the_baseline_action():
-    env = gym.make("multilift/ACTS-v0")
+    env = gym.make("multilift/ACTS-v1")
     wrapped = residual_env(env, "backstepping", scale=0.0)
     wrapped.reset(seed=0)
     policy = ControllerPolicy(wrapped.controller, env)
@@ -181,14 +181,14 @@ def test_controller_policy_and_residual_share_the_baseline_action():
 
 
 def test_the_residual_wrapper_takes_a_controller_object_at_the_env_level():
-    env = gym.make("multilift/ACTS-v0")
+    env = gym.make("multilift/ACTS-v1")
     with pytest.raises(TypeError, match="controller must be a controller object"):
         ResidualWrapper(env, "backstepping")
-    velocity = gym.make("multilift/ACTS-v0", action_level="velocity")
+    velocity = gym.make("multilift/ACTS-v1", action_level="velocity")
     with pytest.raises(ValueError, match="action_level"):
         ResidualWrapper(velocity, baseline_for("backstepping", env))
     ours = ResidualWrapper(env, baseline_for("backstepping", env), scale=0.0)
-    named = residual_env(gym.make("multilift/ACTS-v0"), "backstepping", scale=0.0)
+    named = residual_env(gym.make("multilift/ACTS-v1"), "backstepping", scale=0.0)
     ours.reset(seed=3)
     named.reset(seed=3)
     action = np.ones(env.action_space.shape, dtype=np.float32)
@@ -201,9 +201,9 @@ RANDOM_MASSES = {"base": "hover", "randomization": {
 
 
 def test_randomized_masses_are_drawn_per_episode_and_per_copy_in_the_batch():
-    venv = gym.make_vec("multilift/ACTS-v0", num_envs=3, vectorization_mode="vector_entry_point",
+    venv = gym.make_vec("multilift/ACTS-v1", num_envs=3, vectorization_mode="vector_entry_point",
                         scenario=RANDOM_MASSES, action_level="velocity")
-    singles = [gym.make("multilift/ACTS-v0", scenario=RANDOM_MASSES, action_level="velocity")
+    singles = [gym.make("multilift/ACTS-v1", scenario=RANDOM_MASSES, action_level="velocity")
                for _ in range(3)]
     venv.reset(seed=20)
     for i, env in enumerate(singles):
@@ -225,7 +225,7 @@ def test_randomized_masses_are_drawn_per_episode_and_per_copy_in_the_batch():
     # Only the load randomised, the nominal trim thrusts held: heavier loads sink faster.
     payload = {"base": "hover", "randomization": {"payload_mass_scale": [0.7, 1.3]},
                "task": {"kind": "hover", "initial_noise": [0.0] * 9}}
-    venv = gym.make_vec("multilift/ACTS-v0", num_envs=3, vectorization_mode="vector_entry_point",
+    venv = gym.make_vec("multilift/ACTS-v1", num_envs=3, vectorization_mode="vector_entry_point",
                         scenario=payload, action_level="thrust_vector")
     venv.reset(seed=0)
     for _ in range(20):
@@ -239,7 +239,7 @@ def test_randomized_masses_are_drawn_per_episode_and_per_copy_in_the_batch():
 def test_randomized_cable_lengths_and_noise_start_taut_and_differ_per_copy():
     scenario = {"base": "hover", "measurement": {"position_noise_m": 0.002},
                 "randomization": {"cable_length_scale": [0.9, 1.1], "noise_scale": [0.5, 1.5]}}
-    venv = gym.make_vec("multilift/FlyCrane-v0", num_envs=3,
+    venv = gym.make_vec("multilift/FlyCrane-v1", num_envs=3,
                         vectorization_mode="vector_entry_point", scenario=scenario)
     venv.reset(seed=3)
     kern = venv.unwrapped._kernel
@@ -262,5 +262,5 @@ def test_randomized_cable_lengths_and_noise_start_taut_and_differ_per_copy():
 
 def test_motor_lag_randomization_needs_lagged_rotors():
     with pytest.raises(ValueError, match="motor_time_constant"):
-        gym.make("multilift/ACTS-v0", scenario={
+        gym.make("multilift/ACTS-v1", scenario={
             "base": "hover", "randomization": {"motor_time_constant_scale": [0.5, 2.0]}})

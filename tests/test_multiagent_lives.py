@@ -1,6 +1,6 @@
 """Agents that fail alone, the agent-id option and the agents' own reward terms.
 
-A 4-quadrotor cable team (``multilift/CableTeam-v0``) loses quadrotor 0 to a motor fault
+A 4-quadrotor cable team (``multilift/CableTeam-v1``) loses quadrotor 0 to a motor fault
 (``cableteam/fault-quad-lost``, the fault moved earlier): its agent leaves while the
 other three fly on, in the PettingZoo env and in the batch.
 """

@@ -161,7 +161,7 @@ def test_central_critic_actor_ignores_the_state_columns():
 
 def _config(tmp_path, **multi_agent):
     cfg = {
-        "env_id": "multilift/ACTS-v0",
+        "env_id": "multilift/ACTS-v1",
         "env_kwargs": {"scenario": "acts/hover", "action_level": "velocity",
                        "fidelity": "rigid_body"},
         "multi_agent": {"system": "ACTS", **multi_agent},
@@ -219,7 +219,7 @@ def test_multi_agent_resume_continues(tmp_path):
     ({"system": "Swarm"}, {}, "system"),
 ])
 def test_bad_multi_agent_configs_say_what_is_wrong(tmp_path, block, over, match):
-    cfg = {"env_id": "multilift/ACTS-v0", "total_timesteps": 10,
+    cfg = {"env_id": "multilift/ACTS-v1", "total_timesteps": 10,
            "out_dir": str(tmp_path / "run"), **over}
     if block is not None:
         cfg["multi_agent"] = block

@@ -107,13 +107,13 @@ def test_bench_policy_refuses_a_policy_of_another_layout_by_name():
     from multilift.evaluation.policies import PolicyRun
 
     trained = layout_record(ACTSEnv(integral_time_constant_s=0.5))
-    run = PolicyRun("policy:x", object(), "multilift/ACTS-v0", {}, None,
+    run = PolicyRun("policy:x", object(), "multilift/ACTS-v1", {}, None,
                     {"observation_layout": trained})
     with pytest.raises(ValueError, match="position_error_integral"):
         run.make_env()
-    old = PolicyRun("policy:old", object(), "multilift/ACTS-v0", {}, None, {})
+    old = PolicyRun("policy:old", object(), "multilift/ACTS-v1", {}, None, {})
     old.make_env().close()  # an old record (no layout) is not checked
-    same = PolicyRun("policy:same", object(), "multilift/ACTS-v0",
+    same = PolicyRun("policy:same", object(), "multilift/ACTS-v1",
                      {"integral_time_constant_s": 0.5}, None, {"observation_layout": trained})
     same.make_env().close()
 

@@ -94,7 +94,7 @@ def test_the_first_physics_step_carries_the_static_tensions(system, fidelity, ra
     closed-form statics within 1 % (measured within 2e-7), and the load does not drop
     (measured < 0.1 um; before, the first step carried 0 N, the second +77 %, and the load
     dropped 18-34 um). Levels with the observer's trim (zero action holds the start)."""
-    env_id = {"acts": "multilift/ACTS-v0", "flycrane": "multilift/FlyCrane-v0"}[system]
+    env_id = {"acts": "multilift/ACTS-v1", "flycrane": "multilift/FlyCrane-v1"}[system]
     level = {"acts": "acceleration", "flycrane": "velocity"}[system]
     env = gym.make(env_id, fidelity=fidelity, action_level=level, control_rate_hz=rate_hz,
                    compute_capacity_margin=False)
@@ -118,7 +118,7 @@ def test_the_first_physics_step_carries_the_static_tensions(system, fidelity, ra
 def test_backstepping_hover_carries_the_weight(fidelity: str) -> None:
     from multilift.controllers.acts_backstepping import ACTSBackstepping
 
-    env = gym.make("multilift/ACTS-v0", fidelity=fidelity, compute_capacity_margin=False)
+    env = gym.make("multilift/ACTS-v1", fidelity=fidelity, compute_capacity_margin=False)
     u = env.unwrapped
     ctrl = ACTSBackstepping.from_config(u.nominal_model)
     env.reset(seed=0)
@@ -139,7 +139,7 @@ def test_backstepping_hover_carries_the_weight(fidelity: str) -> None:
 
 # ---------------------------------------------------------------------------- cables
 def test_cable_never_pushes_under_random_actions() -> None:
-    env = gym.make("multilift/ACTS-v0", compute_capacity_margin=False)
+    env = gym.make("multilift/ACTS-v1", compute_capacity_margin=False)
     u = env.unwrapped
     sim, model, data = u.sim, u.model, u.data
     env.reset(seed=0)
@@ -391,7 +391,7 @@ def test_yaw_correction_keeps_the_team_aloft() -> None:
 )
 def test_no_mujoco_warnings_under_noisy_controls(fidelity: str, level: str) -> None:
     env = gym.make(
-        "multilift/ACTS-v0", fidelity=fidelity, action_level=level, compute_capacity_margin=False
+        "multilift/ACTS-v1", fidelity=fidelity, action_level=level, compute_capacity_margin=False
     )
     u = env.unwrapped
     env.reset(seed=0)
@@ -411,7 +411,7 @@ def test_motor_lag_is_first_order() -> None:
     import gymnasium as gym
 
     tau = 0.02
-    env = gym.make("multilift/ACTS-v0", config={"quadrotor": {"motor_time_constant": tau}},
+    env = gym.make("multilift/ACTS-v1", config={"quadrotor": {"motor_time_constant": tau}},
                    action_level="rotor").unwrapped
     env.reset(seed=0)
     sim = env.sim

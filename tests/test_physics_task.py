@@ -10,8 +10,8 @@ from multilift.envs.core.team_task import TeamTask
 
 
 @pytest.mark.parametrize(("env_id", "fidelity", "mujoco"), [
-    ("multilift/ACTS-v0", "rigid_body", True), ("multilift/ACTS-v0", "analytic", False),
-    ("multilift/FPR-v0", "rigid_body", True)])
+    ("multilift/ACTS-v1", "rigid_body", True), ("multilift/ACTS-v1", "analytic", False),
+    ("multilift/FPR-v1", "rigid_body", True)])
 def test_every_backend_is_a_physics(env_id, fidelity, mujoco):
     env = gym.make(env_id, fidelity=fidelity)
     u = env.unwrapped
@@ -21,7 +21,7 @@ def test_every_backend_is_a_physics(env_id, fidelity, mujoco):
 
 
 def test_the_task_owns_layout_reward_and_limits():
-    env = gym.make("multilift/FlyCrane-v0", reward_weights={"alive": 0.3, "position": 0.4},
+    env = gym.make("multilift/FlyCrane-v1", reward_weights={"alive": 0.3, "position": 0.4},
                    scenario={"base": "hover", "task": {"max_position_error_m": 0.7}})
     u = env.unwrapped
     task = u.task

@@ -16,7 +16,7 @@ import gymnasium
 import multilift
 print(json.dumps({
     "registered": sorted(k for k in gymnasium.registry if k.startswith("multilift/")),
-    "entry_point": str(gymnasium.spec("multilift/ACTS-v0").entry_point),
+    "entry_point": str(gymnasium.spec("multilift/ACTS-v1").entry_point),
     "heavy": sorted(m for m in ("mujoco", "torch", "numba") if m in sys.modules),
 }))
 """
@@ -32,7 +32,7 @@ def probe() -> dict:
 
 
 def test_import_registers_acts(probe: dict) -> None:
-    assert "multilift/ACTS-v0" in probe["registered"]
+    assert "multilift/ACTS-v1" in probe["registered"]
     # Lazy string entry point: nothing is constructed at import.
     assert probe["entry_point"] == "multilift.envs.systems.acts:ACTSEnv"
 

@@ -24,7 +24,7 @@ from multilift.cli import main
 from multilift.configs.schema import home_positions, load_system_config
 from multilift.evaluation import episodes, runner
 
-ACTS, FLYCRANE = "multilift/ACTS-v0", "multilift/FlyCrane-v0"
+ACTS, FLYCRANE = "multilift/ACTS-v1", "multilift/FlyCrane-v1"
 ROOT = Path(multilift.__file__).parent
 
 

@@ -37,7 +37,7 @@ needs_gl = pytest.mark.skipif(_PROBLEM is not None, reason=_PROBLEM or "")
 
 @pytest.fixture
 def env():
-    e = gym.make("multilift/ACTS-v0", render_mode="rgb_array", compute_capacity_margin=False)
+    e = gym.make("multilift/ACTS-v1", render_mode="rgb_array", compute_capacity_margin=False)
     e.reset(seed=0)
     yield e
     e.close()

@@ -26,7 +26,7 @@ RENDER_TWICE = """
 import gymnasium as gym
 import multilift
 
-env = gym.make("multilift/ACTS-v0", render_mode="rgb_array", render_size=(120, 160))
+env = gym.make("multilift/ACTS-v1", render_mode="rgb_array", render_size=(120, 160))
 env.reset(seed=0)
 for attempt in range(2):
     try:
@@ -34,7 +34,7 @@ for attempt in range(2):
         print("FRAME", frame.shape, frame.dtype, int(frame.std() > 0))
     except RuntimeError as err:
         print("ERROR", err)
-env2 = gym.make("multilift/FlyCrane-v0", render_mode="rgb_array", render_size=(120, 160))
+env2 = gym.make("multilift/FlyCrane-v1", render_mode="rgb_array", render_size=(120, 160))
 env2.reset(seed=0)
 try:
     print("FRAME", env2.render().shape)

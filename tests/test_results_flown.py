@@ -26,9 +26,9 @@ def test_rows_record_the_env_they_flew(tmp_path):
     doc = run_benchmark(out_dir=tmp_path, scenarios=["acts/trig-50hz-noise"],
                         controllers=["backstepping"], seeds=1, progress=False,
                         fidelity="ideal_thrust")
-    env = gym.make("multilift/ACTS-v0", scenario="acts/trig-50hz-noise",
+    env = gym.make("multilift/ACTS-v1", scenario="acts/trig-50hz-noise",
                    action_level="thrust_vector", fidelity="ideal_thrust")
-    expected = {"env_id": "multilift/ACTS-v0", "fidelity": "ideal_thrust",
+    expected = {"env_id": "multilift/ACTS-v1", "fidelity": "ideal_thrust",
                 "action_level": env.unwrapped.action_level,
                 "control_rate_hz": pytest.approx(1.0 / env.unwrapped.dt)}
     env.close()
@@ -37,10 +37,10 @@ def test_rows_record_the_env_they_flew(tmp_path):
     assert flown(row) == expected and doc["config"]["fidelity"] == "ideal_thrust"
     with open(tmp_path / "results.csv", newline="") as fh:
         (line,) = list(csv.DictReader(fh))
-    assert line["env_id"] == "multilift/ACTS-v0" and line["fidelity"] == "ideal_thrust"
+    assert line["env_id"] == "multilift/ACTS-v1" and line["fidelity"] == "ideal_thrust"
     assert line["action_level"] == "thrust_vector" and float(line["control_rate_hz"]) == 50.0
     summary = (tmp_path / "summary.md").read_text()
-    assert "Flown in `multilift/ACTS-v0`." in summary
+    assert "Flown in `multilift/ACTS-v1`." in summary
     assert "| ideal_thrust, thrust_vector, 50 Hz |" in summary
     # A resume with another fidelity flies the run again; with the same one it reuses it.
     again = run_benchmark(out_dir=tmp_path, scenarios=["acts/trig-50hz-noise"],
@@ -54,7 +54,7 @@ def test_analytic_policy_flies_on_the_backend_asked_for(tmp_path, fidelity):
                         controllers=["backstepping"], progress=False, fidelity=fidelity)
     rows = {row["controller"]: row for row in doc["runs"]}
     policy = rows["policy:acts-hover-analytic-ppo"]
-    assert flown(policy) == {"env_id": "multilift/ACTS-v0",
+    assert flown(policy) == {"env_id": "multilift/ACTS-v1",
                              "fidelity": fidelity or "analytic", "action_level": "velocity",
                              "control_rate_hz": 100.0}
     assert rows["backstepping"]["fidelity"] == "rigid_body"

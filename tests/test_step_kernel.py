@@ -14,10 +14,10 @@ from multilift.envs.models.rotations import quats_to_rots, wrap_angles
 NOISY = {"base": "hover", "measurement": {"position_noise_m": 0.01, "angle_noise_deg": 2.0,
                                           "velocity_noise_m_s": 0.05}}
 CASES = [
-    ("multilift/ACTS-v0", "rigid_body", "acts/trig-200hz"),
-    ("multilift/ACTS-v0", "ideal_thrust", NOISY),
-    ("multilift/FlyCrane-v0", "rigid_body", NOISY),
-    ("multilift/FlyCrane-v0", "ideal_thrust", "flycrane/hover"),
+    ("multilift/ACTS-v1", "rigid_body", "acts/trig-200hz"),
+    ("multilift/ACTS-v1", "ideal_thrust", NOISY),
+    ("multilift/FlyCrane-v1", "rigid_body", NOISY),
+    ("multilift/FlyCrane-v1", "ideal_thrust", "flycrane/hover"),
 ]
 
 
@@ -71,7 +71,7 @@ def test_step_outputs_match_numpy(env_id, fidelity, scenario):
 
 
 def test_measurement_noise_stays_within_its_bounds():
-    env = gym.make("multilift/ACTS-v0", scenario=NOISY)
+    env = gym.make("multilift/ACTS-v1", scenario=NOISY)
     u = env.unwrapped
     env.reset(seed=5)
     pos_dev, vel_dev, angle_dev = [], [], []
@@ -93,7 +93,7 @@ def test_measurement_noise_stays_within_its_bounds():
 def test_same_seed_same_noisy_episode():
     runs = []
     for _ in range(2):
-        env = gym.make("multilift/ACTS-v0", scenario=NOISY)
+        env = gym.make("multilift/ACTS-v1", scenario=NOISY)
         obs = [env.reset(seed=9)[0]]
         obs += [env.step(np.full(9, 0.1, dtype=np.float32))[0] for _ in range(10)]
         runs.append(np.stack(obs))
@@ -102,12 +102,12 @@ def test_same_seed_same_noisy_episode():
 
 def test_numerical_divergence_terminates_single_and_batched(tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)  # MuJoCo logs its instability warning to MUJOCO_LOG.TXT
-    env = gym.make("multilift/ACTS-v0")
+    env = gym.make("multilift/ACTS-v1")
     env.reset(seed=0)
     env.unwrapped.data.qvel[:] = np.nan  # MuJoCo resets the data; its clock restarts
     _, reward, terminated, truncated, info = env.step(np.zeros(9, dtype=np.float32))
     assert terminated and not truncated and info["reward_alive"] == 0.0
-    venv = gym.make_vec("multilift/ACTS-v0", num_envs=3, vectorization_mode="vector_entry_point")
+    venv = gym.make_vec("multilift/ACTS-v1", num_envs=3, vectorization_mode="vector_entry_point")
     venv.reset(seed=0)
     venv.unwrapped.envs[1].sim.data.qvel[:] = np.nan
     _, rewards, terminated, truncated, info = venv.step(np.zeros((3, 9), dtype=np.float32))
@@ -121,7 +121,7 @@ def test_numerical_divergence_terminates_single_and_batched(tmp_path, monkeypatc
 def test_crash_sensors_match_mujoco_contacts(fidelity):
     """info["contacts"] (the scene's contact sensors) equals a classification of MjData's
     contact list, step by step through a fall onto the floor."""
-    env = gym.make("multilift/ACTS-v0", fidelity=fidelity)
+    env = gym.make("multilift/ACTS-v1", fidelity=fidelity)
     u = env.unwrapped
     env.reset(seed=1)
     m, d = u.model, u.data
@@ -148,7 +148,7 @@ def test_crash_sensors_match_mujoco_contacts(fidelity):
 def test_copied_env_steps_its_own_simulation(copy_env):
     """A copy rebuilds its kernel over its own MjData: stepping it leaves the original alone,
     and both then follow the same trajectory."""
-    env = gym.make("multilift/ACTS-v0", scenario=NOISY).unwrapped
+    env = gym.make("multilift/ACTS-v1", scenario=NOISY).unwrapped
     env.reset(seed=4)
     for _ in range(5):
         env.step(np.full(9, 0.1, dtype=np.float32))

@@ -52,11 +52,11 @@ def test_refusals_name_the_option_and_who_allows_it():
     with pytest.raises(ValueError, match=r"fidelity='analytic': the fpr system has no analytic "
                                          r"backend \(rigid legs.*allowed for acts, flycrane, "
                                          r"cableteam"):
-        gym.make("multilift/FPR-v0", fidelity="analytic")
+        gym.make("multilift/FPR-v1", fidelity="analytic")
     with pytest.raises(ValueError, match=r"compute_capacity_margin=True: the fpr system has no "
                                          r"capacity margin .*allowed for acts, flycrane, "
                                          r"cableteam"):
-        gym.make("multilift/FPR-v0", compute_capacity_margin=True)
+        gym.make("multilift/FPR-v1", compute_capacity_margin=True)
     with pytest.raises(ValueError, match=r"compute_hinf=True: the acts system .*allowed for "
                                          r"flycrane$"):
         get_spec("acts").require("hinf_terms")
@@ -70,4 +70,36 @@ def test_the_config_argument_resolves_to_the_schema(key):
     u = env.unwrapped
     resolved = u.copy_config() if hasattr(u, "copy_config") else u.config
     assert isinstance(resolved, load_entry_point(spec.config_schema))
+    env.close()
+
+
+def test_a_superseded_id_is_refused_by_gymnasium_and_named_by_the_spec():
+    from gymnasium.error import DeprecatedEnv
+
+    from multilift.envs.core.system_spec import current_id
+
+    with pytest.raises(DeprecatedEnv, match="ACTS-v1"):
+        gym.make("multilift/ACTS-v0")
+    assert current_id("multilift/ACTS-v0") == "multilift/ACTS-v1"
+    assert current_id("multilift/BearingFormation-v0") == "multilift/BearingFormation-v0"
+    with pytest.raises(ValueError, match="known: multilift/ACTS-v1"):
+        current_id("multilift/ACTS-v7")
+    superseded = [old for spec in SYSTEM_SPECS.values() for old in spec.superseded]
+    assert len(set(superseded)) == len(superseded)
+    assert not set(superseded) & {spec.gym_id for spec in SYSTEM_SPECS.values()}
+
+
+def test_a_run_recorded_on_a_superseded_id_flies_on_its_successor_with_a_warning():
+    from pathlib import Path
+
+    from multilift.evaluation.policies import load_policy_run
+
+    folder = Path(__file__).resolve().parents[1] / "training" / "policies" / "acts-hover-ppo"
+    with pytest.warns(UserWarning, match="multilift/ACTS-v0 is superseded by multilift/ACTS-v1"):
+        run = load_policy_run(folder)
+    assert run.env_id == "multilift/ACTS-v1" and run.record["env_id"] == "multilift/ACTS-v0"
+    env = run.make_env()  # the layout check passes: v1 kept v0's entries
+    obs, _ = env.reset(seed=100)
+    action = run.policy.predict(obs, deterministic=True)[0]
+    assert env.action_space.contains(action)
     env.close()

@@ -21,7 +21,7 @@ pytestmark = pytest.mark.integration
 
 
 def test_batched_vec_env_autoresets_like_sb3():
-    vec = BatchedVecEnv("multilift/ACTS-v0", 3, seed=0,
+    vec = BatchedVecEnv("multilift/ACTS-v1", 3, seed=0,
                         scenario={"base": "hover", "task": {"kind": "hover", "duration_s": 0.05}})
     obs = vec.reset()
     assert obs.shape == (3, vec.observation_space.shape[0])
@@ -40,7 +40,7 @@ def test_batched_vec_env_autoresets_like_sb3():
 
 def test_train_writes_model_config_and_versions(tmp_path):
     cfg = {
-        "env_id": "multilift/ACTS-v0",
+        "env_id": "multilift/ACTS-v1",
         "env_kwargs": {"scenario": "acts/hover", "fidelity": "ideal_thrust"},
         "algorithm": "PPO",
         "algorithm_kwargs": {"n_steps": 64, "batch_size": 64, "n_epochs": 1},
@@ -53,7 +53,7 @@ def test_train_writes_model_config_and_versions(tmp_path):
     model_path = train_from_config(path, progress=False)
     assert model_path.exists()
     record = json.loads((tmp_path / "run" / "run.json").read_text())
-    assert record["env_id"] == "multilift/ACTS-v0"
+    assert record["env_id"] == "multilift/ACTS-v1"
     assert record["env_kwargs"] == {"scenario": "acts/hover", "fidelity": "ideal_thrust"}
     assert record["config"]["n_envs"] == 2 and record["config"]["vec_env"] == "batched"
     assert record["trained_timesteps"] == 128 and "mujoco" in record["versions"]
@@ -67,7 +67,7 @@ def test_resume_continues_the_saved_model(tmp_path, monkeypatch):
     from stable_baselines3 import PPO
 
     cfg = {
-        "env_id": "multilift/ACTS-v0",
+        "env_id": "multilift/ACTS-v1",
         "env_kwargs": {"scenario": "acts/hover", "fidelity": "ideal_thrust"},
         "algorithm": "PPO",
         "algorithm_kwargs": {"n_steps": 64, "batch_size": 64, "n_epochs": 1},
@@ -130,7 +130,7 @@ def test_bad_train_config_names_the_field(tmp_path):
 def test_single_env_passes_sb3_checker():
     import gymnasium as gym
 
-    check_env(gym.make("multilift/ACTS-v0").unwrapped, warn=False)
+    check_env(gym.make("multilift/ACTS-v1").unwrapped, warn=False)
 
 
 def test_bench_evaluates_a_trained_policy_on_the_baseline_path(tmp_path):
@@ -139,7 +139,7 @@ def test_bench_evaluates_a_trained_policy_on_the_baseline_path(tmp_path):
     # Trained at the velocity level with ideal thrust: the baseline (backstepping) flies
     # thrust vectors with rigid bodies; bench rebuilds the policy's own env from run.json.
     cfg = {
-        "env_id": "multilift/ACTS-v0",
+        "env_id": "multilift/ACTS-v1",
         "env_kwargs": {"scenario": "acts/hover", "action_level": "velocity",
                        "fidelity": "ideal_thrust"},
         "algorithm_kwargs": {"n_steps": 64, "batch_size": 64, "n_epochs": 1},
@@ -167,7 +167,7 @@ def test_bench_evaluates_a_trained_policy_on_the_baseline_path(tmp_path):
 
 def _tiny_config(tmp_path, **over):
     cfg = {
-        "env_id": "multilift/ACTS-v0",
+        "env_id": "multilift/ACTS-v1",
         "env_kwargs": {"scenario": "acts/hover", "action_level": "velocity",
                        "fidelity": "ideal_thrust"},
         "algorithm_kwargs": {"n_steps": 32, "batch_size": 64, "n_epochs": 1,

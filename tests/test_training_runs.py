@@ -27,7 +27,7 @@ ENV_KWARGS = {"scenario": "acts/hover", "action_level": "velocity", "fidelity": 
 
 def tiny_config(folder: Path, **over) -> Path:
     """A config of a few hundred steps, 2 copies, checkpoints every 64 steps, no out_dir."""
-    cfg = {"env_id": "multilift/ACTS-v0", "env_kwargs": ENV_KWARGS,
+    cfg = {"env_id": "multilift/ACTS-v1", "env_kwargs": ENV_KWARGS,
            "algorithm_kwargs": {"n_steps": 32, "batch_size": 64, "n_epochs": 1,
                                 "policy_kwargs": {"net_arch": [8]}},
            "total_timesteps": 128, "n_envs": 2, "seed": 3, "checkpoint_every": 64,
@@ -128,13 +128,13 @@ def test_an_sb3_model_without_run_json_is_benched_on_an_env_id(tmp_path, capsys)
     import gymnasium as gym
     from stable_baselines3 import PPO
 
-    model = PPO("MlpPolicy", gym.make("multilift/ACTS-v0", **ENV_KWARGS), n_steps=32,
+    model = PPO("MlpPolicy", gym.make("multilift/ACTS-v1", **ENV_KWARGS), n_steps=32,
                 batch_size=32, policy_kwargs={"net_arch": [8]}, device="cpu")
     mine = tmp_path / "mine.zip"
     model.save(mine)
     out = tmp_path / "bench"
     args = ["bench", "--policy", str(mine), "--seeds", "1", "--controllers", "backstepping",
-            "--out", str(out), "--env-id", "multilift/ACTS-v0"]
+            "--out", str(out), "--env-id", "multilift/ACTS-v1"]
     assert main([*args, "--env-kwargs", json.dumps(ENV_KWARGS)]) == 0
     doc = json.loads((out / "results.json").read_text())
     assert {r["controller"] for r in doc["runs"]} == {"backstepping", "policy:mine"}
@@ -149,7 +149,7 @@ def test_an_sb3_model_without_run_json_is_benched_on_an_env_id(tmp_path, capsys)
         assert message in capsys.readouterr().err
     assert main([*args[:-1], "multilift/ACTS-v9"]) == 2
     err = capsys.readouterr().err
-    assert "'multilift/ACTS-v9' is not a multilift system id" in err and "ACTS-v0" in err
+    assert "'multilift/ACTS-v9' is not a multilift system id" in err and "ACTS-v1" in err
     assert main(args[:-2]) == 2  # no run.json and no --env-id: how to give one
     assert "--env-id" in capsys.readouterr().err
 
@@ -158,7 +158,7 @@ def test_a_run_record_missing_required_keys_is_refused_naming_them(tmp_path):
     run = tmp_path / "run"
     run.mkdir()
     (run / "model.zip").write_bytes(b"unused")
-    (run / "run.json").write_text(json.dumps({"schema": 1, "env_id": "multilift/ACTS-v0"}))
+    (run / "run.json").write_text(json.dumps({"schema": 1, "env_id": "multilift/ACTS-v1"}))
     with pytest.raises(ValueError, match="required keys env_kwargs, residual"):
         load_policy_run(run)
 

@@ -4,9 +4,9 @@ An id's observations, rewards and ``info`` numerics over a short seeded rollout 
 hashed (values written to 10 significant digits, so that a last-bit difference of
 another CPU rarely matters) and compared with the value pinned here, one per (id,
 action level, fidelity), plus the batched vector env and the multi-agent local views.
-A failure means the env's dynamics, spaces or reward changed: that needs the id's
-version bumped (``-v0`` -> ``-v1``) and a changelog line saying why, then the new hash
-pinned here. A deliberate refactor must leave every hash as it is.
+Each id's spaces are pinned too. A failure means the env's dynamics, spaces or reward
+changed: that needs the id's version bumped (``-v1`` -> ``-v2``) and a changelog line
+saying why, then the new hash pinned here. A deliberate refactor must leave every hash as it is.
 """
 
 import hashlib
@@ -26,28 +26,28 @@ NOISY = {"measurement": {"rate_hz": 150, "latency_s": 0.005, "position_noise_m":
                          "angle_noise_deg": 1.0, "velocity_noise_m_s": 0.01}}
 #: (id, action level, fidelity) -> pinned hash.
 PINNED = {
-    ("ACTS-v0", "thrust_vector", "rigid_body"): "d4ec1b03b2b2098d",
-    ("ACTS-v0", "thrust_vector", "ideal_thrust"): "8956a8a3faa422d1",
-    ("ACTS-v0", "thrust_vector", "analytic"): "3b91b7f02a679bcb",
-    ("ACTS-v0", "velocity", "rigid_body"): "b4842fc845ce068b",
-    ("ACTS-v0", "velocity", "ideal_thrust"): "b1462c147f91dbb2",
-    ("ACTS-v0", "velocity", "analytic"): "1b9586504900f3c8",
-    ("FlyCrane-v0", "velocity", "rigid_body"): "c5fe5a85178ff831",
-    ("FlyCrane-v0", "velocity", "ideal_thrust"): "4badc6267d58a494",
-    ("FlyCrane-v0", "acceleration", "rigid_body"): "d4724ee65787b25b",
-    ("FlyCrane-v0", "acceleration", "ideal_thrust"): "45c54090c599f1e4",
-    ("FPR-v0", "thrust_vector", "rigid_body"): "e93ebf72b5b0630e",
-    ("FPR-v0", "rotor", "rigid_body"): "fdf9735dbabefc11",
-    ("FPR-v0", "acceleration", "ideal_thrust"): "b860a42b89b8cdab",
+    ("ACTS-v1", "thrust_vector", "rigid_body"): "c325a44b0266bf3c",
+    ("ACTS-v1", "thrust_vector", "ideal_thrust"): "4c4e744eaba3e8ff",
+    ("ACTS-v1", "thrust_vector", "analytic"): "3b91b7f02a679bcb",
+    ("ACTS-v1", "velocity", "rigid_body"): "fa373fa2cca1df7f",
+    ("ACTS-v1", "velocity", "ideal_thrust"): "b5ad27b602007be6",
+    ("ACTS-v1", "velocity", "analytic"): "b7ec0b25970cfbfc",
+    ("FlyCrane-v1", "velocity", "rigid_body"): "17187c2dad518212",
+    ("FlyCrane-v1", "velocity", "ideal_thrust"): "48bcebc869a7b78c",
+    ("FlyCrane-v1", "acceleration", "rigid_body"): "a89b868eb52241e2",
+    ("FlyCrane-v1", "acceleration", "ideal_thrust"): "f4e3d55ce22b83fa",
+    ("FPR-v1", "thrust_vector", "rigid_body"): "e93ebf72b5b0630e",
+    ("FPR-v1", "rotor", "rigid_body"): "fdf9735dbabefc11",
+    ("FPR-v1", "acceleration", "ideal_thrust"): "b860a42b89b8cdab",
 }
 #: Batched and multi-agent rollouts -> pinned hash.
 PINNED_VIEWS = {
-    "vector:ACTS-v0:integral+margin": "ed5e71b7ee7efec5",
-    "parallel:ACTS": "2513ca5fe77843dd",
-    "parallel:ACTS:communication": "dc6fdc397ad1414f",
-    "parallel:FlyCrane:ideal_thrust": "386a2fc27ca1c6d9",
+    "vector:ACTS-v1:integral+margin": "662eafebf2cee9ab",
+    "parallel:ACTS": "59ca03a1f9cf0a2b",
+    "parallel:ACTS:communication": "5d878b0dae0d42c9",
+    "parallel:FlyCrane:ideal_thrust": "2044e60d5f8a179d",
     "parallel:FPR": "02bf64d058fa97bc",
-    "parallel_vec:FlyCrane": "91a87bc773f0547d",
+    "parallel_vec:FlyCrane": "9192d9890c63ede2",
     "single:BearingFormation-v0": "7b26fa439e7d384a",
     "vector:BearingFormation-v0": "764fee488b66daa6",
 }
@@ -96,7 +96,7 @@ def single_rollout(env_id, level, fidelity):
 
 def vector_rollout():
     """Three batched ACTS copies with the integral and capacity-margin observations."""
-    envs = gym.make_vec("multilift/ACTS-v0", num_envs=3, vectorization_mode="vector_entry_point",
+    envs = gym.make_vec("multilift/ACTS-v1", num_envs=3, vectorization_mode="vector_entry_point",
                         integral_time_constant_s=0.5, compute_capacity_margin=True,
                         observe_capacity_margin=True, scenario=_scenario("ACTS", "rigid_body"))
     rng = np.random.default_rng(5)
@@ -168,7 +168,7 @@ def formation_rollout(num_envs=None):
 
 
 VIEWS = {
-    "vector:ACTS-v0:integral+margin": vector_rollout,
+    "vector:ACTS-v1:integral+margin": vector_rollout,
     "parallel:ACTS": lambda: parallel_rollout("ACTS"),
     "parallel:ACTS:communication": lambda: parallel_rollout(
         "ACTS", {"neighbours": True, "delay_steps": 1, "drop_rate": 0.0}),
@@ -181,14 +181,39 @@ VIEWS = {
 }
 
 _BUMP = ("changed: the env's behaviour differs from the pinned one. If that is intended, "
-         "bump the id's version (-v0 -> -v1), add a changelog line saying why, and pin the "
+         "bump the id's version (-v1 -> -v2), add a changelog line saying why, and pin the "
          "new hash {new!r} here; a refactor must not change it")
+#: Each id's spaces (shapes, dtypes, bounds) at its defaults -> pinned hash: a space
+#: change is a version bump too, though no trajectory may show it.
+PINNED_SPACES = {
+    "ACTS-v1": "016a53332929a7ac",
+    "FlyCrane-v1": "016a53332929a7ac",
+    "CableTeam-v1": "dc951472f461162f",
+    "FPR-v1": "016a53332929a7ac",
+    "BearingFormation-v0": "ba80712f7c5d36fc",
+}
+
+
+def spaces_of(env_id):
+    """The numbers of an id's observation and action spaces at its defaults."""
+    env = gym.make(f"multilift/{env_id}")
+    parts = []
+    for space in (env.observation_space, env.action_space):
+        parts += [space.shape, [np.dtype(space.dtype).itemsize], space.low, space.high]
+    env.close()
+    return parts
 
 
 @pytest.mark.parametrize("key", sorted(PINNED), ids="/".join)
 def test_trajectory_hash(key):
     new = _digest(single_rollout(*key))
     assert new == PINNED[key], f"{'/'.join(key)} " + _BUMP.format(new=new)
+
+
+@pytest.mark.parametrize("env_id", sorted(PINNED_SPACES))
+def test_spaces_hash(env_id):
+    new = _digest(spaces_of(env_id))
+    assert new == PINNED_SPACES[env_id], f"{env_id}'s spaces " + _BUMP.format(new=new)
 
 
 @pytest.mark.parametrize("key", sorted(PINNED_VIEWS))

@@ -11,9 +11,9 @@ from multilift.evaluation.policies import ControllerPolicy
 pytestmark = pytest.mark.integration
 
 CASES = [
-    ("multilift/ACTS-v0", "backstepping", "acts/trig-50hz-noise", "rigid_body"),
-    ("multilift/ACTS-v0", "backstepping", "acts/hover", "ideal_thrust"),
-    ("multilift/FlyCrane-v0", "robust-kinematic", "flycrane/hover", "rigid_body"),
+    ("multilift/ACTS-v1", "backstepping", "acts/trig-50hz-noise", "rigid_body"),
+    ("multilift/ACTS-v1", "backstepping", "acts/hover", "ideal_thrust"),
+    ("multilift/FlyCrane-v1", "robust-kinematic", "flycrane/hover", "rigid_body"),
 ]
 
 
@@ -43,7 +43,7 @@ def test_batched_equals_single_envs(env_id, controller, scenario, fidelity):
 
 
 def test_autoreset_next_step():
-    venv = gym.make_vec("multilift/ACTS-v0", num_envs=2, vectorization_mode="vector_entry_point",
+    venv = gym.make_vec("multilift/ACTS-v1", num_envs=2, vectorization_mode="vector_entry_point",
                         scenario={"base": "hover", "task": {"kind": "hover", "duration_s": 0.05}})
     venv.reset(seed=0)
     actions = np.zeros((2, 9), dtype=np.float32)
@@ -64,7 +64,7 @@ def test_crashes_counted_from_info_equal_terminations(mode):
     """Each crash appears once in info["termination"] and once in terminated: the reset
     step's info (NEXT_STEP) describes the new episode, not one more step of the dead one."""
     n = 4
-    venv = gym.make_vec("multilift/ACTS-v0", num_envs=n, vectorization_mode="vector_entry_point",
+    venv = gym.make_vec("multilift/ACTS-v1", num_envs=n, vectorization_mode="vector_entry_point",
                         scenario="acts/hover", action_level="velocity", autoreset_mode=mode)
     venv.reset(seed=3)
     rng = np.random.default_rng(0)
@@ -87,7 +87,7 @@ def test_crashes_counted_from_info_equal_terminations(mode):
 
 
 def test_bad_actions_raise():
-    venv = gym.make_vec("multilift/ACTS-v0", num_envs=2, vectorization_mode="vector_entry_point")
+    venv = gym.make_vec("multilift/ACTS-v1", num_envs=2, vectorization_mode="vector_entry_point")
     venv.reset(seed=0)
     with pytest.raises(ValueError, match="actions shape"):
         venv.step(np.zeros((3, 9)))

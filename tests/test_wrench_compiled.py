@@ -133,7 +133,7 @@ def test_coupled_square_margin_matches_support_method_and_cvxpy():
 
 
 def _env(system: str, **kwargs):
-    env_id = {"acts": "multilift/ACTS-v0", "flycrane": "multilift/FlyCrane-v0"}[system]
+    env_id = {"acts": "multilift/ACTS-v1", "flycrane": "multilift/FlyCrane-v1"}[system]
     return gym.make(env_id, scenario=LONG_HOVER, **kwargs).unwrapped
 
 
@@ -199,7 +199,7 @@ def test_margin_options_are_checked():
 
 @pytest.mark.parametrize("system", ["acts", "flycrane"])
 def test_batch_info_has_the_single_envs_margin(system):
-    env_id = {"acts": "multilift/ACTS-v0", "flycrane": "multilift/FlyCrane-v0"}[system]
+    env_id = {"acts": "multilift/ACTS-v1", "flycrane": "multilift/FlyCrane-v1"}[system]
     venv = gym.make_vec(env_id, num_envs=3, vectorization_mode="vector_entry_point",
                         scenario=LONG_HOVER, compute_capacity_margin=True)
     singles = [_env(system, compute_capacity_margin=True) for _ in range(3)]

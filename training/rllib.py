@@ -62,7 +62,7 @@ BACKEND, MODEL_DIR = "rllib", "model"
 class RLlibTrainConfig(StrictModel):
     """An RLlib training run (see the module docstring)."""
 
-    env_id: str = "multilift/ACTS-v0"
+    env_id: str = "multilift/ACTS-v1"
     env_kwargs: dict[str, Any] = Field(default_factory=dict)
     multi_agent: MultiAgentConfig
     policies: Literal["shared", "independent"] = "shared"

@@ -20,7 +20,7 @@ names and the model a bench picks: :mod:`multilift.evaluation.run_files`.
 bench --policy`` rebuilds the env from, and it refuses a record without them, naming
 them; a record may hold more keys, and records written before a key existed load):
 
-- ``env_id`` (*required*): the Gymnasium id trained on, e.g. ``multilift/ACTS-v0``;
+- ``env_id`` (*required*): the Gymnasium id trained on, e.g. ``multilift/ACTS-v1``;
 - ``env_kwargs`` (*required*): every env keyword argument of the run (an object);
 - ``residual`` (*required*, may be ``null``): the residual settings (``controller``,
   ``scale``, ``policy_repeat``, ``gains``) the policy flies on top of;

@@ -4,7 +4,7 @@
 options override the config and are recorded in ``run.json``. Config keys
 (``configs/train/*.yaml`` are examples):
 
-- ``env_id`` (``multilift/ACTS-v0``) and ``env_kwargs`` (every env argument: scenario,
+- ``env_id`` (``multilift/ACTS-v1``) and ``env_kwargs`` (every env argument: scenario,
   action level, fidelity, reward weights and widths, action scale, integral observation);
   domain randomisation is declared in the scenario (``disturbance.random``,
   ``task.initial_noise``) and drawn from each copy's own seeded generator;
@@ -77,7 +77,7 @@ class ResidualConfig(StrictModel):
 class TrainConfig(StrictModel):
     """A training run (see the module docstring)."""
 
-    env_id: str = "multilift/ACTS-v0"
+    env_id: str = "multilift/ACTS-v1"
     env_kwargs: dict[str, Any] = Field(default_factory=dict)
     residual: ResidualConfig | None = None
     algorithm: Literal["PPO", "SAC", "TD3"] = "PPO"

@@ -24,8 +24,8 @@ class BatchedVecEnv(VecEnv):
     """SB3 VecEnv of ``num_envs`` copies of a multilift env id, stepped as one batch.
 
     Args:
-        env_id: A multilift id with a batched entry point (``multilift/ACTS-v0``,
-            ``multilift/FlyCrane-v0``, ``multilift/FPR-v0``).
+        env_id: A multilift id with a batched entry point (``multilift/ACTS-v1``,
+            ``multilift/FlyCrane-v1``, ``multilift/FPR-v1``).
         num_envs: Number of copies.
         seed: Copy i is reset with ``seed + i``.
         residual: Fly a residual policy over a baseline run for all copies at once: the

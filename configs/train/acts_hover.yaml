@@ -1,7 +1,7 @@
 # PPO from scratch: hold the ACTS load at its hover pose (rigid-body quadrotors, velocity
 # level, 100 Hz). `multilift train configs/train/acts_hover.yaml` reproduces
 # training/policies/acts-hover-ppo (about 8 min on one core of the 2-core machine).
-env_id: multilift/ACTS-v0
+env_id: multilift/ACTS-v1
 env_kwargs: {scenario: acts/hover, action_level: velocity, fidelity: rigid_body}
 algorithm: PPO
 algorithm_kwargs:

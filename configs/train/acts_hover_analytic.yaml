@@ -4,7 +4,7 @@
 # (`python benchmarks/transfer.py`). Without attitude_lag the policy learns to lean on a
 # thrust that turns at once and loses 37x its accuracy on rigid_body (measured). `multilift train
 # configs/train/acts_hover_analytic.yaml` reproduces training/policies/acts-hover-analytic-ppo.
-env_id: multilift/ACTS-v0
+env_id: multilift/ACTS-v1
 env_kwargs: {scenario: acts/hover, action_level: velocity, fidelity: analytic,
              attitude_lag: true}
 algorithm: PPO

@@ -3,7 +3,7 @@
 # velocity level, 100 Hz), learning from the shared team reward.
 # `multilift train --backend rllib configs/train/acts_hover_rllib_independent.yaml`
 # (add --ray ADDRESS for a cluster; raise num_env_runners there).
-env_id: multilift/ACTS-v0
+env_id: multilift/ACTS-v1
 env_kwargs: {scenario: acts/hover, action_level: velocity, fidelity: rigid_body}
 multi_agent: {system: ACTS, communication: null, reward_mix: 0.0}
 policies: independent

@@ -3,7 +3,7 @@
 # velocity level, 100 Hz), as configs/train/acts_hover_shared.yaml does with
 # stable-baselines3. `multilift train --backend rllib configs/train/acts_hover_rllib_shared.yaml`
 # (add --ray ADDRESS for a cluster; raise num_env_runners there).
-env_id: multilift/ACTS-v0
+env_id: multilift/ACTS-v1
 env_kwargs: {scenario: acts/hover, action_level: velocity, fidelity: rigid_body}
 multi_agent: {system: ACTS, communication: null, reward_mix: 0.0}
 policies: shared

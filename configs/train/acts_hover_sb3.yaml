@@ -4,7 +4,7 @@
 # batches); here SB3's default exploration (sigma 1 in normalised units) is made safe by
 # the action scale: a = +-1 commands +-0.04 m/s (0.02 of v_max). The shape (cable
 # angles) has a fine and a coarse kernel.
-env_id: multilift/ACTS-v0
+env_id: multilift/ACTS-v1
 env_kwargs:
   scenario: acts/hover
   action_level: velocity

@@ -4,7 +4,7 @@
 # does for one centralized policy. The critic also sees the team's global state (the actor
 # does not). `multilift train --multi-agent configs/train/acts_hover_shared.yaml`
 # reproduces training/policies/acts-hover-shared-ppo.
-env_id: multilift/ACTS-v0
+env_id: multilift/ACTS-v1
 env_kwargs: {scenario: acts/hover, action_level: velocity, fidelity: rigid_body}
 multi_agent:
   system: ACTS

@@ -3,7 +3,7 @@
 # long). The policy sees the low-passed load error and acts every 3 control periods.
 # `multilift train configs/train/acts_residual.yaml` reproduces
 # training/policies/acts-residual-ppo.
-env_id: multilift/ACTS-v0
+env_id: multilift/ACTS-v1
 env_kwargs:
   scenario: acts/model-error
   action_level: thrust_vector

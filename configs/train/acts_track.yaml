@@ -2,7 +2,7 @@
 # 50 Hz (acts/trig-50hz), the reference (errors, their rates, the reference acceleration)
 # in the observation; rigid-body quadrotors at the velocity level.
 # `multilift train configs/train/acts_track.yaml` reproduces training/policies/acts-track-ppo.
-env_id: multilift/ACTS-v0
+env_id: multilift/ACTS-v1
 env_kwargs:
   scenario: acts/trig-50hz
   action_level: velocity

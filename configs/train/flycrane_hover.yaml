@@ -5,7 +5,7 @@
 # (sigma 1 in normalised units) is made safe by the action scale: a = +-1 commands
 # +-0.06 m/s (0.02 of v_max). The shape (platform attitude and cable-pair angles) has a
 # fine and a coarse kernel.
-env_id: multilift/FlyCrane-v0
+env_id: multilift/FlyCrane-v1
 env_kwargs:
   scenario: flycrane/hover
   action_level: velocity

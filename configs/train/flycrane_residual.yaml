@@ -3,7 +3,7 @@
 # position error (integral_time_constant_s) and acts every 10 control periods; the
 # baseline acts every period. `multilift train configs/train/flycrane_residual.yaml`
 # reproduces training/policies/flycrane-residual-ppo.
-env_id: multilift/FlyCrane-v0
+env_id: multilift/FlyCrane-v1
 env_kwargs:
   scenario: flycrane/random-disturbance
   action_level: velocity

@@ -4,7 +4,7 @@
 # thrust_vector, the impedance controller's). SB3's default exploration (sigma 1 in
 # normalised units) is made safe by the action scale: a = +-1 commands +-0.04 m/s (0.02
 # of v_max). The shape (platform attitude and leg angles) has a fine and a coarse kernel.
-env_id: multilift/FPR-v0
+env_id: multilift/FPR-v1
 env_kwargs:
   scenario: fpr/hover
   action_level: velocity

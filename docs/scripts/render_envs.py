@@ -2,7 +2,7 @@
 
 Each env is reset with seed 0, flown for a short while at the zero action (the trim, so
 the team hovers), and its tracking camera's frame is written as a PNG (640x480, 256 colours) under
-``docs/assets/envs/``, named after the id (``multilift/ACTS-v0`` -> ``ACTS-v0.png``).
+``docs/assets/envs/``, named after the id (``multilift/ACTS-v1`` -> ``ACTS-v1.png``).
 Rendering is MuJoCo's offscreen renderer (``render_mode="rgb_array"``), headless through
 EGL or OSMesa. The PNGs are committed: the site builds from them where OpenGL is missing.
 
@@ -30,7 +30,7 @@ def env_ids() -> list[str]:
 
 
 def picture_name(env_id: str) -> str:
-    """The PNG file name of an env id: ``multilift/ACTS-v0`` -> ``ACTS-v0.png``."""
+    """The PNG file name of an env id: ``multilift/ACTS-v1`` -> ``ACTS-v1.png``."""
     return env_id.split("/", 1)[1] + ".png"
 
 

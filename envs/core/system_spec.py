@@ -83,6 +83,9 @@ class SystemSpec:
         scenarios_are_configs: Its scenarios are whole configs (the formation's), not
             :class:`~multilift.envs.core.scenario.ScenarioConfig` overlays.
         capabilities: What it has and can compute.
+        superseded: Its older Gymnasium ids, which ``gym_id`` replaced when the env's
+            dynamics, spaces or reward changed (``CHANGELOG.md`` says what); a run
+            recorded on one of them flies on ``gym_id`` (:func:`current_id`).
     """
 
     key: str
@@ -97,6 +100,7 @@ class SystemSpec:
     local_views: str = "load"
     scenarios_are_configs: bool = False
     capabilities: Capabilities = Capabilities()
+    superseded: tuple[str, ...] = ()
 
     def env_class(self) -> Any:
         """The Gymnasium env class (imported now)."""
@@ -162,18 +166,21 @@ _SYSTEMS = "multilift.envs.systems"
 
 #: Every system, by key (the order of ``multilift list`` and of the reports).
 SYSTEM_SPECS: dict[str, SystemSpec] = {spec.key: spec for spec in (
-    SystemSpec("acts", "multilift/ACTS-v0", "ACTS", "ACTS",
+    SystemSpec("acts", "multilift/ACTS-v1", "ACTS", "ACTS",
                f"{_SYSTEMS}.acts:ACTSEnv", f"{_SYSTEMS}.acts:make_vector_env",
-               "multilift.configs.schema:SystemConfig", "point_load"),
-    SystemSpec("flycrane", "multilift/FlyCrane-v0", "FlyCrane", "Fly-Crane",
+               "multilift.configs.schema:SystemConfig", "point_load",
+               superseded=("multilift/ACTS-v0",)),
+    SystemSpec("flycrane", "multilift/FlyCrane-v1", "FlyCrane", "Fly-Crane",
                f"{_SYSTEMS}.flycrane:FlyCraneEnv", f"{_SYSTEMS}.flycrane:make_vector_env",
                "multilift.configs.schema:SystemConfig", "anchor_pairs",
-               capabilities=Capabilities(hinf_terms=True)),
-    SystemSpec("fpr", "multilift/FPR-v0", "FPR", "Flying Parallel Robot",
+               capabilities=Capabilities(hinf_terms=True),
+               superseded=("multilift/FlyCrane-v0",)),
+    SystemSpec("fpr", "multilift/FPR-v1", "FPR", "Flying Parallel Robot",
                f"{_SYSTEMS}.fpr:FprEnv", f"{_SYSTEMS}.fpr:make_vector_env",
                "multilift.configs.fpr_schema:FprConfig", "anchor_pairs",
                capabilities=Capabilities(has_cables=False, analytic_backend=False,
-                                         capacity_margin=False)),
+                                         capacity_margin=False),
+               superseded=("multilift/FPR-v0",)),
     SystemSpec("formation", "multilift/BearingFormation-v0", "BearingFormation",
                "Bearing formations",
                f"{_SYSTEMS}.formation:BearingFormationEnv",
@@ -184,10 +191,11 @@ SYSTEM_SPECS: dict[str, SystemSpec] = {spec.key: spec for spec in (
                capabilities=Capabilities(has_cables=False, has_load=False,
                                          analytic_backend=False, capacity_margin=False,
                                          compiled_batch=False)),
-    SystemSpec("cableteam", "multilift/CableTeam-v0", "CableTeam", "Cable teams",
+    SystemSpec("cableteam", "multilift/CableTeam-v1", "CableTeam", "Cable teams",
                f"{_SYSTEMS}.cableteam:CableTeamSystemEnv",
                f"{_SYSTEMS}.cableteam:make_vector_env",
-               "multilift.configs.cableteam_schema:CableTeamSpec", "point_load"),
+               "multilift.configs.cableteam_schema:CableTeamSpec", "point_load",
+               superseded=("multilift/CableTeam-v0",)),
 )}
 
 
@@ -215,6 +223,19 @@ def spec_of_id(gym_id: str) -> SystemSpec:
                      f"{', '.join(s.gym_id for s in SYSTEM_SPECS.values())}")
 
 
+def current_id(gym_id: str) -> str:
+    """The id that flies a run recorded on ``gym_id``: itself, or the id that superseded it.
+
+    Raises:
+        ValueError: for an id of no system, listing the known ones.
+    """
+    for spec in SYSTEM_SPECS.values():
+        if gym_id == spec.gym_id or gym_id in spec.superseded:
+            return spec.gym_id
+    raise ValueError(f"env id {gym_id!r} is no multilift system; known: "
+                     f"{', '.join(s.gym_id for s in SYSTEM_SPECS.values())}")
+
+
 def spec_of_multiagent_name(name: str) -> SystemSpec:
     """The spec of multi-agent system ``name`` (``ACTS``, ``BearingFormation``, ...).
 
@@ -228,5 +249,6 @@ def spec_of_multiagent_name(name: str) -> SystemSpec:
                      f"{sorted(s.multiagent_name for s in SYSTEM_SPECS.values())}")
 
 
-__all__ = ["COORDINATE_FORMS", "SYSTEM_SPECS", "Capabilities", "SystemSpec", "get_spec",
+__all__ = ["COORDINATE_FORMS", "SYSTEM_SPECS", "Capabilities", "SystemSpec", "current_id",
+           "get_spec",
            "load_entry_point", "spec_of_id", "spec_of_multiagent_name"]

@@ -1,6 +1,6 @@
 """Batched fast path: N copies of a system env stepped together in compiled threads.
 
-``gymnasium.make_vec("multilift/ACTS-v0", num_envs=64,
+``gymnasium.make_vec("multilift/ACTS-v1", num_envs=64,
 vectorization_mode="vector_entry_point")`` returns a :class:`CableTeamVectorEnv`. Each
 copy keeps its own :class:`~multilift.envs.core.base_env.TeamEnv` (its MjData, seed,
 scenario state), but a step does no Python per copy for the physics: the whole step of

@@ -1,4 +1,4 @@
-"""``multilift/ACTS-v0``: three quadrotors tow a point-mass load on three cables."""
+"""``multilift/ACTS-v1``: three quadrotors tow a point-mass load on three cables."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""``multilift/CableTeam-v0``: a team of 2 to 8 quadrotors on a point mass or a plate."""
+"""``multilift/CableTeam-v1``: a team of 2 to 8 quadrotors on a point mass or a plate."""
 
 from __future__ import annotations
 
@@ -41,15 +41,15 @@ class CableTeamSystemEnv(TeamEnv):
     360 i / n deg, every cable at ``cable_angle_deg`` (45 deg) from the vertical at home.
     Teams of four or more are redundant (n tensions, 3 load equations on a point mass):
     they can lose a quadrotor and still hold the load where the capacity margin says so.
-    Backends, action levels and cables as ACTS-v0 (``rigid_body``, ``ideal_thrust``,
+    Backends, action levels and cables as ACTS-v1 (``rigid_body``, ``ideal_thrust``,
     ``analytic``).
 
     ## Action Space
-    ``Box(-1, 1, (3 n,))`` (``(4 n,)`` at ``rotor``), per quadrotor, as ACTS-v0; a zero
+    ``Box(-1, 1, (3 n,))`` (``(4 n,)`` at ``rotor``), per quadrotor, as ACTS-v1; a zero
     action is the trim (the static thrust share at home, minimum-norm tensions).
 
     ## Observation Space
-    As ACTS-v0 with the team's coordinates: point mass X = [x_p, phi_1, theta_1, ...,
+    As ACTS-v1 with the team's coordinates: point mass X = [x_p, phi_1, theta_1, ...,
     theta_n] (k = 3 + 2n), plate q = [p_L, eta_L (ZYX), phi_1, theta_1, ..., theta_n]
     (k = 6 + 2n; the cable angles of each anchor-to-quadrotor vector, world frame):
     e_q (k), e_qdot (k), qddot_d (k), quadrotor positions relative to the load (3n, over
@@ -58,7 +58,7 @@ class CableTeamSystemEnv(TeamEnv):
     terms (1 + n). Size 3k + 9n + 3 (rigid-body quadrotors).
 
     ## Rewards
-    As ACTS-v0: in [0, 1], 0 only on a crash; ``reward_angle`` is the kernel of the norm
+    As ACTS-v1: in [0, 1], 0 only on a crash; ``reward_angle`` is the kernel of the norm
     of all angle errors (the cable angles, and the plate's attitude).
 
     ## Starting State
@@ -66,11 +66,11 @@ class CableTeamSystemEnv(TeamEnv):
     +-2 deg on every angle, cables taut, quadrotors trimmed.
 
     ## Episode End
-    As ACTS-v0 (``crash:*``, ``diverged``, ``tracking_error``, ``time_limit``; ``slack``
+    As ACTS-v1 (``crash:*``, ``diverged``, ``tracking_error``, ``time_limit``; ``slack``
     at ``fidelity="analytic"``).
 
     ## Info
-    As ACTS-v0, with n cable tensions and thrusts (n, 3).
+    As ACTS-v1, with n cable tensions and thrusts (n, 3).
 
     ## Arguments
     ``n_quadrotors`` (2-8), ``load`` (``point_mass`` or ``rigid_body``),
@@ -79,7 +79,7 @@ class CableTeamSystemEnv(TeamEnv):
     :class:`~multilift.configs.cableteam_schema.CableTeamSpec`); ``payload_mass`` and
     ``cable_length`` set the spec's ``load_mass`` and ``cable_length`` before the home is
     generated; scenarios ``cableteam/<name>`` (default ``cableteam/hover``); the rest as
-    ACTS-v0.
+    ACTS-v1.
 
     ## Version History
     - v0: first release.

@@ -1,4 +1,4 @@
-"""``multilift/FlyCrane-v0``: three quadrotors, six cables in pairs, a rigid platform."""
+"""``multilift/FlyCrane-v1``: three quadrotors, six cables in pairs, a rigid platform."""
 
 from __future__ import annotations
 
@@ -39,7 +39,7 @@ class FlyCraneEnv(TeamEnv):
 
     ## Observation Space
     ``Box(low, high, (57,), float32)`` (rigid-body quadrotors; +3 with
-    ``integral_time_constant_s``), scaled and bounded as ACTS-v0's: e_q = q_d - q (9,
+    ``integral_time_constant_s``), scaled and bounded as ACTS-v1's: e_q = q_d - q (9,
     position x10 per m, angles rad), e_qdot (9), qddot_d (9), quadrotor positions relative
     to the load (9, over cable length plus anchor radius), quadrotor velocities (9), load
     velocity (3), thrust axes (9), optionally the low-passed load position error (3) and
@@ -47,7 +47,7 @@ class FlyCraneEnv(TeamEnv):
     The named table of the env's entries: ``env.unwrapped.describe_observation()``.
 
     ## Rewards
-    As ACTS-v0, in [0, 1] and 0 only on a crash: ``reward_alive``, ``reward_position``
+    As ACTS-v1, in [0, 1] and 0 only on a crash: ``reward_alive``, ``reward_position``
     and ``reward_position_coarse`` (kernels of the load position error),
     ``reward_angle`` and ``reward_angle_coarse`` (kernels of |[e_eta, e_alpha]|, the
     platform attitude and cable-pair angles), ``reward_effort``; they sum to the
@@ -63,10 +63,10 @@ class FlyCraneEnv(TeamEnv):
     ``terminated`` on a crash (contacts between quadrotors or with the ground, the
     platform on the ground, divergence, farther than the task's ``max_position_error_m``
     from the reference); ``truncated`` at the task's ``duration_s``;
-    ``info["termination"]`` says which, as ACTS-v0 (``slack`` at ``fidelity="analytic"``).
+    ``info["termination"]`` says which, as ACTS-v1 (``slack`` at ``fidelity="analytic"``).
 
     ## Info
-    As ACTS-v0, plus ``eq_norm`` (||e_q||), ``w_norm`` (||w|| of eq. (11) with the true
+    As ACTS-v1, plus ``eq_norm`` (||e_q||), ``w_norm`` (||w|| of eq. (11) with the true
     J, the nominal J_hat and d = vdot_R - u measured), and ``hinf_ratio`` = ||e_q||/||w||
     (0 where both vanish, inf where only w does: hover below the ``velocity`` level);
     the quantities that conditions (12)-(14) of Theorem 1 bound, at the true q and
@@ -76,7 +76,7 @@ class FlyCraneEnv(TeamEnv):
     reference velocities v_R* held during the last step.
 
     ## Arguments
-    As ACTS-v0, with ``config`` merged over ``configs/flycrane.yaml`` and scenarios
+    As ACTS-v1, with ``config`` merged over ``configs/flycrane.yaml`` and scenarios
     ``flycrane/<name>`` (default ``flycrane/hover``); ``compute_hinf`` reads MuJoCo's
     accelerations, so not at ``fidelity="analytic"``.
 

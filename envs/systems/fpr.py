@@ -1,4 +1,4 @@
-"""``multilift/FPR-v0``: the Flying Parallel Robot, a platform on three quadrotor legs."""
+"""``multilift/FPR-v1``: the Flying Parallel Robot, a platform on three quadrotor legs."""
 
 from __future__ import annotations
 
@@ -37,18 +37,18 @@ class FprEnv(TeamEnv):
     ## Action Space
     ``Box(-1, 1, (9,))`` (``(12,)`` at ``rotor``), per quadrotor, at the chosen
     ``action_level``: ``thrust_vector`` (default, N: the impedance controller's f_i),
-    ``acceleration``, ``velocity`` or ``rotor``, mapped as in ACTS-v0. A zero action is
+    ``acceleration``, ``velocity`` or ``rotor``, mapped as in ACTS-v1. A zero action is
     the trim: the thrusts f = J^-T g(q) that hold the home configuration (eq. 9 at rest).
 
     ## Observation Space
-    As FlyCrane-v0's (57 entries for rigid bodies): e_x (9: position x10 per m, angles
+    As FlyCrane-v1's (57 entries for rigid bodies): e_x (9: position x10 per m, angles
     rad), e_xdot (9), xddot_d (9), quadrotor positions relative to the platform (9, over
     platform radius plus leg length), quadrotor velocities (9), platform velocity (3),
     thrust axes (9); optionally the low-passed position error (3).
     The named table of the env's entries: ``env.unwrapped.describe_observation()``.
 
     ## Rewards
-    As ACTS-v0, in [0, 1] and 0 only on a crash: ``reward_alive``, ``reward_position``,
+    As ACTS-v1, in [0, 1] and 0 only on a crash: ``reward_alive``, ``reward_position``,
     ``reward_position_coarse`` (kernels of the platform position error),
     ``reward_angle`` and ``reward_angle_coarse`` (kernels of |[e_eta, e_theta]|, the
     platform attitude and leg angles), ``reward_effort``.
@@ -63,13 +63,13 @@ class FprEnv(TeamEnv):
     ``truncated`` at the task's ``duration_s``; ``info["termination"]`` says which.
 
     ## Info
-    As ACTS-v0 (no cables: ``cable_tension`` is empty), plus ``leg_angle`` (3,), rad,
+    As ACTS-v1 (no cables: ``cable_tension`` is empty), plus ``leg_angle`` (3,), rad,
     ``tool_force`` (N, normal contact force on the tool tip) and ``external_wrench``
     (6,): the true force (N, world) and torque (N m, world, about the platform centre)
     on the platform from the scenario's disturbance and the contact.
 
     ## Arguments
-    As ACTS-v0, with ``config`` a path, a dict merged over the prototype of
+    As ACTS-v1, with ``config`` a path, a dict merged over the prototype of
     :class:`~multilift.configs.fpr_schema.FprConfig`, or an FprConfig; scenarios
     ``fpr/<name>`` (default ``fpr/hover``); ``payload_mass`` sets the platform mass;
     ``cable_length`` is refused (the legs are rigid: ``config={"leg": {"length": ...}}``).
