@@ -4,7 +4,7 @@ For each system, fidelity (``rigid_body``, ``ideal_thrust``) and capacity-margin
 (``compute_capacity_margin``: gamma computed inside the compiled step, in ``info``),
 at 100 Hz control (6 physics substeps at 600 Hz) with a fixed hover action, this times
 
-- ``env``: ``env.step(action)`` of ``gymnasium.make("multilift/<System>-v0", ...)``,
+- ``env``: ``env.step(action)`` of ``gymnasium.make("multilift/<System>-v1", ...)``,
   wrappers included, as users get it;
 - ``raw``: ``mujoco.mj_step(model, data, nstep=6)`` on a separate ``MjData`` of the same
   ``MjModel`` holding the same state and a constant ``ctrl`` (the actuator values the

@@ -5,6 +5,7 @@ import pytest
 
 from multilift.controllers.registry import get_controller_spec
 from multilift.evaluation.episodes import run_episode
+from multilift.evaluation.policies import SYSTEM_IDS
 
 pytestmark = pytest.mark.integration
 
@@ -36,7 +37,7 @@ def test_perfect_links_reproduce_the_centralized_baseline_exactly(system, centra
 def test_batched_views_equal_single_calls(system, central, base):
     import gymnasium as gym
 
-    env = gym.make(f"multilift/{'ACTS' if system == 'acts' else 'FlyCrane'}-v0",
+    env = gym.make(SYSTEM_IDS[system],
                    scenario=base).unwrapped
     meas, refs = [], []
     for seed in range(3):
