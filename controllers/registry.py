@@ -24,6 +24,8 @@ class ControllerSpec:
         description: One line for ``multilift list``.
         build: ``build(nominal_config, gain_overrides) -> Controller`` (a
             :class:`SystemConfig`, or a :class:`FormationConfig` for ``formation``).
+        chooses_shape: It flies its own cable angles, not the reference's (so a cable
+            off its reference angle is no loss of control).
     """
 
     name: str
@@ -31,6 +33,7 @@ class ControllerSpec:
     action_level: str
     description: str
     build: Callable[[Any, Mapping[str, Any] | None], Controller]
+    chooses_shape: bool = False
 
 
 def _acts_backstepping(cfg: SystemConfig, gains: Mapping[str, Any] | None) -> Controller:
@@ -38,6 +41,13 @@ def _acts_backstepping(cfg: SystemConfig, gains: Mapping[str, Any] | None) -> Co
     from multilift.envs.models.acts import ACTSModel
 
     return ACTSBackstepping.from_config(ACTSModel.from_config(cfg), gains)
+
+
+def _acts_backstepping_gamma(cfg: SystemConfig, gains: Mapping[str, Any] | None
+                             ) -> Controller:
+    from multilift.controllers.acts_backstepping_gamma import ACTSBacksteppingGamma
+
+    return ACTSBacksteppingGamma.from_config(cfg, gains)
 
 
 def _team_backstepping(cfg: SystemConfig, gains: Mapping[str, Any] | None) -> Controller:
@@ -106,6 +116,11 @@ CONTROLLERS: dict[str, ControllerSpec] = {
         ControllerSpec(
             "backstepping", "acts", "thrust_vector",
             "ACTS backstepping on the inverse dynamic model (Erskine et al.)", _acts_backstepping,
+        ),
+        ControllerSpec(
+            "backstepping-gamma", "acts", "thrust_vector",
+            "ACTS backstepping, cable angles shaped online for the largest capacity margin",
+            _acts_backstepping_gamma, chooses_shape=True,
         ),
         ControllerSpec(
             "team-backstepping", "cableteam", "thrust_vector",

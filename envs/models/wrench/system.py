@@ -121,6 +121,21 @@ def packed_margin(floats: np.ndarray, ints: np.ndarray, quad_pos: np.ndarray,
             W[3, j] = b[1] * u[j, 2] - b[2] * u[j, 1]
             W[4, j] = b[2] * u[j, 0] - b[0] * u[j, 2]
             W[5, j] = b[0] * u[j, 1] - b[1] * u[j, 0]
+    return _accelerated_margin(W, u, load_mass, gravity, quad_mass, fbar, cable_quad, singles,
+                               pairs, subsets, load_acc)
+
+
+@nb.njit(**_JIT)
+def _accelerated_margin(W: np.ndarray, u: np.ndarray, load_mass: float, gravity: float,
+                        quad_mass: np.ndarray, fbar: np.ndarray, cable_quad: np.ndarray,
+                        singles: np.ndarray, pairs: np.ndarray, subsets: np.ndarray,
+                        load_acc: np.ndarray) -> float:
+    """Capacity margin of W and u for the required wrench ``m_p (load_acc - g)``.
+
+    Zero external wrench (its moment rows zero for d = 6), ``t_min = 0``.
+    """
+    d, m = W.shape
+    n = quad_mass.shape[0]
     w = np.zeros(d)
     w[0] = load_mass * (load_acc[0] - 0.0)
     w[1] = load_mass * (load_acc[1] - 0.0)
@@ -133,6 +148,40 @@ def packed_margin(floats: np.ndarray, ints: np.ndarray, quad_pos: np.ndarray,
     gamma, _ = margin_core(W, w, u, cable_quad, singles, pairs, weight, fbar, np.zeros(m),
                            subsets)
     return gamma
+
+
+@nb.njit(**_JIT)
+def packed_point_margins(floats: np.ndarray, ints: np.ndarray, u: np.ndarray,
+                         load_acc: np.ndarray, out: np.ndarray) -> None:
+    """:func:`packed_margin` of a point-mass load for k candidate shapes, compiled.
+
+    ACTS paper, eq. (3) and "Effect of Dynamics on Wrench Space": gamma of each shape's
+    available wrench set and the required wrench ``m_p (load_acc - g)``, quadrotors
+    accelerating with the load, ``t_min = 0``.
+
+    Args:
+        floats: From :func:`pack_model` of a point-mass model (d = 3).
+        ints: From :func:`pack_model`.
+        u: Unit cable vectors of each candidate (k, m, 3), load to quadrotor.
+        load_acc: Load acceleration (3,), m/s^2.
+        out: gamma of each candidate (k,), N (written).
+    """
+    n, m, d = ints[0], ints[1], ints[2]
+    cable_quad = ints[3: 3 + m]
+    o = 3 + m
+    singles = ints[o + 1: o + 1 + ints[o]]
+    o += 1 + ints[o]
+    pairs = ints[o + 1: o + 1 + 2 * ints[o]].reshape((ints[o], 2))
+    o += 1 + 2 * ints[o]
+    subsets = ints[o + 1: o + 1 + ints[o] * (d - 1)].reshape((ints[o], d - 1))
+    quad_mass, fbar = floats[2: 2 + n], floats[2 + n: 2 + 2 * n]
+    W = np.empty((3, m))
+    for k in range(u.shape[0]):
+        for j in range(m):
+            for c in range(3):
+                W[c, j] = u[k, j, c]
+        out[k] = _accelerated_margin(W, u[k], floats[0], floats[1], quad_mass, fbar,
+                                     cable_quad, singles, pairs, subsets, load_acc)
 
 
 def margin_from_directions(

@@ -1,0 +1,33 @@
+# Reference shaper of backstepping-gamma (controllers/acts_backstepping_gamma.py): the
+# cable angles it may choose and how fast it may move them. The backstepping gains are
+# those of acts_backstepping.yaml, so both controllers fly the load alike.
+#
+# Bounds of the shape (each cable's angle from the vertical, the quadrotors' spacing):
+# - theta_min_deg 10: phi_i and the ACTS Jacobian are singular at the vertical (1/sin).
+# - theta_max_deg 80: the quadrotor stays above the load's horizontal plane.
+# - min_distance_m 1.0: the paper's collision bound theta_min = 35 deg on 1 m cables
+#   (sqrt(3) l sin(35 deg) = 0.99 m between quadrotors of the symmetric shape).
+# - max_tilt_deg 60: tilt of the cone axis from the vertical.
+theta_min_deg: 10.0
+theta_max_deg: 80.0
+min_distance_m: 1.0
+max_tilt_deg: 60.0
+# Each cable's direction turns at most this fast (rad/s): |du_i/dt|, so |dtheta_i/dt|
+# too. Following the gamma-best tilt of the dynamic-limit sinusoid at 9 m/s^2 peak
+# (0.68 Hz) needs about 3 rad/s.
+max_rate_rad_s: 4.0
+# ... and its angular acceleration at most this (rad/s^2; times l = 1 m, the quadrotor's
+# acceleration relative to the load, m/s^2).
+max_acceleration_rad_s2: 15.0
+# The shaper keeps the reference's own shape while its gamma (N) stays above this reserve,
+# and moves towards the gamma-best shape as it falls, all the way at gamma = 0: a shape
+# change costs tracking, a margin beyond the reserve buys nothing.
+gamma_reserve_n: 1.0
+# The shaped angles follow the gamma-best shape through a critically damped second-order
+# filter (natural frequency, rad/s) with the target's rate fed forward: 3x the
+# backstepping angle loop (4 rad/s), which receives the filter's rates and accelerations.
+bandwidth_rad_s: 12.0
+# The search at each control step: an n_grid x n_grid grid over (theta_c, tilt) within
+# window_deg of the last best shape, refined once (the first step searches everything).
+n_grid: 5
+window_deg: 3.0
