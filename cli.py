@@ -60,6 +60,7 @@ def _cmd_bench(args: argparse.Namespace) -> int:
         video=args.video, experiments=False if args.no_experiments else None,
         resume=args.resume, ray_address=args.ray, suite=args.suite,
         workers=1 if args.ray is not None else args.workers,
+        experiment_names=args.experiments,
     )
     from pathlib import Path
 
@@ -273,6 +274,10 @@ def build_parser() -> argparse.ArgumentParser:
                    help="skip the limit experiments (dynamic limit, wrench limit; they run "
                         "by default when no --systems, --controllers, --scenarios or "
                         "--policy filter is given)")
+    p.add_argument("--experiments", nargs="+", metavar="NAME",
+                   help="run only these limit experiments (acts/dynamic-limit, "
+                        "acts/wrench-limit), flown by the ACTS --controllers (default "
+                        "backstepping) and the --policy; with --scenarios, those runs too")
     p.add_argument("--resume", action="store_true",
                    help="reuse the runs an interrupted bench in --out finished (runs.jsonl) "
                         "and fly only the others")
@@ -326,6 +331,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--into-policies", action="store_true",
                    help="maintainers only: write into the config's policy_dir, the committed "
                         "run under training/policies/ (empty it first)")
+    p.add_argument("--experiments", nargs="+", metavar="NAME",
+                   help="run only these limit experiments (acts/dynamic-limit, "
+                        "acts/wrench-limit), flown by the ACTS --controllers (default "
+                        "backstepping) and the --policy; with --scenarios, those runs too")
     p.add_argument("--resume", action="store_true",
                    help="continue the run in --out (or the config's folder) from its last "
                         "checkpoint")
@@ -340,6 +349,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--ray", metavar="ADDRESS",
                    help="the Ray cluster to run on (auto, HOST:PORT, ray://HOST:PORT); "
                         "default: a local Ray instance")
+    p.add_argument("--experiments", nargs="+", metavar="NAME",
+                   help="run only these limit experiments (acts/dynamic-limit, "
+                        "acts/wrench-limit), flown by the ACTS --controllers (default "
+                        "backstepping) and the --policy; with --scenarios, those runs too")
     p.add_argument("--resume", action="store_true",
                    help="restore the interrupted sweep in its out_dir")
     p.set_defaults(func=_cmd_sweep)

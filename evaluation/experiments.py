@@ -8,25 +8,43 @@
   2.15 kg, theta of the symmetric configuration is raised slowly (a quintic ramp over
   :data:`RAMP_TIME_S`) until the team loses control; theta_crash is reported beside
   theta(gamma = 0) from the wrench library and beside the paper's table.
+
+Any flyer takes part (:data:`Flyer`): a baseline of the ACTS (``backstepping``,
+``backstepping-gamma``) or a trained policy (``policy:RUN``, flown in the env it was
+trained in, on the experiment's references); each row names it in ``controller``. The
+dynamic-limit rows also give what the wrench analysis allows: the best gamma any shape
+of the tilted cone family reaches (:func:`~multilift.envs.models.wrench.shapes.best_shape`,
+the same family and bounds as ``backstepping-gamma``'s shaper) at the row's accelerations,
+and the highest peak acceleration at which that best gamma is still >= 0.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable, Generator, Mapping, Sequence
 from contextlib import closing
-from typing import Any
+from functools import cache
+from typing import Any, Union
 
 import numpy as np
 from tqdm import tqdm
 
-from multilift.evaluation.episodes import run_episode
+from multilift.evaluation.episodes import run_episode, run_policy_episode
 from multilift.evaluation.paper_tables import ACTS_WRENCH_TABLE
+from multilift.evaluation.policies import PolicySource
+from multilift.evaluation.results_io import EpisodeResult
+
+#: Who flies an experiment: a registered baseline's name, or a trained policy.
+Flyer = Union[str, PolicySource]  # noqa: UP007 - a runtime alias
 
 #: Distance (m) from the reference that counts as loss of control.
 FAIL_POSITION_ERROR_M = 0.3
 DYNAMIC_THETAS_DEG = (35.0, 45.0, 55.0)
-DYNAMIC_ACCELERATIONS = (0.5, 1.0, 1.5, 2.0, 3.0, 4.0, 5.0, 6.0, 8.0)
+#: Peak load accelerations (m/s^2), up to past what backstepping-gamma survives.
+DYNAMIC_ACCELERATIONS = (0.5, 1.0, 1.5, 2.0, 3.0, 4.0, 5.0, 6.0, 7.0, 8.0, 9.0, 10.0, 11.0)
 DYNAMIC_AMPLITUDE_M = 0.5
+DYNAMIC_PAYLOAD_KG = 0.65
+#: The dynamic-limit shapes' azimuths (deg) with their (unused here) angles.
+_HOME_ANGLES = ((0.0, 0.0), (120.0, 0.0), (240.0, 0.0))
 WRENCH_LOADS_KG = tuple(row[0] for row in ACTS_WRENCH_TABLE)
 #: The paper's theta_crash and theta(gamma = 0) per load (deg).
 PAPER_THETA_CRASH_DEG = {row[0]: row[3] for row in ACTS_WRENCH_TABLE}
@@ -57,57 +75,139 @@ def _failure_index(
     return len(err) - 1 if result.metrics["crashed"] else None
 
 
-def dynamic_limit_row(theta: float, seed: int = 0) -> dict[str, Any]:
+@cache
+def _policy_run(source: PolicySource) -> Any:
+    return source.load()
+
+
+def flyer_name(flyer: Flyer) -> str:
+    """The row label of a flyer: the baseline's name, or ``policy:<run>``."""
+    return flyer if isinstance(flyer, str) else str(_policy_run(flyer).name)
+
+
+def _chooses_shape(flyer: Flyer) -> bool:
+    """Whether the flyer picks its own cable angles (a baseline that says so)."""
+    from multilift.controllers.registry import get_controller_spec
+
+    return isinstance(flyer, str) and get_controller_spec(flyer).chooses_shape
+
+
+def _fly(flyer: Flyer, scenario: dict[str, Any], seed: int) -> EpisodeResult:
+    if isinstance(flyer, str):
+        return run_episode("acts", flyer, scenario, seed)
+    return run_policy_episode(_policy_run(flyer), scenario, seed)
+
+
+def _thetas_at(result: EpisodeResult, idx: int) -> list[float]:
+    """The measured cable angles theta_i (deg) at step ``idx``."""
+    actual = np.asarray(result.recorder.actual)[idx]
+    return [round(float(v), 2) for v in np.rad2deg(actual[4::2])]
+
+
+def dynamic_scenario(theta: float, acc: float) -> dict[str, Any]:
+    """The ``acts/dynamic-limit`` scenario at cable angle ``theta`` (deg), peak ``acc`` (m/s^2)."""
+    freq = np.sqrt(acc / DYNAMIC_AMPLITUDE_M) / (2 * np.pi)
+    return {
+        "base": "dynamic-limit",
+        "name": f"acts/dynamic-limit-{theta:g}deg-{acc:g}",
+        "task": {
+            "center": _symmetric(theta),
+            "amplitude": [DYNAMIC_AMPLITUDE_M] + [0.0] * 8,
+            "frequency_hz": [float(freq)] + [0.0] * 8,
+            # Start at an extreme, at rest: only the acceleration steps at t = 0.
+            "phase_deg": [90.0] + [0.0] * 8,
+        },
+    }
+
+
+@cache
+def _shape_family() -> Any:
+    """The tilted cone family of the dynamic-limit load, with the shaper's bounds."""
+    from multilift.configs.schema import load_system_config
+    from multilift.controllers.acts_backstepping_gamma import ShaperSettings, default_settings
+    from multilift.envs.models.cable_system import CableSystemModel
+    from multilift.envs.models.wrench.shapes import ShapeFamily
+
+    cfg = load_system_config("acts", load={"mass": DYNAMIC_PAYLOAD_KG})
+    bounds = ShaperSettings.model_validate(default_settings()).bounds()
+    return ShapeFamily.from_model(CableSystemModel.from_config(cfg),
+                                  np.radians([phi for phi, _ in _HOME_ANGLES]), bounds)
+
+
+def best_gamma(acc: float) -> float:
+    """The best gamma (N) any shape of the family reaches at peak acceleration ``acc``.
+
+    The worse of the two peaks of the lateral sinusoid (+x and -x).
+    """
+    from multilift.envs.models.wrench.shapes import best_shape
+
+    fam = _shape_family()
+    return min(best_shape(fam, [sign * acc, 0.0, 0.0], n_grid=17, refinements=3)[2]
+               for sign in (1.0, -1.0))
+
+
+@cache
+def analysis_limit() -> float:
+    """The highest peak acceleration (m/s^2) at which :func:`best_gamma` is still >= 0."""
+    from scipy.optimize import brentq
+
+    return float(brentq(best_gamma, 0.0, 20.0, xtol=1e-3))
+
+
+def dynamic_limit_row(theta: float, seed: int = 0, controller: Flyer = "backstepping"
+                      ) -> dict[str, Any]:
     """One row of ``acts/dynamic-limit``: the first failing peak load acceleration.
 
     Args:
-        theta: Cable angle of the symmetric configuration (deg).
+        theta: Cable angle of the symmetric configuration (deg): the shape flown (a
+            controller that chooses its shape starts there).
         seed: Episode seed.
+        controller: Who flies (:data:`Flyer`).
     """
-    fail_acc, last_ok, ok_gamma, fail_gamma = None, None, None, None
+    fail_acc, last_ok, ok_gamma, fail_gamma, fail_thetas = None, None, None, None, None
     for acc in DYNAMIC_ACCELERATIONS:
-        freq = np.sqrt(acc / DYNAMIC_AMPLITUDE_M) / (2 * np.pi)
-        scenario = {
-            "base": "dynamic-limit",
-            "name": f"acts/dynamic-limit-{theta:g}deg-{acc:g}",
-            "task": {
-                "center": _symmetric(theta),
-                "amplitude": [DYNAMIC_AMPLITUDE_M] + [0.0] * 8,
-                "frequency_hz": [float(freq)] + [0.0] * 8,
-                # Start at an extreme, at rest: only the acceleration steps at t = 0.
-                "phase_deg": [90.0] + [0.0] * 8,
-            },
-        }
-        res = run_episode("acts", "backstepping", scenario, seed)
+        res = _fly(controller, dynamic_scenario(theta, acc), seed)
         idx = _failure_index(res)
         if idx is not None:
             fail_acc = acc
             # Was the reference still inside the wrench set where control was lost?
             gamma = np.asarray(res.recorder.capacity_margin[: idx + 1])
             fail_gamma = float(np.nanmin(gamma))
+            fail_thetas = _thetas_at(res, idx)
             break
         last_ok, ok_gamma = acc, res.metrics["min_capacity_margin"]
     return {
+        "controller": flyer_name(controller),
         "theta_deg": theta, "max_ok_acceleration_m_s2": last_ok,
         "min_gamma_ok_run_n": ok_gamma if last_ok is not None else None,
         "fail_acceleration_m_s2": fail_acc,
-        "min_gamma_before_failure_n": fail_gamma if fail_acc is not None else None,
+        "min_gamma_before_failure_n": fail_gamma,
+        "theta_at_failure_deg": fail_thetas,
+        "best_gamma_at_max_ok_n": None if last_ok is None else best_gamma(last_ok),
+        "best_gamma_at_fail_n": None if fail_acc is None else best_gamma(fail_acc),
+        "analysis_limit_m_s2": analysis_limit(),
         "paper_fail_range_m_s2": "0.8-1.1",
     }
 
 
-def dynamic_limit(seed: int = 0, progress: bool = False) -> list[dict[str, Any]]:
-    """Peak load acceleration at which backstepping first fails, per configuration."""
-    return [dynamic_limit_row(theta, seed) for theta in
+def dynamic_limit(seed: int = 0, progress: bool = False,
+                  controller: Flyer = "backstepping") -> list[dict[str, Any]]:
+    """Peak load acceleration at which ``controller`` first fails, per configuration."""
+    return [dynamic_limit_row(theta, seed, controller) for theta in
             tqdm(DYNAMIC_THETAS_DEG, desc="dynamic-limit", disable=not progress)]
 
 
-def wrench_limit_row(mass: float, seed: int = 0) -> dict[str, Any]:
+def wrench_limit_row(mass: float, seed: int = 0, controller: Flyer = "backstepping"
+                     ) -> dict[str, Any]:
     """One row of ``acts/wrench-limit``: theta_crash beside theta(gamma = 0) and the paper.
+
+    A controller that chooses its own cable angles (``backstepping-gamma``) loses
+    control only by the load's position: its cables leave the ramp on purpose.
 
     Args:
         mass: Load mass (kg).
         seed: Episode seed.
+        controller: Who flies (:data:`Flyer`).
     """
     from multilift.configs.schema import load_system_config
     from multilift.envs.models.wrench import symmetric_theta_at_zero_margin
@@ -124,31 +224,37 @@ def wrench_limit_row(mass: float, seed: int = 0) -> dict[str, Any]:
             "initial_noise": [0.0] * 9,
         },
     }
-    res = run_episode("acts", "backstepping", scenario, seed)
-    idx = _failure_index(res, LOSS_POSITION_M, LOSS_ANGLE_DEG)
+    res = _fly(controller, scenario, seed)
+    angle = np.inf if _chooses_shape(controller) else LOSS_ANGLE_DEG
+    idx = _failure_index(res, LOSS_POSITION_M, angle)
     theta_ref = np.rad2deg(np.asarray(res.recorder.reference)[:, 4])
     theta_crash = float(theta_ref[idx]) if idx is not None else None
     cfg = load_system_config("acts", load={"mass": mass})
     theta_zero = symmetric_theta_at_zero_margin(cfg)
+    gamma = np.asarray(res.recorder.capacity_margin)
     return {
+        "controller": flyer_name(controller),
         "mass_kg": mass,
         "theta_crash_deg": theta_crash,
         "theta_gamma_zero_deg": theta_zero,
         "error_deg": None if theta_crash is None or theta_zero is None
         else theta_zero - theta_crash,
+        "gamma_at_failure_n": None if idx is None else float(gamma[idx]),
+        "theta_at_failure_deg": None if idx is None else _thetas_at(res, idx),
         "paper_theta_crash_deg": PAPER_THETA_CRASH_DEG[mass],
         "paper_theta_gamma_zero_deg": PAPER_THETA_ZERO_DEG[mass],
     }
 
 
-def wrench_limit(seed: int = 0, progress: bool = False) -> list[dict[str, Any]]:
+def wrench_limit(seed: int = 0, progress: bool = False,
+                 controller: Flyer = "backstepping") -> list[dict[str, Any]]:
     """theta_crash in flight beside theta(gamma = 0) and the paper's table, per load."""
-    return [wrench_limit_row(mass, seed) for mass in
+    return [wrench_limit_row(mass, seed, controller) for mass in
             tqdm(WRENCH_LOADS_KG, desc="wrench-limit", disable=not progress)]
 
 
 #: Each experiment: the function of one of its rows, and the value of each row.
-EXPERIMENTS: dict[str, tuple[Callable[[float], dict[str, Any]], tuple[float, ...]]] = {
+EXPERIMENTS: dict[str, tuple[Callable[..., dict[str, Any]], tuple[float, ...]]] = {
     "acts/dynamic-limit": (dynamic_limit_row, DYNAMIC_THETAS_DEG),
     "acts/wrench-limit": (wrench_limit_row, WRENCH_LOADS_KG),
 }
@@ -181,8 +287,9 @@ def experiment_rows(entry: str | Mapping[str, Any]) -> tuple[str, tuple[float, .
 def run_experiments(
     entries: Sequence[str | Mapping[str, Any]], systems: Sequence[str] | None, progress: bool,
     ray_address: str | None = None, workers: int = 1,
+    flyers: Sequence[Flyer] = ("backstepping",),
 ) -> dict[str, Any]:
-    """Run the suite's experiments (filtered by system), row by row.
+    """Run the suite's experiments (filtered by system), row by row, for each flyer.
 
     Args:
         entries: Experiments as :func:`experiment_rows` reads them: names (keys of
@@ -194,24 +301,26 @@ def run_experiments(
             The rows are the same either way.
         workers: Without Ray, run the rows in this many local processes
             (:func:`~multilift.evaluation.process_pool.pool_imap`); 1: here, one by one.
+        flyers: Who flies every row (:data:`Flyer`: ACTS baselines, trained policies);
+            each experiment's table holds the rows of each flyer in turn.
     """
     selected = [experiment_rows(entry) for entry in entries]
     selected = [(name, values) for name, values in selected
                 if not systems or name.partition("/")[0] in systems]
-    calls = [(name, EXPERIMENTS[name][0], value) for name, values in selected
-             for value in values]
+    calls = [(name, EXPERIMENTS[name][0], (value, 0, flyer)) for name, values in selected
+             for flyer in flyers for value in values]
     rows: list[dict[str, Any] | None] = [None] * len(calls)
     done: Generator[tuple[int, dict[str, Any]], None, None]
     if ray_address is None and workers > 1:
         from multilift.evaluation.process_pool import pool_imap
 
-        done = pool_imap([(fn, (value,)) for _, fn, value in calls], workers)
+        done = pool_imap([(fn, args) for _, fn, args in calls], workers)
     elif ray_address is None:
-        done = ((i, fn(value)) for i, (_, fn, value) in enumerate(calls))
+        done = ((i, fn(*args)) for i, (_, fn, args) in enumerate(calls))
     else:
         from multilift.evaluation.ray_bench import ray_imap
 
-        done = ray_imap([(fn, (value,)) for _, fn, value in calls], ray_address)
+        done = ray_imap([(fn, args) for _, fn, args in calls], ray_address)
     with closing(done), tqdm(total=len(calls), desc="experiments",
                              disable=not progress) as bar:
         for i, result in done:
@@ -228,6 +337,8 @@ def _cell(v: Any) -> str:
         return "-"
     if isinstance(v, float):
         return f"{v:.3g}"
+    if isinstance(v, list):
+        return "/".join(_cell(x) for x in v)
     return str(v)
 
 

@@ -222,6 +222,7 @@ def run_benchmark(
     ray_address: str | None = None,
     suite: str = DEFAULT_SUITE,
     workers: int = 1,
+    experiment_names: Sequence[str] | None = None,
 ) -> dict[str, Any]:
     """Run the suite and write results.json, results.csv, summary.md and plots.
 
@@ -256,6 +257,10 @@ def run_benchmark(
         workers: Fly the runs and experiment rows in this many local processes
             (:mod:`multilift.evaluation.process_pool`; 1: here, one by one); the
             numbers are the same. Not with ``ray_address``.
+        experiment_names: Run only these experiments (``multilift bench --experiments``;
+            the suite's rows of each, or its whole ladder if the suite lacks it), flown
+            by ``controllers`` of the experiment's system and the policy (default:
+            ``backstepping``); no other runs unless ``scenarios`` are given.
 
     Raises:
         ValueError: for unknown names, a bad policy or an output folder that is a file or
@@ -281,18 +286,21 @@ def run_benchmark(
                                  f"fly scenario {name!r}")
         plan_scenarios = list(scenarios) if scenarios else [run.scenario]
         systems = [run.system]
-    plan = plan_runs(plan_suite, systems, controllers, plan_scenarios)
+    only_experiments = experiment_names is not None and not scenarios
+    plan = [] if only_experiments else plan_runs(plan_suite, systems, controllers,
+                                                 plan_scenarios)
     jobs: list[Job] = [
         (s, c, sc, seed) for (s, c, sc) in plan for seed in seed_list]
-    if run is not None:
+    if run is not None and not only_experiments:
         jobs += [(run.system, None, sc, seed) for sc in plan_scenarios or () for seed in seed_list]
-    run_experiments = experiments if experiments is not None else not (
-        systems or controllers or scenarios or run
-    )
+    run_experiments = experiments if experiments is not None else (
+        experiment_names is not None or not (systems or controllers or scenarios or run))
+    exp_entries, flyers = _experiment_plan(plan_suite, experiment_names, controllers, source,
+                                           None if run is None else run.system)
     if not jobs and not run_experiments:
         raise ValueError("nothing to run: the filters select no (controller, scenario) pair")
     if run_experiments:  # refuse a bad experiment entry before anything runs
-        for entry in plan_suite.get("experiments", []):
+        for entry in exp_entries:
             exp.experiment_rows(entry)
     if workers < 1 or (workers > 1 and ray_address is not None):
         raise ValueError(f"--workers {workers}: give a count >= 1, and none with --ray "
@@ -325,8 +333,7 @@ def run_benchmark(
     done = [r for r in results if r is not None]
     assert len(done) == len(jobs)
     exp_results = (
-        exp.run_experiments(plan_suite.get("experiments", []), systems, progress, ray_address,
-                            workers)
+        exp.run_experiments(exp_entries, systems, progress, ray_address, workers, flyers)
         if run_experiments else {}
     )
     doc = {
@@ -346,6 +353,45 @@ def run_benchmark(
     if exp_results:
         plots.plot_experiments(exp_results, out / "plots")
     return doc
+
+
+def _experiment_plan(suite: dict[str, Any], names: Sequence[str] | None,
+                     controllers: Sequence[str] | None, source: PolicySource | None,
+                     policy_system: str | None = None) -> tuple[list[Any], list[Any]]:
+    """The experiment entries to run and who flies them (names, then the policy).
+
+    Without ``names``: the suite's experiments, flown by ``backstepping`` alone (the
+    bench's default). With them: those experiments (the suite's entry of each, else its
+    whole ladder), flown by the ACTS ``controllers`` (default ``backstepping``) and the
+    policy.
+
+    Raises:
+        ValueError: for an unknown experiment, controllers none of which flies the ACTS,
+            or a policy (of ``policy_system``) not trained on it.
+    """
+    from multilift.evaluation.experiments import EXPERIMENTS
+
+    if names is None:
+        return list(suite.get("experiments", [])), ["backstepping"]
+    entries: list[Any] = []
+    for name in names:
+        if name not in EXPERIMENTS:
+            raise ValueError(f"--experiments {name!r} unknown; known: {', '.join(EXPERIMENTS)}")
+        entries.append(next((e for e in suite.get("experiments", [])
+                             if (e if isinstance(e, str) else e.get("name")) == name), name))
+    flyers: list[Any] = [c for c in controllers or ()
+                         if get_controller_spec(c).system == "acts"]
+    if controllers and not flyers:
+        raise ValueError(f"--experiments: none of --controllers {', '.join(controllers)} "
+                         "flies the ACTS (the limit experiments' system)")
+    if not controllers:
+        flyers = ["backstepping"]
+    if source is not None:
+        if policy_system != "acts":
+            raise ValueError(f"--experiments: the policy was trained on {policy_system}; the "
+                             "limit experiments fly the ACTS")
+        flyers.append(replace(source, path=str(Path(source.path).resolve())))
+    return entries, flyers
 
 
 def _policy_record(run: PolicyRun) -> dict[str, Any]:
