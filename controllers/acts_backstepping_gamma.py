@@ -19,21 +19,30 @@ accelerating load is the best static cone turned towards ``xdd_p - g``: the fami
 that optimum, in two parameters, where a search over all six angles would need a
 gradient through gamma's kinks (it is piecewise smooth: the limiting facet changes).
 Each step evaluates gamma with the library's compiled margin (the env's ``info
-["capacity_margin"]`` code) on a 5 x 5 grid around the last best (theta_c, alpha),
-refined once: 50 shapes, warm-started, the whole family on the first step. The psi of
-the tilt follows the horizontal reference acceleration.
+["capacity_margin"]`` code) on a 5 x 5 grid within 3 deg of the last best
+(theta_c, alpha), refined twice: 75 shapes, warm-started (the first step searches the
+whole family). The psi of the tilt follows the horizontal reference acceleration.
+
+How far it departs from the reference's shape: the reference's own cone
+``p_ref = (mean theta_i, 0)`` is kept while its gamma is above ``gamma_reserve``; below,
+the goal is ``delta* = s (p* - p_ref)`` with ``s = 1 - gamma_ref / gamma_reserve``
+(clipped to [0, 1]: all the way to the best cone p* at gamma_ref = 0). Moving the
+quadrotors costs thrust the margin does not count (it assumes them accelerating with
+the load), so a margin beyond the reserve is not worth a shape change, and in
+``acts/hover`` and ``acts/trig-*`` the reference's shape is flown unchanged.
 
 Bounds (``configs/controllers/acts_backstepping_gamma.yaml``): every cable's angle from
 the vertical in [theta_min, theta_max], the quadrotors at least ``min_distance`` apart,
-the tilt at most ``max_tilt`` (checked on every shape the search and the shaper use), and
-every cable direction turning at most ``max_rate`` rad/s. The shaped parameters
-``p = (theta_c, tau)`` follow the best p* through a critically damped second-order
-filter, ``pdd = w^2 (p* - p) + 2 w (pd* - pd)`` with pd* the target's rate (a finite
-difference), its rate scaled down to the rate bound and its tilt shortened to stay in
-bounds. The shaped C, Cd and Cdd handed to backstepping come from p and its derivatives
-(central differences of C(p(t +- h)), h = 1 ms), so its feedforward sees the shape's
-motion. It starts from the reference's own shape (its mean theta, its azimuths), so the
-first step is plain backstepping.
+the tilt at most ``max_tilt`` (checked on every shape the search and the shaper use);
+every cable direction turning at most ``max_rate`` rad/s with an angular acceleration
+of at most ``max_acceleration``. The offset delta follows delta* through a critically
+damped second-order filter, ``dd = w^2 (delta* - delta) - 2 w d``, its acceleration and
+rate scaled down to their bounds and its tilt shortened to stay in bounds; where the
+step would leave less margin than the reference's own shape, the shape steps back
+towards it (the one move exempt from the rate bound) until it does not. The shaped
+angles ``C_ref + C(p_ref + delta) - C(p_ref)`` and their rates and accelerations
+(central differences over t +- h, h = 1 ms) go to backstepping, so its feedforward
+sees the shape's motion; while delta = 0 they are the reference's, bit for bit.
 """
 
 from __future__ import annotations
@@ -158,7 +167,6 @@ class ACTSBacksteppingGamma(Controller):
         self._delta_ddot = np.zeros(3)
         self._best = np.zeros(3)  # the best cone p*, warm start of the search
         self._goal = np.zeros(3)  # the filter's goal delta*
-        self._acc = np.zeros(3)  # the last reference load acceleration, m/s^2
         self._time: float | None = None
         #: The last shaped reference; gamma (N) of its shape, the reference's, the best.
         self.shaped: Reference | None = None
@@ -212,20 +220,39 @@ class ACTSBacksteppingGamma(Controller):
             low, high = (mid, high) if self._family.feasible(q[0], mid * q[1:]) else (low, mid)
         return np.array([q[0], *(low * q[1:])])
 
-    def _goal_of(self, reference: Reference, cone: NDArray[np.float64], first: bool,
-                 dt: float) -> NDArray[np.float64]:
+    def _no_worse(self, delta: NDArray[np.float64], cone: NDArray[np.float64],
+                  reference: Reference) -> NDArray[np.float64]:
+        """The offset shortened (by bisection) until its cone's gamma is >= the reference's.
+
+        delta = 0 (the reference's shape) always qualifies, and the shortened cone stays
+        in bounds (the untilted cone and every shorter tilt of one in bounds do). This
+        step back towards the reference's shape is the one move exempt from the rate
+        bound: the margin is never below the fixed shape's.
+        """
+        fam = self._family
+        assert fam is not None
+        acc = np.asarray(reference.acc[:3], dtype=float)
+
+        def enough(scale: float) -> bool:
+            q = cone + scale * delta
+            return fam.margin(q[0], q[1:], acc) >= self.reference_margin
+
+        if enough(1.0):
+            return delta
+        low, high = 0.0, 1.0
+        for _ in range(20):
+            mid = 0.5 * (low + high)
+            low, high = (mid, high) if enough(mid) else (low, mid)
+        return low * delta
+
+    def _goal_of(self, reference: Reference, cone: NDArray[np.float64], first: bool
+                 ) -> NDArray[np.float64]:
         """The filter's goal delta*: towards the best cone as the reference's gamma falls.
 
-        ``delta* = s (p* - p_ref)``, ``s = clip(1 - gamma_ref / gamma_reserve, 0, 1)``,
-        both gammas at the reference acceleration extrapolated by the filter's lag.
+        ``delta* = s (p* - p_ref)``, ``s = clip(1 - gamma_ref / gamma_reserve, 0, 1)``.
         """
         assert self._family is not None
         acc = np.asarray(reference.acc[:3], dtype=float)
-        if dt > 0.0:  # ahead by the filter's lag 2 / w (the reference is smooth)
-            lead = 2.0 / self.settings.bandwidth_rad_s
-            self._acc, acc = acc, acc + lead * (acc - self._acc) / dt
-        else:
-            self._acc = acc
         u_ref = unit_vectors(reference.pos[3:])
         self.reference_margin = float(self._family.margins(u_ref[None], acc)[0])
         self._best = self._search(acc, first)
@@ -239,7 +266,7 @@ class ACTSBacksteppingGamma(Controller):
         first = self._time is None
         dt = 0.0 if first else t - float(self._time)  # type: ignore[arg-type]
         self._time = t
-        goal = self._goal_of(reference, cone, first, dt)
+        goal = self._goal_of(reference, cone, first)
         if dt <= 0.0:
             self._goal = goal
             return
@@ -254,7 +281,8 @@ class ACTSBacksteppingGamma(Controller):
         rate = self._cable_rate(cone + self._delta, d_dot)
         if rate > s.max_rate_rad_s:
             d_dot *= s.max_rate_rad_s / rate
-        delta = self._in_bounds(cone + self._delta + d_dot * dt) - cone
+        delta = self._no_worse(self._in_bounds(cone + self._delta + d_dot * dt) - cone,
+                               cone, reference)
         d_dot = (delta - self._delta) / dt
         self._delta_ddot = (d_dot - self._delta_dot) / dt
         self._delta, self._delta_dot = delta, d_dot

@@ -18,15 +18,14 @@ max_tilt_deg: 60.0
 max_rate_rad_s: 4.0
 # ... and its angular acceleration at most this (rad/s^2; times l = 1 m, the quadrotor's
 # acceleration relative to the load, m/s^2).
-max_acceleration_rad_s2: 15.0
+max_acceleration_rad_s2: 3.0
 # The shaper keeps the reference's own shape while its gamma (N) stays above this reserve,
 # and moves towards the gamma-best shape as it falls, all the way at gamma = 0: a shape
 # change costs tracking, a margin beyond the reserve buys nothing.
-gamma_reserve_n: 1.0
+gamma_reserve_n: 2.0
 # The shaped angles follow the gamma-best shape through a critically damped second-order
-# filter (natural frequency, rad/s) with the target's rate fed forward: 3x the
-# backstepping angle loop (4 rad/s), which receives the filter's rates and accelerations.
-bandwidth_rad_s: 12.0
+# filter (natural frequency, rad/s); backstepping receives its rates and accelerations.
+bandwidth_rad_s: 6.0
 # The search at each control step: an n_grid x n_grid grid over (theta_c, tilt) within
 # window_deg of the last best shape, refined once (the first step searches everything).
 n_grid: 5
