@@ -215,7 +215,7 @@ class ACTSBacksteppingGamma(Controller):
         if self._family.feasible(q[0], q[1:]):
             return q
         low, high = 0.0, 1.0  # bisection on the tilt's scale: 0 is in bounds
-        for _ in range(30):
+        for _ in range(10):  # to 0.1 % of the tilt
             mid = 0.5 * (low + high)
             low, high = (mid, high) if self._family.feasible(q[0], mid * q[1:]) else (low, mid)
         return np.array([q[0], *(low * q[1:])])
@@ -240,7 +240,7 @@ class ACTSBacksteppingGamma(Controller):
         if enough(1.0):
             return delta
         low, high = 0.0, 1.0
-        for _ in range(20):
+        for _ in range(10):  # to 0.1 % of the offset
             mid = 0.5 * (low + high)
             low, high = (mid, high) if enough(mid) else (low, mid)
         return low * delta

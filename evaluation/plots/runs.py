@@ -323,11 +323,19 @@ def plot_experiments(experiments: dict[str, Any], out_dir: Path) -> list[Path]:
     paths = []
     rows = experiments.get("acts/wrench-limit")
     if rows:
-        m = [r["mass_kg"] for r in rows]
+        flyers = list(dict.fromkeys(r.get("controller", "backstepping") for r in rows))
+        first = [r for r in rows if r.get("controller", "backstepping") == flyers[0]]
+        m = [r["mass_kg"] for r in first]
         fig, ax = plt.subplots(figsize=(6, 4))
-        ax.plot(m, [r["theta_gamma_zero_deg"] for r in rows], "o-", label="theta(gamma=0), model")
-        ax.plot(m, [r["theta_crash_deg"] for r in rows], "s-", label="theta_crash, simulation")
-        ax.plot(m, [r["paper_theta_crash_deg"] for r in rows], "x--", label="theta_crash, paper")
+        ax.plot(m, [r["theta_gamma_zero_deg"] for r in first], "o-",
+                label="theta(gamma=0), model")
+        for flyer in flyers:
+            own = [r for r in rows if r.get("controller", "backstepping") == flyer]
+            ax.plot([r["mass_kg"] for r in own],
+                    [np.nan if r["theta_crash_deg"] is None else r["theta_crash_deg"]
+                     for r in own], "s-", label=f"theta_crash, {flyer}")
+        ax.plot(m, [r["paper_theta_crash_deg"] for r in first], "x--",
+                label="theta_crash, paper")
         ax.set_xlabel("load mass (kg)")
         ax.set_ylabel("theta (deg)")
         ax.legend()

@@ -223,8 +223,9 @@ def best_shape(family: ShapeFamily, load_acc: ArrayLike, n_grid: int = 9,
         lo_a, hi_a = max(near[1] - window, lo_a), min(near[1] + window, hi_a)
     best = (lo_c, np.zeros(2), -np.inf)
     for _ in range(refinements + 1):
-        tc, al = np.meshgrid(np.linspace(lo_c, hi_c, n_grid), np.linspace(lo_a, hi_a, n_grid))
-        tc, al = tc.ravel(), al.ravel()
+        grid_c, grid_a = np.meshgrid(np.linspace(lo_c, hi_c, n_grid),
+                                     np.linspace(lo_a, hi_a, n_grid))
+        tc, al = grid_c.ravel(), grid_a.ravel()
         tau = _tilt_vectors(al, psi)
         ok = family.feasible(tc, tau)
         if ok.any():
