@@ -207,6 +207,11 @@ class ACTSBacksteppingGamma(Controller):
                                               p[1:] - _H * direction[1:]]))
         return float(np.max(np.linalg.norm(u[0] - u[1], axis=-1))) / (2 * _H)
 
+    def _feasible(self, p: NDArray[np.float64]) -> bool:
+        """Whether the cone p = (theta_c, tau) keeps the bounds."""
+        assert self._family is not None
+        return bool(self._family.feasible(p[0], p[1:]))
+
     def _in_bounds(self, p: NDArray[np.float64]) -> NDArray[np.float64]:
         """P with theta_c in the cone range and the tilt shortened until it keeps the bounds."""
         assert self._family is not None
@@ -258,7 +263,7 @@ class ACTSBacksteppingGamma(Controller):
         self._best = self._search(acc, first)
         share = float(np.clip(1.0 - self.reference_margin / self.settings.gamma_reserve_n,
                               0.0, 1.0))
-        return share * (self._best - cone)
+        return self._in_bounds(cone + share * (self._best - cone)) - cone
 
     def _step(self, reference: Reference, cone: NDArray[np.float64]) -> None:
         """Advance the shaped offset delta (and its rates) to the reference's time."""
@@ -281,8 +286,12 @@ class ACTSBacksteppingGamma(Controller):
         rate = self._cable_rate(cone + self._delta, d_dot)
         if rate > s.max_rate_rad_s:
             d_dot *= s.max_rate_rad_s / rate
-        delta = self._no_worse(self._in_bounds(cone + self._delta + d_dot * dt) - cone,
-                               cone, reference)
+        now, step = cone + self._delta, cone + self._delta + d_dot * dt
+        # Out of bounds (the reference's shape outside them), the filter brings it in.
+        if self._feasible(now):
+            step = self._in_bounds(step)
+        delta = self._no_worse(step - cone, cone, reference) if self._feasible(cone) else \
+            step - cone
         d_dot = (delta - self._delta) / dt
         self._delta_ddot = (d_dot - self._delta_dot) / dt
         self._delta, self._delta_dot = delta, d_dot
