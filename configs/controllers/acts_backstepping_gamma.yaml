@@ -27,6 +27,6 @@ gamma_reserve_n: 2.0
 # filter (natural frequency, rad/s); backstepping receives its rates and accelerations.
 bandwidth_rad_s: 6.0
 # The search at each control step: an n_grid x n_grid grid over (theta_c, tilt) within
-# window_deg of the last best shape, refined once (the first step searches everything).
+# window_deg of the last best shape, refined twice (the first step searches everything).
 n_grid: 5
 window_deg: 3.0
