@@ -2,10 +2,9 @@
 
 One task per system of :data:`multilift.envs.multiagent.SYSTEMS`, continuous actions, one
 agent group ``"agents"`` and the global ``"state"`` (for MAPPO's and QMIX's centralised
-critics). A system with the compiled batch is built as one
-:class:`~multilift.marl.torchrl_env.TeamBatchEnv` of BenchMARL's ``num_envs`` teams; the
-bearing formation (no batch yet) as TorchRL's ``PettingZooWrapper``, which BenchMARL
-copies in its own ``SerialEnv``. The config (:class:`TaskConfig`) ships as
+critics). Every system is built as one
+:class:`~multilift.marl.torchrl_env.TeamBatchEnv` of BenchMARL's ``num_envs`` teams, all
+stepped in one compiled call. The config (:class:`TaskConfig`) ships as
 ``conf/task.yaml`` beside this module::
 
     from benchmarl.algorithms import MappoConfig
@@ -32,8 +31,8 @@ from benchmarl.utils import _read_yaml_config
 from torchrl.data import Composite
 from torchrl.envs import EnvBase
 
-from multilift.envs.multiagent import SYSTEMS, has_compiled_batch
-from multilift.marl.torchrl_env import TeamBatchEnv, pettingzoo_env
+from multilift.envs.multiagent import SYSTEMS
+from multilift.marl.torchrl_env import TeamBatchEnv
 
 #: The shipped task config.
 CONFIG_PATH = Path(__file__).parent / "conf" / "task.yaml"
@@ -81,9 +80,7 @@ class MultiliftClass(TaskClass):
                              "be True")
         kwargs = TaskConfig(**copy.deepcopy(self.config)).env_kwargs()
         system = self.system
-        if has_compiled_batch(system):
-            return lambda: TeamBatchEnv(system, num_envs, seed=seed, device=device, **kwargs)
-        return lambda: pettingzoo_env(system, seed=seed, device=device, **kwargs)
+        return lambda: TeamBatchEnv(system, num_envs, seed=seed, device=device, **kwargs)
 
     def supports_continuous_actions(self) -> bool:
         """Continuous: normalised actions in [-1, 1]."""

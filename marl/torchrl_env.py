@@ -23,8 +23,7 @@ others keep flying. ``set_seed(s)`` resets team i with seed ``s + i`` at once, s
 next full ``reset()`` starts those very episodes.
 
 :func:`pettingzoo_env` is TorchRL's own ``PettingZooWrapper`` over
-:func:`multilift.envs.parallel_env` with the same group and state keys, for a system with
-no batch (the bearing formation) or one team at a time.
+:func:`multilift.envs.parallel_env` with the same group and state keys, one team at a time.
 """
 
 from __future__ import annotations
@@ -37,7 +36,7 @@ from tensordict import TensorDict, TensorDictBase
 from torchrl.data import Bounded, Categorical, Composite, Unbounded
 from torchrl.envs import EnvBase, PettingZooWrapper
 
-from multilift.envs.multiagent import has_compiled_batch, parallel_env, parallel_vec_env
+from multilift.envs.multiagent import parallel_env, parallel_vec_env
 
 #: The one agent group (BenchMARL's convention for a team of identical agents).
 GROUP = "agents"
@@ -83,9 +82,6 @@ class TeamBatchEnv(EnvBase):
         if "autoreset_mode" in env_kwargs:
             raise ValueError("autoreset_mode: TorchRL resets ended teams through _reset; the "
                              "batch's own autoreset is not used")
-        if not has_compiled_batch(name):
-            raise ValueError(f"{name} has no compiled batch with partial resets (its sensing "
-                             f"runs per copy): use pettingzoo_env({name!r})")
         venv = parallel_vec_env(name, num_envs, max_cycles=max_cycles, **env_kwargs)
         super().__init__(batch_size=torch.Size([num_envs]), device=device)
         self.venv, self.system_name = venv, name

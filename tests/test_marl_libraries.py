@@ -17,12 +17,12 @@ pytest.importorskip("tensordict")
 from torchrl.envs.utils import check_env_specs  # noqa: E402
 
 from multilift.envs import parallel_vec_env  # noqa: E402
-from multilift.envs.multiagent import SYSTEMS, has_compiled_batch  # noqa: E402
+from multilift.envs.multiagent import SYSTEMS  # noqa: E402
 from multilift.marl.torchrl_env import GROUP, TeamBatchEnv, pettingzoo_env  # noqa: E402
 
 pytestmark = [pytest.mark.marl, pytest.mark.integration]
 
-BATCHED = [name for name in sorted(SYSTEMS) if has_compiled_batch(name)]
+BATCHED = sorted(SYSTEMS)  # every system's batch: the formation's too
 
 
 @pytest.mark.parametrize("name", BATCHED)
@@ -58,8 +58,9 @@ def test_the_batch_equals_parallel_vec_env_step_for_step():
         np.testing.assert_allclose(td[GROUP, "reward"][..., 0].numpy(), reward, rtol=1e-6)
 
 
-def test_a_reset_mask_resets_only_the_chosen_teams():
-    env = TeamBatchEnv("ACTS", 3, seed=0)
+@pytest.mark.parametrize("name", ["ACTS", "BearingFormation"])
+def test_a_reset_mask_resets_only_the_chosen_teams(name):
+    env = TeamBatchEnv(name, 3, seed=0)
     first = env.reset()
     zero = first.clone()
     zero[GROUP, "action"] = torch.zeros(env.full_action_spec[GROUP, "action"].shape)
@@ -71,7 +72,7 @@ def test_a_reset_mask_resets_only_the_chosen_teams():
     assert torch.equal(obs[2], after[GROUP, "observation"][2])
     assert not torch.equal(obs[1], after[GROUP, "observation"][1])
     # Team 1 restarted from a new episode of its own generator, as the batch does it.
-    ref = parallel_vec_env("ACTS", 3)
+    ref = parallel_vec_env(name, 3)
     ref.reset(seed=0)
     ref.step(np.zeros((3, ref.n_agents, ref.act_dim)))
     np.testing.assert_array_equal(obs[1].numpy(), ref.reset_copies(np.array([1]))[0])
@@ -97,13 +98,6 @@ def test_the_batch_refuses_its_own_autoreset(bad):
         TeamBatchEnv("ACTS", 2, **bad)
 
 
-def test_a_system_without_a_batch_is_named():
-    no_batch = [name for name in sorted(SYSTEMS) if not has_compiled_batch(name)]
-    for name in no_batch:
-        with pytest.raises(ValueError, match=name):
-            TeamBatchEnv(name, 2)
-
-
 @pytest.mark.parametrize("name", sorted(SYSTEMS))
 def test_torchrl_pettingzoo_wrapper_of_every_system(name):
     env = pettingzoo_env(name, seed=0, max_cycles=3)
@@ -121,7 +115,7 @@ def test_benchmarl_tasks_build_their_envs(name):
 
     task = MultiliftTask[name.upper()].get_from_yaml()
     env = task.get_env_fun(num_envs=2, continuous_actions=True, seed=0, device="cpu")()
-    assert tuple(env.batch_size) == ((2,) if has_compiled_batch(name) else ())
+    assert tuple(env.batch_size) == (2,)
     assert task.group_map(env) == {GROUP: list(env.group_map[GROUP])}
     assert list(task.observation_spec(env)[GROUP].keys()) == ["observation"]
     assert "state" in task.state_spec(env).keys()

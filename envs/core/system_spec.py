@@ -44,7 +44,6 @@ class Capabilities:
         capacity_margin: ``compute_capacity_margin=True`` (the wrench analysis of its
             cables) is allowed.
         hinf_terms: ``compute_hinf=True`` (the H-infinity ratio's terms, eq. (11)).
-        compiled_batch: Its batch is the compiled team batch with partial resets.
     """
 
     has_cables: bool = True
@@ -52,7 +51,6 @@ class Capabilities:
     analytic_backend: bool = True
     capacity_margin: bool = True
     hinf_terms: bool = False
-    compiled_batch: bool = True
 
 
 #: The options each capability gates (the argument named in a refusal).
@@ -189,8 +187,7 @@ SYSTEM_SPECS: dict[str, SystemSpec] = {spec.key: spec for spec in (
                batch_class=f"{_SYSTEMS}.formation_vector:FormationVectorEnv",
                local_views="own_blocks", scenarios_are_configs=True,
                capabilities=Capabilities(has_cables=False, has_load=False,
-                                         analytic_backend=False, capacity_margin=False,
-                                         compiled_batch=False)),
+                                         analytic_backend=False, capacity_margin=False)),
     SystemSpec("cableteam", "multilift/CableTeam-v1", "CableTeam", "Cable teams",
                f"{_SYSTEMS}.cableteam:CableTeamSystemEnv",
                f"{_SYSTEMS}.cableteam:make_vector_env",

@@ -55,6 +55,27 @@ def parse_autoreset_mode(mode: AutoresetMode | str) -> AutoresetMode:
     return parsed
 
 
+def copy_seeds(copies: np.ndarray, seed: int | list[int] | None,
+               num_envs: int) -> tuple[np.ndarray, list[int | None]]:
+    """The rows and seeds of a partial reset (``reset_copies``) of a batch of ``num_envs``.
+
+    Copy i gets ``seed + i`` (its index in the batch); a list gives one seed per entry of
+    ``copies``; ``None`` continues each copy's own generator.
+
+    Raises:
+        ValueError: a copy outside ``[0, num_envs)``, or a seed list of another length.
+    """
+    rows = np.asarray(copies, dtype=np.int64).reshape(-1)
+    if rows.size and (rows.min() < 0 or rows.max() >= num_envs):
+        raise ValueError(f"copies {rows.tolist()} must lie in [0, {num_envs})")
+    if isinstance(seed, list) and len(seed) != rows.size:
+        raise ValueError(f"seed list of length {len(seed)} must give one seed per copy "
+                         f"({rows.size})")
+    seeds: list[int | None] = (list(seed) if isinstance(seed, list) else
+                               [None if seed is None else seed + int(e) for e in rows])
+    return rows, seeds
+
+
 class CableTeamVectorEnv(VectorEnv):
     """N copies of one system env with batched, multi-threaded stepping.
 
@@ -120,14 +141,7 @@ class CableTeamVectorEnv(VectorEnv):
         Returns:
             Their first observations, shape ``(len(copies), obs_dim)``.
         """
-        rows = np.asarray(copies, dtype=np.int64).reshape(-1)
-        if rows.size and (rows.min() < 0 or rows.max() >= self.num_envs):
-            raise ValueError(f"copies {rows.tolist()} must lie in [0, {self.num_envs})")
-        if isinstance(seed, list) and len(seed) != rows.size:
-            raise ValueError(f"seed list of length {len(seed)} must give one seed per copy "
-                             f"({rows.size})")
-        seeds = (seed if isinstance(seed, list) else
-                 [None if seed is None else seed + int(e) for e in rows])
+        rows, seeds = copy_seeds(copies, seed, self.num_envs)
         obs = np.zeros((rows.size, *self.envs[0].observation_space.shape), dtype=np.float32)
         for r, (e, s) in enumerate(zip(rows.tolist(), seeds, strict=True)):
             obs[r] = self.envs[e].reset(seed=s, options=options)[0]

@@ -38,16 +38,6 @@ def parallel_env(name: str, max_cycles: int | None = None,
                                 **with_max_cycles(env_cls.system, kwargs, max_cycles))
 
 
-def has_compiled_batch(name: str) -> bool:
-    """Whether the batch of system ``name`` is the compiled cable-team batch.
-
-    Every system has :func:`parallel_vec_env`; the bearing formation's batch steps its
-    physics compiled but its sensing and reward per copy in numpy, and has no partial
-    reset (what :class:`multilift.marl.torchrl_env.TeamBatchEnv` needs).
-    """
-    return get_system(name).capabilities.compiled_batch
-
-
 def parallel_vec_env(name: str, num_envs: int, max_cycles: int | None = None,
                      **kwargs: Any) -> CableTeamParallelVectorEnv:
     """N teams of system ``name`` stepped as one batch (arrays ``[num_envs, n_agents, ...]``).
@@ -64,5 +54,5 @@ def parallel_vec_env(name: str, num_envs: int, max_cycles: int | None = None,
                                       **with_max_cycles(env_cls.system, kwargs, max_cycles))
 
 
-__all__ = ["SYSTEMS", "CableTeamParallelEnv", "CableTeamParallelVectorEnv", "has_compiled_batch",
+__all__ = ["SYSTEMS", "CableTeamParallelEnv", "CableTeamParallelVectorEnv",
            "parallel_env", "parallel_vec_env"]

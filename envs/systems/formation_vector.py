@@ -30,7 +30,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from multilift.envs.core.termination import TERMINATION_CODES
-from multilift.envs.core.vector_env import parse_autoreset_mode
+from multilift.envs.core.vector_env import copy_seeds, parse_autoreset_mode
 from multilift.envs.sim.formation_sim import FormationBatch
 from multilift.envs.systems.formation import BearingFormationEnv
 
@@ -85,6 +85,21 @@ class FormationVectorEnv(VectorEnv):
             env.reset(seed=s, options=options)
         self._done[:] = False
         return self.stage.obs.copy(), self.stage.info(self._all, self._done.copy())
+
+    def reset_copies(self, copies: np.ndarray, *, seed: int | list[int] | None = None,
+                     options: dict[str, Any] | None = None) -> np.ndarray:
+        """Reset only copies ``copies`` (the others keep their episodes); their observations.
+
+        As :meth:`CableTeamVectorEnv.reset_copies
+        <multilift.envs.core.vector_env.CableTeamVectorEnv.reset_copies>` (same arguments,
+        :func:`~multilift.envs.core.vector_env.copy_seeds`): a reset copy steps normally at
+        the next :meth:`step`, not reset again by the autoreset.
+        """
+        rows, seeds = copy_seeds(copies, seed, self.num_envs)
+        for e, s in zip(rows.tolist(), seeds, strict=True):
+            self.envs[e].reset(seed=s, options=options)
+        self._done[rows] = False
+        return self.stage.obs[rows].copy()
 
     def step(self, actions: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray,
                                                  np.ndarray, dict[str, Any]]:
