@@ -19,6 +19,7 @@ pytest.importorskip("onnxscript")
 pytest.importorskip("stable_baselines3")
 
 from multilift.cli import main  # noqa: E402
+from multilift.envs.core.system_spec import current_id  # noqa: E402
 from multilift.evaluation.export import INPUT, export_onnx, sb3_model  # noqa: E402
 from multilift.evaluation.policies import load_policy_run  # noqa: E402
 
@@ -79,7 +80,7 @@ def test_metadata_names_the_env_and_a_residual_runs_baseline(run_name, exported)
     record = json.loads((POLICIES / run_name / "run.json").read_text())
     meta = {p.key: p.value for p in onnx.load(str(exported[run_name].path)).metadata_props}
     assert meta == exported[run_name].metadata
-    assert meta["multilift.env_id"] == record["env_id"]
+    assert meta["multilift.env_id"] == current_id(record["env_id"])  # the id it flies on
     assert json.loads(meta["multilift.env_kwargs"]) == record["env_kwargs"]
     assert json.loads(meta["multilift.residual"]) == record["residual"]
     if record["residual"]:

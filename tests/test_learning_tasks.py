@@ -251,8 +251,10 @@ def test_randomized_cable_lengths_and_noise_start_taut_and_differ_per_copy():
         assert np.allclose(scale, scale[0]) and 0.9 <= scale[0] <= 1.1
         lengths.append(scale[0])
         amplitudes.append(kern.noise_amplitude[e, 0] / 0.002)
-        # The episode starts with every cable at its drawn length (taut, not stretched).
-        np.testing.assert_allclose(copy.data.ten_length, m.tendon_range[:, 1], atol=1e-9)
+        # The episode starts with every cable at its drawn length, stretched by the soft
+        # limit's rest stretch under its static tension (micrometres): taut and loaded.
+        stretch = copy.data.ten_length - m.tendon_range[:, 1]
+        assert np.all(stretch >= 0.0) and np.all(stretch < 1e-5), stretch
     assert len(set(lengths)) == 3 and all(0.5 <= a <= 1.5 for a in amplitudes)
     for _ in range(100):
         _, _, terminated, _, info = venv.step(np.zeros((3, 9), dtype=np.float32))

@@ -60,9 +60,10 @@ def test_agents_spaces_state_and_bounds(name):
         assert space is env.observation_space(agent)
         assert env.action_space(agent).shape == (3,)
         assert space.contains(obs[agent])
-        # Relative positions and thrust axes are bounded (physics), velocities are not.
-        assert np.isfinite(space.high).sum() < space.shape[0]
-        assert np.isfinite(space.high).sum() >= 12
+        # Every entry is bounded: velocities by the layout's rate bound, the relative
+        # ones (load minus own velocity) by the sum of both.
+        assert np.all(np.isfinite(space.low)) and np.all(np.isfinite(space.high))
+        assert np.all(space.high > 0) and np.array_equal(space.low, -space.high)
     np.testing.assert_array_equal(env.state(), env.env._kernel.obs[0])
     rng = np.random.default_rng(0)
     for _ in range(20):

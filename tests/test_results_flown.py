@@ -67,7 +67,7 @@ def test_cli_fidelity_refuses_what_a_system_does_not_model(tmp_path, capsys):
     assert main(["bench", "--systems", "fpr", "--seeds", "1", "--fidelity", "analytic",
                  "--out", out]) == 2
     err = capsys.readouterr().err
-    assert "--fidelity analytic" in err and "'rigid_body' or 'ideal_thrust'" in err
+    assert "--fidelity analytic" in err and "allowed for acts, flycrane, cableteam" in err
     assert main(["bench", "--systems", "formation", "--seeds", "1", "--fidelity",
                  "ideal_thrust", "--out", out]) == 2
     assert "--fidelity ideal_thrust" in capsys.readouterr().err
