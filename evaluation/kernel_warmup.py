@@ -17,9 +17,10 @@ from typing import Any, TextIO
 import gymnasium as gym
 import numpy as np
 
-#: Wall time (s) the compile usually takes after an install, on 2 free cores (96 s of CPU,
-#: measured: README, "Two commands"); later benches load the kernels from the on-disk cache.
-TYPICAL_COMPILE_S = 100
+#: Wall time (s) the compile usually takes after an install, on 2 free cores (115 s for the
+#: five systems, measured: docs/guides/getting-started.md, "Two commands"); later benches
+#: load the kernels from the on-disk cache.
+TYPICAL_COMPILE_S = 115
 
 #: What one system's warm env needs: (system, Gymnasium id, action level, scenario, kwargs).
 WarmSpec = tuple[str, str, str, Any, dict[str, Any]]
