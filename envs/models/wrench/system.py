@@ -84,6 +84,25 @@ def pack_model(model: CableSystemModel) -> tuple[np.ndarray, np.ndarray]:
 
 
 @nb.njit(**_JIT)
+def _packed_indices(ints: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The index arrays of a packed model's ints (:func:`pack_model`).
+
+    Returns:
+        Each cable's quadrotor (m,), the single cables, the cable pairs (p, 2) and the
+        column subsets (s, d - 1).
+    """
+    m, d = ints[1], ints[2]
+    cable_quad = ints[3: 3 + m]
+    o = 3 + m
+    singles = ints[o + 1: o + 1 + ints[o]]
+    o += 1 + ints[o]
+    pairs = ints[o + 1: o + 1 + 2 * ints[o]].reshape((ints[o], 2))
+    o += 1 + 2 * ints[o]
+    subsets = ints[o + 1: o + 1 + ints[o] * (d - 1)].reshape((ints[o], d - 1))
+    return cable_quad, singles, pairs, subsets
+
+
+@nb.njit(**_JIT)
 def packed_margin(floats: np.ndarray, ints: np.ndarray, quad_pos: np.ndarray,
                   load_pos: np.ndarray, load_rot: np.ndarray, load_acc: np.ndarray) -> float:
     """:func:`system_capacity_margin` of a packed model (:func:`pack_model`), compiled.
@@ -92,13 +111,7 @@ def packed_margin(floats: np.ndarray, ints: np.ndarray, quad_pos: np.ndarray,
     rotation is used for d = 6 only. NaN where the support-function method is needed.
     """
     n, m, d = ints[0], ints[1], ints[2]
-    cable_quad = ints[3: 3 + m]
-    o = 3 + m
-    singles = ints[o + 1: o + 1 + ints[o]]
-    o += 1 + ints[o]
-    pairs = ints[o + 1: o + 1 + 2 * ints[o]].reshape((ints[o], 2))
-    o += 1 + 2 * ints[o]
-    subsets = ints[o + 1: o + 1 + ints[o] * (d - 1)].reshape((ints[o], d - 1))
+    cable_quad, singles, pairs, subsets = _packed_indices(ints)
     load_mass, gravity = floats[0], floats[1]
     quad_mass, fbar = floats[2: 2 + n], floats[2 + n: 2 + 2 * n]
     anchors = floats[2 + 2 * n: 2 + 2 * n + 3 * m].reshape((m, 3))
@@ -166,14 +179,8 @@ def packed_point_margins(floats: np.ndarray, ints: np.ndarray, u: np.ndarray,
         load_acc: Load acceleration (3,), m/s^2.
         out: gamma of each candidate (k,), N (written).
     """
-    n, m, d = ints[0], ints[1], ints[2]
-    cable_quad = ints[3: 3 + m]
-    o = 3 + m
-    singles = ints[o + 1: o + 1 + ints[o]]
-    o += 1 + ints[o]
-    pairs = ints[o + 1: o + 1 + 2 * ints[o]].reshape((ints[o], 2))
-    o += 1 + 2 * ints[o]
-    subsets = ints[o + 1: o + 1 + ints[o] * (d - 1)].reshape((ints[o], d - 1))
+    n, m = ints[0], ints[1]
+    cable_quad, singles, pairs, subsets = _packed_indices(ints)
     quad_mass, fbar = floats[2: 2 + n], floats[2 + n: 2 + 2 * n]
     W = np.empty((3, m))
     for k in range(u.shape[0]):
