@@ -14,11 +14,15 @@ env_kwargs:
   action_scale: 0.02
   reward_weights: {alive: 0.2, position: 0.3, position_coarse: 0.1, angle: 0.2,
                    angle_coarse: 0.1, effort: 0.1}
+  # Narrow kernels (1 cm, 2.9 deg fine; 5 cm, 11 deg coarse): at 5 cm and 0.1 rad the
+  # reward was flat at the errors PPO reached (9 mm: 0.97 of its top), so it stalled there.
+  reward_widths: {position_m: 0.01, position_coarse_m: 0.05, angle_rad: 0.05,
+                  angle_coarse_rad: 0.2}
 algorithm: PPO
-total_timesteps: 200000
+total_timesteps: 450000
 n_envs: 16
 seed: 0
-checkpoint_every: 200000
-eval_every: 100000
+checkpoint_every: 150000
+eval_every: 150000
 eval_seeds: [1000, 1001, 1002, 1003, 1004]
 out_dir: training/policies/flycrane-hover-ppo
