@@ -12,7 +12,10 @@ backstepping baseline on ``rigid_body``. (Not on ``ideal_thrust``: its observati
 thrust axes, so the policy's input does not fit it; analytic quadrotors report the attitude
 of their thrust vector, as rigid bodies do.) Prints the learning curve and the table
 (markdown) with the ratio of each RMS error to the analytic one (the issue's bound:
-rigid_body at most 1.5x).
+rigid_body at most 1.5x). ``--stochastic`` adds the policy with its exploration noise
+on (actions sampled from its Gaussian, as in training; torch seeded per episode), on both
+backends: what a policy explores in the analytic backend against what that exploration
+does on MuJoCo.
 """
 
 from __future__ import annotations
@@ -23,6 +26,7 @@ import os
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -44,10 +48,26 @@ def _stats(metrics: list[dict]) -> tuple[float, float, float, int]:
         bool(m["crashed"]) for m in metrics)
 
 
+class Exploring:
+    """A run's SB3 model that samples its actions (exploration noise on), seeded."""
+
+    def __init__(self, model: Any, seed: int) -> None:
+        import torch
+
+        self.model = model
+        torch.manual_seed(seed)
+
+    def predict(self, obs: np.ndarray, deterministic: bool = True) -> tuple[np.ndarray, Any]:
+        """The sampled action, whatever ``deterministic`` asks."""
+        return self.model.predict(obs, deterministic=False)
+
+
 def main(argv: list[str]) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("run", nargs="?", default=str(DEFAULT_RUN))
     parser.add_argument("--seeds", type=int, nargs="+", default=list(range(100, 110)))
+    parser.add_argument("--stochastic", action="store_true",
+                        help="also fly the policy with its exploration noise on")
     args = parser.parse_args(argv)
     run_dir = Path(args.run)
     record = json.loads((run_dir / "run.json").read_text())
@@ -69,14 +89,19 @@ def main(argv: list[str]) -> None:
         rows[f"{run.name} on {fidelity}"] = [
             fly_episode(run.make_env(None, **backend), run.policy, s).metrics()
             for s in args.seeds]
+        if args.stochastic:
+            rows[f"{run.name} exploring on {fidelity}"] = [
+                fly_episode(run.make_env(None, **backend), Exploring(run.policy, s), s)
+                .metrics() for s in args.seeds]
     rows["backstepping on rigid_body"] = [
         run_episode(run.system, "backstepping", run.scenario, s).metrics for s in args.seeds]
     print(f"\nheld-out seeds {args.seeds[0]}..{args.seeds[-1]}, scenario {run.scenario} "
           f"({time.perf_counter() - start:.0f} s)\n")
     print("| controller, backend | RMS load error, mean ± std over seeds (mm) | worst seed "
-          "(mm) | / analytic | crashes |\n|---|---|--:|--:|--:|")
-    reference = _stats(rows[f"{run.name} on analytic"])[0]
+          "(mm) | / analytic (same noise) | crashes |\n|---|---|--:|--:|--:|")
     for name, metrics in rows.items():
+        exploring = " exploring" if " exploring " in name else ""
+        reference = _stats(rows[f"{run.name}{exploring} on analytic"])[0]
         mean, std, worst, crashes = _stats(metrics)
         print(f"| {name} | {mean:.2f} ± {std:.2g} | {worst:.2f} | {mean / reference:.2f} | "
               f"{crashes}/{len(metrics)} |")

@@ -204,6 +204,14 @@ def _check_names(suite: dict[str, Any], systems: Sequence[str] | None,
                              f"({', '.join(systems)}) leaves out")
 
 
+def _dict_scenario_name(scenario: dict[str, Any]) -> str:
+    """A scenario dict's name: its own, else ``system/custom`` of its ``base``."""
+    if scenario.get("name"):
+        return str(scenario["name"])
+    base = str(scenario.get("base", ""))
+    return f"{base.partition('/')[0]}/custom" if base else ""
+
+
 def plan_runs(
     suite: dict[str, Any],
     systems: Sequence[str] | None,
@@ -212,11 +220,12 @@ def plan_runs(
 ) -> list[tuple[str, str, str | dict[str, Any]]]:
     """(system, controller, scenario) triples of the suite, filtered by the options.
 
-    A scenario not in the suite (a name or a dict ``{"name": "system/...", ...}``) is run
-    by every suite controller of its system (those in ``controllers`` if given).
+    A scenario not in the suite (a name or a dict ``{"name": "system/...", ...}``, or
+    ``{"base": "system/...", ...}``) is run by every suite controller of its system (those
+    in ``controllers`` if given).
     """
     plan: list[tuple[str, str, str | dict[str, Any]]] = []
-    names = [s if isinstance(s, str) else s.get("name", "") for s in scenarios or ()]
+    names = [s if isinstance(s, str) else _dict_scenario_name(s) for s in scenarios or ()]
     for entry in suite["runs"]:
         system = entry["system"]
         if systems and system not in systems:

@@ -48,6 +48,16 @@ def test_the_full_suite_keeps_every_run_it_had() -> None:
     assert sum(s == "formation" for s, _, _ in plan) == 18
 
 
+def test_a_scenario_dict_is_flown_by_its_systems_baselines() -> None:
+    """A dict named by its ``base`` only (a training config's) finds its system's suite."""
+    custom = {"base": "flycrane/random-disturbance", "measurement": {"rate_hz": None}}
+    plan = runner.plan_runs(load_suite(), None, ["robust-kinematic"], [custom])
+    assert plan == [("flycrane", "robust-kinematic", custom)]
+    named = {**custom, "name": "flycrane/random-disturbance-state"}
+    assert runner.plan_runs(load_suite(), None, ["robust-kinematic"], [named]) == [
+        ("flycrane", "robust-kinematic", named)]
+
+
 def test_unknown_suite_names_the_choices(capsys) -> None:
     with pytest.raises(ValueError, match="'nope' is unknown; choices: quick, full"):
         load_suite("nope")

@@ -6,13 +6,19 @@ two full pools cost 4-16x (measured on the 2-core development machine: about 105
 steps/s with default threads against 1,400-1,700 with one thread each). The plan: torch
 gets one thread (the MLP update is small), numba gets the cores left after one for the
 main Python thread, at most one per 8 copies (OpenMP's short spin is set by
-:mod:`multilift.envs.sim`).
+:mod:`multilift.envs.sim`); from :data:`LARGE_BATCH_PER_CORE` copies per core on, numba
+gets every core: the batch's step then takes most of a rollout and the main thread only
+waits for it (the batch still steps serially whenever that is faster,
+:mod:`multilift.envs.core.batch_threads`).
 """
 
 from __future__ import annotations
 
 import os
 from dataclasses import dataclass
+
+#: Copies per core from which the env batch gets every core.
+LARGE_BATCH_PER_CORE = 256
 
 
 @dataclass(frozen=True)
@@ -51,7 +57,8 @@ def plan_threads(n_envs: int) -> ThreadPlan:
                              "'2,1'") from None
         return ThreadPlan(cores, max(1, numba_threads), max(1, torch_threads),
                           "MULTILIFT_THREADS")
-    numba_threads = max(1, min(cores - 1, n_envs // 8))
+    spare = cores if n_envs >= LARGE_BATCH_PER_CORE * cores else cores - 1
+    numba_threads = max(1, min(spare, n_envs // 8))
     return ThreadPlan(cores, numba_threads, 1, "automatic")
 
 
