@@ -32,7 +32,6 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from _machine import describe  # noqa: E402
 
 DEFAULT_CONFIGS = [ROOT / "configs/train/acts_hover_fast.yaml",
-                   ROOT / "configs/train/flycrane_residual_fast.yaml",
                    ROOT / "configs/train/acts_hover_analytic.yaml"]
 
 

@@ -1,19 +1,20 @@
 """Time to a policy: ``multilift train`` from start to saved model, then its benchmark.
 
     python benchmarks/time_to_policy.py [--configs configs/train/acts_hover_fast.yaml ...]
-        [--out runs/time-to-policy] [--seeds 100 ... 109]
+        [--out runs/time-to-policy] [--seeds 2000 ... 2009]
 
 For each config, runs ``multilift train CONFIG --out OUT/<stem>`` in a fresh process and
 times it from launch to exit (imports, the compile from a warm cache, training, the final
 evaluation and the saved ``model.zip``), then flies the policy on MuJoCo ``rigid_body``
 beside its baseline with ``multilift bench --policy OUT/<stem> --fidelity rigid_body``
-on the held-out ``--seeds`` (training seeds copies ``0 ... n_envs - 1``; the periodic
-evaluation used ``eval_seeds``), and prints one table: wall time, env-steps/s and the
-held-out errors of the policy and the baseline per scenario.
+on the held-out ``--seeds`` (default 2000-2009: the training copies start from seeds
+``0 ... n_envs - 1``, the periodic evaluation flies ``eval_seeds``), and prints one
+table: wall time, steps/s and the held-out errors of the policy and the baseline per
+scenario.
 
-The configs' targets (issue: fast learning): ACTS hover on rigid_body mean at most 5 mm,
-every seed at most 1 cm, no crash, within 60 s; the Fly-Crane residual -80 % on both
-disturbance scenarios and nominal at most the baseline + 2 mm, within 3 min.
+The targets of ``acts_hover_fast.yaml`` (the default): ACTS hover on rigid_body, mean at
+most 5 mm, every seed at most 1 cm, no crash, within 60 s. ``--seeds`` must lie outside
+the training copies' seeds (``seed ... seed + n_envs - 1``).
 """
 
 from __future__ import annotations
@@ -34,9 +35,8 @@ from _machine import describe  # noqa: E402
 #: Per config: the baseline and the scenarios of its table.
 TABLES: dict[str, tuple[str, list[str]]] = {
     "acts_hover_fast": ("backstepping", ["acts/hover"]),
-    "flycrane_residual_fast": ("robust-kinematic", ["flycrane/random-disturbance",
-                                                    "flycrane/disturbance",
-                                                    "flycrane/nominal"]),
+    "flycrane_residual": ("robust-kinematic", ["flycrane/random-disturbance",
+                                               "flycrane/disturbance", "flycrane/nominal"]),
 }
 MULTILIFT = [sys.executable, "-m", "multilift.cli"]
 
@@ -71,11 +71,14 @@ def summarize(rows: list[dict[str, Any]], controller: str, scenario: str
 def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--configs", nargs="+", type=Path,
-                        default=[ROOT / "configs/train" / f"{k}.yaml" for k in TABLES])
+                        default=[ROOT / "configs/train/acts_hover_fast.yaml"])
     parser.add_argument("--out", type=Path, default=Path("runs/time-to-policy"))
-    parser.add_argument("--seeds", type=int, nargs="+", default=list(range(100, 110)))
+    parser.add_argument("--seeds", type=int, nargs="+", default=list(range(2000, 2010)))
     args = parser.parse_args(argv)
     print(describe())
+    unknown = [c.stem for c in args.configs if c.stem not in TABLES]
+    if unknown:
+        parser.error(f"no table for {unknown}: configs known here are {sorted(TABLES)}")
     lines = []
     for config in args.configs:
         run = args.out / f"{config.stem}-{time.strftime('%Y%m%d-%H%M%S')}"

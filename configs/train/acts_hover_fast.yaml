@@ -29,7 +29,9 @@ algorithm_kwargs:
 total_timesteps: 750000
 n_envs: 1024
 seed: 0
-checkpoint_every: 1000000  # past the end: one checkpoint and one evaluation, at the end
-eval_every: 1000000
-eval_seeds: [1000, 1001, 1002]
+checkpoint_every: 1000000  # past the end: one checkpoint, at the end
+eval_every: 250000
+# Copy i trains from seed i (0-1023): the evaluation and the committed table use seeds
+# above them (3000-3002 here; the table 2000-2009).
+eval_seeds: [3000, 3001, 3002]
 policy_dir: training/policies/acts-hover-fast-ppo  # maintainers only: multilift train --into-policies

@@ -25,4 +25,4 @@ seed: 0
 checkpoint_every: 150000
 eval_every: 150000
 eval_seeds: [1000, 1001, 1002, 1003, 1004]
-out_dir: training/policies/flycrane-hover-ppo
+policy_dir: training/policies/flycrane-hover-ppo  # maintainers only: multilift train --into-policies
