@@ -60,6 +60,16 @@ def _team_backstepping(cfg: SystemConfig, gains: Mapping[str, Any] | None) -> Co
     return TeamBackstepping.from_config(PointLoadTeamModel.from_config(cfg), gains)
 
 
+def _team_backstepping_informed(cfg: SystemConfig, gains: Mapping[str, Any] | None
+                                ) -> Controller:
+    from multilift.controllers.team_backstepping_informed import InformedTeamBackstepping
+    from multilift.envs.models.cable_team import PointLoadTeamModel
+
+    if cfg.load.type != "point_mass":
+        raise ValueError("the informed team backstepping needs load='point_mass'")
+    return InformedTeamBackstepping.from_config(PointLoadTeamModel.from_config(cfg), gains)
+
+
 def _flycrane_robust(cfg: SystemConfig, gains: Mapping[str, Any] | None) -> Controller:
     from multilift.controllers.flycrane_robust import FlyCraneRobustController
     from multilift.envs.models.flycrane import FlyCraneModel
@@ -126,6 +136,11 @@ CONTROLLERS: dict[str, ControllerSpec] = {
             "team-backstepping", "cableteam", "thrust_vector",
             "ACTS backstepping for n quadrotors on a point mass, minimum-norm tensions",
             _team_backstepping,
+        ),
+        ControllerSpec(
+            "team-backstepping-informed", "cableteam", "thrust_vector",
+            "team backstepping told which quadrotor failed: load re-allocated to the others",
+            _team_backstepping_informed, chooses_shape=True,
         ),
         ControllerSpec(
             "team-backstepping-decentralized", "cableteam", "thrust_vector",

@@ -89,6 +89,16 @@ class TeamBackstepping(Controller):
         self._tails = {"quad_pos": (n, 3), "quad_vel": (n, 3), "load_pos": (3,),
                        "load_vel": (3,)}
 
+    @property
+    def k_p(self) -> FloatArray:
+        """Proportional gains k_P (3 + 2n,), 1/s^2 (a copy)."""
+        return self._k_p.copy()
+
+    @property
+    def k_d(self) -> FloatArray:
+        """Derivative gains k_D (3 + 2n,), 1/s (a copy)."""
+        return self._k_d.copy()
+
     @classmethod
     def from_config(cls, model: PointLoadTeamModel,
                     gains: Mapping[str, Any] | None = None) -> TeamBackstepping:

@@ -12,6 +12,7 @@ from typing import Any
 import numpy as np
 
 from multilift.envs.models.rotations import wrap_angles
+from multilift.evaluation.fault_metrics import LOST_QUADROTOR_KEYS, LostQuadrotorRecorder
 
 #: A run succeeds if it does not crash and its RMS load position error stays below this (m).
 SUCCESS_RMS_POSITION_M = 0.1
@@ -65,16 +66,21 @@ class RunRecorder:
     crashed: bool = False
     crash_time: float | None = None
     crash_reason: str | None = None
-    #: When the scenario's first agent fault starts (s), or None without faults.
+    #: When the episode's first agent fault starts (s), or None without faults.
     fault_time_s: float | None = None
+    #: The live team's margins where a quadrotor is lost (None otherwise).
+    lost_quadrotor: LostQuadrotorRecorder | None = None
 
     def record(self, env: Any, info: dict[str, Any]) -> None:
         """Append the state after one step (true state, not the measurement)."""
         u = env.unwrapped
-        if not self.time and u.scenario.faults:
+        if not self.time and u.faults.episode:
             from multilift.envs.models.faults import first_fault_time
 
-            self.fault_time_s = first_fault_time(u.scenario.faults)
+            self.fault_time_s = first_fault_time(u.faults.episode)
+            self.lost_quadrotor = LostQuadrotorRecorder.for_env(u)
+        if self.lost_quadrotor is not None:
+            self.lost_quadrotor.record(u, info["time"])
         q = u.true_coordinates()
         ref = u.reference()
         err = wrap_angles(ref.pos - q, self.angle_mask)
@@ -119,6 +125,8 @@ class RunRecorder:
         """
         if self.crashed:
             return crash_text(self.crash_reason, self.crash_time)
+        if self.lost_quadrotor is not None:  # success is survival (no crash)
+            return None
         if rms_position_m is None:
             return "no load position recorded"
         if rms_position_m >= SUCCESS_RMS_POSITION_M:
@@ -166,8 +174,8 @@ class RunRecorder:
             "effort": (
                 float(np.mean(np.sum(self.thrust_norm, axis=1))) if self.thrust_norm else None
             ),
-            "success": bool(not self.crashed and rms_pos is not None
-                            and rms_pos < SUCCESS_RMS_POSITION_M),
+            # A run that loses a quadrotor succeeds if it survives (no crash).
+            "success": self.failure_reason(rms_pos) is None,
             "crashed": self.crashed,
             "crash_time_s": self.crash_time,
             "crash_reason": self.crash_reason,
@@ -178,6 +186,8 @@ class RunRecorder:
             "hinf_ratio_max": l2_gain,
             "l2_gain_after_1s": l2_gain,
             **self.wrench_metrics(),
+            **(dict.fromkeys(LOST_QUADROTOR_KEYS) if self.lost_quadrotor is None
+               else self.lost_quadrotor.metrics()),
             "duration_s": float(t[-1]) if t.size else 0.0,
             **self.condition_metrics(),
         }

@@ -77,7 +77,16 @@ class ControllerPolicy:
         self, observation: np.ndarray, state: Any = None, episode_start: Any = None,
         deterministic: bool = True,
     ) -> tuple[np.ndarray, Any]:
-        """Normalised action of the controller for the env's present measurement."""
+        """Normalised action of the controller for the env's present measurement.
+
+        A controller with ``notify_fault(index)`` (an informed baseline) is told first of
+        each quadrotor whose failure flag is up (its motors lost,
+        :attr:`multilift.envs.core.faults.FaultSchedule.lost`), as the vehicle would report.
+        """
+        notify = getattr(self.controller, "notify_fault", None)
+        if notify is not None:
+            for index in np.flatnonzero(self.env.faults.lost):
+                notify(int(index))
         return baseline_action(self.controller, self.env), state
 
     def diagnostics(self) -> dict[str, Any]:

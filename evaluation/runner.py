@@ -49,6 +49,7 @@ from tqdm import tqdm
 
 from multilift.configs.suites import DEFAULT_SUITE, load_suite
 from multilift.controllers.registry import get_controller_spec
+from multilift.envs.core.scenario import scenario_system
 from multilift.evaluation.episodes import (
     Job,
     diagnostics,
@@ -194,7 +195,7 @@ def _check_names(suite: dict[str, Any], systems: Sequence[str] | None,
         if name not in CONTROLLERS:
             raise ValueError(f"unknown controller {name!r}; known: {', '.join(CONTROLLERS)}")
     for name in scenarios or ():
-        system = name.partition("/")[0]
+        system = scenario_system(name)
         known = scenario_names(system) if system in SYSTEM_IDS else []
         if name not in known:
             every = [s for sys_name in SYSTEM_IDS for s in scenario_names(sys_name)]
@@ -232,7 +233,7 @@ def plan_runs(
     for scen, name in zip(scenarios or (), names, strict=True):
         if isinstance(scen, str) and scen in known:
             continue
-        system = name.partition("/")[0]
+        system = scenario_system(name)
         ctrls = [c for e in suite["runs"] if e["system"] == system for c in e["controllers"]
                  if not controllers or c in controllers]
         if not ctrls:
@@ -335,7 +336,7 @@ def run_benchmark(
             raise ValueError(f"policy {run.name} was trained on {run.system}, not on "
                              f"{', '.join(systems)}")
         for name in scenarios or ():
-            if name.partition("/")[0] != run.system:
+            if scenario_system(name) != run.system:
                 raise ValueError(f"policy {run.name} was trained on {run.system}; it cannot "
                                  f"fly scenario {name!r}")
         plan_scenarios = list(scenarios) if scenarios else [run.scenario]

@@ -1,6 +1,8 @@
 """The motor faults of a scenario, applied to an env's actuator gears.
 
-See :mod:`multilift.envs.models.faults` for the fault kinds and their windows.
+See :mod:`multilift.envs.models.faults` for the fault kinds and their windows. A fault
+with ``random`` has its start time and quadrotor drawn at each reset from the env's
+generator (:attr:`FaultSchedule.episode` holds the drawn faults).
 """
 
 from __future__ import annotations
@@ -24,13 +26,16 @@ class FaultSchedule:
 
     def __init__(self, env: Any) -> None:
         self.env = env
-        self.motor = [f for f in env.scenario.faults if f.kind == "motor"]
+        #: This episode's faults, with the drawn start times and quadrotors.
+        self.episode: tuple[Any, ...] = tuple(env.scenario.faults)
+        self.motor = [f for f in self.episode if f.kind == "motor"]
         n = env.truth.n
         for f in env.scenario.faults:
             if f.quadrotor is not None and f.quadrotor >= n:
                 raise ValueError(f"fault of quadrotor {f.quadrotor}: the team has {n} "
                                  f"(0..{n - 1})")
-            if f.kind in ("motor", "sensor") and f.quadrotor is None:
+            drawn = f.random is not None and f.random.quadrotor
+            if f.kind in ("motor", "sensor") and f.quadrotor is None and not drawn:
                 raise ValueError(f"a {f.kind} fault needs the quadrotor it hits")
         if self.motor and env.fidelity == "analytic":
             raise ValueError("motor faults scale MuJoCo actuator gears: use fidelity="
@@ -44,7 +49,8 @@ class FaultSchedule:
         self._scale = np.ones(n)
 
     def reset(self) -> None:
-        """Keep the gears drawn for this episode (before any fault)."""
+        """Draw this episode's random faults; keep its gears (before any fault)."""
+        self._draw()
         if not self.motor:
             return
         if not self.env.scenario.randomization.active:  # else drawn afresh at this reset
@@ -68,7 +74,32 @@ class FaultSchedule:
         for i, rows in enumerate(self.actuators):
             gear[rows] = self._gear[rows] * scale[i]
 
+    def _draw(self) -> None:
+        """Draw the start and quadrotor of each ``random`` fault from the env's generator."""
+        faults = self.env.scenario.faults
+        if not any(f.random is not None for f in faults):
+            return
+        rng, drawn = self.env.np_random, []
+        for f in faults:
+            update: dict[str, Any] = {}
+            if f.random is not None and f.random.start_time_s is not None:
+                update["start_time_s"] = float(rng.uniform(*f.random.start_time_s))
+            if f.random is not None and f.random.quadrotor:
+                update["quadrotor"] = int(rng.integers(self.env.truth.n))
+            drawn.append(f.model_copy(update=update) if update else f)
+        self.episode = tuple(drawn)
+        self.motor = [f for f in self.episode if f.kind == "motor"]
+
     @property
     def thrust_scales(self) -> FloatArray:
         """Each quadrotor's present thrust scale (n,)."""
         return self._scale.copy()
+
+    @property
+    def lost(self) -> NDArray[np.bool_]:
+        """The quadrotors whose motors have failed now, thrust scale 0 (n,).
+
+        What each quadrotor's onboard failure flag reports; the multi-agent envs end a lost
+        quadrotor's agent on it, and the bench tells informed baselines through it.
+        """
+        return self._scale == 0.0

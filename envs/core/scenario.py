@@ -204,6 +204,29 @@ class RandomizationConfig(StrictModel):
             self.cable_length_scale, self.motor_time_constant_scale, self.noise_scale))
 
 
+class RandomFaultConfig(StrictModel):
+    """What of a fault is drawn per episode, from the env's generator (at ``reset``).
+
+    Attributes:
+        start_time_s: (earliest, latest) start time (s), drawn uniformly; ``None`` keeps
+            the fault's own ``start_time_s``.
+        quadrotor: Draw the quadrotor hit uniformly among the team (replaces the fault's
+            ``quadrotor``).
+    """
+
+    start_time_s: tuple[float, float] | None = None
+    quadrotor: bool = False
+
+    @model_validator(mode="after")
+    def _ordered(self) -> RandomFaultConfig:
+        if self.start_time_s is not None:
+            lo, hi = self.start_time_s
+            if not 0 <= lo <= hi:
+                raise ValueError(f"faults.random.start_time_s={self.start_time_s} must be "
+                                 "0 <= earliest <= latest")
+        return self
+
+
 class FaultConfig(StrictModel):
     """A fault of one quadrotor (or of the links) in a time window.
 
@@ -218,6 +241,7 @@ class FaultConfig(StrictModel):
         end_time_s: When it ends (s); ``None`` for the rest of the episode.
         thrust_scale: ``motor``: 0.7 a weakened motor set, 0 a failed quadrotor.
         position_bias_m: ``sensor``: bias of the measured position (m, world frame).
+        random: Start time and quadrotor drawn per episode instead (``None``: fixed).
     """
 
     kind: Literal["motor", "comm", "sensor"]
@@ -226,13 +250,21 @@ class FaultConfig(StrictModel):
     end_time_s: float | None = Field(None, gt=0)
     thrust_scale: float = Field(0.7, ge=0, le=1)
     position_bias_m: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    random: RandomFaultConfig | None = None
 
     @model_validator(mode="after")
     def _window(self) -> FaultConfig:
-        if self.end_time_s is not None and self.end_time_s <= self.start_time_s:
+        if self.end_time_s is not None and self.end_time_s <= self.latest_start_s:
             raise ValueError(f"faults: end_time_s={self.end_time_s} must follow "
-                             f"start_time_s={self.start_time_s}")
+                             f"start_time_s={self.latest_start_s}")
         return self
+
+    @property
+    def latest_start_s(self) -> float:
+        """The latest time this fault can start (s): its start, or its drawn window's end."""
+        if self.random is not None and self.random.start_time_s is not None:
+            return self.random.start_time_s[1]
+        return self.start_time_s
 
 
 class ScenarioConfig(StrictModel):
@@ -267,10 +299,31 @@ class ScenarioConfig(StrictModel):
     controller_gains: dict[str, dict[str, Any]] = Field(default_factory=dict)
     system_config: dict[str, Any] = Field(default_factory=dict)
 
+    @model_validator(mode="after")
+    def _faults_in_episode(self) -> ScenarioConfig:
+        for k, fault in enumerate(self.faults):
+            if fault.latest_start_s >= self.task.duration_s:
+                where = ("random.start_time_s" if fault.random is not None
+                         and fault.random.start_time_s is not None else "start_time_s")
+                raise ValueError(f"faults[{k}].{where}: the fault may start at "
+                                 f"{fault.latest_start_s} s, not before the episode's end "
+                                 f"(task.duration_s={self.task.duration_s}); allowed: "
+                                 f"[0, {self.task.duration_s})")
+        return self
+
     @property
     def system(self) -> str:
-        """The system part of the name."""
-        return self.name.split("/", 1)[0]
+        """The system of the name (``cableteam`` for ``cableteam4/fault-quad-lost``)."""
+        return scenario_system(self.name)
+
+
+def scenario_system(name: str) -> str:
+    """The system a scenario name belongs to: its prefix, less a team-size suffix.
+
+    ``acts/hover`` is the ACTS's; ``cableteam4/fault-quad-lost`` is a scenario of
+    ``cableteam`` flown by a team of four (a team-size family, see :func:`load_scenario`).
+    """
+    return name.partition("/")[0].rstrip("0123456789")
 
 
 @cache
@@ -283,8 +336,26 @@ def _scenario_table(system: str) -> dict[str, dict[str, Any]]:
 
 
 def scenario_names(system: str) -> list[str]:
-    """Names (``system/name``) of the scenarios shipped for ``system``."""
-    return [f"{system}/{k}" for k in _scenario_table(system)]
+    """Names (``system/name``) of the scenarios shipped for ``system``.
+
+    A key that is a whole name (``cableteam4/fault-quad-lost``) is a team-size family's.
+    """
+    return [k if "/" in k else f"{system}/{k}" for k in _scenario_table(system)]
+
+
+def _team_size_entry(name: str, system: str, entry: Mapping[str, Any]) -> dict[str, Any]:
+    """A team-size family's entry (``cableteam4/...``), checked against its team size.
+
+    Raises:
+        ValueError: when the name's size and the entry's ``system_config.n_quadrotors``
+            differ.
+    """
+    size = name.partition("/")[0][len(system):]
+    n = dict(entry.get("system_config") or {}).get("n_quadrotors")
+    if size and str(n) != size:
+        raise ValueError(f"scenario {name!r}: its system_config.n_quadrotors={n!r} must be "
+                         f"the name's team size {size}")
+    return dict(entry)
 
 
 def load_scenario(
@@ -292,7 +363,9 @@ def load_scenario(
 ) -> ScenarioConfig:
     """Resolve a scenario name, dict or config for ``system``.
 
-    A dict may carry ``base: name`` to start from a shipped scenario.
+    A dict may carry ``base: name`` to start from a shipped scenario. A shipped key that
+    is a whole name, ``<system><n>/<name>`` (``cableteam4/fault-quad-lost``), is a
+    team-size family's scenario: its ``system_config`` sets ``n_quadrotors: <n>``.
 
     Raises:
         ValueError: for unknown names or invalid fields, naming them.
@@ -304,16 +377,20 @@ def load_scenario(
         scenario = f"{system}/hover"
     if isinstance(scenario, str):
         sys_name, _, short = scenario.partition("/")
-        if sys_name != system or short not in table:
+        if scenario in table and scenario_system(scenario) == system:
+            data = {"name": scenario, **_team_size_entry(scenario, system, table[scenario])}
+        elif sys_name == system and short in table:
+            data = {"name": scenario, **table[short]}
+        else:
             raise ValueError(
                 f"scenario={scenario!r} is unknown; known for {system}: {scenario_names(system)}"
             )
-        data = {"name": scenario, **table[short]}
     elif isinstance(scenario, Mapping):
         data = dict(scenario)
         base = data.pop("base", None)
         if base is not None:
-            base_short = str(base).partition("/")[2] or str(base)
+            base_short = str(base) if str(base) in table else (
+                str(base).partition("/")[2] or str(base))
             if base_short not in table:
                 raise ValueError(f"scenario.base={base!r} is unknown for {system}")
             data = deep_merge(table[base_short], data)

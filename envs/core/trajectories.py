@@ -8,13 +8,13 @@ they are converted to radians here, at the edge.
 
 from __future__ import annotations
 
-from typing import Any, Protocol
+from typing import Protocol
 
 import numpy as np
 from numpy.typing import NDArray
 
 from multilift.envs.core.scenario import TaskConfig
-from multilift.envs.models.reference import Reference
+from multilift.envs.models.reference import Reference, quintic_blend
 
 FloatArray = NDArray[np.float64]
 
@@ -29,19 +29,6 @@ class Trajectory(Protocol):
     def __call__(self, t: float | FloatArray) -> Reference:
         """The reference at time ``t`` (s), scalar or (N,) for N copies."""
         ...
-
-
-def quintic_blend(s: float | FloatArray) -> tuple[Any, Any, Any]:
-    """Rest-to-rest quintic 10 s^3 - 15 s^4 + 6 s^5 and its two derivatives, s in [0, 1].
-
-    ``s`` is clipped to [0, 1]; scalar or array.
-    """
-    s = np.clip(s, 0.0, 1.0)
-    return (
-        10 * s**3 - 15 * s**4 + 6 * s**5,
-        30 * s**2 - 60 * s**3 + 30 * s**4,
-        60 * s - 180 * s**2 + 120 * s**3,
-    )
 
 
 class Hover:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -28,3 +29,16 @@ class Reference:
     pos: NDArray[np.float64]
     vel: NDArray[np.float64]
     acc: NDArray[np.float64]
+
+
+def quintic_blend(s: float | NDArray[np.float64]) -> tuple[Any, Any, Any]:
+    """Rest-to-rest quintic 10 s^3 - 15 s^4 + 6 s^5 and its two derivatives, s in [0, 1].
+
+    ``s`` is clipped to [0, 1]; scalar or array.
+    """
+    s = np.clip(s, 0.0, 1.0)
+    return (
+        10 * s**3 - 15 * s**4 + 6 * s**5,
+        30 * s**2 - 60 * s**3 + 30 * s**4,
+        60 * s - 180 * s**2 + 120 * s**3,
+    )
