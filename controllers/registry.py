@@ -67,7 +67,8 @@ def _team_backstepping_informed(cfg: SystemConfig, gains: Mapping[str, Any] | No
 
     if cfg.load.type != "point_mass":
         raise ValueError("the informed team backstepping needs load='point_mass'")
-    return InformedTeamBackstepping.from_config(PointLoadTeamModel.from_config(cfg), gains)
+    return InformedTeamBackstepping.from_config(PointLoadTeamModel.from_config(cfg),
+                                                cfg.quadrotor.max_thrust, gains)
 
 
 def _flycrane_robust(cfg: SystemConfig, gains: Mapping[str, Any] | None) -> Controller:

@@ -14,6 +14,10 @@ failed quadrotor (mass m_f) swings on its taut cable of length l_f below the loa
 along the cable m_f (g - xddot_f) . u_f = t_f with u_f . xddot_f = u_f . xddot_p -
 l_f |u_f_dot|^2, i.e. t_f = m_f (u_f . (g - xddot_p) + l_f |u_f_dot|^2), measured
 positions and velocities and the commanded load acceleration; zero when the cable is slack.
+Two guards keep the live team's command physical: a live cable whose minimum-norm tension
+falls below :data:`MIN_TENSION_N` (a push) is given that tension instead, and each thrust
+vector is kept within the thrust limit lift first (:func:`lift_first`), not clipped per
+axis.
 
 The live cables' reference moves in ``reshape_time_s`` (a rest-to-rest quintic) from
 their reference azimuths to azimuths spread evenly
@@ -43,8 +47,26 @@ from multilift.envs.models.reference import Reference, quintic_blend
 FloatArray = NDArray[np.float64]
 #: A cable shorter than this fraction of its length counts as slack (it pulls nothing).
 SLACK_LENGTH_FRACTION = 0.98
+#: Least tension (N) the live quadrotors keep in their cables after a loss.
+MIN_TENSION_N = 0.5
 #: Time (s) over which the live cables move to their evenly spread azimuths.
 RESHAPE_TIME_S = 2.0
+
+
+def lift_first(thrust: FloatArray, max_thrust: float) -> FloatArray:
+    """Thrust vectors (n, 3) within ``|f| <= max_thrust`` (N), the vertical part first.
+
+    f_z is clipped to [0, f_bar] and the horizontal part shrunk to fit what is left,
+    sqrt(f_bar^2 - f_z^2): a saturated quadrotor keeps its lift rather than its direction.
+    """
+    out = np.array(thrust, dtype=float)
+    out[:, 2] = np.clip(out[:, 2], 0.0, max_thrust)
+    room = np.sqrt(max_thrust**2 - out[:, 2] ** 2)
+    horiz = np.linalg.norm(out[:, :2], axis=1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        scale = np.where(horiz > room, room / horiz, 1.0)
+    out[:, :2] *= scale[:, None]
+    return out
 
 
 class InformedTeamBackstepping(Controller):
@@ -54,6 +76,8 @@ class InformedTeamBackstepping(Controller):
         model: The nominal team model the controller believes (n >= 4).
         k_p: Proportional gains k_P (3 + 2n,), 1/s^2.
         k_d: Derivative gains k_D (3 + 2n,), 1/s.
+        max_thrust: The quadrotors' thrust limit f_bar (N): after a loss the live team's
+            commands are kept within it, lift first (:func:`lift_first`).
         reshape_time_s: Time (s) the live cables take to spread evenly after a loss.
 
     Raises:
@@ -63,14 +87,17 @@ class InformedTeamBackstepping(Controller):
     action_level = "thrust_vector"
 
     def __init__(self, model: PointLoadTeamModel, k_p: FloatArray, k_d: FloatArray,
-                 reshape_time_s: float = RESHAPE_TIME_S) -> None:
+                 max_thrust: float, reshape_time_s: float = RESHAPE_TIME_S) -> None:
         if model.n < 4:
             raise ValueError(f"the informed backstepping needs a team of 4 or more, got "
                              f"{model.n}: the live cables of a smaller one span a plane")
         if not (np.isfinite(reshape_time_s) and reshape_time_s > 0):
             raise ValueError(f"reshape_time_s={reshape_time_s!r} must be a positive number "
                              "of seconds")
+        if not (np.isfinite(max_thrust) and max_thrust > 0):
+            raise ValueError(f"max_thrust={max_thrust!r} must be a positive force (N)")
         self.model = model
+        self.max_thrust = float(max_thrust)
         self.team = TeamBackstepping(model, k_p, k_d)
         self.reshape_time_s = float(reshape_time_s)
         self._k_p, self._k_d = self.team.k_p, self.team.k_d
@@ -82,7 +109,7 @@ class InformedTeamBackstepping(Controller):
         self._reshape: tuple[float, FloatArray, FloatArray] | None = None
 
     @classmethod
-    def from_config(cls, model: PointLoadTeamModel,
+    def from_config(cls, model: PointLoadTeamModel, max_thrust: float,
                     gains: Mapping[str, Any] | None = None) -> InformedTeamBackstepping:
         """Build with the team backstepping's gains (``gains`` over them) and ``reshape_time_s``.
 
@@ -92,7 +119,7 @@ class InformedTeamBackstepping(Controller):
         gains = dict(gains or {})
         reshape = gains.pop("reshape_time_s", RESHAPE_TIME_S)
         team = TeamBackstepping.from_config(model, gains)
-        return cls(model, team.k_p, team.k_d, reshape)
+        return cls(model, team.k_p, team.k_d, max_thrust, reshape)
 
     def reset(self) -> None:
         """Forget the fault: the next episode starts with the whole team."""
@@ -152,12 +179,21 @@ class InformedTeamBackstepping(Controller):
         e = pos - X
         e[3::2] = np.angle(np.exp(1j * e[3::2]))  # phi_i wrap, theta_i not
         rows = self._rows
-        # ACTS paper, Backstepping Controller, on the live team: Xdd = Xdd_d + k_D e_dot + k_P e.
+        # ACTS paper, Backstepping Controller, on the live team: Xdd = Xdd_d + k_D e_dot + k_P e,
+        # f = D Xdd + G with the minimum-norm tensions of the live cables and w_e.
         X_ddot = acc + self._k_d[rows] * (vel - X_dot) + self._k_p[rows] * e
         w_e = self._dead_cable_force(qp[f], qv[f], lp, lv, X_ddot[:3])
         thrust = np.zeros((self.model.n, 3))
         thrust[keep] = self._live.inverse_dynamics(X, X_dot, X_ddot, external_force=w_e)
-        return thrust
+        # A cable cannot push: where the minimum-norm tension t_i = (W^+ (m_p (xddot_p - g)
+        # - w_e))_i is below MIN_TENSION_N, its quadrotor pulls MIN_TENSION_N instead (f_i
+        # carries t_i u_i of its cable, ACTS paper's quadrotor dynamics), keeping it taut.
+        u = qp[keep] - lp
+        u /= np.linalg.norm(u, axis=1, keepdims=True)
+        g = np.array([0.0, 0.0, -self.model.gravity])
+        t = np.linalg.pinv(u.T) @ (self.model.load_mass * (X_ddot[:3] - g) - w_e)
+        thrust[keep] += np.maximum(MIN_TENSION_N - t, 0.0)[:, None] * u
+        return lift_first(thrust, self.max_thrust)
 
     def _live_reference(self, reference: Reference) -> tuple[FloatArray, FloatArray,
                                                                  FloatArray]:

@@ -214,7 +214,8 @@ def plan_runs(
     """(system, controller, scenario) triples of the suite, filtered by the options.
 
     A scenario not in the suite (a name or a dict ``{"name": "system/...", ...}``) is run
-    by every suite controller of its system (those in ``controllers`` if given).
+    by every suite controller of its system, or, if ``controllers`` are given, by those of
+    them that fly its system (a registered baseline the suite does not list included).
     """
     plan: list[tuple[str, str, str | dict[str, Any]]] = []
     names = [s if isinstance(s, str) else s.get("name", "") for s in scenarios or ()]
@@ -234,8 +235,9 @@ def plan_runs(
         if isinstance(scen, str) and scen in known:
             continue
         system = scenario_system(name)
-        ctrls = [c for e in suite["runs"] if e["system"] == system for c in e["controllers"]
-                 if not controllers or c in controllers]
+        ctrls = ([c for c in controllers if get_controller_spec(c).system == system]
+                 if controllers else
+                 [c for e in suite["runs"] if e["system"] == system for c in e["controllers"]])
         if not ctrls:
             raise ValueError(f"no controller in the suite flies scenario {name!r}")
         plan += [(system, c, scen) for c in dict.fromkeys(ctrls)]

@@ -45,27 +45,28 @@ fault-quad-lost:
   system_config: {load_position: [0.0, 0.0, 2.0]}
   faults:
     - {kind: motor, quadrotor: 0, start_time_s: 4.0, thrust_scale: 0.0}
-# Loss of a quadrotor (issue 25): teams of four and six (team-size families cableteamN/...,
-# their system_config sets n_quadrotors: N) hover with the load at 2 m; one quadrotor,
+# Loss of a quadrotor: teams of four and six (team-size families cableteamN/..., their
+# system_config sets n_quadrotors: N) hover with the load at 3 m (the lost quadrotor hangs
+# 1 m below it, and the load may sag where its fall jerks the cable); one quadrotor,
 # drawn per episode, loses all thrust at a time drawn uniformly in 3-6 s, and hangs from
 # its cable as dead weight. The load masses leave the live team a positive capacity margin
 # gamma with that weight (multilift.envs.models.lost_quadrotor, before the flight, in each
 # row as gamma_after_fault_static_n): 2.78 N for the four with its three cables spread
-# evenly (0 at most at the home shape, which leaves the cable opposite the gap no
-# tension), 8.94 N for the six spread evenly (4.15 N at the home shape).
+# evenly (-0.15 N at the home shape, which leaves the cable opposite the gap no tension),
+# 8.94 N for the six spread evenly (4.15 N at the home shape).
 cableteam4/fault-quad-lost:
-  description: Hover at 2 m, a team of four, 0.3 kg; a drawn quadrotor fails (no thrust) at 3-6 s
+  description: Hover at 3 m, a team of four, 0.3 kg; a drawn quadrotor fails (no thrust) at 3-6 s
   control_rate_hz: 100
   task: {kind: hover, duration_s: 10.0}
-  system_config: {n_quadrotors: 4, load_mass: 0.3, load_position: [0.0, 0.0, 2.0]}
+  system_config: {n_quadrotors: 4, load_mass: 0.3, load_position: [0.0, 0.0, 3.0]}
   faults:
     - {kind: motor, quadrotor: null, thrust_scale: 0.0,
        random: {start_time_s: [3.0, 6.0], quadrotor: true}}
 cableteam6/fault-quad-lost:
-  description: Hover at 2 m, a team of six, 0.65 kg; a drawn quadrotor fails (no thrust) at 3-6 s
+  description: Hover at 3 m, a team of six, 0.65 kg; a drawn quadrotor fails (no thrust) at 3-6 s
   control_rate_hz: 100
   task: {kind: hover, duration_s: 10.0}
-  system_config: {n_quadrotors: 6, load_mass: 0.65, load_position: [0.0, 0.0, 2.0]}
+  system_config: {n_quadrotors: 6, load_mass: 0.65, load_position: [0.0, 0.0, 3.0]}
   faults:
     - {kind: motor, quadrotor: null, thrust_scale: 0.0,
        random: {start_time_s: [3.0, 6.0], quadrotor: true}}
