@@ -239,7 +239,8 @@ def plan_runs(
                  if controllers else
                  [c for e in suite["runs"] if e["system"] == system for c in e["controllers"]])
         if not ctrls:
-            raise ValueError(f"no controller in the suite flies scenario {name!r}")
+            raise ValueError(f"no controller flies scenario {name!r}: neither the suite nor "
+                             "--controllers has one of its system")
         plan += [(system, c, scen) for c in dict.fromkeys(ctrls)]
     return plan
 

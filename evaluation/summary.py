@@ -6,7 +6,8 @@ seeds of the main metrics, converted to the units the README reports (mm for pos
 distances, deg for angles, % for fractions), the successes out of the runs, and, for the
 runs that did not succeed, why (each run's ``failure_reason``: the termination and its
 time, or the success criterion that failed). Columns empty for every row of a system are
-left out. The experiments' tables follow.
+left out. Runs that lose a quadrotor get a table of their own (survival and the
+after-fault metrics, :func:`fault_table`); the experiments' tables follow.
 """
 
 from __future__ import annotations
@@ -95,6 +96,41 @@ def system_table(results: Sequence[Any], columns: Sequence[Column]) -> list[str]
     return lines
 
 
+#: The loss-of-a-quadrotor table's columns (:mod:`multilift.evaluation.fault_metrics`).
+FAULT_COLUMNS: tuple[Column, ...] = (
+    ("fault_time_s", "fault at (s)", 1.0),
+    ("rms_position_error_after_fault_m", "RMS load error after (mm)", 1e3),
+    ("max_position_error_m", "max load error (mm)", 1e3),
+    ("min_gamma_after_fault_n", "min γ after, flown (N)", 1.0),
+    ("gamma_after_fault_static_n", "γ after, static (N)", 1.0),
+)
+
+
+def fault_table(results: Sequence[Any]) -> list[str]:
+    """The runs that lose a quadrotor: survival (no crash) and the after-fault metrics.
+
+    A row per (controller, scenario) of the runs with a ``fault_quadrotor``; empty if none.
+    """
+    runs = [r for r in results if r.metrics.get("fault_quadrotor") is not None]
+    if not runs:
+        return []
+    groups: dict[tuple[str, str], list[Any]] = {}
+    for r in runs:
+        groups.setdefault((r.controller, r.scenario), []).append(r)
+    header = ["controller", "scenario", "seeds", "survived", *(h for _, h, _ in FAULT_COLUMNS),
+              "why not"]
+    lines = ["## Loss of a quadrotor", "",
+             "Survived: no crash over the episode (the runs' `success`).", "",
+             "| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    for (ctrl, scen), group in groups.items():
+        alive = sum(not r.metrics.get("crashed") for r in group)
+        cells = [ctrl, scen, str(len(group)), f"{alive}/{len(group)}"]
+        cells += [mean_std([r.metrics.get(key) for r in group], scale)
+                  for key, _, scale in FAULT_COLUMNS]
+        lines.append("| " + " | ".join([*cells, failure_text(group)]) + " |")
+    return [*lines, ""]
+
+
 def summary_markdown(results: Sequence[Any], experiments: dict[str, Any]) -> str:
     """The benchmark's ``summary.md``: a table per system, then the experiments."""
     from multilift.evaluation.experiments import experiments_markdown
@@ -109,5 +145,6 @@ def summary_markdown(results: Sequence[Any], experiments: dict[str, Any]) -> str
         ids = ", ".join(f"`{i}`" for i in dict.fromkeys(str(r.flown["env_id"]) for r in runs))
         lines += [f"## {SYSTEM_TITLES.get(system, system)}", "", f"Flown in {ids}.", ""]
         lines += [*system_table(runs, columns), ""]
+    lines += fault_table(results)
     lines += experiments_markdown(experiments)
     return "\n".join(lines).rstrip("\n") + "\n"

@@ -150,4 +150,25 @@ def test_informed_baseline_refuses_bad_reports_and_batches_after_a_fault():
     ctrl.reset()
     assert ctrl.lost is None
     with pytest.raises(ValueError, match="reshape_time_s"):
-        InformedTeamBackstepping(model, ctrl.k_p, ctrl.k_d, 18.0, reshape_time_s=0.0)
+        InformedTeamBackstepping(model, ctrl.team.k_p, ctrl.team.k_d, 18.0, reshape_time_s=0.0)
+
+
+def test_informed_baseline_is_told_of_the_loss_and_flies_the_live_team():
+    """In flight: told at the fault, it flies the three others; the load holds while the
+    lost quadrotor falls on its slack cable (0.4 s here, before the cable catches it)."""
+    from multilift.evaluation.episodes import run_episode
+
+    scenario = {"base": "cableteam4/fault-quad-lost", "task": {"duration_s": 0.5},
+                "faults": [{"kind": "motor", "quadrotor": None, "thrust_scale": 0.0,
+                            "random": {"start_time_s": [0.05, 0.1], "quadrotor": True}}]}
+    res = run_episode("cableteam", "team-backstepping-informed", scenario, seed=5)
+    m = res.metrics
+    assert not m["crashed"] and m["success"]
+    assert 0.05 <= m["fault_time_s"] <= 0.1 and m["gamma_after_fault_static_n"] > 0
+    assert m["rms_position_error_after_fault_m"] < 0.02
+    assert m["min_gamma_after_fault_n"] is not None
+    tension = np.asarray(res.recorder.tension)
+    after = np.asarray(res.recorder.time) > m["fault_time_s"] + 0.1
+    assert np.all(tension[after][:, m["fault_quadrotor"]] < 1e-3)  # it falls, slack
+    live = np.delete(np.arange(4), m["fault_quadrotor"])
+    assert np.all(tension[after][:, live].sum(axis=1) > 3.0)  # the others hold the 0.3 kg

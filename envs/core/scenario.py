@@ -241,7 +241,8 @@ class FaultConfig(StrictModel):
         end_time_s: When it ends (s); ``None`` for the rest of the episode.
         thrust_scale: ``motor``: 0.7 a weakened motor set, 0 a failed quadrotor.
         position_bias_m: ``sensor``: bias of the measured position (m, world frame).
-        random: Start time and quadrotor drawn per episode instead (``None``: fixed).
+        random: ``motor``: start time and quadrotor drawn per episode instead
+            (``None``: fixed).
     """
 
     kind: Literal["motor", "comm", "sensor"]
@@ -254,6 +255,10 @@ class FaultConfig(StrictModel):
 
     @model_validator(mode="after")
     def _window(self) -> FaultConfig:
+        if self.random is not None and self.kind != "motor":
+            raise ValueError(f"faults.random: only motor faults are drawn per episode, not "
+                             f"{self.kind!r} (the decentralized baselines read those from "
+                             "the scenario)")
         if self.end_time_s is not None and self.end_time_s <= self.latest_start_s:
             raise ValueError(f"faults: end_time_s={self.end_time_s} must follow "
                              f"start_time_s={self.latest_start_s}")
