@@ -49,6 +49,7 @@ from tqdm import tqdm
 
 from multilift.configs.suites import DEFAULT_SUITE, load_suite
 from multilift.controllers.registry import get_controller_spec
+from multilift.envs.core.scenario import scenario_system
 from multilift.evaluation.episodes import (
     Job,
     diagnostics,
@@ -194,7 +195,7 @@ def _check_names(suite: dict[str, Any], systems: Sequence[str] | None,
         if name not in CONTROLLERS:
             raise ValueError(f"unknown controller {name!r}; known: {', '.join(CONTROLLERS)}")
     for name in scenarios or ():
-        system = name.partition("/")[0]
+        system = scenario_system(name)
         known = scenario_names(system) if system in SYSTEM_IDS else []
         if name not in known:
             every = [s for sys_name in SYSTEM_IDS for s in scenario_names(sys_name)]
@@ -221,8 +222,9 @@ def plan_runs(
     """(system, controller, scenario) triples of the suite, filtered by the options.
 
     A scenario not in the suite (a name or a dict ``{"name": "system/...", ...}``, or
-    ``{"base": "system/...", ...}``) is run by every suite controller of its system (those
-    in ``controllers`` if given).
+    ``{"base": "system/...", ...}``) is run by every suite controller of its system, or,
+    if ``controllers`` are given, by those of them that fly its system (a registered
+    baseline the suite does not list included).
     """
     plan: list[tuple[str, str, str | dict[str, Any]]] = []
     names = [s if isinstance(s, str) else _dict_scenario_name(s) for s in scenarios or ()]
@@ -241,11 +243,13 @@ def plan_runs(
     for scen, name in zip(scenarios or (), names, strict=True):
         if isinstance(scen, str) and scen in known:
             continue
-        system = name.partition("/")[0]
-        ctrls = [c for e in suite["runs"] if e["system"] == system for c in e["controllers"]
-                 if not controllers or c in controllers]
+        system = scenario_system(name)
+        ctrls = ([c for c in controllers if get_controller_spec(c).system == system]
+                 if controllers else
+                 [c for e in suite["runs"] if e["system"] == system for c in e["controllers"]])
         if not ctrls:
-            raise ValueError(f"no controller in the suite flies scenario {name!r}")
+            raise ValueError(f"no controller flies scenario {name!r}: neither the suite nor "
+                             "--controllers has one of its system")
         plan += [(system, c, scen) for c in dict.fromkeys(ctrls)]
     return plan
 
@@ -344,7 +348,7 @@ def run_benchmark(
             raise ValueError(f"policy {run.name} was trained on {run.system}, not on "
                              f"{', '.join(systems)}")
         for name in scenarios or ():
-            if name.partition("/")[0] != run.system:
+            if scenario_system(name) != run.system:
                 raise ValueError(f"policy {run.name} was trained on {run.system}; it cannot "
                                  f"fly scenario {name!r}")
         plan_scenarios = list(scenarios) if scenarios else [run.scenario]
