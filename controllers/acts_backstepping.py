@@ -157,16 +157,37 @@ class ACTSBackstepping(Controller):
             ValueError: on a missing measurement, wrong shapes (naming the field), or a
                 singular configuration (naming the copy when batched).
         """
+        inputs = self._inputs(measurement, reference)
+        X, X_dot, X_ddot = self._commanded(inputs)
+        return inputs.unbatch(self.model.inverse_dynamics(X, X_dot, X_ddot))
+
+    def _inputs(self, measurement: Measurement, reference: Reference) -> Any:
         missing = set(MEASURED) - set(measurement)
         if missing:
             raise ValueError(f"measurement lacks {sorted(missing)}")
-        inputs = batch_inputs(measurement, MEASURED, reference, _N_STATE,
-                              reference_groups=(("vel", "acc"), ("pos",)))
+        return batch_inputs(measurement, MEASURED, reference, _N_STATE,
+                            reference_groups=(("vel", "acc"), ("pos",)))
+
+    def _commanded(self, inputs: Any) -> tuple[NDArray[np.float64], ...]:
         m = inputs.measurement
         X, X_dot = self.model.state_from_positions(
             m["quad_pos"], m["quad_vel"], m["load_pos"], m["load_vel"]
         )
         e = state_error(inputs.pos, X)
         # Paper, Backstepping Controller: f^d = D (Xdd_d + k_D e_dot + k_P e) + G.
-        X_ddot = inputs.acc + self._k_d * (inputs.vel - X_dot) + self._k_p * e
-        return inputs.unbatch(self.model.inverse_dynamics(X, X_dot, X_ddot))
+        return X, X_dot, inputs.acc + self._k_d * (inputs.vel - X_dot) + self._k_p * e
+
+    def commanded(self, measurement: Measurement, reference: Reference
+                  ) -> tuple[NDArray[np.float64], ...]:
+        """The measured state and the acceleration the outer loop asks (one copy).
+
+        Returns:
+            ``(X, X_dot, X_ddot)``, each (9,): the measured coordinates (m, rad), their
+            rates and ``Xdd_d + k_D e_dot + k_P e`` (m/s^2, rad/s^2), from which
+            :meth:`compute` takes its thrusts.
+
+        Raises:
+            ValueError: as :meth:`compute`.
+        """
+        X, X_dot, X_ddot = self._commanded(self._inputs(measurement, reference))
+        return X[0], X_dot[0], X_ddot[0]

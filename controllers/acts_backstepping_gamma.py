@@ -3,46 +3,52 @@
 A fixed shape loses the load when the required wrench leaves its available wrench set
 (ACTS paper, "Dynamic Trajectory - Results"; eq. (3) and "Effect of Dynamics on Wrench
 Space"). The ACTS can change shape: its cable angles C are controlled coordinates. This
-controller keeps the load reference x_d and replaces the reference's cable angles, at
-every control step, by a shape chosen to keep the dynamic capacity margin
-
-    gamma(C; w),    w = m_p (xdd_d - g)    (the required wrench, quadrotors alike),
-
-as large as the bounds allow, and flies that reference with
+controller keeps the load reference x_d, replaces the reference's cable angles at every
+control step by a shaped set, and flies that reference with
 :class:`~multilift.controllers.acts_backstepping.ACTSBackstepping` (same gains).
 
-The optimisation: a small search over a parametrised family, the tilted symmetric cone
-of :mod:`multilift.envs.models.wrench.shapes` (half-angle theta_c, tilt tau of the cone
-axis). gamma is a Euclidean distance, unchanged when cables, required wrench and
-apparent weights ``m_i (g - xdd_p)`` rotate together, so the best shape for an
-accelerating load is the best static cone turned towards ``xdd_p - g``: the family holds
-that optimum, in two parameters, where a search over all six angles would need a
-gradient through gamma's kinks (it is piecewise smooth: the limiting facet changes).
-Each step evaluates gamma with the library's compiled margin (the env's ``info
-["capacity_margin"]`` code) on a 5 x 5 grid within 3 deg of the last best
-(theta_c, alpha), refined twice: 75 shapes, warm-started (the first step searches the
-whole family). The psi of the tilt follows the horizontal reference acceleration.
+The margin it uses is the dynamic capacity margin with each quadrotor's own
+acceleration: the paper's quadrotor dynamics ``f_i v_i + m_i g - t_i u_i = m_i xdd_i``
+with DKM2 ``xdd_i = xdd_p + l_i uddot_i``, so quadrotor i's apparent weight is
+``m_i (g - xdd_p - l_i uddot_i)`` (:meth:`ShapeFamily.margins` with ``quad_acc``).
+Moving a 1 kg quadrotor to change shape costs thrust; a margin that assumes the
+quadrotors accelerate with the load does not see it.
 
-How far it departs from the reference's shape: the reference's own cone
-``p_ref = (mean theta_i, 0)`` is kept while its gamma is above ``gamma_reserve``; below,
-the goal is ``delta* = s (p* - p_ref)`` with ``s = 1 - gamma_ref / gamma_reserve``
-(clipped to [0, 1]: all the way to the best cone p* at gamma_ref = 0). Moving the
-quadrotors costs thrust the margin does not count (it assumes them accelerating with
-the load), so a margin beyond the reserve is not worth a shape change, and in
-``acts/hover`` and ``acts/trig-*`` the reference's shape is flown unchanged.
+The shape: a tilted symmetric cone of :mod:`multilift.envs.models.wrench.shapes`. gamma is
+a Euclidean distance, unchanged when cables, required wrench and apparent weights
+``m_i (g - xdd_p)`` rotate together, so a cone whose axis follows the apparent gravity
+``xdd_p - g`` keeps the margin it has at rest under ``|g - xdd_p|``. The shaper's target
+cone is that one, found in closed form at every step (no search):
 
-Bounds (``configs/controllers/acts_backstepping_gamma.yaml``): every cable's angle from
-the vertical in [theta_min, theta_max], the quadrotors at least ``min_distance`` apart,
-the tilt at most ``max_tilt`` (checked on every shape the search and the shaper use);
-every cable direction turning at most ``max_rate`` rad/s with an angular acceleration
-of at most ``max_acceleration``. The offset delta follows delta* through a critically
-damped second-order filter, ``dd = w^2 (delta* - delta) - 2 w d``, its acceleration and
-rate scaled down to their bounds and its tilt shortened to stay in bounds; where the
-step would leave less margin than the reference's own shape, the shape steps back
-towards it (the one move exempt from the rate bound) until it does not. The shaped
-angles ``C_ref + C(p_ref + delta) - C(p_ref)`` and their rates and accelerations
-(central differences over t +- h, h = 1 ms) go to backstepping, so its feedforward
-sees the shape's motion; while delta = 0 they are the reference's, bit for bit.
+    tau*(a) = beta(a) a_h / |a_h|,   beta = atan2(|a_h|, g + a_z),
+    theta_c* = (theta_min + theta_max) / 2,
+
+with a = xdd_d the reference's load acceleration, a_h its horizontal part, and beta
+saturated smoothly (``beta / (1 + (beta / A)^4)^(1/4)``) at the largest tilt A the
+bounds allow at theta_c* (``min(max_tilt, (theta_max - theta_min) / 2)``). Following
+tau* in phase with a lateral sinusoid also moves the quadrotors less than the load (the
+load swings under them), which the dynamic margin counts.
+
+How far it goes: the flown cone is ``p = (b + s (theta_c* - b), s tau*(a))``, a share
+s in [0, 1] of the way from the reference's half-angle b (brought into the cone range
+the bounds allow) to the target. The share's goal rises to ``1 - gamma_ref /
+gamma_reserve`` (clipped to [0, 1]) as the reference shape's own dynamic margin gamma_ref
+falls, and falls back at most ``1 / release_s`` per second (a peak hold, so that s does
+not swing with each half-cycle of the reference); above the reserve the reference's
+shape is flown unchanged, bit for bit (``acts/hover``, ``acts/trig-*``).
+
+The plan is slow enough by the margin: z = (b - theta_ref, s) follows its goal through a
+critically damped second-order filter ``zdd = w^2 (z* - z) - 2 w zd``, whose
+acceleration is scaled down (bisection) until the flown shape's dynamic margin, with the
+quadrotor accelerations that acceleration causes, is at least the smaller of the
+reference shape's and that of coasting (zdd = 0); the filter's share of each cable's
+turn rate and angular acceleration is also held within ``max_rate`` and
+``max_acceleration`` (the tilt's own motion is set by the reference's acceleration).
+The cone keeps the cable-angle, distance and tilt bounds by construction (checked by the
+tests). Its angles, rates and accelerations (Taylor samples at t +- h, h = 1 ms, central
+differences; tau*'s rates from backward differences over the last control steps) go to
+backstepping, so its feedforward sees the shape's motion; with s = 0 and b in range the
+reference's angles are flown unchanged.
 """
 
 from __future__ import annotations
@@ -64,11 +70,13 @@ from multilift.envs.models.acts_geometry import cable_angles, unit_vectors
 from multilift.envs.models.cable_system import CableSystemModel
 from multilift.envs.models.reference import Reference
 from multilift.envs.models.rotations import wrap_angle
-from multilift.envs.models.wrench.shapes import ShapeBounds, ShapeFamily, best_shape
+from multilift.envs.models.wrench.shapes import ShapeBounds, ShapeFamily
 
 _SETTINGS_FILE = "controllers/acts_backstepping_gamma.yaml"
 #: Time step (s) of the central differences giving the shaped angles' rates.
 _H = 1e-3
+#: Bisection steps of the margin gate on the filter's acceleration (to 0.4 %).
+_GATE_STEPS = 8
 
 
 class ShaperSettings(StrictModel):
@@ -79,14 +87,14 @@ class ShaperSettings(StrictModel):
         theta_max_deg: Largest cable angle from the vertical, deg.
         min_distance_m: Smallest distance between two quadrotors, m.
         max_tilt_deg: Largest tilt of the cone axis from the vertical, deg.
-        max_rate_rad_s: Largest turn rate of a cable's direction, rad/s.
+        max_rate_rad_s: Largest turn rate of a cable's direction the shaping filter
+            adds, rad/s.
         max_acceleration_rad_s2: Largest angular acceleration of a cable's direction
-            the shaper asks, rad/s^2 (times l: the quadrotor's, m/s^2).
+            the shaping filter adds, rad/s^2 (times l: the quadrotor's, m/s^2).
         gamma_reserve_n: gamma (N) of the reference's own shape above which the
-            shaper keeps it; below, it moves towards the best shape, all the way at 0.
+            shaper keeps it; below, it moves towards the target cone, all the way at 0.
+        release_s: Time (s) in which the share's goal may fall from 1 to 0.
         bandwidth_rad_s: Natural frequency of the shaping filter, rad/s.
-        n_grid: Grid points per parameter of the search at each step (>= 3).
-        window_deg: Half-width of each step's search around the last best shape, deg.
     """
 
     theta_min_deg: PositiveFloat
@@ -96,14 +104,11 @@ class ShaperSettings(StrictModel):
     max_rate_rad_s: PositiveFloat
     max_acceleration_rad_s2: PositiveFloat
     gamma_reserve_n: PositiveFloat
+    release_s: PositiveFloat
     bandwidth_rad_s: PositiveFloat
-    n_grid: int
-    window_deg: PositiveFloat
 
     def bounds(self) -> ShapeBounds:
         """The shape bounds (rad, m); raises ``ValueError`` naming a bad one."""
-        if self.n_grid < 3:
-            raise ValueError(f"shaper n_grid must be >= 3, got {self.n_grid}")
         return ShapeBounds(np.radians(self.theta_min_deg), np.radians(self.theta_max_deg),
                            self.min_distance_m, np.radians(self.max_tilt_deg))
 
@@ -112,6 +117,22 @@ def default_settings() -> dict[str, Any]:
     """The shipped shaper settings (``configs/controllers/acts_backstepping_gamma.yaml``)."""
     ref = resources.files("multilift.configs").joinpath(_SETTINGS_FILE)
     return yaml.safe_load(ref.read_text(encoding="utf-8"))
+
+
+def apparent_gravity_tilt(load_acc: NDArray[np.float64], gravity: float,
+                          limit: float) -> NDArray[np.float64]:
+    """Tilt tau (2,), rad, of the apparent gravity ``xdd_p - g``, saturated smoothly at limit.
+
+    ``beta = atan2(|a_h|, g + a_z)`` towards the horizontal acceleration a_h, then
+    ``beta / (1 + (beta / limit)^4)^(1/4)`` (< limit, rad). Smooth through a_h = 0.
+    """
+    a_h = np.asarray(load_acc[:2], dtype=float)
+    h = float(np.hypot(*a_h))
+    vertical = gravity + float(load_acc[2])
+    beta = float(np.arctan2(h, vertical))
+    # beta / h -> 1 / (g + a_z) as h -> 0: tau is smooth in a_h.
+    per = beta / h if h > 1e-9 else 1.0 / vertical
+    return a_h * per / (1.0 + (beta / limit) ** 4) ** 0.25
 
 
 class ACTSBacksteppingGamma(Controller):
@@ -132,6 +153,9 @@ class ACTSBacksteppingGamma(Controller):
         self.cable_model = cable_model
         self.settings = settings
         self._bounds = settings.bounds()
+        self._theta_target = 0.5 * (self._bounds.theta_min + self._bounds.theta_max)
+        self._tilt_limit = min(self._bounds.max_tilt,
+                               0.5 * (self._bounds.theta_max - self._bounds.theta_min))
         self._family: ShapeFamily | None = None
         self.reset()
 
@@ -162,17 +186,19 @@ class ACTSBacksteppingGamma(Controller):
 
     def reset(self) -> None:
         """Forget the shape: the next call starts from the reference's own."""
-        self._delta = np.zeros(3)  # shaped cone minus the reference's, (theta_c, tau), rad
-        self._delta_dot = np.zeros(3)
-        self._delta_ddot = np.zeros(3)
-        self._best = np.zeros(3)  # the best cone p*, warm start of the search
-        self._goal = np.zeros(3)  # the filter's goal delta*
+        self._z = np.zeros(2)  # (b - theta_ref, s): half-angle offset (rad), share
+        self._z_dot = np.zeros(2)
+        self._z_ddot = np.zeros(2)
+        self._share_goal = 0.0
+        self._tilts: list[tuple[float, NDArray[np.float64]]] = []  # (t, tau*) history
         self._time: float | None = None
-        #: The last shaped reference; gamma (N) of its shape, the reference's, the best.
+        self._period: float | None = None  # the last control period, s
+        #: The last shaped reference; the dynamic gamma (N) of its shape and the
+        #: reference's, and each quadrotor's acceleration (3, 3), m/s^2, in the shaped one.
         self.shaped: Reference | None = None
         self.shape_margin = np.nan
         self.reference_margin = np.nan
-        self.target_margin = np.nan
+        self.quad_acc = np.full((3, 3), np.nan)
 
     def _family_of(self, reference: Reference) -> ShapeFamily:
         """The family around the reference's azimuths (rebuilt when they change)."""
@@ -182,126 +208,177 @@ class ACTSBacksteppingGamma(Controller):
             self._family = fam = ShapeFamily.from_model(self.cable_model, az, self._bounds)
         return fam
 
-    def _angles(self, p: NDArray[np.float64]) -> NDArray[np.float64]:
-        """Cable angles C (6,), rad, of the cone p = (theta_c, tau)."""
+    def _angles(self, cones: NDArray[np.float64]) -> NDArray[np.float64]:
+        """Cable angles C (k, 6), rad, of the cones (k, 3) = (theta_c, tau)."""
         assert self._family is not None
-        u = self._family.directions(p[0], p[1:])
-        return cable_angles(u * self._family.lengths[:, None], np.zeros(3))
+        u = self._family.directions(cones[:, 0], cones[:, 1:])
+        return np.stack([cable_angles(ui * self._family.lengths[:, None], np.zeros(3))
+                         for ui in u])
 
-    def _search(self, acc: NDArray[np.float64], first: bool) -> NDArray[np.float64]:
-        """The best cone p* (3,) at load acceleration ``acc``, warm-started unless first."""
-        assert self._family is not None
-        s = self.settings
-        near = None if first else (self._best[0], float(np.hypot(*self._best[1:])))
-        theta_c, tau, gamma = best_shape(
-            self._family, acc, n_grid=9 if first else s.n_grid, refinements=2,
-            near=near, window=np.radians(s.window_deg))
-        self.target_margin = gamma
-        return np.array([theta_c, *tau])
+    def _tilt_rates(self, t: float, tau: NDArray[np.float64]
+                    ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
+        """Rate and acceleration of tau* (rad/s, rad/s^2): backward differences in time."""
+        self._tilts = [*self._tilts[-2:], (t, tau)]
+        if len(self._tilts) < 2:
+            return np.zeros(2), np.zeros(2)
+        (t1, a1), (t2, a2) = self._tilts[-2:]
+        rate = (a2 - a1) / (t2 - t1)
+        if len(self._tilts) < 3:
+            return rate, np.zeros(2)
+        t0, a0 = self._tilts[0]
+        earlier = (a1 - a0) / (t1 - t0)
+        # Second order, uniform steps: (3 tau_k - 4 tau_k-1 + tau_k-2) / 2 dt.
+        return rate + 0.5 * (rate - earlier), (rate - earlier) / (0.5 * (t2 - t0))
 
-    def _cable_rate(self, p: NDArray[np.float64], direction: NDArray[np.float64]) -> float:
-        """Largest |du_i/ds| of the cones p + s direction at s = 0 (central difference)."""
+    def _samples(self, reference: Reference, z: NDArray[np.float64],
+                 z_dot: NDArray[np.float64], z_ddot: NDArray[np.float64],
+                 tilt: tuple[NDArray[np.float64], ...]) -> NDArray[np.float64]:
+        """Shaped cones (3, 3) at t, t + h, t - h (Taylor in z, theta_ref and tau*)."""
+        theta = float(np.mean(reference.pos[4::2]))
+        theta_dot = float(np.mean(reference.vel[4::2]))
+        theta_ddot = float(np.mean(reference.acc[4::2]))
+        tau, tau_dot, tau_ddot = tilt
+        rows = []
+        for dt in (0.0, _H, -_H):
+            half = 0.5 * dt * dt
+            zs = z + dt * z_dot + half * z_ddot
+            base = theta + dt * theta_dot + half * theta_ddot + zs[0]
+            share = zs[1]
+            tilt_t = tau + dt * tau_dot + half * tau_ddot
+            rows.append([base + share * (self._theta_target - base), *(share * tilt_t)])
+        return np.array(rows)
+
+    def _reference_samples(self, reference: Reference) -> NDArray[np.float64]:
+        """The reference's cable angles (3, 6) at t, t + h, t - h (Taylor)."""
+        c, v, a = (np.asarray(x[3:], dtype=float) for x in
+                   (reference.pos, reference.vel, reference.acc))
+        return np.stack([c, c + _H * v + 0.5 * _H**2 * a, c - _H * v + 0.5 * _H**2 * a])
+
+    def _dynamic_margin(self, angles: NDArray[np.float64], load_acc: NDArray[np.float64]
+                        ) -> tuple[float, NDArray[np.float64]]:
+        """Dynamic gamma (N) of the angles at t, t + h, t - h (3, 6), and xdd_i (3, 3).
+
+        DKM2: ``xdd_i = xdd_p + l_i uddot_i``, uddot_i by central differences.
+        """
         assert self._family is not None
-        u = self._family.directions(np.array([p[0] + _H * direction[0], p[0] - _H * direction[0]]),
-                                    np.stack([p[1:] + _H * direction[1:],
-                                              p[1:] - _H * direction[1:]]))
+        u = unit_vectors(angles)
+        u_ddot = (u[1] - 2.0 * u[0] + u[2]) / _H**2
+        quad_acc = load_acc + self._family.lengths[:, None] * u_ddot
+        return float(self._family.margins(u[:1], load_acc, quad_acc[None])[0]), quad_acc
+
+    def _commanded_margin(self, measurement: Measurement, reference: Reference,
+                          angles: NDArray[np.float64]) -> float:
+        """Dynamic gamma (N) of what backstepping asks when flying the angles (3, 6).
+
+        The measured shape, the load at the outer loop's commanded acceleration and each
+        quadrotor at ``xdd_i = J^-1 Xdd + c`` (DKM2) of the commanded Xdd.
+        """
+        assert self._family is not None
+        now, ahead, behind = angles
+        shaped = Reference(reference.time, np.concatenate([reference.pos[:3], now]),
+                           np.concatenate([reference.vel[:3], (ahead - behind) / (2 * _H)]),
+                           np.concatenate([reference.acc[:3],
+                                           (ahead - 2 * now + behind) / _H**2]))
+        model = self.backstepping.model
+        X, X_dot, X_ddot = self.backstepping.commanded(measurement, shaped)
+        quad_acc = (model.jacobian_inverse(X) @ X_ddot + model.c(X, X_dot)).reshape(3, 3)
+        u = unit_vectors(X[3:])
+        return float(self._family.margins(u[None], X_ddot[:3], quad_acc[None])[0])
+
+    def _flown_angles(self, reference: Reference, cones: NDArray[np.float64],
+                      ref_cones: NDArray[np.float64]) -> NDArray[np.float64]:
+        """``C_ref + C(shaped) - C(ref cone)`` at t, t + h, t - h (3, 6), rad."""
+        return (self._reference_samples(reference)
+                + wrap_angle(self._angles(cones) - self._angles(ref_cones)))
+
+    def _filter_turn(self, reference: Reference, z: NDArray[np.float64],
+                     direction: NDArray[np.float64], tau: NDArray[np.float64]) -> float:
+        """Largest |du_i/ds| of the cones at z + s direction, s = 0, tau* fixed."""
+        zero = np.zeros(2)
+        tilt = (tau, zero, zero)
+        plus = self._samples(reference, z + _H * direction, zero, zero, tilt)[0]
+        minus = self._samples(reference, z - _H * direction, zero, zero, tilt)[0]
+        assert self._family is not None
+        u = self._family.directions(np.array([plus[0], minus[0]]), np.stack([plus[1:],
+                                                                             minus[1:]]))
         return float(np.max(np.linalg.norm(u[0] - u[1], axis=-1))) / (2 * _H)
 
-    def _feasible(self, p: NDArray[np.float64]) -> bool:
-        """Whether the cone p = (theta_c, tau) keeps the bounds."""
-        assert self._family is not None
-        return bool(self._family.feasible(p[0], p[1:]))
-
-    def _in_bounds(self, p: NDArray[np.float64]) -> NDArray[np.float64]:
-        """P with theta_c in the cone range and the tilt shortened until it keeps the bounds."""
+    def _goal(self, reference: Reference, dt: float) -> NDArray[np.float64]:
+        """The filter's goal z*: the half-angle brought in range, the share's peak hold."""
         assert self._family is not None
         lo, hi = self._family.cone_range
-        q = np.array([np.clip(p[0], lo, hi), *p[1:]])
-        if self._family.feasible(q[0], q[1:]):
-            return q
-        low, high = 0.0, 1.0  # bisection on the tilt's scale: 0 is in bounds
-        for _ in range(10):  # to 0.1 % of the tilt
-            mid = 0.5 * (low + high)
-            low, high = (mid, high) if self._family.feasible(q[0], mid * q[1:]) else (low, mid)
-        return np.array([q[0], *(low * q[1:])])
-
-    def _no_worse(self, delta: NDArray[np.float64], cone: NDArray[np.float64],
-                  reference: Reference) -> NDArray[np.float64]:
-        """The offset shortened (by bisection) until its cone's gamma is >= the reference's.
-
-        delta = 0 (the reference's shape) always qualifies, and the shortened cone stays
-        in bounds (the untilted cone and every shorter tilt of one in bounds do). This
-        step back towards the reference's shape is the one move exempt from the rate
-        bound: the margin is never below the fixed shape's.
-        """
-        fam = self._family
-        assert fam is not None
-        acc = np.asarray(reference.acc[:3], dtype=float)
-
-        def enough(scale: float) -> bool:
-            q = cone + scale * delta
-            return fam.margin(q[0], q[1:], acc) >= self.reference_margin
-
-        if enough(1.0):
-            return delta
-        low, high = 0.0, 1.0
-        for _ in range(10):  # to 0.1 % of the offset
-            mid = 0.5 * (low + high)
-            low, high = (mid, high) if enough(mid) else (low, mid)
-        return low * delta
-
-    def _goal_of(self, reference: Reference, cone: NDArray[np.float64], first: bool
-                 ) -> NDArray[np.float64]:
-        """The filter's goal delta*: towards the best cone as the reference's gamma falls.
-
-        ``delta* = s (p* - p_ref)``, ``s = clip(1 - gamma_ref / gamma_reserve, 0, 1)``.
-        """
-        assert self._family is not None
-        acc = np.asarray(reference.acc[:3], dtype=float)
-        u_ref = unit_vectors(reference.pos[3:])
-        self.reference_margin = float(self._family.margins(u_ref[None], acc)[0])
-        self._best = self._search(acc, first)
+        theta = float(np.mean(reference.pos[4::2]))
         share = float(np.clip(1.0 - self.reference_margin / self.settings.gamma_reserve_n,
                               0.0, 1.0))
-        return self._in_bounds(cone + share * (self._best - cone)) - cone
+        self._share_goal = max(share, self._share_goal - dt / self.settings.release_s)
+        return np.array([np.clip(theta, lo, hi) - theta, self._share_goal])
 
-    def _step(self, reference: Reference, cone: NDArray[np.float64]) -> None:
-        """Advance the shaped offset delta (and its rates) to the reference's time."""
+    def _step(self, reference: Reference, tilt: tuple[NDArray[np.float64], ...],
+              measurement: Measurement | None) -> None:
+        """Advance z to the reference's time and choose its acceleration (the margin gate)."""
         t = float(reference.time)
-        first = self._time is None
-        dt = 0.0 if first else t - float(self._time)  # type: ignore[arg-type]
+        dt = 0.0 if self._time is None else t - float(self._time)
         self._time = t
-        goal = self._goal_of(reference, cone, first)
-        if dt <= 0.0:
-            self._goal = goal
-            return
-        self._goal = goal
+        acc = np.asarray(reference.acc[:3], dtype=float)
+        ref_cone = np.array([[float(np.mean(reference.pos[4::2])), 0.0, 0.0]])
+        if dt > 0.0:  # integrate the last step's filter acceleration (semi-implicit)
+            self._z_dot = self._z_dot + self._z_ddot * dt
+            self._z = self._z + self._z_dot * dt
+            self._period = dt
+        goal = self._goal(reference, dt)
         s = self.settings
         w = s.bandwidth_rad_s
-        d_ddot = w * w * (goal - self._delta) - 2.0 * w * self._delta_dot
-        accel = self._cable_rate(cone + self._delta, d_ddot)
-        if accel > s.max_acceleration_rad_s2:
-            d_ddot *= s.max_acceleration_rad_s2 / accel
-        d_dot = self._delta_dot + d_ddot * dt
-        rate = self._cable_rate(cone + self._delta, d_dot)
-        if rate > s.max_rate_rad_s:
-            d_dot *= s.max_rate_rad_s / rate
-        now, step = cone + self._delta, cone + self._delta + d_dot * dt
-        # Out of bounds (the reference's shape outside them), the filter brings it in.
-        if self._feasible(now):
-            step = self._in_bounds(step)
-        delta = self._no_worse(step - cone, cone, reference) if self._feasible(cone) else \
-            step - cone
-        d_dot = (delta - self._delta) / dt
-        self._delta_ddot = (d_dot - self._delta_dot) / dt
-        self._delta, self._delta_dot = delta, d_dot
+        z_ddot = w * w * (goal - self._z) - 2.0 * w * self._z_dot
+        turn = self._filter_turn(reference, self._z, z_ddot, tilt[0])
+        if turn > s.max_acceleration_rad_s2:
+            z_ddot *= s.max_acceleration_rad_s2 / turn
+        if self._period is not None:  # the next rate within its bound, the share in [0, 1]
+            period = self._period
+            z_dot = self._z_dot + z_ddot * period
+            rate = self._filter_turn(reference, self._z, z_dot, tilt[0])
+            if rate > s.max_rate_rad_s:
+                z_dot *= s.max_rate_rad_s / rate
+            z_ddot = self._share_in_range((z_dot - self._z_dot) / period)
+        ref_rows = np.repeat(ref_cone, 3, axis=0)
 
-    def shape_reference(self, reference: Reference) -> Reference:
+        def margin(scale: float) -> float:
+            cones = self._samples(reference, self._z, self._z_dot, scale * z_ddot, tilt)
+            angles = self._flown_angles(reference, cones, ref_rows)
+            if measurement is None:
+                return self._dynamic_margin(angles, acc)[0]
+            return self._commanded_margin(measurement, reference, angles)
+
+        fixed = (self.reference_margin if measurement is None else
+                 self._commanded_margin(measurement, reference,
+                                        self._reference_samples(reference)))
+        floor = min(fixed, margin(0.0))
+        scale = 1.0
+        if not margin(1.0) >= floor:
+            low, high = 0.0, 1.0
+            for _ in range(_GATE_STEPS):
+                mid = 0.5 * (low + high)
+                low, high = (mid, high) if margin(mid) >= floor else (low, mid)
+            scale = low
+        self._z_ddot = self._share_in_range(scale * z_ddot)
+
+    def _share_in_range(self, z_ddot: NDArray[np.float64]) -> NDArray[np.float64]:
+        """z_ddot with the share's next value (one control period on) kept in [0, 1]."""
+        if self._period is None:
+            return z_ddot
+        period = self._period
+        z_dot = self._z_dot + z_ddot * period
+        z_dot[1] = np.clip(z_dot[1], -self._z[1] / period, (1.0 - self._z[1]) / period)
+        return (z_dot - self._z_dot) / period
+
+    def shape_reference(self, reference: Reference, measurement: Measurement | None = None
+                        ) -> Reference:
         """The reference with the shaper's change of its cable angles (one copy).
 
-        The reference's shape is read as a cone ``p_ref = (mean theta_i, 0)``; the
-        shaped angles are ``C_ref + C(p_ref + delta) - C(p_ref)``, exactly the
-        reference's while delta is 0.
+        Args:
+            reference: The reference (one copy).
+            measurement: The measured state (as :meth:`compute`): the margin gate then
+                counts the accelerations backstepping will ask, feedback included;
+                None: the shaped reference's own (feedforward).
 
         Raises:
             ValueError: for a batched reference (the shaper keeps one copy's state).
@@ -309,27 +386,27 @@ class ACTSBacksteppingGamma(Controller):
         if np.ndim(reference.pos) != 1:
             raise ValueError("backstepping-gamma flies one copy: its shaper keeps state; "
                              f"got a reference batch of shape {np.shape(reference.pos)}")
-        fam = self._family_of(reference)
-        cone = np.array([np.mean(reference.pos[4::2]), 0.0, 0.0])
-        self._step(reference, cone)
-        cone_dot = np.array([np.mean(reference.vel[4::2]), 0.0, 0.0])
-        cone_ddot = np.array([np.mean(reference.acc[4::2]), 0.0, 0.0])
-        offsets = []
-        for sign in (0.0, 1.0, -1.0):  # delta C at t, t + h, t - h
-            dt, half = sign * _H, 0.5 * _H**2 * abs(sign)
-            ref_cone = cone + dt * cone_dot + half * cone_ddot
-            shaped = ref_cone + self._delta + dt * self._delta_dot + half * self._delta_ddot
-            offsets.append(wrap_angle(self._angles(shaped) - self._angles(ref_cone)))
-        now, ahead, behind = offsets
-        c = reference.pos[3:] + now
-        c_dot = reference.vel[3:] + (ahead - behind) / (2 * _H)
-        c_ddot = reference.acc[3:] + (ahead - 2 * now + behind) / _H**2
-        self.shape_margin = float(fam.margins(unit_vectors(c)[None], reference.acc[:3])[0])
+        self._family_of(reference)
+        acc = np.asarray(reference.acc[:3], dtype=float)
+        self.reference_margin, self.quad_acc = self._dynamic_margin(
+            self._reference_samples(reference), acc)
+        tau = apparent_gravity_tilt(acc, self.cable_model.gravity, self._tilt_limit)
+        tilt = (tau, *self._tilt_rates(float(reference.time), tau))
+        self._step(reference, tilt, measurement)
+        if not (self._z.any() or self._z_dot.any() or self._z_ddot.any()):
+            self.shape_margin = self.reference_margin
+            self.shaped = reference  # the reference's shape, bit for bit
+            return reference
+        ref_cone = np.array([[float(np.mean(reference.pos[4::2])), 0.0, 0.0]])
+        cones = self._samples(reference, self._z, self._z_dot, self._z_ddot, tilt)
+        angles = self._flown_angles(reference, cones, np.repeat(ref_cone, 3, axis=0))
+        now, ahead, behind = angles
+        self.shape_margin, self.quad_acc = self._dynamic_margin(angles, acc)
         self.shaped = Reference(
             time=reference.time,
-            pos=np.concatenate([reference.pos[:3], c]),
-            vel=np.concatenate([reference.vel[:3], c_dot]),
-            acc=np.concatenate([reference.acc[:3], c_ddot]),
+            pos=np.concatenate([reference.pos[:3], now]),
+            vel=np.concatenate([reference.vel[:3], (ahead - behind) / (2 * _H)]),
+            acc=np.concatenate([reference.acc[:3], (ahead - 2 * now + behind) / _H**2]),
         )
         return self.shaped
 
@@ -344,4 +421,5 @@ class ACTSBacksteppingGamma(Controller):
         Raises:
             ValueError: for a batched reference, or as :meth:`ACTSBackstepping.compute`.
         """
-        return self.backstepping.compute(measurement, self.shape_reference(reference))
+        return self.backstepping.compute(measurement,
+                                         self.shape_reference(reference, measurement))

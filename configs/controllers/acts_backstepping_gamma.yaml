@@ -12,21 +12,19 @@ theta_min_deg: 10.0
 theta_max_deg: 80.0
 min_distance_m: 1.0
 max_tilt_deg: 60.0
-# Each cable's direction turns at most this fast (rad/s): |du_i/dt|, so |dtheta_i/dt|
-# too. Following the gamma-best tilt of the dynamic-limit sinusoid at 9 m/s^2 peak
-# (0.68 Hz) needs about 3 rad/s.
+# The shaping filter's share of each cable's turn rate (rad/s) and angular acceleration
+# (rad/s^2; times l = 1 m, the quadrotor's acceleration relative to the load, m/s^2). The
+# thrust these cost is counted by the dynamic margin, which limits the filter too; the
+# tilt's own motion follows the reference's acceleration.
 max_rate_rad_s: 4.0
-# ... and its angular acceleration at most this (rad/s^2; times l = 1 m, the quadrotor's
-# acceleration relative to the load, m/s^2).
 max_acceleration_rad_s2: 3.0
-# The shaper keeps the reference's own shape while its gamma (N) stays above this reserve,
-# and moves towards the gamma-best shape as it falls, all the way at gamma = 0: a shape
+# The shaper keeps the reference's own shape while its dynamic gamma (N) stays above this
+# reserve, and moves towards the target cone as it falls, all the way at gamma = 0: a shape
 # change costs tracking, a margin beyond the reserve buys nothing.
 gamma_reserve_n: 2.0
-# The shaped angles follow the gamma-best shape through a critically damped second-order
-# filter (natural frequency, rad/s); backstepping receives its rates and accelerations.
+# The share's goal holds its peak and falls back at most from 1 to 0 in this time (s), so
+# the shape does not swing with each half-cycle of a periodic reference.
+release_s: 3.0
+# The shaped angles follow the goal through a critically damped second-order filter
+# (natural frequency, rad/s); backstepping receives its rates and accelerations.
 bandwidth_rad_s: 6.0
-# The search at each control step: an n_grid x n_grid grid over (theta_c, tilt) within
-# window_deg of the last best shape, refined twice (the first step searches everything).
-n_grid: 5
-window_deg: 3.0

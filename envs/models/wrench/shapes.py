@@ -159,11 +159,23 @@ class ShapeFamily:
         ok = within_bounds(self.directions(theta_c, tau), self.lengths, self.bounds)
         return ok & (np.hypot(tau[..., 0], tau[..., 1]) <= self.bounds.max_tilt + 1e-12)
 
-    def margins(self, u: ArrayLike, load_acc: ArrayLike) -> FloatArray:
-        """Gamma (k,), N, of shapes u (k, m, 3) at load acceleration (3,), m/s^2 (compiled)."""
+    def margins(self, u: ArrayLike, load_acc: ArrayLike,
+                quad_acc: ArrayLike | None = None) -> FloatArray:
+        """Gamma (k,), N, of shapes u (k, m, 3) at load acceleration (3,), m/s^2 (compiled).
+
+        Args:
+            u: Unit cable vectors (k, m, 3).
+            load_acc: Load acceleration xdd_p (3,), m/s^2.
+            quad_acc: Each shape's quadrotor accelerations (k, n, 3) or (n, 3), m/s^2;
+                None: the load's (the shape translates with the load).
+        """
         u = np.ascontiguousarray(u, dtype=float)
+        acc = np.asarray(load_acc, dtype=float)
+        n = int(self.ints[0])
+        quads = acc if quad_acc is None else np.asarray(quad_acc, dtype=float)
+        quads = np.ascontiguousarray(np.broadcast_to(quads, (u.shape[0], n, 3)))
         out = np.empty(u.shape[0])
-        packed_point_margins(self.floats, self.ints, u, np.asarray(load_acc, dtype=float), out)
+        packed_point_margins(self.floats, self.ints, u, acc, quads, out)
         return out
 
     def margin(self, theta_c: float, tilt: ArrayLike, load_acc: ArrayLike) -> float:

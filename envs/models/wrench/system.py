@@ -134,18 +134,23 @@ def packed_margin(floats: np.ndarray, ints: np.ndarray, quad_pos: np.ndarray,
             W[3, j] = b[1] * u[j, 2] - b[2] * u[j, 1]
             W[4, j] = b[2] * u[j, 0] - b[0] * u[j, 2]
             W[5, j] = b[0] * u[j, 1] - b[1] * u[j, 0]
+    acc = np.empty((n, 3))
+    for i in range(n):
+        acc[i] = load_acc
     return _accelerated_margin(W, u, load_mass, gravity, quad_mass, fbar, cable_quad, singles,
-                               pairs, subsets, load_acc)
+                               pairs, subsets, load_acc, acc)
 
 
 @nb.njit(**_JIT)
 def _accelerated_margin(W: np.ndarray, u: np.ndarray, load_mass: float, gravity: float,
                         quad_mass: np.ndarray, fbar: np.ndarray, cable_quad: np.ndarray,
                         singles: np.ndarray, pairs: np.ndarray, subsets: np.ndarray,
-                        load_acc: np.ndarray) -> float:
+                        load_acc: np.ndarray, quad_acc: np.ndarray) -> float:
     """Capacity margin of W and u for the required wrench ``m_p (load_acc - g)``.
 
-    Zero external wrench (its moment rows zero for d = 6), ``t_min = 0``.
+    Each quadrotor i at its own acceleration ``quad_acc[i]`` (n, 3), m/s^2: its
+    apparent weight ``m_i (g - xdd_i)`` sets its cables' tension bounds. Zero external
+    wrench (its moment rows zero for d = 6), ``t_min = 0``.
     """
     d, m = W.shape
     n = quad_mass.shape[0]
@@ -153,11 +158,8 @@ def _accelerated_margin(W: np.ndarray, u: np.ndarray, load_mass: float, gravity:
     w[0] = load_mass * (load_acc[0] - 0.0)
     w[1] = load_mass * (load_acc[1] - 0.0)
     w[2] = load_mass * (load_acc[2] - (-gravity))
-    acc = np.empty((n, 3))
-    for i in range(n):
-        acc[i] = load_acc
     weight = np.empty((n, 3))
-    apparent_weights(quad_mass, gravity, acc, weight)
+    apparent_weights(quad_mass, gravity, quad_acc, weight)
     gamma, _ = margin_core(W, w, u, cable_quad, singles, pairs, weight, fbar, np.zeros(m),
                            subsets)
     return gamma
@@ -165,18 +167,21 @@ def _accelerated_margin(W: np.ndarray, u: np.ndarray, load_mass: float, gravity:
 
 @nb.njit(**_JIT)
 def packed_point_margins(floats: np.ndarray, ints: np.ndarray, u: np.ndarray,
-                         load_acc: np.ndarray, out: np.ndarray) -> None:
+                         load_acc: np.ndarray, quad_acc: np.ndarray, out: np.ndarray) -> None:
     """:func:`packed_margin` of a point-mass load for k candidate shapes, compiled.
 
-    ACTS paper, eq. (3) and "Effect of Dynamics on Wrench Space": gamma of each shape's
-    available wrench set and the required wrench ``m_p (load_acc - g)``, quadrotors
-    accelerating with the load, ``t_min = 0``.
+    ACTS paper, eq. (3) and "Effect of Dynamics on Wrench Space", with each quadrotor's
+    own acceleration (its dynamics ``f_i v_i + m_i g - t_i u_i = m_i xdd_i``, DKM2
+    ``xdd_i = xdd_p + l_i uddot_i``): gamma of each shape's available wrench set and the
+    required wrench ``m_p (load_acc - g)``, ``t_min = 0``.
 
     Args:
         floats: From :func:`pack_model` of a point-mass model (d = 3).
         ints: From :func:`pack_model`.
         u: Unit cable vectors of each candidate (k, m, 3), load to quadrotor.
         load_acc: Load acceleration (3,), m/s^2.
+        quad_acc: Each candidate's quadrotor accelerations (k, n, 3), m/s^2 (the load's
+            for a formation that translates with it).
         out: gamma of each candidate (k,), N (written).
     """
     n, m = ints[0], ints[1]
@@ -188,7 +193,7 @@ def packed_point_margins(floats: np.ndarray, ints: np.ndarray, u: np.ndarray,
             for c in range(3):
                 W[c, j] = u[k, j, c]
         out[k] = _accelerated_margin(W, u[k], floats[0], floats[1], quad_mass, fbar,
-                                     cable_quad, singles, pairs, subsets, load_acc)
+                                     cable_quad, singles, pairs, subsets, load_acc, quad_acc[k])
 
 
 def margin_from_directions(
