@@ -212,8 +212,7 @@ class ACTSBacksteppingGamma(Controller):
         """Cable angles C (k, 6), rad, of the cones (k, 3) = (theta_c, tau)."""
         assert self._family is not None
         u = self._family.directions(cones[:, 0], cones[:, 1:])
-        return np.stack([cable_angles(ui * self._family.lengths[:, None], np.zeros(3))
-                         for ui in u])
+        return cable_angles(u * self._family.lengths[:, None], np.zeros(3))
 
     def _tilt_rates(self, t: float, tau: NDArray[np.float64]
                     ) -> tuple[NDArray[np.float64], NDArray[np.float64]]:
@@ -286,10 +285,13 @@ class ACTSBacksteppingGamma(Controller):
         return float(self._family.margins(u[None], X_ddot[:3], quad_acc[None])[0])
 
     def _flown_angles(self, reference: Reference, cones: NDArray[np.float64],
-                      ref_cones: NDArray[np.float64]) -> NDArray[np.float64]:
-        """``C_ref + C(shaped) - C(ref cone)`` at t, t + h, t - h (3, 6), rad."""
+                      ref_angles: NDArray[np.float64]) -> NDArray[np.float64]:
+        """``C_ref + C(shaped) - C(ref cone)`` at t, t + h, t - h (3, 6), rad.
+
+        ``ref_angles``: C of the reference's cone (:meth:`_angles`), repeated (3, 6).
+        """
         return (self._reference_samples(reference)
-                + wrap_angle(self._angles(cones) - self._angles(ref_cones)))
+                + wrap_angle(self._angles(cones) - ref_angles))
 
     def _filter_turn(self, reference: Reference, z: NDArray[np.float64],
                      direction: NDArray[np.float64], tau: NDArray[np.float64]) -> float:
@@ -339,7 +341,7 @@ class ACTSBacksteppingGamma(Controller):
             if rate > s.max_rate_rad_s:
                 z_dot *= s.max_rate_rad_s / rate
             z_ddot = self._share_in_range((z_dot - self._z_dot) / period)
-        ref_rows = np.repeat(ref_cone, 3, axis=0)
+        ref_rows = np.repeat(self._angles(ref_cone), 3, axis=0)
 
         def margin(scale: float) -> float:
             cones = self._samples(reference, self._z, self._z_dot, scale * z_ddot, tilt)
@@ -399,7 +401,8 @@ class ACTSBacksteppingGamma(Controller):
             return reference
         ref_cone = np.array([[float(np.mean(reference.pos[4::2])), 0.0, 0.0]])
         cones = self._samples(reference, self._z, self._z_dot, self._z_ddot, tilt)
-        angles = self._flown_angles(reference, cones, np.repeat(ref_cone, 3, axis=0))
+        angles = self._flown_angles(reference, cones,
+                                    np.repeat(self._angles(ref_cone), 3, axis=0))
         now, ahead, behind = angles
         self.shape_margin, self.quad_acc = self._dynamic_margin(angles, acc)
         self.shaped = Reference(

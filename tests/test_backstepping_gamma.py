@@ -171,6 +171,25 @@ def test_the_shaper_keeps_its_bounds_and_never_has_less_margin_than_the_fixed_sh
     assert max(gained) > 0.5  # it did change the shape where it mattered
 
 
+@pytest.mark.integration
+def test_on_hover_it_flies_backstepping_s_thrusts_bit_for_bit() -> None:
+    actions = {}
+    for name in ("backstepping", "backstepping-gamma"):
+        env = make_env("acts", "acts/hover", "thrust_vector")
+        ctrl = get_controller_spec(name).build(env.unwrapped.nominal_config(), None)
+        policy = ControllerPolicy(ctrl, env)
+        policy.reset()
+        obs, _ = env.reset(seed=0)
+        flown = []
+        for _ in range(200):
+            action, _ = policy.predict(obs)
+            obs, *_ = env.step(action)
+            flown.append(action)
+        actions[name] = np.array(flown)
+        env.close()
+    assert np.array_equal(actions["backstepping"], actions["backstepping-gamma"])
+
+
 POLICY = Path(__file__).resolve().parents[1] / "training" / "policies" / "acts-hover-ppo"
 
 

@@ -107,7 +107,7 @@ def unit_vectors(C: ArrayLike) -> FloatArray:
 
 
 def cable_angles(quad_pos: ArrayLike, load_pos: ArrayLike) -> FloatArray:
-    """Cable angles C (6,), rad, from measured positions (paper, Geometric Modelling).
+    """Cable angles C (..., 6), rad, from measured positions (paper, Geometric Modelling).
 
     theta_i = atan2(||r_i,xy||, r_iz) and phi_i = atan2(r_iy, r_ix) with
     r_i = x_i - x_p. For a taut cable (||r_i|| = l_i) theta_i equals the paper's
@@ -115,13 +115,17 @@ def cable_angles(quad_pos: ArrayLike, load_pos: ArrayLike) -> FloatArray:
     or a wrong nominal length, and accurate near the vertical.
 
     Args:
-        quad_pos: Quadrotor positions x_i (3, 3), m.
-        load_pos: Load position x_p (3,), m.
+        quad_pos: Quadrotor positions x_i (..., 3, 3), m.
+        load_pos: Load position x_p (..., 3), m.
+
+    Returns:
+        C (..., 6), rad.
     """
-    r = _array(quad_pos, (3, 3), "quad_pos") - _array(load_pos, (3,), "load_pos")
-    phi = np.arctan2(r[:, 1], r[:, 0])
-    theta = np.arctan2(np.hypot(r[:, 0], r[:, 1]), r[:, 2])
-    return np.stack([phi, theta], axis=1).ravel()
+    r = (_trailing(quad_pos, (3, 3), "quad_pos")
+         - _trailing(load_pos, (3,), "load_pos")[..., None, :])
+    phi = np.arctan2(r[..., 1], r[..., 0])
+    theta = np.arctan2(np.hypot(r[..., 0], r[..., 1]), r[..., 2])
+    return np.stack([phi, theta], axis=-1).reshape(r.shape[:-2] + (6,))
 
 
 def wrench_matrix(C: ArrayLike) -> FloatArray:
