@@ -266,22 +266,32 @@ class ACTSBacksteppingGamma(Controller):
         return float(self._family.margins(u[:1], load_acc, quad_acc[None])[0]), quad_acc
 
     def _commanded_margin(self, measurement: Measurement, reference: Reference,
-                          angles: NDArray[np.float64]) -> float:
+                          angles: NDArray[np.float64], cache: list[Any]) -> float:
         """Dynamic gamma (N) of what backstepping asks when flying the angles (3, 6).
 
         The measured shape, the load at the outer loop's commanded acceleration and each
-        quadrotor at ``xdd_i = J^-1 Xdd + c`` (DKM2) of the commanded Xdd.
+        quadrotor at ``xdd_i = J^-1 Xdd + c`` (DKM2) of the commanded Xdd. ``cache``
+        (one list per control step) keeps the last candidate's terms: a candidate with
+        the same angles and rates at t differs only in its angle accelerations, which
+        enter the commanded Xdd one for one.
         """
         assert self._family is not None
         now, ahead, behind = angles
-        shaped = Reference(reference.time, np.concatenate([reference.pos[:3], now]),
-                           np.concatenate([reference.vel[:3], (ahead - behind) / (2 * _H)]),
-                           np.concatenate([reference.acc[:3],
-                                           (ahead - 2 * now + behind) / _H**2]))
-        model = self.backstepping.model
-        X, X_dot, X_ddot = self.backstepping.commanded(measurement, shaped)
-        quad_acc = (model.jacobian_inverse(X) @ X_ddot + model.c(X, X_dot)).reshape(3, 3)
-        u = unit_vectors(X[3:])
+        vel = (ahead - behind) / (2 * _H)
+        acc = (ahead - 2 * now + behind) / _H**2
+        if cache and np.array_equal(cache[0], now) and np.array_equal(cache[1], vel):
+            _, _, acc0, X_ddot0, J_inv, c, u = cache
+            X_ddot = X_ddot0.copy()
+            X_ddot[3:] += acc - acc0
+        else:
+            shaped = Reference(reference.time, np.concatenate([reference.pos[:3], now]),
+                               np.concatenate([reference.vel[:3], vel]),
+                               np.concatenate([reference.acc[:3], acc]))
+            model = self.backstepping.model
+            X, X_dot, X_ddot = self.backstepping.commanded(measurement, shaped)
+            J_inv, c, u = model.jacobian_inverse(X), model.c(X, X_dot), unit_vectors(X[3:])
+            cache[:] = [now, vel, acc, X_ddot, J_inv, c, u]
+        quad_acc = (J_inv @ X_ddot + c).reshape(3, 3)
         return float(self._family.margins(u[None], X_ddot[:3], quad_acc[None])[0])
 
     def _flown_angles(self, reference: Reference, cones: NDArray[np.float64],
@@ -348,11 +358,12 @@ class ACTSBacksteppingGamma(Controller):
             angles = self._flown_angles(reference, cones, ref_rows)
             if measurement is None:
                 return self._dynamic_margin(angles, acc)[0]
-            return self._commanded_margin(measurement, reference, angles)
+            return self._commanded_margin(measurement, reference, angles, cache)
 
+        cache: list[Any] = []
         fixed = (self.reference_margin if measurement is None else
                  self._commanded_margin(measurement, reference,
-                                        self._reference_samples(reference)))
+                                        self._reference_samples(reference), []))
         floor = min(fixed, margin(0.0))
         scale = 1.0
         if not margin(1.0) >= floor:
