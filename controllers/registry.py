@@ -51,13 +51,17 @@ def _acts_backstepping_gamma(cfg: SystemConfig, gains: Mapping[str, Any] | None
 
 
 def _team_backstepping(cfg: SystemConfig, gains: Mapping[str, Any] | None) -> Controller:
+    from multilift.controllers.pair_backstepping import PairBackstepping
     from multilift.controllers.team_backstepping import TeamBackstepping
     from multilift.envs.models.cable_team import PointLoadTeamModel
 
     if cfg.load.type != "point_mass":
         raise ValueError("no baseline flies a cable team on a plate (load='rigid_body'): "
                          "the team backstepping needs load='point_mass'")
-    return TeamBackstepping.from_config(PointLoadTeamModel.from_config(cfg), gains)
+    model = PointLoadTeamModel.from_config(cfg)
+    # Two cables span a plane only: the pair's load across it is flown by the tilt.
+    team = PairBackstepping if model.n == 2 else TeamBackstepping
+    return team.from_config(model, gains)
 
 
 def _flycrane_robust(cfg: SystemConfig, gains: Mapping[str, Any] | None) -> Controller:

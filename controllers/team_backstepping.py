@@ -125,7 +125,12 @@ class TeamBackstepping(Controller):
         m = inputs.measurement
         X, X_dot = self.model.state_from_positions(m["quad_pos"], m["quad_vel"],
                                                    m["load_pos"], m["load_vel"])
-        e = wrap_angles(inputs.pos - X, self._azimuths)
-        # ACTS paper, Backstepping Controller: f^d = D (Xdd_d + k_D e_dot + k_P e) + G.
-        X_ddot = inputs.acc + self._k_d * (inputs.vel - X_dot) + self._k_p * e
+        X_ddot = self._commanded_acceleration(X, X_dot, inputs.pos, inputs.vel, inputs.acc)
         return inputs.unbatch(self.model.inverse_dynamics(X, X_dot, X_ddot))
+
+    def _commanded_acceleration(self, X: FloatArray, X_dot: FloatArray, pos: FloatArray,
+                                vel: FloatArray, acc: FloatArray) -> FloatArray:
+        """The outer loop's Xddot (N, 3 + 2n) of the state and the reference (N, 3 + 2n)."""
+        e = wrap_angles(pos - X, self._azimuths)
+        # ACTS paper, Backstepping Controller: f^d = D (Xdd_d + k_D e_dot + k_P e) + G.
+        return acc + self._k_d * (vel - X_dot) + self._k_p * e
