@@ -86,8 +86,8 @@ class PairBackstepping(TeamBackstepping):
                  lateral_pole: float) -> None:
         if model.n != 2:
             raise ValueError(f"PairBackstepping flies a team of 2 quadrotors, got {model.n}")
-        if isinstance(lateral_pole, bool) or not (np.isfinite(lateral_pole)
-                                                  and lateral_pole > 0):
+        if (isinstance(lateral_pole, bool) or not isinstance(lateral_pole, (int, float))
+                or not (np.isfinite(lateral_pole) and lateral_pole > 0)):
             raise ValueError(f"lateral_pole must be a positive number (rad/s), got "
                              f"{lateral_pole!r}")
         super().__init__(model, k_p, k_d)
@@ -179,13 +179,12 @@ def _tilted_reference(pos: FloatArray, vel: FloatArray, acc: FloatArray, h: Floa
                + fr_d.u_tt * theta_dot**2 + 2.0 * fr_d.u_pt * phi_dot * theta_dot)
     half = 0.5 * gamma[:, None]
     rot = quats_to_rots(np.concatenate([np.cos(half), np.sin(half) * h], axis=1))
-    turn = lambda v: np.einsum("nab,nib->nia", rot, v)  # noqa: E731
     hh = h[:, None, :]
-    u = turn(fr_d.u)
-    Ru_dot = turn(ud_dot)
+    u = _turned(rot, fr_d.u)
+    Ru_dot = _turned(rot, ud_dot)
     gd, gdd = gamma_dot[:, None, None], gamma_ddot[:, None, None]
     u_dot = Ru_dot + gd * np.cross(hh, u)
-    u_ddot = (turn(ud_ddot) + 2.0 * gd * np.cross(hh, Ru_dot) + gdd * np.cross(hh, u)
+    u_ddot = (_turned(rot, ud_ddot) + 2.0 * gd * np.cross(hh, Ru_dot) + gdd * np.cross(hh, u)
               + gd**2 * np.cross(hh, np.cross(hh, u)))
     phi = np.arctan2(u[..., 1], u[..., 0])
     theta = np.arctan2(np.hypot(u[..., 0], u[..., 1]), u[..., 2])
@@ -198,5 +197,13 @@ def _tilted_reference(pos: FloatArray, vel: FloatArray, acc: FloatArray, h: Floa
     accels = np.stack([np.einsum("nia,nia->ni", fr.u_phi, rest) / sin2,
                        np.einsum("nia,nia->ni", fr.u_theta, rest)], axis=-1)
     angles = np.stack([phi, theta], axis=-1)
-    return tuple(np.concatenate([ref[:, :3], new.reshape(len(pos), -1)], axis=1)
-                 for ref, new in ((pos, angles), (vel, rates), (acc, accels)))  # type: ignore[return-value]
+
+    def joined(ref: FloatArray, new: FloatArray) -> FloatArray:
+        return np.concatenate([ref[:, :3], new.reshape(len(ref), -1)], axis=1)
+
+    return joined(pos, angles), joined(vel, rates), joined(acc, accels)
+
+
+def _turned(rot: FloatArray, v: FloatArray) -> FloatArray:
+    """Vectors v (N, n, 3) turned by rot (N, 3, 3)."""
+    return np.einsum("nab,nib->nia", rot, v)

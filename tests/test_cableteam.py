@@ -14,9 +14,10 @@ from pettingzoo.test import parallel_api_test
 import multilift  # noqa: F401  (registers the ids)
 from multilift.configs.cableteam_schema import load_team_spec, team_system_config
 from multilift.configs.schema import load_system_config
+from multilift.controllers.pair_backstepping import PairBackstepping
 from multilift.controllers.registry import get_controller_spec
 from multilift.envs import parallel_env, parallel_vec_env
-from multilift.envs.models.cable_team import PlateTeamModel
+from multilift.envs.models.cable_team import PlateTeamModel, PointLoadTeamModel
 from multilift.evaluation.episodes import run_episode
 from multilift.evaluation.policies import ControllerPolicy
 from multilift.evaluation.runner import run_benchmark
@@ -103,11 +104,26 @@ def test_team_backstepping_hovers_within_1cm(n):
     assert result.metrics["success"] and final.max() < 0.01
 
 
-def test_team_of_two_is_underactuated_but_flies():
-    """Two cables span a plane: the minimum-norm tensions cannot push the load across it,
-    so the backstepping holds the team of two (measured RMS 2.3 cm) but not within 1 cm."""
-    result = run_episode("cableteam", "team-backstepping", "cableteam/hover-n2", 0)
-    assert result.metrics["success"] and result.metrics["rms_position_error_m"] < 0.05
+def test_team_of_two_hovers_within_1cm():
+    """Two cables span a plane: the pair's backstepping moves the load across it by the
+    plane's tilt. Measured (seeds 100-109): RMS 5.1 mm mean, 8.2 mm worst (seed 100:
+    4.5 mm), the last second within 0.01 mm; the minimum-norm tensions alone left the
+    load swinging across the plane, 11.4 mm mean, 15.6 mm worst."""
+    result = run_episode("cableteam", "team-backstepping", "cableteam/hover-n2", 100)
+    final = np.asarray(result.recorder.position_error[-100:])  # the last second, m
+    assert result.metrics["success"] and result.metrics["rms_position_error_m"] < 0.01
+    assert final.max() < 0.001
+
+
+def test_pair_backstepping_refuses_bad_gains_and_teams():
+    pair = team_system_config(load_team_spec(n_quadrotors=2))
+    for gains, field in (({"lateral_pole": 0.0}, "lateral_pole"),
+                         ({"lateral_pole": True}, "lateral_pole"), ({"k_q": 1.0}, "k_q")):
+        with pytest.raises(ValueError, match=field):
+            get_controller_spec("team-backstepping").build(pair, gains)
+    with pytest.raises(ValueError, match="team of 2 quadrotors, got 3"):
+        PairBackstepping.from_config(PointLoadTeamModel.from_config(
+            team_system_config(load_team_spec(n_quadrotors=3))))
 
 
 def test_team_backstepping_reproduces_the_acts_on_the_acts_team():
@@ -196,8 +212,9 @@ def test_kernel_and_model_coordinates_agree_on_the_plate():
     np.testing.assert_allclose(q_again, q, rtol=0, atol=1e-12)
 
 
-def test_decentralized_equals_centralized_with_perfect_links():
-    env = _make(5, "point_mass")
+@pytest.mark.parametrize("n", [2, 5])
+def test_decentralized_equals_centralized_with_perfect_links(n):
+    env = _make(n, "point_mass")
     env.reset(seed=1)
     cfg = env.unwrapped.nominal_config()
     central = ControllerPolicy(get_controller_spec("team-backstepping").build(cfg, None), env)

@@ -21,11 +21,26 @@ hover-n2:
   control_rate_hz: 100
   task: {kind: hover, duration_s: 10.0}
   system_config: {n_quadrotors: 2}
+hover-n3:
+  description: Hold home, a team of three (45 deg cables; the ACTS home is 40)
+  control_rate_hz: 100
+  task: {kind: hover, duration_s: 10.0}
+  system_config: {n_quadrotors: 3}
+hover-n5:
+  description: Hold home, a team of five
+  control_rate_hz: 100
+  task: {kind: hover, duration_s: 10.0}
+  system_config: {n_quadrotors: 5}
 hover-n6:
   description: Hold home, a team of six
   control_rate_hz: 100
   task: {kind: hover, duration_s: 10.0}
   system_config: {n_quadrotors: 6}
+hover-n7:
+  description: Hold home, a team of seven
+  control_rate_hz: 100
+  task: {kind: hover, duration_s: 10.0}
+  system_config: {n_quadrotors: 7}
 hover-n8:
   description: Hold home, a team of eight
   control_rate_hz: 100
