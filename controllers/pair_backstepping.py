@@ -29,9 +29,11 @@ the load's commanded acceleration along nu is replaced by the one the measured p
 gives (its tensions in span(W)), so that f = D Xddot + G is the pair's exact inverse
 dynamics and W^+ the exact tensions.
 
-For a reference at rest the cables' plane is vertical (nu horizontal) and the chain above
-is exact to the taut-cable model; a moving reference's load jerk and snap along nu are not
-fed forward (the references of the shipped pair tasks hold the home).
+The chain assumes the reference's plane vertical (nu horizontal: true of any reference at
+rest, the load hanging) and the tensions carrying the load's weight (s'' = g tan(gamma)
+while the load does not accelerate vertically); a moving reference's load jerk and snap
+along nu are not fed forward (the references of the shipped pair tasks hold the home).
+w_e = 0 (the controller, like the team's, is not told of external forces).
 """
 
 from __future__ import annotations

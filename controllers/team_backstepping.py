@@ -11,6 +11,8 @@ t = W^+ (m_p xddot_p - m_p g - w_e) of the redundant team
 (:meth:`~multilift.envs.models.cable_team.PointLoadTeamModel.dynamics_terms`). For n = 3,
 W^+ = W^{-1} and the thrusts are the ACTS backstepping's (to rounding: tested). The onboard
 attitude loop of each quadrotor turns f_i^d into an orientation and a collective thrust.
+A team of two is flown by :class:`~multilift.controllers.pair_backstepping.PairBackstepping`
+(its two cables span a plane only; the load is moved across it by the plane's tilt).
 
 The gains are the ACTS backstepping's, from ``configs/controllers/acts_backstepping.yaml``
 (one value per block there; here a block may also list 3 position or 2n angle gains).
