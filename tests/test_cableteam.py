@@ -106,9 +106,9 @@ def test_team_backstepping_hovers_within_1cm(n):
 
 def test_team_of_two_hovers_within_1cm():
     """Two cables span a plane: the pair's backstepping moves the load across it by the
-    plane's tilt. Measured (seeds 100-109): RMS 5.1 mm mean, 8.2 mm worst (seed 100:
-    4.5 mm), the last second within 0.01 mm; the minimum-norm tensions alone left the
-    load swinging across the plane, 11.4 mm mean, 15.6 mm worst."""
+    plane's tilt. Measured (seeds 100-109): RMS 5.6 mm mean, 8.8 mm worst (seed 100:
+    5.2 mm); the minimum-norm tensions alone left the load swinging across the plane,
+    11.4 mm mean, 15.6 mm worst."""
     result = run_episode("cableteam", "team-backstepping", "cableteam/hover-n2", 100)
     final = np.asarray(result.recorder.position_error[-100:])  # the last second, m
     assert result.metrics["success"] and result.metrics["rms_position_error_m"] < 0.01

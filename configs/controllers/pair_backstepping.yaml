@@ -5,10 +5,15 @@
 # (acts_backstepping.yaml: w_n = 4 rad/s, zeta = 1).
 #
 # The tilt's own loop is then gammaddot = -6 lambda^2 gamma - 4 lambda gammadot - ...:
-# w_n = 2.45 lambda, zeta = 0.82 (8.6 rad/s at 3.5), against the onboard attitude loop's
-# 20 rad/s. Measured (rigid_body, cableteam/hover, n_quadrotors = 2, seeds 100-109): load
-# RMS error 6.3 mm mean, 9.6 mm worst at 3.0 rad/s; 5.1 / 8.2 mm at 3.5 (hover-noise:
-# 6.3 / 9.3 mm); at 4.0 a 0.2-0.75 mm oscillation stays in the last second (seeds 0, 100,
-# 101) and at 4.5 every one of them diverged and fell. The error is mostly the start's: the
-# +-2 deg cable angles of the start tilt the plane and push the load across it.
-lateral_pole: 3.5   # rad/s
+# w_n = 2.45 lambda, zeta = 0.82 (8 rad/s at 3.25), against the onboard attitude loop's
+# 20 rad/s. Measured (rigid_body, n_quadrotors = 2, seeds 100-109; load RMS error mean /
+# worst seed, and the periods with a thrust saturated):
+#   lambda   cableteam/hover          cableteam/hover-noise (50 Hz, mocap noise)
+#   3.0      6.3 / 9.6 mm             6.2 / 9.5 mm, 0.5 %
+#   3.25     5.6 / 8.8 mm, 0.3 %      5.6 / 8.7 mm, 1.9 %
+#   3.5      5.1 / 8.2 mm, 0.5 %      6.3 / 9.3 mm, 72-87 % (seeds 100, 101): the noise
+#                                     of the measured tilt saturates the rotors
+# At 4.0 a 0.2-0.75 mm oscillation stays in the last second (seeds 0, 100, 101) and at 4.5
+# each of them diverged and fell. The error is mostly the start's: its +-2 deg cable angles
+# tilt the plane and push the load across it.
+lateral_pole: 3.25   # rad/s
