@@ -75,8 +75,9 @@ class PairBackstepping(TeamBackstepping):
 
     Args:
         model: The nominal team model (n = 2) the controller believes.
-        k_p: Proportional gains k_P (7,), 1/s^2 (the load's along nu is not used).
-        k_d: Derivative gains k_D (7,), 1/s (likewise).
+        k_p: Proportional gains k_P (7,), 1/s^2; the load position's act in the cables'
+            plane only (across it the tilt chain's poles rule).
+        k_d: Derivative gains k_D (7,), 1/s; likewise.
         lateral_pole: lambda, rad/s: the four poles of the load's motion across the
             cables' plane, at -lambda.
 

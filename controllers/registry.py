@@ -128,7 +128,8 @@ CONTROLLERS: dict[str, ControllerSpec] = {
         ),
         ControllerSpec(
             "team-backstepping", "cableteam", "thrust_vector",
-            "ACTS backstepping for n quadrotors on a point mass, minimum-norm tensions",
+            "ACTS backstepping for n quadrotors on a point mass, minimum-norm tensions "
+            "(a pair: the load across the cables' plane by its tilt)",
             _team_backstepping,
         ),
         ControllerSpec(
