@@ -45,7 +45,9 @@ hover-n8:
   description: Hold home, a team of eight
   control_rate_hz: 100
   task: {kind: hover, duration_s: 10.0}
-  system_config: {n_quadrotors: 8}
+  # 50 deg: neighbours 0.59 m apart at home (at the default 45 deg, 0.54 m against hulls of
+  # 0.25 m radius, and the +-2 cm starts of seeds 103 and 107 touched at 0.01 s).
+  system_config: {n_quadrotors: 8, cable_angle_deg: 50.0}
 plate-hover:
   description: Hold home, four quadrotors on a plate (no baseline flies it; for policies)
   control_rate_hz: 100
