@@ -12,6 +12,7 @@ from typing import Any
 import numpy as np
 
 from multilift.envs.models.rotations import wrap_angles
+from multilift.evaluation.recovery import attitude_error_deg, off_target_text, recovery_metrics
 
 #: A run succeeds if it does not crash and its RMS load position error stays below this (m).
 SUCCESS_RMS_POSITION_M = 0.1
@@ -67,6 +68,8 @@ class RunRecorder:
     crash_reason: str | None = None
     #: When the scenario's first agent fault starts (s), or None without faults.
     fault_time_s: float | None = None
+    #: Whether the scenario is a recovery from a harsh start (``task.harsh_start``).
+    recovery: bool = False
 
     def record(self, env: Any, info: dict[str, Any]) -> None:
         """Append the state after one step (true state, not the measurement)."""
@@ -75,6 +78,8 @@ class RunRecorder:
             from multilift.envs.models.faults import first_fault_time
 
             self.fault_time_s = first_fault_time(u.scenario.faults)
+        if not self.time:
+            self.recovery = u.scenario.task.harsh_start is not None
         q = u.true_coordinates()
         ref = u.reference()
         err = wrap_angles(ref.pos - q, self.angle_mask)
@@ -180,7 +185,31 @@ class RunRecorder:
             **self.wrench_metrics(),
             "duration_s": float(t[-1]) if t.size else 0.0,
             **self.condition_metrics(),
+            **self.recovery_metrics(),
         }
+
+    def recovery_metrics(self) -> dict[str, Any]:
+        """A recovery scenario's metrics (:mod:`multilift.evaluation.recovery`).
+
+        ``recovered``, ``recovery_time_s``, ``final_max_position_error_m`` and
+        ``final_max_attitude_error_deg``, all ``None`` outside a recovery scenario; in one
+        (``task.harsh_start``) ``success`` is ``recovered`` and ``failure_reason`` says
+        why not (the crash, or the largest errors over the final window).
+        """
+        keys = ("recovered", "recovery_time_s", "final_max_position_error_m",
+                "final_max_attitude_error_deg")
+        if not self.recovery:
+            return dict.fromkeys(keys)
+        attitude = None
+        if self.rigid_load and self.reference:
+            eta = np.flatnonzero(self.angle_mask)[:3]  # a rigid load's attitude comes first
+            attitude = attitude_error_deg(np.asarray(self.reference)[:, eta],
+                                          np.asarray(self.actual)[:, eta])
+        out = recovery_metrics(np.asarray(self.time), np.asarray(self.position_error),
+                               attitude, self.crashed)
+        reason = (crash_text(self.crash_reason, self.crash_time) if self.crashed
+                  else off_target_text(out))
+        return {**out, "success": out["recovered"], "failure_reason": reason}
 
     def wrench_metrics(self) -> dict[str, Any]:
         """The FPR's wrench-estimation and contact-force errors (None where not recorded).

@@ -3,10 +3,10 @@
 Each system gets its own table, under the env ids its runs flew, one row per (controller,
 scenario): how it was flown (fidelity, action level, control rate), mean ± std over the
 seeds of the main metrics, converted to the units the README reports (mm for positions and
-distances, deg for angles, % for fractions), the successes out of the runs, and, for the
-runs that did not succeed, why (each run's ``failure_reason``: the termination and its
-time, or the success criterion that failed). Columns empty for every row of a system are
-left out. The experiments' tables follow.
+distances, deg for angles, % for fractions), the successes out of the runs (in recovery
+scenarios also the recovery rate), and, for the runs that did not succeed, why (each
+run's ``failure_reason``: the termination and its time, or the success criterion that
+failed). Columns empty for every row of a system are left out. The experiments' tables follow.
 """
 
 from __future__ import annotations
@@ -69,6 +69,13 @@ def failure_text(runs: Sequence[Any]) -> str:
                      for reason, seeds in by_reason.items()) or "-"
 
 
+def recovery_rate_text(runs: Sequence[Any]) -> str:
+    """The recovery rate of a recovery scenario's runs, ``70 %`` (``-`` outside one)."""
+    flags = [bool(r.metrics["recovered"]) for r in runs
+             if r.metrics.get("recovered") is not None]
+    return f"{100.0 * np.mean(flags):.0f} %" if flags else "-"
+
+
 def flown_text(runs: Sequence[Any]) -> str:
     """How the runs were flown: ``rigid_body, velocity, 100 Hz`` (each distinct one)."""
     texts = [f"{r.flown['fidelity']}, {r.flown['action_level']}, "
@@ -83,14 +90,17 @@ def system_table(results: Sequence[Any], columns: Sequence[Column]) -> list[str]
         groups.setdefault((r.controller, r.scenario), []).append(r)
     shown = [c for c in columns
              if any(r.metrics.get(c[0]) is not None for r in results)]
+    # Recovery scenarios (evaluation.recovery) add their rate over the seeds.
+    recovery = any(r.metrics.get("recovered") is not None for r in results)
     header = ["controller", "scenario", "flown", "seeds", *(h for _, h, _ in shown),
-              "success", "why not"]
+              "success", *(["recovery rate"] if recovery else []), "why not"]
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     for (ctrl, scen), runs in groups.items():
         cells = [ctrl, scen, flown_text(runs), str(len(runs))]
         cells += [mean_std([r.metrics.get(key) for r in runs], scale) for key, _, scale in shown]
         ok = sum(bool(r.metrics.get("success")) for r in runs)
-        cells += [f"{ok}/{len(runs)}", failure_text(runs)]
+        cells += [f"{ok}/{len(runs)}",
+                  *([recovery_rate_text(runs)] if recovery else []), failure_text(runs)]
         lines.append("| " + " | ".join(cells) + " |")
     return lines
 

@@ -120,3 +120,26 @@ fault-sensor:
   task: {kind: hover, duration_s: 10.0}
   faults:
     - {kind: sensor, quadrotor: 1, start_time_s: 4.0, position_bias_m: [0.03, 0.0, 0.0]}
+
+# Recovery from a harsh start (task.harsh_start, drawn per episode from the env's seeded
+# generator; multilift.envs.core.scenario.HarshStartConfig): the team shifted so that the
+# load starts up to 0.5 m from its target (uniform direction, distance uniform in
+# [0, 0.5] m), 1 or 2 quadrotors (uniform) moved toward the load by 5-30 % of their
+# distance to it (their cables slack), each quadrotor tilted from its trim by up to 30 deg
+# (uniform angle about a uniform axis), the load and every quadrotor moving at up to
+# 1.5 m/s (uniform direction and speed; a taut cable neither stretching nor shortening),
+# on top of +-5 deg on each cable angle. Success (evaluation.recovery): the load within
+# 5 cm of its target over the last 2 s, no crash; the recovery rate is over seeds.
+recovery:
+  description: "Recovery: load <= 0.5 m off, <= 1.5 m/s, tilts <= 30 deg, 1-2 cables slack; hold home"
+  control_rate_hz: 100
+  task:
+    kind: hover
+    duration_s: 10.0
+    initial_noise: [0.0, 0.0, 0.0, 5.0, 5.0, 5.0, 5.0, 5.0, 5.0]
+    harsh_start:
+      load_offset_max_m: 0.5
+      speed_max_m_s: 1.5
+      tilt_max_deg: 30.0
+      slack_quadrotors: [1, 2]
+      slack_shortening: [0.05, 0.3]

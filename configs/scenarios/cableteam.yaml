@@ -45,3 +45,19 @@ fault-quad-lost:
   system_config: {load_position: [0.0, 0.0, 2.0]}
   faults:
     - {kind: motor, quadrotor: 0, start_time_s: 4.0, thrust_scale: 0.0}
+# Recovery from a harsh start, a team of four on the point load: as acts/recovery (the
+# distributions are documented there and in HarshStartConfig), 1 to 3 of the four
+# quadrotors' cables slack; +-2 cm and +-2 deg of initial noise (the default) besides.
+recovery:
+  description: "Recovery, a team of four: load <= 0.5 m off, <= 1.5 m/s, tilts <= 30 deg, 1-3 cables slack"
+  control_rate_hz: 100
+  task:
+    kind: hover
+    duration_s: 10.0
+    harsh_start:
+      load_offset_max_m: 0.5
+      speed_max_m_s: 1.5
+      tilt_max_deg: 30.0
+      slack_quadrotors: [1, 3]
+      slack_shortening: [0.05, 0.3]
+  system_config: {n_quadrotors: 4}

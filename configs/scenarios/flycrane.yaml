@@ -75,3 +75,24 @@ comm-loss:
   description: "Experiment 1; links delayed 100 ms, half of the messages lost (decentralized)"
   controller_gains:
     robust-kinematic-decentralized: {communication: {delay_steps: 10, drop_rate: 0.5}}
+
+# Recovery from a harsh start (task.harsh_start; the distributions as acts/recovery's,
+# documented in HarshStartConfig): the platform up to 0.5 m from its target, level
+# attitude perturbed by +-10 deg per Euler angle and each cable-pair angle alpha by
+# +-5 deg (task.initial_noise), 1 or 2 quadrotors moved toward their two anchors'
+# midpoint by 5-30 % (both their cables slack), tilts up to 30 deg, speeds up to 1.5 m/s
+# (the platform does not rotate). Success: the platform within 5 cm and 5 deg of its
+# target over the last 2 s, no crash.
+recovery:
+  description: "Recovery: platform <= 0.5 m and 10 deg off, <= 1.5 m/s, tilts <= 30 deg, 1-2 quadrotors slack"
+  control_rate_hz: 100
+  task:
+    kind: hover
+    duration_s: 10.0
+    initial_noise: [0, 0, 0, 10, 10, 10, 5, 5, 5]
+    harsh_start:
+      load_offset_max_m: 0.5
+      speed_max_m_s: 1.5
+      tilt_max_deg: 30.0
+      slack_quadrotors: [1, 2]
+      slack_shortening: [0.05, 0.3]

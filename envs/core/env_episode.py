@@ -1,9 +1,10 @@
 """The episode start of :class:`~multilift.envs.core.base_env.TeamEnv`: reset and draws.
 
-``reset`` places the team near the reference's start, at rest, in trim attitude, and
-draws everything random of the episode from the env's seeded generator: the initial
-coordinates, the physical parameters (``scenario.randomization``), the disturbance and,
-each step, the measurement noise. The disturbance switches on at its start time.
+``reset`` places the team near the reference's start, at rest, in trim attitude (or in
+the scenario's harsh start, ``task.harsh_start``), and draws everything random of the
+episode from the env's seeded generator: the initial coordinates, the physical parameters
+(``scenario.randomization``), the harsh start, the disturbance and, each step, the
+measurement noise. The disturbance switches on at its start time.
 """
 
 from __future__ import annotations
@@ -15,7 +16,9 @@ from numpy.typing import NDArray
 
 from multilift.configs.schema import SystemConfig
 from multilift.envs.core.env_host import TeamEnvHost
+from multilift.envs.core.harsh_start import HarshStart, draw_harsh_start
 from multilift.envs.core.randomization import draw_disturbance, draw_physical
+from multilift.envs.models.rotations import quaternion_from_rotation, rotation_from_quaternion
 from multilift.envs.sim.simulation import CableSimulation
 
 FloatArray = NDArray[np.float64]
@@ -43,7 +46,11 @@ class EpisodeMixin(TeamEnvHost):
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[np.ndarray, dict[str, Any]]:
-        """Start an episode near the reference's start, at rest, in trim attitude."""
+        """Start an episode near the reference's start, at rest, in trim attitude.
+
+        With ``task.harsh_start`` the team starts off target instead: shifted, moving,
+        tilted, some cables slack (:mod:`multilift.envs.core.harsh_start`).
+        """
         super().reset(seed=seed)  # type: ignore[misc]  # gym.Env's, next in the env's MRO
         ref0 = self.trajectory(0.0)
         noise = self._initial_noise()
@@ -51,10 +58,18 @@ class EpisodeMixin(TeamEnvHost):
         geometry = self._draw_physical_scales()
         quad_pos, load_pos, load_quat = self._positions_from_coordinates(q0, geometry)
         thrust = self._static_thrusts(quad_pos, load_pos, load_quat)
+        start = self._draw_harsh_start(geometry, quad_pos, load_pos, load_quat, thrust)
+        if start is not None:
+            quad_pos, load_pos, thrust = start.quad_pos, start.load_pos, start.thrust
         quats = (np.stack([trim_quaternion(f) for f in thrust])
                  if self.fidelity == "rigid_body" else None)
+        if start is not None and quats is not None:
+            quats = np.stack([quaternion_from_rotation(tilt @ rotation_from_quaternion(q))
+                              for tilt, q in zip(start.tilt, quats, strict=True)])
         weight = self.config.quadrotor.mass * self.config.physics.gravity
         self.sim.reset(quad_pos, load_pos, load_quat, quad_quats=quats,
+                       quad_velocities=None if start is None else start.quad_vel,
+                       load_velocity=None if start is None else start.load_vel,
                        rotor_thrusts=np.linalg.norm(thrust, axis=1) / 4.0,
                        external_forces=np.array([0.0, 0.0, weight]) - thrust)
         self._disturbance_on = False
@@ -79,6 +94,16 @@ class EpisodeMixin(TeamEnvHost):
                 raise ValueError(f"task.initial_noise needs {self.home.size} values")
             return np.where(self.angle_mask, np.deg2rad(values), values)
         return np.where(self.angle_mask, np.deg2rad(2.0), 0.02)
+
+    def _draw_harsh_start(self, geometry: SystemConfig, quad_pos: FloatArray,
+                          load_pos: FloatArray, load_quat: FloatArray,
+                          thrust: FloatArray) -> HarshStart | None:
+        """The episode's harsh start (``task.harsh_start``), ``None`` where there is none."""
+        harsh = self.scenario.task.harsh_start
+        if harsh is None:
+            return None
+        return draw_harsh_start(harsh, geometry, quad_pos, load_pos,
+                                rotation_from_quaternion(load_quat), thrust, self.np_random)
 
     def _draw_physical_scales(self) -> SystemConfig:
         """Draw this episode's physical parameters (``scenario.randomization``).

@@ -24,6 +24,59 @@ from multilift.configs.schema import StrictModel
 Vector = tuple[float, ...]
 
 
+class HarshStartConfig(StrictModel):
+    """A harsh start, drawn per episode from the env's generator (recovery scenarios).
+
+    Applied at ``reset`` to the configuration of the reference's start (after
+    ``task.initial_noise``), in this order (:mod:`multilift.envs.core.harsh_start`):
+
+    1. the whole team is shifted by an offset of uniform direction and length uniform in
+       [0, ``load_offset_max_m``]: the load starts that far from its target;
+    2. a number of quadrotors uniform in ``slack_quadrotors`` (chosen uniformly) move
+       toward the centroid of their cables' anchors, their distance to it shrunk by a
+       fraction uniform in ``slack_shortening``: their cables start slack (shorter than
+       their length), the others taut, at their length;
+    3. each quadrotor is tilted from its trim attitude by an angle uniform in
+       [0, ``tilt_max_deg``] about an axis of uniform direction (``rigid_body`` only: the
+       other fidelities have no attitude to tilt); a slack quadrotor's trim is hover;
+    4. the load gets a velocity of uniform direction and speed uniform in
+       [0, ``speed_max_m_s``]; each quadrotor the load's plus one of uniform direction
+       and speed in [0, ``speed_max_m_s``], less its components along its taut cables (a
+       taut cable neither stretches nor shortens at the start), shortened where the sum
+       would exceed ``speed_max_m_s``. A rigid load does not rotate.
+
+    A draw that puts a quadrotor within the ground clearance, two quadrotors (or a
+    quadrotor and the load) in contact, or the load within the ground clearance is drawn
+    again (up to :data:`~multilift.envs.core.harsh_start.MAX_DRAWS` times).
+
+    Attributes:
+        load_offset_max_m: Largest load distance from its target at the start (m).
+        speed_max_m_s: Largest speed of the load and of each quadrotor (m/s).
+        tilt_max_deg: Largest tilt of a quadrotor from its trim attitude (deg).
+        slack_quadrotors: (fewest, most) quadrotors whose cables start slack.
+        slack_shortening: (low, high) fraction of a slack quadrotor's distance to its
+            anchors' centroid taken off (0 < low <= high < 1).
+    """
+
+    load_offset_max_m: float = Field(0.5, ge=0, le=2)
+    speed_max_m_s: float = Field(1.5, ge=0, le=5)
+    tilt_max_deg: float = Field(30.0, ge=0, le=60)
+    slack_quadrotors: tuple[int, int] = (0, 0)
+    slack_shortening: tuple[float, float] = (0.05, 0.3)
+
+    @model_validator(mode="after")
+    def _ranges(self) -> HarshStartConfig:
+        lo, hi = self.slack_quadrotors
+        if not 0 <= lo <= hi <= 63:
+            raise ValueError(f"task.harsh_start.slack_quadrotors={self.slack_quadrotors} "
+                             "must satisfy 0 <= fewest <= most (at most the team size)")
+        lo_s, hi_s = self.slack_shortening
+        if not 0 < lo_s <= hi_s < 1:
+            raise ValueError(f"task.harsh_start.slack_shortening={self.slack_shortening} "
+                             "must satisfy 0 < low <= high < 1")
+        return self
+
+
 class TaskConfig(StrictModel):
     """The reference to follow, in the system's coordinates (m and deg).
 
@@ -44,6 +97,8 @@ class TaskConfig(StrictModel):
         initial_noise: Half-width of the uniform perturbation of the initial
             configuration around the reference start, per coordinate (m and deg);
             ``None`` for the system's default.
+        harsh_start: A harsh start drawn per episode on top of ``initial_noise`` (the
+            recovery scenarios); ``None`` for none.
         max_position_error_m: Load distance from the reference (m) beyond which the
             episode ends (``info["termination"] == "tracking_error"``).
     """
@@ -59,6 +114,7 @@ class TaskConfig(StrictModel):
     move_time_s: float = Field(5.0, gt=0)
     start_time_s: float = Field(0.0, ge=0)
     initial_noise: Vector | None = None
+    harsh_start: HarshStartConfig | None = None
     max_position_error_m: float = Field(2.0, gt=0, le=100)
 
     @model_validator(mode="after")
