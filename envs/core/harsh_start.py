@@ -19,6 +19,7 @@ from numpy.typing import NDArray
 
 from multilift.configs.schema import START_CLEARANCE_M, SystemConfig
 from multilift.envs.core.scenario import HarshStartConfig
+from multilift.envs.models.cable_system import CableSystemModel
 from multilift.envs.models.rotations import rotation_from_quaternion
 
 FloatArray = NDArray[np.float64]
@@ -72,13 +73,15 @@ def draw_harsh_start(harsh: HarshStartConfig, cfg: SystemConfig, quad_pos: Float
     if harsh.slack_quadrotors[1] > n:
         raise ValueError(f"task.harsh_start.slack_quadrotors={harsh.slack_quadrotors} "
                          f"asks for more slack quadrotors than the team's {n}")
+    cables = CableSystemModel.from_config(cfg)
     for _ in range(MAX_DRAWS):
-        start = _draw(harsh, cfg, quad_pos, load_pos, load_rot, thrust, rng)
-        if not start_contacts(cfg, start.quad_pos, start.load_pos, load_rot):
+        start = _draw(harsh, cfg, cables, quad_pos, load_pos, load_rot, thrust, rng)
+        found = start_contacts(cfg, start.quad_pos, start.load_pos, load_rot)
+        if not found:
             return start
     raise ValueError(f"task.harsh_start: no start free of contact in {MAX_DRAWS} draws "
-                     f"(last: {start_contacts(cfg, start.quad_pos, start.load_pos, load_rot)}); "
-                     "lower load_offset_max_m or slack_shortening")
+                     f"(last: {'; '.join(found)}); lower load_offset_max_m or "
+                     "slack_shortening")
 
 
 def start_contacts(cfg: SystemConfig, quad_pos: FloatArray, load_pos: FloatArray,
@@ -104,28 +107,22 @@ def start_contacts(cfg: SystemConfig, quad_pos: FloatArray, load_pos: FloatArray
             else [load.radius, load.radius, load.thickness])
     if load_pos[2] - float(np.abs(load_rot[2]) @ np.asarray(half)) <= START_CLEARANCE_M:
         found.append(f"the load at z = {load_pos[2]:.3g} m")
-    spans = np.linalg.norm(_cable_vectors(cfg, quad_pos, load_pos, load_rot), axis=1)
+    cables = CableSystemModel.from_config(cfg).cable_vectors(quad_pos, load_pos, load_rot)
+    spans = np.linalg.norm(cables, axis=1)
     found += [f"cable {j} spans {s:.4g} m > its {c.length:.4g} m" for j, (c, s) in enumerate(
         zip(cfg.cables, spans, strict=True)) if s > c.length * (1.0 + 1e-9)]
     return found
 
 
-def _cable_vectors(cfg: SystemConfig, quad_pos: FloatArray, load_pos: FloatArray,
-                   load_rot: FloatArray) -> FloatArray:
-    """Vectors from each cable's anchor to its quadrotor (m, 3), m."""
-    anchors = load_pos + np.array([c.anchor for c in cfg.cables], dtype=float) @ load_rot.T
-    return quad_pos[[c.quadrotor for c in cfg.cables]] - anchors
-
-
-def _draw(harsh: HarshStartConfig, cfg: SystemConfig, quad_pos: FloatArray,
-          load_pos: FloatArray, load_rot: FloatArray, thrust: FloatArray,
-          rng: np.random.Generator) -> HarshStart:
+def _draw(harsh: HarshStartConfig, cfg: SystemConfig, cables: CableSystemModel,
+          quad_pos: FloatArray, load_pos: FloatArray, load_rot: FloatArray,
+          thrust: FloatArray, rng: np.random.Generator) -> HarshStart:
     """One draw of the harsh start, in the order of :class:`HarshStartConfig`."""
     n = quad_pos.shape[0]
     offset = _ball_draw(rng, harsh.load_offset_max_m)
     quads, load = quad_pos + offset, load_pos + offset
-    anchors = load + np.array([c.anchor for c in cfg.cables], dtype=float) @ load_rot.T
-    owner = np.array([c.quadrotor for c in cfg.cables])
+    anchors = load + cables.anchor_offsets(load_rot)
+    owner = cables.cable_quad
     slack = np.zeros(n, dtype=bool)
     slack[rng.permutation(n)[:rng.integers(harsh.slack_quadrotors[0],
                                            harsh.slack_quadrotors[1] + 1)]] = True
@@ -139,11 +136,11 @@ def _draw(harsh: HarshStartConfig, cfg: SystemConfig, quad_pos: FloatArray,
     tilt = np.stack([_tilt(rng, np.deg2rad(harsh.tilt_max_deg)) for _ in range(n)])
     vmax = harsh.speed_max_m_s
     load_vel = _ball_draw(rng, vmax)
-    cables = _cable_vectors(cfg, quads, load, load_rot)
+    vectors = cables.cable_vectors(quads, load, load_rot)
     quad_vel = np.empty((n, 3))
     for i in range(n):
         rel = _ball_draw(rng, vmax)
-        taut = cables[(owner == i) & ~slack[i]]
+        taut = vectors[(owner == i) & ~slack[i]]
         if taut.size:  # drop the components along the taut cables (least squares)
             rel -= taut.T @ np.linalg.lstsq(taut.T, rel, rcond=None)[0]
         quad_vel[i] = load_vel + _within_speed(load_vel, rel, vmax) * rel
