@@ -32,6 +32,18 @@ runs:
   - system: cableteam
     controllers: [team-backstepping, team-backstepping-decentralized, team-backstepping-nc]
     scenarios: [cableteam/hover, cableteam/hover-noise, cableteam/hover-n6, cableteam/hover-n8]
+  # Recovery from harsh starts (task.harsh_start; success: on target over the last 2 s):
+  # each cable system's classical baselines, centralized and decentralized (the states
+  # communicated; NC: the others' desired states).
+  - system: acts
+    controllers: [backstepping, backstepping-decentralized, backstepping-nc]
+    scenarios: [acts/recovery]
+  - system: cableteam
+    controllers: [team-backstepping, team-backstepping-decentralized, team-backstepping-nc]
+    scenarios: [cableteam/recovery]
+  - system: flycrane
+    controllers: [robust-kinematic, robust-kinematic-decentralized]
+    scenarios: [flycrane/recovery]
   # The Flying Parallel Robot: impedance on the wrench observer (mocap state) beside the
   # decentralized C- and NC-controllers, whose quadrotors see the platform through the
   # paper's virtual camera (2 cm, 2 deg Gaussian noise).

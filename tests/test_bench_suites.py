@@ -42,8 +42,8 @@ def test_the_quick_suite_is_the_default_and_a_part_of_the_full_one() -> None:
 
 def test_the_full_suite_keeps_every_run_it_had() -> None:
     plan = triples(load_suite("full"))
-    assert len(plan) == 66 and len(set(plan)) == 66
-    assert sum(s == "cableteam" for s, _, _ in plan) == 12
+    assert len(plan) == 74 and len(set(plan)) == 74
+    assert sum(s == "cableteam" for s, _, _ in plan) == 15
     # Two controllers on nine scenarios (fov-turn-fixed and singularity added).
     assert sum(s == "formation" for s, _, _ in plan) == 18
 

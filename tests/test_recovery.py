@@ -118,6 +118,31 @@ def test_harsh_start_is_seeded(env_id, scenario):
     assert not np.allclose(a["load_pos"], c["load_pos"])
 
 
+def test_batched_copies_draw_the_harsh_start_as_single_envs():
+    venv = gym.make_vec("multilift/ACTS-v1", num_envs=2,
+                        vectorization_mode="vector_entry_point", scenario="acts/recovery")
+    obs_v, _ = venv.reset(seed=3)
+    for k in range(2):
+        obs_s, _ = gym.make("multilift/ACTS-v1", scenario="acts/recovery").reset(seed=3 + k)
+        np.testing.assert_array_equal(obs_v[k], obs_s)
+
+
+def test_analytic_backend_starts_with_the_slack_cables_slack():
+    env = gym.make("multilift/ACTS-v1", scenario="acts/recovery", fidelity="analytic")
+    _, info = env.reset(seed=100)
+    u = env.unwrapped
+    state = u.physical_state()
+    spans = np.linalg.norm(u.truth.cable_vectors(state["quad_pos"], state["load_pos"]), axis=1)
+    slack = spans < u.truth.lengths - 1e-3
+    assert slack.any() and not slack.all()
+    tension = np.asarray(info["cable_tension"])
+    assert np.all(tension[slack] == 0.0) and np.all(tension[~slack] > 0.0)
+    zero = np.zeros(env.action_space.shape, np.float32)
+    for _ in range(50):  # the complementarity solve takes the slack cables up as they tauten
+        _, _, terminated, _, info = env.step(zero)
+        assert not terminated, info["termination"]
+
+
 def test_bad_harsh_starts_are_refused_naming_the_field():
     with pytest.raises(ValueError, match="slack_shortening"):
         load_scenario({"base": "recovery", "task": {"harsh_start": {
