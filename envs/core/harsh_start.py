@@ -127,7 +127,7 @@ def _draw(harsh: HarshStartConfig, cfg: SystemConfig, cables: CableSystemModel,
     slack[rng.permutation(n)[:rng.integers(harsh.slack_quadrotors[0],
                                            harsh.slack_quadrotors[1] + 1)]] = True
     trim = np.array(thrust, dtype=float)
-    for i in np.flatnonzero(slack):
+    for i in np.flatnonzero(slack).tolist():
         centre = anchors[owner == i].mean(axis=0)
         # Every point between a quadrotor and the centroid of its anchors is nearer each
         # anchor than its cable's length (distance is convex): its cables go slack.
@@ -165,5 +165,6 @@ def _within_speed(base: FloatArray, extra: FloatArray, vmax: float) -> float:
     """The largest s in [0, 1] with |base + s extra| <= vmax (|base| <= vmax)."""
     if np.linalg.norm(base + extra) <= vmax:
         return 1.0
-    a, b, c = extra @ extra, base @ extra, base @ base - vmax * vmax
+    a, b = float(extra @ extra), float(base @ extra)
+    c = float(base @ base) - vmax * vmax
     return float(max(0.0, (-b + np.sqrt(max(b * b - a * c, 0.0))) / a))
