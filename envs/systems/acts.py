@@ -79,7 +79,10 @@ class ACTSEnv(TeamEnv):
     At rest in the air at the reference's start, perturbed uniformly by +-2 cm on the
     load position and +-2 deg on each cable angle (``task.initial_noise``), cables taut,
     each quadrotor in the trim attitude of the static thrust. (The paper's take-off from
-    the ground through a "virtual ACTS" is not simulated: episodes start airborne.)
+    the ground through a "virtual ACTS" is not simulated: episodes start airborne.) A
+    scenario's ``task.harsh_start`` (``acts/recovery``) starts it off target instead:
+    shifted, moving, tilted, some cables slack (``HarshStartConfig`` of
+    :mod:`multilift.envs.core.scenario`).
 
     ## Episode End
     ``terminated`` on a crash: quadrotor-quadrotor or quadrotor-ground contact, the load

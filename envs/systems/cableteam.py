@@ -63,7 +63,8 @@ class CableTeamSystemEnv(TeamEnv):
 
     ## Starting State
     At rest at the reference's start, perturbed by +-2 cm on the load position and
-    +-2 deg on every angle, cables taut, quadrotors trimmed.
+    +-2 deg on every angle, cables taut, quadrotors trimmed. ``cableteam/recovery`` starts
+    it harsh instead (``task.harsh_start``, as ACTS-v1's).
 
     ## Episode End
     As ACTS-v1 (``crash:*``, ``diverged``, ``tracking_error``, ``time_limit``; ``slack``

@@ -57,7 +57,8 @@ class FlyCraneEnv(TeamEnv):
     ## Starting State
     At rest at the reference's start (+-2 cm, +-2 deg), cables taut, quadrotors trimmed.
     The paper's take-off and lift phase (vehicles under independent position control) is
-    not simulated.
+    not simulated. ``flycrane/recovery`` starts it harsh instead (``task.harsh_start``, as
+    ACTS-v1's).
 
     ## Episode End
     ``terminated`` on a crash (contacts between quadrotors or with the ground, the
