@@ -84,7 +84,7 @@ comm-loss:
 # (the platform does not rotate). Success: the platform within 5 cm and 5 deg of its
 # target over the last 2 s, no crash.
 recovery:
-  description: "Recovery: platform <= 0.5 m and 10 deg off, <= 1.5 m/s, tilts <= 30 deg, 1-2 quadrotors slack"
+  description: "Recovery: platform <= 0.5 m off, +-10 deg per angle, <= 1.5 m/s, tilts <= 30 deg, 1-2 quadrotors slack"
   control_rate_hz: 100
   task:
     kind: hover
