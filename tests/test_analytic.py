@@ -8,7 +8,7 @@ import gymnasium as gym
 import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
-from hypothesis import given, settings
+from hypothesis import assume, given, settings
 from hypothesis import strategies as st
 from pettingzoo.test import parallel_api_test, parallel_seed_test
 
@@ -93,8 +93,9 @@ def test_accelerations_are_the_paper_dgm(angles, azimuth, rates, thrust):
     """On the constraint manifold the solve gives the ACTS paper's DGM, D^-1 (f - G).
 
     Any cable angles (20-57 deg from the vertical), rates and thrusts (trim plus up to
-    4 N per axis): the load and quadrotor accelerations equal ``ACTSModel.forward_dynamics``
-    (and J^-1 Xdd + c for the quadrotors), the tensions ``ACTSModel.tensions``.
+    4 N per axis) under which every cable pulls: the load and quadrotor accelerations
+    equal ``ACTSModel.forward_dynamics`` (and J^-1 Xdd + c for the quadrotors), the
+    tensions ``ACTSModel.tensions``.
     """
     cfg = load_system_config("acts")
     model = ACTSModel.from_config(cfg)
@@ -104,6 +105,10 @@ def test_accelerations_are_the_paper_dgm(angles, azimuth, rates, thrust):
     quad_pos = model.quad_positions(X)
     quad_vel = (model.jacobian_inverse(X) @ X_dot).reshape(3, 3)
     f = np.tile([0.0, 0.0, 14.0], 3) + np.asarray(thrust)
+    X_ddot = model.forward_dynamics(X, X_dot, f.reshape(3, 3))
+    # The DGM holds while every cable pulls; where it asks a cable to push, the solve lets
+    # that cable go slack instead (the complementarity tests), so such draws are not its.
+    assume(np.all(model.tensions(X, X_ddot) > 1e-6))
     sim = AnalyticSimulation(cfg, quad_pos, X[:3], np.array([1.0, 0, 0, 0]))
     sim.reset(quad_pos, X[:3], quad_velocities=quad_vel, load_velocity=X_dot[:3])
     o = x_offsets(3, 3)
@@ -111,7 +116,6 @@ def test_accelerations_are_the_paper_dgm(angles, azimuth, rates, thrust):
     acc = np.empty((5, 3))
     assert accelerations(sim.x, sim.constants, 3, 3, acc, np.empty((N_SCRATCH, 3, 3)),
                          np.empty((3, 3)), np.empty(3), np.empty((3, 3)))
-    X_ddot = model.forward_dynamics(X, X_dot, f.reshape(3, 3))
     np.testing.assert_allclose(acc[3], X_ddot[:3], rtol=1e-7, atol=1e-7)
     quad_acc = model.jacobian_inverse(X) @ X_ddot + model.c(X, X_dot)
     np.testing.assert_allclose(acc[:3].ravel(), quad_acc, rtol=1e-7, atol=1e-7)
