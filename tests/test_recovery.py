@@ -8,7 +8,7 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from multilift.envs.core.harsh_start import draw_harsh_start, start_contacts
-from multilift.envs.core.scenario import load_scenario
+from multilift.envs.core.scenario import load_scenario, scenario_system
 from multilift.envs.models.rotations import rotation_from_quaternion
 from multilift.evaluation.episodes import run_episode
 from multilift.evaluation.recovery import (
@@ -41,7 +41,7 @@ def _start(env_id: str, scenario: str, seed: int):
 @pytest.mark.parametrize(("env_id", "scenario", "slack_range", "noise_m"), SCENARIOS)
 def test_harsh_start_is_within_its_bounds_and_consistent(env_id, scenario, slack_range,
                                                           noise_m):
-    harsh = load_scenario(scenario, scenario.split("/")[0]).task.harsh_start
+    harsh = load_scenario(scenario, scenario_system(scenario)).task.harsh_start
     slack_counts = set()
     for seed in SEEDS:
         env, state, info = _start(env_id, scenario, seed)
