@@ -8,8 +8,14 @@ soft row,
 
 keeps every row it may ever need (each field-of-view, collision, obstacle and floor row
 of the agents it plans for), an inactive one relaxed to low = -OSQP_INFTY with a zero row
-(its slack is then 0 at the optimum, the same solution as without the row). P's upper
-triangle and S are stored with explicit zeros wherever an entry may be nonzero, so each
+(its slack is then 0 at the optimum, the same solution as without the row). OSQP solves it
+over the plan's displacements X = C U instead, X_a(k) = sum_{l<=k} u_a(l) (C the
+cumulative sums of each agent's inputs; U = D X, u(k) = X(k) - X(k-1)): the same
+minimiser, with a much sparser KKT matrix. Each soft row k is a direction times the
+displacement at step k, so it touches X(k) alone; the bearing terms' Gram matrix
+kron(cum^T W cum, M) becomes kron(W, M), one step's displacements coupled; the smoothness
+terms couple steps up to two apart; the input bounds become rows X(k) - X(k-1). P's upper
+triangle and S D are stored with explicit zeros wherever an entry may be nonzero, so each
 step only updates OSQP's values (``Px``, ``Ax``, ``q``, ``l``) and warm-starts it: the
 scaling and the KKT's symbolic factorisation are done once. :class:`RowSlots` lists those
 rows, and where each may be nonzero.
@@ -34,6 +40,13 @@ SETTINGS = {"verbose": False, "eps_abs": 1e-4, "eps_rel": 1e-4, "max_iter": 4000
             "polishing": False}
 #: Regularisation added to P's diagonal (P is only positive semi-definite).
 REGULARISATION = 1e-6
+#: OSQP's tolerances over X, as a multiple of ``SETTINGS``': the residuals over X stop at
+#: plans about 10x farther from the exact ones than over U at the same tolerance (first
+#: inputs 0.013 against 0.0003 off, recorded states of ``formation/obstacle``); a tenth
+#: brings them to 0.0004-0.0014 (OSQP's 50 iterations at the median, 75).
+TOLERANCE_OVER_X = 0.1
+#: Most steps apart of two displacements P over X couples (Q_u's second differences).
+HESSIAN_BAND = 2
 
 
 def _positions(pattern: sp.csc_matrix) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
@@ -42,48 +55,95 @@ def _positions(pattern: sp.csc_matrix) -> tuple[NDArray[np.int64], NDArray[np.in
     return pattern.indices.astype(np.int64), cols
 
 
+def times_d(mat: FloatArray, horizon: int) -> FloatArray:
+    """``mat @ D``, over the last axis (U's, agent-major then step then input): in X.
+
+    Column X_a(k) is column u_a(k) less column u_a(k+1), as u(k) = X(k) - X(k-1).
+    """
+    steps = mat.reshape(*mat.shape[:-1], -1, horizon, 4)
+    out = steps.copy()
+    out[..., :-1, :] -= steps[..., 1:, :]
+    return out.reshape(mat.shape)
+
+
+def times_c(mat: FloatArray, horizon: int) -> FloatArray:
+    """``mat @ C``, over the last axis (X's): in terms of U rather than X.
+
+    Column u_a(l) is the sum of columns X_a(k), k >= l, as X(k) = sum_{l<=k} u(l).
+    """
+    steps = mat.reshape(*mat.shape[:-1], -1, horizon, 4)
+    return np.flip(np.cumsum(np.flip(steps, axis=-2), axis=-2), axis=-2).reshape(mat.shape)
+
+
+def cumulative(u: FloatArray, horizon: int) -> FloatArray:
+    """X = C U (nv,): each agent's displacements, the running sums of its inputs U."""
+    return u.reshape(-1, horizon, 4).cumsum(axis=1).ravel()
+
+
+def differences(x: FloatArray, horizon: int) -> FloatArray:
+    """U = D X (nv,): each agent's inputs, the steps of its displacements X."""
+    return np.diff(x.reshape(-1, horizon, 4), axis=1, prepend=0.0).ravel()
+
+
+def hessian_mask(agents: int, horizon: int) -> BoolArray:
+    """Where P over X (nv, nv) may be nonzero, for ``agents`` of ``horizon`` steps.
+
+    An agent's own displacements up to ``HESSIAN_BAND`` steps apart, and any two agents'
+    at the same step.
+    """
+    k = np.arange(horizon)
+    band = np.abs(k[:, None] - k[None]) <= HESSIAN_BAND
+    own = kron(np.eye(agents), kron(band, np.ones((4, 4))))
+    same_step = kron(np.ones((agents, agents)), kron(np.eye(horizon), np.ones((4, 4))))
+    return (own + same_step) > 0
+
+
 class FixedPatternQP:
-    """One OSQP instance for a QP whose soft rows' pattern is ``mask`` (rows, nv).
+    """One OSQP instance for a QP whose soft rows over X may be nonzero where ``mask`` is.
 
     Args:
-        mask: Where the soft rows S may be nonzero (rows, nv).
+        mask: Where the soft rows S D may be nonzero (rows, nv); :meth:`RowSlots.mask`.
         bound: Input bounds (nv,): m/s and rad/s.
         slack_weight: Linear and quadratic weight w of the slacks.
+        horizon: N_p, steps per agent.
     """
 
-    def __init__(self, mask: BoolArray, bound: FloatArray, slack_weight: float) -> None:
+    def __init__(self, mask: BoolArray, bound: FloatArray, slack_weight: float,
+                 horizon: int) -> None:
         ns, nv = mask.shape
-        self.nv, self.ns, self.bound = nv, ns, bound
+        self.nv, self.ns, self.bound, self.horizon = nv, ns, bound, horizon
         self._slack_weight = slack_weight
         eye_s = sp.identity(ns, format="csc")
-        p_pattern = sp.block_diag([sp.csc_matrix(np.triu(np.ones((nv, nv)))), eye_s],
+        p_pattern = sp.block_diag([sp.csc_matrix(np.triu(hessian_mask(nv // 4 // horizon,
+                                                                      horizon))), eye_s],
                                   format="csc")
-        a_pattern = sp.bmat([[sp.identity(nv, format="csc"), None],
-                             [sp.csc_matrix(mask.astype(float)), eye_s], [None, eye_s]],
-                            format="csc")
+        steps = sp.csc_matrix(times_d(np.eye(nv), horizon))  # the inputs' rows: U = D X
+        a_pattern = sp.bmat([[steps, None], [sp.csc_matrix(mask.astype(float)), eye_s],
+                             [None, eye_s]], format="csc")
         p_pattern.sort_indices()
         a_pattern.sort_indices()
         rows, cols = _positions(p_pattern)
-        top = cols < nv  # P's block on the inputs: entries (rows, cols) of the dense P
+        top = cols < nv  # P's block on X: entries (rows, cols) of the dense P over X
         self._p_flat = rows[top] * nv + cols[top]
         self._p_data = p_pattern.data.astype(float) * slack_weight
         rows, cols = _positions(a_pattern)
         soft = (rows >= nv) & (rows < nv + ns) & (cols < nv)
         self._a_slots = np.flatnonzero(soft)
         self._a_flat = (rows[soft] - nv) * nv + cols[soft]
-        self._a_data = np.ones(a_pattern.nnz)
-        self._solver = WarmSolver(p_pattern, a_pattern)
+        self._a_data = a_pattern.data.astype(float)
+        self._a_data[self._a_slots] = 0.0
+        self._solver = WarmSolver(p_pattern, a_pattern, TOLERANCE_OVER_X)
 
     def solve(self, p_mat: FloatArray, q_vec: FloatArray, soft: FloatArray, low: FloatArray,
               guess: FloatArray) -> tuple[FloatArray | None, bool]:
-        """Inputs (nv,) of the QP (None if not finite), and whether OSQP solved it.
+        """Displacements X (nv,) solving the QP (None if not finite), and whether OSQP did.
 
         Args:
-            p_mat: Hessian on the inputs (nv, nv), symmetric.
-            q_vec: Linear cost on the inputs (nv,).
-            soft: Soft rows S (rows, nv), zero outside ``mask``.
+            p_mat: Hessian over X (nv, nv), symmetric, zero outside :func:`hessian_mask`.
+            q_vec: Linear cost over X (nv,).
+            soft: Soft rows over X (rows, nv), zero outside ``mask``.
             low: Their lower bounds (rows,), -inf where a row is inactive.
-            guess: Warm start of the inputs (nv,): the shifted previous plan.
+            guess: Warm start (nv,): the shifted previous plan's displacements.
         """
         nv, ns, w = self.nv, self.ns, self._slack_weight
         p_data = self._p_data.copy()
@@ -105,10 +165,13 @@ class WarmSolver:
     Args:
         p_pattern: P's upper triangle (CSC), every entry that may be nonzero stored.
         a_pattern: A (CSC), likewise.
+        tolerance: OSQP's ``eps_abs`` and ``eps_rel`` as a multiple of ``SETTINGS``'.
     """
 
-    def __init__(self, p_pattern: sp.csc_matrix, a_pattern: sp.csc_matrix) -> None:
+    def __init__(self, p_pattern: sp.csc_matrix, a_pattern: sp.csc_matrix,
+                 tolerance: float = 1.0) -> None:
         self._p_pattern, self._a_pattern = p_pattern, a_pattern
+        self._tolerance = tolerance
         self._solver: osqp.OSQP | None = None
         self._failed = False
 
@@ -128,7 +191,8 @@ class WarmSolver:
         if self._solver is None:
             self._solver = osqp.OSQP()
             self._p_pattern.data, self._a_pattern.data = p_data, a_data
-            self._solver.setup(self._p_pattern, q, self._a_pattern, low, high, **SETTINGS)
+            self._solver.setup(self._p_pattern, q, self._a_pattern, low, high, **(SETTINGS | {
+                eps: self._tolerance * SETTINGS[eps] for eps in ("eps_abs", "eps_rel")}))
         else:
             self._solver.update(q=q, l=low, u=high, Px=p_data, Ax=a_data)
         if self._failed:
@@ -191,17 +255,17 @@ class RowSlots:
         """Number of slots."""
         return len(self.members)
 
-    def mask(self, agents: NDArray[np.int64], cum: FloatArray) -> BoolArray:
-        """Where the soft rows (N_p count, 4 N_p len(agents)) may be nonzero.
+    def mask(self, agents: NDArray[np.int64], horizon: int) -> BoolArray:
+        """Where the soft rows over X (N_p count, 4 N_p len(agents)) may be nonzero.
 
-        Row k of a slot touches the inputs u(0..k) of its optimised agents.
+        Row k of a slot touches the displacements X(k) of its optimised agents.
         """
-        n_p = cum.shape[0]
-        lower = kron(cum, np.ones((1, 4))) > 0  # (N_p, 4 N_p)
+        step = kron(np.eye(horizon), np.ones((1, 4))) > 0  # (N_p, 4 N_p)
         column = {int(a): k for k, a in enumerate(agents)}
-        out = np.zeros((self.count * n_p, 4 * n_p * agents.size), dtype=bool)
+        out = np.zeros((self.count * horizon, 4 * horizon * agents.size), dtype=bool)
         for s, members in enumerate(self.members):
             for agent in members:
                 a = column[agent]
-                out[n_p * s: n_p * (s + 1), 4 * n_p * a: 4 * n_p * (a + 1)] = lower
+                out[horizon * s: horizon * (s + 1), 4 * horizon * a: 4 * horizon * (a + 1)] \
+                    = step
         return out

@@ -58,7 +58,11 @@ from multilift.controllers.bearing_fixed_qp import (
     FixedPatternQP,
     RowSlots,
     WarmSolver,
+    cumulative,
+    differences,
     kron,
+    times_c,
+    times_d,
 )
 from multilift.envs.models.bearing import kernel_velocities
 from multilift.envs.models.formation import FormationModel, FormationReference
@@ -149,14 +153,12 @@ class BearingMPC(Controller):
     def __init__(self, model: FormationModel, gains: BearingMPCGains) -> None:
         self.model, self.gains = model, gains
         n_p = gains.horizon
-        # Cumulative sums: p_hat(k) = p + dt sum_{l<k} u(l): row k-1 of the lower triangle.
-        self._cum = np.tril(np.ones((n_p, n_p)))
         self._weights = np.full(n_p, gains.q_bearing)
         self._weights[-1] = gains.terminal_weight
-        self._gram = self._cum.T @ (self._weights[:, None] * self._cum)  # cum^T W cum
         diff = np.eye(n_p) - np.eye(n_p, k=-1)  # u(k) - u(k-1)
-        self._input_hessian = gains.q_manoeuvre * np.eye(4 * n_p) + gains.q_input * kron(
-            diff.T @ diff, np.eye(4))
+        inputs = gains.q_manoeuvre * np.eye(4 * n_p) + gains.q_input * kron(diff.T @ diff,
+                                                                             np.eye(4))
+        self._input_hessian = times_d(times_d(inputs, n_p).T, n_p)  # D^T H D, over X
         self._cos_fov = self._planned_cone(model.desired_bearings)
         self._slot_cache: dict[tuple[int, ...], RowSlots] = {}
         self.solve_times: list[float] = []
@@ -244,7 +246,12 @@ class BearingMPC(Controller):
     def _solve(self, agents: NDArray[np.int64], beta: FloatArray, seen: NDArray[np.bool_],
                jac: tuple[FloatArray, FloatArray], pos: FloatArray, u_m: FloatArray,
                beta_d: FloatArray) -> FloatArray:
-        """Plans (len(agents), N_p, 4) of the QP over ``agents``' inputs."""
+        """Plans (len(agents), N_p, 4) of the QP over ``agents``' inputs.
+
+        Assembled over their displacements X, X_a(k) = sum_{l<=k} u_a(l) (the predicted
+        p_hat_a(k+1) = p_a + dt X_a(k)), stacked agent-major then step then input, where
+        each bearing term and soft row involves one step (``bearing_fixed_qp``).
+        """
         model, g = self.model, self.gains
         n_p, dt, na = g.horizon, model.dt, agents.size
         nv = 4 * n_p * na
@@ -252,16 +259,16 @@ class BearingMPC(Controller):
         d_obs, d_tgt = jac
         edges = model.edges
         slots = self._slots(agents)
+        moved = dt * np.cumsum(self._plans, axis=1)  # what the last plans move, (n, N_p, 4)
         # Soft rows in their slots (N_p rows each): an inactive slot keeps a zero row
         # and low = -inf.
         soft = np.zeros((n_p * slots.count, nv))
         lows = np.full(n_p * slots.count, -np.inf)
-        # Prediction of the edges' bearings: beta_hat(k) = const(k) + M(k) U, U stacked
-        # agent-major then step then input: column 4 (n_p a + l) + c, M's block of agent
-        # a dt kron(cum, blk_a). Its weighted Gram is dt^2 kron(cum^T W cum, blk_a^T blk_b).
-        p_mat = np.zeros((nv, nv))
-        q_vec = np.zeros(nv)
-        cum = self._cum
+        # Prediction of the edges' bearings: beta_hat(k) = const(k) + dt sum_a B_a X_a(k);
+        # its weighted squares couple agents a, b at one step k: dt^2 W_k B_a^T B_b.
+        coupling = np.zeros((na, na, 4, 4))
+        q_x = np.zeros((na, n_p, 4))
+        step_rows = np.arange(n_p)
         for slot, e in enumerate(slots.edges):
             if not seen[e]:
                 continue
@@ -272,43 +279,46 @@ class BearingMPC(Controller):
                 if agent in index:
                     parts.append((index[agent], blk))
                 else:  # a neighbour following its last plan
-                    const += dt * (cum @ self._plans[agent]) @ blk.T
+                    const += moved[agent] @ blk.T
             resid = self._weights[:, None] * (const - beta_d[e])  # (N_p, 3)
-            rows = slice(n_p * slot, n_p * (slot + 1))  # its cone's rows, if any
+            rows = n_p * slot + step_rows  # its cone's rows, if any
             for a, blk_a in parts:
-                sa = slice(4 * n_p * a, 4 * n_p * (a + 1))
-                q_vec[sa] += dt * (cum.T @ resid @ blk_a).ravel()
-                if self._cos_fov is not None:
-                    soft[rows, sa] = dt * kron(cum, blk_a[:1])
+                q_x[a] += dt * resid @ blk_a
+                if self._cos_fov is not None:  # row k: dt e_x . B_a X_a(k)
+                    soft[rows[:, None], 4 * (n_p * a + step_rows)[:, None] + np.arange(4)] \
+                        = dt * blk_a[0]
                 for b, blk_b in parts:
-                    p_mat[sa, 4 * n_p * b: 4 * n_p * (b + 1)] += dt * dt * kron(
-                        self._gram, blk_a.T @ blk_b)
+                    coupling[a, b] += blk_a.T @ blk_b
             if self._cos_fov is not None:  # observer's camera: e_x . beta_hat >= cos
                 lows[rows] = self._cos_fov - const[:, 0]
-        # Manoeuvre and smoothness of each agent's own inputs.
-        for agent, a in index.items():
+        p_mat = dt * dt * np.einsum("kl,k,abcd->akcbld", np.eye(n_p), self._weights,
+                                    coupling).reshape(nv, nv)
+        # Manoeuvre and smoothness of each agent's own inputs (U = D X: q_X = D^T q_U).
+        q_u = np.repeat(-g.q_manoeuvre * u_m[agents][:, None], n_p, axis=1)
+        q_u[:, 0] -= g.q_input * self._last[agents]  # u(-1)
+        q_x += times_d(q_u.reshape(na, -1), n_p).reshape(na, n_p, 4)
+        for a in range(na):
             sl = slice(4 * n_p * a, 4 * n_p * (a + 1))
             p_mat[sl, sl] += self._input_hessian
-            q_vec[sl] -= g.q_manoeuvre * np.tile(u_m[agent], n_p)
-            q_vec[4 * n_p * a: 4 * n_p * a + 4] -= g.q_input * self._last[agent]  # u(-1)
-        self._collision_rows(agents, index, pos, slots, soft, lows)
-        return self._osqp(agents, slots, p_mat, q_vec, soft, lows,
-                          self._plans[agents].ravel())
+        self._collision_rows(agents, index, pos, slots, moved, soft, lows)
+        return self._osqp(agents, slots, p_mat, q_x.ravel(), soft, lows,
+                          cumulative(self._plans[agents].ravel(), n_p))
 
     def _displacement(self, agent: int, index: dict[int, int], direction: FloatArray,
-                      nv: int) -> tuple[FloatArray, FloatArray]:
-        """Direction . (p_hat_agent(k+1) - p_agent) = const + rows @ U: (N_p,), (N_p, nv).
+                      moved: FloatArray, nv: int) -> tuple[FloatArray, FloatArray]:
+        """Direction . (p_hat_agent(k+1) - p_agent) = const + rows @ X: (N_p,), (N_p, nv).
 
-        The agent's own inputs if it is optimised, else its last plan (a constant).
+        The agent's own displacements if it is optimised, else its last plan's (a
+        constant, from ``moved``).
         """
-        n_p, dt = self.gains.horizon, self.model.dt
+        n_p = self.gains.horizon
         rows = np.zeros((n_p, nv))
         if agent in index:
-            a = index[agent]
-            rows[:, 4 * n_p * a: 4 * n_p * (a + 1)] = dt * kron(self._cum,
-                                                                [[*direction, 0.0]])
+            k = np.arange(n_p)
+            rows[k[:, None], 4 * (n_p * index[agent] + k)[:, None] + np.arange(3)] = \
+                self.model.dt * direction
             return np.zeros(n_p), rows
-        return dt * self._cum @ (self._plans[agent, :, :3] @ direction), rows
+        return moved[agent, :, :3] @ direction, rows
 
     def _separations(self, agents: Iterable[int], pos: FloatArray
                      ) -> tuple[list[tuple[int, int, FloatArray, float]],
@@ -345,20 +355,23 @@ class BearingMPC(Controller):
         return pairs, singles
 
     def _collision_rows(self, agents: NDArray[np.int64], index: dict[int, int],
-                        pos: FloatArray, slots: RowSlots, soft: FloatArray,
-                        lows: FloatArray) -> None:
-        """The active separating half-spaces, into their slots of ``soft`` and ``lows``."""
+                        pos: FloatArray, slots: RowSlots, moved: FloatArray,
+                        soft: FloatArray, lows: FloatArray) -> None:
+        """The active separating half-spaces, into their slots of ``soft`` and ``lows``.
+
+        ``moved`` (n, N_p, 4): what each agent's last plan moves it by, m.
+        """
         n_p = self.gains.horizon
         nv = 4 * n_p * agents.size
         pairs, singles = self._separations(index, pos)
         for i, j, normal, low in pairs:
-            ci, ri = self._displacement(i, index, normal, nv)
-            cj, rj = self._displacement(j, index, normal, nv)
+            ci, ri = self._displacement(i, index, normal, moved, nv)
+            cj, rj = self._displacement(j, index, normal, moved, nv)
             slot = slots.pairs[i, j]
             soft[n_p * slot: n_p * (slot + 1)] = ri - rj
             lows[n_p * slot: n_p * (slot + 1)] = low - ci + cj
         for agent, which, normal, low in singles:
-            c0, single = self._displacement(agent, index, normal, nv)
+            c0, single = self._displacement(agent, index, normal, moved, nv)
             slot = slots.singles[agent, which]
             soft[n_p * slot: n_p * (slot + 1)] = single
             lows[n_p * slot: n_p * (slot + 1)] = low - c0
@@ -436,9 +449,11 @@ class BearingMPC(Controller):
               guess: FloatArray) -> FloatArray:
         """Solve with input bounds and the soft rows (one slack each); plans (na, N_p, 4).
 
-        Warm-started at ``guess``, the shifted plans of the previous step. ``fixed``
-        pattern: the group's OSQP instance, every slot's rows kept (inactive ones with
-        low = -inf); ``dynamic``: OSQP set up anew on the active rows.
+        ``p_mat``, ``q_vec``, ``soft`` and ``guess`` (the shifted plans of the previous
+        step, the warm start) are over the displacements X. ``fixed`` pattern: the
+        group's OSQP instance over X, every slot's rows kept (inactive ones with
+        low = -inf); ``dynamic``: OSQP set up anew on the active rows, over the inputs
+        U = D X (X = C U: P_U = C^T P C, q_U = C^T q, S_U = S C).
         """
         model, g = self.model, self.gains
         nv = p_mat.shape[0]
@@ -446,13 +461,16 @@ class BearingMPC(Controller):
         if g.qp_pattern == "fixed":
             key = tuple(int(a) for a in agents)
             if key not in self._qps:
-                self._qps[key] = FixedPatternQP(slots.mask(agents, self._cum),
-                                                bound, g.slack_weight)
+                self._qps[key] = FixedPatternQP(slots.mask(agents, g.horizon), bound,
+                                                g.slack_weight, g.horizon)
             x, solved = self._qps[key].solve(p_mat, q_vec, soft, lows, guess)
             self.failures += not solved
+            x = None if x is None else differences(x, g.horizon)
         else:
             active = np.isfinite(lows)
-            x = self._osqp_anew(p_mat, q_vec, soft[active], lows[active], bound, guess)
+            x = self._osqp_anew(times_c(times_c(p_mat, g.horizon).T, g.horizon),
+                                times_c(q_vec, g.horizon), times_c(soft[active], g.horizon),
+                                lows[active], bound, differences(guess, g.horizon))
         na = nv // (4 * g.horizon)
         if x is None:
             return np.zeros((na, g.horizon, 4))

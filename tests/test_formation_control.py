@@ -147,9 +147,9 @@ def test_fixed_pattern_keeps_every_possible_row():
     edges = [e for e in range(model.m) if 0 in model.edges[e]]
     assert list(slots.edges) == edges
     assert slots.count == len(edges) * cone + (model.n - 1) + 1 + len(model.obstacle_radii)
-    mask = slots.mask(np.array([0]), ctrl._cum)
+    mask = slots.mask(np.array([0]), n_p)
     assert mask.shape == (n_p * slots.count, 4 * n_p)
-    np.testing.assert_array_equal(mask[:n_p, 0::4], np.tril(np.ones((n_p, n_p))) > 0)
+    np.testing.assert_array_equal(mask[:n_p, 0::4], np.eye(n_p) > 0)  # row k: X(k)
 
 
 @pytest.mark.unit
