@@ -153,6 +153,38 @@ def test_fixed_pattern_keeps_every_possible_row():
 
 
 @pytest.mark.unit
+@pytest.mark.parametrize("scenario", ["formation/fov-turn", "formation/obstacle"])
+@pytest.mark.parametrize("centralized", [False, True])
+def test_the_qps_over_displacements_stay_inside_their_fixed_pattern(scenario, centralized,
+                                                                    monkeypatch):
+    """Each condensed QP's Hessian and soft rows over X are nonzero only where the fixed
+    pattern stores entries (OSQP would drop any other), and X = C U, U = D X invert."""
+    env = BearingFormationEnv(scenario=scenario)
+    ctrl = BearingMPC.from_config(env.config, {"centralized": centralized,
+                                               "qp_form": "condensed"})
+    n_p, solve, checked = ctrl.gains.horizon, ctrl._osqp, []
+
+    def check(agents, slots, p_mat, q_vec, soft, lows, guess):
+        assert not np.any(p_mat[~bfq.hessian_mask(agents.size, n_p)])
+        assert not np.any(soft[~slots.mask(agents, n_p)])
+        checked.append(np.count_nonzero(np.isfinite(lows)))
+        return solve(agents, slots, p_mat, q_vec, soft, lows, guess)
+
+    monkeypatch.setattr(ctrl, "_osqp", check)
+    env.reset(seed=0)
+    for _ in range(5):
+        env.step(np.clip(env.action_map.to_normalized(
+            ctrl.compute(env.measurement(), env.reference())), -1, 1))
+    assert min(checked) > 0 and ctrl.failures == 0  # soft rows were active
+    rng = np.random.default_rng(0)
+    u, mat = rng.normal(size=8 * n_p), rng.normal(size=(3, 8 * n_p))
+    np.testing.assert_allclose(bfq.differences(bfq.cumulative(u, n_p), n_p), u, atol=1e-12)
+    np.testing.assert_allclose(bfq.times_c(bfq.times_d(mat, n_p), n_p), mat, atol=1e-12)
+    x = bfq.cumulative(u, n_p)
+    np.testing.assert_allclose(bfq.times_d(mat, n_p) @ x, mat @ u, atol=1e-12)  # S D X = S U
+
+
+@pytest.mark.unit
 def test_triplet_pattern_keeps_zeros_sums_duplicates_and_refuses_other_positions():
     rows, cols = np.array([0, 2, 0, 1]), np.array([0, 0, 0, 2])
     pattern = sqp.TripletPattern(rows, cols, (3, 3))
