@@ -60,7 +60,7 @@ def times_d(mat: FloatArray, horizon: int) -> FloatArray:
 
     Column X_a(k) is column u_a(k) less column u_a(k+1), as u(k) = X(k) - X(k-1).
     """
-    steps = mat.reshape(*mat.shape[:-1], -1, horizon, 4)
+    steps = mat.reshape(*mat.shape[:-1], mat.shape[-1] // (4 * horizon), horizon, 4)
     out = steps.copy()
     out[..., :-1, :] -= steps[..., 1:, :]
     return out.reshape(mat.shape)
@@ -71,7 +71,7 @@ def times_c(mat: FloatArray, horizon: int) -> FloatArray:
 
     Column u_a(l) is the sum of columns X_a(k), k >= l, as X(k) = sum_{l<=k} u(l).
     """
-    steps = mat.reshape(*mat.shape[:-1], -1, horizon, 4)
+    steps = mat.reshape(*mat.shape[:-1], mat.shape[-1] // (4 * horizon), horizon, 4)
     return np.flip(np.cumsum(np.flip(steps, axis=-2), axis=-2), axis=-2).reshape(mat.shape)
 
 

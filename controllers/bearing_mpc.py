@@ -33,7 +33,11 @@ previous step (one-hop communication, a Jacobi iteration of distributed MPC), th
 QP above. Centralized (``centralized: true``): one QP over every agent's inputs, by default
 in the sparse form of :mod:`multilift.controllers.bearing_sparse_qp` (inputs and states,
 8 n N_p variables, block-banded); ``qp_form: condensed`` solves the same problem over the
-4 n N_p inputs alone (dense, slower from n of about 4 on).
+4 n N_p inputs alone (dense, slower from n of about 4 on). Both condensed QPs are
+assembled over the running sums of the inputs, the plan's displacements X (the same
+number of variables; each bearing term and soft row then touches one step), and in the
+fixed pattern solved over them, where OSQP's KKT matrix is sparse
+(:mod:`multilift.controllers.bearing_fixed_qp`).
 """
 
 from __future__ import annotations

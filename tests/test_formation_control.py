@@ -182,6 +182,7 @@ def test_the_qps_over_displacements_stay_inside_their_fixed_pattern(scenario, ce
     np.testing.assert_allclose(bfq.times_c(bfq.times_d(mat, n_p), n_p), mat, atol=1e-12)
     x = bfq.cumulative(u, n_p)
     np.testing.assert_allclose(bfq.times_d(mat, n_p) @ x, mat @ u, atol=1e-12)  # S D X = S U
+    assert bfq.times_c(np.zeros((0, 8 * n_p)), n_p).shape == (0, 8 * n_p)  # no row active
 
 
 @pytest.mark.unit
