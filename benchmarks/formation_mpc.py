@@ -14,7 +14,8 @@ one agent's QP (decentralized: the time each agent's computer spends per step, 4
 variables plus one slack per soft constraint) and of the one centralized QP (sparse:
 8 n N_p inputs and states; condensed: 4 n N_p inputs), against the 50 ms of a 20 Hz loop.
 
-Run with one thread: ``OMP_NUM_THREADS=1 python benchmarks/formation_mpc.py``.
+Run with one thread: ``OMP_NUM_THREADS=1 python benchmarks/formation_mpc.py``; ``--qps
+"one agent's"`` times those QPs only.
 """
 
 from __future__ import annotations
@@ -73,13 +74,15 @@ def main() -> None:
     parser.add_argument("--sizes", default="4,8,10")
     parser.add_argument("--steps", type=int, default=200)
     parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--qps", default="",
+                        help="only the QPs whose label contains this (e.g. \"one agent's\")")
     args = parser.parse_args()
     print(describe())
     print(f"| n | QP | variables | QPs | median (ms) | p95 (ms) | CPU median (ms) | per "
           f"step, all agents in series: median (ms) | fits {PERIOD_MS:.0f} ms |")
     print("|---|---|---|---|---|---|---|---|---|")
     for n in (int(s) for s in args.sizes.split(",")):
-        for kind, gains, per_step in FORMS:
+        for kind, gains, per_step in (form for form in FORMS if args.qps in form[0]):
             times, cpu, horizon = solve_times(n, gains, args.steps, args.seed)
             ms = 1e3 * np.asarray(times)
             centralized = bool(gains["centralized"])
