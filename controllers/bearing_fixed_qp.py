@@ -43,7 +43,7 @@ REGULARISATION = 1e-6
 #: OSQP's tolerances over X, as a multiple of ``SETTINGS``': the residuals over X stop at
 #: plans about 10x farther from the exact ones than over U at the same tolerance (first
 #: inputs 0.013 against 0.0003 off, recorded states of ``formation/obstacle``); a tenth
-#: brings them to 0.0004-0.0014 (OSQP's 50 iterations at the median, 75).
+#: brings them to 0.0003-0.0014 (median ADMM iterations 50 -> 75 at n = 10).
 TOLERANCE_OVER_X = 0.1
 #: Most steps apart of two displacements P over X couples (Q_u's second differences).
 HESSIAN_BAND = 2
