@@ -147,9 +147,42 @@ def test_fixed_pattern_keeps_every_possible_row():
     edges = [e for e in range(model.m) if 0 in model.edges[e]]
     assert list(slots.edges) == edges
     assert slots.count == len(edges) * cone + (model.n - 1) + 1 + len(model.obstacle_radii)
-    mask = slots.mask(np.array([0]), ctrl._cum)
+    mask = slots.mask(np.array([0]), n_p)
     assert mask.shape == (n_p * slots.count, 4 * n_p)
-    np.testing.assert_array_equal(mask[:n_p, 0::4], np.tril(np.ones((n_p, n_p))) > 0)
+    np.testing.assert_array_equal(mask[:n_p, 0::4], np.eye(n_p) > 0)  # row k: X(k)
+
+
+@pytest.mark.unit
+@pytest.mark.parametrize("scenario", ["formation/fov-turn", "formation/obstacle"])
+@pytest.mark.parametrize("centralized", [False, True])
+def test_the_qps_over_displacements_stay_inside_their_fixed_pattern(scenario, centralized,
+                                                                    monkeypatch):
+    """Each condensed QP's Hessian and soft rows over X are nonzero only where the fixed
+    pattern stores entries (OSQP would drop any other), and X = C U, U = D X invert."""
+    env = BearingFormationEnv(scenario=scenario)
+    ctrl = BearingMPC.from_config(env.config, {"centralized": centralized,
+                                               "qp_form": "condensed"})
+    n_p, solve, checked = ctrl.gains.horizon, ctrl._osqp, []
+
+    def check(agents, slots, p_mat, q_vec, soft, lows, guess):
+        assert not np.any(p_mat[~bfq.hessian_mask(agents.size, n_p)])
+        assert not np.any(soft[~slots.mask(agents, n_p)])
+        checked.append(np.count_nonzero(np.isfinite(lows)))
+        return solve(agents, slots, p_mat, q_vec, soft, lows, guess)
+
+    monkeypatch.setattr(ctrl, "_osqp", check)
+    env.reset(seed=0)
+    for _ in range(5):
+        env.step(np.clip(env.action_map.to_normalized(
+            ctrl.compute(env.measurement(), env.reference())), -1, 1))
+    assert min(checked) > 0 and ctrl.failures == 0  # soft rows were active
+    rng = np.random.default_rng(0)
+    u, mat = rng.normal(size=8 * n_p), rng.normal(size=(3, 8 * n_p))
+    np.testing.assert_allclose(bfq.differences(bfq.cumulative(u, n_p), n_p), u, atol=1e-12)
+    np.testing.assert_allclose(bfq.times_c(bfq.times_d(mat, n_p), n_p), mat, atol=1e-12)
+    x = bfq.cumulative(u, n_p)
+    np.testing.assert_allclose(bfq.times_d(mat, n_p) @ x, mat @ u, atol=1e-12)  # S D X = S U
+    assert bfq.times_c(np.zeros((0, 8 * n_p)), n_p).shape == (0, 8 * n_p)  # no row active
 
 
 @pytest.mark.unit
