@@ -226,6 +226,38 @@ class PositionsHome(StrictModel):
 HomeConfig = Annotated[ACTSHome | FlyCraneHome | PositionsHome, Field(discriminator="kind")]
 
 
+class WallsConfig(StrictModel):
+    """Two walls across the x axis with a gap between them: an obstacle to fly through.
+
+    Static boxes with contact, standing on the floor: their mid-plane is x = ``position``,
+    they are ``thickness`` thick along x and ``height`` tall, and with the gap between
+    them they span ``span`` along y, centred on the gap's centre y = ``gap_center``. The
+    team starts on one side of them (:func:`check_walls_clear_of_home`).
+
+    Attributes:
+        position: x of the walls' mid-plane (m).
+        thickness: Thickness along x (m).
+        height: Height above the floor (m).
+        span: Length along y of the two walls and the gap together (m).
+        gap_width: Width along y of the gap between the walls (m), less than ``span``.
+        gap_center: y of the gap's centre (m).
+    """
+
+    position: float = Field(ge=-100.0, le=100.0)
+    thickness: float = Field(0.1, gt=0, le=10.0)
+    height: float = Field(3.0, gt=0, le=100.0)
+    span: float = Field(6.0, gt=0, le=200.0)
+    gap_width: float = Field(gt=0)
+    gap_center: float = Field(0.0, ge=-100.0, le=100.0)
+
+    @model_validator(mode="after")
+    def _gap_within_span(self) -> WallsConfig:
+        if self.gap_width >= self.span:
+            raise ValueError(f"walls.gap_width={self.gap_width} m must be < walls.span="
+                             f"{self.span} m (the walls beside the gap would have no length)")
+        return self
+
+
 class SystemConfig(StrictModel):
     """A whole system: n quadrotors, m cables (n <= m <= 2n), one load.
 
@@ -237,6 +269,7 @@ class SystemConfig(StrictModel):
         cables: The m cables.
         home: The configuration episodes start from and hover targets default to.
         physics: Physics settings.
+        walls: Two walls with a gap to fly through (``None``: no obstacle).
     """
 
     name: str
@@ -246,6 +279,7 @@ class SystemConfig(StrictModel):
     cables: tuple[CableConfig, ...]
     home: HomeConfig
     physics: PhysicsConfig = PhysicsConfig()
+    walls: WallsConfig | None = None
 
     @model_validator(mode="after")
     def _topology(self) -> SystemConfig:
@@ -271,6 +305,7 @@ class SystemConfig(StrictModel):
         if isinstance(home, PositionsHome) and len(home.quad_positions) != n:
             raise ValueError(f"home.quad_positions needs {n} positions")
         check_start_geometry(self)
+        check_walls_clear_of_home(self)
         return self
 
     @property
@@ -410,6 +445,37 @@ def check_start_geometry(cfg: SystemConfig) -> None:
         raise ValueError(f"home: the load reaches z = {lowest:.4g} m, within "
                          f"{START_CLEARANCE_M} m of the ground, where the start perturbation "
                          "touches it (raise home.load_position)")
+
+
+def check_walls_clear_of_home(cfg: SystemConfig) -> None:
+    """Refuse walls that the team at home touches: it must start on one side of them.
+
+    Every quadrotor's hull (``quadrotor.radius``) and the load's hull must stay off the
+    slab |x - walls.position| <= walls.thickness / 2 (so do the cables between them).
+
+    Raises:
+        ValueError: naming the body, its distance to the walls' mid-plane and the limit.
+    """
+    walls, placed = cfg.walls, home_positions(cfg)
+    if walls is None or placed is None:
+        return
+    quads, load_pos, rot = placed
+    load = cfg.load
+    half = ([load.radius] * 3 if load.type == "point_mass"
+            else [load.radius, load.radius, load.thickness])
+    bodies = [(f"quadrotor {i}", pos[0], cfg.quadrotor.radius) for i, pos in enumerate(quads)]
+    bodies.append(("the load", load_pos[0], float(np.abs(rot[0]) @ np.asarray(half))))
+    for name, x, reach in bodies:
+        limit = walls.thickness / 2.0 + reach
+        if abs(x - walls.position) <= limit:
+            raise ValueError(
+                f"walls.position={walls.position} m: {name} starts at x = {x:.4g} m, within "
+                f"{limit:.4g} m of the walls' mid-plane (half their thickness plus its "
+                "radius): the team must start on one side of the walls")
+    sides = {np.sign(x - walls.position) for _, x, _ in bodies}
+    if len(sides) > 1:
+        raise ValueError(f"walls.position={walls.position} m lies between the team's bodies "
+                         "at home: the team must start on one side of the walls")
 
 
 def load_system_config(

@@ -62,6 +62,11 @@ class RunRecorder:
     wrench_estimate: list[np.ndarray] = field(default_factory=list)
     tool_force: list[float] = field(default_factory=list)
     desired_contact_force: list[float] = field(default_factory=list)
+    #: Walls with a gap (``config.walls``): contact with them in each period, the
+    #: smallest clearance (m) and whether the load's centre is past them.
+    wall_contact: list[bool] = field(default_factory=list)
+    wall_clearance: list[float] = field(default_factory=list)
+    load_past_walls: list[bool] = field(default_factory=list)
     crashed: bool = False
     crash_time: float | None = None
     crash_reason: str | None = None
@@ -102,6 +107,10 @@ class RunRecorder:
             self.v_r.append(np.array(info["v_r"], dtype=float))
         if "tool_force" in info:
             self.tool_force.append(float(info["tool_force"]))
+        if "wall_contact" in info:
+            self.wall_contact.append(bool(info["wall_contact"]))
+            self.wall_clearance.append(float(info["wall_clearance_m"]))
+            self.load_past_walls.append(bool(info["load_past_walls"]))
         if "wrench_estimate" in info:
             self.external_wrench.append(np.array(info["external_wrench"], dtype=float))
             self.wrench_estimate.append(np.array(info["wrench_estimate"], dtype=float))
@@ -180,6 +189,8 @@ class RunRecorder:
             **self.wrench_metrics(),
             "duration_s": float(t[-1]) if t.size else 0.0,
             **self.condition_metrics(),
+            # Last: with walls, "success" and "failure_reason" are the passage's.
+            **self.wall_metrics(),
         }
 
     def wrench_metrics(self) -> dict[str, Any]:
@@ -206,6 +217,26 @@ class RunRecorder:
             out["rms_contact_force_error_n"] = _rms(force - desired[half:])
             out["mean_contact_force_n"] = float(np.mean(force))
         return out
+
+    def wall_metrics(self) -> dict[str, Any]:
+        """The fly-through's metrics (scene with walls); ``None`` without walls.
+
+        ``wall_contacts``: the control periods that end with a contact between a wall and
+        a quadrotor, cable or the load; ``min_wall_clearance_m``: the smallest clearance
+        over the run (m); ``passed_walls``: the load's centre ends past the walls. With
+        walls, ``success`` is passing them with no contact and no crash (the tracking
+        error does not count), and ``failure_reason`` says which of these failed.
+        """
+        if not self.wall_contact:
+            return {"wall_contacts": None, "min_wall_clearance_m": None, "passed_walls": None}
+        contacts = int(np.sum(self.wall_contact))
+        passed = self.load_past_walls[-1]
+        reason = (crash_text(self.crash_reason, self.crash_time) if self.crashed
+                  else f"{contacts} periods in contact with the walls" if contacts
+                  else None if passed else "the load did not pass the walls")
+        return {"wall_contacts": contacts,
+                "min_wall_clearance_m": float(np.min(self.wall_clearance)),
+                "passed_walls": passed, "success": reason is None, "failure_reason": reason}
 
     def condition_metrics(self, margin: float | None = None) -> dict[str, Any]:
         """Conditions (12)-(14) of Theorem 1 along the run, against the planned bounds.

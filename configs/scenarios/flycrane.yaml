@@ -75,3 +75,60 @@ comm-loss:
   description: "Experiment 1; links delayed 100 ms, half of the messages lost (decentralized)"
   controller_gains:
     robust-kinematic-decentralized: {communication: {delay_steps: 10, drop_rate: 0.5}}
+
+# Fly-through and full-pose tracking (issue 25), with the paper's sensing (mocap 120 Hz,
+# 5 ms, noise) and the default start perturbation (+-2 cm, +-2 deg).
+#
+# fly-through: two walls (static boxes with contact, config.walls) in the plane
+# x = 1.5 m, 3 m tall, leave a 1.5 m gap; at home the team is 1.89 m wide across it
+# (quadrotor hulls of radius 0.25 m included), and 1.71 m at its best yaw, so turning
+# alone cannot pass it. The robust kinematic controller tracks q = [p_L, eta_L, alpha],
+# and alpha is the team's width: at alpha = 78 deg the quadrotors stand 0.47 m (not
+# 0.81 m) from the platform's centre, 0.81 m apart, and with psi = 90 deg the team spans
+# y in [-0.485, 0.72] m about the platform: 1.20 m wide. The reference narrows and turns
+# in place, moves the platform 3 m along x with y = -0.12 m (the narrowed team centred in
+# the gap, 0.15 m from each wall), then widens again past the walls. Success: the load
+# ends past the walls, no period in contact with them, no crash.
+fly-through:
+  <<: *nominal
+  description: "Through a 1.5 m gap between walls (1.89 m team): narrow (alpha 78 deg), yaw 90 deg, pass"
+  system_config:
+    walls: {position: 1.5, thickness: 0.1, height: 3.0, span: 6.0, gap_width: 1.5,
+            gap_center: 0.0}
+  task:
+    kind: waypoints
+    duration_s: 21.0
+    start_time_s: 1.0
+    move_time_s: 6.0
+    waypoints:
+      - [0.0, -0.12, 1.0, 0.0, 0.0, 90.0, 78.0, 78.0, 78.0]
+      - [3.0, -0.12, 1.0, 0.0, 0.0, 90.0, 78.0, 78.0, 78.0]
+      - [3.0, -0.12, 1.0, 0.0, 0.0, 90.0, 60.0, 60.0, 60.0]
+
+# Full-pose tracking: the platform's position and attitude (roll, pitch, yaw) follow a
+# figure-eight or an ellipse around home, alpha held at 60 deg; the amplitudes grow from
+# zero over the first 3 s (ramp_time_s), so the reference starts at rest.
+# Figure-eight (10 s period): x = 0.6 sin(wt), y = 0.3 sin(2wt), z = 1 + 0.1 sin(2wt),
+# psi = 30 sin(wt) deg, phi = 5 sin(2wt) deg, theta = 5 cos(wt) deg.
+track-figure8:
+  <<: *nominal
+  description: "Full pose along a figure-eight (0.6 x 0.3 m, yaw +-30 deg, roll/pitch +-5 deg, 10 s)"
+  task:
+    kind: trigonometric
+    duration_s: 23.0
+    ramp_time_s: 3.0
+    amplitude: [0.6, 0.3, 0.1, 5.0, 5.0, 30.0, 0.0, 0.0, 0.0]
+    frequency_hz: [0.1, 0.2, 0.2, 0.2, 0.1, 0.1, 0, 0, 0]
+    phase_deg: [0.0, 0.0, 0.0, 0.0, 90.0, 0.0, 0.0, 0.0, 0.0]
+# Ellipse (10 s period): x = 0.6 sin(wt), y = 0.4 cos(wt), psi = 20 cos(wt) deg (the
+# platform turns with the ellipse), phi = 5 sin(wt) deg, theta = 5 cos(wt) deg.
+track-ellipse:
+  <<: *nominal
+  description: "Full pose along an ellipse (0.6 x 0.4 m, yaw +-20 deg, roll/pitch +-5 deg, 10 s)"
+  task:
+    kind: trigonometric
+    duration_s: 23.0
+    ramp_time_s: 3.0
+    amplitude: [0.6, 0.4, 0.0, 5.0, 5.0, 20.0, 0.0, 0.0, 0.0]
+    frequency_hz: [0.1, 0.1, 0, 0.1, 0.1, 0.1, 0, 0, 0]
+    phase_deg: [0.0, 90.0, 0.0, 0.0, 90.0, 90.0, 0.0, 0.0, 0.0]

@@ -149,6 +149,8 @@ class TeamEnv(EpisodeMixin, StepMixin, gym.Env):
         if self.attitude_lag and fidelity != "analytic":
             raise ValueError("attitude_lag=True is for fidelity='analytic' (rigid_body "
                              "quadrotors have their attitude loop, ideal_thrust none)")
+        #: The scene has walls: ``info`` reports contact and clearance with them.
+        self.walls_on = getattr(cfg, "walls", None) is not None  # (the FPR's config has none)
         self.home = self._home_coordinates(cfg)
         self.trajectory = make_trajectory(self.scenario.task, self.home, self.angle_mask)
         quad_pos, load_pos, load_quat = self._positions_from_coordinates(self.home, cfg)
@@ -202,6 +204,8 @@ class TeamEnv(EpisodeMixin, StepMixin, gym.Env):
             why = "scenario.randomization (per-copy MjModel parameters)"
         elif render_mode is not None:
             why = f"render_mode={render_mode!r} (a MuJoCo scene)"
+        elif self.walls_on:
+            why = "config.walls (obstacles with contact, scenario flycrane/fly-through)"
         if why is not None:
             raise ValueError(f"fidelity='analytic' does not model {why}: use fidelity="
                              "'rigid_body' or 'ideal_thrust'")

@@ -46,6 +46,7 @@ class TeamEnvHost:
     faults: FaultSchedule
     render_mode: str | None
     compute_capacity_margin: bool
+    walls_on: bool
     observe_capacity_margin: bool
     task: TeamTask
     _noise_amplitude: FloatArray

@@ -22,7 +22,7 @@ from multilift.envs.core.termination import termination_code
 from multilift.envs.flight import state_row
 from multilift.envs.models.reference import Reference
 from multilift.envs.models.rotations import quats_to_rots
-from multilift.envs.sim.simulation import ContactEvents
+from multilift.envs.sim.simulation import CableSimulation, ContactEvents
 
 FloatArray = NDArray[np.float64]
 
@@ -130,6 +130,9 @@ class StepMixin(TeamEnvHost):
         }
         info["termination"] = self.task.termination(scalars)
         info["termination_code"] = termination_code(info["termination"])
+        if self.walls_on:  # MuJoCo only: the analytic backend refuses walls
+            assert isinstance(self.sim, CableSimulation)
+            info.update(self.sim.wall_report())
         if self.compute_capacity_margin:
             gamma = scalars[kl.S_CAPACITY_MARGIN]  # computed in the compiled step
             info["capacity_margin"] = self.capacity_margin() if np.isnan(gamma) else gamma

@@ -37,6 +37,9 @@ class TaskConfig(StrictModel):
         amplitude: Trigonometric amplitudes (same length as the coordinates).
         frequency_hz: Trigonometric frequencies (Hz).
         phase_deg: Trigonometric phases (deg).
+        ramp_time_s: Trigonometric: the amplitudes grow from 0 to their full values over
+            this time (s) by the quintic blend, so the reference starts at rest at
+            ``center``; 0 starts at full amplitude.
         goal: Quintic goal.
         waypoints: Successive goals of the ``waypoints`` task.
         move_time_s: Duration of each quintic leg (s).
@@ -54,6 +57,7 @@ class TaskConfig(StrictModel):
     amplitude: Vector | None = None
     frequency_hz: Vector | None = None
     phase_deg: Vector | None = None
+    ramp_time_s: float = Field(0.0, ge=0)
     goal: Vector | None = None
     waypoints: tuple[Vector, ...] | None = None
     move_time_s: float = Field(5.0, gt=0)

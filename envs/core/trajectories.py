@@ -61,27 +61,37 @@ class Hover:
 
 
 class Trigonometric:
-    """x(t) = c + a sin(2 pi f t + phase), per coordinate."""
+    """x(t) = c + r(t) a sin(2 pi f t + phase), per coordinate.
+
+    The ramp r(t) is the quintic blend of t / ``ramp_time`` (1 without a ramp): with
+    one, the reference starts at rest at c and its velocity and acceleration stay
+    continuous, (r s)' = r' s + r s' and (r s)'' = r'' s + 2 r' s' + r s''.
+    """
 
     def __init__(
         self, center: FloatArray, amplitude: FloatArray, frequency_hz: FloatArray,
-        phase: FloatArray,
+        phase: FloatArray, ramp_time: float = 0.0,
     ) -> None:
         self.center = np.asarray(center, dtype=float)
         self.amplitude = np.asarray(amplitude, dtype=float)
         self.omega = 2 * np.pi * np.asarray(frequency_hz, dtype=float)
         self.phase = np.asarray(phase, dtype=float)
+        self.ramp_time = float(ramp_time)
 
     def __call__(self, t: float | FloatArray) -> Reference:
         """The reference at time ``t`` (s), scalar or (N,) for N copies."""
         arg = np.multiply.outer(t, self.omega) + self.phase
         s, c = np.sin(arg), np.cos(arg)
-        return Reference(
-            t,
-            self.center + self.amplitude * s,
-            self.amplitude * self.omega * c,
-            -self.amplitude * self.omega**2 * s,
-        )
+        pos = self.amplitude * s
+        vel = self.amplitude * self.omega * c
+        acc = -self.amplitude * self.omega**2 * s
+        if self.ramp_time > 0:
+            r, r_dot, r_ddot = (np.asarray(x)[..., None] for x in quintic_blend(
+                np.asarray(t, dtype=float) / self.ramp_time))
+            r_dot, r_ddot = r_dot / self.ramp_time, r_ddot / self.ramp_time**2
+            pos, vel, acc = (r * pos, r_dot * pos + r * vel,
+                             r_ddot * pos + 2 * r_dot * vel + r * acc)
+        return Reference(t, self.center + pos, vel, acc)
 
 
 class Waypoints:
@@ -136,6 +146,7 @@ def make_trajectory(task: TaskConfig, home: FloatArray, angle_mask: NDArray[np.b
             _vector(task.amplitude, zeros, mask, "amplitude"),
             np.asarray(_vector(task.frequency_hz, zeros, np.zeros_like(mask), "frequency_hz")),
             np.deg2rad(np.asarray(task.phase_deg)) if task.phase_deg is not None else zeros,
+            task.ramp_time_s,
         )
     goals = [task.goal] if task.kind == "quintic" else list(task.waypoints or [])
     return Waypoints(

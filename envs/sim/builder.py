@@ -21,6 +21,8 @@ place those names are made:
   ``delay``);
 - crash sensors (MuJoCo ``contact`` sensors, the number of contacts found):
   ``crash/quad{i}/floor``, ``crash/quad{i}/quad{k}`` (i < k), ``crash/load/floor``.
+- with ``cfg.walls``, two walls with a gap and their contact sensors
+  (:mod:`~multilift.envs.sim.walls`).
 
 Solver: ``implicitfast`` integrator, Newton solver. The cable limit uses
 ``solref = (physics.cable_timeconst, physics.cable_dampratio)`` and a stiff ``solimp``
@@ -37,6 +39,7 @@ import numpy as np
 
 from multilift.configs.schema import QuadrotorConfig, SystemConfig
 from multilift.envs.flight.rotors import rotor_layout
+from multilift.envs.sim.walls import add_walls
 
 #: The fidelities with a MuJoCo scene (the env adds ``analytic``, which has none).
 MUJOCO_FIDELITIES = ("rigid_body", "ideal_thrust")
@@ -95,6 +98,10 @@ class SceneNames:
     def bodies(self) -> list[str]:
         """Measured bodies: the quadrotors, then the load."""
         return [self.quad(i) for i in range(self.n)] + [self.load]
+
+    def hulls(self) -> list[str]:
+        """Collision geoms of the quadrotors, then the load's."""
+        return [f"{self.quad(i)}/hull" for i in range(self.n)] + [f"{self.load}/hull"]
 
     def crash_pairs(self) -> list[tuple[str, str, str]]:
         """(sensor, geom, geom) of each crash contact.
@@ -342,4 +349,6 @@ def build_spec(
             objtype=mujoco.mjtObj.mjOBJ_TENDON, objname=names.cable(j),
         )
     add_measurement_sensors(spec, names, meas_rate_hz, meas_latency_s)
+    if cfg.walls is not None:
+        add_walls(spec, cfg.walls, names.hulls())
     return spec, names

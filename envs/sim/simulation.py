@@ -21,6 +21,7 @@ from multilift.envs.flight.rotors import mixer_matrix
 from multilift.envs.flight.state_row import StateLayout
 from multilift.envs.sim import onboard
 from multilift.envs.sim.builder import ONBOARD_KINDS, SceneNames, build_spec
+from multilift.envs.sim.walls import WallMonitor
 
 FloatArray = NDArray[np.float64]
 #: A cable this close to its length limit at reset (m) is taut: :meth:`CableSimulation.
@@ -109,6 +110,10 @@ class CableSimulation:
         self._params = quadrotor_params(cfg.quadrotor, self.n)
         self._mixer_inv = np.linalg.inv(mixer_matrix(cfg.quadrotor))
         self._index_model()
+        walls = getattr(cfg, "walls", None)  # cable systems' configs have walls; the FPR's not
+        #: Contacts and clearances with the walls (``None`` without walls).
+        self.walls = None if walls is None else WallMonitor(
+            self.model, cfg, self.names.hulls(), float(np.asarray(load_position)[0]))
         self._observer = np.zeros((self.n, 9))
         self._command = np.zeros((self.n, 4 if action_level == "rotor" else 3))
         self.bias_force = np.zeros((self.n, 3))
@@ -440,6 +445,17 @@ class CableSimulation:
             lay.tension_adr, self._row, lay.quad_sensors,
         )
         return state_row.split_row(self._row, self.n, self.m)
+
+    def wall_report(self) -> dict[str, float | bool]:
+        """Contact, clearance (m) and passage of the walls now (:class:`WallMonitor`).
+
+        Raises:
+            ValueError: if the scene has no walls (``config.walls`` unset).
+        """
+        if self.walls is None:
+            raise ValueError("this scene has no walls: set config.walls (scenario "
+                             "flycrane/fly-through)")
+        return self.walls.report(self.model, self.data)
 
     def measured_state(self) -> dict[str, FloatArray]:
         """What the mocap sensors report (sampled, delayed; no noise).
