@@ -73,7 +73,11 @@ class FlyCraneEnv(TeamEnv):
     q_dot: ``delta2_now`` = ||dJ^T dJ|| (dJ = J_hat - J), ``iota2_now`` =
     lambda_min(J^T J) and ``rho2_now`` = ||J_dot^T J_dot|| (1/s^2); ``v_r`` (3, 3), the
     vehicles' velocities (m/s), and at the ``velocity`` level ``v_ref`` (3, 3), the
-    reference velocities v_R* held during the last step.
+    reference velocities v_R* held during the last step. With walls (``config.walls``,
+    scenario ``flycrane/fly-through``): ``wall_contact`` (a quadrotor, cable or the
+    platform touches a wall; it does not end the episode), ``wall_clearance_m`` (the
+    smallest distance to a wall, m) and ``load_past_walls``
+    (:mod:`~multilift.envs.sim.walls`).
 
     ## Arguments
     As ACTS-v1, with ``config`` merged over ``configs/flycrane.yaml`` and scenarios
