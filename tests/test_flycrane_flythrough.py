@@ -129,6 +129,11 @@ def test_bad_walls_are_refused_naming_the_field(walls: dict, field: str) -> None
         load_system_config("flycrane", {"walls": {**base, **walls}})
 
 
+def test_a_ramp_is_refused_on_a_task_without_oscillation() -> None:
+    with pytest.raises(ValueError, match=r"task\.ramp_time_s"):
+        load_scenario({"base": FLY_THROUGH, "task": {"ramp_time_s": 2.0}}, "flycrane")
+
+
 @pytest.mark.parametrize("name", (FLY_THROUGH, *TRACKS))
 def test_references_are_smooth_with_their_derivatives(name: str) -> None:
     traj, task = reference(name)

@@ -83,7 +83,7 @@ comm-loss:
 # x = 1.5 m, 3 m tall, leave a 1.5 m gap; at home the team is 1.89 m wide across it
 # (quadrotor hulls of radius 0.25 m included), and 1.71 m at its best yaw, so turning
 # alone cannot pass it. The robust kinematic controller tracks q = [p_L, eta_L, alpha],
-# and alpha is the team's width: at alpha = 78 deg the quadrotors stand 0.47 m (not
+# and through p_R = f(q) (the paper's eqs. (1)-(2)) alpha is the team's width: at alpha = 78 deg the quadrotors stand 0.47 m (not
 # 0.81 m) from the platform's centre, 0.81 m apart, and with psi = 90 deg the team spans
 # y in [-0.485, 0.72] m about the platform: 1.20 m wide. The reference narrows and turns
 # in place, moves the platform 3 m along x with y = -0.12 m (the narrowed team centred in

@@ -73,6 +73,9 @@ class TaskConfig(StrictModel):
             raise ValueError("task.goal is needed for quintic")
         if self.kind == "waypoints" and not self.waypoints:
             raise ValueError("task.waypoints is needed for waypoints")
+        if self.ramp_time_s > 0 and self.kind != "trigonometric":
+            raise ValueError(f"task.ramp_time_s={self.ramp_time_s} is for kind "
+                             f"'trigonometric' (this task is {self.kind!r})")
         return self
 
 
