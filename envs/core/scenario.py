@@ -90,6 +90,9 @@ class TaskConfig(StrictModel):
         amplitude: Trigonometric amplitudes (same length as the coordinates).
         frequency_hz: Trigonometric frequencies (Hz).
         phase_deg: Trigonometric phases (deg).
+        ramp_time_s: Trigonometric: the amplitudes grow from 0 to their full values over
+            this time (s) by the quintic blend, so the reference starts at rest at
+            ``center``; 0 starts at full amplitude.
         goal: Quintic goal.
         waypoints: Successive goals of the ``waypoints`` task.
         move_time_s: Duration of each quintic leg (s).
@@ -109,6 +112,7 @@ class TaskConfig(StrictModel):
     amplitude: Vector | None = None
     frequency_hz: Vector | None = None
     phase_deg: Vector | None = None
+    ramp_time_s: float = Field(0.0, ge=0)
     goal: Vector | None = None
     waypoints: tuple[Vector, ...] | None = None
     move_time_s: float = Field(5.0, gt=0)
@@ -125,6 +129,9 @@ class TaskConfig(StrictModel):
             raise ValueError("task.goal is needed for quintic")
         if self.kind == "waypoints" and not self.waypoints:
             raise ValueError("task.waypoints is needed for waypoints")
+        if self.ramp_time_s > 0 and self.kind != "trigonometric":
+            raise ValueError(f"task.ramp_time_s={self.ramp_time_s} is for kind "
+                             f"'trigonometric' (this task is {self.kind!r})")
         return self
 
 
