@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 from multilift.envs.core import kernel_layout as kl
-from multilift.envs.core.step_kernel import StepKernel
+from multilift.envs.core.step_kernel import StepKernel, step_drivers
 from multilift.envs.systems.acts import ACTSEnv
 from multilift.envs.systems.fpr import FprEnv
 
@@ -57,7 +57,7 @@ def test_descriptor_points_at_the_kernel_and_the_simulations_rows(env_cls, kwarg
     assert kern.desc[kl.D_NUM] == 2 and kern.desc[kl.D_N] == kern.n
     assert kern.desc[kl.D_M] == kern.m and kern.desc[kl.D_K] == kern.coords.shape[2]
     assert kern.desc[kl.D_OBS_SIZE] == kern.obs.shape[1]
-    assert kern.desc[kl.D_ANALYTIC] == int(kern.analytic)
+    assert kern.drivers is step_drivers(kern.analytic, kern.margin)  # the variant compiled
     for e, env in enumerate(envs):  # each simulation holds its rows: one memory
         held = env.sim.kernel_rows()
         assert set(held) <= set(kl.ROW_ARRAYS)

@@ -67,8 +67,8 @@ ARRAY_TABLE: tuple[tuple[str, str, bool], ...] = (
 )
 #: The kernel's integer constants, in descriptor order after the arrays.
 INTS = ("num", "n", "m", "k", "width", "level", "rigid", "ideal", "system", "row_size",
-        "obs_size", "n_warnings", "warn_qpos", "warn_qvel", "warn_qacc", "margin",
-        "n_wrench_f", "n_wrench_i", "obs_margin", "analytic", "axes", "x_size", "p_size")
+        "obs_size", "n_warnings", "warn_qpos", "warn_qvel", "warn_qacc", "n_wrench_f",
+        "n_wrench_i", "obs_margin", "axes", "x_size", "p_size")
 ARRAYS = tuple(name for name, _, _ in ARRAY_TABLE)
 #: The dtype of each array.
 DTYPES = {name: np.dtype(dtype) for name, dtype, _ in ARRAY_TABLE}
@@ -106,8 +106,8 @@ D_LEVEL, D_RIGID, D_IDEAL, D_SYSTEM = _slot("level"), _slot("rigid"), _slot("ide
 D_ROW_SIZE, D_OBS_SIZE, D_N_WARNINGS = _slot("row_size"), _slot("obs_size"), _slot("n_warnings")
 D_WARN_QPOS, D_WARN_QVEL, D_WARN_QACC = _slot("warn_qpos"), _slot("warn_qvel"), _slot(
     "warn_qacc")
-D_MARGIN, D_N_WRENCH_F, D_N_WRENCH_I = _slot("margin"), _slot("n_wrench_f"), _slot("n_wrench_i")
-D_OBS_MARGIN, D_ANALYTIC, D_AXES = _slot("obs_margin"), _slot("analytic"), _slot("axes")
+D_N_WRENCH_F, D_N_WRENCH_I = _slot("n_wrench_f"), _slot("n_wrench_i")
+D_OBS_MARGIN, D_AXES = _slot("obs_margin"), _slot("axes")
 D_X_SIZE, D_P_SIZE = _slot("x_size"), _slot("p_size")
 
 

@@ -3,8 +3,9 @@
 Compiled and called by the per-copy step of :mod:`~multilift.envs.core.step_kernel` after the
 period: the true tracking errors, the shaping reward terms and the too-far flag
 (:func:`score`); the capacity margin gamma of the true state
-(:func:`~multilift.envs.models.wrench.system.packed_margin`, the wrench package's compiled
-code), its reward term and its optional observation entries (:func:`margin_outputs`).
+(:func:`capacity_margin`: :func:`~multilift.envs.models.wrench.system.packed_margin`, the
+wrench package's compiled code, called only by the kernel variants that compute it), its
+reward term and its optional observation entries (:func:`margin_outputs`).
 """
 
 from __future__ import annotations
@@ -13,7 +14,6 @@ import numba as nb
 import numpy as np
 
 from multilift.envs.core.kernel_layout import (
-    D_MARGIN,
     D_N_WRENCH_F,
     D_N_WRENCH_I,
     D_OBS_HIGH,
@@ -77,7 +77,7 @@ def score(sc: np.ndarray, ref: np.ndarray, q_true: np.ndarray, st: np.ndarray,
 
 
 @nb.njit(inline="always", **JIT)
-def _capacity_margin(desc: np.ndarray, st: np.ndarray, load_acc: np.ndarray, n: int,
+def capacity_margin(desc: np.ndarray, st: np.ndarray, load_acc: np.ndarray, n: int,
                      m: int) -> float:
     """Capacity margin gamma (N) of a true state row at the load acceleration ``load_acc``.
 
@@ -96,15 +96,14 @@ def _capacity_margin(desc: np.ndarray, st: np.ndarray, load_acc: np.ndarray, n: 
 
 @nb.njit(inline="always", **JIT)
 def margin_outputs(desc: np.ndarray, sc: np.ndarray, ob: np.ndarray, st: np.ndarray,
-                    load_acc: np.ndarray, n: int, m: int, obs_size: int, weight: float,
+                    gamma: float, n: int, m: int, obs_size: int, weight: float,
                     width: float) -> None:
-    """Gamma, its reward term and (optionally) its observation entries (NaN, 0 when off).
+    """Write gamma (N; NaN when not computed), its reward term and its observation entries.
 
     The reward term is ``weight (1 - exp(-gamma / width))`` for gamma > 0, else 0; the
     observation's optional last m + 1 entries are gamma (0 where it is NaN) and the true
     cable tensions, scaled and clipped like the others.
     """
-    gamma = _capacity_margin(desc, st, load_acc, n, m) if desc[D_MARGIN] != 0 else np.nan
     sc[S_CAPACITY_MARGIN] = gamma
     sc[S_REWARD_CAPACITY_MARGIN] = 0.0
     if weight > 0.0 and gamma > 0.0:

@@ -16,6 +16,9 @@ they are bit-identical; the batch runs its copies in a numba ``prange`` or one a
 other, whichever is faster under the present load
 (:mod:`~multilift.envs.core.batch_threads`). With ``compute_capacity_margin`` it also
 computes the capacity margin gamma of the true state, optionally observed and rewarded.
+Each backend and margin setting is its own compiled variant (:func:`step_drivers`),
+compiled at its first use: an env compiles neither the other backend's period nor the
+margin's wrench code unless it runs them.
 :class:`StepKernel` owns the arrays and the descriptor that points the compiled code at
 them (:mod:`~multilift.envs.core.kernel_layout`).
 
@@ -25,6 +28,7 @@ noise from the env's seeded generator, and the ``info`` dict.
 
 from __future__ import annotations
 
+import functools
 from typing import Any
 
 import mujoco
@@ -33,7 +37,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from multilift.envs.core import kernel_rows as kr
-from multilift.envs.core.batch_threads import BatchScheduler
+from multilift.envs.core.batch_threads import BatchScheduler, StepFn
 from multilift.envs.core.kernel_layout import (
     ARRAYS,
     C_DURATION,
@@ -43,7 +47,6 @@ from multilift.envs.core.kernel_layout import (
     D_ACT_GAIN_UP,
     D_ACT_TRIM,
     D_ACTIONS,
-    D_ANALYTIC,
     D_ANGLE_MASK,
     D_AXES,
     D_COMMAND,
@@ -109,7 +112,7 @@ from multilift.envs.core.kernel_layout import (
     i64,
     model_param_rows,
 )
-from multilift.envs.core.kernel_scores import margin_outputs, score
+from multilift.envs.core.kernel_scores import capacity_margin, margin_outputs, score
 from multilift.envs.core.period_analytic import run_analytic_period
 from multilift.envs.core.period_mujoco import run_mujoco_period
 from multilift.envs.flight.state_row import K_TENSION, row_offsets
@@ -144,12 +147,16 @@ def _map_action(desc: np.ndarray, a: np.ndarray, command: np.ndarray,
         saturated[i] = False
 
 
-@nb.njit(**JIT)
-def _step_copy(e: int, desc: np.ndarray, n_substeps: int) -> int:
+@nb.njit(inline="always", **JIT)
+def _step_copy(e: int, desc: np.ndarray, n_substeps: int, analytic: bool, margin: bool) -> int:
     """One control period (``n_substeps`` physics steps) and post-step of copy e.
 
     The arrays and constants are those :class:`StepKernel` documents, found through the
-    descriptor ``desc`` (their addresses). Returns the copy's status.
+    descriptor ``desc`` (their addresses). ``analytic`` (the taut-cable backend, else
+    MuJoCo's) and ``margin`` (compute the capacity margin) are compile-time constants of
+    the driver it is inlined into (:func:`step_drivers`): numba prunes the branches they
+    rule out before typing, so a driver compiles only the backend and analyses it runs.
+    Returns the copy's status.
     """
     num, n, m, k = desc[D_NUM], desc[D_N], desc[D_M], desc[D_K]
     width, size, obs_size = desc[D_WIDTH], desc[D_ROW_SIZE], desc[D_OBS_SIZE]
@@ -167,7 +174,6 @@ def _step_copy(e: int, desc: np.ndarray, n_substeps: int) -> int:
     st = f64(desc, D_STATE, (num, size))[e]
     me = f64(desc, D_MEAS, (num, size))[e]
     sc = f64(desc, D_SCALARS, (num, N_SCALARS))[e]
-    analytic = desc[D_ANALYTIC] != 0
     if analytic:
         time = run_analytic_period(e, desc, n_substeps, st, sc)
     else:
@@ -204,7 +210,10 @@ def _step_copy(e: int, desc: np.ndarray, n_substeps: int) -> int:
                f64(desc, D_OBS_LOW, (obs_size,)), f64(desc, D_OBS_HIGH, (obs_size,)))
     weights = f64(desc, D_WEIGHTS, (len(REWARD_TERMS),))
     widths_m = f64(desc, D_WIDTHS, (len(REWARD_WIDTHS),))
-    margin_outputs(desc, sc, ob, st, r[2, :3], n, m, obs_size, weights[5], widths_m[4])
+    gamma = np.nan
+    if margin:
+        gamma = capacity_margin(desc, st, r[2, :3], n, m)
+    margin_outputs(desc, sc, ob, st, gamma, n, m, obs_size, weights[5], widths_m[4])
     score(sc, r, q_true, st, angle_mask, weights, widths_m, effort, n, m, consts[C_MAX_ERROR])
     crashed = (sc[S_DIVERGED] > 0 or sc[S_TOO_FAR] > 0 or sc[S_QUAD_QUAD] > 0
                or sc[S_QUAD_GROUND] > 0 or sc[S_LOAD_GROUND] > 0 or sc[S_SLACK] > 0)
@@ -227,25 +236,39 @@ def _step_copy(e: int, desc: np.ndarray, n_substeps: int) -> int:
     return status[e]
 
 
-@nb.njit(**JIT)
-def step_copies(rows: np.ndarray, desc: np.ndarray, n_substeps: int) -> int:
-    """Step the copies ``rows`` one after the other; returns the largest status."""
-    worst = 0
-    for r in range(rows.shape[0]):
-        worst = max(worst, _step_copy(rows[r], desc, n_substeps))
-    return worst
+@functools.cache
+def step_drivers(analytic: bool, margin: bool) -> tuple[StepFn, StepFn]:
+    """The serial and the threaded step of copies of one variant, compiled at first use.
 
+    ``analytic``: the taut-cable backend, else MuJoCo's; ``margin``: the capacity margin
+    computed. Each variant is its own pair of compiled functions (numba caches them on
+    disk keyed by these flags), so an env compiles neither the backend nor the analyses it
+    does not use (at its defaults an ACTS needs neither the analytic period nor the margin).
 
-@nb.njit(parallel=True, **JIT)
-def step_copies_parallel(rows: np.ndarray, desc: np.ndarray, n_substeps: int) -> int:
-    """:func:`step_copies` with the copies in parallel threads (each copy in one thread)."""
-    for r in nb.prange(rows.shape[0]):
-        _step_copy(rows[r], desc, n_substeps)
-    status = i64(desc, D_STATUS, (desc[D_NUM],))
-    worst = 0
-    for r in range(rows.shape[0]):
-        worst = max(worst, status[rows[r]])
-    return worst
+    Returns:
+        ``step_copies(rows, desc, n_substeps)``: the copies ``rows`` one after the other;
+        ``step_copies_parallel``, the same in parallel threads (each copy in one thread).
+        Both return the largest status.
+    """
+
+    @nb.njit(**JIT)
+    def step_copies(rows: np.ndarray, desc: np.ndarray, n_substeps: int) -> int:
+        worst = 0
+        for r in range(rows.shape[0]):
+            worst = max(worst, _step_copy(rows[r], desc, n_substeps, analytic, margin))
+        return worst
+
+    @nb.njit(parallel=True, **JIT)
+    def step_copies_parallel(rows: np.ndarray, desc: np.ndarray, n_substeps: int) -> int:
+        for r in nb.prange(rows.shape[0]):
+            _step_copy(rows[r], desc, n_substeps, analytic, margin)
+        status = i64(desc, D_STATUS, (desc[D_NUM],))
+        worst = 0
+        for r in range(rows.shape[0]):
+            worst = max(worst, status[rows[r]])
+        return worst
+
+    return step_copies, step_copies_parallel
 
 
 class StepKernel:
@@ -347,6 +370,8 @@ class StepKernel:
         #: Serial or threaded stepping of the batch (:mod:`~multilift.envs.core.batch_threads`).
         self.scheduler = BatchScheduler()
         self.all_rows = np.arange(num, dtype=np.int64)
+        #: The compiled steps of this backend and margin setting (:func:`step_drivers`).
+        self.drivers = step_drivers(analytic, self.margin)
         arrays = {name: getattr(self, name) for name in ARRAYS}
         ints = {"num": num, "n": self.n, "m": self.m, "k": k,
                 "width": self.command.shape[2], "level": s0._level_code,
@@ -357,9 +382,8 @@ class StepKernel:
                 "warn_qpos": int(mujoco.mjtWarning.mjWARN_BADQPOS),
                 "warn_qvel": int(mujoco.mjtWarning.mjWARN_BADQVEL),
                 "warn_qacc": int(mujoco.mjtWarning.mjWARN_BADQACC),
-                "margin": int(self.margin), "n_wrench_f": self.wrench_f.size,
-                "n_wrench_i": self.wrench_i.size, "obs_margin": int(self.obs_margin),
-                "analytic": int(analytic), "axes": int(has_thrust_axes(first.fidelity)),
+                "n_wrench_f": self.wrench_f.size, "n_wrench_i": self.wrench_i.size,
+                "obs_margin": int(self.obs_margin), "axes": int(has_thrust_axes(first.fidelity)),
                 "x_size": self.analytic_x.shape[1], "p_size": self.analytic_p.size}
         self._arrays = arrays  # the descriptor holds their addresses: keep them alive
         #: The descriptor (:func:`~multilift.envs.core.kernel_layout.descriptor`).
@@ -410,6 +434,7 @@ class StepKernel:
         for sim, model, data, opt in bound:  # ~0.1 us a copy; 0.3-0.4 us for one env
             if sim.data is not data or sim.model is not model or opt.timestep != self._timestep:
                 self._raise_unbound(sim, model, data, opt)
+        serial, parallel = self.drivers
         if rows.shape[0] > 1:
-            return self.scheduler.run(step_copies, step_copies_parallel, rows, self.desc, steps)
-        return int(step_copies(rows, self.desc, steps))
+            return self.scheduler.run(serial, parallel, rows, self.desc, steps)
+        return int(serial(rows, self.desc, steps))
