@@ -4,8 +4,9 @@ For each id (``--ids``, default the ACTS), two fresh processes share one empty
 ``NUMBA_CACHE_DIR``: the first (cold) makes the env, resets and steps it once, compiling
 the kernels and writing the cache; the second (warm) does the same and loads them. The
 table gives each process's CPU time (user + system) and wall time; with ``--top K`` the
-cold process's K costliest compilations follow (numba's ``numba:compile`` events: wall
-time, inclusive of the functions each one compiled in turn, so they overlap).
+cold process's K costliest compilations follow (numba's ``numba:compile`` events: the CPU
+time of each compiled function's own typing, lowering and optimisation, without that of
+the functions it compiled in turn, so they add up to the compile).
 
 Run: ``python benchmarks/cold_compile.py [--ids multilift/ACTS-v1 multilift/FPR-v1]``.
 """
@@ -24,8 +25,26 @@ _PROBE = r"""
 import json, resource, sys, time
 from collections import Counter
 from numba.core import event
+
+class Timer(event.Listener):
+    # CPU seconds of each numba:compile event, its own (the nested compilations left out).
+    def __init__(self):
+        self.stack, self.own = [], Counter()
+    def on_start(self, ev):
+        self.stack.append([time.process_time(), 0.0])
+    def on_end(self, ev):
+        t0, nested = self.stack.pop()
+        spent = time.process_time() - t0
+        d = ev.data.get("dispatcher") if ev.data else None
+        name = f"{d.py_func.__module__}.{d.py_func.__qualname__}" if d is not None else "?"
+        self.own[name] += spent - nested
+        if self.stack:
+            self.stack[-1][1] += spent
+
+timer = Timer()
 top = int(sys.argv[2])
-recorder = event.install_recorder("numba:compile").__enter__() if top else None
+if top:
+    event.register("numba:compile", timer)
 t0 = time.perf_counter()
 import gymnasium as gym
 import numpy as np
@@ -35,16 +54,8 @@ env.reset(seed=0)
 env.step(np.zeros(env.action_space.shape, env.action_space.dtype))
 wall = time.perf_counter() - t0
 usage = resource.getrusage(resource.RUSAGE_SELF)
-costs, starts = Counter(), {}
-for stamp, ev in (recorder.buffer if recorder else []):
-    d = ev.data.get("dispatcher") if ev.data else None
-    name = f"{d.py_func.__module__}.{d.py_func.__qualname__}" if d is not None else "?"
-    if ev.is_start:
-        starts[id(ev.data)] = stamp
-    else:
-        costs[name] += stamp - starts.pop(id(ev.data), stamp)
 print(json.dumps({"cpu_s": usage.ru_utime + usage.ru_stime, "wall_s": wall,
-                  "top": costs.most_common(top)}))
+                  "top": timer.own.most_common(top)}))
 """
 
 
@@ -81,7 +92,7 @@ def main(argv: list[str] | None = None) -> None:
         tops.append((env_id, cold["top"]))
     for env_id, top in tops:
         if top:
-            print(f"\n{env_id}: costliest compilations (wall s, inclusive)")
+            print(f"\n{env_id}: costliest compilations (CPU s, own)")
             for name, seconds in top:
                 print(f"  {seconds:8.1f}  {name}")
 
