@@ -1,8 +1,10 @@
 """What the step kernel computes from a copy's state rows, one function each.
 
-Compiled (numba, inlined into :mod:`multilift.envs.core.step_kernel`'s per-copy step):
+Compiled (numba) and called by :mod:`multilift.envs.core.step_kernel`'s per-copy step:
 the measurement noise, the system's controller coordinates of a row, the action's
-finiteness, clipping and effort, and the scaled, bounded observation.
+finiteness, clipping and effort, and the scaled, bounded observation. The larger ones are
+functions of their own rather than inlined, so that numba compiles them once for every
+variant of the step and for both rows (measured and true) it reads coordinates of.
 """
 
 from __future__ import annotations
@@ -20,7 +22,7 @@ from multilift.envs.models.compiled_coordinates import (
 from multilift.envs.models.rotations import quat_to_rot, wrap_angle
 
 
-@nb.njit(inline="always", **_JIT)
+@nb.njit(**_JIT)
 def add_noise(row: np.ndarray, noise: np.ndarray, amplitude: np.ndarray, n: int,
                m: int) -> None:
     """Uniform noise on positions and velocities, a uniform-angle rotation on attitudes."""
@@ -47,7 +49,7 @@ def add_noise(row: np.ndarray, noise: np.ndarray, amplitude: np.ndarray, n: int,
                                                                   z * inv)
 
 
-@nb.njit(inline="always", **_JIT)
+@nb.njit(**_JIT)
 def row_coordinates(system: int, row: np.ndarray, n: int, m: int, model_params: np.ndarray,
                  q: np.ndarray, q_dot: np.ndarray) -> bool:
     """The system's controller coordinates of a state or measurement row.

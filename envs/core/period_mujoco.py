@@ -1,6 +1,6 @@
 """The step kernel's MuJoCo period: one copy's substeps, state rows and flags.
 
-Compiled and inlined into the per-copy step of :mod:`~multilift.envs.core.step_kernel`:
+Compiled and called by the per-copy step of :mod:`~multilift.envs.core.step_kernel`:
 the onboard loops and ``mj_step`` (:func:`~multilift.envs.sim.onboard.run_substeps`), then
 the true state and the measurement read into rows (:mod:`~multilift.envs.flight.state_row`),
 the divergence flag (from MuJoCo's warnings) and the crash contacts (the scene's contact
@@ -89,7 +89,7 @@ def instability_count(desc: np.ndarray, ptr: np.ndarray) -> int:
 
 
 
-@nb.njit(inline="always", **JIT)
+@nb.njit(**JIT)
 def run_mujoco_period(e: int, desc: np.ndarray, n_substeps: int, st: np.ndarray,
                    me: np.ndarray, sc: np.ndarray) -> float:
     """MuJoCo backends: run copy e's period, read its state and measurement, set its flags.
