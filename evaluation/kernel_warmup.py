@@ -17,10 +17,11 @@ from typing import Any, TextIO
 import gymnasium as gym
 import numpy as np
 
-#: Wall time (s) the compile usually takes after an install, on 2 free cores (115 s for the
-#: five systems, measured: docs/guides/getting-started.md, "Two commands"); later benches
+#: Wall time (s) the compile usually takes after an install, on 2 free cores: the five
+#: systems' kernels took 85 s of CPU on a cold cache (115 s before the step kernel was split
+#: into variants compiled at first use; both measured at the same load); later benches
 #: load the kernels from the on-disk cache.
-TYPICAL_COMPILE_S = 115
+TYPICAL_COMPILE_S = 85
 
 #: What one system's warm env needs: (system, Gymnasium id, action level, scenario, kwargs).
 WarmSpec = tuple[str, str, str, Any, dict[str, Any]]
