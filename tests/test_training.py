@@ -238,6 +238,8 @@ def test_bad_train_configs_say_what_is_wrong(tmp_path, text, match):
         load_train_config(path)
     with pytest.raises(ValueError, match="not found"):
         load_train_config(tmp_path / "missing.yaml")
+    with pytest.raises(ValueError, match=r"not found; did you mean .*cfg\.yaml\?"):
+        load_train_config(tmp_path / "cgf.yaml")
 
 
 def test_algorithm_kwargs_pass_through_without_conflicts(tmp_path):

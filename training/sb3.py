@@ -36,6 +36,7 @@ Ctrl-C keeps the present model as a checkpoint and raises
 from __future__ import annotations
 
 import csv
+import difflib
 import os
 import time
 import zipfile
@@ -103,7 +104,10 @@ def load_train_config(path: str | Path, schema: type[StrictModel] = TrainConfig)
     """
     p = Path(path)
     if not p.is_file():
-        raise ValueError(f"training config {str(path)!r} not found")
+        near = difflib.get_close_matches(p.name, [f.name for f in p.parent.glob("*.yaml")]
+                                         if p.parent.is_dir() else [], n=3)
+        hint = f"; did you mean {', '.join(str(p.parent / n) for n in near)}?" if near else ""
+        raise ValueError(f"training config {str(path)!r} not found{hint}")
     try:
         data = yaml.safe_load(p.read_text(encoding="utf-8"))
     except yaml.YAMLError as err:
