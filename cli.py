@@ -6,6 +6,7 @@ import argparse
 import json
 import os
 import shlex
+import signal
 import sys
 from collections.abc import Sequence
 from typing import Any
@@ -391,12 +392,28 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+#: Set when Ctrl-C arrives: numba turns one that lands while it compiles into an error of
+#: its own ("no compiled object yet"), which is then reported as the interruption it was.
+_SIGINT_SEEN = [False]
+
+
+def _note_sigint(signum: int, frame: Any) -> None:
+    _SIGINT_SEEN[0] = True
+    signal.default_int_handler(signum, frame)
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``multilift`` command."""
     args = build_parser().parse_args(argv)
+    if signal.getsignal(signal.SIGINT) is signal.default_int_handler:
+        signal.signal(signal.SIGINT, _note_sigint)
     try:
         return int(args.func(args))
     except (ValueError, TypeError, RuntimeError, OSError) as err:
+        if _SIGINT_SEEN[0]:
+            print("multilift: interrupted (numba was compiling the kernels; the next run "
+                  "compiles them again)", file=sys.stderr)
+            return 130
         message = " ".join(str(err).split())  # one line, whatever the error's layout
         print(f"multilift: error: {message}", file=sys.stderr)
         return 2

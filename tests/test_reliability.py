@@ -283,6 +283,22 @@ def test_cli_ctrl_c_exits_130_without_a_traceback(tmp_path) -> None:
     assert not (tmp_path / "out" / "results.json").exists()
 
 
+def test_ctrl_c_that_numba_turns_into_an_error_reads_as_an_interruption(monkeypatch, capsys):
+    """A Ctrl-C during a compile reaches the CLI as numba's own error: exit 130 all the same."""
+    from multilift import cli
+
+    monkeypatch.setattr(cli, "_cmd_list", lambda args: (_ for _ in ()).throw(
+        RuntimeError("no compiled object yet for <Library 'read_state'>")))
+    assert cli.main(["list"]) == 2  # without a Ctrl-C it is an error
+    try:
+        with pytest.raises(KeyboardInterrupt):  # the handler notes it, then raises as usual
+            cli._note_sigint(signal.SIGINT, None)
+        assert cli.main(["list"]) == 130
+    finally:
+        cli._SIGINT_SEEN[0] = False
+    assert "multilift: interrupted (numba was compiling" in capsys.readouterr().err
+
+
 # ---------------------------------------------------------------------------- bench
 BENCH = {"systems": ["acts"], "controllers": ["backstepping"], "scenarios": ["acts/hover"],
          "progress": False}
