@@ -68,3 +68,33 @@ def test_every_committed_results_folder_makes_a_page():
     for folder in folders:
         title, text = results_pages.results_page(folder)
         assert title and "multilift bench" in text
+
+
+def test_a_committed_policy_page_gives_its_bench_command_and_numbers(tmp_path):
+    runs = [{"system": "acts", "controller": c, "scenario": "acts/hover", "seed": s,
+             "fidelity": "rigid_body",
+             "metrics": {"rms_position_error_m": 0.001 * (s + 1), "failure_reason": "x"}}
+            for c in ("backstepping", "policy:run") for s in (7, 8)]
+    folder = tmp_path / "run"
+    folder.mkdir()
+    (folder / "results.json").write_text(json.dumps(
+        {"schema": 1, "runs": runs, "config": {"seeds": [7, 8], "fidelity": "rigid_body"}}))
+    (folder / "run.json").write_text(json.dumps(
+        {"algorithm": "PPO", "env_id": "multilift/ACTS-v1", "trained_timesteps": 1000,
+         "config_file": "configs/train/x.yaml", "env_kwargs": {"scenario": "acts/hover"}}))
+    title, text = results_pages.policy_page(folder)
+    assert title == "Policy: run" and "multilift train configs/train/x.yaml" in text
+    assert ("multilift bench --policy training/policies/run \\\n    --controllers backstepping"
+            " \\\n    --fidelity rigid_body \\\n    --seeds 7 8") in text
+    cells = _cells(text)
+    assert cells["rms_position_error_m"] == ["0.0085 ± 0.0005"] * 2
+    assert "failure_reason" not in cells  # text, not a number
+
+
+def test_every_committed_policy_makes_a_page():
+    folders = [p for p in (DOCS.parent / "training" / "policies").iterdir()
+               if (p / "results.json").is_file()]
+    assert len(folders) >= 10
+    for folder in folders:
+        title, text = results_pages.policy_page(folder)
+        assert text.count("multilift bench --policy") == 1 and "rms_position_error_m" in text

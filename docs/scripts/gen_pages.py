@@ -11,6 +11,8 @@ memory), except an env picture that is missing, which :mod:`render_envs` renders
 - ``results/<name>.md``: one page per results folder under ``docs/results/data/``
   (a ``results.json`` written by ``multilift bench`` and a ``page.yaml`` with the
   title, a short text and the command that reproduces it), as tables of mean +- std.
+- ``policies/<RUN>.md``: one page per committed policy under ``training/policies/``, from
+  its ``results.json`` and ``run.json`` (the training config and the bench command).
 - ``SUMMARY.md``: the site's navigation (mkdocs-literate-nav), with the committed pages:
   the guides, ``results/measured.md`` (tables measured by hand, each with its command)
   and the glossary.
@@ -27,11 +29,12 @@ from pathlib import Path
 import mkdocs_gen_files
 
 DOCS = Path(__file__).resolve().parents[1]
+POLICIES = DOCS.parent / "training" / "policies"
 sys.path.insert(0, str(DOCS / "scripts"))
 
 from griffe_roles import roles_to_autorefs  # noqa: E402
 from render_envs import ASSETS, env_ids, picture_name  # noqa: E402
-from results_pages import results_page  # noqa: E402
+from results_pages import policy_page, results_page  # noqa: E402
 
 #: The guides, in reading order (file under docs/guides/, title in the navigation).
 GUIDES = [
@@ -133,6 +136,12 @@ def main() -> None:
         with mkdocs_gen_files.open(f"results/{folder.name}.md", "w") as f:
             f.write(text)
         nav.append(f"    * [{title}](results/{folder.name}.md)")
+    nav.append("* Committed policies")
+    for folder in sorted(p for p in POLICIES.iterdir() if (p / "results.json").is_file()):
+        title, text = policy_page(folder)
+        with mkdocs_gen_files.open(f"policies/{folder.name}.md", "w") as f:
+            f.write(text)
+        nav.append(f"    * [{folder.name}](policies/{folder.name}.md)")
     nav.append("* API reference")
     for package in API_PACKAGES:
         with mkdocs_gen_files.open(f"api/{package}.md", "w") as f:
