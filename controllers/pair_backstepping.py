@@ -48,7 +48,11 @@ from numpy.typing import NDArray
 
 from multilift.configs.files import deep_merge
 from multilift.controllers.acts_backstepping import default_gains
-from multilift.controllers.team_backstepping import TeamBackstepping, team_gains
+from multilift.controllers.team_backstepping import (
+    TeamBackstepping,
+    merged_gains,
+    team_gains,
+)
 from multilift.envs.models.acts_geometry import cable_frames
 from multilift.envs.models.cable_team import PointLoadTeamModel
 from multilift.envs.models.rotations import quats_to_rots
@@ -106,11 +110,8 @@ class PairBackstepping(TeamBackstepping):
         Raises:
             ValueError: naming an unknown key or an invalid gain.
         """
-        merged = deep_merge(pair_default_gains(), gains or {})
-        unknown = set(merged) - {"k_p", "k_d", "lateral_pole"}
-        if unknown:
-            raise ValueError(f"pair backstepping gains: unknown keys {sorted(unknown)}; "
-                             "allowed ['k_d', 'k_p', 'lateral_pole']")
+        merged = merged_gains(pair_default_gains(), gains, {"k_p", "k_d", "lateral_pole"},
+                              "pair backstepping")
         return cls(model, team_gains(merged["k_p"], model.n, "k_p"),
                    team_gains(merged["k_d"], model.n, "k_d"), merged["lateral_pole"])
 

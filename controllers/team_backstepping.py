@@ -58,6 +58,21 @@ def team_gains(value: Any, n: int, name: str) -> FloatArray:
     return gains
 
 
+def merged_gains(defaults: dict[str, Any], gains: Mapping[str, Any] | None,
+                 allowed: set[str], label: str) -> dict[str, Any]:
+    """``gains`` merged over ``defaults``; a key outside ``allowed`` is refused, named.
+
+    Raises:
+        ValueError: naming the unknown keys and the allowed ones.
+    """
+    merged = deep_merge(defaults, gains or {})
+    unknown = set(merged) - allowed
+    if unknown:
+        raise ValueError(f"{label} gains: unknown keys {sorted(unknown)}; allowed "
+                         f"{sorted(allowed)}")
+    return merged
+
+
 def _block(value: Any, size: int, name: str) -> FloatArray:
     if isinstance(value, bool) or not isinstance(value, (int, float, Sequence)):
         raise ValueError(f"{name}: a number or {size} numbers, got {value!r}")
@@ -109,11 +124,7 @@ class TeamBackstepping(Controller):
         Raises:
             ValueError: naming an unknown key or an invalid gain.
         """
-        merged = deep_merge(default_gains(), gains or {})
-        unknown = set(merged) - {"k_p", "k_d"}
-        if unknown:
-            raise ValueError(f"backstepping gains: unknown keys {sorted(unknown)}; allowed "
-                             "['k_d', 'k_p']")
+        merged = merged_gains(default_gains(), gains, {"k_p", "k_d"}, "backstepping")
         return cls(model, team_gains(merged["k_p"], model.n, "k_p"),
                    team_gains(merged["k_d"], model.n, "k_d"))
 
