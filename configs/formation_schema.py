@@ -33,7 +33,8 @@ from multilift.configs.files import (
     read_yaml,
     validation_error_to_value_error,
 )
-from multilift.configs.schema import PhysicsConfig, QuadrotorConfig, StrictModel
+from multilift.configs.schema import PhysicsConfig, QuadrotorConfig
+from multilift.configs.strict_model import StrictModel
 
 _DEFAULT_SIZE_M = 3.0  # m: the generic formation's cube side for 4 agents
 

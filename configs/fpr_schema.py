@@ -38,7 +38,8 @@ from typing import Any
 from pydantic import Field, ValidationError, model_validator
 
 from multilift.configs.files import deep_merge, read_yaml, validation_error_to_value_error
-from multilift.configs.schema import START_CLEARANCE_M, PhysicsConfig, QuadrotorConfig, StrictModel
+from multilift.configs.schema import START_CLEARANCE_M, PhysicsConfig, QuadrotorConfig
+from multilift.configs.strict_model import StrictModel
 
 Vec3 = tuple[float, float, float]
 

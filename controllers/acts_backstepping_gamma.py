@@ -63,7 +63,7 @@ from numpy.typing import NDArray
 from pydantic import PositiveFloat, ValidationError
 
 from multilift.configs.files import validation_error_to_value_error
-from multilift.configs.schema import StrictModel
+from multilift.configs.strict_model import StrictModel
 from multilift.controllers.acts_backstepping import ACTSBackstepping
 from multilift.controllers.base import Controller, Measurement
 from multilift.envs.models.acts_geometry import cable_angles, unit_vectors

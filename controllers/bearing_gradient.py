@@ -42,8 +42,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from multilift.configs.formation_schema import FormationConfig
-from multilift.configs.schema import StrictModel
 from multilift.controllers.base import Controller, Measurement
+from multilift.controllers.formation_gains import BearingGradientGains, resolve_gains
 from multilift.envs.models.bearing import check_edges, kernel_velocities
 from multilift.envs.models.formation import FormationModel, FormationReference
 
@@ -141,20 +141,6 @@ class BearingGradientController:
         return np.concatenate([vel, yaw_rate[:, None]], axis=1)
 
 
-class BearingGradientGains(StrictModel):
-    """Gains of :class:`BearingGradient` (defaults in ``configs/controllers/bearing.yaml``).
-
-    Attributes:
-        gain_velocity: k_v of eq. (a), 1/s (with ranges).
-        gain_yaw: k_w of eq. (b), rad/s per unit bearing error.
-        use_ranges: Weight the edge terms by 1/d_ij (the gradient) or by 1 (bearing only).
-    """
-
-    gain_velocity: float
-    gain_yaw: float
-    use_ranges: bool = True
-
-
 class BearingGradient(Controller):
     """The registered ``bearing-gradient`` baseline: eq. (a)-(b) plus the manoeuvre.
 
@@ -179,8 +165,6 @@ class BearingGradient(Controller):
     def from_config(cls, cfg: FormationConfig,
                     gains: Mapping[str, Any] | None = None) -> BearingGradient:
         """Build from a formation config and gain overrides (else the shipped gains)."""
-        from multilift.controllers.formation_gains import resolve_gains
-
         return cls(FormationModel.from_config(cfg),
                    resolve_gains("bearing-gradient", BearingGradientGains, gains))
 

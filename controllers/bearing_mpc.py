@@ -44,16 +44,14 @@ from __future__ import annotations
 
 import time
 from collections.abc import Iterable, Mapping
-from typing import Any, Literal
+from typing import Any
 
 import numpy as np
 import osqp
 import scipy.sparse as sp
 from numpy.typing import NDArray
-from pydantic import Field
 
 from multilift.configs.formation_schema import FormationConfig
-from multilift.configs.schema import StrictModel
 from multilift.controllers import bearing_sparse_qp as sqp
 from multilift.controllers.base import Controller, Measurement
 from multilift.controllers.bearing_fixed_qp import (
@@ -68,56 +66,13 @@ from multilift.controllers.bearing_fixed_qp import (
     times_c,
     times_d,
 )
+from multilift.controllers.formation_gains import BearingMPCGains, resolve_gains
 from multilift.envs.models.bearing import kernel_velocities
 from multilift.envs.models.formation import FormationModel, FormationReference
 
 FloatArray = NDArray[np.float64]
 BoolArray = NDArray[np.bool_]
 _E3 = np.array([0.0, 0.0, 1.0])
-
-
-class BearingMPCGains(StrictModel):
-    """Weights and options of :class:`BearingMPC` (defaults in ``bearing.yaml``).
-
-    Attributes:
-        horizon: N_p, steps of the control period.
-        q_bearing: Q_beta.
-        q_manoeuvre: Q_M, per (m/s)^2.
-        q_input: Q_u, per (m/s)^2.
-        terminal_weight: Weight of the bearing error at k = N_p.
-        centralized: One QP over all agents instead of one per agent.
-        qp_form: The centralized QP's form: ``sparse`` (states as variables,
-            block-banded, :mod:`multilift.controllers.bearing_sparse_qp`) or ``condensed``
-            (inputs only, dense; kept to compare).
-        qp_pattern: The condensed QPs' (one agent's, the centralized condensed one):
-            ``fixed`` (every soft row kept, OSQP set up once per agent and updated, of
-            :mod:`multilift.controllers.bearing_fixed_qp`) or ``dynamic`` (the active rows
-            only, OSQP set up anew each step; kept to compare).
-        slack_weight: Linear and quadratic penalty of the soft constraints' slack.
-        neighbour_radius_m: Agents closer than this get a collision constraint, m.
-        fov_margin_deg: The planned cone is this much narrower than the camera's, deg (for
-            the linearisation and the noise).
-        collision_margin_m: Planned distance between agents beyond ``safety_distance_m``,
-            m (the half-spaces are linearised at the present positions).
-    """
-
-    horizon: int = Field(ge=1, le=50)
-    q_bearing: float = Field(gt=0)
-    q_manoeuvre: float = Field(ge=0)
-    q_input: float = Field(ge=0)
-    terminal_weight: float = Field(gt=0)
-    centralized: bool = False
-    qp_form: Literal["sparse", "condensed"]
-    qp_pattern: Literal["fixed", "dynamic"]
-    slack_weight: float = Field(gt=0)
-    neighbour_radius_m: float = Field(gt=0)
-    fov_margin_deg: float = Field(ge=0, le=30)
-    collision_margin_m: float = Field(ge=0, le=1)
-
-    @property
-    def fov_margin(self) -> float:
-        """``fov_margin_deg`` in rad."""
-        return float(np.deg2rad(self.fov_margin_deg))
 
 
 def _edge_jacobians(model: FormationModel, beta: FloatArray, ranges: FloatArray,
@@ -187,8 +142,6 @@ class BearingMPC(Controller):
     def from_config(cls, cfg: FormationConfig,
                     gains: Mapping[str, Any] | None = None) -> BearingMPC:
         """Build from a formation config and gain overrides (else the shipped gains)."""
-        from multilift.controllers.formation_gains import resolve_gains
-
         return cls(FormationModel.from_config(cfg),
                    resolve_gains("bearing-mpc", BearingMPCGains, gains))
 

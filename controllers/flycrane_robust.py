@@ -25,7 +25,7 @@ from numpy.typing import ArrayLike, NDArray
 from pydantic import PositiveFloat, ValidationError
 
 from multilift.configs.files import validation_error_to_value_error
-from multilift.configs.schema import StrictModel
+from multilift.configs.strict_model import StrictModel
 from multilift.controllers.base import (
     Controller,
     Measurement,

@@ -33,7 +33,7 @@ from numpy.typing import NDArray
 from pydantic import AfterValidator, BeforeValidator, ValidationError
 
 from multilift.configs.files import validation_error_to_value_error
-from multilift.configs.schema import StrictModel
+from multilift.configs.strict_model import StrictModel
 from multilift.controllers.base import Controller, Measurement, batch_inputs
 from multilift.envs.models.fpr import FprModel, reduced_state
 from multilift.envs.models.reference import Reference

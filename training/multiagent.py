@@ -31,7 +31,7 @@ from typing import Any, Literal
 
 from pydantic import Field
 
-from multilift.configs.schema import StrictModel
+from multilift.configs.strict_model import StrictModel
 from multilift.envs.core.system_spec import spec_of_multiagent_name
 
 

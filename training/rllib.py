@@ -40,7 +40,7 @@ from typing import Any, Literal
 
 from pydantic import Field
 
-from multilift.configs.schema import StrictModel
+from multilift.configs.strict_model import StrictModel
 from multilift.envs.core.system_spec import spec_of_multiagent_name
 from multilift.evaluation.ray_session import LOCAL, ray_session
 from multilift.evaluation.results_io import atomic_write

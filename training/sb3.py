@@ -47,7 +47,7 @@ import yaml
 from pydantic import Field, ValidationError
 
 from multilift.configs.files import validation_error_to_value_error
-from multilift.configs.schema import StrictModel
+from multilift.configs.strict_model import StrictModel
 from multilift.evaluation.run_files import FINAL_MODEL
 from multilift.training import learning_curve
 from multilift.training.multiagent import MultiAgentConfig, check_multi_agent

@@ -37,7 +37,7 @@ import yaml
 from pydantic import Field, ValidationError
 
 from multilift.configs.files import validation_error_to_value_error
-from multilift.configs.schema import StrictModel
+from multilift.configs.strict_model import StrictModel
 from multilift.evaluation.ray_session import LOCAL, import_ray, ray_session
 from multilift.evaluation.results_io import atomic_write
 from multilift.training.learning_curve import EVAL_COLUMNS

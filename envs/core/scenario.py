@@ -19,7 +19,7 @@ import yaml
 from pydantic import Field, ValidationError, model_validator
 
 from multilift.configs.files import deep_merge, validation_error_to_value_error
-from multilift.configs.schema import StrictModel
+from multilift.configs.strict_model import StrictModel
 
 Vector = tuple[float, ...]
 
