@@ -28,6 +28,7 @@ import multilift  # noqa: F401  (registers the ids)
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from _machine import describe  # noqa: E402
+from _tables import Tables  # noqa: E402
 
 SYSTEMS = {"acts": ("multilift/ACTS-v1", "thrust_vector"),
            "flycrane": ("multilift/FlyCrane-v1", "velocity")}
@@ -97,11 +98,16 @@ def main(argv: list[str]) -> None:
                         help="bound of the random actions (normalised, default 0.1)")
     parser.add_argument("--seconds", type=float, default=1.0)
     parser.add_argument("--seeds", type=int, nargs="+", default=[3, 4, 5])
+    parser.add_argument("--save", metavar="DIR",
+                        help="also write the table as DIR/table.json (for the docs)")
     args = parser.parse_args(argv)
-    print(f"# analytic beside MuJoCo, {args.seconds:g} s, seeds {args.seeds}; {describe()}\n")
-    print("| system | actions | MuJoCo | analytic | load gap, worst seed (mm) | any body (mm) "
-          "| tension (N) | saturated periods, MuJoCo / analytic | periods with a slack cable, "
-          "MuJoCo / analytic | periods flown |\n|---|---|---|---|--:|--:|--:|--:|--:|--:|")
+    print(f"# analytic beside MuJoCo, {args.seconds:g} s, seeds {args.seeds}; {describe()}")
+    tables = Tables(argv)
+    tables.table(f"Agreement over {args.seconds:g} s, worst of seeds "
+                 + ", ".join(str(s) for s in args.seeds),
+                 ["system", "actions", "MuJoCo", "analytic", "load gap, worst seed (mm)",
+                  "any body (mm)", "tension (N)", "saturated periods, MuJoCo / analytic",
+                  "periods with a slack cable, MuJoCo / analytic", "periods flown"])
     for system in args.systems:
         for kind in args.actions:
             for mujoco, lag in PAIRS:
@@ -109,17 +115,16 @@ def main(argv: list[str]) -> None:
                         for s in args.seeds]
                 label = {"random": f"random ±{args.amplitude:g}",
                          "smooth": "smooth ±0.05"}.get(kind, kind)
-                print(f"| {system} | {label} | {mujoco} | "
-                      f"{'attitude_lag' if lag else 'point mass'} | "
-                      f"{max(r['load'] for r in rows) * 1e3:.3f} | "
-                      f"{max(r['body'] for r in rows) * 1e3:.3f} | "
-                      f"{max(r['tension'] for r in rows):.3f} | "
-                      f"{np.mean([r['sat_mujoco'] for r in rows]):.0%} / "
-                      f"{np.mean([r['sat_analytic'] for r in rows]):.0%} | "
-                      f"{np.mean([r['slack_mujoco'] for r in rows]):.0%} / "
-                      f"{np.mean([r['slack_analytic'] for r in rows]):.0%} | "
-                      f"{min(r['steps'] for r in rows):.0f} |", flush=True)
-
+                tables.row(system, label, mujoco, "attitude_lag" if lag else "point mass",
+                           f"{max(r['load'] for r in rows) * 1e3:.3f}",
+                           f"{max(r['body'] for r in rows) * 1e3:.3f}",
+                           f"{max(r['tension'] for r in rows):.3f}",
+                           f"{np.mean([r['sat_mujoco'] for r in rows]):.0%} / "
+                           f"{np.mean([r['sat_analytic'] for r in rows]):.0%}",
+                           f"{np.mean([r['slack_mujoco'] for r in rows]):.0%} / "
+                           f"{np.mean([r['slack_analytic'] for r in rows]):.0%}",
+                           f"{min(r['steps'] for r in rows):.0f}")
+    tables.save(args.save)
 
 if __name__ == "__main__":
     main(sys.argv[1:])

@@ -15,7 +15,8 @@ variables plus one slack per soft constraint) and of the one centralized QP (spa
 8 n N_p inputs and states; condensed: 4 n N_p inputs), against the 50 ms of a 20 Hz loop.
 
 Run with one thread: ``OMP_NUM_THREADS=1 python benchmarks/formation_mpc.py``; ``--qps
-"one agent's"`` times those QPs only.
+"one agent's"`` times those QPs only; ``--save DIR`` also writes the table as
+``DIR/table.json`` (for the docs).
 """
 
 from __future__ import annotations
@@ -32,6 +33,7 @@ from multilift.envs.systems.formation import BearingFormationEnv
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from _machine import describe, load_average  # noqa: E402
+from _tables import Tables  # noqa: E402
 
 PERIOD_MS = 50.0  # 20 Hz
 
@@ -68,19 +70,22 @@ def solve_times(n: int, gains: dict[str, object], steps: int,
     return ctrl.solve_times, ctrl.solve_cpu_times, ctrl.gains.horizon
 
 
-def main() -> None:
-    """Print the table."""
+def main(argv: list[str]) -> None:
+    """Print the table (and save it with ``--save``)."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--sizes", default="4,8,10")
     parser.add_argument("--steps", type=int, default=200)
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--qps", default="",
                         help="only the QPs whose label contains this (e.g. \"one agent's\")")
-    args = parser.parse_args()
+    parser.add_argument("--save", metavar="DIR",
+                        help="also write the table as DIR/table.json (for the docs)")
+    args = parser.parse_args(argv)
     print(describe())
-    print(f"| n | QP | variables | QPs | median (ms) | p95 (ms) | CPU median (ms) | per "
-          f"step, all agents in series: median (ms) | fits {PERIOD_MS:.0f} ms |")
-    print("|---|---|---|---|---|---|---|---|---|")
+    tables = Tables(argv)
+    tables.table(f"QP solve time, {args.steps} control periods, seed {args.seed}",
+                 ["n", "QP", "variables", "QPs", "median (ms)", "p95 (ms)", "CPU median (ms)",
+                  "per step, all agents in series: median (ms)", f"fits {PERIOD_MS:.0f} ms"])
     for n in (int(s) for s in args.sizes.split(",")):
         for kind, gains, per_step in (form for form in FORMS if args.qps in form[0]):
             times, cpu, horizon = solve_times(n, gains, args.steps, args.seed)
@@ -90,11 +95,11 @@ def main() -> None:
             per_qp = 1 if centralized else n
             step = ms[: ms.size // per_qp * per_qp].reshape(-1, per_qp).sum(axis=1)
             p95 = float(np.percentile(ms, 95))
-            print(f"| {n} | {kind} | {size} (+ slacks) | {ms.size} | {np.median(ms):.2f} | "
-                  f"{p95:.2f} | {1e3 * np.median(cpu):.2f} | {np.median(step):.2f} | "
-                  f"{'yes' if p95 < PERIOD_MS else 'no'} |")
+            tables.row(str(n), kind, f"{size} (+ slacks)", str(ms.size),
+                       f"{np.median(ms):.2f}", f"{p95:.2f}", f"{1e3 * np.median(cpu):.2f}",
+                       f"{np.median(step):.2f}", "yes" if p95 < PERIOD_MS else "no")
     print(f"load avg after: {load_average()}")
-
+    tables.save(args.save)
 
 if __name__ == "__main__":
-    main()
+    main(sys.argv[1:])

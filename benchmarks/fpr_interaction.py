@@ -15,12 +15,14 @@ benchmark runner's path (``ControllerPolicy``) and prints three Markdown tables:
 
 Usage::
 
-    python benchmarks/fpr_interaction.py [--gains 2,5,10,20] [--seed 0]
+    python benchmarks/fpr_interaction.py [--gains 2,5,10,20] [--seed 0] [--save DIR]
 """
 
 from __future__ import annotations
 
 import argparse
+import os
+import sys
 
 import gymnasium as gym
 import numpy as np
@@ -29,6 +31,10 @@ import multilift  # noqa: F401  (registers the ids)
 from multilift.controllers.registry import get_controller_spec
 from multilift.evaluation.episodes import run_episode
 from multilift.evaluation.policies import ControllerPolicy
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from _machine import describe  # noqa: E402
+from _tables import Tables  # noqa: E402
 
 ONSET_S = 2.0
 
@@ -68,23 +74,27 @@ def observer_row(run: dict[str, np.ndarray]) -> tuple[float, float, float]:
     return t63, float(rel_f), float(rel_t)
 
 
-def main() -> None:
-    """Run the three experiments and print their tables."""
+def main(argv: list[str]) -> None:
+    """Run the three experiments and print their tables (and save them with ``--save``)."""
     parser = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     parser.add_argument("--gains", default="2,5,10,20", help="observer gains K_O, 1/s")
     parser.add_argument("--seed", type=int, default=0)
-    args = parser.parse_args()
+    parser.add_argument("--save", metavar="DIR",
+                        help="also write the tables as DIR/table.json (for the docs)")
+    args = parser.parse_args(argv)
     gains = [float(g) for g in args.gains.split(",")]
-    print("## Observer (fpr/external-wrench)\n")
-    print("| fidelity | K_O (1/s) | 1/K_O (s) | t63 measured (s) | force error | torque error |")
-    print("|---|---|---|---|---|---|")
+    print(describe())
+    tables = Tables(argv)
+    tables.table("Observer (fpr/external-wrench)",
+                 ["fidelity", "K_O (1/s)", "1/K_O (s)", "t63 measured (s)", "force error",
+                  "torque error"])
     stiff_run = None
     for fidelity in ("ideal_thrust", "rigid_body"):
         for k_o in gains:
             run = fly("fpr/external-wrench", fidelity, {"observer_gain": k_o}, args.seed)
             t63, rel_f, rel_t = observer_row(run)
-            print(f"| {fidelity} | {k_o:g} | {1 / k_o:.3f} | {t63:.3f} | {100 * rel_f:.2f} % "
-                  f"| {100 * rel_t:.2f} % |")
+            tables.row(fidelity, f"{k_o:g}", f"{1 / k_o:.3f}", f"{t63:.3f}",
+                       f"{100 * rel_f:.2f} %", f"{100 * rel_t:.2f} %")
             if fidelity == "rigid_body" and k_o == 10.0:
                 stiff_run = run
     if stiff_run is None:
@@ -93,21 +103,19 @@ def main() -> None:
     k_d = get_controller_spec("impedance").build(env.unwrapped.nominal_config(), None)._kd
     t, pos, force = stiff_run["t"], stiff_run["pos"], stiff_run["true"][-1, :3]
     disp = pos[t > t[-1] - 2.0].mean(axis=0) - pos[t < ONSET_S].mean(axis=0)
-    print("\n## Apparent stiffness (rigid_body, K_O = 10)\n")
-    print("| axis | force (N) | displacement (m) | force / displacement (N/m) | K^d (N/m) "
-          "| ratio |")
-    print("|---|---|---|---|---|---|")
+    tables.table("Apparent stiffness (rigid_body, K_O = 10)",
+                 ["axis", "force (N)", "displacement (m)", "force / displacement (N/m)",
+                  "K^d (N/m)", "ratio"])
     for a, name in enumerate("xy"):
         stiffness = force[a] / disp[a]
-        print(f"| {name} | {force[a]:g} | {disp[a]:.5f} | {stiffness:.2f} | {k_d[a]:g} | "
-              f"{stiffness / k_d[a]:.4f} |")
-    print("\n## Contact (fpr/contact, rigid_body)\n")
-    print("| desired push (N) | mean contact force (N) | RMS error (N) |")
-    print("|---|---|---|")
+        tables.row(name, f"{force[a]:g}", f"{disp[a]:.5f}", f"{stiffness:.2f}",
+                   f"{k_d[a]:g}", f"{stiffness / k_d[a]:.4f}")
+    tables.table("Contact (fpr/contact, rigid_body)",
+                 ["desired push (N)", "mean contact force (N)", "RMS error (N)"])
     metrics = run_episode("fpr", "impedance", "fpr/contact", args.seed).metrics
-    print(f"| 5 | {metrics['mean_contact_force_n']:.4f} | "
-          f"{metrics['rms_contact_force_error_n']:.4f} |")
-
+    tables.row("5", f"{metrics['mean_contact_force_n']:.4f}",
+               f"{metrics['rms_contact_force_error_n']:.4f}")
+    tables.save(args.save)
 
 if __name__ == "__main__":
-    main()
+    main(sys.argv[1:])
