@@ -1,6 +1,6 @@
 """Transfer: a policy trained on the analytic backend, flown on every backend.
 
-    python benchmarks/transfer.py [RUN_DIR] [--seeds 100 101 ...]
+    python benchmarks/transfer.py [RUN_DIR] [--seeds 100 101 ...] [--save DIR]
 
 Reads the run (default ``training/policies/acts-hover-analytic-ppo``, trained by
 ``multilift train configs/train/acts_hover_analytic.yaml``: PPO on
@@ -36,6 +36,7 @@ from multilift.training.sb3 import read_learning_curve
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from _machine import describe  # noqa: E402
+from _tables import Tables  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 DEFAULT_RUN = ROOT / "training" / "policies" / "acts-hover-analytic-ppo"
@@ -68,18 +69,22 @@ def main(argv: list[str]) -> None:
     parser.add_argument("--seeds", type=int, nargs="+", default=list(range(100, 110)))
     parser.add_argument("--stochastic", action="store_true",
                         help="also fly the policy with its exploration noise on")
+    parser.add_argument("--save", metavar="DIR",
+                        help="also write the tables as DIR/table.json (for the docs)")
     args = parser.parse_args(argv)
     run_dir = Path(args.run)
     record = json.loads((run_dir / "run.json").read_text())
     run = load_policy_run(run_dir)
     print(f"# {run_dir.name}: {record['trained_timesteps']:,} steps on "
           f"{run.env_kwargs.get('fidelity')}, {record['wall_time_s'] / 60:.1f} min; "
-          f"{describe()}\n")
-    print("| steps | wall (min) | RMS load error (mm) | worst seed (mm) |\n|--:|--:|--:|--:|")
+          f"{describe()}")
+    tables = Tables(argv)
+    tables.table(f"Learning curve of {run_dir.name} (its eval.csv)",
+                 ["steps", "wall (min)", "RMS load error (mm)", "worst seed (mm)"])
     for r in read_learning_curve(run_dir):
-        print(f"| {r['timesteps']:,.0f} | {r['wall_time_s'] / 60:.1f} | "
-              f"{r['rms_position_error_m'] * 1000:.1f} | "
-              f"{r['max_rms_position_error_m'] * 1000:.1f} |")
+        tables.row(f"{r['timesteps']:,.0f}", f"{r['wall_time_s'] / 60:.1f}",
+                   f"{r['rms_position_error_m'] * 1000:.1f}",
+                   f"{r['max_rms_position_error_m'] * 1000:.1f}")
     start = time.perf_counter()
     rows = {}
     for fidelity in FIDELITIES:
@@ -95,17 +100,17 @@ def main(argv: list[str]) -> None:
                 .metrics() for s in args.seeds]
     rows["backstepping on rigid_body"] = [
         run_episode(run.system, "backstepping", run.scenario, s).metrics for s in args.seeds]
-    print(f"\nheld-out seeds {args.seeds[0]}..{args.seeds[-1]}, scenario {run.scenario} "
-          f"({time.perf_counter() - start:.0f} s)\n")
-    print("| controller, backend | RMS load error, mean ± std over seeds (mm) | worst seed "
-          "(mm) | / analytic (same noise) | crashes |\n|---|---|--:|--:|--:|")
+    print(f"\n({time.perf_counter() - start:.0f} s)")
+    tables.table(f"Held-out seeds {args.seeds[0]}..{args.seeds[-1]}, scenario {run.scenario}",
+                 ["controller, backend", "RMS load error, mean ± std over seeds (mm)",
+                  "worst seed (mm)", "/ analytic (same noise)", "crashes"])
     for name, metrics in rows.items():
         exploring = " exploring" if " exploring " in name else ""
         reference = _stats(rows[f"{run.name}{exploring} on analytic"])[0]
         mean, std, worst, crashes = _stats(metrics)
-        print(f"| {name} | {mean:.2f} ± {std:.2g} | {worst:.2f} | {mean / reference:.2f} | "
-              f"{crashes}/{len(metrics)} |")
-
+        tables.row(name, f"{mean:.2f} ± {std:.2g}", f"{worst:.2f}", f"{mean / reference:.2f}",
+                   f"{crashes}/{len(metrics)}")
+    tables.save(args.save)
 
 if __name__ == "__main__":
     main(sys.argv[1:])

@@ -2,6 +2,8 @@
 
 import importlib.util
 import json
+import re
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -14,10 +16,11 @@ results_pages = importlib.util.module_from_spec(_spec)
 _spec.loader.exec_module(results_pages)
 
 
-def _write(folder: Path, doc: dict, command: str = "multilift bench --seeds 3") -> Path:
+def _write(folder: Path, doc: dict, command: str = "multilift bench --seeds 3",
+           extra: str = "") -> Path:
     folder.mkdir()
     (folder / "results.json").write_text(json.dumps(doc))
-    (folder / "page.yaml").write_text(f"title: T\nabout: A text.\ncommand: {command}\n")
+    (folder / "page.yaml").write_text(f"title: T\nabout: A text.\ncommand: {command}\n{extra}")
     return folder
 
 
@@ -62,12 +65,85 @@ def test_refuses_another_schema(tmp_path):
         results_pages.results_page(folder)
 
 
+def test_listed_metrics_give_one_row_per_controller_and_scenario(tmp_path):
+    runs = [{"system": "acts", "controller": c, "scenario": sc, "seed": s,
+             "fidelity": "rigid_body",
+             "metrics": {"success": s != 1, "rms_position_error_m": 0.001 * (s + 1)}}
+            for c, sc in (("backstepping", "acts/hover"), ("other", "acts/fault-motor"))
+            for s in range(3)]
+    folder = _write(tmp_path / "r", {"schema": 1, "runs": runs},
+                    extra="metrics: [success, rms_position_error_m]\n")
+    cells = _cells(results_pages.results_page(folder)[1])
+    assert cells["controller"][-2:] == ["`success`", "`rms_position_error_m`"]
+    assert cells["backstepping"][:3] == ["acts/hover", "0, 1, 2", "rigid_body"]
+    assert cells["backstepping"][3:] == ["2/3", f"0.002 ± {np.std([1, 2, 3]) * 1e-3:.2g}"]
+    assert cells["other"][0] == "acts/fault-motor"
+    (folder / "page.yaml").write_text("title: T\nabout: A.\ncommand: c\nmetrics: [nope]\n")
+    with pytest.raises(ValueError, match=r"\['nope'\] recorded by no run"):
+        results_pages.results_page(folder)
+
+
+def test_experiment_rows_are_tables_beside_the_papers_values(tmp_path):
+    runs = [{"system": "acts", "controller": "backstepping", "scenario": "acts/hover",
+             "seed": 0, "metrics": {"rms_position_error_m": 0.003}}]
+    rows = [{"controller": "backstepping", "mass_kg": m, "theta_crash_deg": 60.0 + m,
+             "theta_at_failure_deg": [60.0, 61.5, None], "paper_theta_crash_deg": 70}
+            for m in (1.15, 2.15)]
+    folder = _write(tmp_path / "r", {"schema": 1, "runs": runs,
+                                     "experiments": {"acts/wrench-limit": rows}})
+    text = results_pages.results_page(folder)[1]
+    assert "## Experiment `acts/wrench-limit`" in text
+    cells = _cells(text)
+    assert cells["backstepping"][:4] == ["2.15", "62.15", "60 / 61.5 / –", "70"]  # the last
+
+
+def test_a_benchmark_table_file_makes_its_page(tmp_path):
+    folder = tmp_path / "t"
+    folder.mkdir()
+    (folder / "page.yaml").write_text("title: Speed\nabout: A text.\n")
+    (folder / "table.json").write_text(json.dumps({
+        "schema": 1, "command": "python benchmarks/x.py --n 3", "machine": "machine: 2 CPUs",
+        "git": "abc", "tables": [{"title": "Rates", "columns": ["n", "steps/s"],
+                                  "rows": [["3", "1,234"]]}]}))
+    title, text = results_pages.results_page(folder)
+    assert title == "Speed" and "python benchmarks/x.py --n 3" in text and "## Rates" in text
+    assert _cells(text)["3"] == ["1,234"] and "at git `abc` on 2 CPUs" in text
+
+
+def test_a_benchmark_records_its_tables_and_command(tmp_path, monkeypatch, capsys):
+    monkeypatch.syspath_prepend(str(DOCS.parent / "benchmarks"))
+    from _tables import Tables
+
+    monkeypatch.setattr(sys, "argv", [str(DOCS.parent / "benchmarks" / "x.py")])
+    tables = Tables(["--save", str(tmp_path), "--n", "3", "--label", "one agent's"])
+    tables.table("Rates", ["n", "steps/s"])
+    tables.row("3", "1,234")
+    with pytest.raises(ValueError, match="row of 1 cells in 'Rates', which has 2 columns"):
+        tables.row("3")
+    tables.save(str(tmp_path))
+    doc = json.loads((tmp_path / "table.json").read_text())
+    assert doc["command"] == "python benchmarks/x.py --n 3 --label \"one agent's\""
+    assert doc["tables"] == [{"title": "Rates", "columns": ["n", "steps/s"],
+                              "rows": [["3", "1,234"]]}]
+    assert "| 3 | 1,234 |" in capsys.readouterr().out
+
+
 def test_every_committed_results_folder_makes_a_page():
     folders = [p for p in (DOCS / "results" / "data").iterdir() if p.is_dir()]
     assert folders
     for folder in folders:
         title, text = results_pages.results_page(folder)
-        assert title and "multilift bench" in text
+        assert title and ("multilift bench" in text or "python benchmarks/" in text)
+
+
+def test_hand_written_results_pages_hold_no_measured_table():
+    """Measured numbers are generated from committed files, never typed into a table."""
+    pages = sorted((DOCS / "results").glob("*.md"))
+    assert pages
+    for page in pages:
+        rows = [line for line in page.read_text(encoding="utf-8").splitlines()
+                if line.lstrip().startswith("|") and re.search(r"\d", line)]
+        assert not rows, f"{page.name}: a table row with digits, {rows[0]!r}"
 
 
 def test_a_committed_policy_page_gives_its_bench_command_and_numbers(tmp_path):
