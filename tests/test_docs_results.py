@@ -75,7 +75,7 @@ def test_listed_metrics_give_one_row_per_controller_and_scenario(tmp_path):
                     extra="metrics: [success, rms_position_error_m]\n")
     cells = _cells(results_pages.results_page(folder)[1])
     assert cells["controller"][-2:] == ["`success`", "`rms_position_error_m`"]
-    assert cells["backstepping"][:3] == ["acts/hover", "0, 1, 2", "rigid_body"]
+    assert cells["backstepping"][:3] == ["acts/hover", "0–2", "rigid_body"]
     assert cells["backstepping"][3:] == ["2/3", f"0.002 ± {np.std([1, 2, 3]) * 1e-3:.2g}"]
     assert cells["other"][0] == "acts/fault-motor"
     (folder / "page.yaml").write_text("title: T\nabout: A.\ncommand: c\nmetrics: [nope]\n")

@@ -9,13 +9,15 @@ memory), except an env picture that is missing, which :mod:`render_envs` renders
   ``observation_layout()``, the table of the observation's named entries.
 - ``api/<package>.md``: the mkdocstrings reference of each public package.
 - ``results/<name>.md``: one page per results folder under ``docs/results/data/``
-  (a ``results.json`` written by ``multilift bench`` and a ``page.yaml`` with the
-  title, a short text and the command that reproduces it), as tables of mean +- std.
+  (a ``results.json`` written by ``multilift bench``, as tables of mean +- std, or a
+  ``table.json`` written by a ``benchmarks/*.py`` script with ``--save``; and a
+  ``page.yaml`` with the title, a short text and, for a bench file, the command that
+  reproduces it).
 - ``policies/<RUN>.md``: one page per committed policy under ``training/policies/``, from
   its ``results.json`` and ``run.json`` (the training config and the bench command).
 - ``SUMMARY.md``: the site's navigation (mkdocs-literate-nav), with the committed pages:
-  the guides, ``results/measured.md`` (tables measured by hand, each with its command)
-  and the glossary.
+  the guides, ``results/measured.md`` (the index of the results pages, no measured
+  number of its own) and the glossary.
 """
 
 from __future__ import annotations

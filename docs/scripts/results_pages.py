@@ -166,12 +166,19 @@ def _rows_table(groups: dict[tuple[str, str, str], list[dict[str, Any]]],
              + " | ".join(f"`{k}`" for k in metrics) + " |",
              "|---|---|---|---|" + "--:|" * len(metrics)]
     for (_, controller, scenario), rs in groups.items():
-        cells = [controller, scenario, ", ".join(str(r["seed"]) for r in rs),
+        cells = [controller, scenario, _seeds([r["seed"] for r in rs]),
                  "; ".join(dict.fromkeys(", ".join(str(r.get(k, "–")) for k in flown)
                                          for r in rs))]
         cells += [_mean_std(r["metrics"].get(k) for r in rs) for k in metrics]
         lines.append("| " + " | ".join(cells) + " |")
     return lines
+
+
+def _seeds(seeds: list[int]) -> str:
+    """The seeds, a run of three or more consecutive ones as ``first–last``."""
+    if len(seeds) >= 3 and seeds == list(range(seeds[0], seeds[0] + len(seeds))):
+        return f"{seeds[0]}–{seeds[-1]}"
+    return ", ".join(str(s) for s in seeds)
 
 
 def _cell(value: Any) -> str:
