@@ -63,6 +63,9 @@ def test_refuses_another_schema(tmp_path):
     folder = _write(tmp_path / "r", {"schema": 2, "runs": []})
     with pytest.raises(ValueError, match="schema 2, expected 1"):
         results_pages.results_page(folder)
+    folder = _write(tmp_path / "e", {"schema": 1, "runs": [], "experiments": {"x": []}})
+    with pytest.raises(ValueError, match="no runs and no experiment rows"):
+        results_pages.results_page(folder)
 
 
 def test_listed_metrics_give_one_row_per_controller_and_scenario(tmp_path):
@@ -89,12 +92,14 @@ def test_experiment_rows_are_tables_beside_the_papers_values(tmp_path):
     rows = [{"controller": "backstepping", "mass_kg": m, "theta_crash_deg": 60.0 + m,
              "theta_at_failure_deg": [60.0, 61.5, None], "paper_theta_crash_deg": 70}
             for m in (1.15, 2.15)]
-    folder = _write(tmp_path / "r", {"schema": 1, "runs": runs,
-                                     "experiments": {"acts/wrench-limit": rows}})
-    text = results_pages.results_page(folder)[1]
-    assert "## Experiment `acts/wrench-limit`" in text
-    cells = _cells(text)
-    assert cells["backstepping"][:4] == ["2.15", "62.15", "60 / 61.5 / –", "70"]  # the last
+    for i, with_runs in enumerate((runs, [])):  # `multilift bench --experiments`: no runs
+        folder = _write(tmp_path / f"r{i}", {"schema": 1, "runs": with_runs,
+                                             "experiments": {"acts/wrench-limit": rows}})
+        text = results_pages.results_page(folder)[1]
+        assert "## Experiment `acts/wrench-limit`" in text
+        assert ("rms_position_error_m" in text) == bool(with_runs)
+        cells = _cells(text)
+        assert cells["backstepping"][:4] == ["2.15", "62.15", "60 / 61.5 / –", "70"]  # last
 
 
 def test_a_benchmark_table_file_makes_its_page(tmp_path):

@@ -55,7 +55,8 @@ def results_page(folder: Path) -> tuple[str, str]:
     experiment. A benchmark folder: its tables as the script printed them.
 
     Raises:
-        ValueError: the file is not of schema 1, has no runs (or tables), or ``metrics``
+        ValueError: the file is not of schema 1, has no runs nor experiment rows (or no
+            tables), or ``metrics``
             names one that no run recorded.
     """
     meta = yaml.safe_load((folder / "page.yaml").read_text())
@@ -109,8 +110,8 @@ def _results(folder: Path) -> dict[str, Any]:
     doc = json.loads((folder / "results.json").read_text())
     if doc.get("schema") != 1:
         raise ValueError(f"{folder}/results.json: schema {doc.get('schema')!r}, expected 1")
-    if not doc.get("runs"):
-        raise ValueError(f"{folder}/results.json: no runs")
+    if not doc.get("runs") and not any((doc.get("experiments") or {}).values()):
+        raise ValueError(f"{folder}/results.json: no runs and no experiment rows")
     return dict(doc)
 
 
@@ -124,11 +125,12 @@ def _page(title: str, about: str, command: str, doc: dict[str, Any], source: str
              "Reproduce it (the tables are generated from the committed results file, "
              f"`{source}`):", "",
              f"```bash\n{command}\n```", ""]
-    lines += _rows_table(groups, metrics) if metrics else _columns_table(doc, groups)
+    if groups:
+        lines += _rows_table(groups, metrics) if metrics else _columns_table(doc, groups)
+        lines += ["", "Mean ± standard deviation over the seeds (of a flag: the count of "
+                  "seeds where it holds); metric names carry their unit.", ""]
     versions = ", ".join(f"{k} {v}" for k, v in doc.get("versions", {}).items())
-    lines += ["", "Mean ± standard deviation over the seeds (of a flag: the count of seeds "
-              "where it holds); metric names carry their unit.",
-              f"Flown at git `{str(doc.get('git'))[:12]}` with {versions}.", ""]
+    lines += [f"Flown at git `{str(doc.get('git'))[:12]}` with {versions}.", ""]
     for name, rows in (doc.get("experiments") or {}).items():
         lines += _experiment_table(name, rows)
     return "\n".join(lines)
