@@ -45,7 +45,7 @@ Usage::
 
     python benchmarks/env_step.py [--systems acts flycrane fpr] [--steps 2000] [--repeats 5]
         [--chunk 50] [--margin off on] [--batch-sizes 8 64]
-        [--backend-sizes 64 1024 8192 16384] [--mujoco-max-n 1024]
+        [--backend-sizes 64 1024 8192 16384] [--mujoco-max-n 1024] [--save DIR]
 """
 
 from __future__ import annotations
@@ -68,6 +68,7 @@ from multilift.envs.core.system_spec import SYSTEM_SPECS
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from _machine import describe  # noqa: E402
+from _tables import Tables  # noqa: E402
 
 CONTROL_RATE_HZ = 100.0
 LONG_HOVER = {"base": "hover", "task": {"kind": "hover", "duration_s": 1.0e6}}
@@ -308,7 +309,7 @@ def bench_backends(system: str, sizes: list[int], fidelities: list[str], mujoco_
     return out
 
 
-def main() -> None:
+def main(argv: list[str]) -> None:
     parser = argparse.ArgumentParser(description=__doc__.split("\n", 1)[0])
     parser.add_argument("--systems", nargs="+", choices=sorted(SYSTEMS),
                         default=["acts", "flycrane", "fpr"])
@@ -334,7 +335,9 @@ def main() -> None:
                         help="largest MuJoCo batch of the backends table")
     parser.add_argument("--backend-copy-steps", type=int, default=400_000,
                         help="copy-steps per timing of the backends table")
-    args = parser.parse_args()
+    parser.add_argument("--save", metavar="DIR",
+                        help="also write the tables as DIR/table.json (for the docs)")
+    args = parser.parse_args(argv)
     if args.steps < 1 or args.repeats < 1 or args.chunk < 1:
         parser.error("--steps, --repeats and --chunk must be positive")
 
@@ -343,27 +346,23 @@ def main() -> None:
         f"multilift {multilift.__version__}, mujoco {mujoco.__version__}, "
         f"python {platform.python_version()}, {platform.machine()}"
     )
+    tables = Tables(argv)
     if args.fidelities:
-        print_env_raw(args)
+        print_env_raw(args, tables)
     if args.backend_sizes:
-        print_backends(args)
+        print_backends(args, tables)
     if args.batch_sizes:
-        print_batches(args)
+        print_batches(args, tables)
+    tables.save(args.save)
 
 
-def print_env_raw(args: argparse.Namespace) -> None:
+def print_env_raw(args: argparse.Namespace, tables: Tables) -> None:
     """The single-env tables: env steps against raw ``mj_step`` (and the margin's cost)."""
-    print(
-        f"{CONTROL_RATE_HZ:g} Hz control (6 substeps at 600 Hz), fixed hover action; "
-        f"medians of {args.repeats} x {args.steps} steps, interleaved in chunks of "
-        f"{args.chunk}\n"
-    )
-    header = (
-        "| system | level | fidelity | capacity margin | env steps/s | µs/step | "
-        "raw mj_step(nstep=6)/s | env/raw | drone-steps/s | spread |"
-    )
-    print(header)
-    print("|---|---|---|---|--:|--:|--:|--:|--:|--:|")
+    tables.table(f"Single env against raw mj_step: {CONTROL_RATE_HZ:g} Hz control (6 substeps "
+                 f"at 600 Hz), fixed hover action; medians of {args.repeats} x {args.steps} "
+                 f"steps, interleaved in chunks of {args.chunk}",
+                 ["system", "level", "fidelity", "capacity margin", "env steps/s", "µs/step",
+                  "raw mj_step(nstep=6)/s", "env/raw", "drone-steps/s", "spread"])
     results: dict[tuple[str, str, str], dict[str, float]] = {}
     for system in args.systems:
         margins = [m for m in args.margin if system not in NO_MARGIN or m == "off"]
@@ -374,39 +373,34 @@ def print_env_raw(args: argparse.Namespace) -> None:
                 r = pair.get(margin) or bench(system, fidelity, margin == "on", args.steps,
                                               args.repeats, args.chunk)
                 results[(system, fidelity, margin)] = r
-                print(
-                    f"| {system} | {r['level']} | {fidelity} | {margin} | {r['env']:.0f} | "
-                    f"{r['us']:.0f} | {r['raw']:.0f} | {r['ratio']:.3f} | {r['drones']:.0f} | "
-                    f"{r['spread']:.1%} |",
-                    flush=True,
-                )
+                tables.row(system, r["level"], fidelity, margin, f"{r['env']:.0f}",
+                           f"{r['us']:.0f}", f"{r['raw']:.0f}", f"{r['ratio']:.3f}",
+                           f"{r['drones']:.0f}", f"{r['spread']:.1%}")
     print(
         "\nenv/raw: time of the raw MuJoCo steps over time of the env steps (1 = no "
         "overhead).\nspread: (max - min) / median of the env rate over the repeats.\n"
         "drone-steps/s: env steps/s x 3 quadrotors."
     )
     if {"off", "on"} <= set(args.margin):
-        print("\nSide by side (medians of the rows above; each env/raw against the raw steps "
-              "timed beside it):\n")
-        print("| system | fidelity | env/raw, margin off | env/raw, margin on | µs/step off | "
-              "µs/step on | cost of gamma, µs/step |")
-        print("|---|---|--:|--:|--:|--:|--:|")
+        tables.table("Capacity margin off and on (medians of the rows above; each env/raw "
+                     "against the raw steps timed beside it)",
+                     ["system", "fidelity", "env/raw, margin off", "env/raw, margin on",
+                      "µs/step off", "µs/step on", "cost of gamma, µs/step"])
         for system in (s for s in args.systems if s not in NO_MARGIN):
             for fidelity in args.fidelities:
                 off, on = results[(system, fidelity, "off")], results[(system, fidelity, "on")]
-                print(f"| {system} | {fidelity} | {off['ratio']:.3f} | {on['ratio']:.3f} | "
-                      f"{off['us']:.0f} | {on['us']:.0f} | {on['us'] - off['us']:+.0f} |")
+                tables.row(system, fidelity, f"{off['ratio']:.3f}", f"{on['ratio']:.3f}",
+                           f"{off['us']:.0f}", f"{on['us']:.0f}", f"{on['us'] - off['us']:+.0f}")
 
 
-def print_batches(args: argparse.Namespace) -> None:
+def print_batches(args: argparse.Namespace, tables: Tables) -> None:
     """The batch table: the compiled vector env against ``mujoco.batch.Batch``."""
     nthread = numba.config.NUMBA_NUM_THREADS
-    print(f"\nBatched: make_vec(vector_entry_point) vs mujoco.batch.Batch, {nthread} threads "
-          f"each (numba layer {numba.config.THREADING_LAYER}, OMP_WAIT_POLICY="
-          f"{os.environ.get('OMP_WAIT_POLICY', 'unset')}); medians of {args.repeats}\n")
-    print("| system | level | fidelity | N | env copy-steps/s | µs/copy-step | "
-          "raw Batch copy-steps/s | env/raw | drone-steps/s |")
-    print("|---|---|---|--:|--:|--:|--:|--:|--:|")
+    tables.table(f"Batched: make_vec(vector_entry_point) vs mujoco.batch.Batch, {nthread} "
+                 f"threads each (numba layer {numba.config.THREADING_LAYER}, OMP_WAIT_POLICY="
+                 f"{os.environ.get('OMP_WAIT_POLICY', 'unset')}); medians of {args.repeats}",
+                 ["system", "level", "fidelity", "N", "env copy-steps/s", "µs/copy-step",
+                  "raw Batch copy-steps/s", "env/raw", "drone-steps/s"])
     for system in args.systems:
         for fidelity in args.fidelities:
             for nbatch in args.batch_sizes:
@@ -415,27 +409,26 @@ def print_batches(args: argparse.Namespace) -> None:
                     steps = max(steps // 4, 10)
                 r = bench_batch(system, fidelity, nbatch, steps, args.repeats,
                                 min(args.chunk, steps), nthread)
-                print(f"| {system} | {r['level']} | {fidelity} | {nbatch} | {r['env']:.0f} | "
-                      f"{r['us']:.1f} | {r['raw']:.0f} | {r['ratio']:.3f} | "
-                      f"{r['drones']:.0f} |", flush=True)
+                tables.row(system, r["level"], fidelity, str(nbatch), f"{r['env']:.0f}",
+                           f"{r['us']:.1f}", f"{r['raw']:.0f}", f"{r['ratio']:.3f}",
+                           f"{r['drones']:.0f}")
 
 
-def print_backends(args: argparse.Namespace) -> None:
+def print_backends(args: argparse.Namespace, tables: Tables) -> None:
     """The backends table: analytic beside MuJoCo batches, same N, same hover."""
-    print(f"\nBackends side by side: make_vec(vector_entry_point), numba "
-          f"{numba.config.NUMBA_NUM_THREADS} threads; medians of {args.repeats}\n")
-    print("| system | fidelity | N | env (copy) steps/s | drone-steps/s | simulated s per wall s "
-          "| / rigid_body at N |")
-    print("|---|---|--:|--:|--:|--:|--:|")
+    tables.table(f"Backends side by side: make_vec(vector_entry_point), numba "
+                 f"{numba.config.NUMBA_NUM_THREADS} threads; medians of {args.repeats}",
+                 ["system", "fidelity", "N", "env (copy) steps/s", "drone-steps/s",
+                  "simulated s per wall s", "/ rigid_body at N"])
     for system in (s for s in args.systems if s not in NO_MARGIN):  # cable systems
         r = bench_backends(system, args.backend_sizes, args.backend_fidelities,
                            args.mujoco_max_n, args.repeats, args.backend_copy_steps)
         for (fidelity, n), row in r.items():
             base = r.get(("rigid_body", n))
             ratio = f"{row['sim'] / base['sim']:.1f}" if base else "-"
-            print(f"| {system} | {fidelity} | {n:,} | {row['env']:,.0f} | {row['drones']:,.0f} | "
-                  f"{row['sim']:,.0f} | {ratio} |", flush=True)
+            tables.row(system, fidelity, f"{n:,}", f"{row['env']:,.0f}",
+                       f"{row['drones']:,.0f}", f"{row['sim']:,.0f}", ratio)
 
 
 if __name__ == "__main__":
-    main()
+    main(sys.argv[1:])

@@ -1,7 +1,7 @@
-"""Results pages: Markdown tables from a committed ``results.json`` of ``multilift bench``.
+"""Results pages: Markdown tables from committed ``results.json`` and ``table.json`` files.
 
 A results folder under ``docs/results/data/`` holds a ``page.yaml`` (``title``,
-``about``: a short text, ``command``: what reproduces the file) and either the
+``about``: a short text; for a bench file ``command``: what reproduces it) and either the
 ``results.json`` that ``multilift bench`` wrote (schema 1) or the ``table.json`` that a
 ``benchmarks/*.py`` script wrote with ``--save`` (schema 1: its tables as printed, the
 command, the machine and the git revision). A ``page.yaml`` of a bench folder may name
@@ -56,8 +56,7 @@ def results_page(folder: Path) -> tuple[str, str]:
 
     Raises:
         ValueError: the file is not of schema 1, has no runs nor experiment rows (or no
-            tables), or ``metrics``
-            names one that no run recorded.
+            tables), or ``metrics`` names one that no run recorded.
     """
     meta = yaml.safe_load((folder / "page.yaml").read_text())
     if (folder / "table.json").is_file():
