@@ -26,7 +26,7 @@ current RSS (``/proc/self/statm``) at both points (flat memory: no leak).
 Usage::
 
     nice -n 19 python benchmarks/soak.py [--steps 1000000] [--num-envs 64] [--seed 0]
-        [--systems acts flycrane] [--scenarios acts/hover flycrane/nominal ...]
+        [--systems acts flycrane] [--scenarios acts/hover flycrane/nominal ...] [--save DIR]
 """
 
 from __future__ import annotations
@@ -49,6 +49,7 @@ from multilift.envs.core.scenario import scenario_names
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from _machine import describe  # noqa: E402
+from _tables import Tables  # noqa: E402
 
 SYSTEMS = {"acts": "multilift/ACTS-v1", "flycrane": "multilift/FlyCrane-v1"}
 FIDELITIES = ("rigid_body", "ideal_thrust")
@@ -163,20 +164,18 @@ def soak_system(system: str, scenarios: list[str], steps: int, num_envs: int, se
     }
 
 
-def table(rows: list[dict[str, Any]]) -> str:
-    """The Markdown table of the soak."""
-    lines = ["| system | copy-steps | combinations | exceptions | non-finite obs / reward "
-             "| terminations by reason | peak RSS start → end (MB) | RSS start → end (MB) "
-             "| wall (s) |", "|---|---|---|---|---|---|---|---|---|"]
+def table(rows: list[dict[str, Any]], tables: Tables) -> None:
+    """Print (and keep in ``tables``) the Markdown table of the soak."""
+    tables.table("Soak", ["system", "copy-steps", "combinations", "exceptions",
+                          "non-finite obs / reward", "terminations by reason",
+                          "peak RSS start → end (MB)", "RSS start → end (MB)", "wall (s)"])
     for r in rows:
         exc = ", ".join(f"{k}: {v}" for k, v in r["exceptions"].items()) or "0"
         term = ", ".join(f"{k} {v}" for k, v in sorted(r["terminations"].items())) or "-"
-        lines.append(
-            f"| {r['system']} | {r['copy_steps']:,} | {r['combinations']} | {exc} | "
-            f"{r['non_finite_obs']} / {r['non_finite_reward']} | {term} | "
-            f"{r['peak_rss_start_mb']:.0f} → {r['peak_rss_end_mb']:.0f} | "
-            f"{r['rss_start_mb']:.0f} → {r['rss_end_mb']:.0f} | {r['wall_s']:.0f} |")
-    return "\n".join(lines)
+        tables.row(r["system"], f"{r['copy_steps']:,}", str(r["combinations"]), exc,
+                   f"{r['non_finite_obs']} / {r['non_finite_reward']}", term,
+                   f"{r['peak_rss_start_mb']:.0f} → {r['peak_rss_end_mb']:.0f}",
+                   f"{r['rss_start_mb']:.0f} → {r['rss_end_mb']:.0f}", f"{r['wall_s']:.0f}")
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -190,8 +189,11 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--scenarios", nargs="+",
                         help="scenarios (system/name; default: every shipped one)")
     parser.add_argument("--quiet", action="store_true", help="no progress lines on stderr")
-    args = parser.parse_args(argv)
+    parser.add_argument("--save", metavar="DIR",
+                        help="also write the table as DIR/table.json (for the docs)")
+    args = parser.parse_args(sys.argv[1:] if argv is None else argv)
     print(describe())
+    tables = Tables(sys.argv[1:] if argv is None else argv)
     print(f"soak: {args.steps} copy-steps per system, N = {args.num_envs}, seed {args.seed}, "
           f"patterns {', '.join(PATTERNS)}, fidelities {', '.join(FIDELITIES)}")
     rows = []
@@ -201,8 +203,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{system}: scenarios {', '.join(names)}")
         rows.append(soak_system(system, names, args.steps, args.num_envs, args.seed,
                                 log=not args.quiet))
-    print()
-    print(table(rows))
+    table(rows, tables)
+    tables.save(args.save)
     for r in rows:
         for ex in r["examples"]:
             print(f"\n{r['system']} example: {ex}")
