@@ -143,7 +143,7 @@ def test_every_committed_results_folder_makes_a_page():
 
 def test_hand_written_results_pages_hold_no_measured_table():
     """Measured numbers are generated from committed files, never typed into a table."""
-    pages = sorted((DOCS / "results").glob("*.md"))
+    pages = sorted((DOCS / "results").rglob("*.md"))
     assert pages
     for page in pages:
         rows = [line for line in page.read_text(encoding="utf-8").splitlines()
