@@ -172,6 +172,25 @@ def test_a_committed_policy_page_gives_its_bench_command_and_numbers(tmp_path):
     assert "failure_reason" not in cells  # text, not a number
 
 
+def test_a_policy_page_gives_its_learning_curve(tmp_path):
+    runs = [{"system": "acts", "controller": "policy:run", "scenario": "acts/hover",
+             "seed": 7, "metrics": {"rms_position_error_m": 0.001}}]
+    folder = tmp_path / "run"
+    folder.mkdir()
+    (folder / "results.json").write_text(json.dumps({"schema": 1, "runs": runs,
+                                                     "config": {"seeds": [7]}}))
+    (folder / "run.json").write_text(json.dumps(
+        {"algorithm": "PPO", "env_id": "multilift/ACTS-v1", "trained_timesteps": 400000,
+         "wall_time_s": 90.0, "env_kwargs": {"scenario": "acts/hover"}}))
+    text = results_pages.policy_page(folder)[1]
+    assert "## Learning curve" not in text  # no eval.csv
+    (folder / "eval.csv").write_text("timesteps,rms_position_error_m\n200000,0.1234567\n"
+                                     "400000,0.0034\n")
+    text = results_pages.policy_page(folder)[1]
+    assert "## Learning curve" in text and "1.5 min of wall time" in text
+    assert _cells(text)["400,000"] == ["0.0034"] and _cells(text)["200,000"] == ["0.1235"]
+
+
 def test_every_committed_policy_makes_a_page():
     folders = [p for p in (DOCS.parent / "training" / "policies").iterdir()
                if (p / "results.json").is_file()]

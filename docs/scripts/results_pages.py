@@ -13,6 +13,7 @@ get one table each. No number on the page is typed by hand.
 
 from __future__ import annotations
 
+import csv
 import json
 import math
 from collections.abc import Iterable
@@ -71,8 +72,9 @@ def policy_page(folder: Path) -> tuple[str, str]:
     """(title, Markdown) of a committed policy's run folder (``training/policies/RUN``).
 
     Its ``results.json`` is what ``multilift bench --policy`` flew beside the baselines;
-    the page names the training config and run (``run.json``) and gives the bench command
-    that the file's rows and settings say it came from.
+    the page names the training config and run (``run.json``), gives the bench command
+    that the file's rows and settings say it came from, and the learning curve of its
+    ``eval.csv`` where the folder has one.
     """
     record = json.loads((folder / "run.json").read_text())
     doc = _results(folder)
@@ -95,8 +97,31 @@ def policy_page(folder: Path) -> tuple[str, str]:
              + (f", `{train}`" if train else "") + "), flown on held-out seeds beside "
              "its baselines.")
     title = f"Policy: {folder.name}"
-    return title, _page(title, about, " \\\n    ".join(command), doc,
-                        f"training/policies/{folder.name}/results.json")
+    return title, (_page(title, about, " \\\n    ".join(command), doc,
+                         f"training/policies/{folder.name}/results.json")
+                   + _learning_curve(folder, record))
+
+
+def _learning_curve(folder: Path, record: dict[str, Any]) -> str:
+    """The evaluations during training (``eval.csv``) as a table, or "" without one."""
+    path = folder / "eval.csv"
+    if not path.is_file():
+        return ""
+    with open(path, newline="") as fh:
+        rows = list(csv.DictReader(fh))
+    if not rows:
+        return ""
+    keys = list(rows[0])
+    wall = record.get("wall_time_s")
+    lines = ["", "## Learning curve", "",
+             f"The evaluations during training (`training/policies/{folder.name}/eval.csv`, "
+             "on the training's own evaluation seeds)"
+             + (f"; the whole run took {wall / 60:.1f} min of wall time" if wall else "")
+             + ".", "",
+             "| " + " | ".join(f"`{k}`" for k in keys) + " |", "|" + "--:|" * len(keys)]
+    lines += ["| " + " | ".join(_cell(float(r[k])) if r[k] else "–" for k in keys) + " |"
+              for r in rows]
+    return "\n".join(lines + [""])
 
 
 def _numeric(key: str, runs: list[dict[str, Any]]) -> bool:
@@ -183,13 +208,15 @@ def _seeds(seeds: list[int]) -> str:
 
 
 def _cell(value: Any) -> str:
-    """One experiment cell: a number to 4 significant digits, a list joined by " / "."""
+    """One cell: a whole number in full, another to 4 significant digits, lists by " / "."""
     if value is None:
         return "–"
     if isinstance(value, bool) or not isinstance(value, (int, float, list)):
         return str(value)
     if isinstance(value, list):
         return " / ".join(_cell(v) for v in value)
+    if math.isfinite(value) and float(value).is_integer():
+        return f"{int(value):,}"
     return f"{value:.4g}"
 
 
