@@ -27,7 +27,7 @@ single calls first.
 Usage::
 
     python benchmarks/controllers.py [--calls 20000] [--block 500] [--record 300]
-        [--sizes 1,8,64,256] [--repeats 15]
+        [--sizes 1,8,64,256] [--repeats 15] [--save DIR]
 """
 
 from __future__ import annotations
@@ -50,6 +50,7 @@ from multilift.evaluation.policies import ControllerPolicy
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from _machine import describe  # noqa: E402
+from _tables import Tables  # noqa: E402
 
 CASES = {
     "ACTSBackstepping": ("multilift/ACTS-v1", "backstepping", "acts/trig-50hz-noise"),
@@ -102,13 +103,12 @@ def stack_pairs(pairs: list, start: int, n: int) -> tuple[dict, Reference]:
     return meas, ref
 
 
-def time_batched(cases: dict, sizes: list[int], repeats: int) -> None:
-    """Print µs per call and per copy, N single calls against one batched call."""
-    print(f"\nBatched compute: median of {repeats} alternating repeats; single = N calls "
-          "on the N copies one by one, batched = one call on (N, ...) arrays\n")
-    print("| controller | N | single µs per step (N calls) | single µs per copy | "
-          "batched µs per call | batched µs per copy | speed-up |")
-    print("|---|--:|--:|--:|--:|--:|--:|")
+def time_batched(cases: dict, sizes: list[int], repeats: int, tables: Tables) -> None:
+    """Print and keep in ``tables`` µs per call and per copy: N single calls, one batched."""
+    tables.table(f"Batched compute: median of {repeats} alternating repeats; single = N "
+                 "calls on the N copies one by one, batched = one call on (N, ...) arrays",
+                 ["controller", "N", "single µs per step (N calls)", "single µs per copy",
+                  "batched µs per call", "batched µs per copy", "speed-up"])
     clock = time.perf_counter_ns
     for name, case in cases.items():
         pairs, compute = case[2], case[5]
@@ -132,8 +132,8 @@ def time_batched(cases: dict, sizes: list[int], repeats: int) -> None:
                     compute(meas, ref)
                 t_batch.append((clock() - t0) / inner / 1e3)
             single, batch = float(np.median(t_single)), float(np.median(t_batch))
-            print(f"| {name} | {n} | {single:,.1f} | {single / n:.2f} | {batch:,.1f} | "
-                  f"{batch / n:.2f} | {single / batch:.1f}x |")
+            tables.row(name, str(n), f"{single:,.1f}", f"{single / n:.2f}", f"{batch:,.1f}",
+                       f"{batch / n:.2f}", f"{single / batch:.1f}x")
 
 
 def main() -> None:
@@ -148,8 +148,11 @@ def main() -> None:
                         help="repeats per batch size (median reported)")
     parser.add_argument("--batched-only", action="store_true",
                         help="skip the per-call table, print only the batched one")
+    parser.add_argument("--save", metavar="DIR",
+                        help="also write the tables as DIR/table.json (for the docs)")
     args = parser.parse_args()
     print(describe())
+    tables = Tables(sys.argv[1:])
     cases = {}
     for name, (env_id, controller, scenario) in CASES.items():
         env, policy, pairs, rate = record(env_id, controller, scenario, args.record)
@@ -169,10 +172,11 @@ def main() -> None:
         timings[(name, "predict")] = []
         cases[name] = cases[name] + (ctrl.compute, predict_like)
         time_block(ctrl.compute, pairs, 0, 200, [])  # warm-up
-    time_batched(cases, [int(n) for n in args.sizes.split(",")], args.repeats)
+    time_batched(cases, [int(n) for n in args.sizes.split(",")], args.repeats, tables)
     if args.batched_only:
         for case in cases.values():
             case[0].close()
+        tables.save(args.save)
         return
     done = 0
     while done < args.calls:
@@ -182,23 +186,23 @@ def main() -> None:
             time_block(compute, pairs, done, k, timings[(name, "compute")])
             time_block(predict_like, pairs, done, k, timings[(name, "predict")])
         done += k
-    print(f"\n{args.calls} timed calls per controller, inputs recorded along "
-          f"{args.record} closed-loop steps, alternating blocks of {args.block}\n")
-    print("| controller | scenario (env rate) | call | median µs | p10 µs | p99 µs | "
-          "rate at median (Hz, one core) | rate at p99 (Hz) | paper's outer-loop rate | "
-          "core share at that rate |")
-    print("|---|---|---|--:|--:|--:|--:|--:|--:|--:|")
+    tables.table(f"{args.calls} timed calls per controller, inputs recorded along "
+                 f"{args.record} closed-loop steps, alternating blocks of {args.block}",
+                 ["controller", "scenario (env rate)", "call", "median µs", "p10 µs", "p99 µs",
+                  "rate at median (Hz, one core)", "rate at p99 (Hz)",
+                  "paper's outer-loop rate", "core share at that rate"])
     for name, case in cases.items():
         scenario, rate = case[4], case[3]
         for what in ("compute", "predict"):
             us = np.array(timings[(name, what)]) / 1e3
             med, p10, p99 = np.median(us), np.percentile(us, 10), np.percentile(us, 99)
             label = "compute" if what == "compute" else "compute + normalise (runner)"
-            print(f"| {name} | {scenario} ({rate:g} Hz) | {label} | {med:.1f} | {p10:.1f} | "
-                  f"{p99:.1f} | {1e6 / med:,.0f} | {1e6 / p99:,.0f} | "
-                  f"{PAPER_RATE_HZ[name]:g} Hz | {med * PAPER_RATE_HZ[name] / 1e6:.1%} |")
+            tables.row(name, f"{scenario} ({rate:g} Hz)", label, f"{med:.1f}", f"{p10:.1f}",
+                       f"{p99:.1f}", f"{1e6 / med:,.0f}", f"{1e6 / p99:,.0f}",
+                       f"{PAPER_RATE_HZ[name]:g} Hz", f"{med * PAPER_RATE_HZ[name] / 1e6:.1%}")
     for case in cases.values():
         case[0].close()
+    tables.save(args.save)
 
 
 if __name__ == "__main__":

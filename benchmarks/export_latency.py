@@ -1,6 +1,6 @@
 """Inference latency per action of every committed policy: onnxruntime, SB3, torch.
 
-    python benchmarks/export_latency.py [--repeats 7] [--calls 2000] [RUN ...]
+    python benchmarks/export_latency.py [--repeats 7] [--calls 2000] [--save DIR] [RUN ...]
 
 Exports each run (default: every folder of ``training/policies/``) with
 :func:`multilift.evaluation.export.export_onnx`, takes one observation of its env (reset
@@ -26,6 +26,7 @@ import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from _machine import describe  # noqa: E402
+from _tables import Tables  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 POLICIES = ROOT / "training" / "policies"
@@ -86,24 +87,28 @@ def main(argv: list[str]) -> None:
     parser.add_argument("runs", nargs="*", help="run folders (default: every committed one)")
     parser.add_argument("--repeats", type=int, default=7, help="timed repeats per path")
     parser.add_argument("--calls", type=int, default=2000, help="calls per repeat")
+    parser.add_argument("--save", metavar="DIR",
+                        help="also write the table as DIR/table.json (for the docs)")
     args = parser.parse_args(argv)
+    tables = Tables(argv)
     import torch
 
     torch.set_num_threads(1)
     runs = [Path(r) for r in args.runs] or sorted(
         p for p in POLICIES.iterdir() if (p / "run.json").is_file())
-    print(f"# Inference latency per action (batch 1, 1 thread, median of {args.repeats} "
-          f"repeats of {args.calls} calls); {describe()}\n")
-    print("| policy | obs | action | onnxruntime (µs) | SB3 predict (µs) | torch forward (µs) "
-          "| SB3 / onnxruntime | max \\|ORT − SB3\\| |")
-    print("|---|--:|--:|--:|--:|--:|--:|--:|")
+    print(describe())
+    tables.table(f"Inference latency per action (batch 1, 1 thread, median of {args.repeats} "
+                 f"repeats of {args.calls} calls)",
+                 ["policy", "obs", "action", "onnxruntime (µs)", "SB3 predict (µs)",
+                  "torch forward (µs)", "SB3 / onnxruntime", "max \\|ORT − SB3\\|"])
     with tempfile.TemporaryDirectory() as tmp:
         for run_dir in runs:
             r = measure(run_dir, Path(tmp), args.repeats, args.calls)
-            print(f"| {r['run']} | {r['input']} | {r['output']} | {r['onnxruntime']:.1f} | "
-                  f"{r['SB3 predict']:.1f} | {r['torch forward']:.1f} | "
-                  f"{float(r['SB3 predict']) / float(r['onnxruntime']):.1f}× | "
-                  f"{float(r['gap']):.1e} |", flush=True)
+            tables.row(r["run"], str(r["input"]), str(r["output"]), f"{r['onnxruntime']:.1f}",
+                       f"{r['SB3 predict']:.1f}", f"{r['torch forward']:.1f}",
+                       f"{float(r['SB3 predict']) / float(r['onnxruntime']):.1f}×",
+                       f"{float(r['gap']):.1e}")
+    tables.save(args.save)
 
 
 if __name__ == "__main__":

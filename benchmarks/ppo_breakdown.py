@@ -1,7 +1,7 @@
 """Where PPO's time goes: end-to-end env-steps/s of a training config, split by phase.
 
     python benchmarks/ppo_breakdown.py [--configs configs/train/acts_hover_fast.yaml ...]
-        [--iterations 6] [--repeats 3]
+        [--iterations 6] [--repeats 3] [--save DIR]
 
 Each config's env and PPO are built exactly as ``multilift train`` builds them (its
 thread plan, ``make_train_env``, ``algorithm_kwargs``); after a warm-up rollout and
@@ -30,6 +30,7 @@ from typing import Any
 ROOT = Path(__file__).resolve().parents[1]
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from _machine import describe  # noqa: E402
+from _tables import Tables  # noqa: E402
 
 DEFAULT_CONFIGS = [ROOT / "configs/train/acts_hover_fast.yaml",
                    ROOT / "configs/train/acts_hover_analytic.yaml"]
@@ -97,25 +98,29 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--iterations", type=int, default=6,
                         help="PPO iterations timed per repeat")
     parser.add_argument("--repeats", type=int, default=3)
-    args = parser.parse_args(argv)
+    parser.add_argument("--save", metavar="DIR",
+                        help="also write the table as DIR/table.json (for the docs)")
+    args = parser.parse_args(sys.argv[1:] if argv is None else argv)
     print(describe())
+    tables = Tables(sys.argv[1:] if argv is None else argv)
     setups = [Setup(p) for p in args.configs]
     results: dict[str, list[dict[str, float]]] = {s.name: [] for s in setups}
     for _ in range(args.repeats):
         for s in setups:
             results[s.name].append(s.run(args.iterations))
-    print(f"\nmedians of {args.repeats} repeats x {args.iterations} PPO iterations, configs "
-          "interleaved\n")
-    print("| config | copies | rollout | threads (numba, torch) | env-steps/s | env | "
-          "policy forward | buffer + loop | update |")
-    print("|---|--:|--:|---|--:|--:|--:|--:|--:|")
+    tables.table(f"Medians of {args.repeats} repeats x {args.iterations} PPO iterations, "
+                 "configs interleaved",
+                 ["config", "copies", "rollout", "threads (numba, torch)", "env-steps/s", "env",
+                  "policy forward", "buffer + loop", "update"])
     for s in setups:
         med = {k: statistics.median(r[k] for r in results[s.name])
                for k in results[s.name][0]}
-        print(f"| {s.name} | {s.cfg.n_envs} | {s.rollout} | {s.plan.numba_threads}, "
-              f"{s.plan.torch_threads} | {med['steps_per_s']:,.0f} | {med['env']:.0%} | "
-              f"{med['policy']:.0%} | {med['buffer']:.0%} | {med['update']:.0%} |")
+        tables.row(s.name, str(s.cfg.n_envs), str(s.rollout),
+                   f"{s.plan.numba_threads}, {s.plan.torch_threads}",
+                   f"{med['steps_per_s']:,.0f}", f"{med['env']:.0%}", f"{med['policy']:.0%}",
+                   f"{med['buffer']:.0%}", f"{med['update']:.0%}")
         s.vec.close()
+    tables.save(args.save)
 
 
 if __name__ == "__main__":

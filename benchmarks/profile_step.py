@@ -23,7 +23,7 @@ its numbers as shares, and Part 1 as the absolute costs).
 Usage::
 
     python benchmarks/profile_step.py [--system acts] [--fidelity rigid_body]
-        [--steps 3000] [--repeats 5] [--top 25]
+        [--steps 3000] [--repeats 5] [--top 25] [--save DIR]
 
 With py-spy (``pip install py-spy`` in any venv, e.g. a peer's; it is a standalone
 binary that samples this process without slowing its Python), record ``env.step`` alone
@@ -52,6 +52,7 @@ import numpy as np
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from _machine import describe  # noqa: E402
+from _tables import Tables  # noqa: E402
 from env_step import CONTROL_RATE_HZ, LONG_HOVER, SYSTEMS, hover_action  # noqa: E402
 
 import multilift  # noqa: E402,F401
@@ -121,7 +122,8 @@ def split(env: gym.Env, action: np.ndarray, steps: int, repeats: int, chunk: int
     return [(name, statistics.median(v)) for name, v in per_stage.items()]
 
 
-def profile(env: gym.Env, action: np.ndarray, steps: int, top: int) -> None:
+def profile(env: gym.Env, action: np.ndarray, steps: int, top: int, tables: Tables) -> None:
+    """Print (and keep in ``tables``) the cProfile table of ``steps`` env steps."""
     for _ in range(200):
         env.step(action)
     prof = cProfile.Profile()
@@ -137,14 +139,13 @@ def profile(env: gym.Env, action: np.ndarray, steps: int, top: int) -> None:
         short = path.split("multilift/")[-1] if "multilift/" in path else os.path.basename(path)
         rows.append((tottime, cumtime, ncalls, f"{short}:{line}({func})"))
     rows.sort(reverse=True)
-    print(f"\ncProfile: {steps} env steps, {1e6 * wall / steps:.0f} µs/step under the "
-          f"profiler; top {top} by own time\n")
-    print("| function | calls/step | own µs/step | cumulative µs/step | own share |")
-    print("|---|--:|--:|--:|--:|")
+    tables.table(f"cProfile: {steps} env steps, {1e6 * wall / steps:.0f} µs/step under the "
+                 f"profiler; top {top} by own time",
+                 ["function", "calls/step", "own µs/step", "cumulative µs/step", "own share"])
     total = sum(r[0] for r in rows)
     for tottime, cumtime, ncalls, name in rows[:top]:
-        print(f"| `{name}` | {ncalls / steps:.0f} | {1e6 * tottime / steps:.1f} | "
-              f"{1e6 * cumtime / steps:.1f} | {tottime / total:.1%} |")
+        tables.row(f"`{name}`", f"{ncalls / steps:.0f}", f"{1e6 * tottime / steps:.1f}",
+                   f"{1e6 * cumtime / steps:.1f}", f"{tottime / total:.1%}")
 
 
 def summarise_pyspy(path: str, top: int) -> None:
@@ -202,6 +203,8 @@ def main() -> None:
                         help="only run N env steps (a target for py-spy), print nothing")
     parser.add_argument("--summarise-pyspy", metavar="FILE",
                         help="summarise py-spy raw output of an --only-step run")
+    parser.add_argument("--save", metavar="DIR",
+                        help="also write the tables as DIR/table.json (for the docs)")
     args = parser.parse_args()
     if args.summarise_pyspy:
         summarise_pyspy(args.summarise_pyspy, args.top)
@@ -213,29 +216,29 @@ def main() -> None:
             env.step(action)
         return
     print(describe())
+    tables = Tables(sys.argv[1:])
     env = make_env(args.system, args.fidelity)
     action = hover_action(env)
-    print(f"{args.system}, {env.unwrapped.action_level}, {args.fidelity}, "
-          f"{CONTROL_RATE_HZ:g} Hz (6 substeps), hover; medians of {args.repeats} x "
-          f"{args.steps} calls per stage\n")
     rows = split(env, action, args.steps, args.repeats, args.chunk)
     ref = dict(rows)["env.step (wrapped)"]
-    print("| stage | µs/call | share of env.step |")
-    print("|---|--:|--:|")
+    tables.table(f"{args.system}, {env.unwrapped.action_level}, {args.fidelity}, "
+                 f"{CONTROL_RATE_HZ:g} Hz (6 substeps), hover; medians of {args.repeats} x "
+                 f"{args.steps} calls per stage", ["stage", "µs/call", "share of env.step"])
     for name, us in rows:
-        print(f"| {name} | {us:.1f} | {us / ref:.0%} |")
+        tables.row(name, f"{us:.1f}", f"{us / ref:.0%}")
     d = dict(rows)
     kernel = "StepKernel.run (one compiled call: action map .. reward terms)"
     if kernel in d:
         python = d["env.unwrapped.step"] - d[kernel]
-        print(f"| Python in unwrapped.step around the kernel (by difference) | {python:.1f} | "
-              f"{python / ref:.0%} |")
+        tables.row("Python in unwrapped.step around the kernel (by difference)",
+                   f"{python:.1f}", f"{python / ref:.0%}")
         print("\n(Indented stages are parts of the line above them. The env samples a "
               "constant reference once per episode, so hover's step does not call "
               "trajectory(t).)")
     if not args.no_cprofile:
-        profile(env, action, args.steps, args.top)
+        profile(env, action, args.steps, args.top, tables)
     env.close()
+    tables.save(args.save)
 
 
 if __name__ == "__main__":

@@ -21,7 +21,7 @@ the table gives medians over ``--repeats``. torch uses ``--torch-threads`` threa
 Usage::
 
     python benchmarks/sb3_ppo.py [--timesteps 4096] [--repeats 2] [--n-envs 1 2 8]
-        [--fidelities rigid_body ideal_thrust] [--vec dummy subproc]
+        [--fidelities rigid_body ideal_thrust] [--vec dummy subproc] [--save DIR]
 """
 
 from __future__ import annotations
@@ -46,6 +46,7 @@ from multilift.training.vec_env import BatchedVecEnv
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from _machine import describe  # noqa: E402
+from _tables import Tables  # noqa: E402
 from env_step import hover_action  # noqa: E402
 
 ENV_ID = "multilift/ACTS-v1"
@@ -139,13 +140,16 @@ def main() -> None:
                         help="transitions per PPO rollout, all copies together")
     parser.add_argument("--batch-size", type=int, default=256)
     parser.add_argument("--torch-threads", type=int, default=1)
+    parser.add_argument("--save", metavar="DIR",
+                        help="also write the table as DIR/table.json (for the docs)")
     args = parser.parse_args()
     print(describe())
+    tables = Tables(sys.argv[1:])
     torch.set_num_threads(args.torch_threads)
-    print(f"PPO MlpPolicy (CPU, torch {torch.__version__}, {args.torch_threads} thread(s)), "
-          f"rollout {args.rollout} transitions, batch {args.batch_size}, 10 epochs; "
-          f"{ENV_ID} acts/hover, thrust_vector, 100 Hz; medians of {args.repeats} x "
-          f"{args.timesteps} timesteps, configurations interleaved\n")
+    title = (f"PPO MlpPolicy (CPU, torch {torch.__version__}, {args.torch_threads} "
+             f"thread(s)), rollout {args.rollout} transitions, batch {args.batch_size}, "
+             f"10 epochs; {ENV_ID} acts/hover, thrust_vector, 100 Hz; medians of "
+             f"{args.repeats} x {args.timesteps} timesteps, configurations interleaved")
     setups = [Setup(f, n, v, args.rollout, args.batch_size)
               for f in args.fidelities for v in args.vec for n in args.n_envs
               if not (v == "subproc" and n == 1)]
@@ -153,15 +157,16 @@ def main() -> None:
     for _ in range(args.repeats):
         for s in setups:
             results[id(s)].append(s.run(args.timesteps))
-    print("| fidelity | vec env | n_envs | PPO train steps/s | rollout-collection steps/s | "
-          "update share of wall | env-only steps/s (no policy) | drone-steps/s (train) |")
-    print("|---|---|--:|--:|--:|--:|--:|--:|")
+    tables.table(title, ["fidelity", "vec env", "n_envs", "PPO train steps/s",
+                         "rollout-collection steps/s", "update share of wall",
+                         "env-only steps/s (no policy)", "drone-steps/s (train)"])
     for s in setups:
         med = {k: statistics.median(r[k] for r in results[id(s)]) for k in results[id(s)][0]}
-        print(f"| {s.fidelity} | {s.vec} | {s.n_envs} | {med['train']:.0f} | "
-              f"{med['collect']:.0f} | {med['update_share']:.0%} | {med['env_only']:.0f} | "
-              f"{3 * med['train']:.0f} |", flush=True)
+        tables.row(s.fidelity, s.vec, str(s.n_envs), f"{med['train']:.0f}",
+                   f"{med['collect']:.0f}", f"{med['update_share']:.0%}",
+                   f"{med['env_only']:.0f}", f"{3 * med['train']:.0f}")
         s.close()
+    tables.save(args.save)
 
 
 if __name__ == "__main__":

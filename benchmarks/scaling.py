@@ -36,7 +36,7 @@ paper's three-cable ACTS) are timed by ``env_step.py``; a third table gives thei
 Usage::
 
     python benchmarks/scaling.py [--teams 3 4 6] [--batch-sizes 1 8 64]
-        [--fidelities rigid_body ideal_thrust] [--steps 400] [--repeats 5]
+        [--fidelities rigid_body ideal_thrust] [--steps 400] [--repeats 5] [--save DIR]
 """
 
 from __future__ import annotations
@@ -62,6 +62,7 @@ from multilift.envs.sim.simulation import CableSimulation
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from _machine import describe  # noqa: E402
+from _tables import Tables  # noqa: E402
 
 CONTROL_RATE_HZ = 100.0
 CONE_DEG = 40.0
@@ -273,16 +274,19 @@ def main() -> None:
     parser.add_argument("--steps", type=int, default=400, help="control steps per repeat")
     parser.add_argument("--repeats", type=int, default=5)
     parser.add_argument("--chunk", type=int, default=50)
+    parser.add_argument("--save", metavar="DIR",
+                        help="also write the tables as DIR/table.json (for the docs)")
     args = parser.parse_args()
     print(describe())
+    tables = Tables(sys.argv[1:])
     nthread = numba.config.NUMBA_NUM_THREADS
-    print(f"CableSimulation, thrust_vector, {CONTROL_RATE_HZ:g} Hz (6 substeps at 600 Hz), "
-          f"static hover thrusts; medians of {args.repeats} x {args.steps} control steps; "
-          f"batches on {nthread} threads (numba prange vs mujoco.batch.Batch)\n")
-    print("| n quads | fidelity | nv | N copies | µs / control step (per copy) | "
-          "µs / quad-substep | raw MuJoCo µs / control step | raw µs / quad-substep | "
-          "raw/ours | copy-steps/s | quad-steps/s |")
-    print("|--:|---|--:|--:|--:|--:|--:|--:|--:|--:|--:|")
+    tables.table(f"CableSimulation, thrust_vector, {CONTROL_RATE_HZ:g} Hz (6 substeps at "
+                 f"600 Hz), static hover thrusts; medians of {args.repeats} x {args.steps} "
+                 f"control steps; batches on {nthread} threads (numba prange vs "
+                 "mujoco.batch.Batch)",
+                 ["n quads", "fidelity", "nv", "N copies", "µs / control step (per copy)",
+                  "µs / quad-substep", "raw MuJoCo µs / control step", "raw µs / quad-substep",
+                  "raw/ours", "copy-steps/s", "quad-steps/s"])
     for fidelity in args.fidelities:
         for n in args.teams:
             cfg = team_config(n)
@@ -295,24 +299,25 @@ def main() -> None:
                     ours, raw = batched(cfg, fidelity, nbatch, steps, args.repeats,
                                         args.chunk, nthread)
                 per = n * 6
-                print(f"| {n} | {fidelity} | {nv} | {nbatch} | {ours:.1f} | {ours / per:.2f} | "
-                      f"{raw:.1f} | {raw / per:.2f} | {raw / ours:.2f} | {1e6 / ours:.0f} | "
-                      f"{n * 1e6 / ours:.0f} |", flush=True)
-    print("\n| n quads | fidelity | µs / sim.reset | µs / raw mj_step(nstep=6) | reset / step | "
-          "µs / compiled capacity margin |")
-    print("|--:|---|--:|--:|--:|--:|")
+                tables.row(str(n), fidelity, str(nv), str(nbatch), f"{ours:.1f}",
+                           f"{ours / per:.2f}", f"{raw:.1f}", f"{raw / per:.2f}",
+                           f"{raw / ours:.2f}", f"{1e6 / ours:.0f}", f"{n * 1e6 / ours:.0f}")
+    tables.table("Resets and the compiled capacity margin per team",
+                 ["n quads", "fidelity", "µs / sim.reset", "µs / raw mj_step(nstep=6)",
+                  "reset / step", "µs / compiled capacity margin"])
     for fidelity in args.fidelities:
         for n in args.teams:
             r = reset_cost(team_config(n), fidelity, args.repeats)
-            print(f"| {n} | {fidelity} | {r['reset']:.1f} | {r['raw']:.1f} | "
-                  f"{r['reset'] / r['raw']:.2f} | {r['margin']:.2f} |", flush=True)
-    print("\n| env | fidelity | µs / env.reset() | µs / env.step() | reset / step |")
-    print("|---|---|--:|--:|--:|")
+            tables.row(str(n), fidelity, f"{r['reset']:.1f}", f"{r['raw']:.1f}",
+                       f"{r['reset'] / r['raw']:.2f}", f"{r['margin']:.2f}")
+    tables.table("The envs' reset() against their step()",
+                 ["env", "fidelity", "µs / env.reset()", "µs / env.step()", "reset / step"])
     for env_id in ("multilift/ACTS-v1", "multilift/FlyCrane-v1"):
         for fidelity in args.fidelities:
             r = env_reset_cost(env_id, fidelity, args.repeats)
-            print(f"| {env_id} | {fidelity} | {r['reset']:.0f} | {r['step']:.0f} | "
-                  f"{r['reset'] / r['step']:.1f} |", flush=True)
+            tables.row(env_id, fidelity, f"{r['reset']:.0f}", f"{r['step']:.0f}",
+                       f"{r['reset'] / r['step']:.1f}")
+    tables.save(args.save)
 
 
 if __name__ == "__main__":
