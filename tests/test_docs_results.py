@@ -141,14 +141,44 @@ def test_every_committed_results_folder_makes_a_page():
         assert title and ("multilift bench" in text or "python benchmarks/" in text)
 
 
-def test_hand_written_results_pages_hold_no_measured_table():
-    """Measured numbers are generated from committed files, never typed into a table."""
-    pages = sorted((DOCS / "results").rglob("*.md"))
-    assert pages
+#: A Markdown table row; what of it may hold numbers (code spans, link targets); a number
+#: (a digit that does not end a name such as SB3, p95 or ACTS-v1).
+_TABLE_ROW = re.compile(r"^\s*\|")
+_CODE_OR_TARGET = re.compile(r"`[^`]*`|\]\([^)]*\)")
+_NUMBER = re.compile(r"(?<![A-Za-z0-9])\d")
+
+
+def measured_rows(text: str) -> list[str]:
+    """The table rows of a Markdown text with a number outside code spans and link targets.
+
+    A hand-written table may name things (`--seeds 100`, `acts/trig-50hz`, SB3, ACTS-v1, a
+    link to a results page) but holds no number: measured numbers live on the generated
+    pages. A number starts with a digit not preceded by a letter.
+    """
+    return [line for line in text.splitlines()
+            if _TABLE_ROW.match(line) and _NUMBER.search(_CODE_OR_TARGET.sub("", line))]
+
+
+def test_measured_rows_are_told_from_names():
+    assert measured_rows("| a | `--seeds 100` | [page](../results/env-step.md) |") == []
+    assert measured_rows("| SB3 on ACTS-v1 | p95 |") == []
+    assert measured_rows("| n = 4 |") == ["| n = 4 |"]
+    assert measured_rows("text with 3 mm, not a table\n|---|---|") == []
+    assert measured_rows("| acts | 2.7 mm |") == ["| acts | 2.7 mm |"]
+    assert measured_rows("| [2.7 mm](x.md) |") == ["| [2.7 mm](x.md) |"]
+
+
+def test_hand_written_pages_hold_no_measured_table():
+    """Measured numbers are generated from committed files, never typed into a table.
+
+    Every Markdown page of the docs in the checkout is hand-written (the generated pages
+    exist only inside ``mkdocs build``), and so is the benchmarks' index.
+    """
+    pages = sorted(DOCS.rglob("*.md")) + [DOCS.parent / "benchmarks" / "README.md"]
+    assert len(pages) > 10
     for page in pages:
-        rows = [line for line in page.read_text(encoding="utf-8").splitlines()
-                if line.lstrip().startswith("|") and re.search(r"\d", line)]
-        assert not rows, f"{page.name}: a table row with digits, {rows[0]!r}"
+        rows = measured_rows(page.read_text(encoding="utf-8"))
+        assert not rows, f"{page.relative_to(DOCS.parent)}: a table row with a number, {rows[0]!r}"
 
 
 def test_a_committed_policy_page_gives_its_bench_command_and_numbers(tmp_path):
