@@ -23,3 +23,11 @@ def test_script_help(script: Path) -> None:
                          text=True, timeout=300, stdin=subprocess.DEVNULL)
     assert out.returncode == 0, out.stderr[-2000:]
     assert out.stdout.startswith("usage:"), out.stdout[:500]
+
+
+def test_the_index_lists_every_script() -> None:
+    """benchmarks/README.md has one row per script of its index table."""
+    index = (BENCHMARKS / "README.md").read_text(encoding="utf-8")
+    rows = {line.split("|")[1].strip().strip("`") for line in index.splitlines()
+            if line.startswith("| `")}
+    assert rows == {p.name for p in SCRIPTS if not p.name.startswith("_")}
