@@ -63,6 +63,11 @@ class Setup:
         self.cfg = load_train_config(path)
         self.plan = plan_threads(self.cfg.n_envs)
         apply_thread_plan(self.plan)
+        import numba
+        import torch
+
+        #: The threads that ran (the plan's, capped by ``NUMBA_NUM_THREADS``): numba, torch.
+        self.threads = (numba.get_num_threads(), torch.get_num_threads())
         self.vec = make_train_env(self.cfg)
         kwargs = {"verbose": 0, "device": "cpu", "seed": 0, **self.cfg.algorithm_kwargs}
         self.model = getattr(sb3, self.cfg.algorithm)(self.cfg.policy, self.vec, **kwargs)
@@ -116,7 +121,7 @@ def main(argv: list[str] | None = None) -> None:
         med = {k: statistics.median(r[k] for r in results[s.name])
                for k in results[s.name][0]}
         tables.row(s.name, str(s.cfg.n_envs), str(s.rollout),
-                   f"{s.plan.numba_threads}, {s.plan.torch_threads}",
+                   f"{s.threads[0]}, {s.threads[1]}",
                    f"{med['steps_per_s']:,.0f}", f"{med['env']:.0%}", f"{med['policy']:.0%}",
                    f"{med['buffer']:.0%}", f"{med['update']:.0%}")
         s.vec.close()
