@@ -58,7 +58,7 @@ def _symmetric(theta_deg: float, z: float = 1.0) -> list[float]:
     return [0.0, 0.0, z, 0.0, theta_deg, 120.0, theta_deg, 240.0, theta_deg]
 
 
-def _failure_index(
+def failure_index(
     result: Any, position_m: float = FAIL_POSITION_ERROR_M, angle_deg: float = np.inf
 ) -> int | None:
     """First step of lost control; ``None`` if control was never lost.
@@ -167,7 +167,7 @@ def dynamic_limit_row(theta: float, seed: int = 0, controller: Flyer = "backstep
     fail_acc, last_ok, ok_gamma, fail_gamma, fail_thetas = None, None, None, None, None
     for acc in DYNAMIC_ACCELERATIONS:
         res = _fly(controller, dynamic_scenario(theta, acc), seed)
-        idx = _failure_index(res)
+        idx = failure_index(res)
         if idx is not None:
             fail_acc = acc
             # Was the reference still inside the wrench set where control was lost?
@@ -226,7 +226,7 @@ def wrench_limit_row(mass: float, seed: int = 0, controller: Flyer = "backsteppi
     }
     res = _fly(controller, scenario, seed)
     angle = np.inf if _chooses_shape(controller) else LOSS_ANGLE_DEG
-    idx = _failure_index(res, LOSS_POSITION_M, angle)
+    idx = failure_index(res, LOSS_POSITION_M, angle)
     theta_ref = np.rad2deg(np.asarray(res.recorder.reference)[:, 4])
     theta_crash = float(theta_ref[idx]) if idx is not None else None
     cfg = load_system_config("acts", load={"mass": mass})

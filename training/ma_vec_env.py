@@ -167,7 +167,9 @@ def make_multiagent_vec_env(cfg: Any) -> MultiAgentVecEnv:
 
     ma = cfg.multi_agent
     inner = parallel_vec_env(ma.system, cfg.n_envs, communication=ma.communication,
-                             reward_mix=ma.reward_mix, autoreset_mode=AutoresetMode.SAME_STEP,
+                             reward_mix=ma.reward_mix,
+                             agent_reward_weights=ma.agent_reward_weights,
+                             autoreset_mode=AutoresetMode.SAME_STEP,
                              **cfg.env_kwargs)
     layout = layout_of(inner.team, inner.state_space, ma.model_dump())
     return MultiAgentVecEnv(inner, layout, seed=cfg.seed)

@@ -10,9 +10,12 @@ acts on its own local observation and learns from its own reward.
 
 The block (:class:`MultiAgentConfig`):
 
-- ``system``: ``ACTS`` or ``FlyCrane`` (must be the system of ``env_id``);
+- ``system``: ``ACTS``, ``FlyCrane`` or ``BearingFormation`` (must be the system of
+  ``env_id``);
 - ``communication``: the neighbours' links (``neighbours``, ``delay_steps``,
-  ``drop_rate``) or ``null``; ``reward_mix``: the local/shared reward mix beta;
+  ``drop_rate``) or ``null``; ``reward_mix``: the local/shared reward mix beta, and
+  ``agent_reward_weights`` the weights of the agent's own terms
+  (:mod:`~multilift.envs.multiagent.rewards`: ``effort``, ``coordinate``, ``clearance``);
 - ``agent_id``: append a one-hot of the agent's index to its row. This is how the
   shared policy specialises per agent (independent policies): one network, but it can
   act differently for each quadrotor. One PPO per agent over agent-sliced envs is not
@@ -38,9 +41,10 @@ from multilift.envs.core.system_spec import spec_of_multiagent_name
 class MultiAgentConfig(StrictModel):
     """The ``multi_agent`` block of a training config (see the module docstring)."""
 
-    system: Literal["ACTS", "FlyCrane"]
+    system: Literal["ACTS", "FlyCrane", "BearingFormation"]
     communication: dict[str, Any] | None = None
     reward_mix: float = Field(0.0, ge=0, le=1)
+    agent_reward_weights: dict[str, float] | None = None
     agent_id: bool = False
     centralized_critic: bool = False
 
@@ -75,11 +79,13 @@ def check_multi_agent(cfg: Any, flag: bool) -> None:
     if ma.centralized_critic and cfg.algorithm != "PPO":
         raise ValueError("multi_agent.centralized_critic needs algorithm PPO")
     from multilift.envs.models.communication import check_communication
+    from multilift.envs.multiagent.rewards import check_agent_reward_weights
 
     try:
         check_communication(ma.communication)
     except TypeError as err:
         raise ValueError(str(err)) from None
+    check_agent_reward_weights(ma.agent_reward_weights)
 
 
 def policy_and_kwargs(cfg: Any, vec: Any, kwargs: dict[str, Any]) -> tuple[Any, dict[str, Any]]:

@@ -6,17 +6,19 @@
 
 with a_i agent i's normalised action clipped to [-1, 1], w_a the env's effort width
 (``reward_widths["effort"]``), e_i the error (rad) of agent i's own coordinates (its
-cable's angles, its cable pair's alpha, its leg's angle), w_C the env's angle width
-(``reward_widths["angle_rad"]``), d_i the distance (m) from agent i's quadrotor to the
-nearest other one and r the quadrotors' collision radius (``quadrotor.radius``: two touch
-at d = 2 r, so the clearance term falls from 1 at a gap of one diameter to 0 at contact,
-before the collision that ends the team's episode), beta = ``reward_mix`` in [0, 1] and
-the weights ``agent_reward_weights`` (``effort``, ``coordinate``, ``clearance``:
-non-negative, summing to 1; the default ``{"effort": 1, "coordinate": 0, "clearance": 0}``
-is the effort kernel alone). alive_i is 0 from
-the step agent i's quadrotor is lost (:mod:`~multilift.envs.multiagent.lives`). Both terms
-lie in [0, 1] and vanish only on a crash, so staying in flight always pays more; beta = 0
-(the default) gives every live agent exactly the team reward.
+cable's angles, its cable pair's alpha, its leg's angle; in a bearing formation its
+measured minus its desired bearings, stacked), w_C the env's angle width
+(``reward_widths["angle_rad"]``; 1 where the env has none, as the formation), d_i the
+distance (m) from agent i's quadrotor to the nearest other one and r the quadrotors'
+collision radius (``quadrotor.radius``: two touch at d = 2 r, so the clearance term
+falls from 1 at a gap of one diameter to 0 at contact, before the collision that ends
+the team's episode), beta = ``reward_mix`` in [0, 1] and the weights
+``agent_reward_weights`` (``effort``, ``coordinate``, ``clearance``: non-negative,
+summing to 1; the default ``{"effort": 1, "coordinate": 0, "clearance": 0}`` is the
+effort kernel alone). alive_i is 0 from the step agent i's quadrotor is lost
+(:mod:`~multilift.envs.multiagent.lives`). Both terms lie in [0, 1] and vanish only on a
+crash, so staying in flight always pays more; beta = 0 (the default) gives every live
+agent exactly the team reward.
 """
 
 from __future__ import annotations

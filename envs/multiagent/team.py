@@ -82,12 +82,19 @@ class TeamAdapter:
 
     def _own_coordinates(self, env: Any, system: SystemSpec) -> tuple[
             NDArray[np.int64], NDArray[np.float64]]:
-        """Team-observation positions (n, c) of each agent's own coordinate errors, scales."""
+        """Team-observation positions (n, c) of each agent's own coordinate errors, scales.
+
+        A system of own blocks (the bearing formation) also sets the positions of the
+        desired values (``_coordinate_desired``), subtracted from the measured ones.
+        """
+        self._coordinate_desired: NDArray[np.int64] | None = None
         if self.agent_reward_weights["coordinate"] == 0.0:
             return np.zeros((self.n, 0), dtype=np.int64), np.ones(0)
         if system.local_views == "own_blocks":
-            raise ValueError("agent_reward_weights['coordinate'] needs a load system (named "
-                             "coordinates per agent); this system has none")
+            # A bearing formation: the error of each agent's own bearings, measured minus
+            # desired (unit vectors, ~rad for small errors), from its own block.
+            measured, self._coordinate_desired = env.own_bearing_columns()
+            return measured, np.ones(measured.shape[1])
         layout = env.observation_layout()
         names = [b.name + "_error" for b in env.observation_coordinates
                  if b.owner == "quadrotor"]
@@ -184,6 +191,8 @@ class TeamAdapter:
             if self._coordinate_index.shape[1]:
                 error = (team_obs[:, self._coordinate_index].astype(float)
                          / self._coordinate_scale)
+                if self._coordinate_desired is not None:
+                    error -= team_obs[:, self._coordinate_desired]
             if self._position_index.shape[1]:
                 clearance = self.clearances(team_obs)
         return agent_rewards(team, actions, crashed, self.reward_mix, self._effort_width,

@@ -40,8 +40,10 @@ from multilift.envs.systems.formation_kernel import OWN_WIDTH, SLOT_WIDTH, Forma
 
 FloatArray = NDArray[np.float64]
 
-DEFAULT_REWARD_WEIGHTS = {"alive": 0.2, "bearing": 0.5, "manoeuvre": 0.2, "effort": 0.1}
-DEFAULT_REWARD_WIDTHS = {"bearing": 0.1, "manoeuvre_m_s": 0.2, "effort": 1.0}
+DEFAULT_REWARD_WEIGHTS = {"alive": 0.2, "bearing": 0.5, "manoeuvre": 0.2, "effort": 0.1,
+                          "bearing_coarse": 0.0}
+DEFAULT_REWARD_WIDTHS = {"bearing": 0.1, "manoeuvre_m_s": 0.2, "effort": 1.0,
+                         "bearing_coarse": 1.0}
 _START_FOV_MARGIN = np.deg2rad(3.0)  # rad: starts see every neighbour this far inside the cone
 
 
@@ -74,17 +76,20 @@ class BearingFormationEnv(gym.Env):
     n blocks of ``13 + 8 K`` float32 entries (K: the most bearings one agent measures),
     block i holding only agent i's own state and its own bearings: velocity / v_max (3),
     cos and sin of its yaw (2), position relative to the formation's reference point /
-    ``task.max_distance_m`` (3), the manoeuvre command (v_F / v_max, psi_dot_F / r_max,
-    (s_dot/s) / 0.2), then per measured edge slot: the measured bearing (3, zeros when not
-    seen), the desired bearing (3), seen (1), range / (2 max_distance) (1); unused slots
-    are zeros. ``agent_observation(obs, i)`` gives block i.
+    ``task.max_distance_m`` (3; zeros with ``observe_position=False``, for agents that know
+    only their bearings and ranges, their velocity and their yaw), the manoeuvre command
+    (v_F / v_max, psi_dot_F / r_max, (s_dot/s) / 0.2), then per measured edge slot: the
+    measured bearing (3, zeros when not seen), the desired bearing (3), seen (1), range /
+    (2 max_distance) (1); unused slots are zeros. ``agent_observation(obs, i)`` gives block i.
 
     ## Rewards
     In [0, 1], 0 only on a crash, terms in ``info``: ``reward_alive`` (weight),
     ``reward_bearing`` w exp(-(e_beta / w_beta)^2) (e_beta the RMS bearing error per edge of
     the true state), ``reward_manoeuvre`` w exp(-(e_M / w_M)^2) (e_M the RMS per agent of
     the team's kernel motion minus the manoeuvre), ``reward_effort``
-    w exp(-(|a|^2 / n) / w_a).
+    w exp(-(|a|^2 / n) / w_a), and ``reward_bearing_coarse``, the bearing kernel again with
+    its own weight and width (default weight 0, width 1: a slope from random starts, whose
+    RMS bearing errors are about 1.3, for learning).
 
     ## Starting State
     ``task.start``: ``random`` (agents uniform in a cube of side ``start_spread_m``, by
@@ -107,7 +112,7 @@ class BearingFormationEnv(gym.Env):
     :class:`FormationConfig`), ``scenario`` (``formation/<name>`` or a dict), ``n_agents``,
     ``control_rate_hz``, ``action_level`` (``velocity`` only), ``fidelity``
     (``rigid_body`` only: yaw needs the attitude loop), ``reward_weights``,
-    ``reward_widths``, ``render_mode``, ``render_size``.
+    ``reward_widths``, ``observe_position``, ``render_mode``, ``render_size``.
 
     ## Version History
     v0: first version.
@@ -127,6 +132,7 @@ class BearingFormationEnv(gym.Env):
         fidelity: str = "rigid_body",
         reward_weights: Mapping[str, float] | None = None,
         reward_widths: Mapping[str, float] | None = None,
+        observe_position: bool = True,
         render_mode: str | None = None,
         render_size: tuple[int, int] = (480, 640),
     ) -> None:
@@ -148,6 +154,9 @@ class BearingFormationEnv(gym.Env):
             cfg = load_formation_config({**cfg.model_dump(), **over})
         self.config = cfg
         self.action_level, self.fidelity = action_level, fidelity
+        if not isinstance(observe_position, (bool, np.bool_)):
+            raise TypeError(f"observe_position must be a bool, got {observe_position!r}")
+        self.observe_position = bool(observe_position)
         # The configured formation (agent i at place i); ``formation`` is this episode's,
         # relabelled at reset when ``desired.assignment`` is ``free``.
         self.labelled_formation = FormationModel.from_config(cfg)
@@ -193,11 +202,12 @@ class BearingFormationEnv(gym.Env):
         w, cfg = self._reward_weights, self.config
         params = fk.stage_params(self.formation, cfg.task.manoeuvre, cfg.quadrotor.max_velocity,
                                  cfg.task.max_distance_m, cfg.task.duration_s,
-                                 self._reward_widths, self._noise)
+                                 self._reward_widths, self._noise, self.observe_position)
         space = self.agent_observation_space
         return FormationStage(FormationReadout(sims), self.formation, self._slots, params,
                               space.low, space.high,
-                              np.array([w["alive"], w["bearing"], w["manoeuvre"], w["effort"]]),
+                              np.array([w["alive"], w["bearing"], w["manoeuvre"], w["effort"],
+                                        w["bearing_coarse"]]),
                               command, saturated)
 
     def bind(self, stage: FormationStage, row: int) -> None:
@@ -386,6 +396,19 @@ class BearingFormationEnv(gym.Env):
     # ------------------------------------------------------------------ outputs
     def _observe(self) -> np.ndarray:
         return self._stage.obs[self._row].copy()
+
+    def own_bearing_columns(self) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+        """Where each agent's measured and desired bearings lie in the team observation.
+
+        Returns:
+            Two (n, 3 K) index arrays: agent i's measured bearings (zeros when not seen)
+            and its desired ones, slot by slot (unused slots: zeros in both).
+        """
+        slot = np.arange(3)[None, :] + OWN_WIDTH + SLOT_WIDTH * np.arange(
+            self._slots.shape[1])[:, None]
+        measured = (np.arange(self.n)[:, None] * self.agent_width
+                    + slot.reshape(-1)[None, :]).astype(np.int64)
+        return measured, measured + 3
 
     def agent_observation(self, obs: np.ndarray, agent: int) -> np.ndarray:
         """Agent ``agent``'s block of a team observation (its own state and bearings)."""

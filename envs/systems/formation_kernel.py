@@ -48,7 +48,8 @@ _TIME_LIMIT, _DIVERGED, _QUAD_QUAD, _QUAD_GROUND, _TRACKING, _QUAD_OBSTACLE = (
 #: Index of each scalar of a copy in :attr:`FormationStage.scores`.
 BEARING_ERROR, MANOEUVRE_ERROR, MIN_DISTANCE, MIN_CLEARANCE = 0, 1, 2, 3
 #: ``info`` names of the reward terms, in :attr:`FormationStage.terms` order.
-REWARD_TERMS = ("reward_alive", "reward_bearing", "reward_manoeuvre", "reward_effort")
+REWARD_TERMS = ("reward_alive", "reward_bearing", "reward_manoeuvre", "reward_effort",
+                "reward_bearing_coarse")
 _REASONS = np.array([TERMINATION_REASONS.get(c) for c in range(max(TERMINATION_REASONS) + 1)],
                     dtype=object)  # code -> name
 _MIN_EDGE_LENGTH_M = 1e-9  # as :data:`~multilift.envs.models.bearing.MIN_EDGE_LENGTH_M`
@@ -64,7 +65,7 @@ class FormationStage:
         params: The scalars of the task, :func:`stage_params`.
         obs_low: Lower bound of one agent's observation (agent width,).
         obs_high: Upper bound of one agent's observation (agent width,).
-        weights: Reward weights (alive, bearing, manoeuvre, effort).
+        weights: Reward weights (alive, bearing, manoeuvre, effort, bearing_coarse).
         command: The copies' loaded commands (N, n, 4), reported in ``info``.
         saturated: The copies' saturation flags (N, n), reported in ``info``.
     """
@@ -94,8 +95,8 @@ class FormationStage:
         self.out_of_view = np.zeros(num, dtype=np.int64)
         self.code = np.zeros(num, dtype=np.int64)
         self.scores = np.zeros((num, 4))
-        self.exp_args = np.zeros((num, 3))
-        self.terms = np.zeros((num, 4))
+        self.exp_args = np.zeros((num, 4))
+        self.terms = np.zeros((num, 5))
         self.reward = np.zeros(num)
         self.obs = np.zeros((num, n * self.obs_low.shape[0]), dtype=np.float32)
         self._all = np.arange(num, dtype=np.int64)
@@ -118,13 +119,15 @@ class FormationStage:
                   self.ranges, self.visible, self.finite, self.out_of_view, self.code,
                   self.scores, self.exp_args, self.obs)
         w = self.weights
-        terms = np.empty((rows.size, 4))
+        terms = np.empty((rows.size, 5))
         terms[:, 0] = w[0]
         terms[:, 1:] = w[1:] * np.exp(self.exp_args[sel])
         code = self.code[sel]
         terms[(code != 0) & (code != _TIME_LIMIT)] = 0.0  # a crash earns nothing
         self.terms[sel] = terms
-        self.reward[sel] = ((terms[:, 0] + terms[:, 1]) + terms[:, 2]) + terms[:, 3]
+        # The coarse bearing term last: with its default weight 0 the sum is unchanged.
+        self.reward[sel] = (((terms[:, 0] + terms[:, 1]) + terms[:, 2]) + terms[:, 3]) \
+            + terms[:, 4]
 
     def info(self, rows: IntArray, clipped: NDArray[np.bool_]) -> dict[str, np.ndarray]:
         """The ``info`` of copies ``rows`` as arrays over them (``clipped``: per row).
@@ -156,7 +159,7 @@ class FormationStage:
 
 def stage_params(model: FormationModel, manoeuvre: ManoeuvreConfig | None, max_speed: float,
                  max_distance: float, duration: float, widths: dict[str, float],
-                 noise: tuple[float, float]) -> FloatArray:
+                 noise: tuple[float, float], observe_position: bool = True) -> FloatArray:
     """The task's scalars as the kernel reads them (:data:`_P_NAMES` order).
 
     Among them the exponent 2 of the reward kernels, read at run time so that the
@@ -168,8 +171,11 @@ def stage_params(model: FormationModel, manoeuvre: ManoeuvreConfig | None, max_s
         max_speed: ``quadrotor.max_velocity``, m/s.
         max_distance: ``task.max_distance_m``, m.
         duration: ``task.duration_s``, s.
-        widths: The reward widths (``bearing``, ``manoeuvre_m_s``, ``effort``).
+        widths: The reward widths (``bearing``, ``manoeuvre_m_s``, ``effort``,
+            ``bearing_coarse``).
         noise: Bearing noise (rad) and range noise (m).
+        observe_position: Whether the observation holds each agent's position (else
+            zeros there).
     """
     fov = model.fov_half_angle
     p = np.zeros(len(_P_NAMES))
@@ -186,17 +192,21 @@ def stage_params(model: FormationModel, manoeuvre: ManoeuvreConfig | None, max_s
     p[_P_W_BEARING] = widths["bearing"]
     p[_P_W_MANOEUVRE] = widths["manoeuvre_m_s"]
     p[_P_W_EFFORT] = widths["effort"]
+    p[_P_W_BEARING_COARSE] = widths["bearing_coarse"]
     p[_P_SIGMA], p[_P_RANGE_SIGMA] = noise
     p[_P_TWO] = 2.0
+    p[_P_SHOW_POSITION] = 1.0 if observe_position else 0.0
     return p
 
 
 _P_NAMES = ("has_fov", "cos_fov", "has_man", "man_start", "man_vx", "man_vy", "man_vz",
             "man_yaw_rate", "man_scale_rate", "vmax", "rmax", "max_distance", "duration",
-            "w_bearing", "w_manoeuvre", "w_effort", "sigma", "range_sigma", "two")
+            "w_bearing", "w_manoeuvre", "w_effort", "sigma", "range_sigma", "two",
+            "w_bearing_coarse", "show_position")
 (_P_HAS_FOV, _P_COS_FOV, _P_HAS_MAN, _P_MAN_START, _P_MAN_VEL, _, _, _P_MAN_YAW_RATE,
  _P_MAN_SCALE_RATE, _P_VMAX, _P_RMAX, _P_MAX_DISTANCE, _P_DURATION, _P_W_BEARING,
- _P_W_MANOEUVRE, _P_W_EFFORT, _P_SIGMA, _P_RANGE_SIGMA, _P_TWO) = range(len(_P_NAMES))
+ _P_W_MANOEUVRE, _P_W_EFFORT, _P_SIGMA, _P_RANGE_SIGMA, _P_TWO,
+ _P_W_BEARING_COARSE, _P_SHOW_POSITION) = range(len(_P_NAMES))
 _SCALE_RATE_SCALE = 0.2  # 1/s: the config's bound on the manoeuvre's scale rate
 
 
@@ -256,7 +266,8 @@ def post_step(rows: np.ndarray, time: np.ndarray, pos: np.ndarray, vel: np.ndarr
     numpy) and its drawn noise: the true and measured bearings and ranges, ``visible``,
     the observation, ``scores`` (RMS bearing error, manoeuvre error, m/s, smallest
     separation and obstacle clearance, m), ``out_of_view``, the termination ``code`` and
-    ``exp_args``: the arguments of the bearing, manoeuvre and effort kernels' exp.
+    ``exp_args``: the arguments of the bearing, manoeuvre, effort and coarse bearing
+    kernels' exp.
     ``desired`` holds each copy's desired bearings (N, m, 3).
     """
     n, m = pos.shape[1], edges.shape[0]
@@ -300,6 +311,7 @@ def post_step(rows: np.ndarray, time: np.ndarray, pos: np.ndarray, vel: np.ndarr
         exp_args[e, 0] = -math.pow(err / p[_P_W_BEARING], p[_P_TWO])
         exp_args[e, 1] = -math.pow(e_m / p[_P_W_MANOEUVRE], p[_P_TWO])
         exp_args[e, 2] = -effort / p[_P_W_EFFORT]
+        exp_args[e, 3] = -math.pow(err / p[_P_W_BEARING_COARSE], p[_P_TWO])
 
 
 @nb.njit(**JIT)
@@ -381,7 +393,7 @@ def _observe(pos: np.ndarray, vel: np.ndarray, cos_yaw: np.ndarray, sin_yaw: np.
     for i in range(pos.shape[0]):
         for a in range(3):
             row[a] = vel[i, a] / vmax
-            row[5 + a] = (pos[i, a] - ref[a]) / dmax
+            row[5 + a] = (pos[i, a] - ref[a]) / dmax * p[_P_SHOW_POSITION]
             row[8 + a] = man_vel[a] / vmax
         row[3], row[4] = cos_yaw[i], sin_yaw[i]
         row[11], row[12] = yaw_rate / p[_P_RMAX], scale_rate / _SCALE_RATE_SCALE
