@@ -49,6 +49,7 @@ WRENCH_LOADS_KG = tuple(row[0] for row in ACTS_WRENCH_TABLE)
 #: The paper's theta_crash and theta(gamma = 0) per load (deg).
 PAPER_THETA_CRASH_DEG = {row[0]: row[3] for row in ACTS_WRENCH_TABLE}
 PAPER_THETA_ZERO_DEG = {row[0]: row[2] for row in ACTS_WRENCH_TABLE}
+PAPER_MAX_GAMMA_N = {row[0]: row[1] for row in ACTS_WRENCH_TABLE}
 RAMP_START_DEG, RAMP_END_DEG, RAMP_TIME_S = 25.0, 85.0, 90.0
 #: Loss of control in the wrench-limit ramp: load 5 cm or a cable 3 deg off its reference.
 LOSS_POSITION_M, LOSS_ANGLE_DEG = 0.05, 3.0
@@ -210,7 +211,8 @@ def wrench_limit_row(mass: float, seed: int = 0, controller: Flyer = "backsteppi
         controller: Who flies (:data:`Flyer`).
     """
     from multilift.configs.schema import load_system_config
-    from multilift.envs.models.wrench import symmetric_theta_at_zero_margin
+    from multilift.envs.models.cable_system import CableSystemModel
+    from multilift.envs.models.wrench import best_configuration, symmetric_theta_at_zero_margin
 
     scenario = {
         "base": "hover",
@@ -231,16 +233,19 @@ def wrench_limit_row(mass: float, seed: int = 0, controller: Flyer = "backsteppi
     theta_crash = float(theta_ref[idx]) if idx is not None else None
     cfg = load_system_config("acts", load={"mass": mass})
     theta_zero = symmetric_theta_at_zero_margin(cfg)
+    max_gamma = best_configuration(CableSystemModel.from_config(cfg))[1]
     gamma = np.asarray(res.recorder.capacity_margin)
     return {
         "controller": flyer_name(controller),
         "mass_kg": mass,
+        "max_gamma_n": float(max_gamma),
         "theta_crash_deg": theta_crash,
         "theta_gamma_zero_deg": theta_zero,
         "error_deg": None if theta_crash is None or theta_zero is None
         else theta_zero - theta_crash,
         "gamma_at_failure_n": None if idx is None else float(gamma[idx]),
         "theta_at_failure_deg": None if idx is None else _thetas_at(res, idx),
+        "paper_max_gamma_n": PAPER_MAX_GAMMA_N[mass],
         "paper_theta_crash_deg": PAPER_THETA_CRASH_DEG[mass],
         "paper_theta_gamma_zero_deg": PAPER_THETA_ZERO_DEG[mass],
     }

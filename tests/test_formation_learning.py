@@ -61,7 +61,7 @@ def test_agents_own_bearing_reward_rewards_the_agent_whose_bearings_are_right():
     measured, desired = env.own_bearing_columns()
     team_obs = venv.state()[0].astype(float)
     err2 = ((team_obs[measured] - team_obs[desired]) ** 2).sum(axis=1)
-    np.testing.assert_allclose(rewards[0], np.exp(-err2), rtol=1e-6)
+    np.testing.assert_allclose(rewards[0], np.exp(-err2), rtol=1e-6)  # w_C: 1 by default
     assert np.ptp(rewards[0]) > 0.01  # the agents differ: each earns its own
 
 

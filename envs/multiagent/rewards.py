@@ -8,7 +8,7 @@ with a_i agent i's normalised action clipped to [-1, 1], w_a the env's effort wi
 (``reward_widths["effort"]``), e_i the error (rad) of agent i's own coordinates (its
 cable's angles, its cable pair's alpha, its leg's angle; in a bearing formation its
 measured minus its desired bearings, stacked), w_C the env's angle width
-(``reward_widths["angle_rad"]``; 1 where the env has none, as the formation), d_i the
+(``reward_widths["angle_rad"]``; a formation's ``reward_widths["bearing_coarse"]``), d_i the
 distance (m) from agent i's quadrotor to the nearest other one and r the quadrotors'
 collision radius (``quadrotor.radius``: two touch at d = 2 r, so the clearance term
 falls from 1 at a gap of one diameter to 0 at contact, before the collision that ends

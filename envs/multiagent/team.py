@@ -60,7 +60,9 @@ class TeamAdapter:
         self.agent_reward_weights = check_agent_reward_weights(agent_reward_weights)
         self.agent_id = bool(agent_id)
         self._effort_width = first.reward_widths["effort"]
-        self._angle_width = first.reward_widths.get("angle_rad", 1.0)
+        # w_C: the cable teams' angle width; a formation's coarse bearing width.
+        self._angle_width = first.reward_widths.get(
+            "bearing_coarse" if system.local_views == "own_blocks" else "angle_rad", 1.0)
         self.local: LocalObservation | OwnBlocks = (
             OwnBlocks(first, self.communication["neighbours"]) if system.local_views == "own_blocks"
             else LocalObservation(first, self.communication["neighbours"]))
