@@ -12,7 +12,7 @@ from multilift.training.learning_curve import FORMATION_EVAL_COLUMNS, describe, 
 pytestmark = pytest.mark.integration
 
 
-def test_coarse_bearing_term_is_the_bearing_kernel_with_its_own_width_and_off_by_default():
+def test_coarse_bearing_term_is_a_laplace_kernel_with_its_own_width_and_off_by_default():
     weights = {"bearing": 0.3, "bearing_coarse": 0.4}
     widths = {"bearing": 0.1, "bearing_coarse": 1.0}
     default = BearingFormationEnv(scenario="formation/converge-n4")
@@ -27,7 +27,7 @@ def test_coarse_bearing_term_is_the_bearing_kernel_with_its_own_width_and_off_by
         assert info["reward_bearing_coarse"] == 0.0
         err = info_c["bearing_error"]
         assert err == pytest.approx(info["bearing_error"])
-        assert info_c["reward_bearing_coarse"] == pytest.approx(0.4 * np.exp(-err ** 2))
+        assert info_c["reward_bearing_coarse"] == pytest.approx(0.4 * np.exp(-err))
         assert info_c["reward_bearing"] == pytest.approx(0.3 * np.exp(-(err / 0.1) ** 2))
         assert reward == pytest.approx(sum(v for k, v in info_c.items()
                                            if k.startswith("reward_")))

@@ -87,9 +87,9 @@ class BearingFormationEnv(gym.Env):
     ``reward_bearing`` w exp(-(e_beta / w_beta)^2) (e_beta the RMS bearing error per edge of
     the true state), ``reward_manoeuvre`` w exp(-(e_M / w_M)^2) (e_M the RMS per agent of
     the team's kernel motion minus the manoeuvre), ``reward_effort``
-    w exp(-(|a|^2 / n) / w_a), and ``reward_bearing_coarse``, the bearing kernel again with
-    its own weight and width (default weight 0, width 1: a slope from random starts, whose
-    RMS bearing errors are about 1.3, for learning).
+    w exp(-(|a|^2 / n) / w_a), and ``reward_bearing_coarse`` w exp(-e_beta / w_c), a Laplace
+    kernel of the same error (default weight 0, width 1): its slope does not vanish
+    from random starts (RMS bearing errors about 1.3) down to zero, for learning.
 
     ## Starting State
     ``task.start``: ``random`` (agents uniform in a cube of side ``start_spread_m``, by

@@ -311,7 +311,7 @@ def post_step(rows: np.ndarray, time: np.ndarray, pos: np.ndarray, vel: np.ndarr
         exp_args[e, 0] = -math.pow(err / p[_P_W_BEARING], p[_P_TWO])
         exp_args[e, 1] = -math.pow(e_m / p[_P_W_MANOEUVRE], p[_P_TWO])
         exp_args[e, 2] = -effort / p[_P_W_EFFORT]
-        exp_args[e, 3] = -math.pow(err / p[_P_W_BEARING_COARSE], p[_P_TWO])
+        exp_args[e, 3] = -err / p[_P_W_BEARING_COARSE]  # Laplace: a slope down to zero
 
 
 @nb.njit(**JIT)
