@@ -49,6 +49,7 @@ WRENCH_LOADS_KG = tuple(row[0] for row in ACTS_WRENCH_TABLE)
 #: The paper's theta_crash and theta(gamma = 0) per load (deg).
 PAPER_THETA_CRASH_DEG = {row[0]: row[3] for row in ACTS_WRENCH_TABLE}
 PAPER_THETA_ZERO_DEG = {row[0]: row[2] for row in ACTS_WRENCH_TABLE}
+PAPER_MAX_GAMMA_N = {row[0]: row[1] for row in ACTS_WRENCH_TABLE}
 RAMP_START_DEG, RAMP_END_DEG, RAMP_TIME_S = 25.0, 85.0, 90.0
 #: Loss of control in the wrench-limit ramp: load 5 cm or a cable 3 deg off its reference.
 LOSS_POSITION_M, LOSS_ANGLE_DEG = 0.05, 3.0
@@ -58,7 +59,7 @@ def _symmetric(theta_deg: float, z: float = 1.0) -> list[float]:
     return [0.0, 0.0, z, 0.0, theta_deg, 120.0, theta_deg, 240.0, theta_deg]
 
 
-def _failure_index(
+def failure_index(
     result: Any, position_m: float = FAIL_POSITION_ERROR_M, angle_deg: float = np.inf
 ) -> int | None:
     """First step of lost control; ``None`` if control was never lost.
@@ -167,7 +168,7 @@ def dynamic_limit_row(theta: float, seed: int = 0, controller: Flyer = "backstep
     fail_acc, last_ok, ok_gamma, fail_gamma, fail_thetas = None, None, None, None, None
     for acc in DYNAMIC_ACCELERATIONS:
         res = _fly(controller, dynamic_scenario(theta, acc), seed)
-        idx = _failure_index(res)
+        idx = failure_index(res)
         if idx is not None:
             fail_acc = acc
             # Was the reference still inside the wrench set where control was lost?
@@ -210,7 +211,8 @@ def wrench_limit_row(mass: float, seed: int = 0, controller: Flyer = "backsteppi
         controller: Who flies (:data:`Flyer`).
     """
     from multilift.configs.schema import load_system_config
-    from multilift.envs.models.wrench import symmetric_theta_at_zero_margin
+    from multilift.envs.models.cable_system import CableSystemModel
+    from multilift.envs.models.wrench import best_configuration, symmetric_theta_at_zero_margin
 
     scenario = {
         "base": "hover",
@@ -226,21 +228,24 @@ def wrench_limit_row(mass: float, seed: int = 0, controller: Flyer = "backsteppi
     }
     res = _fly(controller, scenario, seed)
     angle = np.inf if _chooses_shape(controller) else LOSS_ANGLE_DEG
-    idx = _failure_index(res, LOSS_POSITION_M, angle)
+    idx = failure_index(res, LOSS_POSITION_M, angle)
     theta_ref = np.rad2deg(np.asarray(res.recorder.reference)[:, 4])
     theta_crash = float(theta_ref[idx]) if idx is not None else None
     cfg = load_system_config("acts", load={"mass": mass})
     theta_zero = symmetric_theta_at_zero_margin(cfg)
+    max_gamma = best_configuration(CableSystemModel.from_config(cfg))[1]
     gamma = np.asarray(res.recorder.capacity_margin)
     return {
         "controller": flyer_name(controller),
         "mass_kg": mass,
+        "max_gamma_n": float(max_gamma),
         "theta_crash_deg": theta_crash,
         "theta_gamma_zero_deg": theta_zero,
         "error_deg": None if theta_crash is None or theta_zero is None
         else theta_zero - theta_crash,
         "gamma_at_failure_n": None if idx is None else float(gamma[idx]),
         "theta_at_failure_deg": None if idx is None else _thetas_at(res, idx),
+        "paper_max_gamma_n": PAPER_MAX_GAMMA_N[mass],
         "paper_theta_crash_deg": PAPER_THETA_CRASH_DEG[mass],
         "paper_theta_gamma_zero_deg": PAPER_THETA_ZERO_DEG[mass],
     }
