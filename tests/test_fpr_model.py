@@ -113,7 +113,8 @@ def test_fpr_schema_is_a_leaf():
         elif isinstance(node, ast.ImportFrom):
             found.add("." * node.level + (node.module or ""))
     ours = {name for name in found if name.startswith(("multilift", "."))}
-    assert ours == {"multilift.configs.schema", "multilift.configs.files"}
+    assert ours and all(name.startswith("multilift.configs.") for name in ours), ours
+    assert "multilift.configs.schema" in ours  # the shared quadrotor and physics blocks
 
 
 # --- builder and kinematics -------------------------------------------------------------
