@@ -35,6 +35,7 @@ from gymnasium.vector.utils import batch_space
 from multilift.envs.core import kernel_layout as kl
 from multilift.envs.core import step_kernel as sk
 from multilift.envs.core.base_env import TeamEnv
+from multilift.envs.core.heap import release_free_heap
 from multilift.envs.core.team_task import REWARD_COLUMNS
 from multilift.envs.core.termination import termination_code
 
@@ -235,9 +236,15 @@ class CableTeamVectorEnv(VectorEnv):
         return kern.obs.copy(), sc[:, kl.S_REWARD].copy(), terminated, truncated, info
 
     def close_extras(self, **kwargs: Any) -> None:
-        """Close every copy."""
+        """Close every copy and give the C heap's free memory back.
+
+        The trim returns what batches closed and dropped before left freed
+        (:mod:`~multilift.envs.core.heap`), so a loop that builds and closes batches stays
+        near one batch's size.
+        """
         for env in self.envs:
             env.close()
+        release_free_heap()
 
 
 __all__ = ["CableTeamVectorEnv"]
