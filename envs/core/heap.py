@@ -8,7 +8,10 @@ sweep, ``benchmarks/soak.py``) then grows by the size of each batch, although no
 alive: measured here, 4.3 MB per 8-copy ACTS batch built and closed. A closed batch is
 freed only by Python's cycle collector (its copies and its kernel refer to each other), so
 :func:`release_free_heap` first collects, then asks glibc for ``malloc_trim(0)``; on other
-C libraries it only collects.
+C libraries it only collects. The full collection is the cost: about 0.11 s at close in a
+process with torch loaded (320k objects), where building the batch takes 0.04 s (8
+copies) to 0.32 s (64); only a full one frees the batches (a young-generation collection
+left the loop growing as before).
 """
 
 from __future__ import annotations

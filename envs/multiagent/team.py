@@ -66,7 +66,8 @@ class TeamAdapter:
         self.local: LocalObservation | OwnBlocks = (
             OwnBlocks(first, self.communication["neighbours"]) if system.local_views == "own_blocks"
             else LocalObservation(first, self.communication["neighbours"]))
-        self._coordinate_index, self._coordinate_scale = self._own_coordinates(first, system)
+        self._coordinate_index, self._coordinate_scale, self._coordinate_desired = (
+            self._own_coordinates(first, system))
         self._position_index, self._clearance_scale = self._quad_positions(first, system)
         self.lives = AgentLives(envs, self.n)
         self.channel = (CommunicationChannel(self.num, self.n, self.local.state_width,
@@ -83,20 +84,20 @@ class TeamAdapter:
         self.agent_action_space = gym.spaces.Box(-1.0, 1.0, (self.width,), np.float32)
 
     def _own_coordinates(self, env: Any, system: SystemSpec) -> tuple[
-            NDArray[np.int64], NDArray[np.float64]]:
-        """Team-observation positions (n, c) of each agent's own coordinate errors, scales.
+            NDArray[np.int64], NDArray[np.float64], NDArray[np.int64] | None]:
+        """Where each agent's own coordinate errors lie in the team observation.
 
-        A system of own blocks (the bearing formation) also sets the positions of the
-        desired values (``_coordinate_desired``), subtracted from the measured ones.
+        Returns:
+            Their positions (n, c) and scales (c,), and where the error is a difference
+            (the bearing formation: measured minus desired bearings, unit vectors, ~rad for
+            small errors, from the agent's own block) the positions of the desired values
+            (n, c), else None.
         """
-        self._coordinate_desired: NDArray[np.int64] | None = None
         if self.agent_reward_weights["coordinate"] == 0.0:
-            return np.zeros((self.n, 0), dtype=np.int64), np.ones(0)
+            return np.zeros((self.n, 0), dtype=np.int64), np.ones(0), None
         if system.local_views == "own_blocks":
-            # A bearing formation: the error of each agent's own bearings, measured minus
-            # desired (unit vectors, ~rad for small errors), from its own block.
-            measured, self._coordinate_desired = env.own_bearing_columns()
-            return measured, np.ones(measured.shape[1])
+            measured, desired = env.own_bearing_columns()
+            return measured, np.ones(measured.shape[1]), desired
         layout = env.observation_layout()
         names = [b.name + "_error" for b in env.observation_coordinates
                  if b.owner == "quadrotor"]
@@ -104,7 +105,7 @@ class TeamAdapter:
                           for i in range(self.n)], dtype=np.int64)
         scale = np.concatenate([np.full(layout.entry(name).size // self.n,
                                         layout.entry(name).scale) for name in names])
-        return index, scale
+        return index, scale, None
 
     def _quad_positions(self, env: Any, system: SystemSpec) -> tuple[
             NDArray[np.int64], tuple[float, float]]:

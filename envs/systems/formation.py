@@ -23,6 +23,7 @@ from numpy.typing import NDArray
 from multilift.configs.formation_schema import FormationConfig, load_formation_config
 from multilift.envs.core.action_map import ActionMap
 from multilift.envs.core.arguments import (
+    check_bool,
     check_choice,
     check_number,
     check_render_size,
@@ -154,9 +155,7 @@ class BearingFormationEnv(gym.Env):
             cfg = load_formation_config({**cfg.model_dump(), **over})
         self.config = cfg
         self.action_level, self.fidelity = action_level, fidelity
-        if not isinstance(observe_position, (bool, np.bool_)):
-            raise TypeError(f"observe_position must be a bool, got {observe_position!r}")
-        self.observe_position = bool(observe_position)
+        self.observe_position = check_bool("observe_position", observe_position)
         # The configured formation (agent i at place i); ``formation`` is this episode's,
         # relabelled at reset when ``desired.assignment`` is ``free``.
         self.labelled_formation = FormationModel.from_config(cfg)
