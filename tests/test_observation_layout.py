@@ -102,6 +102,27 @@ def test_first_difference_names_the_entry():
     assert "'thrust_axis'" in said and "'position_error_integral'" in said
 
 
+def test_rescaled_layout_replaces_scales_and_keeps_physical_bounds():
+    plain = ACTSEnv(fidelity="ideal_thrust")
+    scaled = ACTSEnv(fidelity="ideal_thrust", observation_scale={"cable_angle_error": 10.0})
+    o_plain, _ = plain.reset(seed=4)
+    o_scaled, _ = scaled.reset(seed=4)
+    angles = plain.observation_layout().indices("cable_angle_error")
+    others = np.setdiff1d(np.arange(o_plain.size), angles)
+    np.testing.assert_allclose(o_scaled[angles], 10.0 * o_plain[angles], rtol=1e-6)
+    np.testing.assert_array_equal(o_scaled[others], o_plain[others])
+    np.testing.assert_allclose(scaled.observation_space.high[angles], 10.0 * np.pi, rtol=1e-6)
+    said = first_difference(layout_record(plain), layout_record(scaled))
+    assert said is not None and "'cable_angle_error'" in said and "observation_scale" in said
+    old_record = [{k: v for k, v in e.items() if k != "scale"} for e in layout_record(plain)]
+    assert first_difference(old_record, layout_record(scaled)) is None  # records before scales
+    for bad, match in (({"cable_angle_eror": 10.0}, "unknown; allowed"),
+                       ({"cable_angle_error": 0.0}, "finite number > 0"),
+                       ({"cable_angle_error": float("inf")}, "finite number > 0")):
+        with pytest.raises(ValueError, match=match):
+            ACTSEnv(fidelity="ideal_thrust", observation_scale=bad)
+
+
 def test_bench_policy_refuses_a_policy_of_another_layout_by_name():
     import multilift  # noqa: F401 - registers the ids
     from multilift.evaluation.policies import PolicyRun

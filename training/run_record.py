@@ -25,8 +25,9 @@ them; a record may hold more keys, and records written before a key existed load
 - ``residual`` (*required*, may be ``null``): the residual settings (``controller``,
   ``scale``, ``policy_repeat``, ``gains``) the policy flies on top of;
 - ``observation_layout``: the observation's named entries (name, offset, size, owner,
-  unit: :func:`~multilift.envs.core.observation_layout.layout_record`); ``bench --policy``
-  refuses an env whose layout differs, naming the first entry (not checked when absent);
+  unit, scale: :func:`~multilift.envs.core.observation_layout.layout_record`); ``bench
+  --policy`` refuses an env whose layout differs, naming the first entry (not checked when
+  absent; scales only where the record has them);
 - ``schema``: 1;
 - ``status``: ``in_progress`` or ``completed`` (absent in records older than it);
 - ``multi_agent``: the shared-policy block (:mod:`multilift.training.multiagent`), or

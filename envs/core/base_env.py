@@ -110,6 +110,7 @@ class TeamEnv(EpisodeMixin, StepMixin, gym.Env):
         compute_capacity_margin: bool = False,
         observe_capacity_margin: bool = False,
         attitude_lag: bool = False,
+        observation_scale: Mapping[str, float] | None = None,
         render_mode: str | None = None,
         render_size: tuple[int, int] = (480, 640),
     ) -> None:
@@ -141,7 +142,8 @@ class TeamEnv(EpisodeMixin, StepMixin, gym.Env):
         reference = self.scenario.task
         #: What the env observes, rewards and ends on (:class:`TeamTask`).
         self.task = TeamTask.from_arguments(
-            self._observation_layout(reference.max_position_error_m), reward_weights,
+            self._observation_layout(reference.max_position_error_m).rescaled(
+                observation_scale), reward_weights,
             reward_widths, reference.max_position_error_m, reference.duration_s,
             self.observe_capacity_margin)
         self.task.check_margin(self.compute_capacity_margin, self.truth)

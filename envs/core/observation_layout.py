@@ -22,11 +22,13 @@ the cable-team observation (:func:`cable_team_layout`) follow from them, sized f
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
+
+from multilift.envs.core.arguments import check_weights
 
 FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
@@ -158,10 +160,33 @@ class ObservationLayout:
         high = np.concatenate([np.full(e.size, e.bound) for e in self.entries])
         return scale, -high, high
 
+    def rescaled(self, scales: Mapping[str, float] | None) -> ObservationLayout:
+        """The same table with the scales of some entries replaced, their bounds kept.
+
+        An entry's bound stays the same physical value (it is rescaled with the entry), so
+        only the numbers the policy sees change: ``{"cable_angle_error": 10.0}`` maps 0.1
+        rad to 1 instead of 0.1.
+
+        Args:
+            scales: Entry name to its new scale (1/unit, finite, > 0); ``None`` or empty:
+                this layout unchanged.
+
+        Raises:
+            ValueError: An unknown entry or a scale that is not a finite number > 0,
+                naming it (as ``observation_scale``).
+        """
+        if not scales:
+            return self
+        given = check_weights(scales, {e.name: e.scale for e in self.entries},
+                              "observation_scale", allow_zero=False)
+        entries = [replace(e, scale=given[e.name], bound=e.bound * given[e.name] / e.scale)
+                   for e in self.entries]
+        return ObservationLayout(entries, self.n)
+
     def record(self) -> list[dict[str, Any]]:
-        """The layout as plain JSON-able data: each entry's name, offset, size, owner, unit."""
+        """The layout as JSON-able data: each entry's name, offset, size, owner, unit, scale."""
         return [{"name": e.name, "offset": self._offsets[e.name], "size": e.size,
-                 "owner": e.owner, "unit": e.unit} for e in self.entries]
+                 "owner": e.owner, "unit": e.unit, "scale": e.scale} for e in self.entries]
 
     def describe(self) -> str:
         """The layout as a text table (offset, size, name, owner, unit, scale, bound)."""
@@ -268,7 +293,11 @@ def env_layout_record(env_id: str, env_kwargs: Mapping[str, Any]) -> list[dict[s
 
 def first_difference(recorded: Sequence[Mapping[str, Any]],
                      ours: Sequence[Mapping[str, Any]]) -> str | None:
-    """The first entry where two layout records differ (name, offset or size), said; or None."""
+    """The first entry where two layout records differ, said; or None.
+
+    Entries differ by name, offset or size, or by scale where both records have one (run
+    records written before the scale was recorded have none).
+    """
     def said(entry: Mapping[str, Any] | None) -> str:
         if entry is None:
             return "nothing"
@@ -280,4 +309,7 @@ def first_difference(recorded: Sequence[Mapping[str, Any]],
         keys = ("name", "offset", "size")
         if a is None or b is None or any(a.get(k) != b.get(k) for k in keys):
             return f"entry {j}: the policy's {said(a)}, the env's {said(b)}"
+        if "scale" in a and "scale" in b and not np.isclose(a["scale"], b["scale"]):
+            return (f"entry {j}: {a['name']!r} scaled by {a['scale']:.4g} for the policy, "
+                    f"by {b['scale']:.4g} in the env (observation_scale)")
     return None

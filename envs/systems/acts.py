@@ -108,7 +108,10 @@ class ACTSEnv(TeamEnv):
     ``payload_mass`` (kg), ``cable_length`` (m), ``reward_weights``, ``reward_widths``,
     ``action_scale`` (0 < s <= 1), ``integral_time_constant_s`` (s or None),
     ``compute_capacity_margin``, ``observe_capacity_margin``, ``attitude_lag`` (analytic
-    only), ``render_mode`` (``rgb_array`` or ``human``; not at ``analytic``, which also
+    only), ``observation_scale`` (entry name to the scale that replaces its default, 1/unit,
+    the entry's physical bound kept: ``{"cable_angle_error": 10}`` puts 0.1 rad at 1, which
+    lets PPO learn the team's shape; recorded with a run, so ``bench --policy`` flies it
+    the same), ``render_mode`` (``rgb_array`` or ``human``; not at ``analytic``, which also
     refuses mocap rates and latency, ``scenario.randomization`` and motor faults).
 
     ## Version History
