@@ -2,7 +2,19 @@
 # level, 100 Hz). `multilift train configs/train/acts_hover.yaml` reproduces
 # training/policies/acts-hover-ppo (about 8 min on one core of the 2-core machine).
 env_id: multilift/ACTS-v1
-env_kwargs: {scenario: acts/hover, action_level: velocity, fidelity: rigid_body}
+env_kwargs:
+  scenario: acts/hover
+  action_level: velocity
+  fidelity: rigid_body
+  # Narrow kernels (1 cm, 2.9 deg fine; 5 cm, 11 deg coarse), as acts_hover_sb3.yaml's.
+  reward_weights: {alive: 0.2, position: 0.3, position_coarse: 0.1, angle: 0.2,
+                   angle_coarse: 0.1, effort: 0.1}
+  reward_widths: {position_m: 0.01, position_coarse_m: 0.05, angle_rad: 0.05,
+                  angle_coarse_rad: 0.2}
+  # Errors near 1 where the policy works (1.9 deg, 3.3 cm; defaults 57 deg, 10 cm): with
+  # the default scales PPO left the team's shape where the start put it.
+  observation_scale: {cable_angle_error: 30.0, cable_angle_rate_error: 3.0,
+                      load_position_error: 30.0}
 algorithm: PPO
 algorithm_kwargs:
   n_steps: 512
