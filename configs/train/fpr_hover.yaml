@@ -17,6 +17,11 @@ env_kwargs:
   # reward was flat at the errors PPO reached (9 mm: 0.97 of its top), so it stalled there.
   reward_widths: {position_m: 0.01, position_coarse_m: 0.05, angle_rad: 0.05,
                   angle_coarse_rad: 0.2}
+  # Errors near 1 where the policy works (1.9 deg, 3.3 cm; defaults 57 deg, 10 cm): with
+  # the default scales PPO left the platform's attitude where the start put it.
+  observation_scale: {platform_attitude_error: 30.0, leg_angle_error: 30.0,
+                      platform_attitude_rate_error: 3.0, leg_angle_rate_error: 3.0,
+                      platform_position_error: 30.0}
 algorithm: PPO
 total_timesteps: 450000
 n_envs: 16
