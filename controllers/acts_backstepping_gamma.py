@@ -41,7 +41,8 @@ The plan is slow enough by the margin: z = (b - theta_ref, s) follows its goal t
 critically damped second-order filter ``zdd = w^2 (z* - z) - 2 w zd``, whose
 acceleration is scaled down (bisection) until the flown shape's dynamic margin, with the
 quadrotor accelerations that acceleration causes, is at least the smaller of the
-reference shape's and that of coasting (zdd = 0); the filter's share of each cable's
+reference shape's and that of coasting (zdd = 0), both for the shape's own accelerations
+and (given the measurement) for those backstepping will ask; the filter's share of each cable's
 turn rate and angular acceleration is also held within ``max_rate`` and
 ``max_acceleration`` (the tilt's own motion is set by the reference's acceleration).
 The cone keeps the cable-angle, distance and tilt bounds by construction (checked by the
@@ -49,6 +50,16 @@ tests). Its angles, rates and accelerations (Taylor samples at t +- h, h = 1 ms,
 differences; tau*'s rates from backward differences over the last control steps) go to
 backstepping, so its feedforward sees the shape's motion; with s = 0 and b in range the
 reference's angles are flown unchanged.
+
+Thrust kept for turning: on the rigid-body scene a quadrotor asked its full thrust has
+every rotor at its limit and no differential thrust left to turn; its thrust direction
+then lags the command, the load's error and the feedback grow, and the run is lost with
+gamma still positive (on the ``ideal_thrust`` fidelity, without attitude dynamics, the
+fixed shape holds the dynamic-limit sinusoid at 5 m/s^2 from 45 deg and 7 from 55).
+So backstepping's feedback is scaled down (one factor for the team,
+:func:`~multilift.controllers.thrust_headroom.limit_feedback`) where it would ask a
+quadrotor more than ``max_thrust - thrust_reserve_n``; the reference's own thrust may
+use all of it. Below the cap backstepping's thrusts are flown bit for bit.
 """
 
 from __future__ import annotations
@@ -60,12 +71,13 @@ from typing import Any
 import numpy as np
 import yaml
 from numpy.typing import NDArray
-from pydantic import PositiveFloat, ValidationError
+from pydantic import NonNegativeFloat, PositiveFloat, ValidationError
 
 from multilift.configs.files import validation_error_to_value_error
 from multilift.configs.strict_model import StrictModel
 from multilift.controllers.acts_backstepping import ACTSBackstepping
 from multilift.controllers.base import Controller, Measurement
+from multilift.controllers.thrust_headroom import limit_feedback
 from multilift.envs.models.acts_geometry import cable_angles, unit_vectors
 from multilift.envs.models.cable_system import CableSystemModel
 from multilift.envs.models.reference import Reference
@@ -95,6 +107,10 @@ class ShaperSettings(StrictModel):
             shaper keeps it; below, it moves towards the target cone, all the way at 0.
         release_s: Time (s) in which the share's goal may fall from 1 to 0.
         bandwidth_rad_s: Natural frequency of the shaping filter, rad/s.
+        thrust_reserve_n: Thrust (N) below each quadrotor's maximum that backstepping's
+            feedback may not take (:func:`~multilift.controllers.thrust_headroom.
+            limit_feedback`): the rotors keep differential thrust to turn the
+            quadrotor; 0 lets the feedback take all of it.
     """
 
     theta_min_deg: PositiveFloat
@@ -106,6 +122,7 @@ class ShaperSettings(StrictModel):
     gamma_reserve_n: PositiveFloat
     release_s: PositiveFloat
     bandwidth_rad_s: PositiveFloat
+    thrust_reserve_n: NonNegativeFloat
 
     def bounds(self) -> ShapeBounds:
         """The shape bounds (rad, m); raises ``ValueError`` naming a bad one."""
@@ -157,6 +174,11 @@ class ACTSBacksteppingGamma(Controller):
         self._tilt_limit = min(self._bounds.max_tilt,
                                0.5 * (self._bounds.theta_max - self._bounds.theta_min))
         self._family: ShapeFamily | None = None
+        self._thrust_cap = cable_model.max_thrust - settings.thrust_reserve_n
+        if not (self._thrust_cap > 0.0).all():
+            raise ValueError(f"backstepping-gamma shaper: thrust_reserve_n="
+                             f"{settings.thrust_reserve_n} N must be below each quadrotor's "
+                             f"max_thrust ({cable_model.max_thrust.min():g} N)")
         self.reset()
 
     @classmethod
@@ -353,24 +375,28 @@ class ACTSBacksteppingGamma(Controller):
             z_ddot = self._share_in_range((z_dot - self._z_dot) / period)
         ref_rows = np.repeat(self._angles(ref_cone), 3, axis=0)
 
-        def margin(scale: float) -> float:
+        def margin(scale: float) -> NDArray[np.float64]:
+            """The shape's own dynamic margin and (measured) that of what is commanded."""
             cones = self._samples(reference, self._z, self._z_dot, scale * z_ddot, tilt)
             angles = self._flown_angles(reference, cones, ref_rows)
+            own = self._dynamic_margin(angles, acc)[0]
             if measurement is None:
-                return self._dynamic_margin(angles, acc)[0]
-            return self._commanded_margin(measurement, reference, angles, cache)
+                return np.array([own])
+            return np.array([own, self._commanded_margin(measurement, reference, angles,
+                                                         cache)])
 
         cache: list[Any] = []
-        fixed = (self.reference_margin if measurement is None else
-                 self._commanded_margin(measurement, reference,
-                                        self._reference_samples(reference), []))
-        floor = min(fixed, margin(0.0))
+        fixed = np.array([self.reference_margin] if measurement is None else
+                         [self.reference_margin,
+                          self._commanded_margin(measurement, reference,
+                                                 self._reference_samples(reference), [])])
+        floor = np.minimum(fixed, margin(0.0))
         scale = 1.0
-        if not margin(1.0) >= floor:
+        if not (margin(1.0) >= floor).all():
             low, high = 0.0, 1.0
             for _ in range(_GATE_STEPS):
                 mid = 0.5 * (low + high)
-                low, high = (mid, high) if margin(mid) >= floor else (low, mid)
+                low, high = (mid, high) if (margin(mid) >= floor).all() else (low, mid)
             scale = low
         self._z_ddot = self._share_in_range(scale * z_ddot)
 
@@ -435,5 +461,11 @@ class ACTSBacksteppingGamma(Controller):
         Raises:
             ValueError: for a batched reference, or as :meth:`ACTSBackstepping.compute`.
         """
-        return self.backstepping.compute(measurement,
-                                         self.shape_reference(reference, measurement))
+        shaped = self.shape_reference(reference, measurement)
+        thrusts = self.backstepping.compute(measurement, shaped)
+        if (np.linalg.norm(thrusts, axis=-1) <= self._thrust_cap).all():
+            return thrusts
+        # The feedback gives way to the attitude loops' reserve (the reference does not).
+        X, X_dot, _ = self.backstepping.commanded(measurement, shaped)
+        feedforward = self.backstepping.model.inverse_dynamics(X, X_dot, shaped.acc)
+        return limit_feedback(feedforward, thrusts, self._thrust_cap)

@@ -28,3 +28,8 @@ release_s: 3.0
 # The shaped angles follow the goal through a critically damped second-order filter
 # (natural frequency, rad/s); backstepping receives its rates and accelerations.
 bandwidth_rad_s: 6.0
+# Thrust (N) below each quadrotor's 18 N that backstepping's feedback may not take (its
+# feedback is scaled down; the reference's own thrust may use it all, so heavy loads are
+# held). A quadrotor asked its full thrust has every rotor at its limit and cannot turn:
+# on the rigid-body scene that, not gamma, ended the dynamic-limit runs at 4-6 m/s^2.
+thrust_reserve_n: 2.0
