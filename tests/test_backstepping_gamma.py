@@ -13,8 +13,8 @@ from multilift.envs.models.cable_system import CableSystemModel
 from multilift.envs.models.reference import Reference
 from multilift.envs.models.wrench import margin_from_directions, symmetric_directions
 from multilift.envs.models.wrench.shapes import ShapeFamily, best_shape, within_bounds
-from multilift.evaluation.episodes import make_env
-from multilift.evaluation.experiments import dynamic_scenario
+from multilift.evaluation.episodes import make_env, run_episode
+from multilift.evaluation.experiments import dynamic_scenario, failure_index
 from multilift.evaluation.policies import ControllerPolicy
 
 AZIMUTHS = np.radians([0.0, 120.0, 240.0])
@@ -221,3 +221,13 @@ def test_the_limit_experiments_take_the_new_controller_and_a_policy(tmp_path, mo
     with pytest.raises(ValueError, match="--experiments"):
         run_benchmark(out_dir=tmp_path / "bad", controllers=["robust-kinematic"],
                       experiment_names=["acts/dynamic-limit"], progress=False)
+
+
+@pytest.mark.integration
+def test_it_holds_a_rung_where_the_fixed_shape_is_lost() -> None:
+    """35 deg start at 4 m/s^2: fixed backstepping loses the load, the shaper holds it."""
+    scenario = dynamic_scenario(35.0, 4.0)
+    scenario["task"]["duration_s"] = 4.0
+    lost = {name: failure_index(run_episode("acts", name, scenario, 0))
+            for name in ("backstepping", "backstepping-gamma")}
+    assert lost["backstepping"] is not None and lost["backstepping-gamma"] is None, lost
