@@ -58,8 +58,10 @@ gamma still positive (on the ``ideal_thrust`` fidelity, without attitude dynamic
 fixed shape holds the dynamic-limit sinusoid at 5 m/s^2 from 45 deg and 7 from 55).
 So backstepping's feedback is scaled down (one factor for the team,
 :func:`~multilift.controllers.thrust_headroom.limit_feedback`) where it would ask a
-quadrotor more than ``max_thrust - thrust_reserve_n``; the reference's own thrust may
-use all of it. Below the cap backstepping's thrusts are flown bit for bit.
+quadrotor more than ``max_thrust - thrust_reserve_n``, while leaving it at least
+``feedback_headroom_n`` above the reference's own thrust (a heavy load, whose reference
+alone needs more than the cap, is still held). Below the cap backstepping's thrusts are
+flown bit for bit.
 """
 
 from __future__ import annotations
@@ -108,9 +110,11 @@ class ShaperSettings(StrictModel):
         release_s: Time (s) in which the share's goal may fall from 1 to 0.
         bandwidth_rad_s: Natural frequency of the shaping filter, rad/s.
         thrust_reserve_n: Thrust (N) below each quadrotor's maximum that backstepping's
-            feedback may not take (:func:`~multilift.controllers.thrust_headroom.
-            limit_feedback`): the rotors keep differential thrust to turn the
-            quadrotor; 0 lets the feedback take all of it.
+            feedback may not take while the reference's own thrust leaves it
+            (:func:`~multilift.controllers.thrust_headroom.limit_feedback`): the rotors
+            keep differential thrust to turn the quadrotor; 0 lets the feedback take all.
+        feedback_headroom_n: Thrust (N) the feedback may always add to the reference's
+            own (up to the maximum), whatever the reserve.
     """
 
     theta_min_deg: PositiveFloat
@@ -123,6 +127,7 @@ class ShaperSettings(StrictModel):
     release_s: PositiveFloat
     bandwidth_rad_s: PositiveFloat
     thrust_reserve_n: NonNegativeFloat
+    feedback_headroom_n: NonNegativeFloat
 
     def bounds(self) -> ShapeBounds:
         """The shape bounds (rad, m); raises ``ValueError`` naming a bad one."""
@@ -468,4 +473,5 @@ class ACTSBacksteppingGamma(Controller):
         # The feedback gives way to the attitude loops' reserve (the reference does not).
         X, X_dot, _ = self.backstepping.commanded(measurement, shaped)
         feedforward = self.backstepping.model.inverse_dynamics(X, X_dot, shaped.acc)
-        return limit_feedback(feedforward, thrusts, self._thrust_cap)
+        return limit_feedback(feedforward, thrusts, self._thrust_cap,
+                              self.cable_model.max_thrust, self.settings.feedback_headroom_n)

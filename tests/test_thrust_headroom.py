@@ -1,4 +1,4 @@
-"""limit_feedback: the feedback gives way to the thrust cap, the reference's thrust never."""
+"""limit_feedback: the feedback gives way to the thrust cap, always keeping its headroom."""
 
 import numpy as np
 import pytest
@@ -13,9 +13,10 @@ def test_the_largest_feedback_share_within_each_bound() -> None:
     cap = np.full(3, 16.0)
     for _ in range(200):
         f0 = rng.normal(0.0, 4.0, (3, 3)) + [0.0, 0.0, 11.0]
+        f0 *= np.minimum(1.0, 17.9 / np.linalg.norm(f0, axis=1))[:, None]  # feasible
         f1 = f0 + rng.normal(0.0, 6.0, (3, 3))
-        out = limit_feedback(f0, f1, cap)
-        bound = np.maximum(cap, np.linalg.norm(f0, axis=1))
+        out = limit_feedback(f0, f1, cap, np.full(3, 18.0), 1.0)
+        bound = np.minimum(18.0, np.maximum(cap, np.linalg.norm(f0, axis=1) + 1.0))
         norms = np.linalg.norm(out, axis=1)
         assert (norms <= bound + 1e-9).all()
         k = np.linalg.lstsq((f1 - f0).reshape(-1, 1), (out - f0).ravel(), rcond=None)[0][0]

@@ -29,7 +29,11 @@ release_s: 3.0
 # (natural frequency, rad/s); backstepping receives its rates and accelerations.
 bandwidth_rad_s: 6.0
 # Thrust (N) below each quadrotor's 18 N that backstepping's feedback may not take (its
-# feedback is scaled down; the reference's own thrust may use it all, so heavy loads are
-# held). A quadrotor asked its full thrust has every rotor at its limit and cannot turn:
-# on the rigid-body scene that, not gamma, ended the dynamic-limit runs at 4-6 m/s^2.
+# feedback is scaled down, one factor for the team). A quadrotor asked its full thrust has
+# every rotor at its limit and cannot turn: on the rigid-body scene that, not gamma, ended
+# the dynamic-limit runs at 4-6 m/s^2.
 thrust_reserve_n: 2.0
+# Thrust (N) the feedback may always add to the reference's own, up to the 18 N, whatever
+# the reserve, so a load whose reference alone needs more than the cap is still held and
+# corrected (without it the wrench-limit ramp lost the 1.65 kg load at its 25 deg start).
+feedback_headroom_n: 1.0
