@@ -17,6 +17,10 @@ env_kwargs:
                    angle_coarse: 0.1, effort: 0.1}
   reward_widths: {position_m: 0.01, position_coarse_m: 0.05, angle_rad: 0.05,
                   angle_coarse_rad: 0.2}
+  # Errors near 1 where the policy works (1.9 deg, 3.3 cm; defaults 57 deg, 10 cm): with
+  # the default scales PPO left the team's shape where the start put it.
+  observation_scale: {cable_angle_error: 30.0, cable_angle_rate_error: 3.0,
+                      load_position_error: 30.0}
 multi_agent:
   system: ACTS
   communication: null
