@@ -5,8 +5,18 @@
 # thrust that turns at once and loses 37x its accuracy on rigid_body (measured). `multilift train
 # configs/train/acts_hover_analytic.yaml` reproduces training/policies/acts-hover-analytic-ppo.
 env_id: multilift/ACTS-v1
-env_kwargs: {scenario: acts/hover, action_level: velocity, fidelity: analytic,
-             attitude_lag: true}
+env_kwargs:
+  scenario: acts/hover
+  action_level: velocity
+  fidelity: analytic
+  attitude_lag: true
+  # acts_hover.yaml's task: narrow kernels and the shape's errors scaled to order one.
+  reward_weights: {alive: 0.2, position: 0.3, position_coarse: 0.1, angle: 0.2,
+                   angle_coarse: 0.1, effort: 0.1}
+  reward_widths: {position_m: 0.01, position_coarse_m: 0.05, angle_rad: 0.05,
+                  angle_coarse_rad: 0.2}
+  observation_scale: {cable_angle_error: 30.0, cable_angle_rate_error: 3.0,
+                      load_position_error: 30.0}
 algorithm: PPO
 algorithm_kwargs:
   n_steps: 512
