@@ -5,7 +5,17 @@
 # does not). `multilift train --multi-agent configs/train/acts_hover_shared.yaml`
 # reproduces training/policies/acts-hover-shared-ppo.
 env_id: multilift/ACTS-v1
-env_kwargs: {scenario: acts/hover, action_level: velocity, fidelity: rigid_body}
+env_kwargs:
+  scenario: acts/hover
+  action_level: velocity
+  fidelity: rigid_body
+  # acts_hover.yaml's task: narrow kernels and the shape's errors scaled to order one.
+  reward_weights: {alive: 0.2, position: 0.3, position_coarse: 0.1, angle: 0.2,
+                   angle_coarse: 0.1, effort: 0.1}
+  reward_widths: {position_m: 0.01, position_coarse_m: 0.05, angle_rad: 0.05,
+                  angle_coarse_rad: 0.2}
+  observation_scale: {cable_angle_error: 30.0, cable_angle_rate_error: 3.0,
+                      load_position_error: 30.0}
 multi_agent:
   system: ACTS
   communication: null
