@@ -89,12 +89,21 @@ def test_a_superseded_id_is_refused_by_gymnasium_and_named_by_the_spec():
     assert not set(superseded) & {spec.gym_id for spec in SYSTEM_SPECS.values()}
 
 
-def test_a_run_recorded_on_a_superseded_id_flies_on_its_successor_with_a_warning():
+def test_a_run_recorded_on_a_superseded_id_flies_on_its_successor_with_a_warning(tmp_path):
+    import json
+    import shutil
     from pathlib import Path
 
     from multilift.evaluation.policies import load_policy_run
 
-    folder = Path(__file__).resolve().parents[1] / "training" / "policies" / "acts-hover-ppo"
+    # A committed run, its record rewritten to the id it would have had before v1.
+    committed = Path(__file__).resolve().parents[1] / "training" / "policies" / "acts-hover-ppo"
+    folder = tmp_path / "acts-hover-ppo"
+    folder.mkdir()
+    shutil.copy(committed / "model.zip", folder / "model.zip")
+    record = json.loads((committed / "run.json").read_text())
+    record["env_id"] = "multilift/ACTS-v0"
+    (folder / "run.json").write_text(json.dumps(record))
     with pytest.warns(UserWarning, match="multilift/ACTS-v0 is superseded by multilift/ACTS-v1"):
         run = load_policy_run(folder)
     assert run.env_id == "multilift/ACTS-v1" and run.record["env_id"] == "multilift/ACTS-v0"
