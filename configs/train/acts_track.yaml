@@ -9,7 +9,13 @@ env_kwargs:
   fidelity: rigid_body
   # A coarse position kernel (0.3 m) beside the fine one (5 cm): the policy wanders far
   # from a moving reference early on, where a 5 cm kernel alone gives no gradient.
-  reward_weights: {alive: 0.2, position: 0.3, position_coarse: 0.2, angle: 0.2, effort: 0.1}
+  reward_weights: {alive: 0.2, position: 0.3, position_coarse: 0.2, angle: 0.1,
+                   angle_coarse: 0.1, effort: 0.1}
+  # The cable angles' errors scaled to order one (10/rad: 5.7 deg at 1; the hover configs'
+  # 30/rad learned slower here, where the errors start tens of degrees large), and the
+  # coarse angle kernel (0.5 rad) beside the fine one: without both the angles drifted 32
+  # deg from their reference while the load was tracked.
+  observation_scale: {cable_angle_error: 10.0, cable_angle_rate_error: 3.0}
 algorithm: PPO
 algorithm_kwargs:
   n_steps: 512
